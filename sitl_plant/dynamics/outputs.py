@@ -1,0 +1,88 @@
+"""Derived outputs of the plant state: flow angles, Euler angles, air data, load factors."""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+import numpy.typing as npt
+
+from sitl_plant.aero.tables import AeroTables, EngineTables
+from sitl_plant.dynamics import state_layout as sl
+from sitl_plant.dynamics.params import PlantParams
+from sitl_plant.dynamics.quaternion import euler_from_quaternion
+from sitl_plant.dynamics.rigid_body import air_data, forces_and_moments
+
+FloatArray = npt.NDArray[np.float64]
+
+#: Layout of the output vector of :func:`compute_outputs`.
+OUT_ALPHA, OUT_BETA, OUT_PHI, OUT_THETA, OUT_PSI = 0, 1, 2, 3, 4
+OUT_P, OUT_Q, OUT_R, OUT_AIRSPEED, OUT_ALTITUDE = 5, 6, 7, 8, 9
+OUT_QBAR, OUT_MACH, OUT_RHO, OUT_P_STATIC = 10, 11, 12, 13
+OUT_FX, OUT_FY, OUT_FZ = 14, 15, 16  #: specific force (aero + thrust)/m, body, m/s^2
+OUT_NZ, OUT_NY = 17, 18  #: normal (-Z/mg, up positive) and lateral (Y/mg) load factors, g
+N_OUTPUTS = 19
+
+#: The tables' validity range (Stevens & Lewis): alpha -10..45 deg, beta +-30 deg.
+ALPHA_MIN_RAD = math.radians(-10.0)
+ALPHA_MAX_RAD = math.radians(45.0)
+BETA_MAX_RAD = math.radians(30.0)
+
+
+@numba.njit(cache=True)
+def compute_outputs(x: FloatArray, throttle_frac: float, t_s: float, params: PlantParams,
+                    tables: AeroTables, engine: EngineTables) -> FloatArray:
+    """The observable quantities of a state (layout ``OUT_*``), SI and rad.
+
+    Parameters
+    ----------
+    x : FloatArray
+        (N_STATES,) packed state.
+    throttle_frac : float
+        Throttle (only the power-rate part of the force routine uses it).
+    t_s : float
+        Simulated time, s.
+    params : PlantParams
+        Plant parameters.
+    tables, engine : AeroTables, EngineTables
+        Aerodynamic and thrust tables.
+
+    Returns
+    -------
+    FloatArray
+        (N_OUTPUTS,) outputs.
+    """
+    out = np.empty(N_OUTPUTS)
+    vt, alpha, beta, rho, mach, qbar, p_static = air_data(x, params)
+    phi, theta, psi = euler_from_quaternion(x[sl.QW], x[sl.QX], x[sl.QY], x[sl.QZ])
+    fx, fy, fz, _, _, _, _ = forces_and_moments(x, throttle_frac, t_s, params, tables, engine)
+    mg = params.mass_kg * params.gravity_m_s2
+    out[OUT_ALPHA], out[OUT_BETA] = alpha, beta
+    out[OUT_PHI], out[OUT_THETA], out[OUT_PSI] = phi, theta, psi
+    out[OUT_P], out[OUT_Q], out[OUT_R] = x[sl.P], x[sl.Q], x[sl.R]
+    out[OUT_AIRSPEED], out[OUT_ALTITUDE] = vt, -x[sl.DOWN]
+    out[OUT_QBAR], out[OUT_MACH], out[OUT_RHO], out[OUT_P_STATIC] = qbar, mach, rho, p_static
+    out[OUT_FX] = fx / params.mass_kg
+    out[OUT_FY] = fy / params.mass_kg
+    out[OUT_FZ] = fz / params.mass_kg
+    out[OUT_NZ] = -fz / mg
+    out[OUT_NY] = fy / mg
+    return out
+
+
+@numba.njit(cache=True)
+def in_envelope(alpha_rad: float, beta_rad: float) -> bool:
+    """Whether the flow angles lie inside the aerodynamic tables' range.
+
+    Parameters
+    ----------
+    alpha_rad, beta_rad : float
+        Angle of attack and sideslip, rad.
+
+    Returns
+    -------
+    bool
+        True inside alpha -10..45 deg and |beta| <= 30 deg.
+    """
+    return ALPHA_MIN_RAD <= alpha_rad <= ALPHA_MAX_RAD and abs(beta_rad) <= BETA_MAX_RAD

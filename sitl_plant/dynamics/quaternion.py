@@ -1,0 +1,79 @@
+"""Quaternion helpers, body->NED, ``[w, x, y, z]``, 3-2-1 Euler angles."""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+import numpy.typing as npt
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@numba.njit(cache=True)
+def quaternion_from_euler(phi_rad: float, theta_rad: float, psi_rad: float) -> FloatArray:
+    """Quaternion body->NED for 3-2-1 Euler angles.
+
+    Parameters
+    ----------
+    phi_rad, theta_rad, psi_rad : float
+        Roll, pitch, yaw, rad.
+
+    Returns
+    -------
+    FloatArray
+        (4,) ``[w, x, y, z]``, unit norm.
+    """
+    cr, sr = math.cos(0.5 * phi_rad), math.sin(0.5 * phi_rad)
+    cp, sp = math.cos(0.5 * theta_rad), math.sin(0.5 * theta_rad)
+    cy, sy = math.cos(0.5 * psi_rad), math.sin(0.5 * psi_rad)
+    return np.array([
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    ])
+
+
+@numba.njit(cache=True)
+def euler_from_quaternion(qw: float, qx: float, qy: float,
+                          qz: float) -> tuple[float, float, float]:
+    """3-2-1 Euler angles of a body->NED quaternion.
+
+    Parameters
+    ----------
+    qw, qx, qy, qz : float
+        Quaternion components (unit norm).
+
+    Returns
+    -------
+    tuple of float
+        (phi, theta, psi), rad; psi in (-pi, pi].
+    """
+    phi = math.atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy))
+    s = 2.0 * (qw * qy - qz * qx)
+    theta = math.asin(min(max(s, -1.0), 1.0))
+    psi = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    return phi, theta, psi
+
+
+@numba.njit(cache=True)
+def rotation_body_to_ned(qw: float, qx: float, qy: float, qz: float) -> FloatArray:
+    """Direction-cosine matrix taking body FRD vectors to NED.
+
+    Parameters
+    ----------
+    qw, qx, qy, qz : float
+        Quaternion components (unit norm).
+
+    Returns
+    -------
+    FloatArray
+        (3, 3) matrix C with v_ned = C @ v_b.
+    """
+    return np.array([
+        [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
+        [2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)],
+        [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)],
+    ])

@@ -1,0 +1,144 @@
+"""The plant core's public face: build a model, step it, read its outputs.
+
+Everything here is pure: a state and a command go in, a new state comes out. The packed
+kernels live in :mod:`sitl_plant.dynamics`; this module validates inputs and names things.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sitl_plant.aero.tables import AeroTables, EngineTables
+from sitl_plant.dynamics import outputs as out
+from sitl_plant.dynamics import state_layout as sl
+from sitl_plant.dynamics.integrate import rk4_advance
+from sitl_plant.dynamics.params import PlantParams
+from sitl_plant.dynamics.quaternion import quaternion_from_euler
+from sitl_plant.dynamics.rigid_body import state_derivative
+from sitl_plant.messages import ActuatorCommand, PlantOutputs, PlantState
+
+
+@dataclass(frozen=True, slots=True)
+class PlantModel:
+    """Everything a plant step needs besides the state and the command."""
+
+    params: PlantParams  #: mass, inertia, limits, switches (SI)
+    tables: AeroTables  #: aerodynamic tables
+    engine: EngineTables  #: thrust tables
+    step_us: int  #: integration step, us (1000 = 1 kHz)
+
+
+def step(state: PlantState, command: ActuatorCommand, model: PlantModel,
+         n_steps: int = 1) -> PlantState:
+    """Advance the aircraft ``n_steps`` integration steps under a held command.
+
+    Parameters
+    ----------
+    state : PlantState
+        State at ``state.time_us``.
+    command : ActuatorCommand
+        Surface and throttle command, held (zero-order hold) over the interval.
+    model : PlantModel
+        Model parameters and tables.
+    n_steps : int
+        Number of integration steps of ``model.step_us``.
+
+    Returns
+    -------
+    PlantState
+        State at ``state.time_us + n_steps * model.step_us``.
+
+    Raises
+    ------
+    InvalidCommandError
+        If an input is NaN or infinite (the state is then left untouched).
+    """
+    u = command.validated_array()
+    dt_s = model.step_us * 1e-6
+    x = rk4_advance(state.x, u, state.time_s, dt_s, n_steps, model.params, model.tables,
+                    model.engine)
+    vt = np.sqrt(x[sl.U] ** 2 + x[sl.V] ** 2 + x[sl.W] ** 2)
+    alpha, beta = np.arctan2(x[sl.W], x[sl.U]), np.arcsin(x[sl.V] / vt)
+    exceeded = state.envelope_exceeded or not out.in_envelope(alpha, beta)
+    return PlantState(state.time_us + n_steps * model.step_us, x, exceeded)
+
+
+def derivative(state: PlantState, command: ActuatorCommand, model: PlantModel) -> np.ndarray:
+    """The packed state derivative (layout :mod:`sitl_plant.dynamics.state_layout`)."""
+    return state_derivative(state.x, command.validated_array(), state.time_s, model.params,
+                            model.tables, model.engine)
+
+
+def compute_outputs(state: PlantState, command: ActuatorCommand,
+                    model: PlantModel) -> PlantOutputs:
+    """Flow and Euler angles, rates, air data and load factors of a state.
+
+    Parameters
+    ----------
+    state : PlantState
+        The state.
+    command : ActuatorCommand
+        The command in force (throttle enters only the engine's power rate).
+    model : PlantModel
+        Model parameters and tables.
+
+    Returns
+    -------
+    PlantOutputs
+        The observable quantities, SI and rad.
+    """
+    y = out.compute_outputs(state.x, command.throttle_frac, state.time_s, model.params,
+                            model.tables, model.engine)
+    return PlantOutputs(
+        state.time_us, y[out.OUT_ALPHA], y[out.OUT_BETA], y[out.OUT_PHI], y[out.OUT_THETA],
+        y[out.OUT_PSI], y[out.OUT_P], y[out.OUT_Q], y[out.OUT_R], y[out.OUT_AIRSPEED],
+        y[out.OUT_ALTITUDE], y[out.OUT_QBAR], y[out.OUT_MACH], y[out.OUT_RHO],
+        y[out.OUT_P_STATIC], y[out.OUT_FX:out.OUT_FZ + 1].copy(), y[out.OUT_NZ],
+        y[out.OUT_NY], bool(out.in_envelope(y[out.OUT_ALPHA], y[out.OUT_BETA])))
+
+
+@dataclass(frozen=True, slots=True)
+class FlightCondition:
+    """A flight condition in the book's (V, alpha, beta, Euler) form, SI and rad."""
+
+    airspeed_m_s: float  #: true airspeed, m/s
+    alpha_rad: float  #: angle of attack, rad
+    beta_rad: float  #: sideslip, rad
+    phi_rad: float  #: roll, rad
+    theta_rad: float  #: pitch, rad
+    psi_rad: float  #: yaw, rad
+    omega_b_rad_s: tuple[float, float, float]  #: (p, q, r), rad/s
+    position_ned_m: tuple[float, float, float]  #: north, east, down, m
+    power_pct: float  #: engine power level, percent
+    surfaces_rad: tuple[float, float, float]  #: elevator, aileron, rudder, rad
+
+
+def state_from_condition(condition: FlightCondition, time_us: int = 0) -> PlantState:
+    """Pack a flight condition into the plant's quaternion/body-velocity state.
+
+    Parameters
+    ----------
+    condition : FlightCondition
+        The condition.
+    time_us : int
+        Simulated time of the state, us.
+
+    Returns
+    -------
+    PlantState
+        The equivalent state.
+    """
+    x = np.zeros(sl.N_STATES)
+    ca, sa = np.cos(condition.alpha_rad), np.sin(condition.alpha_rad)
+    cb, sb = np.cos(condition.beta_rad), np.sin(condition.beta_rad)
+    v = condition.airspeed_m_s
+    x[sl.U:sl.W + 1] = (v * ca * cb, v * sb, v * sa * cb)
+    x[sl.QW:sl.QZ + 1] = quaternion_from_euler(condition.phi_rad, condition.theta_rad,
+                                               condition.psi_rad)
+    x[sl.P:sl.R + 1] = condition.omega_b_rad_s
+    x[sl.NORTH:sl.DOWN + 1] = condition.position_ned_m
+    x[sl.POWER] = condition.power_pct
+    x[sl.ELEVATOR:sl.RUDDER + 1] = condition.surfaces_rad
+    return PlantState(time_us, x)
