@@ -1,0 +1,118 @@
+"""Onboard actuator model: first-order lag with rate and position limits, per surface.
+
+    delta' = clip(w (c - delta), -rate_limit, rate_limit),   c = clip(cmd, -pos, pos)
+
+with w = 20.2 rad/s (1/0.0495 s) and the F-16 limits (elevator 25 deg, 60 deg/s;
+aileron 21.5 deg, 80 deg/s; rudder 30 deg, 120 deg/s). Its output is the ACTUAL
+deflection estimate the inner disturbance observer must be fed: feeding it the raw
+commands would make the observer try to cancel the actuators' own dynamics.
+
+The step is exact for a command held over it: a rate-limited ramp while
+``w |c - delta| > rate_limit``, then the exponential approach.
+
+References
+----------
+Stevens & Lewis, Aircraft Control and Simulation, App. A.4 (actuator data).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+
+from autopilot.control.types import FloatArray, SurfaceLimits
+from autopilot.errors import ConfigError
+
+
+@dataclass(frozen=True, slots=True)
+class ActuatorModelParams:
+    """Parameters of the onboard actuator model (order elevator, aileron, rudder)."""
+
+    bandwidth_rad_s: float  #: first-order lag corner, rad/s, (0, 200]
+    position_limits: SurfaceLimits  #: position limits, rad
+    rate_limits_rad_s: FloatArray  #: (3,) rate limits, rad/s, > 0
+    packed: FloatArray = field(init=False, repr=False, compare=False)  #: (7,) w, pos, rate
+
+    def __post_init__(self) -> None:
+        rates = np.array(self.rate_limits_rad_s, dtype=np.float64).reshape(-1)
+        if rates.shape != (3,) or np.any(rates <= 0):
+            raise ConfigError("actuator rate limits must be 3 positive values")
+        if not 0 < self.bandwidth_rad_s <= 200:
+            raise ConfigError("actuator bandwidth must be in (0, 200] rad/s")
+        rates.setflags(write=False)
+        object.__setattr__(self, "rate_limits_rad_s", rates)
+        packed = np.concatenate([[self.bandwidth_rad_s], self.position_limits.as_array(),
+                                 rates])
+        packed.setflags(write=False)
+        object.__setattr__(self, "packed", packed)
+
+
+@numba.njit(cache=True)
+def _lag_one(delta: float, cmd: float, dt_s: float, w: float, rate: float) -> float:
+    """Exact held-input step of one rate-limited first-order lag, rad."""
+    err = cmd - delta
+    sgn = 1.0 if err >= 0.0 else -1.0
+    edge = rate / w
+    if abs(err) <= edge:
+        return cmd - err * math.exp(-w * dt_s)
+    t_ramp = (abs(err) - edge) / rate
+    if t_ramp >= dt_s:
+        return delta + sgn * rate * dt_s
+    return cmd - sgn * edge * math.exp(-w * (dt_s - t_ramp))
+
+
+@numba.njit(cache=True)
+def actuator_kernel(delta: FloatArray, cmd: FloatArray, dt_s: float,
+                    packed: FloatArray) -> FloatArray:
+    """Advance the three surfaces by ``dt_s`` with the commands held.
+
+    Parameters
+    ----------
+    delta : numpy.ndarray
+        (3,) current deflections [elevator, aileron, rudder], rad.
+    cmd : numpy.ndarray
+        (3,) commands, rad (clipped to the position limits first).
+    dt_s : float
+        Step, s.
+    packed : numpy.ndarray
+        (7,) ``ActuatorModelParams.packed``: bandwidth rad/s, 3 position limits rad,
+        3 rate limits rad/s.
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,) new deflections, rad.
+    """
+    out = np.empty(3)
+    for i in range(3):
+        lim = packed[1 + i]
+        c = min(max(cmd[i], -lim), lim)
+        out[i] = min(max(_lag_one(delta[i], c, dt_s, packed[0], packed[4 + i]), -lim), lim)
+    return out
+
+
+def step(deflection_rad: FloatArray, command_rad: FloatArray, dt_s: float,
+         params: ActuatorModelParams) -> FloatArray:
+    """Advance the onboard actuator model by ``dt_s``.
+
+    Parameters
+    ----------
+    deflection_rad : numpy.ndarray
+        (3,) modelled actual deflections [elevator, aileron, rudder], rad.
+    command_rad : numpy.ndarray
+        (3,) surface commands held over the step, rad.
+    dt_s : float
+        Step, s.
+    params : ActuatorModelParams
+        Lag, position and rate limits.
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,) new modelled deflections, rad.
+    """
+    return actuator_kernel(np.asarray(deflection_rad, dtype=np.float64),
+                           np.asarray(command_rad, dtype=np.float64), dt_s, params.packed)

@@ -1,0 +1,90 @@
+"""High-order terminal sliding-mode reaching law, paper eq. (14), with saturation.
+
+    u  = u1 + u2
+    u1 = -g2^-1 (f2 + M2_hat - x2c')
+    u2 = -g2^-1 nu,   nu' = rho2/(a rho1) sig(e2')^(2 - rho1/rho2) + k2 S + k3 sgn(S)
+
+The integral ``nu`` (rad/s^2, one per axis) is the controller's state. The total
+command is clipped at the surface limits. Anti-windup by conditional integration in
+surface space: the increment of u2 that the new integrand asks for is computed
+(``du2 = -g2^-1 dnu``), its components are zeroed for every surface that is on its limit
+and would be pushed further out, and the remainder is mapped back (``dnu = -g2 du2``).
+A saturated surface thus freezes its share of the integral while the other surfaces keep
+integrating.
+
+References
+----------
+Paper eq. (14), (23)-(24).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from autopilot.control.linalg3 import matvec3
+from autopilot.control.terminal_sliding_surface import signed_power
+from autopilot.control.types import FloatArray
+
+
+@numba.njit(cache=True)
+def reaching_integrand(e2_dot: FloatArray, s: FloatArray, a: FloatArray, rho1: float,
+                       rho2: float, k2: FloatArray, k3: FloatArray) -> FloatArray:
+    """Return the integrand of u2 in eq. (14), rad/s^3, shape (3,)."""
+    r = rho1 / rho2
+    w = np.empty(3)
+    for i in range(3):
+        sgn = 1.0 if s[i] > 0.0 else (-1.0 if s[i] < 0.0 else 0.0)
+        w[i] = rho2 / (a[i] * rho1) * signed_power(e2_dot[i], 2.0 - r) + k2[i] * s[i] \
+            + k3[i] * sgn
+    return w
+
+
+@numba.njit(cache=True)
+def saturate_command(u: FloatArray, limits: FloatArray) -> FloatArray:
+    """Clip each surface command to ``[-limit, limit]``, rad."""
+    out = np.empty(3)
+    for i in range(3):
+        out[i] = min(max(u[i], -limits[i]), limits[i])
+    return out
+
+
+@numba.njit(cache=True)
+def integrate_with_anti_windup(nu: FloatArray, w: FloatArray, dt_s: float, g2: FloatArray,
+                               g2_inv: FloatArray, u_unsat: FloatArray,
+                               limits: FloatArray) -> FloatArray:
+    """Advance ``nu`` by ``w dt`` unless that drives a saturated surface further out.
+
+    Parameters
+    ----------
+    nu : numpy.ndarray
+        (3,) integral state, rad/s^2.
+    w : numpy.ndarray
+        (3,) integrand, rad/s^3.
+    dt_s : float
+        Step, s.
+    g2, g2_inv : numpy.ndarray
+        (3, 3) control matrix (rad/s^2 per rad) and its inverse.
+    u_unsat : numpy.ndarray
+        (3,) unsaturated total command u1 + u2, rad.
+    limits : numpy.ndarray
+        (3,) surface limits, rad.
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,) new integral state, rad/s^2.
+    """
+    du2 = -matvec3(g2_inv, w * dt_s)
+    for j in range(3):
+        if (u_unsat[j] >= limits[j] and du2[j] > 0.0) or \
+                (u_unsat[j] <= -limits[j] and du2[j] < 0.0):
+            du2[j] = 0.0
+    return nu - matvec3(g2, du2)
+
+
+@numba.njit(cache=True)
+def equivalent_control(g2_inv: FloatArray, f2: FloatArray, m2_hat: FloatArray,
+                       x2c_dot: FloatArray) -> FloatArray:
+    """Return u1 = -g2^-1 (f2 + M2_hat - x2c') of eq. (14), rad, shape (3,)."""
+    return -matvec3(g2_inv, f2 + m2_hat - x2c_dot)

@@ -1,0 +1,114 @@
+"""Nonlinear tracking differentiator (NTD), paper eq. (2)-(3), per axis.
+
+    y1' = y2
+    y2' = -gamma sat(y1 - v0 + y2 |y2| / (2 gamma), delta)
+
+The paper prints ``+gamma sat(...)``; with that sign the origin of the error dynamics is
+unstable (the error accelerates away from zero), so the stable sign of Han's
+time-optimal switching law is used. ``y1`` tracks ``v0`` and ``y2`` approximates
+``v0'`` without differentiating ``v0``.
+
+Why ``gamma`` and ``delta`` matter: inside the boundary layer the law is a spring of
+stiffness ``gamma / delta`` (1/s^2) with only the quadratic damping ``y2|y2|/(2 delta)``,
+so the NTD rings at ``sqrt(gamma/delta)`` rad/s after a disturbance. A large
+``delta`` lowers that frequency into the closed-loop band (delta >= 0.05 with
+gamma = 300 rings at about 13 Hz), a large ``gamma`` makes it fast. Outside the boundary
+layer the NTD can follow signals whose second derivative stays below ``gamma``.
+
+Discretisation: ``v0`` is held over the control step, which is split into ``substeps``
+semi-implicit (symplectic) Euler steps; for the linear core this is stable for
+``h sqrt(gamma/delta) < 2`` (h = dt/substeps), whereas explicit Euler would amplify an
+undamped oscillation at every step.
+
+References
+----------
+Paper eq. (2)-(3); J. Han, "From PID to active disturbance rejection control", IEEE TIE
+56(3), 2009 (tracking differentiator).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from autopilot.control.types import FloatArray, NtdGains
+
+
+@dataclass(frozen=True, slots=True)
+class NtdState:
+    """Differentiator state ((3,) arrays, unit of the tracked signal ``v0``)."""
+
+    y1: FloatArray  #: tracking signal, unit of v0
+    y2: FloatArray  #: derivative signal, unit of v0 per s
+
+
+@numba.njit(cache=True)
+def saturate(x: float, delta: float) -> float:
+    """Return sat(x, delta) of eq. (3): x/delta inside [-delta, delta], else sign(x)."""
+    if x > delta:
+        return 1.0
+    if x < -delta:
+        return -1.0
+    return x / delta
+
+
+@numba.njit(cache=True)
+def ntd_kernel(y1: FloatArray, y2: FloatArray, v0: FloatArray, dt_s: float, gamma: float,
+               delta: float, substeps: int) -> tuple[FloatArray, FloatArray]:
+    """Advance the NTD by ``dt_s`` with the input ``v0`` held.
+
+    Parameters
+    ----------
+    y1, y2 : numpy.ndarray
+        (n,) state: tracking and derivative signals.
+    v0 : numpy.ndarray
+        (n,) input signal.
+    dt_s : float
+        Step, s.
+    gamma : float
+        Acceleration bound, unit of v0 per s^2.
+    delta : float
+        Boundary layer, unit of v0.
+    substeps : int
+        Number of integration sub-steps (>= 1).
+
+    Returns
+    -------
+    y1_new, y2_new : numpy.ndarray
+        (n,) each.
+    """
+    h = dt_s / substeps
+    a = y1.copy()
+    b = y2.copy()
+    inv2g = 0.5 / gamma
+    for i in range(a.shape[0]):
+        for _ in range(substeps):
+            b[i] -= h * gamma * saturate(a[i] - v0[i] + b[i] * abs(b[i]) * inv2g, delta)
+            a[i] += h * b[i]
+    return a, b
+
+
+def step(state: NtdState, v0: FloatArray, dt_s: float, gains: NtdGains) -> NtdState:
+    """Advance the tracking differentiator by ``dt_s``.
+
+    Parameters
+    ----------
+    state : NtdState
+        Current state.
+    v0 : numpy.ndarray
+        (3,) input signal, held over the step.
+    dt_s : float
+        Step, s.
+    gains : NtdGains
+        gamma, delta and the number of sub-steps.
+
+    Returns
+    -------
+    NtdState
+        New state; ``y1`` tracks ``v0`` and ``y2`` is its derivative estimate.
+    """
+    y1, y2 = ntd_kernel(state.y1, state.y2, np.asarray(v0, dtype=np.float64), dt_s,
+                        gains.gamma, gains.delta, gains.substeps)
+    return NtdState(y1, y2)
