@@ -1,0 +1,212 @@
+"""Load ``configs/autopilot.toml`` into frozen dataclasses (the only reader of configs/).
+
+Unknown and missing keys are errors (``ConfigError`` naming the file and the dotted
+key). Keys ending in ``_deg``/``_deg_s`` are converted to rad and rad/s here, once; no
+degree value exists past this module.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from autopilot.control.actuator_model import ActuatorModelParams
+from autopilot.control.types import (
+    BaselineGains,
+    CommandFilterGains,
+    NdoGains,
+    NtdGains,
+    OnboardModelParams,
+    SurfaceLimits,
+    TsmcGains,
+)
+from autopilot.data import load_morelli_coefficients
+from autopilot.errors import ConfigError
+
+__all__ = ["AutopilotConfig", "ConfigError", "default_config_path", "load_autopilot_config"]
+
+
+@dataclass(frozen=True, slots=True)
+class AutopilotConfig:
+    """Validated flight-computer configuration."""
+
+    controller: str  #: "tsmc" or "baseline"
+    control_rate_hz: float  #: control law rate, Hz, [50, 1000]
+    onboard_model: OnboardModelParams
+    tsmc: TsmcGains
+    baseline: BaselineGains
+    actuator_model: ActuatorModelParams
+
+    @property
+    def control_step_s(self) -> float:
+        """Control step, s."""
+        return 1.0 / self.control_rate_hz
+
+
+class _Section:
+    """Strict view of one TOML table: every key must be taken, no key may be left."""
+
+    def __init__(self, data: Any, name: str, file: str) -> None:
+        if not isinstance(data, dict):
+            raise ConfigError(f"{file}: [{name}] must be a table")
+        self._data, self._name, self._file = data, name, file
+        self._taken: set[str] = set()
+
+    def _key(self, key: str) -> str:
+        return f"{self._name}.{key}" if self._name else key
+
+    def take(self, key: str) -> Any:
+        if key not in self._data:
+            raise ConfigError(f"{self._file}: missing key '{self._key(key)}'")
+        self._taken.add(key)
+        return self._data[key]
+
+    def number(self, key: str) -> float:
+        value = self.take(key)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(f"{self._file}: '{self._key(key)}' must be a number")
+        return float(value)
+
+    def vector3(self, key: str) -> np.ndarray:
+        value = self.take(key)
+        if not isinstance(value, list) or len(value) != 3:
+            raise ConfigError(f"{self._file}: '{self._key(key)}' must be a list of 3 numbers")
+        return np.array(value, dtype=np.float64)
+
+    def sub(self, key: str) -> _Section:
+        return _Section(self.take(key), self._key(key), self._file)
+
+    def finish(self) -> None:
+        unknown = sorted(set(self._data) - self._taken)
+        if unknown:
+            raise ConfigError(f"{self._file}: unknown key '{self._key(unknown[0])}'")
+
+    def error(self, key: str, why: str) -> ConfigError:
+        return ConfigError(f"{self._file}: '{self._key(key)}' {why}")
+
+
+def _onboard_model(sec: _Section) -> OnboardModelParams:
+    loading_name = sec.take("loading")
+    loadings = sec.sub("loadings")
+    chosen = None
+    for name in list(loadings._data):
+        entry = loadings.sub(name)
+        values = (entry.number("mass_kg"), entry.number("xcg_frac_mac"))
+        entry.finish()
+        if name == loading_name:
+            chosen = values
+    loadings.finish()
+    if chosen is None:
+        raise sec.error("loading", f"names no [onboard_model.loadings.{loading_name}]")
+    geo, inertia = sec.sub("geometry"), sec.sub("inertia")
+    params = OnboardModelParams(
+        mass_kg=chosen[0], xcg_frac_mac=chosen[1],
+        ixx_kg_m2=inertia.number("ixx_kg_m2"), iyy_kg_m2=inertia.number("iyy_kg_m2"),
+        izz_kg_m2=inertia.number("izz_kg_m2"), ixz_kg_m2=inertia.number("ixz_kg_m2"),
+        engine_momentum_kg_m2_s=inertia.number("engine_momentum_kg_m2_s"),
+        wing_area_m2=geo.number("wing_area_m2"), span_m=geo.number("span_m"),
+        chord_m=geo.number("chord_m"), gravity_m_s2=sec.number("gravity_m_s2"),
+        thrust_per_throttle_n=sec.number("thrust_per_throttle_n"),
+        morelli_coefficients=load_morelli_coefficients())
+    geo.finish()
+    inertia.finish()
+    sec.finish()
+    return params
+
+
+def _common(control: _Section) -> tuple[CommandFilterGains, NtdGains, NdoGains, SurfaceLimits]:
+    cf, ntd, ndo, lim = (control.sub(k) for k in ("command_filter", "ntd", "ndo", "limits"))
+    substeps = ntd.take("substeps")
+    if not isinstance(substeps, int) or isinstance(substeps, bool):
+        raise ntd.error("substeps", "must be an integer")
+    out = (CommandFilterGains(cf.number("natural_frequency_rad_s"), cf.number("damping_ratio")),
+           NtdGains(ntd.number("gamma"), ntd.number("delta"), substeps),
+           NdoGains(ndo.number("outer_gain_1_s"), ndo.number("inner_gain_1_s")),
+           SurfaceLimits(math.radians(lim.number("elevator_deg")),
+                         math.radians(lim.number("aileron_deg")),
+                         math.radians(lim.number("rudder_deg"))))
+    for sec in (cf, ntd, ndo, lim):
+        sec.finish()
+    return out
+
+
+def _controllers(control: _Section) -> tuple[TsmcGains, BaselineGains]:
+    common = _common(control)
+    ts, bs = control.sub("tsmc"), control.sub("baseline")
+    rho1, rho2 = ts.take("rho1"), ts.take("rho2")
+    if not all(isinstance(v, int) and not isinstance(v, bool) for v in (rho1, rho2)):
+        raise ts.error("rho1", "and rho2 must be integers")
+    tsmc = TsmcGains(
+        k1=ts.vector3("k1"), k2=ts.vector3("k2"), k3=ts.vector3("k3"),
+        surface_coefficient=ts.vector3("surface_coefficient"), rho1=rho1, rho2=rho2,
+        e2dot_source=ts.take("e2dot_source"),
+        e2dot_filter_tau_s=ts.number("e2dot_filter_tau_s"),
+        command_filter=common[0], ntd=common[1], ndo=common[2], limits=common[3])
+    baseline = BaselineGains(k1=bs.vector3("k1"), k2=bs.vector3("k2"),
+                             command_filter=common[0], ntd=common[1], ndo=common[2],
+                             limits=common[3])
+    ts.finish()
+    bs.finish()
+    control.finish()
+    return tsmc, baseline
+
+
+def _actuator_model(sec: _Section, limits: SurfaceLimits) -> ActuatorModelParams:
+    rates = np.radians([sec.number(f"{s}_rate_limit_deg_s")
+                        for s in ("elevator", "aileron", "rudder")])
+    params = ActuatorModelParams(sec.number("bandwidth_rad_s"), limits, rates)
+    sec.finish()
+    return params
+
+
+def default_config_path() -> Path:
+    """Return the path of the shipped ``configs/autopilot.toml`` (repository checkout)."""
+    return Path(__file__).resolve().parent.parent / "configs" / "autopilot.toml"
+
+
+def load_autopilot_config(path: Path | str | None = None) -> AutopilotConfig:
+    """Read and validate the autopilot configuration.
+
+    Parameters
+    ----------
+    path : pathlib.Path or str, optional
+        TOML file; default ``configs/autopilot.toml`` of the checkout.
+
+    Returns
+    -------
+    AutopilotConfig
+        Frozen, validated configuration in SI units.
+
+    Raises
+    ------
+    ConfigError
+        On a missing, unknown, mistyped or out-of-range key (message names file and key).
+    """
+    file = Path(path) if path is not None else default_config_path()
+    try:
+        with file.open("rb") as handle:
+            data = tomllib.load(handle)
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ConfigError(f"{file}: {exc}") from exc
+    try:
+        root = _Section(data, "", str(file))
+        controller = root.take("controller")
+        if controller not in ("tsmc", "baseline"):
+            raise root.error("controller", "must be 'tsmc' or 'baseline'")
+        rate = root.number("control_rate_hz")
+        if not 50 <= rate <= 1000:
+            raise root.error("control_rate_hz", "must be in [50, 1000] Hz")
+        model = _onboard_model(root.sub("onboard_model"))
+        tsmc, baseline = _controllers(root.sub("control"))
+        actuators = _actuator_model(root.sub("actuator_model"), tsmc.limits)
+        root.finish()
+    except ConfigError as exc:
+        if str(file) in str(exc):
+            raise
+        raise ConfigError(f"{file}: {exc}") from exc
+    return AutopilotConfig(controller, rate, model, tsmc, baseline, actuators)
