@@ -1,0 +1,1 @@
+"""Control-surface actuators."""

@@ -1,0 +1,1 @@
+"""Aerodynamic tables and coefficient build-up."""

@@ -15,7 +15,18 @@ import numba
 import numpy as np
 
 from sitl_plant.aero.tables import (
-    CLP, CLR, CMQ, CNP, CNR, CXQ, CYP, CYR, CZQ, AeroTables, interp1, interp2,
+    CLP,
+    CLR,
+    CMQ,
+    CNP,
+    CNR,
+    CXQ,
+    CYP,
+    CYR,
+    CZQ,
+    AeroTables,
+    interp1,
+    interp2,
 )
 from sitl_plant.units import BOOK_RAD_TO_DEG
 

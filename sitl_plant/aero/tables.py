@@ -102,7 +102,8 @@ def load_aero_tables(damping_variant: str = "book") -> AeroTables:
         Tables on uniform grids; every breakpoint in rad.
     """
     if damping_variant not in DAMPING_VARIANTS:
-        raise ValueError(f"damping_variant must be one of {DAMPING_VARIANTS}, got {damping_variant!r}")
+        raise ValueError(
+            f"damping_variant must be one of {DAMPING_VARIANTS}, got {damping_variant!r}")
     t = load_raw_tables()["tables"]
     alpha0, dalpha = _uniform_axis(t["CX"]["axes"][0]["breakpoints"], DEG_TO_RAD, "alpha")
     el0, d_el = _uniform_axis(t["CX"]["axes"][1]["breakpoints"], DEG_TO_RAD, "el")

@@ -24,7 +24,7 @@ from sitl_plant.atmosphere.adc import atmosphere
 from sitl_plant.dynamics import state_layout as sl
 from sitl_plant.dynamics.params import PlantParams
 from sitl_plant.dynamics.quaternion import rotation_body_to_ned
-from sitl_plant.engine.thrust import power_rate_pct_s, thrust_n, throttle_gearing_pct
+from sitl_plant.engine.thrust import power_rate_pct_s, throttle_gearing_pct, thrust_n
 
 FloatArray = npt.NDArray[np.float64]
 

@@ -1,0 +1,1 @@
+"""Engine: throttle gearing, power lag, thrust."""

@@ -1,0 +1,1 @@
+"""Plant shells: loops, lockstep, run folders."""

@@ -1,0 +1,125 @@
+"""``f16-plant``: the F-16 plant's command line (trim, open-loop flight)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+from pathlib import Path
+
+from sitl_plant.config import ConfigError, Loading, PlantConfig, build_model, load_plant_config
+from sitl_plant.runtime.open_loop import fly_open_loop
+from sitl_plant.trim.solver import TrimError, TrimRequest, TrimResult, trim
+
+
+def _config_with_overrides(args: argparse.Namespace) -> PlantConfig:
+    config = load_plant_config(args.config)
+    if args.loading is not None:
+        if args.loading not in config.loadings:
+            raise ConfigError(f"--loading {args.loading!r}: not among {sorted(config.loadings)}"
+                              f" in {config.source}")
+        config = dataclasses.replace(config, loading_name=args.loading)
+    if args.mass_kg is not None or args.xcg is not None:
+        loading = Loading(args.mass_kg if args.mass_kg is not None else config.loading.mass_kg,
+                          args.xcg if args.xcg is not None else config.loading.xcg_frac_cbar)
+        config = dataclasses.replace(config, loadings={**config.loadings, "command-line": loading},
+                                     loading_name="command-line")
+    return config
+
+
+def trim_summary(result: TrimResult) -> dict[str, float]:
+    """The trim as a flat dict in the units people read (degrees, newtons)."""
+    c, u = result.condition, result.command
+    return {
+        "airspeed_m_s": c.airspeed_m_s, "altitude_m": -c.position_ned_m[2],
+        "alpha_deg": math.degrees(c.alpha_rad), "beta_deg": math.degrees(c.beta_rad),
+        "theta_deg": math.degrees(c.theta_rad), "phi_deg": math.degrees(c.phi_rad),
+        "p_deg_s": math.degrees(c.omega_b_rad_s[0]), "q_deg_s": math.degrees(c.omega_b_rad_s[1]),
+        "r_deg_s": math.degrees(c.omega_b_rad_s[2]),
+        "elevator_deg": math.degrees(u.elevator_rad), "aileron_deg": math.degrees(u.aileron_rad),
+        "rudder_deg": math.degrees(u.rudder_rad), "throttle": u.throttle_frac,
+        "power_pct": c.power_pct, "thrust_n": result.thrust_n, "residual": result.residual,
+    }
+
+
+def _cmd_trim(args: argparse.Namespace) -> int:
+    config = _config_with_overrides(args)
+    model = build_model(config)
+    req = TrimRequest(args.airspeed_m_s, args.altitude_m, turn_rate_rad_s=args.turn_rate_rad_s,
+                      pull_up_rate_rad_s=args.pull_up_rate_rad_s)
+    try:
+        result = trim(req, model)
+    except TrimError as exc:
+        print(f"f16-plant trim: {exc}", file=sys.stderr)
+        return 2
+    summary = {"loading": config.loading_name, "mass_kg": config.loading.mass_kg,
+               "xcg_frac_cbar": config.loading.xcg_frac_cbar, **trim_summary(result)}
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        width = max(len(k) for k in summary)
+        for key, value in summary.items():
+            text = f"{value:.6g}" if isinstance(value, float) else str(value)
+            print(f"{key:<{width}}  {text}")
+    return 0
+
+
+def _cmd_fly(args: argparse.Namespace) -> int:
+    config = _config_with_overrides(args)
+    model = build_model(config)
+    try:
+        result = trim(TrimRequest(args.airspeed_m_s, args.altitude_m), model)
+    except TrimError as exc:
+        print(f"f16-plant fly: {exc}", file=sys.stderr)
+        return 2
+    summary = fly_open_loop(result, model, args.duration_s, Path(args.out),
+                            elevator_step_rad=math.radians(args.elevator_step_deg),
+                            config_text=Path(config.source).read_text(),
+                            progress=sys.stderr)
+    print(json.dumps(summary, indent=1))
+    return 0
+
+
+def _add_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", help="plant config (default: configs/plant.toml)")
+    p.add_argument("--loading", help="named loading from the config (default: its 'loading')")
+    p.add_argument("--mass-kg", type=float, help="override the loading's mass, kg")
+    p.add_argument("--xcg", type=float, help="override the loading's c.g., fraction of cbar")
+    p.add_argument("--airspeed-m-s", type=float, default=200.0, help="true airspeed (200)")
+    p.add_argument("--altitude-m", type=float, default=4000.0, help="altitude (4000)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``f16-plant`` argument parser."""
+    parser = argparse.ArgumentParser(prog="f16-plant", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    p_trim = sub.add_parser("trim", help="trim for level flight, a coordinated turn or a pull-up")
+    _add_common(p_trim)
+    p_trim.add_argument("--turn-rate-rad-s", type=float, default=0.0)
+    p_trim.add_argument("--pull-up-rate-rad-s", type=float, default=0.0)
+    p_trim.add_argument("--json", action="store_true", help="print one JSON object")
+    p_trim.set_defaults(func=_cmd_trim)
+    p_fly = sub.add_parser("fly", help="fly open loop from a level trim and write a run folder")
+    _add_common(p_fly)
+    p_fly.add_argument("--duration-s", type=float, default=10.0)
+    p_fly.add_argument("--elevator-step-deg", type=float, default=0.0,
+                       help="elevator step added to the trim at t = 1 s (deg)")
+    p_fly.add_argument("--out", default="runs/open-loop", help="run folder")
+    p_fly.set_defaults(func=_cmd_fly)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``f16-plant``."""
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ConfigError as exc:
+        print(f"f16-plant: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
