@@ -1,0 +1,43 @@
+"""NDO eq. (7)/(10): exponential convergence at the rate L = c (1 + x^2)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from autopilot.control import disturbance_observer as ndo
+
+
+@pytest.mark.parametrize("c", [2.0, 5.0])
+def test_constant_disturbance_error_decays_like_exp_minus_lt(c):
+    """GIVEN a channel held at constant x (x' = F + M = 0, so M = -F) WHEN the observer
+    starts at M_hat = 0 THEN after t = 0.4 s the error ratio is exp(-L t),
+    L = c (1 + x^2) (exact: the discretisation is exact for frozen x)."""
+    x = np.array([0.1, -0.3, 0.5])
+    known = np.array([0.2, -1.0, 0.05])
+    m_true = -known
+    state = ndo.initial_state(x, c)
+    dt, n = 0.004, 100
+    for _ in range(n):
+        state, out = ndo.step(state, x, known, dt, c)
+    _, out = ndo.step(state, x, known, dt, c)
+    ratio = (m_true - out.m_hat) / m_true
+    np.testing.assert_allclose(ratio, np.exp(-c * (1 + x**2) * n * dt), rtol=1e-9)
+
+
+def test_tracks_disturbance_on_moving_state():
+    """GIVEN x' = M(t) = 0.3 cos(t) with known part F = 0 WHEN observed with c = 5
+    THEN after the transient the error is within the first-order lag bound
+    A w / sqrt(L^2 + w^2) with L >= 5 (a first-order observer of bandwidth L)."""
+    c, dt = 5.0, 0.001
+    state = ndo.initial_state(np.zeros(3), c)
+    worst = 0.0
+    for k in range(4000):
+        t = k * dt
+        x = np.full(3, 0.3 * math.sin(t))
+        state, out = ndo.step(state, x, np.zeros(3), dt, c)
+        if t > 2.0:
+            worst = max(worst, np.abs(out.m_hat - 0.3 * math.cos(t)).max())
+    assert worst <= 0.3 * 1.0 / math.sqrt(5.0**2 + 1.0) * 1.01
