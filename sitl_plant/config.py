@@ -297,5 +297,5 @@ def build_model(config: PlantConfig) -> PlantModel:
     PlantModel
         Ready to step.
     """
-    return PlantModel(plant_params(config), load_aero_tables(config.damping),
-                      load_engine_tables(), config.step_us)
+    return PlantModel.create(plant_params(config), load_aero_tables(config.damping),
+                             load_engine_tables(), config.step_us)

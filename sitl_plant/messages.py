@@ -34,11 +34,13 @@ class ActuatorCommand:
         InvalidCommandError
             If any input is NaN or infinite; the message names it.
         """
-        values = (self.elevator_rad, self.aileron_rad, self.rudder_rad, self.throttle_frac)
-        for f, value in zip(fields(self), values, strict=True):
-            if not math.isfinite(value):
-                raise InvalidCommandError(f"actuator command {f.name} is {value}; rejected")
-        return np.array(values, dtype=np.float64)
+        values = np.array((self.elevator_rad, self.aileron_rad, self.rudder_rad,
+                           self.throttle_frac), dtype=np.float64)
+        if not math.isfinite(values.sum()):
+            for f, value in zip(fields(self), values, strict=True):
+                if not math.isfinite(value):
+                    raise InvalidCommandError(f"actuator command {f.name} is {value}; rejected")
+        return values
 
 
 @dataclass(frozen=True, slots=True)

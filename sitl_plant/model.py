@@ -13,7 +13,9 @@ import numpy as np
 from sitl_plant.aero.tables import AeroTables, EngineTables
 from sitl_plant.dynamics import outputs as out
 from sitl_plant.dynamics import state_layout as sl
-from sitl_plant.dynamics.integrate import rk4_advance
+from sitl_plant.dynamics.envelope import in_envelope
+from sitl_plant.dynamics.integrate import advance_packed
+from sitl_plant.dynamics.packing import pack_engine, pack_params, pack_tables
 from sitl_plant.dynamics.params import PlantParams
 from sitl_plant.dynamics.quaternion import quaternion_from_euler
 from sitl_plant.dynamics.rigid_body import state_derivative
@@ -28,6 +30,14 @@ class PlantModel:
     tables: AeroTables  #: aerodynamic tables
     engine: EngineTables  #: thrust tables
     step_us: int  #: integration step, us (1000 = 1 kHz)
+    packed: tuple[np.ndarray, np.ndarray, np.ndarray]  #: the three records, flattened
+
+    @classmethod
+    def create(cls, params: PlantParams, tables: AeroTables, engine: EngineTables,
+               step_us: int) -> PlantModel:
+        """Assemble a model and its packed copy for the per-step kernel."""
+        return cls(params, tables, engine, step_us,
+                   (pack_params(params), pack_tables(tables), pack_engine(engine)))
 
 
 def step(state: PlantState, command: ActuatorCommand, model: PlantModel,
@@ -55,14 +65,11 @@ def step(state: PlantState, command: ActuatorCommand, model: PlantModel,
     InvalidCommandError
         If an input is NaN or infinite (the state is then left untouched).
     """
-    u = command.validated_array()
-    dt_s = model.step_us * 1e-6
-    x = rk4_advance(state.x, u, state.time_s, dt_s, n_steps, model.params, model.tables,
-                    model.engine)
-    vt = np.sqrt(x[sl.U] ** 2 + x[sl.V] ** 2 + x[sl.W] ** 2)
-    alpha, beta = np.arctan2(x[sl.W], x[sl.U]), np.arcsin(x[sl.V] / vt)
-    exceeded = state.envelope_exceeded or not out.in_envelope(alpha, beta)
-    return PlantState(state.time_us + n_steps * model.step_us, x, exceeded)
+    params, tables, engine = model.packed
+    x, inside = advance_packed(state.x, command.validated_array(), state.time_us * 1e-6,
+                               model.step_us * 1e-6, n_steps, params, tables, engine)
+    return PlantState(state.time_us + n_steps * model.step_us, x,
+                      state.envelope_exceeded or not inside)
 
 
 def derivative(state: PlantState, command: ActuatorCommand, model: PlantModel) -> np.ndarray:
@@ -96,7 +103,7 @@ def compute_outputs(state: PlantState, command: ActuatorCommand,
         y[out.OUT_PSI], y[out.OUT_P], y[out.OUT_Q], y[out.OUT_R], y[out.OUT_AIRSPEED],
         y[out.OUT_ALTITUDE], y[out.OUT_QBAR], y[out.OUT_MACH], y[out.OUT_RHO],
         y[out.OUT_P_STATIC], y[out.OUT_FX:out.OUT_FZ + 1].copy(), y[out.OUT_NZ],
-        y[out.OUT_NY], bool(out.in_envelope(y[out.OUT_ALPHA], y[out.OUT_BETA])))
+        y[out.OUT_NY], bool(in_envelope(y[out.OUT_ALPHA], y[out.OUT_BETA])))
 
 
 @dataclass(frozen=True, slots=True)

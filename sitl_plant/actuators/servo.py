@@ -15,7 +15,7 @@ from __future__ import annotations
 import numba
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def servo_rate_rad_s(command_rad: float, position_rad: float, limit_rad: float,
                      rate_limit_rad_s: float, bandwidth_rad_s: float) -> float:
     """Surface rate for a commanded deflection.

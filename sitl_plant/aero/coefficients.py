@@ -25,8 +25,9 @@ from sitl_plant.aero.tables import (
     CYR,
     CZQ,
     AeroTables,
-    interp1,
-    interp2,
+    blend1,
+    blend2,
+    segment,
 )
 from sitl_plant.units import BOOK_RAD_TO_DEG
 
@@ -37,7 +38,7 @@ RUDDER_NORM_RAD = 30.0 * np.pi / 180.0
 XCG_REF_FRAC_CBAR = 0.35
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def compute_aero_coefficients(
     tables: AeroTables,
     alpha_rad: float,
@@ -72,36 +73,35 @@ def compute_aero_coefficients(
     """
     el, ail, rdr = surfaces_rad
     p_hat, q_hat, r_hat = rates_hat
-    a0, da = tables.alpha0_rad, tables.dalpha_rad
     ail_n = ail / AILERON_NORM_RAD
     rdr_n = rdr / RUDDER_NORM_RAD
     beta_deg = beta_rad * BOOK_RAD_TO_DEG
     el_deg = el * BOOK_RAD_TO_DEG
-    abs_beta = abs(beta_rad)
     sgn_beta = 1.0 if beta_rad >= 0.0 else -1.0
+    # Every table shares the alpha grid: locate alpha (and each other argument) once.
+    ia, fa = segment(alpha_rad, tables.alpha0_rad, tables.dalpha_rad, tables.cz.shape[0])
+    ie, fe = segment(el, tables.el0_rad, tables.del_rad, tables.cx.shape[1])
+    iab, fab = segment(abs(beta_rad), tables.absbeta0_rad, tables.dabsbeta_rad,
+                       tables.cl.shape[1])
+    ib, fb = segment(beta_rad, tables.beta0_rad, tables.dbeta_rad, tables.dlda.shape[1])
 
-    cx0 = interp2(tables.cx, a0, da, tables.el0_rad, tables.del_rad, alpha_rad, el)
+    cx0 = blend2(tables.cx, ia, fa, ie, fe)
     cy0 = -0.02 * beta_deg + 0.021 * ail_n + 0.086 * rdr_n
-    cz0 = interp1(tables.cz, a0, da, alpha_rad) * (1.0 - (beta_deg / 57.3) ** 2) \
-        - 0.19 * (el_deg / 25.0)
-    cm0 = interp2(tables.cm, a0, da, tables.el0_rad, tables.del_rad, alpha_rad, el)
-    b0, db = tables.beta0_rad, tables.dbeta_rad
-    ab0, dab = tables.absbeta0_rad, tables.dabsbeta_rad
-    cl0 = (sgn_beta * interp2(tables.cl, a0, da, ab0, dab, alpha_rad, abs_beta)
-           + interp2(tables.dlda, a0, da, b0, db, alpha_rad, beta_rad) * ail_n
-           + interp2(tables.dldr, a0, da, b0, db, alpha_rad, beta_rad) * rdr_n)
-    cn0 = (sgn_beta * interp2(tables.cn, a0, da, ab0, dab, alpha_rad, abs_beta)
-           + interp2(tables.dnda, a0, da, b0, db, alpha_rad, beta_rad) * ail_n
-           + interp2(tables.dndr, a0, da, b0, db, alpha_rad, beta_rad) * rdr_n)
+    cz0 = blend1(tables.cz, ia, fa) * (1.0 - (beta_deg / 57.3) ** 2) - 0.19 * (el_deg / 25.0)
+    cm0 = blend2(tables.cm, ia, fa, ie, fe)
+    cl0 = (sgn_beta * blend2(tables.cl, ia, fa, iab, fab)
+           + blend2(tables.dlda, ia, fa, ib, fb) * ail_n
+           + blend2(tables.dldr, ia, fa, ib, fb) * rdr_n)
+    cn0 = (sgn_beta * blend2(tables.cn, ia, fa, iab, fab)
+           + blend2(tables.dnda, ia, fa, ib, fb) * ail_n
+           + blend2(tables.dndr, ia, fa, ib, fb) * rdr_n)
 
-    def damp(k: int) -> float:
-        return interp1(tables.damp[k], a0, da, alpha_rad)
-
-    cx = cx0 + damp(CXQ) * q_hat
-    cy = cy0 + damp(CYR) * r_hat + damp(CYP) * p_hat
-    cz = cz0 + damp(CZQ) * q_hat
-    cl = cl0 + damp(CLR) * r_hat + damp(CLP) * p_hat
-    cm = cm0 + damp(CMQ) * q_hat + cz * (XCG_REF_FRAC_CBAR - xcg_frac_cbar)
-    cn = (cn0 + damp(CNR) * r_hat + damp(CNP) * p_hat
+    d = tables.damp
+    cx = cx0 + blend1(d[CXQ], ia, fa) * q_hat
+    cy = cy0 + blend1(d[CYR], ia, fa) * r_hat + blend1(d[CYP], ia, fa) * p_hat
+    cz = cz0 + blend1(d[CZQ], ia, fa) * q_hat
+    cl = cl0 + blend1(d[CLR], ia, fa) * r_hat + blend1(d[CLP], ia, fa) * p_hat
+    cm = cm0 + blend1(d[CMQ], ia, fa) * q_hat + cz * (XCG_REF_FRAC_CBAR - xcg_frac_cbar)
+    cn = (cn0 + blend1(d[CNR], ia, fa) * r_hat + blend1(d[CNP], ia, fa) * p_hat
           - cy * (XCG_REF_FRAC_CBAR - xcg_frac_cbar) * cbar_over_b)
     return cx, cy, cz, cl, cm, cn

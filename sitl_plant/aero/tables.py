@@ -142,9 +142,24 @@ def load_engine_tables() -> EngineTables:
     return EngineTables(h0, dh, m0, dm, arr("THRUST_IDLE"), arr("THRUST_MIL"), arr("THRUST_MAX"))
 
 
-@numba.njit(cache=True, inline="always")
-def _segment(x: float, x0: float, dx: float, n: int) -> tuple[int, float]:
-    """Return the interval index (end intervals extended) and the fraction within it."""
+@numba.njit(cache=True, error_model="numpy")
+def segment(x: float, x0: float, dx: float, n: int) -> tuple[int, float]:
+    """Interval of a uniform grid holding ``x`` (end intervals extended), and the fraction.
+
+    Parameters
+    ----------
+    x : float
+        Query point.
+    x0, dx : float
+        First breakpoint and spacing.
+    n : int
+        Number of breakpoints.
+
+    Returns
+    -------
+    tuple
+        (index i in 0..n-2, fraction (x - x_i)/dx, outside [0, 1] when extrapolating).
+    """
     s = (x - x0) / dx
     i = int(np.floor(s))
     if i < 0:
@@ -154,7 +169,7 @@ def _segment(x: float, x0: float, dx: float, n: int) -> tuple[int, float]:
     return i, s - i
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def interp1(data: FloatArray, x0: float, dx: float, x: float) -> float:
     """Linear interpolation with linear extrapolation on a uniform 1-D grid.
 
@@ -172,11 +187,11 @@ def interp1(data: FloatArray, x0: float, dx: float, x: float) -> float:
     float
         Interpolated (or extrapolated) value.
     """
-    i, f = _segment(x, x0, dx, data.shape[0])
+    i, f = segment(x, x0, dx, data.shape[0])
     return data[i] + f * (data[i + 1] - data[i])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def interp2(data: FloatArray, x0: float, dx: float, y0: float, dy: float,
             x: float, y: float) -> float:
     """Bilinear interpolation with linear extrapolation on a uniform 2-D grid.
@@ -195,8 +210,20 @@ def interp2(data: FloatArray, x0: float, dx: float, y0: float, dy: float,
     float
         Interpolated (or extrapolated) value.
     """
-    i, fx = _segment(x, x0, dx, data.shape[0])
-    j, fy = _segment(y, y0, dy, data.shape[1])
+    i, fx = segment(x, x0, dx, data.shape[0])
+    j, fy = segment(y, y0, dy, data.shape[1])
+    return blend2(data, i, fx, j, fy)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def blend1(data: FloatArray, i: int, f: float) -> float:
+    """Linear blend of ``data[i]`` and ``data[i + 1]`` at fraction ``f`` (from :func:`segment`)."""
+    return data[i] + f * (data[i + 1] - data[i])
+
+
+@numba.njit(cache=True, error_model="numpy")
+def blend2(data: FloatArray, i: int, fx: float, j: int, fy: float) -> float:
+    """Bilinear blend of the cell at (i, j) at fractions (fx, fy) (from :func:`segment`)."""
     lo = data[i, j] + fy * (data[i, j + 1] - data[i, j])
     hi = data[i + 1, j] + fy * (data[i + 1, j + 1] - data[i + 1, j])
     return lo + fx * (hi - lo)

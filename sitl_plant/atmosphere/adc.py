@@ -32,7 +32,7 @@ _ISA_LAYERS = ((0.0, 288.15, -0.0065, 101325.0),
                (20000.0, 216.65, 0.001, 5474.889))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def stevens_lewis_atmosphere(altitude_m: float) -> tuple[float, float, float, float]:
     """The book's ADC atmosphere (linear temperature, rho = rho0 tau^4.14).
 
@@ -56,7 +56,7 @@ def stevens_lewis_atmosphere(altitude_m: float) -> tuple[float, float, float, fl
             temp_r * RANKINE_TO_K)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def isa1976_atmosphere(altitude_m: float) -> tuple[float, float, float, float]:
     """U.S. Standard Atmosphere 1976 below 32 km (extrapolated above).
 
@@ -85,7 +85,7 @@ def isa1976_atmosphere(altitude_m: float) -> tuple[float, float, float, float]:
     return rho, math.sqrt(_GAMMA_AIR * _R_AIR_J_KG_K * temp_k), pressure_pa, temp_k
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def atmosphere(model: int, altitude_m: float) -> tuple[float, float, float, float]:
     """Dispatch to the selected atmosphere (``ATMOSPHERE_STEVENS_LEWIS`` or ``ATMOSPHERE_ISA1976``).
 

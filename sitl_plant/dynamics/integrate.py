@@ -14,13 +14,15 @@ import numpy.typing as npt
 
 from sitl_plant.aero.tables import AeroTables, EngineTables
 from sitl_plant.dynamics import state_layout as sl
+from sitl_plant.dynamics.envelope import in_envelope
+from sitl_plant.dynamics.packing import unpack_engine, unpack_params, unpack_tables
 from sitl_plant.dynamics.params import PlantParams
-from sitl_plant.dynamics.rigid_body import state_derivative
+from sitl_plant.dynamics.rigid_body import write_derivative
 
 FloatArray = npt.NDArray[np.float64]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def rk4_step(x: FloatArray, command: FloatArray, t_s: float, dt_s: float, params: PlantParams,
              tables: AeroTables, engine: EngineTables) -> FloatArray:
     """One RK4 step of length ``dt_s`` from time ``t_s``.
@@ -43,28 +45,19 @@ def rk4_step(x: FloatArray, command: FloatArray, t_s: float, dt_s: float, params
     FloatArray
         (N_STATES,) state at ``t_s + dt_s`` (a new array).
     """
-    k1 = state_derivative(x, command, t_s, params, tables, engine)
-    k2 = state_derivative(x + 0.5 * dt_s * k1, command, t_s + 0.5 * dt_s, params, tables, engine)
-    k3 = state_derivative(x + 0.5 * dt_s * k2, command, t_s + 0.5 * dt_s, params, tables, engine)
-    k4 = state_derivative(x + dt_s * k3, command, t_s + dt_s, params, tables, engine)
-    x_next = x + (dt_s / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    norm = math.sqrt(x_next[sl.QW] ** 2 + x_next[sl.QX] ** 2 + x_next[sl.QY] ** 2
-                     + x_next[sl.QZ] ** 2)
-    for i in range(sl.QW, sl.QZ + 1):
-        x_next[i] /= norm
-    return x_next
+    return rk4_advance(x, command, t_s, dt_s, 1, params, tables, engine)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def rk4_advance(x: FloatArray, command: FloatArray, t0_s: float, dt_s: float, n_steps: int,
                 params: PlantParams, tables: AeroTables,
                 engine: EngineTables) -> FloatArray:
-    """``n_steps`` RK4 steps under one held command.
+    """``n_steps`` RK4 steps under one held command; the quaternion is renormalised each step.
 
     Parameters
     ----------
     x : FloatArray
-        (N_STATES,) packed state at ``t0_s``.
+        (N_STATES,) packed state at ``t0_s`` (not modified).
     command : FloatArray
         (N_COMMANDS,) command held over all steps.
     t0_s, dt_s : float
@@ -79,8 +72,52 @@ def rk4_advance(x: FloatArray, command: FloatArray, t0_s: float, dt_s: float, n_
     Returns
     -------
     FloatArray
-        (N_STATES,) state at ``t0_s + n_steps dt_s``.
+        (N_STATES,) state at ``t0_s + n_steps dt_s`` (a new array).
     """
-    for k in range(n_steps):
-        x = rk4_step(x, command, t0_s + k * dt_s, dt_s, params, tables, engine)
-    return x
+    n = x.shape[0]
+    y = x.copy()
+    xt = np.empty(n)
+    k1, k2, k3, k4 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    half, sixth = 0.5 * dt_s, dt_s / 6.0
+    for step in range(n_steps):
+        t = t0_s + step * dt_s
+        write_derivative(y, command, t, params, tables, engine, k1)
+        for i in range(n):
+            xt[i] = y[i] + half * k1[i]
+        write_derivative(xt, command, t + half, params, tables, engine, k2)
+        for i in range(n):
+            xt[i] = y[i] + half * k2[i]
+        write_derivative(xt, command, t + half, params, tables, engine, k3)
+        for i in range(n):
+            xt[i] = y[i] + dt_s * k3[i]
+        write_derivative(xt, command, t + dt_s, params, tables, engine, k4)
+        for i in range(n):
+            y[i] += sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+        norm = math.sqrt(y[sl.QW] ** 2 + y[sl.QX] ** 2 + y[sl.QY] ** 2 + y[sl.QZ] ** 2)
+        for i in range(sl.QW, sl.QZ + 1):
+            y[i] /= norm
+    return y
+
+
+@numba.njit(cache=True, error_model="numpy")
+def advance_packed(x: FloatArray, command: FloatArray, t0_s: float, dt_s: float, n_steps: int,
+                   params: FloatArray, tables: FloatArray,
+                   engine: FloatArray) -> tuple[FloatArray, bool]:
+    """:func:`rk4_advance` on packed parameters, plus the envelope check (the per-step entry).
+
+    Parameters
+    ----------
+    x, command, t0_s, dt_s, n_steps
+        As :func:`rk4_advance`.
+    params, tables, engine : FloatArray
+        Outputs of :mod:`sitl_plant.dynamics.packing` for the plant's records.
+
+    Returns
+    -------
+    tuple
+        (state at ``t0_s + n_steps dt_s``, whether alpha and beta are inside the tables).
+    """
+    y = rk4_advance(x, command, t0_s, dt_s, n_steps, unpack_params(params),
+                    unpack_tables(tables), unpack_engine(engine))
+    vt = math.sqrt(y[sl.U] ** 2 + y[sl.V] ** 2 + y[sl.W] ** 2)
+    return y, in_envelope(math.atan2(y[sl.W], y[sl.U]), math.asin(y[sl.V] / vt))

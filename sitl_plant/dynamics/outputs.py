@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
 import numpy.typing as npt
@@ -24,13 +22,7 @@ OUT_FX, OUT_FY, OUT_FZ = 14, 15, 16  #: specific force (aero + thrust)/m, body, 
 OUT_NZ, OUT_NY = 17, 18  #: normal (-Z/mg, up positive) and lateral (Y/mg) load factors, g
 N_OUTPUTS = 19
 
-#: The tables' validity range (Stevens & Lewis): alpha -10..45 deg, beta +-30 deg.
-ALPHA_MIN_RAD = math.radians(-10.0)
-ALPHA_MAX_RAD = math.radians(45.0)
-BETA_MAX_RAD = math.radians(30.0)
-
-
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def compute_outputs(x: FloatArray, throttle_frac: float, t_s: float, params: PlantParams,
                     tables: AeroTables, engine: EngineTables) -> FloatArray:
     """The observable quantities of a state (layout ``OUT_*``), SI and rad.
@@ -69,20 +61,3 @@ def compute_outputs(x: FloatArray, throttle_frac: float, t_s: float, params: Pla
     out[OUT_NZ] = -fz / mg
     out[OUT_NY] = fy / mg
     return out
-
-
-@numba.njit(cache=True)
-def in_envelope(alpha_rad: float, beta_rad: float) -> bool:
-    """Whether the flow angles lie inside the aerodynamic tables' range.
-
-    Parameters
-    ----------
-    alpha_rad, beta_rad : float
-        Angle of attack and sideslip, rad.
-
-    Returns
-    -------
-    bool
-        True inside alpha -10..45 deg and |beta| <= 30 deg.
-    """
-    return ALPHA_MIN_RAD <= alpha_rad <= ALPHA_MAX_RAD and abs(beta_rad) <= BETA_MAX_RAD

@@ -11,7 +11,7 @@ import numpy.typing as npt
 FloatArray = npt.NDArray[np.float64]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def quaternion_from_euler(phi_rad: float, theta_rad: float, psi_rad: float) -> FloatArray:
     """Quaternion body->NED for 3-2-1 Euler angles.
 
@@ -36,7 +36,7 @@ def quaternion_from_euler(phi_rad: float, theta_rad: float, psi_rad: float) -> F
     ])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def euler_from_quaternion(qw: float, qx: float, qy: float,
                           qz: float) -> tuple[float, float, float]:
     """3-2-1 Euler angles of a body->NED quaternion.
@@ -58,7 +58,7 @@ def euler_from_quaternion(qw: float, qx: float, qy: float,
     return phi, theta, psi
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def rotation_body_to_ned(qw: float, qx: float, qy: float, qz: float) -> FloatArray:
     """Direction-cosine matrix taking body FRD vectors to NED.
 

@@ -23,13 +23,12 @@ from sitl_plant.aero.tables import AeroTables, EngineTables
 from sitl_plant.atmosphere.adc import atmosphere
 from sitl_plant.dynamics import state_layout as sl
 from sitl_plant.dynamics.params import PlantParams
-from sitl_plant.dynamics.quaternion import rotation_body_to_ned
 from sitl_plant.engine.thrust import power_rate_pct_s, throttle_gearing_pct, thrust_n
 
 FloatArray = npt.NDArray[np.float64]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def uncertainty_scale(params: PlantParams, t_s: float) -> float:
     """Factor on every aerodynamic coefficient: 1 + A sin(w t) when switched on, else 1.
 
@@ -50,7 +49,7 @@ def uncertainty_scale(params: PlantParams, t_s: float) -> float:
     return 1.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def disturbance_moments_nm(params: PlantParams, t_s: float) -> tuple[float, float, float]:
     """External moment disturbance d(t) on roll, pitch, yaw, N m (zero when switched off).
 
@@ -73,7 +72,7 @@ def disturbance_moments_nm(params: PlantParams, t_s: float) -> tuple[float, floa
             params.disturbance_yaw_nm * s)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def air_data(x: FloatArray, params: PlantParams) -> tuple[float, float, float, float, float,
                                                            float, float]:
     """Airspeed, flow angles and atmosphere at the current state (still air).
@@ -99,7 +98,7 @@ def air_data(x: FloatArray, params: PlantParams) -> tuple[float, float, float, f
     return vt, alpha, beta, rho, vt / sound, 0.5 * rho * vt * vt, p_static
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def forces_and_moments(x: FloatArray, throttle_frac: float, t_s: float, params: PlantParams,
                        tables: AeroTables, engine: EngineTables) -> tuple[
                            float, float, float, float, float, float, float]:
@@ -142,15 +141,15 @@ def forces_and_moments(x: FloatArray, throttle_frac: float, t_s: float, params: 
             qs * params.cbar_m * cm + d_m, qs * params.b_m * cn + d_n, power_dot)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def state_derivative(x: FloatArray, command: FloatArray, t_s: float, params: PlantParams,
                      tables: AeroTables, engine: EngineTables) -> FloatArray:
-    """Time derivative of the packed plant state.
+    """Time derivative of the packed plant state (a new array; see :func:`write_derivative`).
 
     Parameters
     ----------
     x : FloatArray
-        (N_STATES,) packed state, layout :mod:`sitl_plant.dynamics.state_layout`.
+        (N_STATES,) packed state.
     command : FloatArray
         (N_COMMANDS,) elevator, aileron, rudder commands (rad) and throttle (0-1).
     t_s : float
@@ -166,6 +165,32 @@ def state_derivative(x: FloatArray, command: FloatArray, t_s: float, params: Pla
         (N_STATES,) dx/dt.
     """
     dx = np.empty(sl.N_STATES)
+    write_derivative(x, command, t_s, params, tables, engine, dx)
+    return dx
+
+
+@numba.njit(cache=True, error_model="numpy")
+def write_derivative(x: FloatArray, command: FloatArray, t_s: float, params: PlantParams,
+                     tables: AeroTables, engine: EngineTables, dx: FloatArray) -> None:
+    """Time derivative of the packed plant state, written into ``dx``.
+
+    ``dx`` is the integrator's scratch array, so the hot loop allocates nothing.
+
+    Parameters
+    ----------
+    x : FloatArray
+        (N_STATES,) packed state, layout :mod:`sitl_plant.dynamics.state_layout`.
+    command : FloatArray
+        (N_COMMANDS,) elevator, aileron, rudder commands (rad) and throttle (0-1).
+    t_s : float
+        Simulated time, s.
+    params : PlantParams
+        Plant parameters.
+    tables, engine : AeroTables, EngineTables
+        Aerodynamic and thrust tables.
+    dx : FloatArray
+        (N_STATES,) output, dx/dt.
+    """
     bw = params.actuator_bandwidth_rad_s
     dx[sl.ELEVATOR] = servo_rate_rad_s(command[sl.CMD_ELEVATOR], x[sl.ELEVATOR],
                                        params.elevator_limit_rad, params.elevator_rate_rad_s, bw)
@@ -178,15 +203,15 @@ def state_derivative(x: FloatArray, command: FloatArray, t_s: float, params: Pla
         x, command[sl.CMD_THROTTLE], t_s, params, tables, engine)
 
     qw, qx, qy, qz = x[sl.QW], x[sl.QX], x[sl.QY], x[sl.QZ]
-    c_bn = rotation_body_to_ned(qw, qx, qy, qz)
-    g = params.gravity_m_s2
     u, v, w = x[sl.U], x[sl.V], x[sl.W]
     p, q, r = x[sl.P], x[sl.Q], x[sl.R]
+    # Third row of the body->NED rotation: the down axis in body coordinates.
+    d_x, d_y, d_z = 2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)
+    g = params.gravity_m_s2
     inv_m = 1.0 / params.mass_kg
-    # Gravity in body axes is the third row of C_bn (NED down axis) times g.
-    dx[sl.U] = r * v - q * w + g * c_bn[2, 0] + fx * inv_m
-    dx[sl.V] = p * w - r * u + g * c_bn[2, 1] + fy * inv_m
-    dx[sl.W] = q * u - p * v + g * c_bn[2, 2] + fz * inv_m
+    dx[sl.U] = r * v - q * w + g * d_x + fx * inv_m
+    dx[sl.V] = p * w - r * u + g * d_y + fy * inv_m
+    dx[sl.W] = q * u - p * v + g * d_z + fz * inv_m
 
     h_e = params.engine_momentum_kg_m2_s
     c1, c2, c3, c4, c5 = params.c1, params.c2, params.c3, params.c4, params.c5
@@ -200,7 +225,8 @@ def state_derivative(x: FloatArray, command: FloatArray, t_s: float, params: Pla
     dx[sl.QY] = 0.5 * (qw * q + qz * p - qx * r)
     dx[sl.QZ] = 0.5 * (qw * r + qx * q - qy * p)
 
-    dx[sl.NORTH] = c_bn[0, 0] * u + c_bn[0, 1] * v + c_bn[0, 2] * w
-    dx[sl.EAST] = c_bn[1, 0] * u + c_bn[1, 1] * v + c_bn[1, 2] * w
-    dx[sl.DOWN] = c_bn[2, 0] * u + c_bn[2, 1] * v + c_bn[2, 2] * w
-    return dx
+    dx[sl.NORTH] = ((1 - 2 * (qy * qy + qz * qz)) * u + 2 * (qx * qy - qw * qz) * v
+                    + 2 * (qx * qz + qw * qy) * w)
+    dx[sl.EAST] = (2 * (qx * qy + qw * qz) * u + (1 - 2 * (qx * qx + qz * qz)) * v
+                   + 2 * (qy * qz - qw * qx) * w)
+    dx[sl.DOWN] = d_x * u + d_y * v + d_z * w
