@@ -1,0 +1,46 @@
+"""Autopilot config loader: strict keys, degree conversion."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from autopilot.config import ConfigError, load_autopilot_config
+
+AUTOPILOT_TOML = Path(__file__).resolve().parents[2] / "configs" / "autopilot.toml"
+
+
+def test_shipped_config_loads_and_converts_degrees(ap_config):
+    """GIVEN configs/autopilot.toml WHEN loaded THEN limits are in rad (25 deg elevator)."""
+    assert math.isclose(ap_config.tsmc.limits.elevator_rad, math.radians(25.0))
+    assert math.isclose(ap_config.actuator_model.rate_limits_rad_s[0], math.radians(60.0))
+    assert ap_config.control_step_s == pytest.approx(0.004)
+
+
+def test_unknown_key_names_file_and_key(tmp_path):
+    """GIVEN an extra key WHEN loaded THEN ConfigError names the file and the dotted key."""
+    text = AUTOPILOT_TOML.read_text().replace("[control.ntd]\n", "[control.ntd]\nfoo = 1\n")
+    path = tmp_path / "ap.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=r"ap\.toml.*control\.ntd\.foo"):
+        load_autopilot_config(path)
+
+
+def test_missing_key_names_file_and_key(tmp_path):
+    """GIVEN a removed key WHEN loaded THEN ConfigError names the file and the key."""
+    lines = [ln for ln in AUTOPILOT_TOML.read_text().splitlines()
+             if not ln.startswith("gamma =")]
+    path = tmp_path / "ap.toml"
+    path.write_text("\n".join(lines))
+    with pytest.raises(ConfigError, match=r"ap\.toml.*control\.ntd\.gamma"):
+        load_autopilot_config(path)
+
+
+def test_even_rho_is_rejected(tmp_path):
+    """GIVEN rho1 = 4 WHEN loaded THEN ConfigError (rho1, rho2 must be odd)."""
+    path = tmp_path / "ap.toml"
+    path.write_text(AUTOPILOT_TOML.read_text().replace("rho1 = 5", "rho1 = 4"))
+    with pytest.raises(ConfigError, match="odd"):
+        load_autopilot_config(path)
