@@ -45,6 +45,7 @@ ALTITUDE_M = 4000.0
 DT_S = 0.001  #: 1 kHz, the plant's own step
 GOAL_RATIO = 2.0  #: ours (per step call) should be at least this many times JSBSim
 WARMUP_STEPS = 1000
+STEPS_PER_CONTROL = 4  #: plant steps per 250 Hz control period
 REPO_ROOT = Path(__file__).resolve().parents[1]
 
 # Start-up probes, each run in a fresh interpreter; they print one JSON line.
@@ -147,6 +148,16 @@ class OursPlant:
             state = step(state, command, model, 1)
         self.state = state
 
+    def run_per_control_period(self, n_steps: int) -> None:
+        """One ``step`` call per 250 Hz control period (4 integration steps), as the
+        closed loop and the SITL plant call it."""
+        from sitl_plant.model import step
+
+        state, command, model = self.state, self.command, self.model
+        for _ in range(n_steps // STEPS_PER_CONTROL):
+            state = step(state, command, model, STEPS_PER_CONTROL)
+        self.state = state
+
     def run_batched(self, n_steps: int) -> None:
         """All steps in one call of the compiled kernel."""
         from sitl_plant.dynamics.integrate import rk4_advance
@@ -215,16 +226,16 @@ def interleaved_rounds(ours: OursPlant, theirs: JSBSimPlant, seconds: float,
                        rounds: int) -> dict[str, list[float]]:
     """Time every path once per round, in turn, and collect the rates."""
     n_steps = round(seconds / DT_S)
-    for run in (ours.run_per_step, theirs.run_per_step, ours.run_batched):
+    paths = {"ours_step": ours.run_per_step, "jsbsim": theirs.run_per_step,
+             "ours_control": ours.run_per_control_period, "ours_batched": ours.run_batched}
+    for run in paths.values():
         run(WARMUP_STEPS)
-    rates: dict[str, list[float]] = {"jsbsim": [], "ours_step": [], "ours_batched": []}
+    rates: dict[str, list[float]] = {key: [] for key in paths}
     for i in range(rounds):
-        rates["ours_step"].append(sim_rate(ours.run_per_step, n_steps))
-        rates["jsbsim"].append(sim_rate(theirs.run_per_step, n_steps))
-        rates["ours_batched"].append(sim_rate(ours.run_batched, n_steps))
-        print(f"  round {i + 1}/{rounds}: ours/step {rates['ours_step'][-1]:7.1f}  "
-              f"jsbsim {rates['jsbsim'][-1]:7.1f}  ours/batched {rates['ours_batched'][-1]:7.1f}"
-              "  sim s per wall s", flush=True)
+        for key, run in paths.items():
+            rates[key].append(sim_rate(run, n_steps))
+        print(f"  round {i + 1}/{rounds}: " + "  ".join(
+            f"{key} {rates[key][-1]:7.1f}" for key in paths) + "  sim s per wall s", flush=True)
     return rates
 
 
@@ -245,6 +256,7 @@ def print_report(figures: dict) -> None:
     print(f"  {'path':<32}{'x real time':>12}{'vs JSBSim':>11}")
     rows = (("JSBSim f16, fdm.run() per step", "jsbsim"),
             ("ours, step() per step", "ours_step"),
+            ("ours, step() per 4-step period", "ours_control"),
             ("ours, batched rk4_advance", "ours_batched"))
     for label, key in rows:
         print(f"  {label:<32}{med[key]:>12.1f}{ratio[key]:>10.2f}x")

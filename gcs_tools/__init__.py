@@ -1,0 +1,1 @@
+"""Ground-station tools: commands, telemetry, logs, replay, reports, in-process closed loop."""
