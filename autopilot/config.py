@@ -7,7 +7,9 @@ degree value exists past this module.
 
 from __future__ import annotations
 
+import copy
 import math
+import sys
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -164,18 +166,71 @@ def _actuator_model(sec: _Section, limits: SurfaceLimits) -> ActuatorModelParams
     return params
 
 
-def default_config_path() -> Path:
-    """Return the path of the shipped ``configs/autopilot.toml`` (repository checkout)."""
-    return Path(__file__).resolve().parent.parent / "configs" / "autopilot.toml"
+def default_config_path(name: str = "autopilot.toml") -> Path:
+    """Find a shipped config: ``./configs``, the source checkout, then the installed copy.
+
+    Parameters
+    ----------
+    name : str
+        File name inside ``configs/``.
+
+    Returns
+    -------
+    Path
+        The first existing candidate (the ``./configs`` one if none exists).
+    """
+    candidates = [Path.cwd() / "configs" / name,
+                  Path(__file__).resolve().parent.parent / "configs" / name,
+                  Path(sys.prefix) / "share" / "f16-tsmc-sitl" / "configs" / name]
+    return next((c for c in candidates if c.is_file()), candidates[0])
 
 
-def load_autopilot_config(path: Path | str | None = None) -> AutopilotConfig:
+def apply_overrides(data: dict[str, Any], overrides: dict[str, Any], file: str) -> dict[str, Any]:
+    """A copy of parsed TOML with dotted keys replaced (``{"a.b.c": 1}``).
+
+    Parameters
+    ----------
+    data : dict
+        Parsed TOML.
+    overrides : dict
+        Dotted key -> new value. The key must already exist in the file.
+    file : str
+        The file's name, for errors.
+
+    Returns
+    -------
+    dict
+        The updated copy (``data`` is not changed).
+
+    Raises
+    ------
+    ConfigError
+        If an override names a key the file does not have.
+    """
+    result = copy.deepcopy(data)
+    for dotted, value in overrides.items():
+        *parents, leaf = dotted.split(".")
+        table = result
+        for part in parents:
+            table = table.get(part) if isinstance(table, dict) else None
+            if not isinstance(table, dict):
+                raise ConfigError(f"{file}: override '{dotted}': no table '{part}'")
+        if leaf not in table:
+            raise ConfigError(f"{file}: override '{dotted}': no such key")
+        table[leaf] = value
+    return result
+
+
+def load_autopilot_config(path: Path | str | None = None,
+                          overrides: dict[str, Any] | None = None) -> AutopilotConfig:
     """Read and validate the autopilot configuration.
 
     Parameters
     ----------
     path : pathlib.Path or str, optional
         TOML file; default ``configs/autopilot.toml`` of the checkout.
+    overrides : dict, optional
+        Dotted key -> value replacing keys of the file before validation.
 
     Returns
     -------
@@ -193,6 +248,8 @@ def load_autopilot_config(path: Path | str | None = None) -> AutopilotConfig:
             data = tomllib.load(handle)
     except (OSError, tomllib.TOMLDecodeError) as exc:
         raise ConfigError(f"{file}: {exc}") from exc
+    if overrides:
+        data = apply_overrides(data, overrides, str(file))
     try:
         root = _Section(data, "", str(file))
         controller = root.take("controller")

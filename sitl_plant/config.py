@@ -6,6 +6,7 @@ in the file; they are converted here, once.
 
 from __future__ import annotations
 
+import copy
 import math
 import sys
 import tomllib
@@ -231,13 +232,52 @@ def parse_plant_config(data: dict[str, Any], source: str) -> PlantConfig:
     return config
 
 
-def load_plant_config(path: str | Path | None = None) -> PlantConfig:
+def apply_overrides(data: dict[str, Any], overrides: dict[str, Any], file: str) -> dict[str, Any]:
+    """A copy of parsed TOML with dotted keys replaced (``{"a.b.c": 1}``).
+
+    Parameters
+    ----------
+    data : dict
+        Parsed TOML.
+    overrides : dict
+        Dotted key -> new value. The key must already exist in the file.
+    file : str
+        The file's name, for errors.
+
+    Returns
+    -------
+    dict
+        The updated copy (``data`` is not changed).
+
+    Raises
+    ------
+    ConfigError
+        If an override names a key the file does not have.
+    """
+    result = copy.deepcopy(data)
+    for dotted, value in overrides.items():
+        *parents, leaf = dotted.split(".")
+        table = result
+        for part in parents:
+            table = table.get(part) if isinstance(table, dict) else None
+            if not isinstance(table, dict):
+                raise ConfigError(f"{file}: override '{dotted}': no table '{part}'")
+        if leaf not in table:
+            raise ConfigError(f"{file}: override '{dotted}': no such key")
+        table[leaf] = value
+    return result
+
+
+def load_plant_config(path: str | Path | None = None,
+                      overrides: dict[str, Any] | None = None) -> PlantConfig:
     """Read and validate a plant config file (default: the shipped ``configs/plant.toml``).
 
     Parameters
     ----------
     path : str or Path, optional
         The file.
+    overrides : dict, optional
+        Dotted key -> value replacing keys of the file before validation.
 
     Returns
     -------
@@ -251,6 +291,8 @@ def load_plant_config(path: str | Path | None = None) -> PlantConfig:
         raise ConfigError(f"{file}: no such config file") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{file}: not valid TOML: {exc}") from None
+    if overrides:
+        data = apply_overrides(data, overrides, str(file))
     return parse_plant_config(data, str(file))
 
 
