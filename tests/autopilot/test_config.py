@@ -39,8 +39,6 @@ def test_missing_key_names_file_and_key(tmp_path):
 
 
 def test_even_rho_is_rejected(tmp_path):
-    """GIVEN rho1 = 4 WHEN loaded THEN ConfigError (rho1, rho2 must be odd)."""
-    path = tmp_path / "ap.toml"
-    path.write_text(AUTOPILOT_TOML.read_text().replace("rho1 = 5", "rho1 = 4"))
+    """GIVEN an even rho1 WHEN loaded THEN ConfigError (rho1, rho2 must be odd)."""
     with pytest.raises(ConfigError, match="odd"):
-        load_autopilot_config(path)
+        load_autopilot_config(AUTOPILOT_TOML, overrides={"control.tsmc.rho1": 10})
