@@ -23,32 +23,6 @@ FloatArray = npt.NDArray[np.float64]
 
 
 @numba.njit(cache=True, error_model="numpy")
-def rk4_step(x: FloatArray, command: FloatArray, t_s: float, dt_s: float, params: PlantParams,
-             tables: AeroTables, engine: EngineTables) -> FloatArray:
-    """One RK4 step of length ``dt_s`` from time ``t_s``.
-
-    Parameters
-    ----------
-    x : FloatArray
-        (N_STATES,) packed state at ``t_s``.
-    command : FloatArray
-        (N_COMMANDS,) command held over the step.
-    t_s, dt_s : float
-        Start time and step length, s.
-    params : PlantParams
-        Plant parameters.
-    tables, engine : AeroTables, EngineTables
-        Aerodynamic and thrust tables.
-
-    Returns
-    -------
-    FloatArray
-        (N_STATES,) state at ``t_s + dt_s`` (a new array).
-    """
-    return rk4_advance(x, command, t_s, dt_s, 1, params, tables, engine)
-
-
-@numba.njit(cache=True, error_model="numpy")
 def rk4_advance(x: FloatArray, command: FloatArray, t0_s: float, dt_s: float, n_steps: int,
                 params: PlantParams, tables: AeroTables,
                 engine: EngineTables) -> FloatArray:

@@ -57,23 +57,3 @@ def euler_from_quaternion(qw: float, qx: float, qy: float,
     psi = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
     return phi, theta, psi
 
-
-@numba.njit(cache=True, error_model="numpy")
-def rotation_body_to_ned(qw: float, qx: float, qy: float, qz: float) -> FloatArray:
-    """Direction-cosine matrix taking body FRD vectors to NED.
-
-    Parameters
-    ----------
-    qw, qx, qy, qz : float
-        Quaternion components (unit norm).
-
-    Returns
-    -------
-    FloatArray
-        (3, 3) matrix C with v_ned = C @ v_b.
-    """
-    return np.array([
-        [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
-        [2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)],
-        [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)],
-    ])
