@@ -34,13 +34,14 @@ class ActuatorCommand:
         InvalidCommandError
             If any input is NaN or infinite; the message names it.
         """
-        values = np.array((self.elevator_rad, self.aileron_rad, self.rudder_rad,
-                           self.throttle_frac), dtype=np.float64)
-        if not math.isfinite(values.sum()):
+        values = (self.elevator_rad, self.aileron_rad, self.rudder_rad, self.throttle_frac)
+        isfinite = math.isfinite
+        if not (isfinite(values[0]) and isfinite(values[1]) and isfinite(values[2])
+                and isfinite(values[3])):
             for f, value in zip(fields(self), values, strict=True):
-                if not math.isfinite(value):
+                if not isfinite(value):
                     raise InvalidCommandError(f"actuator command {f.name} is {value}; rejected")
-        return values
+        return np.array(values, dtype=np.float64)
 
 
 @dataclass(frozen=True, slots=True)
