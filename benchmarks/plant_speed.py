@@ -55,7 +55,7 @@ t0 = time.perf_counter()
 import sitl_plant.config, sitl_plant.model, sitl_plant.trim.solver
 t1 = time.perf_counter()
 from sitl_plant.config import build_model, load_plant_config
-from sitl_plant.dynamics.integrate import rk4_advance
+from sitl_plant.dynamics.integrate import advance_packed
 from sitl_plant.messages import ActuatorCommand
 from sitl_plant.model import FlightCondition, state_from_condition, step
 model = build_model(load_plant_config())
@@ -65,7 +65,7 @@ state = state_from_condition(FlightCondition(
     (0.0, 0.0, 0.0)))
 step(state, ActuatorCommand(0.0, 0.0, 0.0, 0.2), model, 1)
 t3 = time.perf_counter()
-hits = sum(rk4_advance.stats.cache_hits.values())
+hits = sum(advance_packed.stats.cache_hits.values())
 print(json.dumps({"import_s": t1 - t0, "load_s": t2 - t1, "first_step_s": t3 - t2,
                   "first_step_kind": "numba cache load" if hits else "numba compile"}))
 """
