@@ -122,6 +122,21 @@ def _controller_kernels(setup: LoopSetup) -> tuple[Callable, Callable, np.ndarra
             baseline_backstepping.initial_state_kernel, setup.autopilot.baseline.packed)
 
 
+def _warm_up(setup: LoopSetup, inp: np.ndarray, x: np.ndarray, u: np.ndarray) -> None:
+    """Load (or, on a fresh install, compile) every kernel the loop calls, outside its timing."""
+    plant, ap = setup.plant, setup.autopilot
+    step_kernel, init_kernel, gains = _controller_kernels(setup)
+    model_vec, coef = ap.onboard_model.packed, ap.onboard_model.morelli_coefficients
+    y = po.compute_outputs(x, u[3], 0.0, plant.params, plant.tables, plant.engine)
+    probe = inp.copy()
+    probe[ct.IN_ALPHA:ct.IN_R + 1] = y[:8]
+    probe[ct.IN_AIRSPEED], probe[ct.IN_QBAR] = y[po.OUT_AIRSPEED], y[po.OUT_QBAR]
+    probe[ct.IN_SURFACE] = x[sl.ELEVATOR:sl.RUDDER + 1]
+    step_kernel(init_kernel(probe, gains, model_vec, coef), probe, 0.004, gains, model_vec, coef)
+    actuator_kernel(probe[ct.IN_SURFACE], probe[ct.IN_SURFACE], 0.004, ap.actuator_model.packed)
+    advance_packed(x, u, 0.0, plant.step_us * 1e-6, 1, *plant.packed)
+
+
 def fly(setup: LoopSetup, progress: Callable[[float], None] | None = None) -> LoopLog:
     """Fly the scenario in process and record every control step.
 
@@ -160,6 +175,7 @@ def fly(setup: LoopSetup, progress: Callable[[float], None] | None = None) -> Lo
     log_cmd, log_surf, log_out = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, ct.N_OUTPUT))
     state_vec = None
     diverged, k = False, 0
+    _warm_up(setup, inp, x, u)
     wall0 = time.perf_counter()
     for k in range(n):
         t_s = k * dt_c

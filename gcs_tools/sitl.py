@@ -38,6 +38,9 @@ def _cmd_offline(args: argparse.Namespace) -> int:
         scenario = scenario.with_uncertainty(args.uncertainty == "on")
     autopilot = load_autopilot_config(args.autopilot_config, overrides={
         "onboard_model.loading": scenario.autopilot_loading})
+    if not args.quiet:
+        print("trimming and loading the compiled kernels (the first run after install compiles "
+              "them, about 15 s) ...", file=sys.stderr, flush=True)
     setup = prepare(scenario, args.controller, load_plant_config(args.plant_config), autopilot,
                     rate_limits=not args.no_rate_limits)
     log = fly(setup, progress=None if args.quiet else _progress(scenario.duration_s))
