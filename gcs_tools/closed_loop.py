@@ -32,8 +32,10 @@ CONTROLLERS = ("tsmc", "backstepping")
 
 #: Columns of the per-step log (all SI and rad).
 LOG_TRUTH = ("alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "airspeed", "altitude")
-_TRUTH_IDX = (po.OUT_ALPHA, po.OUT_BETA, po.OUT_PHI, po.OUT_THETA, po.OUT_PSI, po.OUT_P,
-              po.OUT_Q, po.OUT_R, po.OUT_AIRSPEED, po.OUT_ALTITUDE)
+_TRUTH_IDX = np.array([po.OUT_ALPHA, po.OUT_BETA, po.OUT_PHI, po.OUT_THETA, po.OUT_PSI,
+                       po.OUT_P, po.OUT_Q, po.OUT_R, po.OUT_AIRSPEED, po.OUT_ALTITUDE])
+#: Plant outputs read by the controller, in the order of its inputs IN_ALPHA..IN_R.
+_ATTITUDE_IDX = _TRUTH_IDX[:8]
 
 
 @dataclass(frozen=True, slots=True)
@@ -122,6 +124,12 @@ def _controller_kernels(setup: LoopSetup) -> tuple[Callable, Callable, np.ndarra
             baseline_backstepping.initial_state_kernel, setup.autopilot.baseline.packed)
 
 
+def _fill_truth_input(inp: np.ndarray, y: np.ndarray) -> None:
+    """Write the plant's outputs (truth feedback) into the controller input vector."""
+    inp[ct.IN_ALPHA:ct.IN_R + 1] = y[_ATTITUDE_IDX]
+    inp[ct.IN_AIRSPEED], inp[ct.IN_QBAR] = y[po.OUT_AIRSPEED], y[po.OUT_QBAR]
+
+
 def _warm_up(setup: LoopSetup, inp: np.ndarray, x: np.ndarray, u: np.ndarray) -> None:
     """Load (or, on a fresh install, compile) every kernel the loop calls, outside its timing."""
     plant, ap = setup.plant, setup.autopilot
@@ -129,8 +137,7 @@ def _warm_up(setup: LoopSetup, inp: np.ndarray, x: np.ndarray, u: np.ndarray) ->
     model_vec, coef = ap.onboard_model.packed, ap.onboard_model.morelli_coefficients
     y = po.compute_outputs(x, u[3], 0.0, plant.params, plant.tables, plant.engine)
     probe = inp.copy()
-    probe[ct.IN_ALPHA:ct.IN_R + 1] = y[:8]
-    probe[ct.IN_AIRSPEED], probe[ct.IN_QBAR] = y[po.OUT_AIRSPEED], y[po.OUT_QBAR]
+    _fill_truth_input(probe, y)
     probe[ct.IN_SURFACE] = x[sl.ELEVATOR:sl.RUDDER + 1]
     step_kernel(init_kernel(probe, gains, model_vec, coef), probe, 0.004, gains, model_vec, coef)
     actuator_kernel(probe[ct.IN_SURFACE], probe[ct.IN_SURFACE], 0.004, ap.actuator_model.packed)
@@ -180,9 +187,7 @@ def fly(setup: LoopSetup, progress: Callable[[float], None] | None = None) -> Lo
     for k in range(n):
         t_s = k * dt_c
         y = po.compute_outputs(x, u[3], t_s, plant.params, plant.tables, plant.engine)
-        inp[ct.IN_ALPHA:ct.IN_R + 1] = y[[po.OUT_ALPHA, po.OUT_BETA, po.OUT_PHI, po.OUT_THETA,
-                                          po.OUT_PSI, po.OUT_P, po.OUT_Q, po.OUT_R]]
-        inp[ct.IN_AIRSPEED], inp[ct.IN_QBAR] = y[po.OUT_AIRSPEED], y[po.OUT_QBAR]
+        _fill_truth_input(inp, y)
         inp[ct.IN_TARGET] = setup.scenario.targets_rad(t_s, trim_x1)
         inp[ct.IN_SURFACE] = modelled
         if state_vec is None:
@@ -190,7 +195,7 @@ def fly(setup: LoopSetup, progress: Callable[[float], None] | None = None) -> Lo
         state_vec, out = step_kernel(state_vec, inp, dt_c, gains, model_vec, coef)
         u[0:3] = out[ct.OUT_CMD]
         log_t[k], log_tgt[k], log_out[k] = t_s, inp[ct.IN_TARGET], out
-        log_truth[k] = y[list(_TRUTH_IDX)]
+        log_truth[k] = y[_TRUTH_IDX]
         log_cmd[k], log_surf[k] = u[0:3], x[sl.ELEVATOR:sl.RUDDER + 1]
         modelled = actuator_kernel(modelled, u[0:3], dt_c, act_params)
         x, inside = advance_packed(x, u, t_s, plant.step_us * 1e-6, n_sub, params, tables,
