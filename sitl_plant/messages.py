@@ -115,3 +115,97 @@ class PlantOutputs:
     load_factor_normal_g: float  #: -Z/(m g), g (1 in level flight)
     load_factor_lateral_g: float  #: Y/(m g), g
     in_envelope: bool  #: alpha in -10..45 deg and |beta| <= 30 deg
+
+
+# ---------------------------------------------------------------- sensors
+@dataclass(frozen=True, slots=True)
+class SensorTruth:
+    """The physical quantities the sensors measure at one instant (all SI, true values).
+
+    Built by the plant's runtime from the integrated state; the sensor cores add the
+    errors. The plant flies in still air, so the air-relative and inertial velocities agree.
+    """
+
+    time_us: int  #: simulated time, us
+    quaternion_bn: FloatArray  #: (4,) body->NED attitude [w, x, y, z]
+    omega_b_rad_s: FloatArray  #: (3,) body rates p, q, r, rad/s, FRD
+    omega_dot_b_rad_s2: FloatArray  #: (3,) body angular acceleration, rad/s^2, FRD
+    specific_force_b_m_s2: FloatArray  #: (3,) (aero + thrust)/m at the c.g., m/s^2, FRD
+    position_ned_m: FloatArray  #: (3,) position from the origin, m, NED
+    velocity_ned_m_s: FloatArray  #: (3,) inertial velocity, m/s, NED
+    static_pressure_pa: float  #: ambient static pressure, Pa
+    temperature_k: float  #: ambient temperature, K
+    mach: float  #: Mach number
+    airspeed_m_s: float  #: true airspeed, m/s
+    alpha_rad: float  #: angle of attack, rad
+    beta_rad: float  #: sideslip, rad
+
+
+@dataclass(frozen=True, slots=True)
+class ImuSample:
+    """One IMU reading: what a strapdown accelerometer triad and gyro triad report."""
+
+    time_us: int  #: time the sample was taken, us
+    specific_force_b_m_s2: FloatArray  #: (3,) measured specific force, m/s^2, FRD
+    omega_b_rad_s: FloatArray  #: (3,) measured angular rate, rad/s, FRD
+
+
+@dataclass(frozen=True, slots=True)
+class MagSample:
+    """One magnetometer reading."""
+
+    time_us: int  #: time the sample was taken, us
+    field_b_gauss: FloatArray  #: (3,) measured magnetic field, gauss, FRD
+
+
+@dataclass(frozen=True, slots=True)
+class BaroSample:
+    """One barometer reading (static port)."""
+
+    time_us: int  #: time the sample was taken, us
+    static_pressure_pa: float  #: measured static pressure, Pa
+    temperature_k: float  #: measured air temperature, K
+
+
+@dataclass(frozen=True, slots=True)
+class PitotSample:
+    """One differential-pressure reading (pitot minus static, impact pressure q_c)."""
+
+    time_us: int  #: time the sample was taken, us
+    differential_pressure_pa: float  #: measured impact pressure q_c, Pa
+
+
+@dataclass(frozen=True, slots=True)
+class VaneSample:
+    """One reading of the alpha and beta vanes."""
+
+    time_us: int  #: time the sample was taken, us
+    alpha_rad: float  #: measured angle of attack, rad
+    beta_rad: float  #: measured sideslip, rad
+
+
+@dataclass(frozen=True, slots=True)
+class GpsSample:
+    """One GPS fix; ``time_us`` is when it was taken, it arrives ``latency`` later."""
+
+    time_us: int  #: time the fix is valid for, us
+    position_ned_m: FloatArray  #: (3,) measured position from the plant's origin, m, NED
+    velocity_ned_m_s: FloatArray  #: (3,) measured velocity, m/s, NED
+
+
+@dataclass(frozen=True, slots=True)
+class SensorFrame:
+    """Everything the sensors deliver at one sensor-frame time (the IMU rate).
+
+    The IMU is always present; every other field is ``None`` unless that sensor produced a
+    new sample in this frame (each runs at its own rate; GPS fixes arrive late by their
+    latency, so ``gps.time_us`` may be older than ``time_us``).
+    """
+
+    time_us: int  #: time of the frame, us
+    imu: ImuSample
+    mag: MagSample | None = None
+    baro: BaroSample | None = None
+    pitot: PitotSample | None = None
+    vanes: VaneSample | None = None
+    gps: GpsSample | None = None
