@@ -8,7 +8,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 CORE_DIRS = {
     "sitl_plant": ["aero", "atmosphere", "engine", "actuators", "dynamics", "sensors", "trim"],
-    "autopilot": ["estimation", "control"],
+    "autopilot": ["estimation", "control", "flight"],
 }
 BANNED = {"socket", "time", "pymavlink", "logging", "random", "os", "subprocess", "threading",
           "asyncio", "select", "selectors"}

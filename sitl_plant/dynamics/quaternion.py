@@ -57,3 +57,30 @@ def euler_from_quaternion(qw: float, qx: float, qy: float,
     psi = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
     return phi, theta, psi
 
+
+
+@numba.njit(cache=True)
+def rotate_body_to_ned(q: FloatArray, v_b: FloatArray) -> FloatArray:
+    """Rotate a body-FRD vector into NED with the body->NED quaternion ``[w, x, y, z]``.
+
+    Parameters
+    ----------
+    q : FloatArray
+        (4,) unit quaternion body->NED.
+    v_b : FloatArray
+        (3,) vector in body axes.
+
+    Returns
+    -------
+    FloatArray
+        (3,) the same vector in NED axes (v_ned = q v_b q*).
+    """
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    out = np.empty(3)
+    out[0] = ((1 - 2 * (y * y + z * z)) * v_b[0] + 2 * (x * y - w * z) * v_b[1]
+              + 2 * (x * z + w * y) * v_b[2])
+    out[1] = (2 * (x * y + w * z) * v_b[0] + (1 - 2 * (x * x + z * z)) * v_b[1]
+              + 2 * (y * z - w * x) * v_b[2])
+    out[2] = (2 * (x * z - w * y) * v_b[0] + 2 * (y * z + w * x) * v_b[1]
+              + (1 - 2 * (x * x + y * y)) * v_b[2])
+    return out

@@ -1,0 +1,123 @@
+"""One control step of the flight computer, as a pure function of its inputs.
+
+Read top to bottom it is the flight code: the EKF turns the sensor frame into a state
+estimate; the estimate, the target and the onboard actuator model's deflections form the
+controller input; the attitude controller (the paper's TSMC or the baseline) gives the
+surface command; the onboard actuator model follows that command. The process shell
+(``autopilot/runtime/flight_computer.py``) and log replay (``gcs_tools``) both call
+:func:`flight_step`, so a replay reproduces the flight to the last bit.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from autopilot.control import attitude_controller, baseline_backstepping
+from autopilot.control import types as ct
+from autopilot.control.actuator_model import actuator_kernel
+from autopilot.estimation import ekf
+from autopilot.messages import AttitudeTarget, SensorFrame, StateEstimate, SurfaceCommand
+
+FloatArray = ct.FloatArray
+CONTROLLERS = ("tsmc", "baseline")
+
+
+@dataclass(frozen=True, slots=True)
+class FlightLaw:
+    """Everything fixed for a flight: which controller, its gains, the onboard models."""
+
+    controller: str  #: "tsmc" or "baseline"
+    gains: FloatArray  #: (N_GAINS,) packed gains of that controller
+    model: FloatArray  #: (N_MODEL,) packed onboard model parameters
+    morelli: FloatArray  #: (19, 10) Morelli 1998 coefficients of the onboard model
+    actuator: FloatArray  #: packed onboard actuator model (bandwidth, limits)
+    dt_s: float  #: control step, s
+    estimator: ekf.EkfParams  #: EKF noise, gates and constants
+
+    def kernels(self) -> tuple[Callable, Callable]:
+        """The controller's (step, initial_state) kernels."""
+        if self.controller == "tsmc":
+            return attitude_controller.tsmc_step_kernel, attitude_controller.initial_state_kernel
+        if self.controller == "baseline":
+            return (baseline_backstepping.baseline_step_kernel,
+                    baseline_backstepping.initial_state_kernel)
+        raise ValueError(f"controller must be one of {CONTROLLERS}, got {self.controller!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class FlightState:
+    """The flight computer's memory between control steps."""
+
+    estimator: ekf.EkfState  #: EKF state
+    controller: FloatArray | None  #: controller state vector; None until engaged
+    surfaces_rad: FloatArray  #: (3,) onboard actuator model's deflections, rad
+    throttle_frac: float  #: throttle held by the attitude loop, 0..1
+
+
+@dataclass(frozen=True, slots=True)
+class FlightOutput:
+    """What one step produced, for the surfaces, the ground station and the logs."""
+
+    command: SurfaceCommand  #: surface and throttle command for this frame
+    estimate: StateEstimate  #: the EKF's estimate the controller flew on
+    diagnostics: FloatArray  #: (N_OUTPUT,) controller outputs, layout ``types.OUT_*``
+    estimator: ekf.EkfDiagnostics  #: innovations and rejections of this frame
+
+
+def controller_input(estimate: StateEstimate, target: AttitudeTarget,
+                     surfaces_rad: FloatArray, throttle_frac: float) -> FloatArray:
+    """The controller's input vector (layout ``types.IN_*``) from an estimate and a target."""
+    inp = np.empty(ct.N_INPUT)
+    inp[ct.IN_ALPHA], inp[ct.IN_BETA], inp[ct.IN_PHI] = (estimate.alpha_rad, estimate.beta_rad,
+                                                         estimate.phi_rad)
+    inp[ct.IN_THETA], inp[ct.IN_PSI] = estimate.theta_rad, estimate.psi_rad
+    inp[ct.IN_P:ct.IN_R + 1] = estimate.omega_b_rad_s
+    inp[ct.IN_AIRSPEED], inp[ct.IN_QBAR] = estimate.airspeed_m_s, estimate.qbar_pa
+    inp[ct.IN_THROTTLE] = throttle_frac
+    inp[ct.IN_TARGET] = (target.alpha_rad, target.beta_rad, target.phi_rad)
+    inp[ct.IN_SURFACE] = surfaces_rad
+    return inp
+
+
+def flight_step(state: FlightState, frame: SensorFrame, target: AttitudeTarget,
+                law: FlightLaw) -> tuple[FlightState, FlightOutput]:
+    """Estimate, control and command for one sensor frame.
+
+    Parameters
+    ----------
+    state : FlightState
+        Memory from the previous step.
+    frame : SensorFrame
+        The samples of this frame.
+    target : AttitudeTarget
+        The attitude target y_d in force (the shell applies failsafes by choosing it).
+    law : FlightLaw
+        Controller, gains and onboard models.
+
+    Returns
+    -------
+    tuple
+        New :class:`FlightState` and this step's :class:`FlightOutput`. Until the
+        estimate is healthy the controller is not engaged and the surfaces hold.
+    """
+    est_state, estimate, est_diag = ekf.step(state.estimator, frame, law.estimator)
+    step_kernel, init_kernel = law.kernels()
+    inp = controller_input(estimate, target, state.surfaces_rad, state.throttle_frac)
+    controller = state.controller
+    if not estimate.healthy:
+        out = np.full(ct.N_OUTPUT, np.nan)
+        out[ct.OUT_CMD], out[ct.OUT_VALID] = state.surfaces_rad, 0.0
+    else:
+        if controller is None:
+            controller = init_kernel(inp, law.gains, law.model, law.morelli)
+        controller, out = step_kernel(controller, inp, law.dt_s, law.gains, law.model,
+                                      law.morelli)
+    cmd_rad = out[ct.OUT_CMD]
+    surfaces = actuator_kernel(state.surfaces_rad, cmd_rad, law.dt_s, law.actuator)
+    command = SurfaceCommand(frame.time_us, float(cmd_rad[0]), float(cmd_rad[1]),
+                             float(cmd_rad[2]), state.throttle_frac)
+    new_state = FlightState(est_state, controller, surfaces, state.throttle_frac)
+    return new_state, FlightOutput(command, estimate, out, est_diag)
