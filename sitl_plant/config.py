@@ -12,13 +12,16 @@ import sys
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from sitl_plant.aero.tables import DAMPING_VARIANTS, load_aero_tables, load_engine_tables
 from sitl_plant.atmosphere.adc import ATMOSPHERE_MODELS
 from sitl_plant.dynamics.params import PlantParams, inertia_coefficients
 from sitl_plant.model import PlantModel
 from sitl_plant.units import SLUG_FT2_TO_KG_M2
+
+if TYPE_CHECKING:
+    from sitl_plant.sensor_config import SensorConfig
 
 #: The book's rounded c1..c9 (English units; c3, c4, c7, c9 per slug ft^2).
 BOOK_ROUNDED_COEFFICIENTS = (-0.770, 0.02755, 1.055e-4, 1.642e-6, 0.9604, 1.759e-2,
@@ -341,3 +344,28 @@ def build_model(config: PlantConfig) -> PlantModel:
     """
     return PlantModel.create(plant_params(config), load_aero_tables(config.damping),
                              load_engine_tables(), config.step_us)
+
+
+def load_sensor_config(path: str | Path | None = None,
+                       overrides: dict[str, Any] | None = None) -> SensorConfig:
+    """Read and validate a sensor config (default: the shipped ``configs/sensors.toml``).
+
+    The sensor tables are read by :mod:`sitl_plant.sensor_config`, with this module's
+    strict table reader; see :func:`sitl_plant.sensor_config.load_sensor_config`.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        The file.
+    overrides : dict, optional
+        Dotted key -> value replacing keys of the file before validation.
+
+    Returns
+    -------
+    SensorConfig
+        The validated config: the seed and every sensor's parameters, in SI.
+    """
+    # Imported here: sitl_plant.sensor_config builds on this module.
+    from sitl_plant.sensor_config import load_sensor_config as load
+
+    return load(path, overrides)
