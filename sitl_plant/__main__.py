@@ -1,4 +1,4 @@
-"""``f16-plant``: the F-16 plant's command line (trim, open-loop flight)."""
+"""``f16-plant``: the F-16 plant's command line (trim, open-loop flight, the SITL plant)."""
 
 from __future__ import annotations
 
@@ -7,10 +7,19 @@ import dataclasses
 import json
 import math
 import sys
+import tomllib
 from pathlib import Path
 
-from sitl_plant.config import ConfigError, Loading, PlantConfig, build_model, load_plant_config
+from sitl_plant.config import (
+    ConfigError,
+    Loading,
+    PlantConfig,
+    build_model,
+    load_plant_config,
+    load_sensor_config,
+)
 from sitl_plant.runtime.open_loop import fly_open_loop
+from sitl_plant.runtime.server import ServerSettings, StallError, build_server
 from sitl_plant.trim.solver import TrimError, TrimRequest, TrimResult, trim
 
 
@@ -82,6 +91,66 @@ def _cmd_fly(args: argparse.Namespace) -> int:
     return 0
 
 
+def _parse_sets(items: list[str]) -> dict[str, object]:
+    """``key=value`` pairs (values parsed as TOML scalars) into an overrides dict."""
+    out: dict[str, object] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise ConfigError(f"--set {item!r}: expected dotted.key=value")
+        try:
+            out[key.strip()] = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            out[key.strip()] = text.strip()
+    return out
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    plant_sets, sensor_sets = {}, {}
+    for key, value in _parse_sets(args.set).items():
+        if key.startswith("sensors."):
+            sensor_sets[key.removeprefix("sensors.")] = value
+        else:
+            plant_sets[key] = value
+    config = load_plant_config(args.config, plant_sets)
+    if args.loading is not None:
+        config = _config_with_overrides(args)
+    sensors = load_sensor_config(args.sensors, sensor_sets)
+    model = build_model(config)
+    try:
+        trimmed = trim(TrimRequest(args.airspeed_m_s, args.altitude_m), model)
+    except TrimError as exc:
+        print(f"f16-plant run: {exc}", file=sys.stderr)
+        return 2
+    seed = sensors.seed if args.seed is None else args.seed
+    settings = ServerSettings(bind=(args.host, args.port), realtime=args.realtime,
+                              duration_s=args.duration_s, watchdog_s=args.watchdog_s)
+    server = build_server(model, trimmed, sensors.params, seed, settings,
+                          frame_period_us=sensors.frame_period_us)
+    host, port = server.address
+    print(f"F16-PLANT READY udp:{host}:{port}", flush=True)
+    try:
+        if args.realtime:
+            timing = server.run_realtime(progress=sys.stderr if args.progress else None)
+        else:
+            timing = None
+            server.run_lockstep(progress=sys.stderr if args.progress else None)
+    except StallError as exc:
+        print(f"f16-plant run: {exc}", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        timing = None
+    finally:
+        report = server.report()
+        server.close()
+    if timing is not None:
+        report["loop_timing"] = timing
+    if args.report:
+        Path(args.report).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.report).write_text(json.dumps(report, indent=1))
+    return 0
+
+
 def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", help="plant config (default: configs/plant.toml)")
     p.add_argument("--loading", help="named loading from the config (default: its 'loading')")
@@ -108,6 +177,22 @@ def build_parser() -> argparse.ArgumentParser:
                        help="elevator step added to the trim at t = 1 s (deg)")
     p_fly.add_argument("--out", default="runs/open-loop", help="run folder")
     p_fly.set_defaults(func=_cmd_fly)
+    p_run = sub.add_parser("run", help="serve the plant to a flight computer over UDP MAVLink 2")
+    _add_common(p_run)
+    p_run.add_argument("--sensors", help="sensor config (default: configs/sensors.toml)")
+    p_run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                       help="override a plant config key (sensors.KEY for the sensor config)")
+    p_run.add_argument("--host", default="127.0.0.1", help="address to bind (loopback)")
+    p_run.add_argument("--port", type=int, default=4560, help="UDP port (4560; 0 = any free)")
+    p_run.add_argument("--realtime", action="store_true", help="real time instead of lockstep")
+    p_run.add_argument("--duration-s", type=float, default=None,
+                       help="stop at this simulated time (default: run until stopped)")
+    p_run.add_argument("--seed", type=int, default=None, help="sensor noise seed (config's)")
+    p_run.add_argument("--watchdog-s", type=float, default=10.0,
+                       help="lockstep: give up after this long without an answer")
+    p_run.add_argument("--report", help="write counters and timing to this JSON file")
+    p_run.add_argument("--progress", action="store_true", help="show simulated time")
+    p_run.set_defaults(func=_cmd_run)
     return parser
 
 

@@ -7,10 +7,12 @@ import numpy as np
 import numpy.typing as npt
 
 from sitl_plant.aero.tables import AeroTables, EngineTables
+from sitl_plant.atmosphere.adc import atmosphere
 from sitl_plant.dynamics import state_layout as sl
+from sitl_plant.dynamics.packing import unpack_engine, unpack_params, unpack_tables
 from sitl_plant.dynamics.params import PlantParams
-from sitl_plant.dynamics.quaternion import euler_from_quaternion
-from sitl_plant.dynamics.rigid_body import air_data, forces_and_moments
+from sitl_plant.dynamics.quaternion import euler_from_quaternion, rotate_body_to_ned
+from sitl_plant.dynamics.rigid_body import air_data, forces_and_moments, write_derivative
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -60,4 +62,44 @@ def compute_outputs(x: FloatArray, throttle_frac: float, t_s: float, params: Pla
     out[OUT_FZ] = fz / params.mass_kg
     out[OUT_NZ] = -fz / mg
     out[OUT_NY] = fy / mg
+    return out
+
+
+#: Layout of :func:`compute_sensor_truth` after the ``OUT_*`` block.
+TRUTH_OMEGA_DOT = slice(N_OUTPUTS, N_OUTPUTS + 3)  #: body angular acceleration, rad/s^2
+TRUTH_V_NED = slice(N_OUTPUTS + 3, N_OUTPUTS + 6)  #: inertial velocity, NED, m/s
+TRUTH_TEMPERATURE = N_OUTPUTS + 6  #: ambient temperature, K
+N_TRUTH = N_OUTPUTS + 7
+
+
+@numba.njit(cache=True, error_model="numpy")
+def compute_sensor_truth(x: FloatArray, command: FloatArray, t_s: float, params: FloatArray,
+                         tables: FloatArray, engine: FloatArray) -> FloatArray:
+    """Outputs plus what the sensors also need, from the packed records in one call.
+
+    Parameters
+    ----------
+    x : FloatArray
+        (N_STATES,) packed state.
+    command : FloatArray
+        (N_COMMANDS,) command in force.
+    t_s : float
+        Simulated time, s.
+    params, tables, engine : FloatArray
+        Packed records (:mod:`sitl_plant.dynamics.packing`).
+
+    Returns
+    -------
+    FloatArray
+        (N_TRUTH,): the ``OUT_*`` block, then ``TRUTH_OMEGA_DOT``, ``TRUTH_V_NED`` and
+        ``TRUTH_TEMPERATURE``.
+    """
+    p, tb, en = unpack_params(params), unpack_tables(tables), unpack_engine(engine)
+    out = np.empty(N_TRUTH)
+    out[:N_OUTPUTS] = compute_outputs(x, command[3], t_s, p, tb, en)
+    dx = np.empty(sl.N_STATES)
+    write_derivative(x, command, t_s, p, tb, en, dx)
+    out[TRUTH_OMEGA_DOT] = dx[sl.P:sl.R + 1]
+    out[TRUTH_V_NED] = rotate_body_to_ned(x[sl.QW:sl.QZ + 1], x[sl.U:sl.W + 1])
+    out[TRUTH_TEMPERATURE] = atmosphere(p.atmosphere_model, -x[sl.DOWN])[3]
     return out

@@ -12,13 +12,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sitl_plant.atmosphere.adc import atmosphere
 from sitl_plant.dynamics import outputs as out
 from sitl_plant.dynamics import state_layout as sl
-from sitl_plant.dynamics.quaternion import rotate_body_to_ned
 from sitl_plant.messages import ActuatorCommand, PlantState, SensorFrame, SensorTruth
-from sitl_plant.model import PlantModel, derivative, step
-from sitl_plant.sensors.suite import SensorParams, SensorSuiteState, sample_sensors
+from sitl_plant.model import PlantModel, step
+from sitl_plant.sensors.suite import (
+    SensorParams,
+    SensorSuiteState,
+    initial_sensor_state,
+    sample_sensors,
+)
+from sitl_plant.trim.solver import TrimResult
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,20 +51,16 @@ def sensor_truth(state: PlantState, command: ActuatorCommand, model: PlantModel)
         Attitude, rates and their derivative, specific force, position, velocity, air data.
     """
     x = state.x
-    y = out.compute_outputs(x, command.throttle_frac, state.time_s, model.params,
-                            model.tables, model.engine)
-    x_dot = derivative(state, command, model)
-    _, _, _, temperature_k = atmosphere(model.params.atmosphere_model, -x[sl.DOWN])
-    q = x[sl.QW:sl.QZ + 1].copy()
+    y = out.compute_sensor_truth(x, command.validated_array(), state.time_s, *model.packed)
     return SensorTruth(
-        time_us=state.time_us, quaternion_bn=q, omega_b_rad_s=x[sl.P:sl.R + 1].copy(),
-        omega_dot_b_rad_s2=x_dot[sl.P:sl.R + 1].copy(),
-        specific_force_b_m_s2=y[out.OUT_FX:out.OUT_FZ + 1].copy(),
-        position_ned_m=x[sl.NORTH:sl.DOWN + 1].copy(),
-        velocity_ned_m_s=rotate_body_to_ned(q, x[sl.U:sl.W + 1]),
-        static_pressure_pa=float(y[out.OUT_P_STATIC]), temperature_k=float(temperature_k),
-        mach=float(y[out.OUT_MACH]), airspeed_m_s=float(y[out.OUT_AIRSPEED]),
-        alpha_rad=float(y[out.OUT_ALPHA]), beta_rad=float(y[out.OUT_BETA]))
+        time_us=state.time_us, quaternion_bn=x[sl.QW:sl.QZ + 1].copy(),
+        omega_b_rad_s=x[sl.P:sl.R + 1].copy(), omega_dot_b_rad_s2=y[out.TRUTH_OMEGA_DOT],
+        specific_force_b_m_s2=y[out.OUT_FX:out.OUT_FZ + 1],
+        position_ned_m=x[sl.NORTH:sl.DOWN + 1].copy(), velocity_ned_m_s=y[out.TRUTH_V_NED],
+        static_pressure_pa=float(y[out.OUT_P_STATIC]),
+        temperature_k=float(y[out.TRUTH_TEMPERATURE]), mach=float(y[out.OUT_MACH]),
+        airspeed_m_s=float(y[out.OUT_AIRSPEED]), alpha_rad=float(y[out.OUT_ALPHA]),
+        beta_rad=float(y[out.OUT_BETA]))
 
 
 def advance_frame(frame: PlantFrame, command: ActuatorCommand, n_steps: int, model: PlantModel,
@@ -97,4 +97,31 @@ def advance_frame(frame: PlantFrame, command: ActuatorCommand, n_steps: int, mod
     aircraft = step(frame.aircraft, command, model, n_steps)
     truth = sensor_truth(aircraft, command, model)
     sensors, samples = sample_sensors(frame.sensors, truth, sensor_params, rng)
+    return PlantFrame(aircraft, sensors), samples, truth
+
+
+def initial_frame(model: PlantModel, trimmed: TrimResult, sensor_params: SensorParams,
+                  rng: np.random.Generator) -> tuple[PlantFrame, SensorFrame, SensorTruth]:
+    """The state at t = 0 (the trim) with its sensors initialised and first sampled.
+
+    Parameters
+    ----------
+    model : PlantModel
+        Plant model.
+    trimmed : TrimResult
+        The trim the flight starts from.
+    sensor_params : SensorParams
+        Sensor models.
+    rng : numpy.random.Generator
+        The plant's noise generator (turn-on biases are drawn first, then the samples).
+
+    Returns
+    -------
+    tuple
+        (PlantFrame, the first SensorFrame, its truth).
+    """
+    aircraft = trimmed.state()
+    truth = sensor_truth(aircraft, trimmed.command, model)
+    sensors = initial_sensor_state(truth, sensor_params, rng)
+    sensors, samples = sample_sensors(sensors, truth, sensor_params, rng)
     return PlantFrame(aircraft, sensors), samples, truth

@@ -1,0 +1,243 @@
+"""The plant process: the F-16 behind a MAVLink 2 endpoint, in lockstep or in real time.
+
+Per frame it reads as the physics (``plant_step.advance_frame``: servos, forces, rigid
+body, sensors) between a decode and an encode. Lockstep: the plant is the clock; it sends
+the frame for ``t`` and advances only when ``HIL_ACTUATOR_CONTROLS`` for ``t`` arrives,
+resending the frame on a short timeout; a watchdog ends a stalled run naming the peer and
+the ``time_usec`` it waited for. Real time: one frame per period on absolute deadlines,
+flown with the newest command.
+"""
+
+from __future__ import annotations
+
+import math
+import select
+import time
+from dataclasses import dataclass, field
+from typing import Any, TextIO
+
+import numpy as np
+
+from sitl_plant.mavlink import codec
+from sitl_plant.mavlink.endpoint import LOOPBACK, MavlinkEndpoint
+from sitl_plant.messages import ActuatorCommand, InvalidCommandError, SensorFrame, SensorTruth
+from sitl_plant.model import PlantModel
+from sitl_plant.runtime.clock import WallClock
+from sitl_plant.runtime.plant_step import PlantFrame, advance_frame, initial_frame
+from sitl_plant.sensors.suite import SensorParams
+
+
+class StallError(RuntimeError):
+    """The peer stopped answering in lockstep; the message names whom and for what."""
+
+
+@dataclass(frozen=True, slots=True)
+class ServerSettings:
+    """Addresses, identities and timeouts of the plant process."""
+
+    bind: tuple[str, int] = (LOOPBACK, 4560)  #: where the plant listens for the autopilot
+    system_id: int = 1  #: our MAVLink system id
+    component_id: int = 51  #: our component id
+    autopilot_system_id: int = 1  #: accepted source system on the link
+    realtime: bool = False  #: False: lockstep
+    duration_s: float | None = None  #: stop at this simulated time; None: run until stopped
+    resend_timeout_s: float = 0.05  #: lockstep: resend the frame after this wall time
+    watchdog_s: float = 10.0  #: lockstep: give up after waiting this long for one answer
+    connect_timeout_s: float = 30.0  #: how long to wait for the autopilot to appear
+    geo_origin: codec.GeoOrigin = codec.GeoOrigin(0.0, 0.0)  #: lat/lon of the NED origin
+
+
+@dataclass(slots=True)
+class ServerStats:
+    """Counters and timings of one run."""
+
+    frames: int = 0  #: sensor frames sent (first transmissions)
+    resends: int = 0  #: lockstep resends
+    invalid_commands: int = 0  #: commands refused (NaN/inf) and replaced by the last good
+    stale_commands: int = 0  #: real time: periods flown without a new command
+    latency_us: list[float] = field(default_factory=list)  #: frame sent -> its answer, us
+
+
+class PlantServer:
+    """Serve the plant on a UDP endpoint (a shell: owns the socket)."""
+
+    def __init__(self, model: PlantModel, start: PlantFrame, first: SensorFrame,
+                 first_truth: SensorTruth, sensor_params: SensorParams,
+                 rng: np.random.Generator, settings: ServerSettings,
+                 frame_period_us: int, trim_command: ActuatorCommand) -> None:
+        self.model, self.frame, self.samples, self.truth = model, start, first, first_truth
+        self.sensor_params, self.rng, self.settings = sensor_params, rng, settings
+        if frame_period_us % model.step_us:
+            raise ValueError(f"sensor frame period {frame_period_us} us is not a multiple of "
+                             f"the integration step {model.step_us} us")
+        self.n_steps = frame_period_us // model.step_us
+        self.period_us = frame_period_us
+        self.command = trim_command
+        self.limits = np.array([model.params.elevator_limit_rad, model.params.aileron_limit_rad,
+                                model.params.rudder_limit_rad])
+        self.link = MavlinkEndpoint(codec.DIALECT, settings.bind, None, settings.system_id,
+                                    settings.component_id, {settings.autopilot_system_id})
+        self.stats = ServerStats()
+        self._next_heartbeat = 0.0
+        self._sent_wall = 0.0
+
+    @property
+    def address(self) -> tuple[str, int]:
+        """Bound address (useful with port 0)."""
+        return self.link.address
+
+    def _group(self) -> list[Any]:
+        """Every message of the current frame; HIL_SENSOR last (it completes the frame)."""
+        t, a = self.truth, self.frame.aircraft
+        msgs = codec.encode_sensor_frame(self.samples, self.settings.geo_origin)
+        msgs.insert(-1, codec.encode_truth(t, self.settings.geo_origin))
+        msgs.insert(-1, codec.encode_actuator_positions(a.time_us, a.surfaces_rad, self.limits,
+                                                        self.command.throttle_frac))
+        return msgs
+
+    def _send_frame(self, resend: bool = False) -> None:
+        for msg in self._group():
+            self.link.send(msg)
+        if resend:
+            self.stats.resends += 1
+        else:
+            self.stats.frames += 1
+            self._sent_wall = time.perf_counter()
+
+    def _heartbeat(self) -> None:
+        now = time.monotonic()
+        if now >= self._next_heartbeat:
+            self._next_heartbeat = now + 1.0
+            self.link.send(codec.encode_heartbeat())
+
+    def _take_command(self, msg: Any) -> int:
+        time_us, cmd = codec.decode_actuator_controls(msg, self.limits)
+        try:
+            cmd.validated_array()
+        except InvalidCommandError:
+            self.stats.invalid_commands += 1
+            return time_us
+        self.command = cmd
+        return time_us
+
+    def _advance(self) -> None:
+        self.frame, self.samples, self.truth = advance_frame(
+            self.frame, self.command, self.n_steps, self.model, self.sensor_params, self.rng)
+
+    def _done(self) -> bool:
+        d = self.settings.duration_s
+        return d is not None and self.frame.aircraft.time_us >= int(round(d * 1e6))
+
+    def wait_for_autopilot(self) -> None:
+        """Block until the autopilot's first valid message arrives (or time out)."""
+        deadline = time.monotonic() + self.settings.connect_timeout_s
+        while not self.link.has_peer:
+            if time.monotonic() > deadline:
+                raise StallError(f"no autopilot heard on udp:{self.address[0]}:"
+                                 f"{self.address[1]} within {self.settings.connect_timeout_s} s")
+            select.select([self.link], [], [], 0.1)
+            self.link.receive()
+
+    def run_lockstep(self, progress: TextIO | None = None) -> None:
+        """Exchange frames and commands until ``duration_s`` (or forever)."""
+        self.wait_for_autopilot()
+        while not self._done():
+            self._send_frame()
+            self._await_answer(self.frame.aircraft.time_us)
+            self._advance()
+            self._heartbeat()
+            if progress is not None and self.stats.frames % 2500 == 0:
+                print(f"plant t = {self.frame.aircraft.time_s:7.2f} s", file=progress,
+                      flush=True)
+
+    def _await_answer(self, time_us: int) -> None:
+        waited_from = time.monotonic()
+        resend_at = waited_from + self.settings.resend_timeout_s
+        while True:
+            now = time.monotonic()
+            if now - waited_from > self.settings.watchdog_s:
+                raise StallError(f"lockstep stalled: no HIL_ACTUATOR_CONTROLS for time_usec "
+                                 f"{time_us} from the autopilot (system "
+                                 f"{self.settings.autopilot_system_id}) in "
+                                 f"{self.settings.watchdog_s:.1f} s")
+            if now >= resend_at:
+                self._send_frame(resend=True)
+                resend_at = now + self.settings.resend_timeout_s
+            select.select([self.link], [], [], max(resend_at - now, 0.0))
+            for msg in self.link.receive():
+                if msg.get_type() == "HIL_ACTUATOR_CONTROLS" and int(msg.time_usec) == time_us:
+                    self.stats.latency_us.append((time.perf_counter() - self._sent_wall) * 1e6)
+                    self._take_command(msg)
+                    return
+
+    def run_realtime(self, progress: TextIO | None = None) -> dict[str, float]:
+        """One frame per period on absolute deadlines; return the loop-timing summary."""
+        self.wait_for_autopilot()
+        clock = WallClock(self.period_us)
+        answered = True
+        while not self._done():
+            self._send_frame()
+            answered = False
+            clock.wait_next_tick()
+            for msg in self.link.receive():
+                if msg.get_type() == "HIL_ACTUATOR_CONTROLS":
+                    t = self._take_command(msg)
+                    if t == self.frame.aircraft.time_us and not answered:
+                        answered = True
+                        self.stats.latency_us.append(
+                            (time.perf_counter() - self._sent_wall) * 1e6)
+            if not answered:
+                self.stats.stale_commands += 1
+            self._advance()
+            self._heartbeat()
+            if progress is not None and self.stats.frames % 250 == 0:
+                print(f"plant t = {self.frame.aircraft.time_s:7.2f} s (real time)",
+                      file=progress, flush=True)
+        return clock.timing.summary()
+
+    def report(self) -> dict[str, Any]:
+        """Counters and the sensor-to-actuator latency, for the run folder."""
+        lat = sorted(self.stats.latency_us) or [math.nan]
+        return {"frames": self.stats.frames, "resends": self.stats.resends,
+                "invalid_commands": self.stats.invalid_commands,
+                "stale_commands": self.stats.stale_commands,
+                "latency_us": {"p50": lat[len(lat) // 2], "p99": lat[int(0.99 * (len(lat) - 1))],
+                               "max": lat[-1]},
+                "link": {k: getattr(self.link.counters, k)
+                         for k in self.link.counters.__slots__},
+                "end_time_us": self.frame.aircraft.time_us,
+                "envelope_exceeded": self.frame.aircraft.envelope_exceeded}
+
+    def close(self) -> None:
+        """Close the link."""
+        self.link.close()
+
+
+def build_server(model: PlantModel, trimmed: Any, sensor_params: SensorParams, seed: int,
+                 settings: ServerSettings, frame_period_us: int) -> PlantServer:
+    """A server starting from a trim, its sensors initialised from one seeded generator.
+
+    Parameters
+    ----------
+    model : PlantModel
+        The plant model (loading and uncertainty already chosen).
+    trimmed : TrimResult
+        The trim the flight starts from.
+    sensor_params : SensorParams
+        Sensor models.
+    seed : int
+        Seed of the plant's only random generator.
+    settings : ServerSettings
+        Link settings.
+    frame_period_us : int
+        Sensor frame period, us.
+
+    Returns
+    -------
+    PlantServer
+        Ready to run.
+    """
+    rng = np.random.default_rng(seed)
+    start, first, truth = initial_frame(model, trimmed, sensor_params, rng)
+    return PlantServer(model, start, first, truth, sensor_params, rng, settings,
+                       frame_period_us, trimmed.command)
