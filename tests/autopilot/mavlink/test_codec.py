@@ -1,0 +1,315 @@
+"""Autopilot codec, through real bytes both ways: the plant's stock encoder and the vehicle's
+dialect must interoperate, and every codec function round-trips within the wire's precision."""
+
+import math
+
+import numpy as np
+import pytest
+from pymavlink.dialects.v20 import ardupilotmega as stock
+
+from autopilot.mavlink import codec
+from autopilot.mavlink.codec import ControllerStatus, GeoOrigin
+from autopilot.mavlink.dialect import load_dialect
+from autopilot.messages import AttitudeTarget, StateEstimate, SurfaceCommand
+from sitl_plant import messages as plant
+from sitl_plant.mavlink import codec as plant_codec
+
+LIMITS_RAD = np.radians([25.0, 21.5, 30.0])  # the plant's elevator, aileron, rudder limits
+LAT0, LON0 = 47.3977, 8.5456
+PLANT_ORIGIN = plant_codec.GeoOrigin(LAT0, LON0)
+HOME = GeoOrigin(LAT0, LON0)
+T_US = 4_000_000
+A, E2 = 6378137.0, 0.00669437999014
+# Half an LSB of 1e-7 deg of latitude, in metres (plus float slack).
+LAT_LSB_M = math.radians(1e-7) * A * 1.01
+
+
+@pytest.fixture(scope="module")
+def mav():
+    return load_dialect()
+
+
+def plant_to_autopilot(msg, mav):
+    """Pack with the plant's stock module, parse with the vehicle's dialect."""
+    frame = bytes(msg.pack(stock.MAVLink(None, srcSystem=1, srcComponent=25)))
+    assert frame[0] == 0xFD
+    rx = mav.MAVLink(None)
+    rx.robust_parsing = True
+    (parsed,) = rx.parse_buffer(frame)
+    assert parsed.get_type() == msg.get_type()
+    return parsed
+
+
+def autopilot_to(msg, module, mav):
+    """Pack with the vehicle's dialect, parse with ``module`` (stock for the plant)."""
+    frame = bytes(msg.pack(mav.MAVLink(None, srcSystem=1, srcComponent=1)))
+    assert frame[0] == 0xFD
+    rx = module.MAVLink(None)
+    rx.robust_parsing = True
+    (parsed,) = rx.parse_buffer(frame)
+    assert parsed.get_type() == msg.get_type()
+    return parsed
+
+
+def plant_frame(rng, time_us=T_US, without=()):
+    frame = plant.SensorFrame(
+        time_us=time_us,
+        imu=plant.ImuSample(time_us, rng.normal(0, 5, 3), rng.normal(0, 0.3, 3)),
+        mag=plant.MagSample(time_us, rng.normal(0, 0.3, 3)),
+        baro=plant.BaroSample(time_us, 61640.2 + rng.normal(0, 5), 262.15 + rng.normal(0, 1)),
+        pitot=plant.PitotSample(time_us, 24000.0 + rng.normal(0, 50)),
+        vanes=plant.VaneSample(time_us, rng.normal(0, 0.1), rng.normal(0, 0.05)),
+        gps=plant.GpsSample(time_us - 120_000, rng.uniform(-5000, 5000, 3) - [0, 0, 4000],
+                            rng.normal(0, 100, 3)),
+    )
+    return plant.SensorFrame(**{name: getattr(frame, name) for name in
+                                ("time_us", "imu", "mag", "baro", "pitot", "vanes", "gps")
+                                if name not in without})
+
+
+def received(frame, mav):
+    return {m.get_type(): plant_to_autopilot(m, mav)
+            for m in plant_codec.encode_sensor_frame(frame, PLANT_ORIGIN)}
+
+
+# ---------------------------------------------------------------- plant -> autopilot
+def test_a_plant_frame_reassembles_in_the_dialect_within_wire_precision(mav):
+    """GIVEN random full plant frames WHEN sent through bytes THEN the same frame comes out."""
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        sent = plant_frame(rng)
+        msgs = received(sent, mav)
+        got = codec.assemble_frame(msgs["HIL_SENSOR"], aoa_ssa=msgs["AOA_SSA"],
+                                   hil_gps=msgs["HIL_GPS"], home=HOME)
+        assert got.time_us == got.imu.time_us == got.mag.time_us == sent.time_us
+        np.testing.assert_allclose(got.imu.specific_force_b_m_s2,
+                                   sent.imu.specific_force_b_m_s2, rtol=1e-6)
+        np.testing.assert_allclose(got.imu.omega_b_rad_s, sent.imu.omega_b_rad_s, rtol=1e-6)
+        np.testing.assert_allclose(got.mag.field_b_gauss, sent.mag.field_b_gauss, rtol=1e-6)
+        assert got.baro.static_pressure_pa == pytest.approx(sent.baro.static_pressure_pa,
+                                                            rel=1e-6)
+        assert got.baro.temperature_k == pytest.approx(sent.baro.temperature_k, abs=1e-4)
+        assert got.pitot.differential_pressure_pa == pytest.approx(
+            sent.pitot.differential_pressure_pa, rel=1e-6)
+        assert got.vanes.time_us == sent.vanes.time_us
+        assert got.vanes.alpha_rad == pytest.approx(sent.vanes.alpha_rad, rel=1e-6, abs=1e-9)
+        assert got.vanes.beta_rad == pytest.approx(sent.vanes.beta_rad, rel=1e-6, abs=1e-9)
+        assert got.gps.time_us == sent.gps.time_us < got.time_us  # the fix is late
+        np.testing.assert_allclose(got.gps.position_ned_m, sent.gps.position_ned_m,
+                                   atol=LAT_LSB_M)
+        np.testing.assert_allclose(got.gps.velocity_ned_m_s, sent.gps.velocity_ned_m_s,
+                                   atol=0.005 + 1e-9)
+
+
+@pytest.mark.parametrize("drop", [("mag",), ("baro",), ("pitot",), ("mag", "baro", "pitot")])
+def test_sensors_without_their_bits_decode_as_none(mav, drop):
+    sent = plant_frame(np.random.default_rng(12), without=drop)
+    got = codec.decode_hil_sensor(received(sent, mav)["HIL_SENSOR"])
+    present = dict(zip(("imu", "mag", "baro", "pitot"), got, strict=True))
+    for name in ("mag", "baro", "pitot"):
+        assert (present[name] is None) == (name in drop)
+
+
+def test_baro_without_the_temperature_bit_has_nan_temperature(mav):
+    msg = mav.MAVLink_hil_sensor_message(
+        time_usec=5, xacc=0, yacc=0, zacc=0, xgyro=0, ygyro=0, zgyro=0, xmag=0, ymag=0, zmag=0,
+        abs_pressure=1013.25, diff_pressure=0, pressure_alt=0, temperature=15.0,
+        fields_updated=0x3F | mav.HIL_SENSOR_UPDATED_ABS_PRESSURE | mav.HIL_SENSOR_UPDATED_XMAG)
+    imu, mag, baro, pitot = codec.decode_hil_sensor(msg)
+    assert (mag, pitot) == (None, None)  # one mag bit of three is not a mag sample
+    assert baro.static_pressure_pa == pytest.approx(101325.0)
+    assert math.isnan(baro.temperature_k)
+
+
+def test_a_frame_of_imu_only_assembles_with_nothing_else(mav):
+    sent = plant_frame(np.random.default_rng(13),
+                       without=("mag", "baro", "pitot", "vanes", "gps"))
+    msgs = received(sent, mav)
+    assert list(msgs) == ["HIL_SENSOR"]
+    got = codec.assemble_frame(msgs["HIL_SENSOR"])
+    assert (got.mag, got.baro, got.pitot, got.vanes, got.gps) == (None,) * 5
+
+
+def test_one_km_north_is_1000_over_the_meridian_radius():
+    """GIVEN home on the equator WHEN a fix is dlat = 1000/(a(1-e^2)) rad north THEN 1000 m."""
+    dlat_deg = math.degrees(1000.0 / (A * (1.0 - E2)))
+    north, east = codec.lat_lon_to_ned_m(dlat_deg, 0.0, GeoOrigin(0.0, 0.0))
+    assert north == pytest.approx(1000.0, abs=1e-9)
+    assert east == 0.0
+
+
+def test_longitude_differences_wrap_across_the_antimeridian():
+    _, east = codec.lat_lon_to_ned_m(0.0, -179.99, GeoOrigin(0.0, 179.99))
+    assert east == pytest.approx(math.radians(0.02) * A, rel=1e-9)
+
+
+def test_gps_without_home_is_its_own_origin_and_without_3d_fix_is_none(mav):
+    msg = mav.MAVLink_hil_gps_message(
+        time_usec=7, fix_type=3, lat=473977000, lon=85456000, alt=4_000_000, eph=80, epv=120,
+        vel=100, vn=100, ve=0, vd=-50, cog=0, satellites_visible=12)
+    fix = codec.decode_hil_gps(msg, None)
+    np.testing.assert_allclose(fix.position_ned_m, [0.0, 0.0, -4000.0])
+    np.testing.assert_allclose(fix.velocity_ned_m_s, [1.0, 0.0, -0.5])
+    assert codec.home_from_hil_gps(msg) == GeoOrigin(47.3977, 8.5456)
+    msg.fix_type = 1
+    assert codec.decode_hil_gps(msg, HOME) is None
+
+
+def test_aoa_ssa_time_comes_from_the_message_unless_given(mav):
+    msg = mav.MAVLink_aoa_ssa_message(time_usec=123, AOA=10.0, SSA=-2.0)
+    vane = codec.decode_aoa_ssa(msg)
+    assert (vane.time_us, vane.alpha_rad, vane.beta_rad) == (
+        123, pytest.approx(math.radians(10.0)), pytest.approx(math.radians(-2.0)))
+    assert codec.decode_aoa_ssa(msg, time_us=456).time_us == 456
+
+
+def test_plant_truth_decodes_in_the_dialect(mav):
+    """GIVEN the plant's HIL_STATE_QUATERNION WHEN decoded THEN SI values within the LSBs."""
+    q = np.array([0.9, 0.1, -0.2, 0.3]) / np.linalg.norm([0.9, 0.1, -0.2, 0.3])
+    pos, vel, f_b = np.array([1234.5, -678.9, -4000.0]), np.array([199.0, -3.0, 1.5]), np.array(
+        [0.3, 0.5, -9.7])
+    msg = plant_codec.encode_truth(T_US, q, np.array([0.1, -0.2, 0.3]), pos, vel, 200.0, f_b,
+                                   PLANT_ORIGIN, indicated_airspeed_m_s=161.2)
+    truth = codec.decode_truth(plant_to_autopilot(msg, mav), HOME)
+    assert truth.time_us == T_US
+    np.testing.assert_allclose(truth.quaternion_bn, q, rtol=1e-6)
+    np.testing.assert_allclose(truth.omega_b_rad_s, [0.1, -0.2, 0.3], rtol=1e-6)
+    np.testing.assert_allclose(truth.position_ned_m, pos, atol=LAT_LSB_M)
+    np.testing.assert_allclose(truth.velocity_ned_m_s, vel, atol=0.005)
+    assert truth.true_airspeed_m_s == pytest.approx(200.0)
+    assert truth.indicated_airspeed_m_s == pytest.approx(161.2)
+    np.testing.assert_allclose(truth.specific_force_b_m_s2, f_b, atol=0.5e-3 * 9.80665 + 1e-12)
+
+
+def test_plant_actuator_positions_decode_in_the_dialect(mav):
+    surfaces = LIMITS_RAD * np.array([0.3, -0.9, 1.0])
+    msg = plant_codec.encode_actuator_positions(T_US, surfaces, LIMITS_RAD)
+    time_us, got = codec.decode_actuator_positions(plant_to_autopilot(msg, mav), LIMITS_RAD)
+    assert time_us == T_US
+    np.testing.assert_allclose(got, surfaces, rtol=1e-6)
+
+
+# ---------------------------------------------------------------- autopilot -> plant
+def test_surface_command_reaches_the_plant_normalised_by_the_limits(mav):
+    """GIVEN a command at fractions of the limits WHEN sent THEN those fractions, and the plant
+    decodes the same radians."""
+    cmd = SurfaceCommand(time_us=T_US, elevator_rad=-0.5 * LIMITS_RAD[0],
+                         aileron_rad=0.25 * LIMITS_RAD[1], rudder_rad=LIMITS_RAD[2],
+                         throttle_frac=0.62)
+    msg = codec.encode_surface_command(cmd, LIMITS_RAD)
+    assert msg.mode & mav.MAV_MODE_FLAG_HIL_ENABLED and msg.flags == 0
+    parsed = autopilot_to(msg, stock, mav)
+    assert parsed.time_usec == T_US
+    np.testing.assert_allclose(parsed.controls[:4], [-0.5, 0.25, 1.0, 0.62], rtol=1e-7)
+    assert not any(parsed.controls[4:]) and len(parsed.controls) == 16
+    time_us, got = plant_codec.decode_actuator_controls(parsed, LIMITS_RAD)
+    assert time_us == cmd.time_us
+    for name in ("elevator_rad", "aileron_rad", "rudder_rad", "throttle_frac"):
+        assert getattr(got, name) == pytest.approx(getattr(cmd, name), rel=1e-7)
+
+
+def test_a_nan_command_is_carried_faithfully_and_refused_by_the_plant(mav):
+    cmd = SurfaceCommand(time_us=1, elevator_rad=math.nan, aileron_rad=0.0, rudder_rad=0.0,
+                         throttle_frac=0.5)
+    parsed = autopilot_to(codec.encode_surface_command(cmd, LIMITS_RAD), stock, mav)
+    _, got = plant_codec.decode_actuator_controls(parsed, LIMITS_RAD)
+    with pytest.raises(plant.InvalidCommandError, match="elevator"):
+        got.validated_array()
+
+
+def test_bad_limits_are_refused():
+    cmd = SurfaceCommand(time_us=1, elevator_rad=0.0, aileron_rad=0.0, rudder_rad=0.0,
+                         throttle_frac=0.5)
+    with pytest.raises(ValueError):
+        codec.encode_surface_command(cmd, [0.4, -0.1, 0.5])
+
+
+# ---------------------------------------------------------------- autopilot -> GCS
+def estimate(**changes):
+    values = dict(time_us=T_US, alpha_rad=0.05, beta_rad=0.0, phi_rad=0.0, theta_rad=0.05,
+                  psi_rad=3.5, omega_b_rad_s=np.array([0.01, -0.02, 0.03]), airspeed_m_s=200.0,
+                  altitude_m=4000.0, qbar_pa=16412.0, variance=np.zeros(11))
+    values.update(changes)
+    return StateEstimate(**values)
+
+
+def test_attitude_carries_euler_angles_and_rates_with_yaw_wrapped(mav):
+    msg = autopilot_to(codec.encode_attitude(4000, estimate()), mav, mav)
+    assert msg.time_boot_ms == 4000
+    assert (msg.roll, msg.pitch) == (0.0, pytest.approx(0.05))
+    assert msg.yaw == pytest.approx(3.5 - 2 * math.pi, rel=1e-6)
+    np.testing.assert_allclose([msg.rollspeed, msg.pitchspeed, msg.yawspeed],
+                               [0.01, -0.02, 0.03], rtol=1e-6)
+
+
+def test_vfr_hud_in_level_flight(mav):
+    """GIVEN alpha = theta, wings level WHEN encoded THEN no climb, groundspeed = V, EAS from q."""
+    msg = autopilot_to(codec.encode_vfr_hud(estimate(), 0.623), mav, mav)
+    assert msg.climb == pytest.approx(0.0, abs=1e-4)
+    assert msg.groundspeed == pytest.approx(200.0, rel=1e-6)
+    assert msg.airspeed == pytest.approx(math.sqrt(2 * 16412.0 / 1.225), rel=1e-6)
+    assert msg.heading == round(math.degrees(3.5))
+    assert msg.throttle == 62
+    assert msg.alt == pytest.approx(4000.0)
+
+
+def test_climb_rate_of_a_climb_at_gamma():
+    """GIVEN theta = alpha + gamma, wings level WHEN evaluated THEN V sin(gamma)."""
+    gamma = math.radians(10.0)
+    est = estimate(theta_rad=0.05 + gamma)
+    assert codec.climb_rate_m_s(est) == pytest.approx(200.0 * math.sin(gamma), rel=1e-12)
+
+
+def test_aoa_ssa_telemetry_is_in_degrees(mav):
+    msg = autopilot_to(codec.encode_aoa_ssa(T_US, estimate(beta_rad=-0.01)), mav, mav)
+    assert (msg.time_usec, msg.AOA, msg.SSA) == (
+        T_US, pytest.approx(math.degrees(0.05)), pytest.approx(math.degrees(-0.01)))
+
+
+def test_controller_status_round_trips_through_the_dialect(mav):
+    rng = np.random.default_rng(14)
+    arrays = {name: rng.normal(0, 1, 3) for name in (
+        "target_rad", "y_c_rad", "e1_rad", "s_rad_s", "m1_hat_rad_s", "m2_hat_rad_s2",
+        "u1_rad", "u2_rad", "surface_cmd_rad")}
+    status = ControllerStatus(time_us=T_US, controller=mav.F16_CONTROLLER_BASELINE,
+                              mode=mav.F16_FLIGHT_MODE_HOLD, rejected_samples=70000, **arrays)
+    msg = autopilot_to(codec.encode_controller_status(status), mav, mav)
+    assert msg.get_msgId() == 52500
+    got = codec.decode_controller_status(msg)
+    assert (got.time_us, got.controller, got.mode, got.rejected_samples) == (
+        T_US, 1, 1, 70000 % 65536)
+    for name, values in arrays.items():
+        np.testing.assert_allclose(getattr(got, name), values, rtol=1e-6)
+
+
+# ---------------------------------------------------------------- GCS -> autopilot
+@pytest.mark.parametrize("stock_command", [False, True])
+def test_attitude_target_decodes_from_either_command(mav, stock_command):
+    """GIVEN alpha/beta/phi 10/0/50 deg WHEN sent as the dialect's command or USER_1 THEN rad."""
+    target = AttitudeTarget(math.radians(10.0), 0.0, math.radians(50.0))
+    msg = codec.encode_attitude_target(target, 1, 1, stock_command=stock_command)
+    parsed = autopilot_to(msg, mav, mav)
+    assert parsed.command == (31010 if stock_command else 52100)
+    got = codec.decode_attitude_target(parsed)
+    assert got.alpha_rad == pytest.approx(target.alpha_rad, rel=1e-6)
+    assert got.beta_rad == 0.0
+    assert got.phi_rad == pytest.approx(target.phi_rad, rel=1e-6)
+
+
+def test_user_1_from_a_stock_ground_station_decodes_to_the_target(mav):
+    msg = stock.MAVLink_command_long_message(1, 1, stock.MAV_CMD_USER_1, 0, 2.659, -1.0, 0.0,
+                                             0, 0, 0, 0)
+    frame = bytes(msg.pack(stock.MAVLink(None, 255, 190)))
+    rx = mav.MAVLink(None)
+    (parsed,) = rx.parse_buffer(frame)
+    got = codec.decode_attitude_target(parsed)
+    assert got == AttitudeTarget(pytest.approx(math.radians(2.659)),
+                                 pytest.approx(math.radians(-1.0)), 0.0)
+
+
+def test_other_commands_and_messages_are_not_targets(mav):
+    other = mav.MAVLink_command_long_message(1, 1, mav.MAV_CMD_USER_2, 0, 1, 2, 3, 0, 0, 0, 0)
+    assert codec.decode_attitude_target(other) is None
+    heartbeat = mav.MAVLink_heartbeat_message(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0,
+                                              0, 3)
+    assert codec.decode_attitude_target(heartbeat) is None
