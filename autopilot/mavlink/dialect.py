@@ -44,9 +44,10 @@ MAVLink 2 with a generated module (what an endpoint must do)
   know is returned, unchecked (its checksum cannot be verified without ``crc_extra``), as
   ``MAVLink_unknown`` with ``get_type() == "UNKNOWN_<id>"``; drop those.
 * Identities: autopilot ``srcSystem=1, srcComponent=MAV_COMP_ID_AUTOPILOT1`` (1); plant (the
-  vehicle's simulated hardware) ``srcSystem=1, srcComponent=MAV_COMP_ID_USER1`` (25); ground
-  station ``srcSystem=255, srcComponent=MAV_COMP_ID_MISSIONPLANNER`` (190), as MAVProxy and
-  QGroundControl do.
+  vehicle's simulated hardware, a different component of system 1; its server defaults to
+  component 51); ground station ``srcSystem=255, srcComponent=MAV_COMP_ID_MISSIONPLANNER``
+  (190), as MAVProxy and QGroundControl do. Ground stations address the vehicle with
+  ``target_system=1, target_component=1``.
 * The plant, which parses with the stock ``ardupilotmega`` module, and the autopilot, which
   parses with this dialect, interoperate on every stock message: both come from the same
   XML, so message ids, field orders and ``crc_extra`` agree. A message only this dialect has

@@ -20,7 +20,7 @@
         <param index="1" label="Alpha" units="deg">Angle-of-attack target.</param>
         <param index="2" label="Beta" units="deg">Sideslip target.</param>
         <param index="3" label="Phi" units="deg">Roll-angle target.</param>
-        <param index="4" reserved="true" default="0"/>
+        <param index="4" label="Effective time" units="s" minValue="0">Simulated time (since the simulator started) at which the target takes effect; 0: now.</param>
         <param index="5" reserved="true" default="0"/>
         <param index="6" reserved="true" default="0"/>
         <param index="7" reserved="true" default="0"/>
@@ -66,7 +66,7 @@
       <field type="float[3]" name="u1" units="rad">Equivalent-control part u1 of the surface command (elevator, aileron, rudder).</field>
       <field type="float[3]" name="u2" units="rad">Reaching-law part u2 of the surface command (elevator, aileron, rudder).</field>
       <field type="float[3]" name="surface_cmd" units="rad">Surface command sent, after saturation (elevator, aileron, rudder).</field>
-      <field type="uint16_t" name="rejected_samples">Sensor samples refused since start (non-finite, out of range or stale), modulo 65536.</field>
+      <field type="uint16_t" name="rejected_samples">Sensor samples refused since start (non-finite, out of range or stale), saturating at 65535.</field>
     </message>
   </messages>
 </mavlink>

@@ -22,16 +22,21 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any, overload
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from sitl_plant.messages import ActuatorCommand, FloatArray, GpsSample, SensorFrame
+from sitl_plant.messages import ActuatorCommand, FloatArray, GpsSample, SensorFrame, SensorTruth
+
+#: The dialect the plant speaks (for its endpoint): stock ardupilotmega, MAVLink 2.
+DIALECT = mavlink
 
 WGS84_A_M = 6378137.0  #: WGS-84 semi-major axis, m
 WGS84_E2 = 6.69437999014e-3  #: WGS-84 first eccentricity squared
 STANDARD_GRAVITY_M_S2 = 9.80665  #: 1 g, m/s^2 (the "G" of mG)
 CELSIUS_ZERO_K = 273.15  #: 0 degC, K
 PA_PER_HPA = 100.0
+SEA_LEVEL_DENSITY_KG_M3 = 1.225  #: ISA sea-level density, for equivalent airspeed
 
 #: fields_updated bits of HIL_SENSOR, per sensor
 IMU_BITS = (mavlink.HIL_SENSOR_UPDATED_XACC | mavlink.HIL_SENSOR_UPDATED_YACC
@@ -45,7 +50,7 @@ PITOT_BITS = mavlink.HIL_SENSOR_UPDATED_DIFF_PRESSURE
 
 GPS_FIX_3D = 3
 N_SURFACES = 3  #: elevator, aileron, rudder
-ACTUATOR_ACTIVE_MASK = (1 << N_SURFACES) - 1  #: ACTUATOR_OUTPUT_STATUS.active: channels 0..2
+THROTTLE_CHANNEL = 3  #: ACTUATOR_OUTPUT_STATUS.actuator[3] / HIL_ACTUATOR_CONTROLS.controls[3]
 _UINT16_UNKNOWN = 65535
 _INT16_MAX = 32767
 _INT32_MAX = 2**31 - 1
@@ -255,33 +260,40 @@ def encode_sensor_frame(frame: SensorFrame, origin: GeoOrigin,
     return out
 
 
+@overload
+def encode_truth(truth: SensorTruth, origin: GeoOrigin, /, *,
+                 indicated_airspeed_m_s: float | None = None,
+                 ) -> mavlink.MAVLink_hil_state_quaternion_message: ...
+
+
+@overload
 def encode_truth(time_us: int, quaternion_bn: FloatArray, omega_b_rad_s: FloatArray,
                  position_ned_m: FloatArray, velocity_ned_m_s: FloatArray,
-                 airspeed_m_s: float, specific_force_b_m_s2: FloatArray, origin: GeoOrigin,
+                 airspeed_m_s: float, specific_force_b_m_s2: FloatArray, origin: GeoOrigin, /,
                  *, indicated_airspeed_m_s: float | None = None,
+                 ) -> mavlink.MAVLink_hil_state_quaternion_message: ...
+
+
+def encode_truth(*args: Any, indicated_airspeed_m_s: float | None = None,
                  ) -> mavlink.MAVLink_hil_state_quaternion_message:
     """Ground truth as ``HIL_STATE_QUATERNION`` (for logs and evaluation only).
 
+    Two call forms: ``encode_truth(truth, origin)`` with a
+    :class:`~sitl_plant.messages.SensorTruth`, or ``encode_truth(time_us, quaternion_bn,
+    omega_b_rad_s, position_ned_m, velocity_ned_m_s, airspeed_m_s, specific_force_b_m_s2,
+    origin)`` with the same quantities one by one.
+
     Parameters
     ----------
-    time_us : int
-        Simulated time, us.
-    quaternion_bn : FloatArray
-        (4,) attitude body->NED ``[w, x, y, z]``.
-    omega_b_rad_s : FloatArray
-        (3,) body rates p, q, r, rad/s, FRD.
-    position_ned_m : FloatArray
-        (3,) position from the origin, m, NED.
-    velocity_ned_m_s : FloatArray
-        (3,) inertial velocity, m/s, NED.
-    airspeed_m_s : float
-        True airspeed, m/s.
-    specific_force_b_m_s2 : FloatArray
-        (3,) specific force at the c.g., m/s^2, FRD.
-    origin : GeoOrigin
-        Geodetic position of the NED origin.
+    *args
+        ``truth`` (SensorTruth) and ``origin``; or ``time_us`` (int, us), ``quaternion_bn``
+        ((4,) body->NED ``[w, x, y, z]``), ``omega_b_rad_s`` ((3,) rad/s, FRD),
+        ``position_ned_m`` ((3,) m from the origin, NED), ``velocity_ned_m_s`` ((3,) m/s,
+        NED), ``airspeed_m_s`` (true airspeed, m/s), ``specific_force_b_m_s2`` ((3,) m/s^2,
+        FRD) and ``origin`` (GeoOrigin of the NED origin).
     indicated_airspeed_m_s : float, optional
-        Indicated (equivalent) airspeed, m/s; the true airspeed if not given.
+        Indicated (equivalent) airspeed, m/s. Default: from a SensorTruth, the equivalent
+        airspeed V sqrt(rho / rho0) with rho = p / (R T); otherwise the true airspeed.
 
     Returns
     -------
@@ -289,21 +301,38 @@ def encode_truth(time_us: int, quaternion_bn: FloatArray, omega_b_rad_s: FloatAr
         Quaternion w, x, y, z; rates rad/s; lat/lon 1e-7 deg; alt mm MSL; ``vx, vy, vz``
         north, east, down cm/s; airspeeds cm/s; ``xacc..zacc`` specific force in mG.
     """
-    lat, lon, alt = _lat_lon_alt(position_ned_m, origin)
+    if len(args) == 2 and isinstance(args[0], SensorTruth):
+        truth, origin = args
+        values = (truth.time_us, truth.quaternion_bn, truth.omega_b_rad_s, truth.position_ned_m,
+                  truth.velocity_ned_m_s, truth.airspeed_m_s, truth.specific_force_b_m_s2)
+        if indicated_airspeed_m_s is None:
+            density = truth.static_pressure_pa / (_ISA_R_J_KG_K * truth.temperature_k)
+            indicated_airspeed_m_s = truth.airspeed_m_s * math.sqrt(
+                max(density, 0.0) / SEA_LEVEL_DENSITY_KG_M3)
+    elif len(args) == 8:
+        values, origin = args[:7], args[7]
+    else:
+        raise TypeError("encode_truth takes (truth, origin) or the 7 quantities and origin")
+    return _hil_state_quaternion(values, origin, indicated_airspeed_m_s)
+
+
+def _hil_state_quaternion(values: tuple[Any, ...], origin: GeoOrigin,
+                          indicated_airspeed_m_s: float | None,
+                          ) -> mavlink.MAVLink_hil_state_quaternion_message:
+    time_us, quaternion_bn, omega, position, velocity, airspeed_m_s, force = values
+    lat, lon, alt = _lat_lon_alt(position, origin)
     ias = airspeed_m_s if indicated_airspeed_m_s is None else indicated_airspeed_m_s
     to_mg = 1000.0 / STANDARD_GRAVITY_M_S2
     return mavlink.MAVLink_hil_state_quaternion_message(
         time_usec=int(time_us), attitude_quaternion=[float(q) for q in quaternion_bn],
-        rollspeed=float(omega_b_rad_s[0]), pitchspeed=float(omega_b_rad_s[1]),
-        yawspeed=float(omega_b_rad_s[2]), lat=lat, lon=lon, alt=alt,
-        vx=_int16(100.0 * float(velocity_ned_m_s[0])),
-        vy=_int16(100.0 * float(velocity_ned_m_s[1])),
-        vz=_int16(100.0 * float(velocity_ned_m_s[2])),
+        rollspeed=float(omega[0]), pitchspeed=float(omega[1]), yawspeed=float(omega[2]),
+        lat=lat, lon=lon, alt=alt,
+        vx=_int16(100.0 * float(velocity[0])), vy=_int16(100.0 * float(velocity[1])),
+        vz=_int16(100.0 * float(velocity[2])),
         ind_airspeed=_clip_int(100.0 * ias, 0, _UINT16_UNKNOWN),
         true_airspeed=_clip_int(100.0 * airspeed_m_s, 0, _UINT16_UNKNOWN),
-        xacc=_int16(to_mg * float(specific_force_b_m_s2[0])),
-        yacc=_int16(to_mg * float(specific_force_b_m_s2[1])),
-        zacc=_int16(to_mg * float(specific_force_b_m_s2[2])))
+        xacc=_int16(to_mg * float(force[0])), yacc=_int16(to_mg * float(force[1])),
+        zacc=_int16(to_mg * float(force[2])))
 
 
 def _limits(limits_rad: Sequence[float] | FloatArray) -> tuple[float, float, float]:
@@ -322,12 +351,14 @@ def _expect(msg: mavlink.MAVLink_message, msg_id: int) -> None:
 
 def encode_actuator_positions(time_us: int, surfaces_rad: FloatArray,
                               limits_rad: Sequence[float] | FloatArray,
+                              throttle_frac: float | None = None,
                               ) -> mavlink.MAVLink_actuator_output_status_message:
     """The measured surface deflections as ``ACTUATOR_OUTPUT_STATUS`` (position sensor).
 
     ``ACTUATOR_OUTPUT_STATUS`` is chosen over ``SERVO_OUTPUT_RAW`` (integer PWM steps would
     quantise the deflection) and is the message that reports what the actuators are doing
-    (``HIL_ACTUATOR_CONTROLS`` is autopilot -> simulator).
+    (``HIL_ACTUATOR_CONTROLS`` is autopilot -> simulator). Channels are those of
+    ``HIL_ACTUATOR_CONTROLS``.
 
     Parameters
     ----------
@@ -337,18 +368,23 @@ def encode_actuator_positions(time_us: int, surfaces_rad: FloatArray,
         (3,) actual elevator, aileron, rudder deflections, rad.
     limits_rad : sequence of float
         (3,) elevator, aileron, rudder position limits, rad, > 0.
+    throttle_frac : float, optional
+        Throttle the engine is flying with, 0..1.
 
     Returns
     -------
     MAVLink_actuator_output_status_message
         ``actuator[0..2]`` = deflection / limit (float32, -1..1 within the limits),
-        ``active`` = channels 0..2, the other channels 0.
+        ``actuator[3]`` = throttle (when given); ``active`` has the bits of the channels
+        filled; the other channels 0.
     """
     limits = _limits(limits_rad)
     actuator = [float(s) / lim for s, lim in zip(surfaces_rad, limits, strict=True)]
+    if throttle_frac is not None:
+        actuator.append(float(throttle_frac))
     return mavlink.MAVLink_actuator_output_status_message(
-        time_usec=int(time_us), active=ACTUATOR_ACTIVE_MASK,
-        actuator=actuator + [0.0] * (32 - N_SURFACES))
+        time_usec=int(time_us), active=(1 << len(actuator)) - 1,
+        actuator=actuator + [0.0] * (32 - len(actuator)))
 
 
 def decode_actuator_controls(msg: mavlink.MAVLink_hil_actuator_controls_message,
@@ -376,5 +412,19 @@ def decode_actuator_controls(msg: mavlink.MAVLink_hil_actuator_controls_message,
     controls = msg.controls
     return int(msg.time_usec), ActuatorCommand(
         elevator_rad=float(controls[0]) * elevator, aileron_rad=float(controls[1]) * aileron,
-        rudder_rad=float(controls[2]) * rudder, throttle_frac=float(controls[3]))
+        rudder_rad=float(controls[2]) * rudder,
+        throttle_frac=float(controls[THROTTLE_CHANNEL]))
 
+
+def encode_heartbeat() -> mavlink.MAVLink_heartbeat_message:
+    """The plant's 1 Hz ``HEARTBEAT``: a generic component that is not an autopilot.
+
+    Returns
+    -------
+    MAVLink_heartbeat_message
+        ``type`` MAV_TYPE_GENERIC, ``autopilot`` MAV_AUTOPILOT_INVALID, no mode flags,
+        ``system_status`` MAV_STATE_ACTIVE.
+    """
+    return mavlink.MAVLink_heartbeat_message(
+        type=mavlink.MAV_TYPE_GENERIC, autopilot=mavlink.MAV_AUTOPILOT_INVALID, base_mode=0,
+        custom_mode=0, system_status=mavlink.MAV_STATE_ACTIVE, mavlink_version=3)

@@ -1,6 +1,7 @@
 """Autopilot codec, through real bytes both ways: the plant's stock encoder and the vehicle's
 dialect must interoperate, and every codec function round-trips within the wire's precision."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -8,7 +9,7 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as stock
 
 from autopilot.mavlink import codec
-from autopilot.mavlink.codec import ControllerStatus, GeoOrigin
+from autopilot.mavlink.codec import GeoOrigin
 from autopilot.mavlink.dialect import load_dialect
 from autopilot.messages import AttitudeTarget, StateEstimate, SurfaceCommand
 from sitl_plant import messages as plant
@@ -183,10 +184,17 @@ def test_plant_truth_decodes_in_the_dialect(mav):
 
 def test_plant_actuator_positions_decode_in_the_dialect(mav):
     surfaces = LIMITS_RAD * np.array([0.3, -0.9, 1.0])
-    msg = plant_codec.encode_actuator_positions(T_US, surfaces, LIMITS_RAD)
-    time_us, got = codec.decode_actuator_positions(plant_to_autopilot(msg, mav), LIMITS_RAD)
-    assert time_us == T_US
+    msg = plant_codec.encode_actuator_positions(T_US, surfaces, LIMITS_RAD, 0.55)
+    got, throttle = codec.decode_actuator_positions(plant_to_autopilot(msg, mav), LIMITS_RAD)
     np.testing.assert_allclose(got, surfaces, rtol=1e-6)
+    assert throttle == pytest.approx(0.55, rel=1e-7)
+
+
+def test_actuator_positions_without_throttle_give_nan_throttle(mav):
+    msg = plant_codec.encode_actuator_positions(T_US, np.zeros(3), LIMITS_RAD)
+    got, throttle = codec.decode_actuator_positions(plant_to_autopilot(msg, mav), LIMITS_RAD)
+    np.testing.assert_array_equal(got, np.zeros(3))
+    assert math.isnan(throttle)
 
 
 # ---------------------------------------------------------------- autopilot -> plant
@@ -267,19 +275,61 @@ def test_aoa_ssa_telemetry_is_in_degrees(mav):
 
 
 def test_controller_status_round_trips_through_the_dialect(mav):
+    """GIVEN plain arrays WHEN sent as F16_CONTROLLER_STATUS THEN they come back (float32)."""
     rng = np.random.default_rng(14)
     arrays = {name: rng.normal(0, 1, 3) for name in (
-        "target_rad", "y_c_rad", "e1_rad", "s_rad_s", "m1_hat_rad_s", "m2_hat_rad_s2",
-        "u1_rad", "u2_rad", "surface_cmd_rad")}
-    status = ControllerStatus(time_us=T_US, controller=mav.F16_CONTROLLER_BASELINE,
-                              mode=mav.F16_FLIGHT_MODE_HOLD, rejected_samples=70000, **arrays)
-    msg = autopilot_to(codec.encode_controller_status(status), mav, mav)
+        "target_rad", "y_c_rad", "e1_rad", "s", "m1_hat", "m2_hat", "u1_rad", "u2_rad",
+        "surface_cmd_rad")}
+    msg = codec.encode_controller_status(
+        time_us=T_US, controller=mav.F16_CONTROLLER_BASELINE, mode=mav.F16_FLIGHT_MODE_HOLD,
+        rejected_samples=70000, **arrays)
+    msg = autopilot_to(msg, mav, mav)
     assert msg.get_msgId() == 52500
     got = codec.decode_controller_status(msg)
-    assert (got.time_us, got.controller, got.mode, got.rejected_samples) == (
-        T_US, 1, 1, 70000 % 65536)
+    assert (got.time_us, got.controller, got.mode, got.rejected_samples) == (T_US, 1, 1, 65535)
     for name, values in arrays.items():
         np.testing.assert_allclose(getattr(got, name), values, rtol=1e-6)
+    again = codec.encode_controller_status(**dataclasses.asdict(got))
+    assert list(again.s) == list(msg.s)
+
+
+def test_controller_status_refuses_arrays_of_the_wrong_length():
+    arrays = dict.fromkeys(("target_rad", "y_c_rad", "e1_rad", "s", "m1_hat", "m2_hat",
+                            "u1_rad", "u2_rad", "surface_cmd_rad"), (0.0, 0.0, 0.0))
+    arrays["s"] = (0.0, 0.0)
+    with pytest.raises(ValueError, match="s needs 3"):
+        codec.encode_controller_status(time_us=0, controller=0, mode=0, rejected_samples=0,
+                                       **arrays)
+
+
+def test_heartbeat_says_fixed_wing_armed_mode_and_failsafe(mav):
+    msg = autopilot_to(codec.encode_heartbeat(armed=True, mode=mav.F16_FLIGHT_MODE_HOLD,
+                                              critical=True), mav, mav)
+    assert (msg.type, msg.autopilot) == (mav.MAV_TYPE_FIXED_WING, mav.MAV_AUTOPILOT_GENERIC)
+    assert msg.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED
+    assert msg.base_mode & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    assert (msg.custom_mode, msg.system_status) == (1, mav.MAV_STATE_CRITICAL)
+    idle = codec.encode_heartbeat()
+    assert not idle.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED
+    assert idle.system_status == mav.MAV_STATE_STANDBY
+
+
+@pytest.mark.parametrize(("fresh", "estimate_ok", "healthy"), [
+    (True, True, True), (False, True, False), (True, False, False)])
+def test_sys_status_health_is_what_a_ground_station_reads(mav, fresh, estimate_ok, healthy):
+    msg = autopilot_to(codec.encode_sys_status(
+        sensors_fresh=fresh, estimate_healthy=estimate_ok, controller_engaged=True,
+        rejections=70000, malformed=3), mav, mav)
+    enabled = msg.onboard_control_sensors_enabled
+    assert ((enabled & msg.onboard_control_sensors_health) == enabled) is healthy
+    assert enabled & mav.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+    assert (msg.errors_count1, msg.errors_comm) == (65535, 3)
+
+
+def test_pack_for_log_gives_the_mavlink2_frame():
+    frame = codec.pack_for_log(codec.encode_heartbeat())
+    assert frame[0] == 0xFD
+    assert (frame[5], frame[6]) == (1, 1)  # system, component
 
 
 # ---------------------------------------------------------------- GCS -> autopilot
@@ -313,3 +363,58 @@ def test_other_commands_and_messages_are_not_targets(mav):
     heartbeat = mav.MAVLink_heartbeat_message(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0,
                                               0, 3)
     assert codec.decode_attitude_target(heartbeat) is None
+
+
+def test_target_command_carries_its_effective_time(mav):
+    """GIVEN a target for t = 10 s WHEN decoded THEN the target and 10 000 000 us."""
+    target = AttitudeTarget(math.radians(-2.0), 0.0, 0.0)
+    msg = autopilot_to(codec.encode_attitude_target(target, 1, 1, effective_us=10_000_000),
+                       mav, mav)
+    got, effective_us = codec.decode_target_command(msg)
+    assert effective_us == 10_000_000
+    assert got.alpha_rad == pytest.approx(target.alpha_rad, rel=1e-6)
+    now = codec.encode_attitude_target(target, 1, 1)
+    assert codec.decode_target_command(now)[1] is None
+    assert codec.decode_target_command(codec.encode_heartbeat()) is None
+
+
+def test_commands_addressing_and_arming(mav):
+    arm = mav.MAVLink_command_long_message(1, 1, codec.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1,
+                                           0, 0, 0, 0, 0, 0)
+    assert codec.command_id(arm) == 400 and codec.arm_requested(arm)
+    assert codec.addressed_to(arm, 1) and not codec.addressed_to(arm, 2)
+    arm.param1 = 0.0
+    arm.target_system = 0
+    assert not codec.arm_requested(arm) and codec.addressed_to(arm, 2)
+
+
+def test_protocol_constants_are_the_dialects(mav):
+    assert codec.MAV_CMD_COMPONENT_ARM_DISARM == mav.MAV_CMD_COMPONENT_ARM_DISARM
+    for name in ("ACCEPTED", "TEMPORARILY_REJECTED", "DENIED", "UNSUPPORTED", "FAILED"):
+        assert getattr(codec, f"MAV_RESULT_{name}") == getattr(mav, f"MAV_RESULT_{name}")
+
+
+def test_command_ack_round_trips(mav):
+    msg = autopilot_to(codec.encode_command_ack(52100, codec.MAV_RESULT_DENIED), mav, mav)
+    assert (msg.command, msg.result) == (52100, 2)
+
+
+def test_statustext_is_ascii_and_cut_at_50_characters(mav):
+    msg = autopilot_to(codec.encode_statustext(4, "target refused: |phi| 95 deg ° " + "x" * 40),
+                       mav, mav)
+    assert msg.severity == 4
+    assert len(msg.text) == 50 and msg.text.startswith("target refused: |phi| 95 deg ? ")
+
+
+def test_parameter_protocol_round_trips(mav):
+    msg = autopilot_to(codec.encode_param_value("TSMC_K1_ALPHA", 10.0, 3, 40), mav, mav)
+    assert (msg.param_id, msg.param_value, msg.param_index, msg.param_count) == (
+        "TSMC_K1_ALPHA", 10.0, 3, 40)
+    assert msg.param_type == mav.MAV_PARAM_TYPE_REAL32
+    read = mav.MAVLink_param_request_read_message(1, 1, b"TSMC_K1_ALPHA", -1)
+    assert codec.decode_param_request_read(autopilot_to(read, mav, mav)) == ("TSMC_K1_ALPHA", -1)
+    put = mav.MAVLink_param_set_message(1, 1, b"TSMC_K2_PHI", 0.1, mav.MAV_PARAM_TYPE_REAL32)
+    name, value = codec.decode_param_set(autopilot_to(put, mav, mav))
+    assert (name, value) == ("TSMC_K2_PHI", pytest.approx(0.1, rel=1e-7))
+    with pytest.raises(ValueError):
+        codec.encode_param_value("A_NAME_LONGER_THAN_16", 1.0, 0, 1)

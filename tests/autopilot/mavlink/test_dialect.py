@@ -31,6 +31,8 @@ def test_dialect_has_the_new_message_command_and_enums(mav):
     assert mav.mavlink_map[52500] is mav.MAVLink_f16_controller_status_message
     assert mav.MAV_CMD_F16_ATTITUDE_TARGET == 52100
     assert mav.enums["MAV_CMD"][52100].name == "MAV_CMD_F16_ATTITUDE_TARGET"
+    assert [mav.enums["MAV_CMD"][52100].label[i] for i in (1, 2, 3, 4)] == [
+        "Alpha", "Beta", "Phi", "Effective time"]
     assert (mav.F16_CONTROLLER_TSMC, mav.F16_CONTROLLER_BASELINE) == (0, 1)
     assert (mav.F16_FLIGHT_MODE_NORMAL, mav.F16_FLIGHT_MODE_HOLD, mav.F16_FLIGHT_MODE_WINGS_LEVEL,
             mav.F16_FLIGHT_MODE_TRUTH_FEEDBACK) == (0, 1, 2, 3)

@@ -16,6 +16,7 @@ from sitl_plant.messages import (
     MagSample,
     PitotSample,
     SensorFrame,
+    SensorTruth,
     VaneSample,
 )
 
@@ -229,6 +230,26 @@ def test_truth_carries_quaternion_rates_position_speeds_and_specific_force():
     assert (msg.xacc, msg.yacc, msg.zacc) == (0, round(500 / 9.80665), -1000)
 
 
+def test_truth_from_a_sensor_truth_reports_equivalent_airspeed():
+    """GIVEN a SensorTruth at 4000 m WHEN encoded THEN ind_airspeed = V sqrt(rho / rho0)."""
+    truth = SensorTruth(
+        time_us=T_US, quaternion_bn=np.array([1.0, 0, 0, 0]), omega_b_rad_s=np.zeros(3),
+        omega_dot_b_rad_s2=np.zeros(3), specific_force_b_m_s2=np.array([0.0, 0.0, -9.80665]),
+        position_ned_m=np.array([0.0, 0.0, -4000.0]), velocity_ned_m_s=np.array([200.0, 0, 0]),
+        static_pressure_pa=61640.2, temperature_k=262.15, mach=0.616, airspeed_m_s=200.0,
+        alpha_rad=0.04, beta_rad=0.0)
+    _, msg = wire(codec.encode_truth(truth, ORIGIN))
+    rho = 61640.2 / (287.05287 * 262.15)
+    assert msg.true_airspeed == 20000
+    assert msg.ind_airspeed == round(20000 * math.sqrt(rho / 1.225))
+    assert (msg.alt, msg.zacc) == (4_000_000, -1000)
+
+
+def test_truth_takes_one_of_its_two_call_forms():
+    with pytest.raises(TypeError):
+        codec.encode_truth(0, ORIGIN)
+
+
 def test_truth_indicated_airspeed_defaults_to_true_airspeed():
     msg = codec.encode_truth(0, np.array([1.0, 0, 0, 0]), np.zeros(3), np.zeros(3), np.zeros(3),
                              123.45, np.zeros(3), ORIGIN)
@@ -244,6 +265,19 @@ def test_actuator_positions_are_normalised_by_the_limits():
     assert msg.active == 0b111
     np.testing.assert_allclose(msg.actuator[:3], [0.5, -1.0, 0.25], rtol=1e-7)
     assert not any(msg.actuator[3:])
+
+
+def test_actuator_positions_carry_the_throttle_on_channel_3():
+    _, msg = wire(codec.encode_actuator_positions(T_US, np.zeros(3), LIMITS_RAD, 0.8))
+    assert msg.active == 0b1111
+    assert msg.actuator[3] == pytest.approx(0.8, rel=1e-7)
+
+
+def test_plant_heartbeat_is_a_generic_non_autopilot_component():
+    frame, msg = wire(codec.encode_heartbeat())
+    assert frame[0] == 0xFD
+    assert (msg.type, msg.autopilot) == (stock.MAV_TYPE_GENERIC, stock.MAV_AUTOPILOT_INVALID)
+    assert codec.DIALECT is stock
 
 
 def controls_msg(controls, time_us=T_US):

@@ -1,0 +1,266 @@
+"""Commands from the ground station: the attitude target, arming, acknowledgements, parameters.
+
+Also ``STATUSTEXT``, which answers a refused command.
+"""
+
+from __future__ import annotations
+
+import math
+
+from autopilot.mavlink.codec.wire import (
+    PARAM_ID_MAX_CHARS,
+    STATUSTEXT_MAX_CHARS,
+    MavlinkMessage,
+    dialect,
+    expect_message,
+)
+from autopilot.messages import AttitudeTarget
+
+
+def _is_target_command(msg: MavlinkMessage) -> bool:
+    mav = dialect()
+    return msg.get_msgId() == mav.MAVLINK_MSG_ID_COMMAND_LONG and msg.command in (
+        mav.MAV_CMD_F16_ATTITUDE_TARGET, mav.MAV_CMD_USER_1)
+
+
+def decode_attitude_target(msg: MavlinkMessage) -> AttitudeTarget | None:
+    """The attitude target of a ``COMMAND_LONG``, if it carries one.
+
+    Parameters
+    ----------
+    msg : MAVLink_message
+        Any message.
+
+    Returns
+    -------
+    AttitudeTarget or None
+        For ``COMMAND_LONG`` with command ``MAV_CMD_F16_ATTITUDE_TARGET`` or
+        ``MAV_CMD_USER_1``: params 1-3 (alpha, beta, phi, deg) in rad, unchecked (NaN stays
+        NaN; the envelope check is the flight computer's). ``None`` for anything else.
+    """
+    if not _is_target_command(msg):
+        return None
+    return AttitudeTarget(alpha_rad=math.radians(msg.param1), beta_rad=math.radians(msg.param2),
+                          phi_rad=math.radians(msg.param3))
+
+
+def decode_target_command(msg: MavlinkMessage) -> tuple[AttitudeTarget, int | None] | None:
+    """The attitude target of a ``COMMAND_LONG`` and the simulated time it takes effect.
+
+    Parameters
+    ----------
+    msg : MAVLink_message
+        Any message.
+
+    Returns
+    -------
+    tuple of (AttitudeTarget, int or None) or None
+        The target as :func:`decode_attitude_target`, and param 4 (simulated time, s) in us;
+        ``None`` for "now" (param 4 zero, negative or not finite). ``None`` if ``msg`` is
+        not a target command.
+    """
+    target = decode_attitude_target(msg)
+    if target is None:
+        return None
+    effective_s = float(msg.param4)
+    effective_us = round(effective_s * 1e6) if math.isfinite(effective_s) and effective_s > 0 \
+        else None
+    return target, effective_us
+
+
+def encode_attitude_target(target: AttitudeTarget, target_system: int, target_component: int,
+                           *, effective_us: int | None = None,
+                           stock_command: bool = False) -> MavlinkMessage:
+    """An attitude target as the ``COMMAND_LONG`` a ground station sends.
+
+    Parameters
+    ----------
+    target : AttitudeTarget
+        The target, rad.
+    target_system, target_component : int
+        The vehicle's MAVLink identity.
+    effective_us : int, optional
+        Simulated time the target takes effect, us; default now.
+    stock_command : bool, optional
+        Send as ``MAV_CMD_USER_1`` (what stock ground stations can send) instead of
+        ``MAV_CMD_F16_ATTITUDE_TARGET``.
+
+    Returns
+    -------
+    MAVLink_command_long_message
+        Params 1-3 = alpha, beta, phi in deg; param 4 = effective time in s (0: now);
+        params 5-7 zero; confirmation 0.
+    """
+    mav = dialect()
+    command = mav.MAV_CMD_USER_1 if stock_command else mav.MAV_CMD_F16_ATTITUDE_TARGET
+    return mav.MAVLink_command_long_message(
+        target_system=int(target_system), target_component=int(target_component),
+        command=command, confirmation=0, param1=math.degrees(target.alpha_rad),
+        param2=math.degrees(target.beta_rad), param3=math.degrees(target.phi_rad),
+        param4=0.0 if effective_us is None else effective_us * 1e-6, param5=0.0, param6=0.0,
+        param7=0.0)
+
+
+def addressed_to(msg: MavlinkMessage, system_id: int) -> bool:
+    """True if a targeted message (command, parameter request) is for ``system_id``.
+
+    Parameters
+    ----------
+    msg : MAVLink_message
+        A message with a ``target_system`` field.
+    system_id : int
+        Our system id.
+
+    Returns
+    -------
+    bool
+        ``target_system`` is ``system_id`` or 0 (broadcast).
+    """
+    return int(msg.target_system) in (0, int(system_id))
+
+
+def command_id(msg: MavlinkMessage) -> int:
+    """The ``command`` of a ``COMMAND_LONG``.
+
+    Parameters
+    ----------
+    msg : MAVLink_command_long_message
+        The command.
+
+    Returns
+    -------
+    int
+        The ``MAV_CMD`` value.
+    """
+    expect_message(msg, dialect().MAVLINK_MSG_ID_COMMAND_LONG)
+    return int(msg.command)
+
+
+def arm_requested(msg: MavlinkMessage) -> bool:
+    """Whether a ``MAV_CMD_COMPONENT_ARM_DISARM`` asks to arm (param 1 = 1) or disarm.
+
+    Parameters
+    ----------
+    msg : MAVLink_command_long_message
+        The command.
+
+    Returns
+    -------
+    bool
+        True to arm.
+    """
+    expect_message(msg, dialect().MAVLINK_MSG_ID_COMMAND_LONG)
+    return float(msg.param1) == 1.0
+
+
+def encode_command_ack(command: int, result: int, *, target_system: int = 0,
+                       target_component: int = 0) -> MavlinkMessage:
+    """``COMMAND_ACK`` for a command.
+
+    Parameters
+    ----------
+    command : int
+        The ``MAV_CMD`` acknowledged.
+    result : int
+        ``MAV_RESULT`` value.
+    target_system, target_component : int, optional
+        Who sent the command (0: not said).
+
+    Returns
+    -------
+    MAVLink_command_ack_message
+        Progress and result_param2 zero.
+    """
+    return dialect().MAVLink_command_ack_message(
+        command=int(command), result=int(result), progress=0, result_param2=0,
+        target_system=int(target_system), target_component=int(target_component))
+
+
+def _ascii(text: str, limit: int) -> bytes:
+    return text.encode("ascii", errors="replace")[:limit]
+
+
+def encode_statustext(severity: int, text: str) -> MavlinkMessage:
+    """``STATUSTEXT`` of one event (a single chunk).
+
+    Parameters
+    ----------
+    severity : int
+        ``MAV_SEVERITY`` value (2 critical, 4 warning, 6 info).
+    text : str
+        The text; non-ASCII characters become ``?`` and it is cut at 50 characters.
+
+    Returns
+    -------
+    MAVLink_statustext_message
+        ``id`` 0, ``chunk_seq`` 0.
+    """
+    return dialect().MAVLink_statustext_message(severity=int(severity),
+                                             text=_ascii(text, STATUSTEXT_MAX_CHARS),
+                                             id=0, chunk_seq=0)
+
+
+def encode_param_value(name: str, value: float, index: int, count: int) -> MavlinkMessage:
+    """``PARAM_VALUE`` of one parameter (REAL32).
+
+    Parameters
+    ----------
+    name : str
+        Parameter id, at most 16 ASCII characters.
+    value : float
+        Its value (sent as float32).
+    index : int
+        Its index, 0..count-1.
+    count : int
+        Number of parameters.
+
+    Returns
+    -------
+    MAVLink_param_value_message
+        ``param_type`` MAV_PARAM_TYPE_REAL32.
+
+    Raises
+    ------
+    ValueError
+        If the name does not fit the 16-character field.
+    """
+    if len(name) > PARAM_ID_MAX_CHARS or not name.isascii():
+        raise ValueError(f"parameter id {name!r} must be at most 16 ASCII characters")
+    mav = dialect()
+    return mav.MAVLink_param_value_message(
+        param_id=name.encode("ascii"), param_value=float(value),
+        param_type=mav.MAV_PARAM_TYPE_REAL32, param_count=int(count), param_index=int(index))
+
+
+def decode_param_request_read(msg: MavlinkMessage) -> tuple[str, int]:
+    """The parameter a ``PARAM_REQUEST_READ`` asks for.
+
+    Parameters
+    ----------
+    msg : MAVLink_param_request_read_message
+        The request.
+
+    Returns
+    -------
+    tuple of (str, int)
+        (``param_id``, ``param_index``); the index is -1 when the request is by name.
+    """
+    expect_message(msg, dialect().MAVLINK_MSG_ID_PARAM_REQUEST_READ)
+    return str(msg.param_id), int(msg.param_index)
+
+
+def decode_param_set(msg: MavlinkMessage) -> tuple[str, float]:
+    """The parameter and value of a ``PARAM_SET``.
+
+    Parameters
+    ----------
+    msg : MAVLink_param_set_message
+        The request.
+
+    Returns
+    -------
+    tuple of (str, float)
+        (``param_id``, ``param_value``); the value as the float32 it travelled as.
+    """
+    expect_message(msg, dialect().MAVLINK_MSG_ID_PARAM_SET)
+    return str(msg.param_id), float(msg.param_value)
