@@ -81,6 +81,7 @@ class MavlinkEndpoint:
     def send(self, msg: Any) -> bytes:
         """Pack ``msg`` as a MAVLink 2 frame and send it; return the frame (for logs)."""
         frame = bytes(msg.pack(self._tx))
+        self._tx.seq = (self._tx.seq + 1) % 256
         if self._remote is not None:
             targets = [self._remote]
         else:
@@ -118,7 +119,8 @@ class MavlinkEndpoint:
             return []
         good = []
         for msg in msgs:
-            if msg.get_type() == "BAD_DATA":
+            kind = msg.get_type()
+            if kind == "BAD_DATA" or kind.startswith("UNKNOWN_"):
                 self.counters.malformed += 1
             elif self._accept is not None and msg.get_srcSystem() not in self._accept:
                 self.counters.foreign += 1

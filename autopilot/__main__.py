@@ -1,0 +1,126 @@
+"""``f16-autopilot``: the flight computer (EKF + attitude controller) as its own process."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from autopilot.config import AutopilotConfig, ConfigError, load_autopilot_config
+from autopilot.control import types as ct
+from autopilot.flight.step import FlightLaw, FlightState
+from autopilot.runtime.flight_computer import FlightComputer, LinkSettings
+
+
+def _parse_sets(items: list[str]) -> dict[str, object]:
+    out: dict[str, object] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise ConfigError(f"--set {item!r}: expected dotted.key=value")
+        try:
+            out[key.strip()] = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            out[key.strip()] = text.strip()
+    return out
+
+
+def flight_law(config: AutopilotConfig, controller: str | None = None) -> FlightLaw:
+    """The flight law a config describes (``controller`` overrides the config's choice)."""
+    name = controller or config.controller
+    gains = config.tsmc.packed if name == "tsmc" else config.baseline.packed
+    return FlightLaw(name, gains, config.onboard_model.packed,
+                     config.onboard_model.morelli_coefficients, config.actuator_model.packed,
+                     config.control_step_s, config.estimator)
+
+
+def initial_flight_state(config: AutopilotConfig) -> FlightState:
+    """Before the first frame: EKF waiting to initialise, surfaces neutral, throttle 0.
+
+    The shell replaces surfaces and throttle with the actuators' reported positions
+    before the controller engages (bumpless start).
+    """
+    from autopilot.estimation import ekf
+
+    return FlightState(ekf.uninitialised(config.estimator), None, np.zeros(3), 0.0)
+
+
+def _host_port(text: str) -> tuple[str, int]:
+    host, sep, port = text.rpartition(":")
+    if not sep:
+        raise argparse.ArgumentTypeError(f"expected HOST:PORT, got {text!r}")
+    return host or "127.0.0.1", int(port)
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    """SIGTERM ends the run like Ctrl-C does: logs closed, report written."""
+    raise KeyboardInterrupt
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    config = load_autopilot_config(args.config, _parse_sets(args.set))
+    controller = args.controller or config.controller
+    if controller == "backstepping":
+        controller = "baseline"
+    law = flight_law(config, controller)
+    settings = LinkSettings(plant_address=args.plant, gcs_bind=(args.host, args.gcs_port),
+                            realtime=args.realtime, wait_arm=args.wait_arm,
+                            log_dir=Path(args.log_dir) if args.log_dir else None,
+                            max_runtime_s=args.max_runtime_s)
+    fc = FlightComputer(law, initial_flight_state(config), settings,
+                        np.array(config.tsmc.packed[ct.GN_LIMIT]))
+    host, port = fc.gcs.address
+    print(f"F16-AUTOPILOT READY udp:{host}:{port}", flush=True)
+    signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        report = fc.run()
+    except KeyboardInterrupt:
+        fc.close()
+        report = fc.report()
+    if args.report:
+        Path(args.report).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.report).write_text(json.dumps(report, indent=1) + "\n")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``f16-autopilot`` argument parser."""
+    parser = argparse.ArgumentParser(prog="f16-autopilot", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="fly: plant link in, surfaces out, GCS served")
+    run.add_argument("--config", help="autopilot config (default: configs/autopilot.toml)")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a config key, e.g. control.tsmc.k2=[6,6,6]")
+    run.add_argument("--controller", choices=("tsmc", "baseline", "backstepping"),
+                     help="controller (default: the config's)")
+    run.add_argument("--plant", type=_host_port, default=("127.0.0.1", 4560),
+                     help="plant address HOST:PORT (127.0.0.1:4560)")
+    run.add_argument("--host", default="127.0.0.1", help="address for ground stations")
+    run.add_argument("--gcs-port", type=int, default=14550, help="GCS port (14550; 0 = any)")
+    run.add_argument("--realtime", action="store_true", help="real time instead of lockstep")
+    run.add_argument("--wait-arm", action="store_true",
+                     help="answer the plant only after a ground station arms")
+    run.add_argument("--log-dir", help="write plant_link/gcs_link/flight .tlog files here")
+    run.add_argument("--report", help="write counters and timing to this JSON file")
+    run.add_argument("--max-runtime-s", type=float, help="stop after this much wall time")
+    run.set_defaults(func=_cmd_run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``f16-autopilot``."""
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ConfigError as exc:
+        print(f"f16-autopilot: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,276 @@
+"""The flight-computer process: plant link in, surfaces out, ground station on the side.
+
+Per sensor frame it reads as the flight code: ``codec.decode_*`` assembles the frame,
+:func:`autopilot.flight.step.flight_step` estimates and controls, ``codec.encode_*`` sends
+the answer. Everything else here is the ground-station protocol (commands, parameters,
+telemetry), the failsafes and the logs.
+
+Lockstep: the plant is the clock; a frame whose ``time_usec`` was already answered is
+answered again from the cache, never stepped twice. Real time: the plant ticks at the
+plant's rate on absolute deadlines; each frame is flown as it arrives (the lowest
+latency), and the arrival intervals are the loop's timing record.
+"""
+
+from __future__ import annotations
+
+import math
+import select
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from autopilot.estimation import ekf
+from autopilot.flight.step import FlightLaw, FlightOutput, FlightState, flight_step
+from autopilot.mavlink import codec
+from autopilot.mavlink.endpoint import LOOPBACK, MavlinkEndpoint
+from autopilot.messages import AttitudeTarget, SensorFrame, SurfaceCommand
+from autopilot.runtime import gcs_protocol
+from autopilot.runtime.clock import LoopTiming
+from autopilot.runtime.failsafe import (
+    FailsafeState,
+    FailsafeTimes,
+    FlightMode,
+    update_failsafe,
+)
+from autopilot.runtime.tlog import TlogWriter
+
+
+@dataclass(frozen=True, slots=True)
+class LinkSettings:
+    """Addresses, identities, rates and limits of the flight-computer process."""
+
+    plant_address: tuple[str, int] = (LOOPBACK, 4560)  #: where the plant listens
+    gcs_bind: tuple[str, int] = (LOOPBACK, 14550)  #: where we listen for ground stations
+    system_id: int = 1  #: our MAVLink system id
+    component_id: int = 1  #: MAV_COMP_ID_AUTOPILOT1
+    plant_system_id: int = 1  #: the plant's system id (others on the plant link dropped)
+    plant_component_id: int = 51  #: the plant's component id (ours on the plant link: 1)
+    realtime: bool = False  #: False: lockstep on the plant's frames
+    wait_arm: bool = False  #: do not answer frames until a ground station arms
+    telemetry_hz: float = 25.0  #: ATTITUDE, VFR_HUD, AOA_SSA, status to the GCS, Hz (wall)
+    failsafe: FailsafeTimes = FailsafeTimes(0.5, 2.0, 5.0, 15.0)  #: failsafe thresholds
+    envelope_rad: tuple[float, float, float] = (math.radians(25.0), math.radians(10.0),
+                                                math.radians(80.0))  #: |alpha|,|beta|,|phi|
+    log_dir: Path | None = None  #: where plant_link.tlog and gcs_link.tlog go
+    max_runtime_s: float | None = None  #: stop after this much wall time (tests)
+
+
+@dataclass(slots=True)
+class _Frame:
+    """Samples of the frame being assembled (they arrive as separate messages)."""
+
+    vanes: Any = None
+    gps: Any = None
+    positions_rad: np.ndarray | None = None
+    throttle_frac: float | None = None
+
+
+@dataclass(slots=True)
+class _Stats:
+    frames: int = 0
+    repeats: int = 0
+    rejected_commands: int = 0
+    wall_per_frame_us: list[float] = field(default_factory=list)
+
+
+class FlightComputer:
+    """The flight-computer process's shell (owns both links and the logs)."""
+
+    def __init__(self, law: FlightLaw, initial: FlightState, settings: LinkSettings,
+                 surface_limits_rad: np.ndarray) -> None:
+        self.law, self.state, self.settings = law, initial, settings
+        self.limits_rad = np.asarray(surface_limits_rad, dtype=float)
+        dialect = codec.load_dialect()
+        self.plant = MavlinkEndpoint(dialect, (LOOPBACK, 0), settings.plant_address,
+                                     settings.system_id, settings.component_id,
+                                     {settings.plant_system_id})
+        self.gcs = MavlinkEndpoint(dialect, settings.gcs_bind, None, settings.system_id,
+                                   settings.component_id)
+        self.protocol = gcs_protocol.GcsProtocol(self)
+        log_dir = settings.log_dir
+        self.plant_log = TlogWriter(log_dir / "plant_link.tlog") if log_dir else None
+        self.gcs_log = TlogWriter(log_dir / "gcs_link.tlog") if log_dir else None
+        self.target: AttitudeTarget | None = None
+        self.pending: list[tuple[int, AttitudeTarget]] = []
+        self.trim_alpha_rad: float | None = None
+        self.armed = not settings.wait_arm
+        self.failsafe = FailsafeState()
+        self.sim_time_us = 0
+        self.last: tuple[int, Any, FlightOutput | None] | None = None  # (time, msg, output)
+        self.frame = _Frame()
+        self.stats = _Stats()
+        self.timing = LoopTiming(int(round(law.dt_s * 1e6)))
+        self.last_frame_wall: float | None = None
+        self.last_gcs_wall: float | None = None
+        self.started_wall = time.monotonic()
+        self._next_telemetry = 0.0
+        self._next_second = 0.0
+
+    # ------------------------------------------------------------------ plant link
+    def _on_plant(self, msg: Any) -> None:
+        kind = msg.get_type()
+        if kind == "HIL_SENSOR":
+            self._on_sensor_frame(msg)
+        elif kind == "AOA_SSA":
+            self.frame.vanes = codec.decode_aoa_ssa(msg)
+        elif kind == "HIL_GPS":
+            self.frame.gps = codec.decode_hil_gps(msg, None)
+        elif kind == "ACTUATOR_OUTPUT_STATUS":
+            pos, throttle = codec.decode_actuator_positions(msg, self.limits_rad)
+            self.frame.positions_rad, self.frame.throttle_frac = pos, throttle
+
+    def _on_sensor_frame(self, msg: Any) -> None:
+        time_us = int(msg.time_usec)
+        if self.last is not None and time_us == self.last[0]:
+            self.stats.repeats += 1
+            self._send_plant(self.last[1], time_us)
+            return
+        if self.last is not None and time_us < self.last[0]:
+            return  # an old frame overtaken by a newer one
+        imu, mag, baro, pitot = codec.decode_hil_sensor(msg)
+        f = self.frame
+        frame = SensorFrame(time_us, imu, mag, baro, pitot, f.vanes, f.gps)
+        self.frame = _Frame(positions_rad=f.positions_rad, throttle_frac=f.throttle_frac)
+        now = time.monotonic()
+        if self.settings.realtime and self.last_frame_wall is not None:
+            # Frames drive the loop; the plant ticks on absolute deadlines, so the
+            # deviation of the arrival interval from the period is the loop's period error.
+            self.timing.record(abs((now - self.last_frame_wall) * 1e6 - self.timing.period_us))
+        self.last_frame_wall = now
+        self.sim_time_us = time_us
+        if not self.armed:
+            return
+        self._engage_from_positions(f)
+        wall0 = time.perf_counter()
+        self.state, out = flight_step(self.state, frame, self._target_now(time_us), self.law)
+        cmd = self._checked(out)
+        reply = codec.encode_surface_command(cmd, self.limits_rad)
+        self.stats.wall_per_frame_us.append((time.perf_counter() - wall0) * 1e6)
+        self.stats.frames += 1
+        self.last = (time_us, reply, out)
+        self._send_plant(reply, time_us)
+        if self.plant_log is not None:
+            self.plant_log.write(time_us, [self.protocol.status_frame(out, log_only=True)])
+
+    def _engage_from_positions(self, f: _Frame) -> None:
+        """Before engagement, take the actuators' reported positions and throttle (bumpless)."""
+        if self.state.controller is not None or f.positions_rad is None:
+            return
+        throttle = f.throttle_frac if f.throttle_frac is not None else self.state.throttle_frac
+        self.state = replace(self.state, surfaces_rad=np.array(f.positions_rad),
+                             throttle_frac=float(throttle))
+
+    def _checked(self, out: FlightOutput) -> SurfaceCommand:
+        cmd = out.command
+        values = (cmd.elevator_rad, cmd.aileron_rad, cmd.rudder_rad, cmd.throttle_frac)
+        if all(math.isfinite(v) for v in values):
+            if self.trim_alpha_rad is None and out.estimate.healthy:
+                self.trim_alpha_rad = out.estimate.alpha_rad
+            return cmd
+        self.stats.rejected_commands += 1
+        held = self.state.surfaces_rad
+        return SurfaceCommand(cmd.time_us, float(held[0]), float(held[1]), float(held[2]),
+                              self.state.throttle_frac)
+
+    def _target_now(self, time_us: int) -> AttitudeTarget:
+        while self.pending and self.pending[0][0] <= time_us:
+            self.target = self.pending.pop(0)[1]
+        if self.failsafe.mode == FlightMode.WINGS_LEVEL:
+            self.target = self.wings_level_target()
+        if self.target is None:
+            self.target = self.wings_level_target()
+        return self.target
+
+    def wings_level_target(self) -> AttitudeTarget:
+        """Wings level, zero sideslip, at the angle of attack the flight was engaged at."""
+        alpha = self.trim_alpha_rad if self.trim_alpha_rad is not None else 0.0
+        return AttitudeTarget(float(alpha), 0.0, 0.0)
+
+    def _send_plant(self, msg: Any, time_us: int) -> None:
+        frame = self.plant.send(msg)
+        if self.plant_log is not None:
+            self.plant_log.write(time_us, [frame])
+
+    # ------------------------------------------------------------------ loop
+    def _drain(self) -> None:
+        for msg in self.plant.receive():
+            if self.plant_log is not None and msg.get_type() != "HIL_SENSOR":
+                self.plant_log.write(int(getattr(msg, "time_usec", self.sim_time_us)),
+                                     [msg.get_msgbuf()])
+            elif self.plant_log is not None:
+                self.plant_log.write(int(msg.time_usec), [msg.get_msgbuf()])
+            self._on_plant(msg)
+        for msg in self.gcs.receive():
+            self.last_gcs_wall = time.monotonic()
+            if self.gcs_log is not None:
+                self.gcs_log.write(self.sim_time_us, [msg.get_msgbuf()])
+            self.protocol.handle(msg)
+
+    def send_gcs(self, msg: Any) -> None:
+        """Send one message to the ground stations (and log it)."""
+        frame = self.gcs.send(msg)
+        if self.gcs_log is not None:
+            self.gcs_log.write(self.sim_time_us, [frame])
+
+    def _housekeeping(self) -> None:
+        now = time.monotonic()
+        sensor_age = None if self.last_frame_wall is None else now - self.last_frame_wall
+        gcs_age = None if self.last_gcs_wall is None else now - self.last_gcs_wall
+        self.failsafe, notes = update_failsafe(self.failsafe, sensor_age, gcs_age,
+                                               self.settings.failsafe)
+        for severity, text in notes:
+            self.protocol.statustext(severity, text)
+        if now >= self._next_telemetry and self.last is not None and self.last[2] is not None:
+            self._next_telemetry = now + 1.0 / self.settings.telemetry_hz
+            self.protocol.telemetry(self.last[2])
+        if now >= self._next_second:
+            self._next_second = now + 1.0
+            self.protocol.heartbeat()
+            self.plant.send(codec.encode_heartbeat())
+
+    def run(self) -> dict[str, Any]:
+        """Serve until stopped (KeyboardInterrupt/SIGTERM) or ``max_runtime_s``; return stats."""
+        self.plant.send(codec.encode_heartbeat())
+        try:
+            while not self._expired():
+                select.select([self.plant, self.gcs], [], [], 0.02)
+                self._drain()
+                self._housekeeping()
+        finally:
+            self.close()
+        return self.report()
+
+    def _expired(self) -> bool:
+        limit = self.settings.max_runtime_s
+        return limit is not None and time.monotonic() - self.started_wall > limit
+
+    def report(self) -> dict[str, Any]:
+        """Counters and timing of the run, for the run folder."""
+        per = sorted(self.stats.wall_per_frame_us) or [0.0]
+        out: dict[str, Any] = {
+            "frames": self.stats.frames, "repeated_frames": self.stats.repeats,
+            "rejected_commands": self.stats.rejected_commands,
+            "step_us": {"p50": per[len(per) // 2], "p99": per[int(0.99 * (len(per) - 1))],
+                        "max": per[-1]},
+            "plant_link": _counters(self.plant.counters),
+            "gcs_link": _counters(self.gcs.counters),
+            "estimator_rejections": ekf.rejection_counts(self.state.estimator),
+        }
+        if self.settings.realtime:
+            out["loop_timing"] = self.timing.summary()
+        return out
+
+    def close(self) -> None:
+        """Close links and logs (idempotent)."""
+        self.plant.close()
+        self.gcs.close()
+        for log in (self.plant_log, self.gcs_log):
+            if log is not None:
+                log.close()
+
+
+def _counters(c: Any) -> dict[str, int]:
+    return {k: getattr(c, k) for k in c.__slots__}

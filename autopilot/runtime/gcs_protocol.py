@@ -1,0 +1,159 @@
+"""The ground-station side of the flight computer: commands, parameters, telemetry.
+
+Every ``COMMAND_LONG`` gets a ``COMMAND_ACK``: the attitude target (the dialect's command
+or ``MAV_CMD_USER_1``, params 1-3 = alpha, beta, phi in degrees, param 4 = the simulated
+time in seconds it takes effect, 0 = now), arming, and ``UNSUPPORTED`` for anything else.
+A target outside the envelope or not finite is ``DENIED`` with a STATUSTEXT saying why.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+from autopilot.control import types as ct
+from autopilot.mavlink import codec
+from autopilot.runtime.failsafe import FlightMode
+from autopilot.runtime.parameters import PARAMS, ParamError, param_index, param_value, set_param
+
+if TYPE_CHECKING:
+    from autopilot.flight.step import FlightOutput
+    from autopilot.runtime.flight_computer import FlightComputer
+
+SEVERITY_CRITICAL, SEVERITY_WARNING, SEVERITY_NOTICE, SEVERITY_INFO = 2, 4, 5, 6
+
+
+class GcsProtocol:
+    """Answers a ground station on behalf of a :class:`FlightComputer`."""
+
+    def __init__(self, fc: FlightComputer) -> None:
+        self.fc = fc
+        self.refused_targets = 0
+
+    # ------------------------------------------------------------------ inbound
+    def handle(self, msg: Any) -> None:
+        """Act on one message from a ground station."""
+        kind = msg.get_type()
+        if kind == "COMMAND_LONG" and codec.addressed_to(msg, self.fc.settings.system_id):
+            self._command(msg)
+        elif kind == "PARAM_REQUEST_LIST" and codec.addressed_to(msg, self.fc.settings.system_id):
+            for i in range(len(PARAMS)):
+                self._send_param(i)
+        elif kind == "PARAM_REQUEST_READ" and codec.addressed_to(msg, self.fc.settings.system_id):
+            name, index = codec.decode_param_request_read(msg)
+            try:
+                self._send_param(param_index(name) if index < 0 else index)
+            except (ParamError, IndexError):
+                self.statustext(SEVERITY_WARNING, f"no parameter {name or index}")
+        elif kind == "PARAM_SET" and codec.addressed_to(msg, self.fc.settings.system_id):
+            self._param_set(*codec.decode_param_set(msg))
+
+    def _command(self, msg: Any) -> None:
+        command = codec.command_id(msg)
+        if command == codec.MAV_CMD_COMPONENT_ARM_DISARM:
+            self.fc.armed = codec.arm_requested(msg)
+            self._ack(command, codec.MAV_RESULT_ACCEPTED)
+            self.statustext(SEVERITY_INFO, "armed" if self.fc.armed else "disarmed")
+            return
+        decoded = codec.decode_target_command(msg)
+        if decoded is None:
+            self._ack(command, codec.MAV_RESULT_UNSUPPORTED)
+            return
+        target, effective_us = decoded
+        why = self._refusal(target)
+        if why is not None:
+            self.refused_targets += 1
+            self._ack(command, codec.MAV_RESULT_DENIED)
+            self.statustext(SEVERITY_WARNING, f"target refused: {why}")
+            return
+        if effective_us is None or effective_us <= self.fc.sim_time_us:
+            self.fc.target = target
+            self.fc.pending = [p for p in self.fc.pending if p[0] > self.fc.sim_time_us]
+        else:
+            self.fc.pending.append((effective_us, target))
+            self.fc.pending.sort(key=lambda p: p[0])
+        self._ack(command, codec.MAV_RESULT_ACCEPTED)
+
+    def _refusal(self, target: Any) -> str | None:
+        limits = self.fc.settings.envelope_rad
+        for name, value, limit in zip(("alpha", "beta", "phi"),
+                                      (target.alpha_rad, target.beta_rad, target.phi_rad),
+                                      limits, strict=True):
+            if not math.isfinite(value):
+                return f"{name} is {value}"
+            if abs(value) > limit:
+                return (f"|{name}| {math.degrees(abs(value)):.1f} deg exceeds the envelope "
+                        f"{math.degrees(limit):.1f} deg")
+        return None
+
+    def _param_set(self, name: str, value: float) -> None:
+        try:
+            self.fc.law = set_param(self.fc.law, name, value)
+        except ParamError as exc:
+            self.statustext(SEVERITY_WARNING, str(exc)[:50])
+            try:
+                param_index(name)
+            except ParamError:
+                return
+        self._send_param(param_index(name))
+
+    # ------------------------------------------------------------------ outbound
+    def _ack(self, command: int, result: int) -> None:
+        self.fc.send_gcs(codec.encode_command_ack(command, result))
+
+    def _send_param(self, index: int) -> None:
+        p = PARAMS[index]
+        self.fc.send_gcs(codec.encode_param_value(p.name, param_value(self.fc.law, index),
+                                                  index, len(PARAMS)))
+
+    def statustext(self, severity: int, text: str) -> None:
+        """Send a STATUSTEXT (at most 50 characters are kept)."""
+        self.fc.send_gcs(codec.encode_statustext(severity, text))
+
+    def heartbeat(self) -> None:
+        """HEARTBEAT (fixed wing, generic) and SYS_STATUS with the sensor health bits."""
+        fc = self.fc
+        mode = fc.failsafe.mode
+        fc.send_gcs(codec.encode_heartbeat(armed=fc.armed, mode=int(mode),
+                                           critical=mode != FlightMode.NORMAL))
+        fresh = fc.failsafe.sensor_mode == FlightMode.NORMAL and fc.last is not None
+        est = fc.last[2].estimate if fc.last is not None and fc.last[2] is not None else None
+        engaged = fc.state.controller is not None
+        fc.send_gcs(codec.encode_sys_status(
+            sensors_fresh=fresh, estimate_healthy=bool(est is not None and est.healthy),
+            controller_engaged=engaged,
+            rejections=sum(codec_counts(fc)),
+            malformed=fc.plant.counters.malformed + fc.gcs.counters.malformed))
+
+    def telemetry(self, out: FlightOutput) -> None:
+        """ATTITUDE, VFR_HUD, AOA_SSA and the controller status for the newest step."""
+        fc = self.fc
+        est = out.estimate
+        fc.send_gcs(codec.encode_attitude(est.time_us // 1000, est))
+        fc.send_gcs(codec.encode_vfr_hud(est, out.command.throttle_frac))
+        fc.send_gcs(codec.encode_aoa_ssa(est.time_us, est))
+        fc.send_gcs(self.status_message(out))
+
+    def status_message(self, out: FlightOutput) -> Any:
+        """The dialect's controller-status message for one step."""
+        fc = self.fc
+        d = out.diagnostics
+        target = fc.target
+        tgt = (target.alpha_rad, target.beta_rad, target.phi_rad) if target else (0.0,) * 3
+        return codec.encode_controller_status(
+            time_us=out.command.time_us, controller=fc.law.controller,
+            mode=int(fc.failsafe.mode), target_rad=tgt, y_c_rad=d[ct.OUT_YC],
+            e1_rad=d[ct.OUT_E1], s=d[ct.OUT_S], m1_hat=d[ct.OUT_M1], m2_hat=d[ct.OUT_M2],
+            u1_rad=d[ct.OUT_U1], u2_rad=d[ct.OUT_U2], surface_cmd_rad=d[ct.OUT_CMD],
+            rejected_samples=min(sum(codec_counts(fc)), 65535))
+
+    def status_frame(self, out: FlightOutput, log_only: bool = True) -> bytes:
+        """The controller status packed for the flight log (not sent)."""
+        return codec.pack_for_log(self.status_message(out))
+
+
+def codec_counts(fc: FlightComputer) -> list[int]:
+    """Samples the estimator has rejected, per source."""
+    from autopilot.estimation import ekf
+
+    return list(ekf.rejection_counts(fc.state.estimator).values())

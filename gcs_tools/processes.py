@@ -1,0 +1,111 @@
+"""Child processes of a SITL run: start, wait for their ready line, stop cleanly.
+
+Each child prints one line ``<NAME> READY udp:HOST:PORT`` on standard output once its
+socket is bound (port 0 gives an ephemeral port, so parallel runs never collide); the
+launcher waits for that line, not for a fixed time. Standard error goes to a file in the
+run folder so a failure can be shown afterwards.
+"""
+
+from __future__ import annotations
+
+import os
+import select
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+
+class ChildError(RuntimeError):
+    """A child process failed to start or died; the message names it and quotes its stderr."""
+
+
+@dataclass
+class Child:
+    """A running child process and where its diagnostics go."""
+
+    name: str  #: "plant" or "autopilot"
+    process: subprocess.Popen  #: the process
+    stderr_path: Path  #: its standard error
+    address: tuple[str, int] | None = None  #: from its ready line
+
+    def stderr_tail(self, lines: int = 15) -> str:
+        """The last lines of its standard error."""
+        try:
+            text = self.stderr_path.read_text(errors="replace").strip().splitlines()
+        except OSError:
+            return ""
+        return "\n".join(text[-lines:])
+
+    def alive(self) -> bool:
+        """True while the process runs."""
+        return self.process.poll() is None
+
+
+def start_child(name: str, args: list[str], run_dir: Path, ready_timeout_s: float = 120.0) -> Child:
+    """Start ``python -m ...`` with ``args`` and wait for its ready line.
+
+    Parameters
+    ----------
+    name : str
+        Short name for messages and the stderr file (``<name>.stderr.log``).
+    args : list of str
+        Arguments after the interpreter (e.g. ``["-m", "sitl_plant", "run", ...]``).
+    run_dir : Path
+        Run folder.
+    ready_timeout_s : float
+        How long to wait for the ready line (the first start after an install compiles
+        the numerical kernels).
+
+    Returns
+    -------
+    Child
+        With the address from its ready line.
+
+    Raises
+    ------
+    ChildError
+        If it exits or stays silent instead.
+    """
+    stderr_path = run_dir / f"{name}.stderr.log"
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    with stderr_path.open("wb") as err:
+        proc = subprocess.Popen([sys.executable, *args], stdout=subprocess.PIPE, stderr=err,
+                                env=env)
+    child = Child(name, proc, stderr_path)
+    deadline = time.monotonic() + ready_timeout_s
+    assert proc.stdout is not None
+    while True:
+        remaining = deadline - time.monotonic()
+        if remaining <= 0:
+            stop_children([child])
+            raise ChildError(f"{name} printed no ready line in {ready_timeout_s:.0f} s\n"
+                             f"{child.stderr_tail()}")
+        ready, _, _ = select.select([proc.stdout], [], [], min(remaining, 0.5))
+        if ready:
+            line = proc.stdout.readline().decode(errors="replace").strip()
+            if "READY udp:" in line:
+                host, port = line.split("udp:", 1)[1].rsplit(":", 1)
+                child.address = (host, int(port))
+                return child
+        if proc.poll() is not None:
+            raise ChildError(f"{name} exited with code {proc.returncode} before it was ready\n"
+                             f"{child.stderr_tail()}")
+
+
+def stop_children(children: list[Child], grace_s: float = 10.0) -> None:
+    """SIGINT each live child (they close their logs), then SIGKILL whatever remains."""
+    for child in children:
+        if child.alive():
+            child.process.send_signal(signal.SIGINT)
+    deadline = time.monotonic() + grace_s
+    for child in children:
+        try:
+            child.process.wait(max(deadline - time.monotonic(), 0.1))
+        except subprocess.TimeoutExpired:
+            child.process.kill()
+            child.process.wait()
+        if child.process.stdout is not None:
+            child.process.stdout.close()

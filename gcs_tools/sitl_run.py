@@ -1,0 +1,150 @@
+"""``f16-sitl run``: the plant and the flight computer as two processes, flown from here.
+
+Start the plant (it trims itself at the scenario's condition), start the flight computer
+against it, wait for both ready lines and the flight computer's heartbeat, upload the
+scenario as time-tagged targets, arm, and watch the flight until the plant has flown the
+scenario's duration. Then stop everything and turn the logs into the same metrics JSON
+that ``f16-sitl offline`` writes. Ctrl-C, or either child dying, stops the other and says
+why. Lockstep is the default: the run is then the same, bit for bit, for the same seed.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+import time
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+from typing import TextIO
+
+from gcs_tools import commands
+from gcs_tools.link import GcsLink, LinkTimeout
+from gcs_tools.processes import Child, ChildError, start_child, stop_children
+from gcs_tools.scenario import Scenario
+
+
+@dataclass(frozen=True, slots=True)
+class SitlOptions:
+    """What one SITL run flies and where it writes."""
+
+    scenario: Scenario  #: the scenario (uncertainty switches already applied)
+    controller: str  #: "tsmc" or "baseline"
+    realtime: bool  #: False: lockstep
+    seed: int | None  #: sensor noise seed (None: the sensor config's)
+    out_dir: Path  #: run folder
+    trim_alpha_rad: float  #: the trim alpha the "trim" targets stand for
+    plant_config: Path  #: plant config file
+    sensor_config: Path  #: sensor config file
+    autopilot_config: Path  #: autopilot config file
+    autopilot_sets: tuple[str, ...] = ()  #: extra KEY=VALUE overrides for the autopilot
+
+
+def _plant_args(opt: SitlOptions) -> list[str]:
+    sc = opt.scenario
+    args = ["-m", "sitl_plant", "run", "--port", "0", "--config", str(opt.plant_config),
+            "--sensors", str(opt.sensor_config), "--loading", sc.plant_loading,
+            "--airspeed-m-s", repr(sc.airspeed_m_s), "--altitude-m", repr(sc.altitude_m),
+            "--duration-s", repr(sc.duration_s), "--report", str(opt.out_dir / "plant.json"),
+            "--set", f"uncertainty.coefficient_scaling={str(sc.coefficient_scaling).lower()}",
+            "--set", f"uncertainty.moment_disturbance={str(sc.moment_disturbance).lower()}"]
+    if opt.seed is not None:
+        args += ["--seed", str(opt.seed)]
+    if opt.realtime:
+        args.append("--realtime")
+    return args
+
+
+def _autopilot_args(opt: SitlOptions, plant: Child) -> list[str]:
+    assert plant.address is not None
+    args = ["-m", "autopilot", "run", "--config", str(opt.autopilot_config),
+            "--plant", f"{plant.address[0]}:{plant.address[1]}", "--gcs-port", "0",
+            "--controller", opt.controller, "--log-dir", str(opt.out_dir), "--wait-arm",
+            "--report", str(opt.out_dir / "autopilot.json"),
+            "--set", f"onboard_model.loading=\"{opt.scenario.autopilot_loading}\""]
+    for item in opt.autopilot_sets:
+        args += ["--set", item]
+    if opt.realtime:
+        args.append("--realtime")
+    return args
+
+
+def _write_provenance(opt: SitlOptions) -> None:
+    out = opt.out_dir
+    out.mkdir(parents=True, exist_ok=True)
+    configs = out / "configs"
+    configs.mkdir(exist_ok=True)
+    for src, name in ((opt.plant_config, "plant.toml"), (opt.sensor_config, "sensors.toml"),
+                      (opt.autopilot_config, "autopilot.toml"),
+                      (Path(opt.scenario.source), "scenario.toml")):
+        shutil.copyfile(src, configs / name)
+    try:
+        version = metadata.version("f16-tsmc-sitl")
+    except metadata.PackageNotFoundError:
+        version = "unknown"
+    (out / "run.json").write_text(json.dumps({
+        "software_version": version, "python": sys.version.split()[0],
+        "scenario": opt.scenario.name, "controller": opt.controller,
+        "uncertainty": {"coefficient_scaling": opt.scenario.coefficient_scaling,
+                        "moment_disturbance": opt.scenario.moment_disturbance},
+        "mode": "realtime" if opt.realtime else "lockstep", "seed": opt.seed,
+        "trim_alpha_rad": opt.trim_alpha_rad, "autopilot_sets": list(opt.autopilot_sets),
+    }, indent=1) + "\n")
+
+
+def _fly(link: GcsLink, opt: SitlOptions, plant: Child, autopilot: Child,
+         progress: TextIO | None) -> None:
+    link.wait_for("HEARTBEAT", timeout_s=60.0)
+    commands.upload_schedule(link, opt.scenario, opt.trim_alpha_rad)
+    commands.arm(link, timeout_s=5.0)
+    wall0, shown = time.monotonic(), -1.0
+    while plant.alive():
+        if not autopilot.alive():
+            raise ChildError(f"autopilot exited with code {autopilot.process.returncode} "
+                             f"mid-run\n{autopilot.stderr_tail()}")
+        for msg in link.poll(0.2):
+            sim_s = commands.sim_time_s(msg)
+            if progress is not None and sim_s is not None and sim_s - shown >= 0.5:
+                shown = sim_s
+                rate = sim_s / max(time.monotonic() - wall0, 1e-9)
+                print(f"\rflying {opt.scenario.name}: {sim_s:5.1f} / "
+                      f"{opt.scenario.duration_s:.1f} s simulated ({rate:4.1f}x real time)",
+                      end="", file=progress, flush=True)
+            text = commands.status_text(msg)
+            if text is not None and progress is not None:
+                print(f"\n[autopilot] {text}", file=progress, flush=True)
+    if progress is not None:
+        print(file=progress, flush=True)
+    if plant.process.returncode != 0:
+        raise ChildError(f"plant exited with code {plant.process.returncode}\n"
+                         f"{plant.stderr_tail()}")
+
+
+def run_sitl(opt: SitlOptions, progress: TextIO | None = sys.stderr) -> float:
+    """Fly one SITL run and leave its run folder; return the wall time, s.
+
+    Raises
+    ------
+    ChildError
+        If a child fails to start or dies (the other is stopped first).
+    LinkTimeout
+        If the flight computer never answers the ground station.
+    """
+    _write_provenance(opt)
+    children: list[Child] = []
+    wall0 = time.monotonic()
+    try:
+        plant = start_child("plant", _plant_args(opt), opt.out_dir)
+        children.append(plant)
+        autopilot = start_child("autopilot", _autopilot_args(opt, plant), opt.out_dir)
+        children.append(autopilot)
+        assert autopilot.address is not None
+        with GcsLink(autopilot.address, log_path=opt.out_dir / "gcs.tlog") as link:
+            _fly(link, opt, plant, autopilot, progress)
+    finally:
+        stop_children(children)
+    return time.monotonic() - wall0
+
+
+__all__ = ["ChildError", "LinkTimeout", "SitlOptions", "run_sitl"]
