@@ -114,9 +114,12 @@ class MavlinkEndpoint:
             msgs = self._rx.parse_buffer(data) or []
         except Exception:  # noqa: BLE001 - any parser failure is a malformed datagram
             self.counters.malformed += 1
-            self._rx = self._dialect.MAVLink(None, self._tx.srcSystem, self._tx.srcComponent)
-            self._rx.robust_parsing = True
+            self._reset_parser()
             return []
+        if self._rx.buf_len() > 0:
+            # A datagram holds whole frames: a partial one left over would eat the next.
+            self.counters.malformed += 1
+            self._reset_parser()
         good = []
         for msg in msgs:
             kind = msg.get_type()
@@ -130,6 +133,10 @@ class MavlinkEndpoint:
             self._peers[address] = time.monotonic()
         self.counters.messages += len(good)
         return good
+
+    def _reset_parser(self) -> None:
+        self._rx = self._dialect.MAVLink(None, self._tx.srcSystem, self._tx.srcComponent)
+        self._rx.robust_parsing = True
 
     def close(self) -> None:
         """Close the socket (idempotent)."""
