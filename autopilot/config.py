@@ -29,6 +29,7 @@ from autopilot.control.types import (
 )
 from autopilot.data import load_morelli_coefficients
 from autopilot.errors import ConfigError
+from autopilot.estimation.types import EkfParams
 
 __all__ = ["AutopilotConfig", "ConfigError", "default_config_path", "load_autopilot_config"]
 
@@ -43,6 +44,7 @@ class AutopilotConfig:
     tsmc: TsmcGains
     baseline: BaselineGains
     actuator_model: ActuatorModelParams
+    estimator: EkfParams
 
     @property
     def control_step_s(self) -> float:
@@ -166,6 +168,47 @@ def _actuator_model(sec: _Section, limits: SurfaceLimits) -> ActuatorModelParams
     return params
 
 
+def _estimator(sec: _Section) -> EkfParams:
+    proc, meas, init = sec.sub("process"), sec.sub("measurement"), sec.sub("initial")
+    history = sec.take("history_length")
+    if not isinstance(history, int) or isinstance(history, bool):
+        raise sec.error("history_length", "must be an integer")
+    deg = math.radians
+    params = EkfParams(
+        gravity_m_s2=sec.number("gravity_m_s2"),
+        earth_field_ned_gauss=sec.vector3("earth_field_ned_gauss"),
+        gyro_noise_density_rad_s_rt_hz=deg(proc.number("gyro_noise_density_deg_s_rt_hz")),
+        accel_noise_density_m_s2_rt_hz=proc.number("accel_noise_density_m_s2_rt_hz"),
+        gyro_bias_walk_rad_s_rt_s=deg(proc.number("gyro_bias_walk_deg_s_rt_s")),
+        accel_bias_walk_m_s2_rt_s=proc.number("accel_bias_walk_m_s2_rt_s"),
+        wind_walk_horizontal_m_s_rt_s=proc.number("wind_walk_horizontal_m_s_rt_s"),
+        wind_walk_vertical_m_s_rt_s=proc.number("wind_walk_vertical_m_s_rt_s"),
+        baro_bias_walk_m_rt_s=proc.number("baro_bias_walk_m_rt_s"),
+        gps_position_horizontal_sigma_m=meas.number("gps_position_horizontal_sigma_m"),
+        gps_position_vertical_sigma_m=meas.number("gps_position_vertical_sigma_m"),
+        gps_velocity_horizontal_sigma_m_s=meas.number("gps_velocity_horizontal_sigma_m_s"),
+        gps_velocity_vertical_sigma_m_s=meas.number("gps_velocity_vertical_sigma_m_s"),
+        baro_pressure_sigma_pa=meas.number("baro_pressure_sigma_pa"),
+        mag_sigma_gauss=meas.number("mag_sigma_gauss"),
+        pitot_sigma_pa=meas.number("pitot_sigma_pa"),
+        vane_sigma_rad=deg(meas.number("vane_sigma_deg")),
+        gate_probability=sec.number("gate_probability"),
+        history_length=history,
+        initial_tilt_sigma_rad=deg(init.number("tilt_sigma_deg")),
+        initial_heading_sigma_rad=deg(init.number("heading_sigma_deg")),
+        initial_velocity_sigma_m_s=init.number("velocity_sigma_m_s"),
+        initial_position_sigma_m=init.number("position_sigma_m"),
+        initial_gyro_bias_sigma_rad_s=deg(init.number("gyro_bias_sigma_deg_s")),
+        initial_accel_bias_sigma_m_s2=init.number("accel_bias_sigma_m_s2"),
+        initial_wind_sigma_m_s=init.number("wind_sigma_m_s"),
+        initial_baro_bias_sigma_m=init.number("baro_bias_sigma_m"),
+        steady_specific_force_error_m_s2=init.number("steady_specific_force_error_m_s2"),
+        steady_rate_rad_s=deg(init.number("steady_rate_deg_s")))
+    for part in (proc, meas, init, sec):
+        part.finish()
+    return params
+
+
 def default_config_path(name: str = "autopilot.toml") -> Path:
     """Find a shipped config: ``./configs``, the source checkout, then the installed copy.
 
@@ -261,9 +304,10 @@ def load_autopilot_config(path: Path | str | None = None,
         model = _onboard_model(root.sub("onboard_model"))
         tsmc, baseline = _controllers(root.sub("control"))
         actuators = _actuator_model(root.sub("actuator_model"), tsmc.limits)
+        estimator = _estimator(root.sub("estimator"))
         root.finish()
     except ConfigError as exc:
         if str(file) in str(exc):
             raise
         raise ConfigError(f"{file}: {exc}") from exc
-    return AutopilotConfig(controller, rate, model, tsmc, baseline, actuators)
+    return AutopilotConfig(controller, rate, model, tsmc, baseline, actuators, estimator)

@@ -1,0 +1,239 @@
+"""Error-state extended Kalman filter of the flight computer: sensor frames -> estimate.
+
+State (``layout.py``): attitude quaternion body->NED, velocity and position NED, gyro
+and accelerometer biases, 3-D wind NED and a baro altitude bias; the covariance is over
+the 19-dimensional error state with a body-frame attitude error (multiplicative), so the
+quaternion is never in it. Each frame predicts with the IMU (strapdown on the mean of the
+previous and current samples) and fuses the aiding samples it carries, each gated by a
+chi-square test on its NIS (``fusion.py``). Models and Jacobians are in ``models.py``,
+the covariance algebra in ``kalman.py``, start-up in ``initialisation.py``.
+
+Filter machinery, decided by measurement (``benchmarks/ekf_step.py``): filterpy's
+functional ``predict``/``update`` on this 19-state filter cost about 8 us and 25-40 us per
+call from Python, so a frame with four aiding samples would cost ~150 us against a 50 us
+goal. The covariance algebra is therefore numba kernels (``kalman.py``) that implement
+filterpy's formulas (same Joseph-form update), and the tests hold them to
+``filterpy.kalman.predict``/``update`` on random inputs to 1e-10 relative: filterpy is the
+reference, not a run-time dependency. One compiled call per frame does the prediction,
+every update and the output (``_frame_kernel``); ``step`` is its typed wrapper.
+
+References
+----------
+J. Sola, "Quaternion kinematics for the error-state Kalman filter", arXiv:1711.02508,
+2017, sec. 5-7.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numba
+import numpy as np
+
+from autopilot.estimation.fusion import fuse_frame
+from autopilot.estimation.initialisation import (
+    initial_state,
+    merge_pending,
+    missing_for_initialisation,
+)
+from autopilot.estimation.layout import (
+    EST_AIRSPEED,
+    EST_ALPHA,
+    EST_ALTITUDE,
+    EST_BETA,
+    EST_PHI,
+    EST_PSI,
+    EST_QBAR,
+    EST_RATES,
+    EST_THETA,
+    MZ_ACCEL,
+    MZ_BARO_P,
+    MZ_BARO_T,
+    MZ_GPS_AGE,
+    MZ_GPS_P,
+    MZ_GPS_V,
+    MZ_GYRO,
+    MZ_MAG,
+    MZ_PITOT,
+    MZ_VANES,
+    N_EST,
+    N_MEAS,
+    N_SOURCES,
+    ST_REJECTED_GATE,
+    ST_REJECTED_NONFINITE,
+    ST_REJECTED_STALE,
+    Source,
+)
+from autopilot.estimation.output import compute_estimate
+from autopilot.estimation.types import (
+    EkfDiagnostics,
+    EkfParams,
+    EkfState,
+    IntArray,
+    RejectionCounts,
+    empty_diagnostics,
+)
+from autopilot.messages import FloatArray, SensorFrame, StateEstimate
+
+__all__ = ["step", "pack_frame", "estimate_of"]
+
+_REJECTED = (ST_REJECTED_GATE, ST_REJECTED_NONFINITE, ST_REJECTED_STALE)
+
+
+@numba.njit(cache=True)
+def _frame_kernel(x: FloatArray, P: FloatArray, last_imu: FloatArray, history: FloatArray,
+                  air: FloatArray, aligned: bool, meas: FloatArray, present: FloatArray,
+                  time_us: float, dt_s: float, params: FloatArray, gyro_sample_var: float
+                  ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, bool,
+                             FloatArray, FloatArray, IntArray, FloatArray, FloatArray, bool,
+                             bool]:
+    """``fuse_frame`` then ``compute_estimate`` in one compiled call.
+
+    Also returns whether any source was rejected and whether the estimate is healthy
+    (every value finite, every variance >= 0).
+    """
+    x, P, imu, history, air, aligned, innov, nis, status = fuse_frame(
+        x, P, last_imu, history, air, aligned, meas, present, time_us, dt_s, params)
+    est, var = compute_estimate(x, P, imu[0:3].copy(), air, gyro_sample_var)
+    rejected = False
+    for code in status:
+        rejected = rejected or code in _REJECTED
+    healthy = True
+    for i in range(N_EST):
+        healthy = healthy and np.isfinite(est[i]) and var[i] >= 0.0
+    return x, P, imu, history, air, aligned, innov, nis, status, est, var, rejected, healthy
+
+
+def pack_frame(frame: SensorFrame) -> tuple[FloatArray, FloatArray]:
+    """Return the frame as the kernel's flat measurement vector and presence flags.
+
+    Parameters
+    ----------
+    frame : SensorFrame
+        One sensor frame.
+
+    Returns
+    -------
+    meas, present : numpy.ndarray
+        (N_MEAS,) layout ``MZ_*`` (NaN where absent); (N_SOURCES,) 1.0 where present.
+    """
+    meas = np.full(N_MEAS, np.nan)
+    present = np.zeros(N_SOURCES)
+    meas[MZ_GYRO] = frame.imu.omega_b_rad_s
+    meas[MZ_ACCEL] = frame.imu.specific_force_b_m_s2
+    if frame.mag is not None:
+        meas[MZ_MAG] = frame.mag.field_b_gauss
+        present[Source.MAG] = 1.0
+    if frame.baro is not None:
+        meas[MZ_BARO_P], meas[MZ_BARO_T] = (frame.baro.static_pressure_pa,
+                                            frame.baro.temperature_k)
+        present[Source.BARO] = 1.0
+    if frame.pitot is not None:
+        meas[MZ_PITOT] = frame.pitot.differential_pressure_pa
+        present[Source.PITOT] = 1.0
+    if frame.vanes is not None:
+        meas[MZ_VANES] = (frame.vanes.alpha_rad, frame.vanes.beta_rad)
+        present[Source.VANES] = 1.0
+    if frame.gps is not None:
+        meas[MZ_GPS_P] = frame.gps.position_ned_m
+        meas[MZ_GPS_V] = frame.gps.velocity_ned_m_s
+        meas[MZ_GPS_AGE] = (frame.imu.time_us - frame.gps.time_us) * 1e-6
+        present[Source.GPS] = 1.0
+    return meas, present
+
+
+def _to_estimate(time_us: int, est: FloatArray, var: FloatArray,
+                 healthy: bool) -> StateEstimate:
+    e = est.tolist()
+    rates = est[EST_RATES].copy()
+    rates.setflags(write=False)
+    var.setflags(write=False)
+    return StateEstimate(
+        time_us=time_us, alpha_rad=e[EST_ALPHA], beta_rad=e[EST_BETA], phi_rad=e[EST_PHI],
+        theta_rad=e[EST_THETA], psi_rad=e[EST_PSI], omega_b_rad_s=rates,
+        airspeed_m_s=e[EST_AIRSPEED], altitude_m=e[EST_ALTITUDE], qbar_pa=e[EST_QBAR],
+        variance=var, healthy=healthy)
+
+
+def estimate_of(state: EkfState, params: EkfParams) -> StateEstimate:
+    """Return the ``StateEstimate`` of a state (unhealthy, NaN, if not initialised).
+
+    Parameters
+    ----------
+    state : EkfState
+        Filter state.
+    params : EkfParams
+        Filter parameters.
+
+    Returns
+    -------
+    StateEstimate
+        The estimate at ``state.time_us``; the rates' variance excludes the gyro noise.
+    """
+    if not state.initialised:
+        nan = np.full(N_EST, np.nan)
+        return _to_estimate(state.time_us, nan, nan.copy(), False)
+    est, var = compute_estimate(state.nominal, state.covariance, state.last_imu[0:3].copy(),
+                                state.air, 0.0)
+    healthy = bool(np.all(np.isfinite(est)) and np.all(var >= 0.0))
+    return _to_estimate(state.time_us, est, var, healthy)
+
+
+def _count_rejections(counts: RejectionCounts, status: IntArray) -> RejectionCounts:
+    rejected = [int(status[s]) in _REJECTED for s in range(N_SOURCES)]
+    return RejectionCounts(*(c + int(r) for c, r in zip(counts.as_tuple(), rejected,
+                                                        strict=True)))
+
+
+def _step_uninitialised(state: EkfState, frame: SensorFrame,
+                        params: EkfParams) -> tuple[EkfState, StateEstimate, EkfDiagnostics]:
+    pending = merge_pending(state.pending, frame)
+    if missing_for_initialisation(pending, params):
+        waiting = dataclasses.replace(state, time_us=frame.imu.time_us, pending=pending)
+        return waiting, estimate_of(waiting, params), empty_diagnostics()
+    started = initial_state(pending, params)
+    return started, estimate_of(started, params), empty_diagnostics()
+
+
+def _readonly(*arrays: FloatArray) -> None:
+    for arr in arrays:
+        arr.setflags(write=False)
+
+
+def step(state: EkfState, frame: SensorFrame,
+         params: EkfParams) -> tuple[EkfState, StateEstimate, EkfDiagnostics]:
+    """Advance the EKF by one sensor frame.
+
+    Parameters
+    ----------
+    state : EkfState
+        State after the previous frame (``initial_state``, ``state_from_known`` or
+        ``uninitialised_state`` to start).
+    frame : SensorFrame
+        This frame's samples: the IMU always, the aiding samples that are new.
+    params : EkfParams
+        Filter parameters.
+
+    Returns
+    -------
+    state, estimate, diagnostics : tuple
+        The state at ``frame.imu.time_us``; the estimate for the controller (unhealthy
+        until initialised); innovations, NIS and fusion status of each source.
+    """
+    if not state.initialised:
+        return _step_uninitialised(state, frame, params)
+    time_us = frame.imu.time_us
+    dt_s = max(time_us - state.time_us, 0) * 1e-6
+    gyro_var = params.gyro_noise_density_rad_s_rt_hz ** 2 / dt_s if dt_s > 0 else 0.0
+    meas, present = pack_frame(frame)
+    x, P, imu, history, air, aligned, innov, nis, status, est, var, rejected, healthy = (
+        _frame_kernel(state.nominal, state.covariance, state.last_imu, state.history,
+                      state.air, state.gps_aligned, meas, present, float(time_us), dt_s,
+                      params.packed, gyro_var))
+    _readonly(x, P, imu, history, air, innov, nis, status)
+    estimate = _to_estimate(time_us, est, var, healthy)
+    counts = _count_rejections(state.rejections, status) if rejected else state.rejections
+    new_state = EkfState(time_us=time_us, nominal=x, covariance=P, last_imu=imu,
+                         omega_b_rad_s=estimate.omega_b_rad_s, air=air, history=history,
+                         rejections=counts, initialised=True, gps_aligned=aligned)
+    return new_state, estimate, EkfDiagnostics(innov, nis, status)

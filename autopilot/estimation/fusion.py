@@ -1,0 +1,352 @@
+"""One EKF frame as a numba kernel: IMU prediction, then each aiding source present.
+
+Order within a frame: strapdown prediction with the mean of the previous and current IMU
+samples (trapezoid; the samples are instantaneous), then GPS, baro, magnetometer, pitot,
+vanes. Each fused source is injected into the nominal state at once and the error reset to
+zero, so the next source is linearised about the corrected state.
+
+A source's sample is rejected (never fused) if it or its prediction is not finite, or if
+its NIS exceeds the chi-square gate of its dimension. A GPS fix is compared with the
+state at the fix time: the history keeps, for the last ``history_length`` IMU steps, the
+position and velocity the prediction added since then, so ``p(t_fix) = p - dp`` and
+``v(t_fix) = v - dv`` (jerk within the delay is accounted for; corrections in between are
+not subtracted, an error of ``dv * delay``). A fix older than the history is rejected as
+stale. The first fix resets the position (initialisation without GPS does not know it).
+
+References
+----------
+J. Sola, "Quaternion kinematics for the error-state Kalman filter", arXiv:1711.02508,
+2017, sec. 6-7 (ESKF prediction, update, injection and reset).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from autopilot.estimation.air_data import baro_altitude_m, isa_pressure_temperature
+from autopilot.estimation.kalman import gated_error_update, predict
+from autopilot.estimation.layout import (
+    ERR_BH,
+    ERR_P,
+    HIST_DP,
+    HIST_DV,
+    HIST_TIME,
+    MZ_ACCEL,
+    MZ_BARO_P,
+    MZ_BARO_T,
+    MZ_GPS_AGE,
+    MZ_GPS_P,
+    MZ_GPS_V,
+    MZ_GYRO,
+    MZ_MAG,
+    MZ_PITOT,
+    MZ_VANES,
+    N_INNOV,
+    N_SOURCES,
+    NOM_BA,
+    NOM_BG,
+    NOM_BH,
+    NOM_P,
+    PR_BARO_BIAS_SIGMA_M,
+    PR_BARO_PA,
+    PR_FIELD,
+    PR_GATE,
+    PR_GPS_POS_H,
+    PR_GPS_POS_V,
+    PR_GPS_VEL_H,
+    PR_GPS_VEL_V,
+    PR_GRAVITY,
+    PR_MAG,
+    PR_PITOT_PA,
+    PR_POS_RESET_SIGMA_M,
+    PR_VANE,
+    SRC_BARO,
+    SRC_GPS,
+    SRC_IMU,
+    SRC_MAG,
+    SRC_PITOT,
+    SRC_VANES,
+    ST_ABSENT,
+    ST_ACCEPTED,
+    ST_REJECTED_GATE,
+    ST_REJECTED_NONFINITE,
+    ST_REJECTED_STALE,
+    ST_RESET,
+)
+from autopilot.estimation.models import (
+    baro_model,
+    error_transition,
+    gps_model,
+    inject_error,
+    mag_model,
+    pitot_model,
+    process_noise,
+    propagate_nominal,
+    vane_model,
+)
+from autopilot.estimation.types import IntArray
+from autopilot.messages import FloatArray
+
+_AIR_PRESSURE_RANGE_PA = (1.0e3, 1.2e5)  #: static pressures kept as air data
+_AIR_TEMPERATURE_RANGE_K = (150.0, 350.0)  #: temperatures kept as air data
+_INNOV_START = (0, 6, 7, 10, 11)  #: first innovation index of each aiding source
+
+
+@numba.njit(cache=True)
+def _all_finite(a: FloatArray) -> bool:
+    for v in a.ravel():
+        if not np.isfinite(v):
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def _diagonal(values: FloatArray) -> FloatArray:
+    out = np.zeros((values.size, values.size))
+    for i in range(values.size):
+        out[i, i] = values[i]
+    return out
+
+
+@numba.njit(cache=True)
+def _fuse(x: FloatArray, P: FloatArray, z: FloatArray, h: FloatArray, H: FloatArray,
+          r_diag: FloatArray, gate_nis: float
+          ) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
+    """Gate and fuse one measurement; return (x, P, innovation, nis, status)."""
+    y = z - h
+    if not (_all_finite(y) and _all_finite(H) and _all_finite(r_diag)):
+        return x, P, y, np.nan, ST_REJECTED_NONFINITE
+    dx, P_new, nis, ok = gated_error_update(P, y, _diagonal(r_diag), H, gate_nis)
+    if not ok:
+        return x, P, y, nis, ST_REJECTED_GATE
+    return inject_error(x, dx), P_new, y, nis, ST_ACCEPTED
+
+
+@numba.njit(cache=True)
+def _predict(x: FloatArray, P: FloatArray, last_imu: FloatArray, imu: FloatArray,
+             history: FloatArray, time_us: float, dt_s: float, params: FloatArray
+             ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Strapdown + covariance prediction; returns (x, P, history)."""
+    mean = 0.5 * (last_imu + imu)
+    omega = mean[0:3] - x[NOM_BG]
+    force = mean[3:6] - x[NOM_BA]
+    x_new, r_mid, dp, dv = propagate_nominal(x, omega, force, dt_s, params[PR_GRAVITY])
+    F = error_transition(r_mid, omega, force, dt_s)
+    _, P_new = predict(np.zeros(P.shape[0]), P, F, process_noise(params, dt_s))
+    _symmetrise(P_new)
+    return x_new, P_new, _shift_history(history, time_us, dp, dv)
+
+
+@numba.njit(cache=True)
+def _symmetrise(P: FloatArray) -> None:
+    """Replace ``P`` in place by ``(P + P^T) / 2`` (rounding makes ``F P F^T`` drift)."""
+    n = P.shape[0]
+    for i in range(n):
+        for j in range(i + 1, n):
+            m = 0.5 * (P[i, j] + P[j, i])
+            P[i, j] = m
+            P[j, i] = m
+
+
+@numba.njit(cache=True)
+def _shift_history(history: FloatArray, time_us: float, dp: FloatArray,
+                   dv: FloatArray) -> FloatArray:
+    """Age the history by one step: add this step's increments, push a row for now."""
+    hist = np.empty_like(history)
+    for i in range(history.shape[0] - 1, 0, -1):
+        hist[i, HIST_TIME] = history[i - 1, HIST_TIME]
+        for k in range(3):
+            hist[i, HIST_DP.start + k] = history[i - 1, HIST_DP.start + k] + dp[k]
+            hist[i, HIST_DV.start + k] = history[i - 1, HIST_DV.start + k] + dv[k]
+    hist[0, :] = 0.0
+    hist[0, HIST_TIME] = time_us
+    return hist
+
+
+@numba.njit(cache=True)
+def delayed_increments(history: FloatArray,
+                       fix_time_us: float) -> tuple[FloatArray, FloatArray, bool]:
+    """Return what the prediction added since ``fix_time_us`` (linear between IMU steps).
+
+    Parameters
+    ----------
+    history : numpy.ndarray
+        (n, N_HIST_COLS) history, newest row first; unfilled rows have NaN time.
+    fix_time_us : float
+        Time the fix is valid for, us.
+
+    Returns
+    -------
+    dp_ned_m, dv_ned_m_s, ok : tuple
+        (3,) position and velocity increments from the fix time to now; ``ok`` is False
+        if the fix is older than the oldest row (increments are then zero).
+    """
+    if fix_time_us >= history[0, HIST_TIME]:
+        return np.zeros(3), np.zeros(3), True
+    for i in range(1, history.shape[0]):
+        t_old = history[i, HIST_TIME]
+        if not np.isfinite(t_old):
+            break
+        if fix_time_us >= t_old:
+            t_new = history[i - 1, HIST_TIME]
+            w = (t_new - fix_time_us) / (t_new - t_old)
+            row = (1.0 - w) * history[i - 1] + w * history[i]
+            return row[HIST_DP].copy(), row[HIST_DV].copy(), True
+    return np.zeros(3), np.zeros(3), False
+
+
+@numba.njit(cache=True)
+def _reset_position(x: FloatArray, P: FloatArray, position_ned_m: FloatArray,
+                    params: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Set the position to a fix; keep the baro reading consistent through its bias."""
+    x = x.copy()
+    x[NOM_BH] += position_ned_m[2] - x[NOM_P.start + 2]
+    x[NOM_P] = position_ned_m
+    P = P.copy()
+    for k in (ERR_P.start, ERR_P.start + 1, ERR_P.start + 2, ERR_BH):
+        P[k, :] = 0.0
+        P[:, k] = 0.0
+    for k in range(3):
+        P[ERR_P.start + k, ERR_P.start + k] = params[PR_POS_RESET_SIGMA_M] ** 2
+    P[ERR_BH, ERR_BH] = params[PR_BARO_BIAS_SIGMA_M] ** 2
+    return x, P
+
+
+@numba.njit(cache=True)
+def _fuse_gps(x: FloatArray, P: FloatArray, z: FloatArray, age_s: float, history: FloatArray,
+              aligned: bool, params: FloatArray
+              ) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
+    """GPS position and velocity at the fix time; returns (x, P, innovation, nis, status)."""
+    dp, dv, ok = delayed_increments(history, history[0, HIST_TIME] - max(age_s, 0.0) * 1e6)
+    h, H = gps_model(x, dp, dv)
+    if not (_all_finite(z) and np.isfinite(age_s)):
+        return x, P, z - h, np.nan, ST_REJECTED_NONFINITE
+    if not ok:
+        return x, P, z - h, np.nan, ST_REJECTED_STALE
+    if not aligned:
+        x, P = _reset_position(x, P, z[0:3] + dp, params)
+        return x, P, z - h, np.nan, ST_RESET
+    ph, pv = params[PR_GPS_POS_H] ** 2, params[PR_GPS_POS_V] ** 2
+    vh, vv = params[PR_GPS_VEL_H] ** 2, params[PR_GPS_VEL_V] ** 2
+    r_diag = np.array([ph, ph, pv, vh, vh, vv])
+    return _fuse(x, P, z, h, H, r_diag, params[PR_GATE.start + 6])
+
+
+@numba.njit(cache=True)
+def _fuse_baro(x: FloatArray, P: FloatArray, pressure_pa: float,
+               params: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
+    """Baro altitude from the ISA troposphere; returns (x, P, innovation, nis, status)."""
+    altitude_m, dh_dp = baro_altitude_m(pressure_pa)
+    h, H = baro_model(x)
+    r_diag = np.array([(params[PR_BARO_PA] * dh_dp) ** 2])
+    return _fuse(x, P, np.array([altitude_m]), h, H, r_diag, params[PR_GATE.start + 1])
+
+
+@numba.njit(cache=True)
+def _air_for_pitot(x: FloatArray, air: FloatArray) -> tuple[float, float]:
+    """Static pressure and temperature for the pitot model: last baro, else ISA."""
+    if np.isfinite(air[0]):
+        return air[0], air[1]
+    return isa_pressure_temperature(-x[NOM_P.start + 2])
+
+
+@numba.njit(cache=True)
+def _kept_air(air: FloatArray, pressure_pa: float, temperature_k: float) -> FloatArray:
+    """The air data to keep: a new baro sample if it is physically plausible."""
+    lo_p, hi_p = _AIR_PRESSURE_RANGE_PA
+    lo_t, hi_t = _AIR_TEMPERATURE_RANGE_K
+    if lo_p <= pressure_pa <= hi_p and lo_t <= temperature_k <= hi_t:
+        return np.array([pressure_pa, temperature_k])
+    return air
+
+
+@numba.njit(cache=True)
+def _aiding(x: FloatArray, P: FloatArray, meas: FloatArray, present: FloatArray,
+            history: FloatArray, air: FloatArray, aligned: bool, params: FloatArray
+            ) -> tuple[FloatArray, FloatArray, FloatArray, bool, FloatArray, FloatArray,
+                       IntArray]:
+    """Fuse every aiding source present; returns (x, P, air, aligned, innov, nis, status)."""
+    innov = np.full(N_INNOV, np.nan)
+    nis = np.full(N_SOURCES, np.nan)
+    status = np.full(N_SOURCES, ST_ABSENT, dtype=np.int64)
+    for src in (SRC_GPS, SRC_BARO, SRC_MAG, SRC_PITOT, SRC_VANES):
+        if present[src] == 0.0:
+            continue
+        if src == SRC_GPS:
+            z = meas[MZ_GPS_P.start:MZ_GPS_V.stop].copy()
+            x, P, y, n, st = _fuse_gps(x, P, z, meas[MZ_GPS_AGE], history, aligned, params)
+            aligned = aligned or st == ST_RESET
+        elif src == SRC_BARO:
+            air = _kept_air(air, meas[MZ_BARO_P], meas[MZ_BARO_T])
+            x, P, y, n, st = _fuse_baro(x, P, meas[MZ_BARO_P], params)
+        elif src == SRC_MAG:
+            h, H = mag_model(x, params[PR_FIELD].copy())
+            r_diag = np.full(3, params[PR_MAG] ** 2)
+            x, P, y, n, st = _fuse(x, P, meas[MZ_MAG].copy(), h, H, r_diag,
+                                   params[PR_GATE.start + 3])
+        elif src == SRC_PITOT:
+            p_s, t_k = _air_for_pitot(x, air)
+            h, H = pitot_model(x, p_s, t_k)
+            x, P, y, n, st = _fuse(x, P, meas[MZ_PITOT:MZ_PITOT + 1].copy(), h, H,
+                                   np.array([params[PR_PITOT_PA] ** 2]),
+                                   params[PR_GATE.start + 1])
+        else:
+            h, H = vane_model(x)
+            x, P, y, n, st = _fuse(x, P, meas[MZ_VANES].copy(), h, H,
+                                   np.full(2, params[PR_VANE] ** 2), params[PR_GATE.start + 2])
+        start = _INNOV_START[src]
+        innov[start:start + y.size] = y
+        nis[src], status[src] = n, st
+    return x, P, air, aligned, innov, nis, status
+
+
+@numba.njit(cache=True)
+def fuse_frame(x: FloatArray, P: FloatArray, last_imu: FloatArray, history: FloatArray,
+               air: FloatArray, aligned: bool, meas: FloatArray, present: FloatArray,
+               time_us: float, dt_s: float, params: FloatArray
+               ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, bool,
+                          FloatArray, FloatArray, IntArray]:
+    """Run one frame: predict with the IMU, then fuse the aiding sources present.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        (N_NOMINAL,) nominal state at the previous frame.
+    P : numpy.ndarray
+        (N_ERROR, N_ERROR) error covariance at the previous frame.
+    last_imu : numpy.ndarray
+        (6,) previous raw gyro (rad/s) and specific force (m/s^2); NaN: use this frame's.
+    history : numpy.ndarray
+        (n, N_HIST_COLS) GPS-delay history, newest first.
+    air : numpy.ndarray
+        (2,) last static pressure (Pa) and temperature (K), NaN before the first.
+    aligned : bool
+        True once the position has been set from a GPS fix.
+    meas : numpy.ndarray
+        (N_MEAS,) packed sensor frame (layout ``MZ_*``).
+    present : numpy.ndarray
+        (N_SOURCES,) 1.0 where the frame holds a new sample of that source.
+    time_us : float
+        Time of this frame, us.
+    dt_s : float
+        Time since the previous frame, s (>= 0).
+    params : numpy.ndarray
+        (N_PARAMS,) ``EkfParams.packed``.
+
+    Returns
+    -------
+    tuple
+        ``(x, P, last_imu, history, air, aligned, innovations, nis, status)``; status per
+        source as ``FusionStatus`` codes (the IMU's included).
+    """
+    imu = meas[MZ_GYRO.start:MZ_ACCEL.stop].copy()
+    imu_ok = _all_finite(imu)
+    if not imu_ok:
+        imu = last_imu.copy()
+    prev = last_imu if _all_finite(last_imu) else imu
+    x, P, history = _predict(x, P, prev, imu, history, time_us, dt_s, params)
+    x, P, air, aligned, innov, nis, status = _aiding(x, P, meas, present, history, air,
+                                                     aligned, params)
+    status[SRC_IMU] = ST_ACCEPTED if imu_ok else ST_REJECTED_NONFINITE
+    return x, P, imu, history, air, aligned, innov, nis, status

@@ -1,0 +1,235 @@
+"""Typed state, parameters and diagnostics of the EKF (named views of ``layout.py``).
+
+``step(state, frame, params) -> (state, estimate, diagnostics)`` takes and returns these
+frozen dataclasses; the arrays inside are read-only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+from scipy.stats import chi2
+
+from autopilot.errors import ConfigError
+from autopilot.estimation.layout import (
+    INNOV_SLICE,
+    N_INNOV,
+    N_PARAMS,
+    N_SOURCES,
+    PR_ACCEL_NOISE,
+    PR_ACCEL_WALK,
+    PR_BARO_BIAS_SIGMA_M,
+    PR_BARO_PA,
+    PR_BARO_WALK,
+    PR_FIELD,
+    PR_GATE,
+    PR_GPS_POS_H,
+    PR_GPS_POS_V,
+    PR_GPS_VEL_H,
+    PR_GPS_VEL_V,
+    PR_GRAVITY,
+    PR_GYRO_NOISE,
+    PR_GYRO_WALK,
+    PR_MAG,
+    PR_PITOT_PA,
+    PR_POS_RESET_SIGMA_M,
+    PR_VANE,
+    PR_WIND_WALK_H,
+    PR_WIND_WALK_V,
+    FusionStatus,
+    Source,
+)
+from autopilot.messages import FloatArray, SensorFrame
+
+IntArray = npt.NDArray[np.int64]
+
+_POSITIVE = (
+    "gyro_noise_density_rad_s_rt_hz", "accel_noise_density_m_s2_rt_hz",
+    "gps_position_horizontal_sigma_m", "gps_position_vertical_sigma_m",
+    "gps_velocity_horizontal_sigma_m_s", "gps_velocity_vertical_sigma_m_s",
+    "baro_pressure_sigma_pa", "mag_sigma_gauss", "pitot_sigma_pa", "vane_sigma_rad",
+    "initial_tilt_sigma_rad", "initial_heading_sigma_rad", "initial_velocity_sigma_m_s",
+    "initial_position_sigma_m", "initial_gyro_bias_sigma_rad_s",
+    "initial_accel_bias_sigma_m_s2", "initial_wind_sigma_m_s", "initial_baro_bias_sigma_m",
+    "steady_specific_force_error_m_s2", "steady_rate_rad_s")
+_NON_NEGATIVE = ("gyro_bias_walk_rad_s_rt_s", "accel_bias_walk_m_s2_rt_s",
+                 "wind_walk_horizontal_m_s_rt_s", "wind_walk_vertical_m_s_rt_s",
+                 "baro_bias_walk_m_rt_s")
+
+
+def _readonly(values: object, shape: tuple[int, ...], name: str) -> FloatArray:
+    arr = np.array(values, dtype=np.float64)
+    if arr.shape != shape:
+        raise ConfigError(f"{name} must have shape {shape}, got {arr.shape}")
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, slots=True)
+class EkfParams:
+    """Noise model, gates and constants of the EKF (SI units, rad)."""
+
+    gravity_m_s2: float  #: gravity along NED down, m/s^2, [9.7, 9.9]
+    earth_field_ned_gauss: FloatArray  #: (3,) earth magnetic field, gauss, NED, |m| (0.1, 1)
+    gyro_noise_density_rad_s_rt_hz: float  #: gyro white noise, rad/s/sqrt(Hz), > 0
+    accel_noise_density_m_s2_rt_hz: float  #: accel white noise, m/s^2/sqrt(Hz), > 0
+    gyro_bias_walk_rad_s_rt_s: float  #: gyro-bias random walk, rad/s/sqrt(s), >= 0
+    accel_bias_walk_m_s2_rt_s: float  #: accel-bias random walk, m/s^2/sqrt(s), >= 0
+    wind_walk_horizontal_m_s_rt_s: float  #: wind random walk north/east, m/s/sqrt(s), >= 0
+    wind_walk_vertical_m_s_rt_s: float  #: wind random walk down, m/s/sqrt(s), >= 0
+    baro_bias_walk_m_rt_s: float  #: baro altitude-bias random walk, m/sqrt(s), >= 0
+    gps_position_horizontal_sigma_m: float  #: GPS north/east noise, m, > 0
+    gps_position_vertical_sigma_m: float  #: GPS down noise, m, > 0
+    gps_velocity_horizontal_sigma_m_s: float  #: GPS north/east velocity noise, m/s, > 0
+    gps_velocity_vertical_sigma_m_s: float  #: GPS down velocity noise, m/s, > 0
+    baro_pressure_sigma_pa: float  #: static-pressure noise, Pa, > 0
+    mag_sigma_gauss: float  #: magnetometer noise per axis, gauss, > 0
+    pitot_sigma_pa: float  #: impact-pressure noise, Pa, > 0
+    vane_sigma_rad: float  #: alpha and beta vane noise, rad, > 0
+    gate_probability: float  #: chi-square gate quantile of the NIS, (0.5, 1)
+    history_length: int  #: IMU steps kept to align delayed GPS fixes, [8, 4096]
+    initial_tilt_sigma_rad: float  #: roll/pitch sigma at initialisation, rad, > 0
+    initial_heading_sigma_rad: float  #: heading sigma at initialisation, rad, > 0
+    initial_velocity_sigma_m_s: float  #: velocity sigma per axis at initialisation, m/s, > 0
+    initial_position_sigma_m: float  #: position sigma per axis at initialisation, m, > 0
+    initial_gyro_bias_sigma_rad_s: float  #: gyro-bias sigma, rad/s, > 0
+    initial_accel_bias_sigma_m_s2: float  #: accel-bias sigma, m/s^2, > 0
+    initial_wind_sigma_m_s: float  #: wind sigma per axis, m/s, > 0
+    initial_baro_bias_sigma_m: float  #: baro altitude-bias sigma, m, > 0
+    steady_specific_force_error_m_s2: float  #: sensor start needs | |f| - g | below, m/s^2, > 0
+    steady_rate_rad_s: float  #: sensor start needs |omega| below this, rad/s, > 0
+    gates_nis: FloatArray = field(init=False, repr=False, compare=False)  #: (7,) by dimension
+    packed: FloatArray = field(init=False, repr=False, compare=False)  #: (N_PARAMS,)
+
+    def __post_init__(self) -> None:
+        if not 9.7 <= self.gravity_m_s2 <= 9.9:
+            raise ConfigError("gravity_m_s2 must be in [9.7, 9.9]")
+        earth = _readonly(self.earth_field_ned_gauss, (3,), "earth_field_ned_gauss")
+        if not 0.1 < float(np.linalg.norm(earth)) < 1.0:
+            raise ConfigError("earth_field_ned_gauss must have a norm in (0.1, 1) gauss")
+        object.__setattr__(self, "earth_field_ned_gauss", earth)
+        for name in _POSITIVE:
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"{name} must be positive")
+        for name in _NON_NEGATIVE:
+            if not getattr(self, name) >= 0:
+                raise ConfigError(f"{name} must be non-negative")
+        if not 0.5 < self.gate_probability < 1.0:
+            raise ConfigError("gate_probability must be in (0.5, 1)")
+        if not 8 <= self.history_length <= 4096:
+            raise ConfigError("history_length must be in [8, 4096]")
+        gates = np.array([0.0] + [float(chi2.ppf(self.gate_probability, d)) for d in range(1, 7)])
+        gates.setflags(write=False)
+        object.__setattr__(self, "gates_nis", gates)
+        object.__setattr__(self, "packed", self._pack(gates))
+
+    def _pack(self, gates: FloatArray) -> FloatArray:
+        packed = np.zeros(N_PARAMS)
+        packed[PR_GRAVITY] = self.gravity_m_s2
+        packed[PR_FIELD] = self.earth_field_ned_gauss
+        packed[PR_GYRO_NOISE] = self.gyro_noise_density_rad_s_rt_hz
+        packed[PR_ACCEL_NOISE] = self.accel_noise_density_m_s2_rt_hz
+        packed[PR_GYRO_WALK] = self.gyro_bias_walk_rad_s_rt_s
+        packed[PR_ACCEL_WALK] = self.accel_bias_walk_m_s2_rt_s
+        packed[PR_WIND_WALK_H] = self.wind_walk_horizontal_m_s_rt_s
+        packed[PR_WIND_WALK_V] = self.wind_walk_vertical_m_s_rt_s
+        packed[PR_BARO_WALK] = self.baro_bias_walk_m_rt_s
+        packed[PR_GPS_POS_H] = self.gps_position_horizontal_sigma_m
+        packed[PR_GPS_POS_V] = self.gps_position_vertical_sigma_m
+        packed[PR_GPS_VEL_H] = self.gps_velocity_horizontal_sigma_m_s
+        packed[PR_GPS_VEL_V] = self.gps_velocity_vertical_sigma_m_s
+        packed[PR_BARO_PA] = self.baro_pressure_sigma_pa
+        packed[PR_MAG] = self.mag_sigma_gauss
+        packed[PR_PITOT_PA] = self.pitot_sigma_pa
+        packed[PR_VANE] = self.vane_sigma_rad
+        packed[PR_GATE] = gates
+        packed[PR_POS_RESET_SIGMA_M] = self.gps_position_horizontal_sigma_m
+        packed[PR_BARO_BIAS_SIGMA_M] = self.initial_baro_bias_sigma_m
+        packed.setflags(write=False)
+        return packed
+
+
+@dataclass(frozen=True, slots=True)
+class RejectionCounts:
+    """Samples rejected so far (gate, non-finite or stale), per aiding source."""
+
+    gps: int = 0  #: GPS fixes rejected
+    baro: int = 0  #: baro samples rejected
+    mag: int = 0  #: magnetometer samples rejected
+    pitot: int = 0  #: pitot samples rejected
+    vanes: int = 0  #: vane samples rejected
+    imu: int = 0  #: IMU samples rejected (non-finite; the previous sample is held)
+
+    def as_tuple(self) -> tuple[int, int, int, int, int, int]:
+        """Return the counts in ``Source`` order."""
+        return (self.gps, self.baro, self.mag, self.pitot, self.vanes, self.imu)
+
+    def count(self, source: Source) -> int:
+        """Return the count of one source."""
+        return self.as_tuple()[source]
+
+
+@dataclass(frozen=True, slots=True)
+class EkfState:
+    """Memory of the EKF between frames (layouts in ``layout.py``)."""
+
+    time_us: int  #: time the state is valid for, us
+    nominal: FloatArray  #: (N_NOMINAL,) q, v, p, gyro bias, accel bias, wind, baro bias
+    covariance: FloatArray  #: (N_ERROR, N_ERROR) error-state covariance, SI^2
+    last_imu: FloatArray  #: (6,) raw gyro rad/s and specific force m/s^2 of the last frame
+    omega_b_rad_s: FloatArray  #: (3,) latest bias-corrected rates, rad/s, FRD
+    air: FloatArray  #: (2,) last baro static pressure Pa, temperature K (NaN before one)
+    history: FloatArray  #: (history_length, N_HIST_COLS) GPS-delay history, newest first
+    rejections: RejectionCounts  #: samples rejected so far, per source
+    initialised: bool  #: False until ``initial_state`` (or ``state_from_known``) ran
+    gps_aligned: bool  #: True once the position was reset to (or known from) a GPS fix
+    pending: SensorFrame | None = None  #: newest sample of each kind while not initialised
+
+
+@dataclass(frozen=True, slots=True)
+class EkfDiagnostics:
+    """What each aiding source did in one frame: innovations, NIS and status."""
+
+    innovations: FloatArray  #: (N_INNOV,) z - h(x) by source (``INNOV_SLICE``), SI; NaN absent
+    nis: FloatArray  #: (N_SOURCES,) normalised innovation squared; NaN if absent
+    status: IntArray  #: (N_SOURCES,) ``FusionStatus`` per source
+
+    def innovation(self, source: Source) -> FloatArray:
+        """Return the innovation of one source (its dimension; GPS: p then v NED)."""
+        return self.innovations[INNOV_SLICE[source]]
+
+    def status_of(self, source: Source) -> FusionStatus:
+        """Return what happened to the source's sample in this frame."""
+        return FusionStatus(int(self.status[source]))
+
+    def accepted(self, source: Source) -> bool:
+        """Return True if the source's sample was fused (or reset the position)."""
+        return self.status_of(source) in (FusionStatus.ACCEPTED, FusionStatus.RESET)
+
+    def rejected(self, source: Source) -> bool:
+        """Return True if the source had a sample in this frame and it was not fused."""
+        return self.status_of(source) in (FusionStatus.REJECTED_GATE,
+                                          FusionStatus.REJECTED_NONFINITE,
+                                          FusionStatus.REJECTED_STALE)
+
+
+def empty_diagnostics() -> EkfDiagnostics:
+    """Return diagnostics with every source absent."""
+    return EkfDiagnostics(np.full(N_INNOV, np.nan), np.full(N_SOURCES, np.nan),
+                          np.zeros(N_SOURCES, dtype=np.int64))
+
+
+@dataclass(frozen=True, slots=True)
+class KnownState:
+    """A known flight state to start the EKF from (a trim point, a test's truth)."""
+
+    time_us: int  #: time of the state, us
+    attitude_q: FloatArray  #: (4,) body->NED quaternion [w, x, y, z]
+    velocity_ned_m_s: FloatArray  #: (3,) velocity, m/s, NED
+    position_ned_m: FloatArray  #: (3,) position, m, NED (down = -altitude MSL)
+    wind_ned_m_s: FloatArray  #: (3,) wind, m/s, NED
+    attitude_sigma_rad: float  #: attitude sigma per axis, rad, > 0
+    velocity_sigma_m_s: float  #: velocity sigma per axis, m/s, > 0
+    position_sigma_m: float  #: position sigma per axis, m, > 0
