@@ -9,13 +9,17 @@ chi-square test on its NIS (``fusion.py``). Models and Jacobians are in ``models
 the covariance algebra in ``kalman.py``, start-up in ``initialisation.py``.
 
 Filter machinery, decided by measurement (``benchmarks/ekf_step.py``): filterpy's
-functional ``predict``/``update`` on this 19-state filter cost about 8 us and 25-40 us per
-call from Python, so a frame with four aiding samples would cost ~150 us against a 50 us
-goal. The covariance algebra is therefore numba kernels (``kalman.py``) that implement
-filterpy's formulas (same Joseph-form update), and the tests hold them to
-``filterpy.kalman.predict``/``update`` on random inputs to 1e-10 relative: filterpy is the
-reference, not a run-time dependency. One compiled call per frame does the prediction,
-every update and the output (``_frame_kernel``); ``step`` is its typed wrapper.
+functional ``filterpy.kalman.predict`` costs 9 us and ``filterpy.kalman.update`` 25-28 us
+per call on this 19-state filter (numpy dispatch on small matrices), so a frame with four
+aiding samples would cost ~120 us in covariance algebra alone against a 50 us goal; a
+plain ``ExtendedKalmanFilter`` with numpy models doing the same work takes a median of
+~110 us per IMU step. The covariance algebra is therefore numba kernels (``kalman.py``)
+computing filterpy's formulas, and the tests hold them to ``filterpy.kalman.predict`` and
+``filterpy.kalman.update`` on random inputs to 1e-10 relative: filterpy is the reference
+and the benchmark's comparison, not a run-time dependency. One compiled call per frame
+does the prediction, every update and the output (``_frame_kernel``); ``step`` is its
+typed wrapper. Measured: median 21 us per IMU step (35 us with the four 50 Hz samples,
+44 us with GPS as well).
 
 References
 ----------

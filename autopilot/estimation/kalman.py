@@ -1,4 +1,4 @@
-"""Covariance algebra of the Kalman filter as numba kernels (prediction, Joseph update, gate).
+"""Covariance algebra of the Kalman filter as numba kernels: prediction, update, NIS gate.
 
 These kernels compute what ``filterpy.kalman.predict`` and ``filterpy.kalman.update`` do
 (``P = F P F^T + Q``; ``K = P H^T S^-1``, ``x = x + K y`` and the posterior covariance,

@@ -5,11 +5,13 @@ up to 0.94 rad/s, alpha 2..10 deg, beta +-1 deg, airspeed 195..205 m/s, wind (8,
 m/s, constant gyro and accelerometer biases. Sensors: IMU 250 Hz, mag/baro/pitot/vanes
 50 Hz, GPS 10 Hz delivered 0.1 s late. Errors are scored after a 5 s convergence window.
 
-Measured with these seeds (60 s, 15 000 frames): RMS phi 0.013 deg, theta 0.012 deg,
-psi 0.012 deg, alpha 0.011 deg, beta 0.010 deg, rates 0.030 deg/s (the gyro's per-sample
-noise); the 6-dof attitude/velocity NEES lies in its two-sided 95 % chi-square interval
-87 % of the time (mean 3.9: the filter is a little conservative, its bias and wind walks
-exceed the truth's constant values). GPS outage of 10 s: attitude error at most 0.05 deg.
+Measured with these seeds (60 s, 15 000 frames, start 0.3 deg and 0.5 m/s off): RMS phi
+0.009 deg, theta 0.012 deg, psi 0.013 deg, alpha 0.012 deg, beta 0.014 deg, rates
+0.030 deg/s (the gyro's per-sample noise); the 6-dof attitude/velocity NEES lies in its
+two-sided 95 % chi-square interval 96 % of the time, mean 3.9 (a little conservative: the
+filter's bias and wind walks exceed the truth's constant values). Mean NIS per source:
+GPS 6.2 (dim 6), baro 0.99, mag 3.0, pitot 0.76, vanes 1.96. GPS outage of 10 s: attitude
+error at most 0.033 deg during it.
 """
 
 from __future__ import annotations
@@ -118,8 +120,8 @@ def test_manoeuvring_accuracy_with_default_noise(noisy_run):
 def test_nees_stays_within_its_chi_square_bounds(noisy_run):
     """GIVEN the noisy run WHEN the 6-dof NEES of the attitude and velocity errors is
     compared with its two-sided 95 % chi-square interval THEN it is inside for at least
-    80 % of the frames after convergence (measured 87 %) and never above the 99.99 %
-    quantile for long (the 1 s median stays below the upper bound)."""
+    85 % of the frames after convergence (measured 96 %), and no 1 s stretch has its
+    median above the upper bound."""
     after = noisy_run.t_s >= CONVERGED_S
     nees = noisy_run.nees[after]
     lo, hi = chi2.ppf(0.025, 6), chi2.ppf(0.975, 6)
