@@ -8,18 +8,20 @@ previous and current samples) and fuses the aiding samples it carries, each gate
 chi-square test on its NIS (``fusion.py``). Models and Jacobians are in ``models.py``,
 the covariance algebra in ``kalman.py``, start-up in ``initialisation.py``.
 
-Filter machinery, decided by measurement (``benchmarks/ekf_step.py``): filterpy's
-functional ``filterpy.kalman.predict`` costs 9 us and ``filterpy.kalman.update`` 25-28 us
-per call on this 19-state filter (numpy dispatch on small matrices), so a frame with four
-aiding samples would cost ~120 us in covariance algebra alone against a 50 us goal; a
-plain ``ExtendedKalmanFilter`` with numpy models doing the same work takes a median of
-~110 us per IMU step. The covariance algebra is therefore numba kernels (``kalman.py``)
-computing filterpy's formulas, and the tests hold them to ``filterpy.kalman.predict`` and
+Filter machinery, decided by measurement (``benchmarks/ekf_step.py``): on this 19-state
+filter filterpy's functional ``filterpy.kalman.predict`` costs 6-9 us per call and
+``filterpy.kalman.update`` 17-28 us (numpy dispatch on small matrices; ranges over runs).
+Calling ``predict`` from the step would still leave an IMU-only frame near 30 us, but
+every fifth frame brings four aiding samples, 70-110 us of ``update`` calls: over the
+50 us a step may take with its updates. A plain ``ExtendedKalmanFilter`` with numpy models
+doing the same work takes a median of 110 us per IMU step and 400 us with the four
+updates. The covariance algebra is therefore numba kernels (``kalman.py``) computing
+filterpy's formulas, and the tests hold them to ``filterpy.kalman.predict`` and
 ``filterpy.kalman.update`` on random inputs to 1e-10 relative: filterpy is the reference
-and the benchmark's comparison, not a run-time dependency. One compiled call per frame
-does the prediction, every update and the output (``_frame_kernel``); ``step`` is its
-typed wrapper. Measured: median 21 us per IMU step (35 us with the four 50 Hz samples,
-44 us with GPS as well).
+and the benchmark's comparison, not called at run time. One compiled call per frame does
+the prediction, every update and the output (``_frame_kernel``); ``step`` is its typed
+wrapper. Measured: median 21 us per IMU step (35 us with the four 50 Hz samples, 43 us
+with GPS as well; p99 63 us).
 
 References
 ----------
