@@ -190,7 +190,8 @@ def delayed_increments(history: FloatArray,
             break
         if fix_time_us >= t_old:
             t_new = history[i - 1, HIST_TIME]
-            w = (t_new - fix_time_us) / (t_new - t_old)
+            span = t_new - t_old
+            w = (t_new - fix_time_us) / span if span > 0.0 else 0.0
             row = (1.0 - w) * history[i - 1] + w * history[i]
             return row[HIST_DP].copy(), row[HIST_DV].copy(), True
     return np.zeros(3), np.zeros(3), False
