@@ -13,6 +13,7 @@ import numpy as np
 
 from autopilot.config import AutopilotConfig, ConfigError, load_autopilot_config
 from autopilot.control import types as ct
+from autopilot.estimation.initialisation import uninitialised_state
 from autopilot.flight.step import FlightLaw, FlightState
 from autopilot.runtime.flight_computer import FlightComputer, LinkSettings
 
@@ -45,9 +46,7 @@ def initial_flight_state(config: AutopilotConfig) -> FlightState:
     The shell replaces surfaces and throttle with the actuators' reported positions
     before the controller engages (bumpless start).
     """
-    from autopilot.estimation import ekf
-
-    return FlightState(ekf.uninitialised(config.estimator), None, np.zeros(3), 0.0)
+    return FlightState(uninitialised_state(config.estimator), None, np.zeros(3), 0.0)
 
 
 def _host_port(text: str) -> tuple[str, int]:

@@ -184,6 +184,7 @@ def _estimator(sec: _Section) -> EkfParams:
         wind_walk_horizontal_m_s_rt_s=proc.number("wind_walk_horizontal_m_s_rt_s"),
         wind_walk_vertical_m_s_rt_s=proc.number("wind_walk_vertical_m_s_rt_s"),
         baro_bias_walk_m_rt_s=proc.number("baro_bias_walk_m_rt_s"),
+        mag_bias_walk_gauss_rt_s=proc.number("mag_bias_walk_gauss_rt_s"),
         gps_position_horizontal_sigma_m=meas.number("gps_position_horizontal_sigma_m"),
         gps_position_vertical_sigma_m=meas.number("gps_position_vertical_sigma_m"),
         gps_velocity_horizontal_sigma_m_s=meas.number("gps_velocity_horizontal_sigma_m_s"),
@@ -202,6 +203,7 @@ def _estimator(sec: _Section) -> EkfParams:
         initial_accel_bias_sigma_m_s2=init.number("accel_bias_sigma_m_s2"),
         initial_wind_sigma_m_s=init.number("wind_sigma_m_s"),
         initial_baro_bias_sigma_m=init.number("baro_bias_sigma_m"),
+        initial_mag_bias_sigma_gauss=init.number("mag_bias_sigma_gauss"),
         steady_specific_force_error_m_s2=init.number("steady_specific_force_error_m_s2"),
         steady_rate_rad_s=deg(init.number("steady_rate_deg_s")))
     for part in (proc, meas, init, sec):

@@ -1,14 +1,15 @@
 """Error-state extended Kalman filter of the flight computer: sensor frames -> estimate.
 
 State (``layout.py``): attitude quaternion body->NED, velocity and position NED, gyro
-and accelerometer biases, 3-D wind NED and a baro altitude bias; the covariance is over
-the 19-dimensional error state with a body-frame attitude error (multiplicative), so the
-quaternion is never in it. Each frame predicts with the IMU (strapdown on the mean of the
-previous and current samples) and fuses the aiding samples it carries, each gated by a
-chi-square test on its NIS (``fusion.py``). Models and Jacobians are in ``models.py``,
-the covariance algebra in ``kalman.py``, start-up in ``initialisation.py``.
+and accelerometer biases, 3-D wind NED, a baro altitude bias and a magnetometer bias; the
+covariance is over the 22-dimensional error state with a body-frame attitude error
+(multiplicative), so the quaternion is never in it. Each frame predicts with the IMU
+(strapdown on the mean of the previous and current samples) and fuses the aiding samples
+it carries, each gated by a chi-square test on its NIS (``fusion.py``). Models and
+Jacobians are in ``models.py``, the covariance algebra in ``kalman.py``, start-up in
+``initialisation.py``.
 
-Filter machinery, decided by measurement (``benchmarks/ekf_step.py``): on this 19-state
+Filter machinery, decided by measurement (``benchmarks/ekf_step.py``): on this 22-state
 filter filterpy's functional ``filterpy.kalman.predict`` costs 6-9 us per call and
 ``filterpy.kalman.update`` 17-28 us (numpy dispatch on small matrices; ranges over runs).
 Calling ``predict`` from the step would still leave an IMU-only frame near 30 us, but

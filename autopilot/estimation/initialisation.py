@@ -14,8 +14,8 @@ rate below ``steady_rate``, else the start waits):
   wind's initial sigma covers the difference;
 * position from GPS if a fix is there, else north = east = 0 and down from the baro; in
   that case the first GPS fix later resets the position (``FusionStatus.RESET``);
-* gyro, accelerometer and baro biases zero (baro bias = baro minus GPS altitude if a fix
-  is there).
+* gyro, accelerometer, magnetometer and baro biases zero (baro bias = baro minus GPS
+  altitude if a fix is there).
 
 Before it is initialised, ``step`` keeps the newest sample of each kind (``pending``) and
 initialises as soon as the IMU, magnetometer, baro and either GPS or pitot with vanes
@@ -33,6 +33,7 @@ from autopilot.estimation.layout import (
     ERR_BA,
     ERR_BG,
     ERR_BH,
+    ERR_BM,
     ERR_P,
     ERR_TH,
     ERR_V,
@@ -74,6 +75,7 @@ def _covariance(attitude_ned_var: FloatArray, r_body_to_ned: FloatArray, velocit
     P[ERR_BA, ERR_BA] = params.initial_accel_bias_sigma_m_s2 ** 2 * np.eye(3)
     P[ERR_WIND, ERR_WIND] = params.initial_wind_sigma_m_s ** 2 * np.eye(3)
     P[ERR_BH, ERR_BH] = params.initial_baro_bias_sigma_m ** 2
+    P[ERR_BM, ERR_BM] = params.initial_mag_bias_sigma_gauss ** 2 * np.eye(3)
     return P
 
 

@@ -3,12 +3,12 @@
 The typed dataclasses in ``types.py`` are the named view of these vectors; nothing else
 indexes them by number.
 
-Nominal state (``N_NOMINAL`` = 20): attitude quaternion body->NED ``[w, x, y, z]``,
+Nominal state (``N_NOMINAL`` = 23): attitude quaternion body->NED ``[w, x, y, z]``,
 velocity NED (m/s), position NED (m), gyro bias (rad/s, FRD), accelerometer bias
 (m/s^2, FRD), wind NED (m/s, the air mass's velocity over ground), baro altitude bias (m,
-``h_baro = h + b_h``).
+``h_baro = h + b_h``), magnetometer bias (gauss, FRD: the calibration residual).
 
-Error state (``N_ERROR`` = 19): the same quantities with the attitude as a body-frame
+Error state (``N_ERROR`` = 22): the same quantities with the attitude as a body-frame
 rotation vector ``dtheta`` (``q_true = q (x) Exp(dtheta)``), so the quaternion itself is
 never in the covariance.
 """
@@ -25,7 +25,8 @@ NOM_BG = slice(10, 13)  #: gyro bias, rad/s, FRD
 NOM_BA = slice(13, 16)  #: accelerometer bias, m/s^2, FRD
 NOM_WIND = slice(16, 19)  #: wind, m/s, NED
 NOM_BH = 19  #: baro altitude bias, m
-N_NOMINAL = 20
+NOM_BM = slice(20, 23)  #: magnetometer bias, gauss, FRD
+N_NOMINAL = 23
 
 # ---------------------------------------------------------------- error state
 ERR_TH = slice(0, 3)  #: attitude error, rad, body frame
@@ -35,7 +36,8 @@ ERR_BG = slice(9, 12)  #: gyro-bias error, rad/s
 ERR_BA = slice(12, 15)  #: accelerometer-bias error, m/s^2
 ERR_WIND = slice(15, 18)  #: wind error, m/s, NED
 ERR_BH = 18  #: baro-bias error, m
-N_ERROR = 19
+ERR_BM = slice(19, 22)  #: magnetometer-bias error, gauss
+N_ERROR = 22
 
 # ---------------------------------------------------------------- packed parameters
 PR_GRAVITY = 0  #: m/s^2
@@ -48,7 +50,8 @@ PR_BARO_PA, PR_MAG, PR_PITOT_PA, PR_VANE = 15, 16, 17, 18  #: Pa, gauss, Pa, rad
 PR_GATE = slice(19, 26)  #: NIS gate by measurement dimension 0..6 (index = dimension)
 PR_POS_RESET_SIGMA_M = 26  #: position sigma after the first-fix reset, m
 PR_BARO_BIAS_SIGMA_M = 27  #: baro-bias sigma after the first-fix reset, m
-N_PARAMS = 28
+PR_MAG_WALK = 28  #: magnetometer-bias random walk, gauss/sqrt(s)
+N_PARAMS = 29
 
 # ---------------------------------------------------------------- packed sensor frame
 MZ_GYRO = slice(0, 3)  #: rad/s, FRD

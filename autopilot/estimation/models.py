@@ -23,6 +23,7 @@ from autopilot.estimation.layout import (
     ERR_BA,
     ERR_BG,
     ERR_BH,
+    ERR_BM,
     ERR_P,
     ERR_TH,
     ERR_V,
@@ -31,6 +32,7 @@ from autopilot.estimation.layout import (
     NOM_BA,
     NOM_BG,
     NOM_BH,
+    NOM_BM,
     NOM_P,
     NOM_Q,
     NOM_V,
@@ -40,6 +42,7 @@ from autopilot.estimation.layout import (
     PR_BARO_WALK,
     PR_GYRO_NOISE,
     PR_GYRO_WALK,
+    PR_MAG_WALK,
     PR_WIND_WALK_H,
     PR_WIND_WALK_V,
 )
@@ -167,7 +170,9 @@ def process_noise(params: FloatArray, dt_s: float) -> FloatArray:
     sigma2 = np.array([params[PR_GYRO_NOISE], params[PR_ACCEL_NOISE], params[PR_GYRO_WALK],
                        params[PR_ACCEL_WALK]]) ** 2 * dt_s
     wind_h, wind_v = params[PR_WIND_WALK_H] ** 2 * dt_s, params[PR_WIND_WALK_V] ** 2 * dt_s
+    mag = params[PR_MAG_WALK] ** 2 * dt_s
     for i in range(3):
+        Q[ERR_BM.start + i, ERR_BM.start + i] = mag
         Q[ERR_TH.start + i, ERR_TH.start + i] = sigma2[0]
         Q[ERR_V.start + i, ERR_V.start + i] = sigma2[1]
         Q[ERR_BG.start + i, ERR_BG.start + i] = sigma2[2]
@@ -201,6 +206,7 @@ def inject_error(x: FloatArray, dx: FloatArray) -> FloatArray:
     out[NOM_BA] += dx[ERR_BA]
     out[NOM_WIND] += dx[ERR_WIND]
     out[NOM_BH] += dx[ERR_BH]
+    out[NOM_BM] += dx[ERR_BM]
     return out
 
 
@@ -245,14 +251,16 @@ def baro_model(x: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 @numba.njit(cache=True)
 def mag_model(x: FloatArray, field_ned_gauss: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Predict the magnetometer reading ``R^T m_ned`` (gauss, FRD) and its (3, N_ERROR) H.
+    """Predict the magnetometer reading ``R^T m_ned + b_m`` (gauss, FRD), (3, N_ERROR) H.
 
     ``R(q Exp(dtheta))^T m = m_b + [m_b x] dtheta`` to first order.
     """
-    h = quat_to_rotation(x[NOM_Q]).T @ field_ned_gauss
+    earth_b = quat_to_rotation(x[NOM_Q]).T @ field_ned_gauss
     H = np.zeros((3, N_ERROR))
-    H[:, ERR_TH] = skew(h)
-    return h, H
+    H[:, ERR_TH] = skew(earth_b)
+    for i in range(3):
+        H[i, ERR_BM.start + i] = 1.0
+    return earth_b + x[NOM_BM], H
 
 
 @numba.njit(cache=True)

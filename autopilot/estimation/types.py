@@ -33,6 +33,7 @@ from autopilot.estimation.layout import (
     PR_GYRO_NOISE,
     PR_GYRO_WALK,
     PR_MAG,
+    PR_MAG_WALK,
     PR_PITOT_PA,
     PR_POS_RESET_SIGMA_M,
     PR_VANE,
@@ -53,10 +54,11 @@ _POSITIVE = (
     "initial_tilt_sigma_rad", "initial_heading_sigma_rad", "initial_velocity_sigma_m_s",
     "initial_position_sigma_m", "initial_gyro_bias_sigma_rad_s",
     "initial_accel_bias_sigma_m_s2", "initial_wind_sigma_m_s", "initial_baro_bias_sigma_m",
+    "initial_mag_bias_sigma_gauss",
     "steady_specific_force_error_m_s2", "steady_rate_rad_s")
 _NON_NEGATIVE = ("gyro_bias_walk_rad_s_rt_s", "accel_bias_walk_m_s2_rt_s",
                  "wind_walk_horizontal_m_s_rt_s", "wind_walk_vertical_m_s_rt_s",
-                 "baro_bias_walk_m_rt_s")
+                 "baro_bias_walk_m_rt_s", "mag_bias_walk_gauss_rt_s")
 
 
 def _readonly(values: object, shape: tuple[int, ...], name: str) -> FloatArray:
@@ -80,6 +82,7 @@ class EkfParams:
     wind_walk_horizontal_m_s_rt_s: float  #: wind random walk north/east, m/s/sqrt(s), >= 0
     wind_walk_vertical_m_s_rt_s: float  #: wind random walk down, m/s/sqrt(s), >= 0
     baro_bias_walk_m_rt_s: float  #: baro altitude-bias random walk, m/sqrt(s), >= 0
+    mag_bias_walk_gauss_rt_s: float  #: magnetometer-bias random walk, gauss/sqrt(s), >= 0
     gps_position_horizontal_sigma_m: float  #: GPS north/east noise, m, > 0
     gps_position_vertical_sigma_m: float  #: GPS down noise, m, > 0
     gps_velocity_horizontal_sigma_m_s: float  #: GPS north/east velocity noise, m/s, > 0
@@ -98,6 +101,7 @@ class EkfParams:
     initial_accel_bias_sigma_m_s2: float  #: accel-bias sigma, m/s^2, > 0
     initial_wind_sigma_m_s: float  #: wind sigma per axis, m/s, > 0
     initial_baro_bias_sigma_m: float  #: baro altitude-bias sigma, m, > 0
+    initial_mag_bias_sigma_gauss: float  #: magnetometer-bias sigma per axis, gauss, > 0
     steady_specific_force_error_m_s2: float  #: sensor start needs | |f| - g | below, m/s^2, > 0
     steady_rate_rad_s: float  #: sensor start needs |omega| below this, rad/s, > 0
     gates_nis: FloatArray = field(init=False, repr=False, compare=False)  #: (7,) by dimension
@@ -136,6 +140,7 @@ class EkfParams:
         packed[PR_WIND_WALK_H] = self.wind_walk_horizontal_m_s_rt_s
         packed[PR_WIND_WALK_V] = self.wind_walk_vertical_m_s_rt_s
         packed[PR_BARO_WALK] = self.baro_bias_walk_m_rt_s
+        packed[PR_MAG_WALK] = self.mag_bias_walk_gauss_rt_s
         packed[PR_GPS_POS_H] = self.gps_position_horizontal_sigma_m
         packed[PR_GPS_POS_V] = self.gps_position_vertical_sigma_m
         packed[PR_GPS_VEL_H] = self.gps_velocity_horizontal_sigma_m_s
@@ -176,7 +181,7 @@ class EkfState:
     """Memory of the EKF between frames (layouts in ``layout.py``)."""
 
     time_us: int  #: time the state is valid for, us
-    nominal: FloatArray  #: (N_NOMINAL,) q, v, p, gyro bias, accel bias, wind, baro bias
+    nominal: FloatArray  #: (N_NOMINAL,) q, v, p, gyro/accel bias, wind, baro/mag bias
     covariance: FloatArray  #: (N_ERROR, N_ERROR) error-state covariance, SI^2
     last_imu: FloatArray  #: (6,) raw gyro rad/s and specific force m/s^2 of the last frame
     omega_b_rad_s: FloatArray  #: (3,) latest bias-corrected rates, rad/s, FRD

@@ -13,6 +13,7 @@ latency), and the arrival intervals are the loop's timing record.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import select
 import time
@@ -22,7 +23,6 @@ from typing import Any
 
 import numpy as np
 
-from autopilot.estimation import ekf
 from autopilot.flight.step import FlightLaw, FlightOutput, FlightState, flight_step
 from autopilot.mavlink import codec
 from autopilot.mavlink.endpoint import LOOPBACK, MavlinkEndpoint
@@ -93,6 +93,9 @@ class FlightComputer:
         log_dir = settings.log_dir
         self.plant_log = TlogWriter(log_dir / "plant_link.tlog") if log_dir else None
         self.gcs_log = TlogWriter(log_dir / "gcs_link.tlog") if log_dir else None
+        # The onboard record: the estimate and the controller status of every step.
+        self.flight_log = TlogWriter(log_dir / "flight.tlog") if log_dir else None
+        self.home: codec.GeoOrigin | None = None
         self.target: AttitudeTarget | None = None
         self.pending: list[tuple[int, AttitudeTarget]] = []
         self.trim_alpha_rad: float | None = None
@@ -117,7 +120,9 @@ class FlightComputer:
         elif kind == "AOA_SSA":
             self.frame.vanes = codec.decode_aoa_ssa(msg)
         elif kind == "HIL_GPS":
-            self.frame.gps = codec.decode_hil_gps(msg, None)
+            if self.home is None:
+                self.home = codec.home_from_hil_gps(msg)  # home: the first fix
+            self.frame.gps = codec.decode_hil_gps(msg, self.home)
         elif kind == "ACTUATOR_OUTPUT_STATUS":
             pos, throttle = codec.decode_actuator_positions(msg, self.limits_rad)
             self.frame.positions_rad, self.frame.throttle_frac = pos, throttle
@@ -152,8 +157,8 @@ class FlightComputer:
         self.stats.frames += 1
         self.last = (time_us, reply, out)
         self._send_plant(reply, time_us)
-        if self.plant_log is not None:
-            self.plant_log.write(time_us, [self.protocol.status_frame(out, log_only=True)])
+        if self.flight_log is not None:
+            self.flight_log.write(time_us, self.protocol.flight_record(out))
 
     def _engage_from_positions(self, f: _Frame) -> None:
         """Before engagement, take the actuators' reported positions and throttle (bumpless)."""
@@ -257,7 +262,7 @@ class FlightComputer:
                         "max": per[-1]},
             "plant_link": _counters(self.plant.counters),
             "gcs_link": _counters(self.gcs.counters),
-            "estimator_rejections": ekf.rejection_counts(self.state.estimator),
+            "estimator_rejections": dataclasses.asdict(self.state.estimator.rejections),
         }
         if self.settings.realtime:
             out["loop_timing"] = self.timing.summary()
@@ -267,7 +272,7 @@ class FlightComputer:
         """Close links and logs (idempotent)."""
         self.plant.close()
         self.gcs.close()
-        for log in (self.plant_log, self.gcs_log):
+        for log in (self.plant_log, self.gcs_log, self.flight_log):
             if log is not None:
                 log.close()
 

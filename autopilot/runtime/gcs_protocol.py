@@ -20,6 +20,7 @@ if TYPE_CHECKING:
     from autopilot.flight.step import FlightOutput
     from autopilot.runtime.flight_computer import FlightComputer
 
+CONTROLLER_IDS = {"tsmc": 0, "baseline": 1}  #: F16_CONTROLLER enum of the dialect
 SEVERITY_CRITICAL, SEVERITY_WARNING, SEVERITY_NOTICE, SEVERITY_INFO = 2, 4, 5, 6
 
 
@@ -64,7 +65,7 @@ class GcsProtocol:
         if why is not None:
             self.refused_targets += 1
             self._ack(command, codec.MAV_RESULT_DENIED)
-            self.statustext(SEVERITY_WARNING, f"target refused: {why}")
+            self.statustext(SEVERITY_WARNING, f"target refused: {why}")  # <= 50 chars
             return
         if effective_us is None or effective_us <= self.fc.sim_time_us:
             self.fc.target = target
@@ -82,8 +83,7 @@ class GcsProtocol:
             if not math.isfinite(value):
                 return f"{name} is {value}"
             if abs(value) > limit:
-                return (f"|{name}| {math.degrees(abs(value)):.1f} deg exceeds the envelope "
-                        f"{math.degrees(limit):.1f} deg")
+                return f"{name} {math.degrees(value):.1f} deg outside +-{math.degrees(limit):.0f}"
         return None
 
     def _param_set(self, name: str, value: float) -> None:
@@ -122,7 +122,7 @@ class GcsProtocol:
         fc.send_gcs(codec.encode_sys_status(
             sensors_fresh=fresh, estimate_healthy=bool(est is not None and est.healthy),
             controller_engaged=engaged,
-            rejections=sum(codec_counts(fc)),
+            rejections=sum(rejection_counts(fc)),
             malformed=fc.plant.counters.malformed + fc.gcs.counters.malformed))
 
     def telemetry(self, out: FlightOutput) -> None:
@@ -141,19 +141,20 @@ class GcsProtocol:
         target = fc.target
         tgt = (target.alpha_rad, target.beta_rad, target.phi_rad) if target else (0.0,) * 3
         return codec.encode_controller_status(
-            time_us=out.command.time_us, controller=fc.law.controller,
+            time_us=out.command.time_us, controller=CONTROLLER_IDS[fc.law.controller],
             mode=int(fc.failsafe.mode), target_rad=tgt, y_c_rad=d[ct.OUT_YC],
             e1_rad=d[ct.OUT_E1], s=d[ct.OUT_S], m1_hat=d[ct.OUT_M1], m2_hat=d[ct.OUT_M2],
             u1_rad=d[ct.OUT_U1], u2_rad=d[ct.OUT_U2], surface_cmd_rad=d[ct.OUT_CMD],
-            rejected_samples=min(sum(codec_counts(fc)), 65535))
+            rejected_samples=min(sum(rejection_counts(fc)), 65535))
 
-    def status_frame(self, out: FlightOutput, log_only: bool = True) -> bytes:
-        """The controller status packed for the flight log (not sent)."""
-        return codec.pack_for_log(self.status_message(out))
+    def flight_record(self, out: FlightOutput) -> list[bytes]:
+        """One step for the onboard log (not sent): estimate and controller status."""
+        est = out.estimate
+        return [codec.pack_for_log(codec.encode_attitude(est.time_us // 1000, est)),
+                codec.pack_for_log(codec.encode_aoa_ssa(est.time_us, est)),
+                codec.pack_for_log(self.status_message(out))]
 
 
-def codec_counts(fc: FlightComputer) -> list[int]:
+def rejection_counts(fc: FlightComputer) -> tuple[int, ...]:
     """Samples the estimator has rejected, per source."""
-    from autopilot.estimation import ekf
-
-    return list(ekf.rejection_counts(fc.state.estimator).values())
+    return fc.state.estimator.rejections.as_tuple()
