@@ -5,14 +5,14 @@ computer sees it: IMU at 250 Hz, magnetometer, baro, pitot and vanes at 50 Hz, G
 10 Hz arriving 0.1 s late. Two filters run the same frames:
 
 * ours: ``autopilot.estimation.ekf.step`` (compiled kernels, one call per frame);
-* filterpy: ``filterpy.kalman.ExtendedKalmanFilter`` with 19 error states, pure-numpy
+* filterpy: ``filterpy.kalman.ExtendedKalmanFilter`` with 22 error states, pure-numpy
   model functions (the same strapdown, Jacobians, chi-square gates and delayed-GPS
   history), ``ekf.predict()`` and one ``ekf.update(z, HJacobian, Hx, R)`` per sample.
 
 Each step is timed alone (``perf_counter_ns`` around the call). The rounds interleave
 the two filters so that noise from a shared machine falls on both; each round replays
 the sequence from the same start after a warm-up. Also timed: filterpy's functional
-``predict``/``update`` on 19 states, which decided what runs inside our step (see
+``predict``/``update`` on 22 states, which decided what runs inside our step (see
 ``autopilot/estimation/ekf.py``).
 
 Run from the repository root::
@@ -63,7 +63,7 @@ IMU_PERIOD_US = 4000
 GOAL_MEDIAN_US = 50.0
 WARMUP_FRAMES = 500
 FIELD_NED = np.array([0.21, 0.0, 0.43])
-N_ERR = 19
+N_ERR = 22
 
 
 # --------------------------------------------------------------------------- frames
@@ -170,12 +170,13 @@ class FilterpyEkf:
         self.p = params
         self.q, self.v = np.array(known.attitude_q, float), np.array(known.velocity_ned_m_s)
         self.pos, self.w = np.array(known.position_ned_m), np.array(known.wind_ned_m_s)
-        self.bg, self.ba, self.bh = np.zeros(3), np.zeros(3), 0.0
+        self.bg, self.ba, self.bh, self.bm = np.zeros(3), np.zeros(3), 0.0, np.zeros(3)
         self.ekf = ExtendedKalmanFilter(dim_x=N_ERR, dim_z=6)
         sig = ([known.attitude_sigma_rad] * 3 + [known.velocity_sigma_m_s] * 3
                + [known.position_sigma_m] * 3 + [params.initial_gyro_bias_sigma_rad_s] * 3
                + [params.initial_accel_bias_sigma_m_s2] * 3 + [params.initial_wind_sigma_m_s] * 3
-               + [params.initial_baro_bias_sigma_m])
+               + [params.initial_baro_bias_sigma_m]
+               + [params.initial_mag_bias_sigma_gauss] * 3)
         self.ekf.P = np.diag(np.square(sig))
         self.last = np.concatenate([imu.omega_b_rad_s, imu.specific_force_b_m_s2])
         self.t_us = known.time_us
@@ -200,7 +201,7 @@ class FilterpyEkf:
                      + [p.accel_noise_density_m_s2_rt_hz] * 3 + [0.0] * 3
                      + [p.gyro_bias_walk_rad_s_rt_s] * 3 + [p.accel_bias_walk_m_s2_rt_s] * 3
                      + [p.wind_walk_horizontal_m_s_rt_s] * 2 + [p.wind_walk_vertical_m_s_rt_s]
-                     + [p.baro_bias_walk_m_rt_s]) ** 2 * dt
+                     + [p.baro_bias_walk_m_rt_s] + [p.mag_bias_walk_gauss_rt_s] * 3) ** 2 * dt
         self.ekf.F, self.ekf.Q = F, np.diag(q)
         self.ekf.x = np.zeros(N_ERR)
         self.ekf.predict()
@@ -223,6 +224,7 @@ class FilterpyEkf:
         self.v, self.pos = self.v + dx[3:6], self.pos + dx[6:9]
         self.bg, self.ba, self.w = self.bg + dx[9:12], self.ba + dx[12:15], self.w + dx[15:18]
         self.bh += dx[18]
+        self.bm = self.bm + dx[19:22]
 
     def _air_velocity(self) -> tuple[np.ndarray, np.ndarray]:
         r = _qrot(self.q)
@@ -261,8 +263,9 @@ class FilterpyEkf:
         if fr.mag is not None:
             h = _qrot(self.q).T @ p.earth_field_ned_gauss
             H = np.zeros((3, N_ERR))
-            H[:, 0:3] = _skew(h)
-            self._fuse(np.asarray(fr.mag.field_b_gauss), h, H, np.full(3, p.mag_sigma_gauss**2))
+            H[:, 0:3], H[:, 19:22] = _skew(h), np.eye(3)
+            self._fuse(np.asarray(fr.mag.field_b_gauss), h + self.bm, H,
+                       np.full(3, p.mag_sigma_gauss**2))
         if fr.pitot is not None:
             rel = self.v - self.w
             speed = float(np.linalg.norm(rel))
@@ -422,7 +425,7 @@ def print_report(fig: dict) -> None:
     print(f"  final attitudes of the two filters differ by "
           f"{fig['final_attitude_difference_deg']:.2e} deg")
     fp = fig["filterpy_functional"]
-    print("filterpy functional calls, 19 states (median us): predict "
+    print("filterpy functional calls, 22 states (median us): predict "
           f"{fp['predict_us']:.1f}; update dim 1/2/3/6: "
           + " / ".join(f"{fp[f'update_dim{m}_us']:.1f}" for m in (1, 2, 3, 6)))
     met = "MET" if fig["ours"]["all"]["median_us"] <= GOAL_MEDIAN_US else "NOT MET"

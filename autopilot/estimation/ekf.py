@@ -21,8 +21,8 @@ filterpy's formulas, and the tests hold them to ``filterpy.kalman.predict`` and
 ``filterpy.kalman.update`` on random inputs to 1e-10 relative: filterpy is the reference
 and the benchmark's comparison, not called at run time. One compiled call per frame does
 the prediction, every update and the output (``_frame_kernel``); ``step`` is its typed
-wrapper. Measured: median 21 us per IMU step (35 us with the four 50 Hz samples, 43 us
-with GPS as well; p99 63 us).
+wrapper. Measured: median 22 us per IMU step (37 us with the four 50 Hz samples, 46 us
+with GPS as well; p99 70 us).
 
 References
 ----------

@@ -26,6 +26,7 @@ from autopilot.estimation.layout import (
     NOM_BA,
     NOM_BG,
     NOM_BH,
+    NOM_BM,
     NOM_P,
     NOM_Q,
     NOM_V,
@@ -187,11 +188,12 @@ class SensorNoise:
     gyro_bias_rad_s: tuple[float, float, float] = tuple(
         math.radians(v) for v in (0.02, -0.015, 0.01))
     accel_bias_m_s2: tuple[float, float, float] = (0.01, -0.008, 0.012)
+    mag_bias_gauss: tuple[float, float, float] = (0.003, -0.003, 0.002)
 
     @staticmethod
     def zero() -> SensorNoise:
         return SensorNoise(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, (0.0,) * 3, (0.0,) * 3, (0.0,) * 3,
-                           (0.0,) * 3)
+                           (0.0,) * 3, (0.0,) * 3)
 
 
 @dataclass(frozen=True)
@@ -212,7 +214,8 @@ def make_frames(truth: Truth, noise: SensorNoise, seed: int,
             + noise.gyro_rad_s * rng.standard_normal((n, 3)))
     accel = (truth.force_b_m_s2 + np.asarray(noise.accel_bias_m_s2)
              + noise.accel_m_s2 * rng.standard_normal((n, 3)))
-    field_b = truth.rotation.inv().apply(EARTH_FIELD_NED_GAUSS)
+    field_b = (truth.rotation.inv().apply(EARTH_FIELD_NED_GAUSS)
+               + np.asarray(noise.mag_bias_gauss))
     p_s, temp = isa(-truth.position_ned_m[:, 2])
     frames = []
     for k in range(options.skip_first, n):
@@ -268,6 +271,7 @@ def random_nominal(rng: np.random.Generator) -> np.ndarray:
     x[NOM_BA] = rng.normal(0, 1e-2, 3)
     x[NOM_WIND] = wind
     x[NOM_BH] = rng.normal(0, 3.0)
+    x[NOM_BM] = rng.normal(0, 3e-3, 3)
     return x
 
 

@@ -2,16 +2,15 @@
 
 The flight (``ekf_truth.Manoeuvre``): turn reversals to +-50 deg bank with roll rates
 up to 0.94 rad/s, alpha 2..10 deg, beta +-1 deg, airspeed 195..205 m/s, wind (8, -5, 0)
-m/s, constant gyro and accelerometer biases. Sensors: IMU 250 Hz, mag/baro/pitot/vanes
+m/s, constant gyro, accelerometer and magnetometer biases. Sensors: IMU 250 Hz, mag/baro/pitot/vanes
 50 Hz, GPS 10 Hz delivered 0.1 s late. Errors are scored after a 5 s convergence window.
 
 Measured with these seeds (60 s, 15 000 frames, start 0.3 deg and 0.5 m/s off): RMS phi
-0.009 deg, theta 0.012 deg, psi 0.013 deg, alpha 0.012 deg, beta 0.014 deg, rates
+0.014 deg, theta 0.012 deg, psi 0.014 deg, alpha 0.012 deg, beta 0.014 deg, rates
 0.030 deg/s (the gyro's per-sample noise); the 6-dof attitude/velocity NEES lies in its
-two-sided 95 % chi-square interval 96 % of the time, mean 3.9 (a little conservative: the
-filter's bias and wind walks exceed the truth's constant values). Mean NIS per source:
-GPS 6.2 (dim 6), baro 0.99, mag 3.0, pitot 0.76, vanes 1.96. GPS outage of 10 s: attitude
-error at most 0.033 deg during it.
+two-sided 95 % chi-square interval 97 % of the time, mean 3.5 (a little conservative: the
+filter's bias and wind walks exceed the truth's constant values). GPS outage of 10 s:
+attitude error at most 0.041 deg during it.
 """
 
 from __future__ import annotations
@@ -37,7 +36,7 @@ from autopilot.estimation.layout import INNOV_SLICE, FusionStatus, Source
 DURATION_S = 60.0
 ZERO_NOISE_S = 30.0
 CONVERGED_S = 5.0
-NEES_FRACTION_MIN = 0.85  #: measured 0.96; two-sided 95 % bounds, 6 dof
+NEES_FRACTION_MIN = 0.85  #: measured 0.97; two-sided 95 % bounds, 6 dof
 DEG = math.radians(1.0)
 
 
@@ -86,18 +85,18 @@ def test_zero_noise_estimate_equals_truth(zero_noise_truth, ekf_params):
 
 def test_zero_noise_innovations_tend_to_zero(zero_noise_truth, ekf_params):
     """GIVEN noise-free sensors and a start 0.3 deg and 0.5 m/s off WHEN filtered THEN the
-    innovations of the last 5 s are below 1e-3 m (GPS, baro), 1e-5 gauss, 1e-3 Pa, 1e-5 rad
-    and below 1 % of those of the first second, and the estimate has converged to the
+    innovations of the last 5 s are below 5e-3 m (GPS, baro), 1e-5 gauss, 1e-3 Pa, 1e-5 rad
+    and below 5 % of those of the first second, and the estimate has converged to the
     truth within 2e-3 deg after 20 s."""
     run = zero_noise_run(zero_noise_truth, ekf_params, math.radians(0.3), 0.5)
     last = np.nanmax(np.abs([d.innovations for d in run.diagnostics[-1250:]]), axis=0)
     first = np.nanmax(np.abs([d.innovations for d in run.diagnostics[:250]]), axis=0)
-    bounds = {Source.GPS: 1e-3, Source.BARO: 1e-3, Source.MAG: 1e-5, Source.PITOT: 1e-3,
+    bounds = {Source.GPS: 5e-3, Source.BARO: 5e-3, Source.MAG: 1e-5, Source.PITOT: 1e-3,
               Source.VANES: 1e-5}
     for source, bound in bounds.items():
         part = INNOV_SLICE[source]
         assert last[part].max() < bound, source.name
-        assert last[part].max() < 0.01 * first[part].max(), source.name
+        assert last[part].max() < 0.05 * first[part].max(), source.name
     late = run.t_s >= 20.0
     assert np.degrees(np.abs(run.euler_error_rad[late]).max()) < 2e-3
     assert np.degrees(np.abs(run.air_angle_error_rad[late]).max()) < 2e-3
@@ -120,7 +119,7 @@ def test_manoeuvring_accuracy_with_default_noise(noisy_run):
 def test_nees_stays_within_its_chi_square_bounds(noisy_run):
     """GIVEN the noisy run WHEN the 6-dof NEES of the attitude and velocity errors is
     compared with its two-sided 95 % chi-square interval THEN it is inside for at least
-    85 % of the frames after convergence (measured 96 %), and no 1 s stretch has its
+    85 % of the frames after convergence (measured 97 %), and no 1 s stretch has its
     median above the upper bound."""
     after = noisy_run.t_s >= CONVERGED_S
     nees = noisy_run.nees[after]

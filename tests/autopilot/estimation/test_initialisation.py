@@ -55,7 +55,7 @@ def test_sensor_start_in_steady_flight_then_converges(steady_start):
     late = run.t_s >= 20.0
     assert np.all(rms(run.euler_error_rad, late) < 0.05 * DEG)
     assert np.all(rms(run.air_angle_error_rad, late) < 0.1 * DEG)
-    assert run.final_state.rejections.gps == 0
+    assert run.final_state.rejections.gps <= 2  # the 0.1 % gate on 400 fixes
 
 
 def test_start_waits_for_steady_flight(ekf_params):

@@ -14,6 +14,7 @@ from autopilot.estimation.layout import (
     ERR_BA,
     ERR_BG,
     ERR_BH,
+    ERR_BM,
     ERR_P,
     ERR_TH,
     ERR_V,
@@ -22,6 +23,7 @@ from autopilot.estimation.layout import (
     NOM_BA,
     NOM_BG,
     NOM_BH,
+    NOM_BM,
     NOM_P,
     NOM_Q,
     NOM_V,
@@ -50,7 +52,7 @@ def boxplus(x: np.ndarray, dx: np.ndarray) -> np.ndarray:
     rot = Rotation.from_quat(x[NOM_Q], scalar_first=True) * Rotation.from_rotvec(dx[ERR_TH])
     out[NOM_Q] = rot.as_quat(scalar_first=True)
     for nom, err in ((NOM_V, ERR_V), (NOM_P, ERR_P), (NOM_BG, ERR_BG), (NOM_BA, ERR_BA),
-                     (NOM_WIND, ERR_WIND)):
+                     (NOM_WIND, ERR_WIND), (NOM_BM, ERR_BM)):
         out[nom] += dx[err]
     out[NOM_BH] += dx[ERR_BH]
     return out
@@ -63,7 +65,7 @@ def boxminus(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     rb = Rotation.from_quat(b[NOM_Q], scalar_first=True)
     dx[ERR_TH] = (rb.inv() * ra).as_rotvec()
     for nom, err in ((NOM_V, ERR_V), (NOM_P, ERR_P), (NOM_BG, ERR_BG), (NOM_BA, ERR_BA),
-                     (NOM_WIND, ERR_WIND)):
+                     (NOM_WIND, ERR_WIND), (NOM_BM, ERR_BM)):
         dx[err] = a[nom] - b[nom]
     dx[ERR_BH] = a[NOM_BH] - b[NOM_BH]
     return dx
@@ -102,14 +104,15 @@ def test_measurement_jacobian_matches_finite_differences(name, seed):
 
 def test_measurement_values_match_their_definitions():
     """GIVEN a state WHEN the vane, mag and baro models are evaluated THEN they equal
-    alpha = atan2(w, u), beta = asin(v/|v_r|), R^T m and -down + bias."""
+    alpha = atan2(w, u), beta = asin(v/|v_r|), R^T m + b_m and -down + b_h."""
     x = random_nominal(np.random.default_rng(42))
     rot = Rotation.from_quat(x[NOM_Q], scalar_first=True)
     u, v, w = rot.inv().apply(x[NOM_V] - x[NOM_WIND])
     vanes, _ = vane_model(x)
     assert vanes[0] == pytest.approx(math.atan2(w, u), abs=1e-14)
     assert vanes[1] == pytest.approx(math.asin(v / math.sqrt(u * u + v * v + w * w)), abs=1e-14)
-    np.testing.assert_allclose(mag_model(x, FIELD)[0], rot.inv().apply(FIELD), atol=1e-15)
+    np.testing.assert_allclose(mag_model(x, FIELD)[0], rot.inv().apply(FIELD) + x[NOM_BM],
+                               atol=1e-15)
     assert baro_model(x)[0][0] == pytest.approx(-x[NOM_P][2] + x[NOM_BH], abs=1e-9)
 
 
