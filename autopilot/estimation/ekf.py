@@ -42,6 +42,8 @@ from autopilot.estimation.initialisation import (
     initial_state,
     merge_pending,
     missing_for_initialisation,
+    state_from_known,
+    uninitialised_state,
 )
 from autopilot.estimation.layout import (
     EST_AIRSPEED,
@@ -69,6 +71,7 @@ from autopilot.estimation.layout import (
     ST_REJECTED_GATE,
     ST_REJECTED_NONFINITE,
     ST_REJECTED_STALE,
+    FusionStatus,
     Source,
 )
 from autopilot.estimation.output import compute_estimate
@@ -77,12 +80,15 @@ from autopilot.estimation.types import (
     EkfParams,
     EkfState,
     IntArray,
+    KnownState,
     RejectionCounts,
     empty_diagnostics,
 )
 from autopilot.messages import FloatArray, SensorFrame, StateEstimate
 
-__all__ = ["step", "pack_frame", "estimate_of"]
+__all__ = ["EkfDiagnostics", "EkfParams", "EkfState", "FusionStatus", "KnownState",
+           "RejectionCounts", "Source", "estimate_of", "initial_state", "pack_frame",
+           "state_from_known", "step", "uninitialised_state"]
 
 _REJECTED = (ST_REJECTED_GATE, ST_REJECTED_NONFINITE, ST_REJECTED_STALE)
 
