@@ -55,3 +55,35 @@ def tracking_metrics(time_s: np.ndarray, e1_rad: np.ndarray, command_rad: np.nda
         else 0.0,
         "diverged": bool(diverged) or not math.isfinite(float(e1.sum())),
     }
+
+
+ESTIMATED_ANGLES = ("alpha", "beta", "phi", "theta", "psi")
+ESTIMATED_RATES = ("p", "q", "r")
+CONVERGENCE_S = 5.0  #: estimation errors are taken after the EKF's first 5 s
+
+
+def estimation_metrics(time_s: np.ndarray, truth: np.ndarray,
+                       estimate: np.ndarray) -> dict[str, dict[str, float]]:
+    """RMS estimation errors after :data:`CONVERGENCE_S`, degrees and degrees per second.
+
+    Parameters
+    ----------
+    time_s : numpy.ndarray
+        (n,) step times, s.
+    truth : numpy.ndarray
+        (n, >= 8) true alpha, beta, phi, theta, psi (rad), p, q, r (rad/s).
+    estimate : numpy.ndarray
+        (n, 8) the estimator's values in the same order (NaN while not healthy).
+
+    Returns
+    -------
+    dict
+        ``estimation_rms_deg`` (alpha, beta, phi, theta, psi) and
+        ``estimation_rms_rate_deg_s`` (p, q, r).
+    """
+    keep = (time_s >= time_s[0] + CONVERGENCE_S) & np.isfinite(estimate).all(axis=1)
+    err = estimate[keep] - truth[keep, :8]
+    err[:, 4] = (err[:, 4] + math.pi) % (2.0 * math.pi) - math.pi  # heading wraps
+    rms = np.degrees(np.sqrt(np.mean(err ** 2, axis=0))) if keep.any() else np.full(8, np.nan)
+    return {"estimation_rms_deg": _per(ESTIMATED_ANGLES, rms[:5]),
+            "estimation_rms_rate_deg_s": _per(ESTIMATED_RATES, rms[5:])}

@@ -10,10 +10,11 @@ from pathlib import Path
 from autopilot.config import ConfigError as AutopilotConfigError
 from autopilot.config import load_autopilot_config
 from gcs_tools.closed_loop import CONTROLLERS, LoopLog, fly, prepare
-from gcs_tools.metrics import tracking_metrics
+from gcs_tools.estimated_loop import fly_estimated
+from gcs_tools.metrics import estimation_metrics, tracking_metrics
 from gcs_tools.scenario import ScenarioError, load_scenario
 from sitl_plant.config import ConfigError as PlantConfigError
-from sitl_plant.config import load_plant_config
+from sitl_plant.config import load_plant_config, load_sensor_config
 from sitl_plant.trim.solver import TrimError
 
 
@@ -43,13 +44,24 @@ def _cmd_offline(args: argparse.Namespace) -> int:
               "them, about 15 s) ...", file=sys.stderr, flush=True)
     setup = prepare(scenario, args.controller, load_plant_config(args.plant_config), autopilot,
                     rate_limits=not args.no_rate_limits)
-    log = fly(setup, progress=None if args.quiet else _progress(scenario.duration_s))
+    show = None if args.quiet else _progress(scenario.duration_s)
+    extra: dict[str, object] = {}
+    if args.estimator == "ekf":
+        sensors = load_sensor_config(args.sensor_config)
+        seed = sensors.seed if args.seed is None else args.seed
+        est = fly_estimated(setup, sensors.params, seed, progress=show)
+        log = est.loop
+        extra = {"seed": seed, **estimation_metrics(log.time_s, log.truth, est.estimate),
+                 "estimator_rejections": est.rejections}
+    else:
+        log = fly(setup, progress=show)
     if not args.quiet:
         print(file=sys.stderr)
     metrics = {"scenario": scenario.name, "controller": args.controller,
                "uncertainty": scenario.coefficient_scaling or scenario.moment_disturbance,
-               "rate_limits": not args.no_rate_limits, "feedback": "truth",
-               **run_metrics(log)}
+               "rate_limits": not args.no_rate_limits,
+               "feedback": "ekf" if args.estimator == "ekf" else "truth",
+               **run_metrics(log), **extra}
     text = json.dumps(metrics, indent=1)
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
@@ -73,6 +85,10 @@ def build_parser() -> argparse.ArgumentParser:
     off.add_argument("--json", help="also write the metrics JSON here")
     off.add_argument("--plant-config", help="plant config (configs/plant.toml)")
     off.add_argument("--autopilot-config", help="autopilot config (configs/autopilot.toml)")
+    off.add_argument("--estimator", choices=("truth", "ekf"), default="truth",
+                     help="feedback: the true state, or sensors and the EKF (truth)")
+    off.add_argument("--seed", type=int, help="sensor noise seed (default: the config's)")
+    off.add_argument("--sensor-config", help="sensor config (configs/sensors.toml)")
     off.add_argument("--quiet", action="store_true", help="no progress line")
     off.set_defaults(func=_cmd_offline)
     return parser

@@ -121,3 +121,21 @@ def flight_step(state: FlightState, frame: SensorFrame, target: AttitudeTarget,
                              float(cmd_rad[2]), state.throttle_frac)
     new_state = FlightState(est_state, controller, surfaces, state.throttle_frac)
     return new_state, FlightOutput(command, estimate, out, est_diag)
+
+
+def follow_actuators(state: FlightState, positions_rad: FloatArray | None,
+                     throttle_frac: float | None) -> FlightState:
+    """Until the controller engages, take the actuators' reported positions (bumpless).
+
+    The onboard actuator model starts from the surfaces the plant reports and the attitude
+    loop holds the throttle it reports (the trim's), so engaging causes no jump. Once
+    engaged, or without a report, the state is returned unchanged.
+    """
+    if state.controller is not None or positions_rad is None:
+        return state
+    if not np.isfinite(positions_rad).all():
+        return state
+    throttle = state.throttle_frac
+    if throttle_frac is not None and np.isfinite(throttle_frac):
+        throttle = float(throttle_frac)
+    return FlightState(state.estimator, None, np.array(positions_rad, dtype=float), throttle)

@@ -17,14 +17,21 @@ import dataclasses
 import math
 import select
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from autopilot.flight.step import FlightLaw, FlightOutput, FlightState, flight_step
+from autopilot.flight.step import (
+    FlightLaw,
+    FlightOutput,
+    FlightState,
+    flight_step,
+    follow_actuators,
+)
 from autopilot.mavlink import codec
+from autopilot.mavlink.assembler import FrameAssembler
 from autopilot.mavlink.endpoint import LOOPBACK, MavlinkEndpoint
 from autopilot.messages import AttitudeTarget, SensorFrame, SurfaceCommand
 from autopilot.runtime import gcs_protocol
@@ -59,16 +66,6 @@ class LinkSettings:
 
 
 @dataclass(slots=True)
-class _Frame:
-    """Samples of the frame being assembled (they arrive as separate messages)."""
-
-    vanes: Any = None
-    gps: Any = None
-    positions_rad: np.ndarray | None = None
-    throttle_frac: float | None = None
-
-
-@dataclass(slots=True)
 class _Stats:
     frames: int = 0
     repeats: int = 0
@@ -95,7 +92,6 @@ class FlightComputer:
         self.gcs_log = TlogWriter(log_dir / "gcs_link.tlog") if log_dir else None
         # The onboard record: the estimate and the controller status of every step.
         self.flight_log = TlogWriter(log_dir / "flight.tlog") if log_dir else None
-        self.home: codec.GeoOrigin | None = None
         self.target: AttitudeTarget | None = None
         self.pending: list[tuple[int, AttitudeTarget]] = []
         self.trim_alpha_rad: float | None = None
@@ -103,7 +99,7 @@ class FlightComputer:
         self.failsafe = FailsafeState()
         self.sim_time_us = 0
         self.last: tuple[int, Any, FlightOutput | None] | None = None  # (time, msg, output)
-        self.frame = _Frame()
+        self.assembler = FrameAssembler(self.limits_rad)
         self.stats = _Stats()
         self.timing = LoopTiming(int(round(law.dt_s * 1e6)))
         self.last_frame_wall: float | None = None
@@ -114,31 +110,20 @@ class FlightComputer:
 
     # ------------------------------------------------------------------ plant link
     def _on_plant(self, msg: Any) -> None:
-        kind = msg.get_type()
-        if kind == "HIL_SENSOR":
-            self._on_sensor_frame(msg)
-        elif kind == "AOA_SSA":
-            self.frame.vanes = codec.decode_aoa_ssa(msg)
-        elif kind == "HIL_GPS":
-            if self.home is None:
-                self.home = codec.home_from_hil_gps(msg)  # home: the first fix
-            self.frame.gps = codec.decode_hil_gps(msg, self.home)
-        elif kind == "ACTUATOR_OUTPUT_STATUS":
-            pos, throttle = codec.decode_actuator_positions(msg, self.limits_rad)
-            self.frame.positions_rad, self.frame.throttle_frac = pos, throttle
+        if msg.get_type() == "HIL_SENSOR":
+            time_us = int(msg.time_usec)
+            if self.last is not None and time_us == self.last[0]:
+                self.stats.repeats += 1  # a resend: answer from the cache, never step twice
+                self._send_plant(self.last[1], time_us)
+                return
+            if self.last is not None and time_us < self.last[0]:
+                return  # an old frame overtaken by a newer one
+        frame = self.assembler.add(msg)
+        if frame is not None:
+            self._on_sensor_frame(frame)
 
-    def _on_sensor_frame(self, msg: Any) -> None:
-        time_us = int(msg.time_usec)
-        if self.last is not None and time_us == self.last[0]:
-            self.stats.repeats += 1
-            self._send_plant(self.last[1], time_us)
-            return
-        if self.last is not None and time_us < self.last[0]:
-            return  # an old frame overtaken by a newer one
-        imu, mag, baro, pitot = codec.decode_hil_sensor(msg)
-        f = self.frame
-        frame = SensorFrame(time_us, imu, mag, baro, pitot, f.vanes, f.gps)
-        self.frame = _Frame(positions_rad=f.positions_rad, throttle_frac=f.throttle_frac)
+    def _on_sensor_frame(self, frame: SensorFrame) -> None:
+        time_us = frame.time_us
         now = time.monotonic()
         if self.settings.realtime and self.last_frame_wall is not None:
             # Frames drive the loop; the plant ticks on absolute deadlines, so the
@@ -148,7 +133,8 @@ class FlightComputer:
         self.sim_time_us = time_us
         if not self.armed:
             return
-        self._engage_from_positions(f)
+        self.state = follow_actuators(self.state, self.assembler.positions_rad,
+                                      self.assembler.throttle_frac)
         wall0 = time.perf_counter()
         self.state, out = flight_step(self.state, frame, self._target_now(time_us), self.law)
         cmd = self._checked(out)
@@ -159,14 +145,6 @@ class FlightComputer:
         self._send_plant(reply, time_us)
         if self.flight_log is not None:
             self.flight_log.write(time_us, self.protocol.flight_record(out))
-
-    def _engage_from_positions(self, f: _Frame) -> None:
-        """Before engagement, take the actuators' reported positions and throttle (bumpless)."""
-        if self.state.controller is not None or f.positions_rad is None:
-            return
-        throttle = f.throttle_frac if f.throttle_frac is not None else self.state.throttle_frac
-        self.state = replace(self.state, surfaces_rad=np.array(f.positions_rad),
-                             throttle_frac=float(throttle))
 
     def _checked(self, out: FlightOutput) -> SurfaceCommand:
         cmd = out.command
@@ -279,3 +257,4 @@ class FlightComputer:
 
 def _counters(c: Any) -> dict[str, int]:
     return {k: getattr(c, k) for k in c.__slots__}
+

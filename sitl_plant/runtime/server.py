@@ -88,12 +88,9 @@ class PlantServer:
 
     def _group(self) -> list[Any]:
         """Every message of the current frame; HIL_SENSOR last (it completes the frame)."""
-        t, a = self.truth, self.frame.aircraft
-        msgs = codec.encode_sensor_frame(self.samples, self.settings.geo_origin)
-        msgs.insert(-1, codec.encode_truth(t, self.settings.geo_origin))
-        msgs.insert(-1, codec.encode_actuator_positions(a.time_us, a.surfaces_rad, self.limits,
-                                                        self.command.throttle_frac))
-        return msgs
+        return codec.encode_frame_messages(self.samples, self.truth,
+                                           self.frame.aircraft.surfaces_rad, self.limits,
+                                           self.command.throttle_frac, self.settings.geo_origin)
 
     def _send_frame(self, resend: bool = False) -> None:
         for msg in self._group():
