@@ -15,7 +15,7 @@ from autopilot.config import AutopilotConfig, ConfigError, load_autopilot_config
 from autopilot.control import types as ct
 from autopilot.estimation.initialisation import uninitialised_state
 from autopilot.flight.step import FlightLaw, FlightState
-from autopilot.runtime.flight_computer import FlightComputer, LinkSettings
+from autopilot.runtime.flight_computer import FlightComputer, LinkSettings, warm_up_kernels
 
 
 def _parse_sets(items: list[str]) -> dict[str, object]:
@@ -71,6 +71,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                             realtime=args.realtime, wait_arm=args.wait_arm,
                             log_dir=Path(args.log_dir) if args.log_dir else None,
                             max_runtime_s=args.max_runtime_s)
+    warm_up_kernels(law, initial_flight_state(config))
     fc = FlightComputer(law, initial_flight_state(config), settings,
                         np.array(config.tsmc.packed[ct.GN_LIMIT]))
     host, port = fc.gcs.address

@@ -5,17 +5,23 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 
 from autopilot.config import ConfigError as AutopilotConfigError
+from autopilot.config import default_config_path as ap_default_config_path
 from autopilot.config import load_autopilot_config
 from gcs_tools.closed_loop import CONTROLLERS, LoopLog, fly, prepare
 from gcs_tools.estimated_loop import fly_estimated
+from gcs_tools.link import LinkTimeout
 from gcs_tools.metrics import estimation_metrics, tracking_metrics
-from gcs_tools.scenario import ScenarioError, load_scenario
+from gcs_tools.processes import ChildError
+from gcs_tools.replay.flight_series import load_flight_series
+from gcs_tools.scenario import Scenario, ScenarioError, load_scenario
+from gcs_tools.sitl_run import SitlOptions, run_sitl
 from sitl_plant.config import ConfigError as PlantConfigError
-from sitl_plant.config import load_plant_config, load_sensor_config
-from sitl_plant.trim.solver import TrimError
+from sitl_plant.config import build_model, load_plant_config, load_sensor_config
+from sitl_plant.trim.solver import TrimError, TrimRequest, trim
 
 
 def run_metrics(log: LoopLog) -> dict[str, object]:
@@ -70,6 +76,67 @@ def _cmd_offline(args: argparse.Namespace) -> int:
     return 1 if metrics["diverged"] else 0
 
 
+def _resolve_scenario(args: argparse.Namespace) -> Scenario:
+    scenario = load_scenario(args.scenario)
+    if args.uncertainty is not None:
+        scenario = scenario.with_uncertainty(args.uncertainty == "on")
+    return scenario
+
+
+def sitl_metrics(run_dir: Path, wall_s: float) -> dict[str, object]:
+    """The metrics JSON of a SITL run folder, from its logs (same keys as offline)."""
+    series = load_flight_series(run_dir)
+    plant_report = json.loads((run_dir / "plant.json").read_text())
+    metrics = tracking_metrics(series.time_s, series.e1_rad, series.command_rad,
+                               series.surface_rad, series.truth[:, 8],
+                               bool(plant_report.get("envelope_exceeded", False)))
+    metrics["wall_s"] = wall_s
+    metrics.update(estimation_metrics(series.time_s, series.truth, series.estimate))
+    return metrics
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    scenario = _resolve_scenario(args)
+    controller = "baseline" if args.controller == "backstepping" else args.controller
+    plant_config = load_plant_config(args.plant_config, {"loading": scenario.plant_loading})
+    trimmed = trim(TrimRequest(scenario.airspeed_m_s, scenario.altitude_m),
+                   build_model(plant_config))
+    unc = "on" if scenario.coefficient_scaling or scenario.moment_disturbance else "off"
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    name = f"{scenario.name}-{controller}-unc-{unc}-{stamp}"
+    out = Path(args.out) if args.out else Path("runs") / name
+    opt = SitlOptions(scenario=scenario, controller=controller, realtime=args.realtime,
+                      seed=args.seed, out_dir=out,
+                      trim_alpha_rad=trimmed.condition.alpha_rad,
+                      plant_config=Path(plant_config.source),
+                      sensor_config=Path(load_sensor_config(args.sensor_config).source),
+                      autopilot_config=Path(args.autopilot_config or
+                                            ap_default_config_path("autopilot.toml")),
+                      autopilot_sets=tuple(args.set))
+    if not args.quiet:
+        print(f"run folder: {out}", file=sys.stderr)
+    try:
+        wall_s = run_sitl(opt, progress=None if args.quiet else sys.stderr)
+    except (ChildError, LinkTimeout) as exc:
+        print(f"f16-sitl run: {exc}", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        print("f16-sitl run: interrupted; children stopped, logs kept in " + str(out),
+              file=sys.stderr)
+        return 130
+    metrics = {"scenario": scenario.name, "controller": args.controller, "uncertainty":
+               unc == "on", "rate_limits": True, "feedback": "ekf",
+               "mode": "realtime" if args.realtime else "lockstep", "seed": args.seed,
+               **sitl_metrics(out, wall_s)}
+    text = json.dumps(metrics, indent=1)
+    (out / "metrics.json").write_text(text + "\n")
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(text + "\n")
+    print(text)
+    return 1 if metrics["diverged"] else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``f16-sitl`` argument parser."""
     parser = argparse.ArgumentParser(prog="f16-sitl", description=__doc__)
@@ -91,6 +158,25 @@ def build_parser() -> argparse.ArgumentParser:
     off.add_argument("--sensor-config", help="sensor config (configs/sensors.toml)")
     off.add_argument("--quiet", action="store_true", help="no progress line")
     off.set_defaults(func=_cmd_offline)
+    run = sub.add_parser("run", help="fly a scenario with the plant and the flight computer "
+                                     "as two processes over UDP MAVLink")
+    run.add_argument("--scenario", default="paper",
+                     help="scenario name in configs/scenarios/ or a .toml path (paper)")
+    run.add_argument("--controller", choices=("tsmc", "backstepping", "baseline"),
+                     default="tsmc")
+    run.add_argument("--uncertainty", choices=("on", "off"),
+                     help="the paper's uncertainties (default: as the scenario says)")
+    run.add_argument("--realtime", action="store_true", help="real time instead of lockstep")
+    run.add_argument("--seed", type=int, help="sensor noise seed (default: the config's)")
+    run.add_argument("--out", help="run folder (default: runs/<scenario>-<controller>-...)")
+    run.add_argument("--json", help="also write the metrics JSON here")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override an autopilot config key")
+    run.add_argument("--plant-config", help="plant config (configs/plant.toml)")
+    run.add_argument("--sensor-config", help="sensor config (configs/sensors.toml)")
+    run.add_argument("--autopilot-config", help="autopilot config (configs/autopilot.toml)")
+    run.add_argument("--quiet", action="store_true", help="no progress line")
+    run.set_defaults(func=_cmd_run)
     return parser
 
 

@@ -112,9 +112,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
             sensor_sets[key.removeprefix("sensors.")] = value
         else:
             plant_sets[key] = value
-    config = load_plant_config(args.config, plant_sets)
     if args.loading is not None:
-        config = _config_with_overrides(args)
+        plant_sets["loading"] = args.loading
+    config = load_plant_config(args.config, plant_sets)
     sensors = load_sensor_config(args.sensors, sensor_sets)
     model = build_model(config)
     try:

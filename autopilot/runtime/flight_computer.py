@@ -33,7 +33,17 @@ from autopilot.flight.step import (
 from autopilot.mavlink import codec
 from autopilot.mavlink.assembler import FrameAssembler
 from autopilot.mavlink.endpoint import LOOPBACK, MavlinkEndpoint
-from autopilot.messages import AttitudeTarget, SensorFrame, SurfaceCommand
+from autopilot.messages import (
+    AttitudeTarget,
+    BaroSample,
+    GpsSample,
+    ImuSample,
+    MagSample,
+    PitotSample,
+    SensorFrame,
+    SurfaceCommand,
+    VaneSample,
+)
 from autopilot.runtime import gcs_protocol
 from autopilot.runtime.clock import LoopTiming
 from autopilot.runtime.failsafe import (
@@ -258,3 +268,22 @@ class FlightComputer:
 def _counters(c: Any) -> dict[str, int]:
     return {k: getattr(c, k) for k in c.__slots__}
 
+
+
+def warm_up_kernels(law: FlightLaw, initial: FlightState) -> None:
+    """Load (after a fresh install: compile) every kernel before saying ready.
+
+    The flight law runs on synthetic level-flight frames. Without this the first real
+    frame would take seconds and the plant's lockstep watchdog would see a stall.
+    """
+    g = 9.80665
+    state = initial
+    for k in range(3):
+        t_us = k * int(round(law.dt_s * 1e6))
+        imu = ImuSample(t_us, np.array([0.4, 0.0, -g]), np.zeros(3))
+        frame = SensorFrame(
+            t_us, imu, MagSample(t_us, np.array([0.21, 0.0, 0.43])),
+            BaroSample(t_us, 61595.0, 261.7), PitotSample(t_us, 18000.0),
+            VaneSample(t_us, 0.046, 0.0),
+            GpsSample(t_us, np.array([0.0, 0.0, -4000.0]), np.array([200.0, 0.0, 0.0])))
+        state, _ = flight_step(state, frame, AttitudeTarget(0.046, 0.0, 0.0), law)

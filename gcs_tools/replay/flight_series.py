@@ -1,0 +1,121 @@
+"""A run folder's logs as time series, one row per control step.
+
+``plant_link.tlog`` gives the truth (``HIL_STATE_QUATERNION``), the actual surfaces
+(``ACTUATOR_OUTPUT_STATUS``) and the commands (``HIL_ACTUATOR_CONTROLS``); ``flight.tlog``
+gives the flight computer's estimate (``ATTITUDE``, ``AOA_SSA``) and its controller status
+(targets, filtered commands, errors, surfaces, observers). Rows are the frames the flight
+computer answered, by ``time_usec``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from autopilot.mavlink import codec
+from gcs_tools.replay.log_reader import ReadReport, read_tlog
+from sitl_plant.mavlink import codec as plant_codec
+
+#: Plant surface limits (elevator, aileron, rudder), rad: the wire's normalisation.
+SURFACE_LIMITS_RAD = np.radians([25.0, 21.5, 30.0])
+
+
+@dataclass(frozen=True, slots=True)
+class FlightSeries:
+    """Per-step records of a SITL run (SI and rad)."""
+
+    time_s: np.ndarray  #: (n,) frame time, s
+    truth: np.ndarray  #: (n, 10) alpha, beta, phi, theta, psi, p, q, r, airspeed, altitude
+    estimate: np.ndarray  #: (n, 8) estimated alpha, beta, phi, theta, psi, p, q, r
+    target_rad: np.ndarray  #: (n, 3) target alpha, beta, phi
+    y_c_rad: np.ndarray  #: (n, 3) filtered command
+    command_rad: np.ndarray  #: (n, 3) surface commands as the plant received them
+    surface_rad: np.ndarray  #: (n, 3) actual surfaces
+    status: dict[str, np.ndarray]  #: (n, 3) e1, s, m1_hat, m2_hat, u1, u2 from the status
+    mode: np.ndarray  #: (n,) flight mode per step
+    reports: tuple[ReadReport, ...]  #: how each log read went
+
+    @property
+    def e1_rad(self) -> np.ndarray:
+        """(n, 3) tracking error x1 - y_c from the true state, rad."""
+        return self.truth[:, 0:3] - self.y_c_rad
+
+
+def _truth_row(msg: object) -> list[float]:
+    t = codec.decode_truth(msg, None)
+    w, x, y, z = (float(v) for v in t.quaternion_bn)
+    r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                  [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                  [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    u, v, wb = r.T @ t.velocity_ned_m_s  # still air: body velocity relative to the air
+    speed = math.sqrt(u * u + v * v + wb * wb)
+    phi = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    theta = math.asin(max(-1.0, min(1.0, 2 * (w * y - x * z))))
+    psi = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return [math.atan2(wb, u), math.asin(v / speed) if speed > 0 else 0.0, phi, theta, psi,
+            *t.omega_b_rad_s, t.true_airspeed_m_s, -t.position_ned_m[2]]
+
+
+def _read_plant_link(path: Path, report: ReadReport) -> tuple[dict, dict, dict]:
+    truth, surfaces, commands = {}, {}, {}
+    for _, msg in read_tlog(path, codec.load_dialect(), report):
+        kind = msg.get_type()
+        if kind == "HIL_STATE_QUATERNION":
+            truth[int(msg.time_usec)] = _truth_row(msg)
+        elif kind == "ACTUATOR_OUTPUT_STATUS":
+            surfaces[int(msg.time_usec)] = codec.decode_actuator_positions(
+                msg, SURFACE_LIMITS_RAD)[0]
+        elif kind == "HIL_ACTUATOR_CONTROLS":
+            t, cmd = plant_codec.decode_actuator_controls(msg, SURFACE_LIMITS_RAD)
+            commands[t] = (cmd.elevator_rad, cmd.aileron_rad, cmd.rudder_rad)
+    return truth, surfaces, commands
+
+
+def _read_flight(path: Path, report: ReadReport) -> tuple[dict, dict, dict]:
+    attitude, flow, status = {}, {}, {}
+    for stamp, msg in read_tlog(path, codec.load_dialect(), report):
+        kind = msg.get_type()
+        if kind == "ATTITUDE":
+            attitude[stamp] = (msg.roll, msg.pitch, msg.yaw, msg.rollspeed, msg.pitchspeed,
+                               msg.yawspeed)
+        elif kind == "AOA_SSA":
+            flow[stamp] = (math.radians(msg.AOA), math.radians(msg.SSA))
+        elif kind == "F16_CONTROLLER_STATUS":
+            status[stamp] = codec.decode_controller_status(msg)
+    return attitude, flow, status
+
+
+def load_flight_series(run_dir: Path | str) -> FlightSeries:
+    """Read a run folder's ``plant_link.tlog`` and ``flight.tlog`` into time series.
+
+    Raises
+    ------
+    FileNotFoundError
+        If a log is missing (the message names it).
+    ValueError
+        If the logs share no control step.
+    """
+    run_dir = Path(run_dir)
+    reports = (ReadReport(run_dir / "plant_link.tlog"), ReadReport(run_dir / "flight.tlog"))
+    for rep in reports:
+        if not rep.path.exists():
+            raise FileNotFoundError(f"{rep.path}: no such log in the run folder")
+    truth, surfaces, commands = _read_plant_link(reports[0].path, reports[0])
+    attitude, flow, status = _read_flight(reports[1].path, reports[1])
+    times = sorted(set(status) & set(truth) & set(commands) & set(surfaces))
+    if not times:
+        raise ValueError(f"{run_dir}: the logs share no control step")
+    st = [status[t] for t in times]
+    est = [(*flow.get(t, (math.nan,) * 2), *attitude.get(t, (math.nan,) * 6)) for t in times]
+    return FlightSeries(
+        time_s=np.array(times) * 1e-6, truth=np.array([truth[t] for t in times]),
+        estimate=np.array(est, dtype=float), target_rad=np.array([s.target_rad for s in st]),
+        y_c_rad=np.array([s.y_c_rad for s in st]),
+        command_rad=np.array([commands[t] for t in times]),
+        surface_rad=np.array([surfaces[t] for t in times]),
+        status={k: np.array([getattr(s, k) for s in st])
+                for k in ("e1_rad", "s", "m1_hat", "m2_hat", "u1_rad", "u2_rad")},
+        mode=np.array([s.mode for s in st]), reports=reports)
