@@ -273,20 +273,32 @@ class FilterpyEkf:
             a = math.sqrt(1.4 * 287.05287 * tk)
             m = speed / a
             H = np.zeros((1, N_ERR))
-            dq = 1.4 * ps * m * (1 + 0.2 * m * m) ** 2.5 / a * rel / speed
-            H[0, 3:6], H[0, 15:18] = dq, -dq
-            self._fuse(np.array([fr.pitot.differential_pressure_pa]),
-                       np.array([ps * ((1 + 0.2 * m * m) ** 3.5 - 1)]), H,
-                       np.array([p.pitot_sigma_pa**2]))
+            dq_dv = 1.4 * ps * m * (1 + 0.2 * m * m) ** 2.5 / a
+            H[0, 3:6], H[0, 15:18] = dq_dv * rel / speed, -dq_dv * rel / speed
+            q_c = ps * ((1 + 0.2 * m * m) ** 3.5 - 1)
+            r = (p.pitot_sigma_pa**2 + (q_c / ps * p.baro_pressure_sigma_pa) ** 2
+                 + (dq_dv * speed / (2 * tk) * p.baro_temperature_sigma_k) ** 2)
+            self._fuse(np.array([fr.pitot.differential_pressure_pa]), np.array([q_c]), H,
+                       np.array([r]))
         if fr.vanes is not None:
-            v_r, J = self._air_velocity()
-            u, v, w = v_r
-            s2, V2 = u * u + w * w, float(v_r @ v_r)
-            s = math.sqrt(s2)
-            d = np.array([[-w / s2, 0, u / s2], [-u * v / (s * V2), s / V2, -v * w / (s * V2)]])
-            self._fuse(np.array([fr.vanes.alpha_rad, fr.vanes.beta_rad]),
-                       np.array([math.atan2(w, u), math.asin(v / math.sqrt(V2))]), d @ J,
-                       np.full(2, p.vane_sigma_rad**2))
+            self._vanes(fr)
+
+    def _vanes(self, fr: SensorFrame) -> None:
+        assert fr.vanes is not None
+        p = self.p
+        v_r, J = self._air_velocity()
+        u, v, w = v_r
+        s2, V2 = u * u + w * w, float(v_r @ v_r)
+        s = math.sqrt(s2)
+        d = np.array([[-w / s2, 0, u / s2], [-u * v / (s * V2), s / V2, -v * w / (s * V2)]])
+        om, f = self.last[:3] - self.bg, self.last[3:] - self.ba
+        v_r_dot = -np.cross(om, v_r) + f + _qrot(self.q)[2] * p.gravity_m_s2
+        speed_dot = float(v_r @ v_r_dot) / math.sqrt(V2)
+        rates = np.array([(u * v_r_dot[2] - w * v_r_dot[0]) / s2,
+                          (v_r_dot[1] - v * speed_dot / math.sqrt(V2)) / s])
+        h = np.array([math.atan2(w, u), math.asin(v / math.sqrt(V2))])
+        self._fuse(np.array([fr.vanes.alpha_rad, fr.vanes.beta_rad]),
+                   h - p.vane_time_constant_s * rates, d @ J, np.full(2, p.vane_sigma_rad**2))
 
     def step(self, fr: SensorFrame) -> None:
         imu = np.concatenate([fr.imu.omega_b_rad_s, fr.imu.specific_force_b_m_s2])

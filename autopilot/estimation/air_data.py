@@ -97,6 +97,36 @@ def impact_pressure_pa(airspeed_m_s: float, static_pressure_pa: float,
 
 
 @numba.njit(cache=True)
+def impact_pressure_air_data_variance(airspeed_m_s: float, static_pressure_pa: float,
+                                      temperature_k: float, pressure_sigma_pa: float,
+                                      temperature_sigma_k: float) -> float:
+    """Return the variance the baro's noise adds to a predicted impact pressure, Pa^2.
+
+    At a given airspeed ``q_c = p g(M)`` with ``M = V / sqrt(gamma R T)``, so
+    ``dq_c/dp = q_c / p`` and ``dq_c/dT = -(dq_c/dV) V / (2 T)``: 0.2 K of temperature
+    noise moves q_c by ~15 Pa at 200 m/s, 4000 m, three times the pitot's own noise.
+
+    Parameters
+    ----------
+    airspeed_m_s : float
+        True airspeed, m/s.
+    static_pressure_pa, temperature_k : float
+        The baro sample the prediction uses, Pa and K.
+    pressure_sigma_pa, temperature_sigma_k : float
+        Their noise, Pa and K.
+
+    Returns
+    -------
+    float
+        ``(dq_c/dp sigma_p)^2 + (dq_c/dT sigma_T)^2``, Pa^2.
+    """
+    q_c, dq_dv = impact_pressure_pa(airspeed_m_s, static_pressure_pa, temperature_k)
+    dq_dp = q_c / static_pressure_pa
+    dq_dt = -dq_dv * airspeed_m_s / (2.0 * temperature_k)
+    return (dq_dp * pressure_sigma_pa) ** 2 + (dq_dt * temperature_sigma_k) ** 2
+
+
+@numba.njit(cache=True)
 def airspeed_from_impact_pressure(q_c_pa: float, static_pressure_pa: float,
                                   temperature_k: float) -> float:
     """Return the true airspeed (m/s) that gives an impact pressure (inverse of the above).

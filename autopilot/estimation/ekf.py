@@ -15,14 +15,14 @@ filter filterpy's functional ``filterpy.kalman.predict`` costs 6-9 us per call a
 Calling ``predict`` from the step would still leave an IMU-only frame near 30 us, but
 every fifth frame brings four aiding samples, 70-110 us of ``update`` calls: over the
 50 us a step may take with its updates. A plain ``ExtendedKalmanFilter`` with numpy models
-doing the same work takes a median of 110 us per IMU step and 400 us with the four
+doing the same work takes a median of 110-120 us per IMU step and 400-490 us with the four
 updates. The covariance algebra is therefore numba kernels (``kalman.py``) computing
 filterpy's formulas, and the tests hold them to ``filterpy.kalman.predict`` and
 ``filterpy.kalman.update`` on random inputs to 1e-10 relative: filterpy is the reference
 and the benchmark's comparison, not called at run time. One compiled call per frame does
 the prediction, every update and the output (``_frame_kernel``); ``step`` is its typed
-wrapper. Measured: median 22 us per IMU step (37 us with the four 50 Hz samples, 46 us
-with GPS as well; p99 70 us).
+wrapper. Measured: median 20 us per IMU step (30 us with the four 50 Hz samples, 36 us
+with GPS as well; p99 60 us).
 
 References
 ----------
@@ -159,8 +159,6 @@ def _to_estimate(time_us: int, est: FloatArray, var: FloatArray,
                  healthy: bool) -> StateEstimate:
     e = est.tolist()
     rates = est[EST_RATES].copy()
-    rates.setflags(write=False)
-    var.setflags(write=False)
     return StateEstimate(
         time_us=time_us, alpha_rad=e[EST_ALPHA], beta_rad=e[EST_BETA], phi_rad=e[EST_PHI],
         theta_rad=e[EST_THETA], psi_rad=e[EST_PSI], omega_b_rad_s=rates,
@@ -208,11 +206,6 @@ def _step_uninitialised(state: EkfState, frame: SensorFrame,
     return started, estimate_of(started, params), empty_diagnostics()
 
 
-def _readonly(*arrays: FloatArray) -> None:
-    for arr in arrays:
-        arr.setflags(write=False)
-
-
 def step(state: EkfState, frame: SensorFrame,
          params: EkfParams) -> tuple[EkfState, StateEstimate, EkfDiagnostics]:
     """Advance the EKF by one sensor frame.
@@ -243,7 +236,6 @@ def step(state: EkfState, frame: SensorFrame,
         _frame_kernel(state.nominal, state.covariance, state.last_imu, state.history,
                       state.air, state.gps_aligned, meas, present, float(time_us), dt_s,
                       params.packed, gyro_var))
-    _readonly(x, P, imu, history, air, innov, nis, status)
     estimate = _to_estimate(time_us, est, var, healthy)
     counts = _count_rejections(state.rejections, status) if rejected else state.rejections
     new_state = EkfState(time_us=time_us, nominal=x, covariance=P, last_imu=imu,

@@ -5,6 +5,12 @@ samples (trapezoid; the samples are instantaneous), then GPS, baro, magnetometer
 vanes. Each fused source is injected into the nominal state at once and the error reset to
 zero, so the next source is linearised about the corrected state.
 
+The pitot's impact pressure is predicted from the airspeed with the last baro sample's
+static pressure and temperature; their noise is added to the pitot's ``R``. The vanes
+are compared with ``alpha - tau alpha'`` (and beta alike): a first-order lag of time
+constant ``tau`` trails its input by about ``tau`` times its rate, and the rates follow
+from the state and the IMU (``models.air_angle_rates``).
+
 A source's sample is rejected (never fused) if it or its prediction is not finite, or if
 its NIS exceeds the chi-square gate of its dimension. A GPS fix is compared with the
 state at the fix time: the history keeps, for the last ``history_length`` IMU steps, the
@@ -24,8 +30,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from autopilot.estimation.air_data import baro_altitude_m, isa_pressure_temperature
-from autopilot.estimation.kalman import gated_error_update, predict
+from autopilot.estimation.air_data import (
+    baro_altitude_m,
+    impact_pressure_air_data_variance,
+    isa_pressure_temperature,
+)
+from autopilot.estimation.kalman import predict, update
 from autopilot.estimation.layout import (
     ERR_BH,
     ERR_P,
@@ -48,8 +58,11 @@ from autopilot.estimation.layout import (
     NOM_BG,
     NOM_BH,
     NOM_P,
+    NOM_V,
+    NOM_WIND,
     PR_BARO_BIAS_SIGMA_M,
     PR_BARO_PA,
+    PR_BARO_T_SIGMA,
     PR_FIELD,
     PR_GATE,
     PR_GPS_POS_H,
@@ -61,6 +74,7 @@ from autopilot.estimation.layout import (
     PR_PITOT_PA,
     PR_POS_RESET_SIGMA_M,
     PR_VANE,
+    PR_VANE_TAU,
     SRC_BARO,
     SRC_GPS,
     SRC_IMU,
@@ -75,6 +89,7 @@ from autopilot.estimation.layout import (
     ST_RESET,
 )
 from autopilot.estimation.models import (
+    air_angle_rates,
     baro_model,
     error_transition,
     gps_model,
@@ -102,14 +117,6 @@ def _all_finite(a: FloatArray) -> bool:
 
 
 @numba.njit(cache=True)
-def _diagonal(values: FloatArray) -> FloatArray:
-    out = np.zeros((values.size, values.size))
-    for i in range(values.size):
-        out[i, i] = values[i]
-    return out
-
-
-@numba.njit(cache=True)
 def _fuse(x: FloatArray, P: FloatArray, z: FloatArray, h: FloatArray, H: FloatArray,
           r_diag: FloatArray, gate_nis: float
           ) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
@@ -117,7 +124,7 @@ def _fuse(x: FloatArray, P: FloatArray, z: FloatArray, h: FloatArray, H: FloatAr
     y = z - h
     if not (_all_finite(y) and _all_finite(H) and _all_finite(r_diag)):
         return x, P, y, np.nan, ST_REJECTED_NONFINITE
-    dx, P_new, nis, ok = gated_error_update(P, y, _diagonal(r_diag), H, gate_nis)
+    dx, P_new, nis, ok = update(np.zeros(P.shape[0]), P, y, r_diag, H, gate_nis)
     if not ok:
         return x, P, y, nis, ST_REJECTED_GATE
     return inject_error(x, dx), P_new, y, nis, ST_ACCEPTED
@@ -134,19 +141,7 @@ def _predict(x: FloatArray, P: FloatArray, last_imu: FloatArray, imu: FloatArray
     x_new, r_mid, dp, dv = propagate_nominal(x, omega, force, dt_s, params[PR_GRAVITY])
     F = error_transition(r_mid, omega, force, dt_s)
     _, P_new = predict(np.zeros(P.shape[0]), P, F, process_noise(params, dt_s))
-    _symmetrise(P_new)
     return x_new, P_new, _shift_history(history, time_us, dp, dv)
-
-
-@numba.njit(cache=True)
-def _symmetrise(P: FloatArray) -> None:
-    """Replace ``P`` in place by ``(P + P^T) / 2`` (rounding makes ``F P F^T`` drift)."""
-    n = P.shape[0]
-    for i in range(n):
-        for j in range(i + 1, n):
-            m = 0.5 * (P[i, j] + P[j, i])
-            P[i, j] = m
-            P[j, i] = m
 
 
 @numba.njit(cache=True)
@@ -245,6 +240,31 @@ def _fuse_baro(x: FloatArray, P: FloatArray, pressure_pa: float,
 
 
 @numba.njit(cache=True)
+def _fuse_pitot(x: FloatArray, P: FloatArray, q_c_pa: float, air: FloatArray,
+                params: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
+    """Pitot q_c predicted with the last baro sample; its noise widens R."""
+    p_s, t_k = _air_for_pitot(x, air)
+    h, H = pitot_model(x, p_s, t_k)
+    rel = x[NOM_V] - x[NOM_WIND]
+    airspeed = np.sqrt(rel @ rel)
+    r = params[PR_PITOT_PA] ** 2 + impact_pressure_air_data_variance(
+        airspeed, p_s, t_k, params[PR_BARO_PA], params[PR_BARO_T_SIGMA])
+    return _fuse(x, P, np.array([q_c_pa]), h, H, np.array([r]), params[PR_GATE.start + 1])
+
+
+@numba.njit(cache=True)
+def _fuse_vanes(x: FloatArray, P: FloatArray, z: FloatArray, imu_corrected: FloatArray,
+                params: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
+    """Vanes compared with the lagged angles ``alpha - tau alpha'`` (first-order lag)."""
+    h, H = vane_model(x)
+    tau = params[PR_VANE_TAU]
+    if tau > 0.0:
+        h = h - tau * air_angle_rates(x, imu_corrected[0:3].copy(), imu_corrected[3:6].copy(),
+                                      params[PR_GRAVITY])
+    return _fuse(x, P, z, h, H, np.full(2, params[PR_VANE] ** 2), params[PR_GATE.start + 2])
+
+
+@numba.njit(cache=True)
 def _air_for_pitot(x: FloatArray, air: FloatArray) -> tuple[float, float]:
     """Static pressure and temperature for the pitot model: last baro, else ISA."""
     if np.isfinite(air[0]):
@@ -264,9 +284,9 @@ def _kept_air(air: FloatArray, pressure_pa: float, temperature_k: float) -> Floa
 
 @numba.njit(cache=True)
 def _aiding(x: FloatArray, P: FloatArray, meas: FloatArray, present: FloatArray,
-            history: FloatArray, air: FloatArray, aligned: bool, params: FloatArray
-            ) -> tuple[FloatArray, FloatArray, FloatArray, bool, FloatArray, FloatArray,
-                       IntArray]:
+            history: FloatArray, air: FloatArray, aligned: bool, imu: FloatArray,
+            params: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, bool, FloatArray,
+                                         FloatArray, IntArray]:
     """Fuse every aiding source present; returns (x, P, air, aligned, innov, nis, status)."""
     innov = np.full(N_INNOV, np.nan)
     nis = np.full(N_SOURCES, np.nan)
@@ -287,15 +307,12 @@ def _aiding(x: FloatArray, P: FloatArray, meas: FloatArray, present: FloatArray,
             x, P, y, n, st = _fuse(x, P, meas[MZ_MAG].copy(), h, H, r_diag,
                                    params[PR_GATE.start + 3])
         elif src == SRC_PITOT:
-            p_s, t_k = _air_for_pitot(x, air)
-            h, H = pitot_model(x, p_s, t_k)
-            x, P, y, n, st = _fuse(x, P, meas[MZ_PITOT:MZ_PITOT + 1].copy(), h, H,
-                                   np.array([params[PR_PITOT_PA] ** 2]),
-                                   params[PR_GATE.start + 1])
+            x, P, y, n, st = _fuse_pitot(x, P, meas[MZ_PITOT], air, params)
         else:
-            h, H = vane_model(x)
-            x, P, y, n, st = _fuse(x, P, meas[MZ_VANES].copy(), h, H,
-                                   np.full(2, params[PR_VANE] ** 2), params[PR_GATE.start + 2])
+            corrected = imu.copy()
+            corrected[0:3] -= x[NOM_BG]
+            corrected[3:6] -= x[NOM_BA]
+            x, P, y, n, st = _fuse_vanes(x, P, meas[MZ_VANES].copy(), corrected, params)
         start = _INNOV_START[src]
         innov[start:start + y.size] = y
         nis[src], status[src] = n, st
@@ -348,6 +365,6 @@ def fuse_frame(x: FloatArray, P: FloatArray, last_imu: FloatArray, history: Floa
     prev = last_imu if _all_finite(last_imu) else imu
     x, P, history = _predict(x, P, prev, imu, history, time_us, dt_s, params)
     x, P, air, aligned, innov, nis, status = _aiding(x, P, meas, present, history, air,
-                                                     aligned, params)
+                                                     aligned, imu, params)
     status[SRC_IMU] = ST_ACCEPTED if imu_ok else ST_REJECTED_NONFINITE
     return x, P, imu, history, air, aligned, innov, nis, status

@@ -52,11 +52,6 @@ from autopilot.estimation.types import EkfParams, EkfState, KnownState, Rejectio
 from autopilot.messages import FloatArray, ImuSample, SensorFrame
 
 
-def _frozen(arr: FloatArray) -> FloatArray:
-    arr.setflags(write=False)
-    return arr
-
-
 def _empty_history(params: EkfParams, time_us: int) -> FloatArray:
     history = np.full((params.history_length, N_HIST_COLS), np.nan)
     history[0, :] = 0.0
@@ -86,11 +81,10 @@ def _assemble(time_us: int, nominal: FloatArray, P: FloatArray, imu: ImuSample |
     if imu is not None:
         last_imu = np.concatenate([imu.omega_b_rad_s, imu.specific_force_b_m_s2]).astype(float)
         omega = np.array(imu.omega_b_rad_s, dtype=float)
-    return EkfState(time_us=time_us, nominal=_frozen(nominal), covariance=_frozen(P),
-                    last_imu=_frozen(last_imu), omega_b_rad_s=_frozen(omega),
-                    air=_frozen(np.full(2, np.nan) if air is None else air),
-                    history=_frozen(_empty_history(params, time_us)),
-                    rejections=RejectionCounts(), initialised=True, gps_aligned=aligned)
+    return EkfState(time_us=time_us, nominal=nominal, covariance=P, last_imu=last_imu,
+                    omega_b_rad_s=omega, air=np.full(2, np.nan) if air is None else air,
+                    history=_empty_history(params, time_us), rejections=RejectionCounts(),
+                    initialised=True, gps_aligned=aligned)
 
 
 def uninitialised_state(params: EkfParams, time_us: int = 0) -> EkfState:
@@ -108,12 +102,10 @@ def uninitialised_state(params: EkfParams, time_us: int = 0) -> EkfState:
     EkfState
         ``initialised`` False, arrays NaN, no pending samples.
     """
-    return EkfState(time_us=time_us, nominal=_frozen(np.full(N_NOMINAL, np.nan)),
-                    covariance=_frozen(np.full((N_ERROR, N_ERROR), np.nan)),
-                    last_imu=_frozen(np.full(6, np.nan)),
-                    omega_b_rad_s=_frozen(np.full(3, np.nan)),
-                    air=_frozen(np.full(2, np.nan)),
-                    history=_frozen(_empty_history(params, time_us)),
+    return EkfState(time_us=time_us, nominal=np.full(N_NOMINAL, np.nan),
+                    covariance=np.full((N_ERROR, N_ERROR), np.nan),
+                    last_imu=np.full(6, np.nan), omega_b_rad_s=np.full(3, np.nan),
+                    air=np.full(2, np.nan), history=_empty_history(params, time_us),
                     rejections=RejectionCounts(), initialised=False, gps_aligned=False)
 
 

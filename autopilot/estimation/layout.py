@@ -51,7 +51,9 @@ PR_GATE = slice(19, 26)  #: NIS gate by measurement dimension 0..6 (index = dime
 PR_POS_RESET_SIGMA_M = 26  #: position sigma after the first-fix reset, m
 PR_BARO_BIAS_SIGMA_M = 27  #: baro-bias sigma after the first-fix reset, m
 PR_MAG_WALK = 28  #: magnetometer-bias random walk, gauss/sqrt(s)
-N_PARAMS = 29
+PR_BARO_T_SIGMA = 29  #: baro temperature noise, K (enters the pitot prediction)
+PR_VANE_TAU = 30  #: vane lag time constant, s
+N_PARAMS = 31
 
 # ---------------------------------------------------------------- packed sensor frame
 MZ_GYRO = slice(0, 3)  #: rad/s, FRD

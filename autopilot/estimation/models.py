@@ -295,6 +295,44 @@ def vane_model(x: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 
 @numba.njit(cache=True)
+def air_angle_rates(x: FloatArray, omega_b_rad_s: FloatArray, force_b_m_s2: FloatArray,
+                    gravity_m_s2: float) -> FloatArray:
+    """Return ``[alpha', beta']`` (rad/s) from the state and the bias-corrected IMU.
+
+    ``v_r' = -omega x v_r + f + R^T g`` (wind constant), then
+    ``alpha' = (u w' - w u') / (u^2 + w^2)`` and ``beta' = (v' - v V'/V) / sqrt(u^2 + w^2)``.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        (N_NOMINAL,) nominal state.
+    omega_b_rad_s : numpy.ndarray
+        (3,) bias-corrected angular rate, rad/s, FRD.
+    force_b_m_s2 : numpy.ndarray
+        (3,) bias-corrected specific force, m/s^2, FRD.
+    gravity_m_s2 : float
+        Gravity along NED down, m/s^2.
+
+    Returns
+    -------
+    numpy.ndarray
+        (2,) alpha and beta rates, rad/s.
+    """
+    r = quat_to_rotation(x[NOM_Q])
+    v_r = r.T @ (x[NOM_V] - x[NOM_WIND])
+    g_b = r[2] * gravity_m_s2
+    v_r_dot = -np.cross(omega_b_rad_s, v_r) + force_b_m_s2 + g_b
+    u, v, w = v_r[0], v_r[1], v_r[2]
+    s2 = u * u + w * w
+    V2 = s2 + v * v
+    airspeed_dot = (v_r @ v_r_dot) / np.sqrt(V2)
+    out = np.empty(2)
+    out[0] = (u * v_r_dot[2] - w * v_r_dot[0]) / s2
+    out[1] = (v_r_dot[1] - v * airspeed_dot / np.sqrt(V2)) / np.sqrt(s2)
+    return out
+
+
+@numba.njit(cache=True)
 def pitot_model(x: FloatArray, static_pressure_pa: float,
                 temperature_k: float) -> tuple[FloatArray, FloatArray]:
     """Predict the pitot impact pressure q_c (Pa) from the airspeed and its (1, N_ERROR) H.

@@ -1,7 +1,8 @@
 """Typed state, parameters and diagnostics of the EKF (named views of ``layout.py``).
 
 ``step(state, frame, params) -> (state, estimate, diagnostics)`` takes and returns these
-frozen dataclasses; the arrays inside are read-only.
+frozen dataclasses. The arrays in a state are new in every step and the filter never
+writes to the ones it is given; callers must not write to them either.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from autopilot.estimation.layout import (
     PR_ACCEL_WALK,
     PR_BARO_BIAS_SIGMA_M,
     PR_BARO_PA,
+    PR_BARO_T_SIGMA,
     PR_BARO_WALK,
     PR_FIELD,
     PR_GATE,
@@ -37,6 +39,7 @@ from autopilot.estimation.layout import (
     PR_PITOT_PA,
     PR_POS_RESET_SIGMA_M,
     PR_VANE,
+    PR_VANE_TAU,
     PR_WIND_WALK_H,
     PR_WIND_WALK_V,
     FusionStatus,
@@ -58,7 +61,7 @@ _POSITIVE = (
     "steady_specific_force_error_m_s2", "steady_rate_rad_s")
 _NON_NEGATIVE = ("gyro_bias_walk_rad_s_rt_s", "accel_bias_walk_m_s2_rt_s",
                  "wind_walk_horizontal_m_s_rt_s", "wind_walk_vertical_m_s_rt_s",
-                 "baro_bias_walk_m_rt_s", "mag_bias_walk_gauss_rt_s")
+                 "baro_bias_walk_m_rt_s", "mag_bias_walk_gauss_rt_s", "baro_temperature_sigma_k")
 
 
 def _readonly(values: object, shape: tuple[int, ...], name: str) -> FloatArray:
@@ -88,9 +91,11 @@ class EkfParams:
     gps_velocity_horizontal_sigma_m_s: float  #: GPS north/east velocity noise, m/s, > 0
     gps_velocity_vertical_sigma_m_s: float  #: GPS down velocity noise, m/s, > 0
     baro_pressure_sigma_pa: float  #: static-pressure noise, Pa, > 0
+    baro_temperature_sigma_k: float  #: air-temperature noise, K, >= 0
     mag_sigma_gauss: float  #: magnetometer noise per axis, gauss, > 0
     pitot_sigma_pa: float  #: impact-pressure noise, Pa, > 0
     vane_sigma_rad: float  #: alpha and beta vane noise, rad, > 0
+    vane_time_constant_s: float  #: first-order lag of the vanes, s, [0, 0.5]
     gate_probability: float  #: chi-square gate quantile of the NIS, (0.5, 1)
     history_length: int  #: IMU steps kept to align delayed GPS fixes, [8, 4096]
     initial_tilt_sigma_rad: float  #: roll/pitch sigma at initialisation, rad, > 0
@@ -120,6 +125,8 @@ class EkfParams:
         for name in _NON_NEGATIVE:
             if not getattr(self, name) >= 0:
                 raise ConfigError(f"{name} must be non-negative")
+        if not 0.0 <= self.vane_time_constant_s <= 0.5:
+            raise ConfigError("vane_time_constant_s must be in [0, 0.5]")
         if not 0.5 < self.gate_probability < 1.0:
             raise ConfigError("gate_probability must be in (0.5, 1)")
         if not 8 <= self.history_length <= 4096:
@@ -141,6 +148,8 @@ class EkfParams:
         packed[PR_WIND_WALK_V] = self.wind_walk_vertical_m_s_rt_s
         packed[PR_BARO_WALK] = self.baro_bias_walk_m_rt_s
         packed[PR_MAG_WALK] = self.mag_bias_walk_gauss_rt_s
+        packed[PR_BARO_T_SIGMA] = self.baro_temperature_sigma_k
+        packed[PR_VANE_TAU] = self.vane_time_constant_s
         packed[PR_GPS_POS_H] = self.gps_position_horizontal_sigma_m
         packed[PR_GPS_POS_V] = self.gps_position_vertical_sigma_m
         packed[PR_GPS_VEL_H] = self.gps_velocity_horizontal_sigma_m_s

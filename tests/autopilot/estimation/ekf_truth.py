@@ -189,11 +189,14 @@ class SensorNoise:
         math.radians(v) for v in (0.02, -0.015, 0.01))
     accel_bias_m_s2: tuple[float, float, float] = (0.01, -0.008, 0.012)
     mag_bias_gauss: tuple[float, float, float] = (0.003, -0.003, 0.002)
+    temperature_k: float = 0.2
+    vane_time_constant_s: float = 0.02  #: first-order lag of the vanes
 
     @staticmethod
     def zero() -> SensorNoise:
+        """Ideal sensors: no noise, no bias, no vane lag."""
         return SensorNoise(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, (0.0,) * 3, (0.0,) * 3, (0.0,) * 3,
-                           (0.0,) * 3, (0.0,) * 3)
+                           (0.0,) * 3, (0.0,) * 3, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -217,6 +220,8 @@ def make_frames(truth: Truth, noise: SensorNoise, seed: int,
     field_b = (truth.rotation.inv().apply(EARTH_FIELD_NED_GAUSS)
                + np.asarray(noise.mag_bias_gauss))
     p_s, temp = isa(-truth.position_ned_m[:, 2])
+    vanes = _lagged(np.stack([truth.alpha_rad, truth.beta_rad], axis=1),
+                    noise.vane_time_constant_s)
     frames = []
     for k in range(options.skip_first, n):
         t_us = k * IMU_PERIOD_US
@@ -227,10 +232,11 @@ def make_frames(truth: Truth, noise: SensorNoise, seed: int,
             q_c = impact_pressure(truth.airspeed_m_s[k], p_s[k], temp[k])
             air = dict(
                 mag=MagSample(t_us, field_b[k] + noise.mag_gauss * z[0:3]),
-                baro=BaroSample(t_us, float(p_s[k] + noise.baro_pa * z[3]), float(temp[k])),
+                baro=BaroSample(t_us, float(p_s[k] + noise.baro_pa * z[3]),
+                                float(temp[k] + noise.temperature_k * z[7])),
                 pitot=PitotSample(t_us, q_c + noise.pitot_pa * z[4]),
-                vanes=VaneSample(t_us, float(truth.alpha_rad[k] + noise.vane_rad * z[5]),
-                                 float(truth.beta_rad[k] + noise.vane_rad * z[6])))
+                vanes=VaneSample(t_us, float(vanes[k, 0] + noise.vane_rad * z[5]),
+                                 float(vanes[k, 1] + noise.vane_rad * z[6])))
         gps = None
         t_s = k * IMU_PERIOD_US * 1e-6
         outage = options.gps_outage_s
@@ -244,6 +250,18 @@ def make_frames(truth: Truth, noise: SensorNoise, seed: int,
                             + np.asarray(noise.gps_velocity_m_s) * z[3:6])
         frames.append(SensorFrame(t_us, imu, gps=gps, **air))
     return frames
+
+
+def _lagged(angles: np.ndarray, time_constant_s: float) -> np.ndarray:
+    """First-order lag of the true angles, stepped at the IMU rate from rest at the start."""
+    if time_constant_s <= 0.0:
+        return angles
+    gain = -math.expm1(-IMU_PERIOD_US * 1e-6 / time_constant_s)
+    out = np.empty_like(angles)
+    out[0] = angles[0]
+    for k in range(1, angles.shape[0]):
+        out[k] = out[k - 1] + gain * (angles[k - 1] - out[k - 1])
+    return out
 
 
 def attitude_error_rad(truth: Truth, k: int, q_est: np.ndarray) -> np.ndarray:

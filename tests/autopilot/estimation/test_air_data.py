@@ -11,6 +11,7 @@ from autopilot.estimation.air_data import (
     air_density_kg_m3,
     airspeed_from_impact_pressure,
     baro_altitude_m,
+    impact_pressure_air_data_variance,
     impact_pressure_pa,
     isa_pressure_temperature,
 )
@@ -64,3 +65,17 @@ def test_impact_pressure_is_smooth_through_mach_one():
     assert below[0] == pytest.approx(above[0], rel=1e-7)
     assert below[1] == pytest.approx(above[1], rel=1e-6)
     assert air_density_kg_m3(101325.0, 288.15) == pytest.approx(1.225, rel=1e-4)
+
+
+def test_air_data_variance_of_the_pitot_prediction():
+    """GIVEN 200 m/s at 4000 m WHEN the baro noise is propagated into the predicted q_c
+    THEN its derivatives match central differences and 0.2 K gives ~15 Pa."""
+    p_pa, t_k = isa_pressure_temperature(4000.0)
+    dp, dt = 1e-2, 1e-4
+    dq_dp = (impact_pressure_pa(200.0, p_pa + dp, t_k)[0]
+             - impact_pressure_pa(200.0, p_pa - dp, t_k)[0]) / (2 * dp)
+    dq_dt = (impact_pressure_pa(200.0, p_pa, t_k + dt)[0]
+             - impact_pressure_pa(200.0, p_pa, t_k - dt)[0]) / (2 * dt)
+    var = impact_pressure_air_data_variance(200.0, p_pa, t_k, 2.0, 0.2)
+    assert var == pytest.approx((2.0 * dq_dp) ** 2 + (0.2 * dq_dt) ** 2, rel=1e-6)
+    assert 12.0 < math.sqrt(var) < 18.0

@@ -52,6 +52,7 @@ def test_missing_estimator_key_names_file_and_key(tmp_path):
     ("estimator.measurement.mag_sigma_gauss", -0.002, "mag_sigma_gauss"),
     ("estimator.gate_probability", 1.5, "gate_probability"),
     ("estimator.history_length", 2.5, "history_length"),
+    ("estimator.measurement.vane_time_constant_s", 1.0, "vane_time_constant_s"),
     ("estimator.earth_field_ned_gauss", [0.2, 0.0], "earth_field_ned_gauss"),
 ])
 def test_out_of_range_estimator_value_is_an_error(key, value, message):

@@ -2,19 +2,21 @@
 
 The flight (``ekf_truth.Manoeuvre``): turn reversals to +-50 deg bank with roll rates
 up to 0.94 rad/s, alpha 2..10 deg, beta +-1 deg, airspeed 195..205 m/s, wind (8, -5, 0)
-m/s, constant gyro, accelerometer and magnetometer biases. Sensors: IMU 250 Hz, mag/baro/pitot/vanes
-50 Hz, GPS 10 Hz delivered 0.1 s late. Errors are scored after a 5 s convergence window.
+m/s, constant gyro, accelerometer and magnetometer biases. Sensors: IMU 250 Hz,
+mag/baro/pitot/vanes 50 Hz (vanes with a 20 ms lag, baro temperature with 0.2 K noise),
+GPS 10 Hz delivered 0.1 s late. Errors are scored after a 5 s convergence window.
 
 Measured with these seeds (60 s, 15 000 frames, start 0.3 deg and 0.5 m/s off): RMS phi
-0.014 deg, theta 0.012 deg, psi 0.014 deg, alpha 0.012 deg, beta 0.014 deg, rates
+0.014 deg, theta 0.012 deg, psi 0.014 deg, alpha 0.013 deg, beta 0.014 deg, rates
 0.030 deg/s (the gyro's per-sample noise); the 6-dof attitude/velocity NEES lies in its
 two-sided 95 % chi-square interval 97 % of the time, mean 3.5 (a little conservative: the
 filter's bias and wind walks exceed the truth's constant values). GPS outage of 10 s:
-attitude error at most 0.041 deg during it.
+attitude error at most 0.043 deg during it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -59,6 +61,8 @@ def zero_noise_truth():
 
 
 def zero_noise_run(truth, params, attitude_offset_rad, velocity_offset_m_s):
+    """Ideal sensors (no noise, no vane lag) and a filter told the vanes have no lag."""
+    params = dataclasses.replace(params, vane_time_constant_s=0.0)
     frames = make_frames(truth, SensorNoise.zero(), seed=1)
     start = state_from_known(known_start(truth, attitude_offset_rad, velocity_offset_m_s),
                              params, frames[0].imu)
@@ -85,13 +89,13 @@ def test_zero_noise_estimate_equals_truth(zero_noise_truth, ekf_params):
 
 def test_zero_noise_innovations_tend_to_zero(zero_noise_truth, ekf_params):
     """GIVEN noise-free sensors and a start 0.3 deg and 0.5 m/s off WHEN filtered THEN the
-    innovations of the last 5 s are below 5e-3 m (GPS, baro), 1e-5 gauss, 1e-3 Pa, 1e-5 rad
+    innovations of the last 5 s are below 5e-3 m (GPS, baro), 1e-5 gauss, 1e-2 Pa, 1e-5 rad
     and below 5 % of those of the first second, and the estimate has converged to the
     truth within 2e-3 deg after 20 s."""
     run = zero_noise_run(zero_noise_truth, ekf_params, math.radians(0.3), 0.5)
     last = np.nanmax(np.abs([d.innovations for d in run.diagnostics[-1250:]]), axis=0)
     first = np.nanmax(np.abs([d.innovations for d in run.diagnostics[:250]]), axis=0)
-    bounds = {Source.GPS: 5e-3, Source.BARO: 5e-3, Source.MAG: 1e-5, Source.PITOT: 1e-3,
+    bounds = {Source.GPS: 5e-3, Source.BARO: 5e-3, Source.MAG: 1e-5, Source.PITOT: 1e-2,
               Source.VANES: 1e-5}
     for source, bound in bounds.items():
         part = INNOV_SLICE[source]

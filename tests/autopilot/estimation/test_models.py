@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from ekf_truth import random_nominal
+from ekf_truth import Manoeuvre, flight, random_nominal
 from scipy.spatial.transform import Rotation
 
 from autopilot.estimation.air_data import isa_pressure_temperature
@@ -20,6 +20,7 @@ from autopilot.estimation.layout import (
     ERR_V,
     ERR_WIND,
     N_ERROR,
+    N_NOMINAL,
     NOM_BA,
     NOM_BG,
     NOM_BH,
@@ -30,6 +31,7 @@ from autopilot.estimation.layout import (
     NOM_WIND,
 )
 from autopilot.estimation.models import (
+    air_angle_rates,
     baro_model,
     error_transition,
     gps_model,
@@ -184,3 +186,22 @@ def test_output_variances_are_the_linearised_covariance():
     J = numeric_jacobian(outputs, x)
     _, var = compute_estimate(x, P, gyro, air, 0.0)
     np.testing.assert_allclose(var, np.einsum("ij,jk,ik->i", J, P, J), rtol=1e-6)
+
+
+def test_air_angle_rates_match_the_trajectory():
+    """GIVEN the manoeuvring truth WHEN alpha' and beta' are computed from the state and the
+    true IMU (as the vane-lag compensation does) THEN they equal the time derivatives of
+    the true alpha and beta (central differences over 8 ms) to 1e-4 rad/s."""
+    truth = flight(10.0)
+    t = truth.t_s
+    for k in range(100, 2400, 97):
+        x = np.zeros(N_NOMINAL)
+        x[NOM_Q] = truth.quaternion(k)
+        x[NOM_V] = truth.velocity_ned_m_s[k]
+        x[NOM_WIND] = Manoeuvre().wind_ned_m_s
+        rates = air_angle_rates(x, truth.omega_b_rad_s[k], truth.force_b_m_s2[k], 9.80665)
+        dt = t[k + 1] - t[k - 1]
+        assert rates[0] == pytest.approx((truth.alpha_rad[k + 1] - truth.alpha_rad[k - 1]) / dt,
+                                         abs=1e-4)
+        assert rates[1] == pytest.approx((truth.beta_rad[k + 1] - truth.beta_rad[k - 1]) / dt,
+                                         abs=1e-4)
