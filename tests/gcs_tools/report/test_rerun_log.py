@@ -1,0 +1,121 @@
+"""The Rerun recording reads back with every channel over the whole run."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from gcs_tools.report.rerun_log import TIMELINE, quaternion_xyzw_from_euler, write_rrd
+
+AXES = ("alpha", "beta", "phi")
+RATES = ("p", "q", "r")
+SURFACES = ("elevator", "aileron", "rudder")
+EXPECTED_SCALARS = (
+    [f"/state/{n}" for n in (*AXES, "theta", "psi", *RATES, "airspeed", "altitude")]
+    + [f"/command/target/{a}" for a in AXES] + [f"/command/y_c/{a}" for a in AXES]
+    + [f"/error/e1/{a}" for a in AXES] + [f"/controller/s/{r}" for r in RATES]
+    + [f"/controller/m1_hat/{a}" for a in AXES] + [f"/controller/m2_hat/{r}" for r in RATES]
+    + [f"/surface/command/{s}" for s in SURFACES] + [f"/surface/actual/{s}" for s in SURFACES])
+
+
+def _read(path):
+    """Per entity: the timeline (s) and each data column of its temporal chunks."""
+    out = {}
+    for chunk in RrdReader(path).stream():
+        if chunk.is_static:
+            continue
+        batch = chunk.to_record_batch()
+        entry = out.setdefault(chunk.entity_path, {})
+        for name in batch.schema.names:
+            if name == "rerun.controls.RowId":
+                continue
+            column = batch.column(name)
+            if name == TIMELINE:
+                values = column.cast("int64").to_numpy() * 1e-9
+            else:  # one row per time: (rows, width), a scalar's width is 1
+                values = np.array(column.to_pylist(), dtype=float).reshape(len(column), -1)
+                values = values[:, 0] if values.shape[1] == 1 else values
+            entry.setdefault(name, []).append(values)
+    return {e: {k: np.concatenate(v) for k, v in cols.items()} for e, cols in out.items()}
+
+
+@pytest.fixture(scope="module")
+def recording(series_factory, tmp_path_factory):
+    series = series_factory()
+    path = tmp_path_factory.mktemp("rrd") / "run.rrd"
+    start = time.perf_counter()
+    write_rrd(series, path, "synthetic run")
+    wall_s = time.perf_counter() - start
+    return series, _read(path), wall_s, path
+
+
+def test_every_channel_covers_the_whole_run(recording):
+    series, data, _, _ = recording
+    n = len(series.time_s)
+    for entity in [*EXPECTED_SCALARS, "/aircraft"]:
+        assert entity in data, entity
+        t = data[entity][TIMELINE]
+        assert len(t) == n, entity
+        assert t[0] == pytest.approx(series.time_s[0], abs=1e-9)
+        assert t[-1] == pytest.approx(series.time_s[-1], abs=1e-9)
+
+
+def test_scalars_hold_the_series_in_display_units(recording):
+    series, data, _, _ = recording
+    scalars = "Scalars:scalars"
+    np.testing.assert_allclose(data["/state/alpha"][scalars], np.degrees(series.truth[:, 0]))
+    np.testing.assert_allclose(data["/state/altitude"][scalars], series.truth[:, 9])
+    np.testing.assert_allclose(data["/command/y_c/phi"][scalars],
+                               np.degrees(series.y_c_rad[:, 2]))
+    np.testing.assert_allclose(data["/error/e1/beta"][scalars], np.degrees(series.e1_rad[:, 1]))
+    np.testing.assert_allclose(data["/controller/s/p"][scalars],
+                               np.degrees(series.status["s"][:, 0]))
+    np.testing.assert_allclose(data["/controller/m2_hat/p"][scalars],
+                               np.degrees(series.status["m2_hat"][:, 0]))
+    np.testing.assert_allclose(data["/surface/command/elevator"][scalars],
+                               np.degrees(series.command_rad[:, 0]))
+    np.testing.assert_allclose(data["/surface/actual/rudder"][scalars],
+                               np.degrees(series.surface_rad[:, 2]))
+
+
+def test_aircraft_pose_is_the_placeholder_position_and_euler_quaternion(recording):
+    series, data, _, _ = recording
+    pose = data["/aircraft"]
+    translation = pose["Transform3D:translation"]
+    np.testing.assert_allclose(translation[:, 2], -series.truth[:, 9])
+    np.testing.assert_allclose(translation[:, :2], 0.0)
+    quat = pose["Transform3D:quaternion"]
+    expected = quaternion_xyzw_from_euler(*series.truth[:, 2:5].T)
+    np.testing.assert_allclose(quat, expected, atol=1e-6)  # stored as float32
+
+
+def test_a_5000_step_run_writes_in_well_under_a_second(recording):
+    series, _, wall_s, path = recording
+    assert len(series.time_s) == 5000
+    assert wall_s < 1.0
+    (store,) = RrdReader(path).recordings()
+    assert store.application_id == "f16_sitl"
+
+
+def test_quaternion_of_known_rotations():
+    zero = quaternion_xyzw_from_euler(np.zeros(1), np.zeros(1), np.zeros(1))
+    np.testing.assert_allclose(zero, [[0, 0, 0, 1]])
+    half = math.sqrt(0.5)
+    yaw = quaternion_xyzw_from_euler(np.zeros(1), np.zeros(1), np.full(1, math.pi / 2))
+    np.testing.assert_allclose(yaw, [[0, 0, half, half]], atol=1e-15)
+    roll = quaternion_xyzw_from_euler(np.full(1, math.pi / 2), np.zeros(1), np.zeros(1))
+    np.testing.assert_allclose(roll, [[half, 0, 0, half]], atol=1e-15)
+    q = quaternion_xyzw_from_euler(np.array([0.3]), np.array([-0.2]), np.array([1.1]))
+    assert np.linalg.norm(q) == pytest.approx(1.0)
+
+
+def test_given_positions_are_logged(series_factory, tmp_path):
+    series = series_factory(n=50)
+    positions = np.column_stack([np.arange(50.0), 2 * np.arange(50.0), -np.full(50, 4e3)])
+    path = write_rrd(series, tmp_path / "sub" / "p.rrd", "with positions", positions)
+    translation = _read(path)["/aircraft"]["Transform3D:translation"]
+    np.testing.assert_allclose(translation, positions)
