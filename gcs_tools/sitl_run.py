@@ -14,6 +14,7 @@ import json
 import shutil
 import sys
 import time
+import tomllib
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -56,6 +57,18 @@ def _plant_args(opt: SitlOptions) -> list[str]:
     return args
 
 
+def autopilot_overrides(opt: SitlOptions) -> dict[str, object]:
+    """Every config key the flight computer is started with, beyond its config file."""
+    out: dict[str, object] = {"onboard_model.loading": opt.scenario.autopilot_loading}
+    for item in opt.autopilot_sets:
+        key, _, text = item.partition("=")
+        try:
+            out[key.strip()] = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            out[key.strip()] = text.strip()
+    return out
+
+
 def _autopilot_args(opt: SitlOptions, plant: Child) -> list[str]:
     assert plant.address is not None
     args = ["-m", "autopilot", "run", "--config", str(opt.autopilot_config),
@@ -89,7 +102,8 @@ def _write_provenance(opt: SitlOptions) -> None:
         "uncertainty": {"coefficient_scaling": opt.scenario.coefficient_scaling,
                         "moment_disturbance": opt.scenario.moment_disturbance},
         "mode": "realtime" if opt.realtime else "lockstep", "seed": opt.seed,
-        "trim_alpha_rad": opt.trim_alpha_rad, "autopilot_sets": list(opt.autopilot_sets),
+        "trim_alpha_rad": opt.trim_alpha_rad,
+        "autopilot_overrides": autopilot_overrides(opt),
     }, indent=1) + "\n")
 
 

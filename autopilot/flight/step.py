@@ -61,7 +61,8 @@ class FlightState:
 class FlightOutput:
     """What one step produced, for the surfaces, the ground station and the logs."""
 
-    command: SurfaceCommand  #: surface and throttle command for this frame
+    command: SurfaceCommand  #: surface and throttle command for this frame (finite)
+    target: AttitudeTarget  #: the target flown (the hold target if none was given)
     estimate: StateEstimate  #: the EKF's estimate the controller flew on
     diagnostics: FloatArray  #: (N_OUTPUT,) controller outputs, layout ``types.OUT_*``
     estimator: ekf.EkfDiagnostics  #: innovations and rejections of this frame
@@ -82,7 +83,7 @@ def controller_input(estimate: StateEstimate, target: AttitudeTarget,
     return inp
 
 
-def flight_step(state: FlightState, frame: SensorFrame, target: AttitudeTarget,
+def flight_step(state: FlightState, frame: SensorFrame, target: AttitudeTarget | None,
                 law: FlightLaw) -> tuple[FlightState, FlightOutput]:
     """Estimate, control and command for one sensor frame.
 
@@ -92,8 +93,9 @@ def flight_step(state: FlightState, frame: SensorFrame, target: AttitudeTarget,
         Memory from the previous step.
     frame : SensorFrame
         The samples of this frame.
-    target : AttitudeTarget
-        The attitude target y_d in force (the shell applies failsafes by choosing it).
+    target : AttitudeTarget or None
+        The attitude target y_d in force (the shell applies failsafes by choosing it);
+        None holds the estimated angle of attack with wings level and no sideslip.
     law : FlightLaw
         Controller, gains and onboard models.
 
@@ -101,9 +103,13 @@ def flight_step(state: FlightState, frame: SensorFrame, target: AttitudeTarget,
     -------
     tuple
         New :class:`FlightState` and this step's :class:`FlightOutput`. Until the
-        estimate is healthy the controller is not engaged and the surfaces hold.
+        estimate is healthy the controller is not engaged and the surfaces hold. A
+        command that is not finite is never given out: the surfaces hold instead.
     """
     est_state, estimate, est_diag = ekf.step(state.estimator, frame, law.estimator)
+    if target is None:
+        alpha = estimate.alpha_rad if estimate.healthy else 0.0
+        target = AttitudeTarget(float(alpha), 0.0, 0.0)
     step_kernel, init_kernel = law.kernels()
     inp = controller_input(estimate, target, state.surfaces_rad, state.throttle_frac)
     controller = state.controller
@@ -116,11 +122,13 @@ def flight_step(state: FlightState, frame: SensorFrame, target: AttitudeTarget,
         controller, out = step_kernel(controller, inp, law.dt_s, law.gains, law.model,
                                       law.morelli)
     cmd_rad = out[ct.OUT_CMD]
+    if not (np.isfinite(cmd_rad).all() and np.isfinite(state.throttle_frac)):
+        cmd_rad = state.surfaces_rad  # never a NaN on a surface: hold
     surfaces = actuator_kernel(state.surfaces_rad, cmd_rad, law.dt_s, law.actuator)
     command = SurfaceCommand(frame.time_us, float(cmd_rad[0]), float(cmd_rad[1]),
                              float(cmd_rad[2]), state.throttle_frac)
     new_state = FlightState(est_state, controller, surfaces, state.throttle_frac)
-    return new_state, FlightOutput(command, estimate, out, est_diag)
+    return new_state, FlightOutput(command, target, estimate, out, est_diag)
 
 
 def follow_actuators(state: FlightState, positions_rad: FloatArray | None,

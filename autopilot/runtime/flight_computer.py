@@ -30,6 +30,7 @@ from autopilot.flight.step import (
     flight_step,
     follow_actuators,
 )
+from autopilot.flight.targets import TargetSchedule, target_at
 from autopilot.mavlink import codec
 from autopilot.mavlink.assembler import FrameAssembler
 from autopilot.mavlink.endpoint import LOOPBACK, MavlinkEndpoint
@@ -41,7 +42,6 @@ from autopilot.messages import (
     MagSample,
     PitotSample,
     SensorFrame,
-    SurfaceCommand,
     VaneSample,
 )
 from autopilot.runtime import gcs_protocol
@@ -79,7 +79,6 @@ class LinkSettings:
 class _Stats:
     frames: int = 0
     repeats: int = 0
-    rejected_commands: int = 0
     wall_per_frame_us: list[float] = field(default_factory=list)
 
 
@@ -102,12 +101,12 @@ class FlightComputer:
         self.gcs_log = TlogWriter(log_dir / "gcs_link.tlog") if log_dir else None
         # The onboard record: the estimate and the controller status of every step.
         self.flight_log = TlogWriter(log_dir / "flight.tlog") if log_dir else None
-        self.target: AttitudeTarget | None = None
-        self.pending: list[tuple[int, AttitudeTarget]] = []
-        self.trim_alpha_rad: float | None = None
+        self.schedule = TargetSchedule()
+        self.trim_alpha_rad: float | None = None  #: alpha at engagement (wings-level target)
         self.armed = not settings.wait_arm
         self.failsafe = FailsafeState()
-        self.sim_time_us = 0
+        self.sim_time_us = 0  #: time of the newest frame seen
+        self.stepped_us: int | None = None  #: time of the newest frame flown
         self.last: tuple[int, Any, FlightOutput | None] | None = None  # (time, msg, output)
         self.assembler = FrameAssembler(self.limits_rad)
         self.stats = _Stats()
@@ -146,41 +145,31 @@ class FlightComputer:
         self.state = follow_actuators(self.state, self.assembler.positions_rad,
                                       self.assembler.throttle_frac)
         wall0 = time.perf_counter()
-        self.state, out = flight_step(self.state, frame, self._target_now(time_us), self.law)
-        cmd = self._checked(out)
-        reply = codec.encode_surface_command(cmd, self.limits_rad)
+        self.schedule = target_at(self.schedule, time_us)
+        if self.failsafe.mode == FlightMode.WINGS_LEVEL and self.trim_alpha_rad is not None:
+            self.schedule = TargetSchedule(AttitudeTarget(self.trim_alpha_rad, 0.0, 0.0), ())
+        self.state, out = flight_step(self.state, frame, self.schedule.current, self.law)
+        if self.schedule.current is None and out.estimate.healthy:
+            self.schedule = TargetSchedule(out.target, self.schedule.pending)
+        if self.trim_alpha_rad is None and self.state.controller is not None:
+            self.trim_alpha_rad = out.estimate.alpha_rad
+        reply = codec.encode_surface_command(out.command, self.limits_rad)
         self.stats.wall_per_frame_us.append((time.perf_counter() - wall0) * 1e6)
         self.stats.frames += 1
         self.last = (time_us, reply, out)
+        self.stepped_us = time_us
         self._send_plant(reply, time_us)
         if self.flight_log is not None:
             self.flight_log.write(time_us, self.protocol.flight_record(out))
 
-    def _checked(self, out: FlightOutput) -> SurfaceCommand:
-        cmd = out.command
-        values = (cmd.elevator_rad, cmd.aileron_rad, cmd.rudder_rad, cmd.throttle_frac)
-        if all(math.isfinite(v) for v in values):
-            if self.trim_alpha_rad is None and out.estimate.healthy:
-                self.trim_alpha_rad = out.estimate.alpha_rad
-            return cmd
-        self.stats.rejected_commands += 1
-        held = self.state.surfaces_rad
-        return SurfaceCommand(cmd.time_us, float(held[0]), float(held[1]), float(held[2]),
-                              self.state.throttle_frac)
+    @property
+    def command_stamp_us(self) -> int:
+        """Stamp for ground-station traffic: it acts from the first frame at or after it.
 
-    def _target_now(self, time_us: int) -> AttitudeTarget:
-        while self.pending and self.pending[0][0] <= time_us:
-            self.target = self.pending.pop(0)[1]
-        if self.failsafe.mode == FlightMode.WINGS_LEVEL:
-            self.target = self.wings_level_target()
-        if self.target is None:
-            self.target = self.wings_level_target()
-        return self.target
-
-    def wings_level_target(self) -> AttitudeTarget:
-        """Wings level, zero sideslip, at the angle of attack the flight was engaged at."""
-        alpha = self.trim_alpha_rad if self.trim_alpha_rad is not None else 0.0
-        return AttitudeTarget(float(alpha), 0.0, 0.0)
+        One microsecond after the newest frame flown (0 before any), so a log replay
+        applies each command before exactly the frame the flight computer applied it to.
+        """
+        return 0 if self.stepped_us is None else self.stepped_us + 1
 
     def _send_plant(self, msg: Any, time_us: int) -> None:
         frame = self.plant.send(msg)
@@ -199,14 +188,14 @@ class FlightComputer:
         for msg in self.gcs.receive():
             self.last_gcs_wall = time.monotonic()
             if self.gcs_log is not None:
-                self.gcs_log.write(self.sim_time_us, [msg.get_msgbuf()])
+                self.gcs_log.write(self.command_stamp_us, [msg.get_msgbuf()])
             self.protocol.handle(msg)
 
     def send_gcs(self, msg: Any) -> None:
         """Send one message to the ground stations (and log it)."""
         frame = self.gcs.send(msg)
         if self.gcs_log is not None:
-            self.gcs_log.write(self.sim_time_us, [frame])
+            self.gcs_log.write(self.command_stamp_us, [frame])
 
     def _housekeeping(self) -> None:
         now = time.monotonic()
@@ -245,7 +234,6 @@ class FlightComputer:
         per = sorted(self.stats.wall_per_frame_us) or [0.0]
         out: dict[str, Any] = {
             "frames": self.stats.frames, "repeated_frames": self.stats.repeats,
-            "rejected_commands": self.stats.rejected_commands,
             "step_us": {"p50": per[len(per) // 2], "p99": per[int(0.99 * (len(per) - 1))],
                         "max": per[-1]},
             "plant_link": _counters(self.plant.counters),

@@ -8,13 +8,13 @@ A target outside the envelope or not finite is ``DENIED`` with a STATUSTEXT sayi
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Any
 
 from autopilot.control import types as ct
+from autopilot.flight.parameters import PARAMS, ParamError, param_index, param_value, set_param
+from autopilot.flight.targets import refusal, schedule_target
 from autopilot.mavlink import codec
 from autopilot.runtime.failsafe import FlightMode
-from autopilot.runtime.parameters import PARAMS, ParamError, param_index, param_value, set_param
 
 if TYPE_CHECKING:
     from autopilot.flight.step import FlightOutput
@@ -61,30 +61,15 @@ class GcsProtocol:
             self._ack(command, codec.MAV_RESULT_UNSUPPORTED)
             return
         target, effective_us = decoded
-        why = self._refusal(target)
+        why = refusal(target, self.fc.settings.envelope_rad)
         if why is not None:
             self.refused_targets += 1
             self._ack(command, codec.MAV_RESULT_DENIED)
             self.statustext(SEVERITY_WARNING, f"target refused: {why}")  # <= 50 chars
             return
-        if effective_us is None or effective_us <= self.fc.sim_time_us:
-            self.fc.target = target
-            self.fc.pending = [p for p in self.fc.pending if p[0] > self.fc.sim_time_us]
-        else:
-            self.fc.pending.append((effective_us, target))
-            self.fc.pending.sort(key=lambda p: p[0])
+        self.fc.schedule = schedule_target(self.fc.schedule, target, effective_us,
+                                           self.fc.command_stamp_us)
         self._ack(command, codec.MAV_RESULT_ACCEPTED)
-
-    def _refusal(self, target: Any) -> str | None:
-        limits = self.fc.settings.envelope_rad
-        for name, value, limit in zip(("alpha", "beta", "phi"),
-                                      (target.alpha_rad, target.beta_rad, target.phi_rad),
-                                      limits, strict=True):
-            if not math.isfinite(value):
-                return f"{name} is {value}"
-            if abs(value) > limit:
-                return f"{name} {math.degrees(value):.1f} deg outside +-{math.degrees(limit):.0f}"
-        return None
 
     def _param_set(self, name: str, value: float) -> None:
         try:
@@ -138,8 +123,8 @@ class GcsProtocol:
         """The dialect's controller-status message for one step."""
         fc = self.fc
         d = out.diagnostics
-        target = fc.target
-        tgt = (target.alpha_rad, target.beta_rad, target.phi_rad) if target else (0.0,) * 3
+        target = out.target
+        tgt = (target.alpha_rad, target.beta_rad, target.phi_rad)
         return codec.encode_controller_status(
             time_us=out.command.time_us, controller=CONTROLLER_IDS[fc.law.controller],
             mode=int(fc.failsafe.mode), target_rad=tgt, y_c_rad=d[ct.OUT_YC],

@@ -1,0 +1,197 @@
+"""Replay a run folder through the flight computer's cores: no sockets, no plant.
+
+The recorded plant-link traffic gives the sensor frames in the order the flight computer
+received them; the recorded ground-station traffic gives the targets, arming and gain
+changes, each applied before the first frame at or after its stamp (the flight computer
+stamps them so). Every frame goes through the same frame assembler, actuator follow-up and
+:func:`autopilot.flight.step.flight_step` as in flight, and the commands it computes are
+compared with the recorded ``HIL_ACTUATOR_CONTROLS`` bit for bit (float32 on the wire).
+
+With a changed config (``overrides``) the replay is open loop: the aircraft is the recorded
+one and cannot respond, so only the commands and the controller's internals change.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from autopilot.config import load_autopilot_config
+from autopilot.control import types as ct
+from autopilot.estimation.initialisation import uninitialised_state
+from autopilot.flight.parameters import ParamError, set_param
+from autopilot.flight.step import FlightLaw, FlightState, flight_step, follow_actuators
+from autopilot.flight.targets import TargetSchedule, refusal, schedule_target, target_at
+from autopilot.mavlink import codec
+from autopilot.mavlink.assembler import FrameAssembler
+from gcs_tools.replay.log_reader import ReadReport, read_tlog
+
+CHANNELS = ("elevator", "aileron", "rudder", "throttle")
+SYSTEM_ID = 1
+ENVELOPE_RAD = tuple(np.radians([25.0, 10.0, 80.0]))
+
+
+@dataclass(frozen=True, slots=True)
+class Divergence:
+    """The first control step where the replay and the record disagree."""
+
+    time_us: int  #: frame time, us
+    channel: str  #: which control
+    recorded: float  #: the value in the log (float32)
+    replayed: float  #: the value the cores computed (float32)
+
+
+@dataclass(slots=True)
+class ReplayResult:
+    """What a replay found."""
+
+    frames: int = 0  #: frames flown
+    compared: int = 0  #: frames with a recorded command to compare against
+    divergence: Divergence | None = None  #: the first disagreement, if any
+    time_s: list[float] = field(default_factory=list)  #: per flown frame
+    recorded: list[tuple[float, ...]] = field(default_factory=list)  #: recorded controls
+    replayed: list[tuple[float, ...]] = field(default_factory=list)  #: replayed controls
+    diagnostics: list[np.ndarray] = field(default_factory=list)  #: controller outputs
+    reports: tuple[ReadReport, ...] = ()  #: how the logs read
+
+    @property
+    def identical(self) -> bool:
+        """True if every compared command matched to the last bit."""
+        return self.divergence is None and self.compared > 0
+
+
+def _f32(value: float) -> float:
+    return struct.unpack("<f", struct.pack("<f", value))[0]
+
+
+def _run_config(run_dir: Path, overrides: dict[str, Any] | None) -> tuple[Any, str]:
+    run = json.loads((run_dir / "run.json").read_text())
+    sets = dict(run.get("autopilot_overrides", {}))
+    sets.update(overrides or {})
+    config = load_autopilot_config(run_dir / "configs" / "autopilot.toml", sets)
+    return config, run["controller"]
+
+
+def _law(config: Any, controller: str) -> FlightLaw:
+    gains = config.tsmc.packed if controller == "tsmc" else config.baseline.packed
+    return FlightLaw(controller, gains, config.onboard_model.packed,
+                     config.onboard_model.morelli_coefficients, config.actuator_model.packed,
+                     config.control_step_s, config.estimator)
+
+
+class _Vehicle:
+    """The flight computer's memory, as replay rebuilds it."""
+
+    def __init__(self, law: FlightLaw, limits: np.ndarray, estimator_params: Any) -> None:
+        self.law = law
+        self.state = FlightState(uninitialised_state(estimator_params), None, np.zeros(3), 0.0)
+        self.schedule = TargetSchedule()
+        self.assembler = FrameAssembler(limits)
+        self.armed = False
+        self.stepped_us: int | None = None
+
+    def ground(self, stamp_us: int, msg: Any) -> None:
+        kind = msg.get_type()
+        if kind == "COMMAND_LONG" and codec.addressed_to(msg, SYSTEM_ID):
+            if codec.command_id(msg) == codec.MAV_CMD_COMPONENT_ARM_DISARM:
+                self.armed = codec.arm_requested(msg)
+                return
+            decoded = codec.decode_target_command(msg)
+            if decoded is not None and refusal(decoded[0], ENVELOPE_RAD) is None:
+                self.schedule = schedule_target(self.schedule, decoded[0], decoded[1],
+                                                stamp_us)
+        elif kind == "PARAM_SET" and codec.addressed_to(msg, SYSTEM_ID):
+            try:
+                self.law = set_param(self.law, *codec.decode_param_set(msg))
+            except ParamError:
+                pass
+
+
+def _ground_messages(path: Path, report: ReadReport) -> list[tuple[int, Any]]:
+    if not path.exists():
+        return []
+    return [(s, m) for s, m in read_tlog(path, codec.load_dialect(), report)
+            if m.get_srcSystem() != SYSTEM_ID]
+
+
+def replay_run(run_dir: Path | str, overrides: dict[str, Any] | None = None) -> ReplayResult:
+    """Fly a run folder's recorded frames through the cores and compare the commands.
+
+    Parameters
+    ----------
+    run_dir : Path or str
+        A run folder of ``f16-sitl run`` (lockstep for a bit-exact comparison).
+    overrides : dict, optional
+        Dotted autopilot-config keys to change (open-loop "what if").
+
+    Returns
+    -------
+    ReplayResult
+        Frames flown, the first divergence (if any), both command streams.
+    """
+    run_dir = Path(run_dir)
+    config, controller = _run_config(run_dir, overrides)
+    limits = np.array(config.tsmc.packed[ct.GN_LIMIT])
+    vehicle = _Vehicle(_law(config, controller), limits, config.estimator)
+    plant_rep, gcs_rep = ReadReport(run_dir / "plant_link.tlog"), ReadReport(
+        run_dir / "gcs_link.tlog")
+    ground = _ground_messages(gcs_rep.path, gcs_rep)
+    result = ReplayResult(reports=(plant_rep, gcs_rep))
+    recorded: dict[int, tuple[float, ...]] = {}
+    pending: dict[int, tuple[float, ...]] = {}
+    g = 0
+    for _, msg in read_tlog(plant_rep.path, codec.load_dialect(), plant_rep):
+        kind = msg.get_type()
+        if kind == "HIL_ACTUATOR_CONTROLS":
+            recorded.setdefault(int(msg.time_usec), tuple(msg.controls[:4]))
+            continue
+        if kind == "HIL_SENSOR":
+            t = int(msg.time_usec)
+            while g < len(ground) and ground[g][0] <= t:
+                vehicle.ground(*ground[g])
+                g += 1
+            if vehicle.stepped_us is not None and t <= vehicle.stepped_us:
+                continue  # a resend, answered from the cache in flight
+        frame = vehicle.assembler.add(msg)
+        if frame is None or not vehicle.armed:
+            continue
+        pending[frame.time_us] = _fly(vehicle, frame, result, limits)
+    for t, controls in pending.items():
+        if t in recorded:
+            result.compared += 1
+            if result.divergence is None:
+                result.divergence = _first_difference(t, recorded[t], controls)
+        result.recorded.append(recorded.get(t, (np.nan,) * 4))
+    return result
+
+
+def _fly(vehicle: _Vehicle, frame: Any, result: ReplayResult,
+         limits: np.ndarray) -> tuple[float, ...]:
+    a = vehicle.assembler
+    vehicle.state = follow_actuators(vehicle.state, a.positions_rad, a.throttle_frac)
+    vehicle.schedule = target_at(vehicle.schedule, frame.time_us)
+    vehicle.state, out = flight_step(vehicle.state, frame, vehicle.schedule.current,
+                                     vehicle.law)
+    if vehicle.schedule.current is None and out.estimate.healthy:
+        vehicle.schedule = TargetSchedule(out.target, vehicle.schedule.pending)
+    vehicle.stepped_us = frame.time_us
+    msg = codec.encode_surface_command(out.command, limits)
+    controls = tuple(_f32(float(c)) for c in msg.controls[:4])
+    result.frames += 1
+    result.time_s.append(frame.time_us * 1e-6)
+    result.replayed.append(controls)
+    result.diagnostics.append(out.diagnostics)
+    return controls
+
+
+def _first_difference(time_us: int, recorded: tuple[float, ...],
+                      replayed: tuple[float, ...]) -> Divergence | None:
+    for name, a, b in zip(CHANNELS, recorded, replayed, strict=True):
+        if struct.pack("<f", a) != struct.pack("<f", b):
+            return Divergence(time_us, name, a, b)
+    return None
