@@ -44,7 +44,7 @@ class Child:
         return self.process.poll() is None
 
 
-def start_child(name: str, args: list[str], run_dir: Path, ready_timeout_s: float = 120.0) -> Child:
+def start_child(name: str, args: list[str], run_dir: Path, ready_timeout_s: float = 300.0) -> Child:
     """Start ``python -m ...`` with ``args`` and wait for its ready line.
 
     Parameters

@@ -124,7 +124,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         return 2
     seed = sensors.seed if args.seed is None else args.seed
     settings = ServerSettings(bind=(args.host, args.port), realtime=args.realtime,
-                              duration_s=args.duration_s, watchdog_s=args.watchdog_s)
+                              duration_s=args.duration_s, watchdog_s=args.watchdog_s,
+                              connect_timeout_s=args.connect_timeout_s)
     server = build_server(model, trimmed, sensors.params, seed, settings,
                           frame_period_us=sensors.frame_period_us)
     host, port = server.address
@@ -190,6 +191,9 @@ def build_parser() -> argparse.ArgumentParser:
     p_run.add_argument("--seed", type=int, default=None, help="sensor noise seed (config's)")
     p_run.add_argument("--watchdog-s", type=float, default=10.0,
                        help="lockstep: give up after this long without an answer")
+    p_run.add_argument("--connect-timeout-s", type=float, default=300.0,
+                       help="how long to wait for the flight computer to appear (300; its "
+                            "first start after an install compiles its kernels)")
     p_run.add_argument("--report", help="write counters and timing to this JSON file")
     p_run.add_argument("--progress", action="store_true", help="show simulated time")
     p_run.set_defaults(func=_cmd_run)
