@@ -10,6 +10,7 @@ So this loop and a lockstep run of the two processes fly the same numbers.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -20,10 +21,13 @@ import numpy as np
 from autopilot.control import types as ct
 from autopilot.estimation.initialisation import uninitialised_state
 from autopilot.flight.step import FlightLaw, FlightState, flight_step, follow_actuators
+from autopilot.flight.targets import TargetSchedule, schedule_target, target_at
 from autopilot.mavlink import codec as fc_codec
 from autopilot.mavlink.assembler import FrameAssembler
 from autopilot.messages import AttitudeTarget
 from gcs_tools.closed_loop import LoopLog, LoopSetup
+from gcs_tools.commands import schedule_targets_deg
+from gcs_tools.scenario import Scenario
 from sitl_plant.dynamics.quaternion import euler_from_quaternion
 from sitl_plant.mavlink import codec as plant_codec
 from sitl_plant.runtime.plant_step import advance_frame, initial_frame
@@ -53,6 +57,22 @@ class _Wire:
         frame = msg.pack(self.tx)
         self.tx.seq = (self.tx.seq + 1) % 256
         return self.rx.parse_buffer(frame)[0]
+
+
+def wire_schedule(scenario: Scenario, trim_alpha_rad: float) -> TargetSchedule:
+    """The scenario's targets exactly as the flight computer receives them over MAVLink.
+
+    The ground station sends each segment in degrees as float32 ``COMMAND_LONG`` params
+    with its start time; this rounds the same way, so this loop and a SITL run fly the
+    same targets to the last bit.
+    """
+    sched = TargetSchedule()
+    for start_s, *angles_deg in schedule_targets_deg(scenario, trim_alpha_rad):
+        a, b, p = (math.radians(float(np.float32(v))) for v in angles_deg)
+        start = float(np.float32(start_s))
+        sched = schedule_target(sched, AttitudeTarget(a, b, p),
+                                round(start * 1e6) if start > 0 else None, 0)
+    return sched
 
 
 def flight_law_for(setup: LoopSetup) -> FlightLaw:
@@ -97,8 +117,7 @@ def fly_estimated(setup: LoopSetup, sensor_params: SensorParams, seed: int,
     up = _Wire(dialect, plant_codec.DIALECT, (1, 1))
     assembler = FrameAssembler(limits)
     state = FlightState(uninitialised_state(law.estimator), None, np.zeros(3), 0.0)
-    c = setup.trim.condition
-    trim_x1 = (c.alpha_rad, c.beta_rad, c.phi_rad)
+    schedule = wire_schedule(setup.scenario, setup.trim.condition.alpha_rad)
     rec = {k: np.full((n, w), np.nan) for k, w in (("truth", 10), ("target", 3), ("cmd", 3),
                                                   ("surf", 3), ("out", ct.N_OUTPUT),
                                                   ("est", 8))}
@@ -111,11 +130,12 @@ def fly_estimated(setup: LoopSetup, sensor_params: SensorParams, seed: int,
             sensor_frame = assembler.add(down.carry(msg))
         state = follow_actuators(state, assembler.positions_rad, assembler.throttle_frac)
         t_s = frame.aircraft.time_s
-        target = AttitudeTarget(*setup.scenario.targets_rad(t_s, trim_x1))
+        schedule = target_at(schedule, frame.aircraft.time_us)
+        target = schedule.current
         state, out = flight_step(state, sensor_frame, target, law)
         _, command = plant_codec.decode_actuator_controls(
             up.carry(fc_codec.encode_surface_command(out.command, limits)), limits)
-        _record(rec, k, truth, frame.aircraft.surfaces_rad, target, command, out)
+        _record(rec, k, truth, frame.aircraft.surfaces_rad, out.target, command, out)
         frame, samples, truth = advance_frame(frame, command, n_steps, plant, sensor_params, rng)
         if frame.aircraft.envelope_exceeded or not np.isfinite(frame.aircraft.x).all():
             diverged = True

@@ -27,6 +27,10 @@ class FrameAssembler:
         self.positions_rad: np.ndarray | None = None  #: last reported surface positions
         self.throttle_frac: float | None = None  #: last reported throttle
 
+    def drop_pending(self) -> None:
+        """Forget the vanes and fix collected for a frame that turned out to be a resend."""
+        self._vanes = self._gps = None
+
     def add(self, msg: Any) -> SensorFrame | None:
         """Take one plant-link message; return the completed frame on ``HIL_SENSOR``."""
         kind = msg.get_type()

@@ -123,9 +123,11 @@ class FlightComputer:
             time_us = int(msg.time_usec)
             if self.last is not None and time_us == self.last[0]:
                 self.stats.repeats += 1  # a resend: answer from the cache, never step twice
+                self.assembler.drop_pending()
                 self._send_plant(self.last[1], time_us)
                 return
             if self.last is not None and time_us < self.last[0]:
+                self.assembler.drop_pending()
                 return  # an old frame overtaken by a newer one
         frame = self.assembler.add(msg)
         if frame is not None:

@@ -156,6 +156,7 @@ def replay_run(run_dir: Path | str, overrides: dict[str, Any] | None = None) -> 
                 vehicle.ground(*ground[g])
                 g += 1
             if vehicle.stepped_us is not None and t <= vehicle.stepped_us:
+                vehicle.assembler.drop_pending()
                 continue  # a resend, answered from the cache in flight
         frame = vehicle.assembler.add(msg)
         if frame is None or not vehicle.armed:
