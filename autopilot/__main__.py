@@ -69,6 +69,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     law = flight_law(config, controller)
     settings = LinkSettings(plant_address=args.plant, gcs_bind=(args.host, args.gcs_port),
                             realtime=args.realtime, wait_arm=args.wait_arm,
+                            telemetry_hz=config.telemetry_rate_hz, failsafe=config.failsafe,
+                            envelope_rad=config.envelope_rad,
                             log_dir=Path(args.log_dir) if args.log_dir else None,
                             max_runtime_s=args.max_runtime_s)
     warm_up_kernels(law, initial_flight_state(config))

@@ -30,6 +30,7 @@ from autopilot.control.types import (
 from autopilot.data import load_morelli_coefficients
 from autopilot.errors import ConfigError
 from autopilot.estimation.types import EkfParams
+from autopilot.runtime.failsafe import FailsafeTimes
 
 __all__ = ["AutopilotConfig", "ConfigError", "default_config_path", "load_autopilot_config"]
 
@@ -45,6 +46,9 @@ class AutopilotConfig:
     baseline: BaselineGains
     actuator_model: ActuatorModelParams
     estimator: EkfParams
+    failsafe: FailsafeTimes  #: link-loss thresholds, s of wall-clock silence
+    envelope_rad: tuple[float, float, float]  #: largest accepted |alpha|, |beta|, |phi| target
+    telemetry_rate_hz: float  #: ATTITUDE, VFR_HUD, AOA_SSA, status to the GCS, Hz, [1, 250]
 
     @property
     def control_step_s(self) -> float:
@@ -309,9 +313,39 @@ def load_autopilot_config(path: Path | str | None = None,
         tsmc, baseline = _controllers(root.sub("control"))
         actuators = _actuator_model(root.sub("actuator_model"), tsmc.limits)
         estimator = _estimator(root.sub("estimator"))
+        failsafe, envelope = _failsafe(root.sub("failsafe")), _envelope(root.sub("envelope"))
+        telemetry_hz = root.number("telemetry_rate_hz")
+        if not 1 <= telemetry_hz <= 250:
+            raise root.error("telemetry_rate_hz", "must be in [1, 250] Hz")
         root.finish()
     except ConfigError as exc:
         if str(file) in str(exc):
             raise
         raise ConfigError(f"{file}: {exc}") from exc
-    return AutopilotConfig(controller, rate, model, tsmc, baseline, actuators, estimator)
+    return AutopilotConfig(controller, rate, model, tsmc, baseline, actuators, estimator,
+                           failsafe, envelope, telemetry_hz)
+
+
+def _failsafe(sec: _Section) -> FailsafeTimes:
+    values = {k: sec.number(k) for k in ("sensor_hold_s", "sensor_wings_level_s",
+                                          "gcs_hold_s", "gcs_wings_level_s")}
+    sec.finish()
+    for key, value in values.items():
+        if not 0 < value <= 600:
+            raise sec.error(key, "must be in (0, 600] s")
+    if values["sensor_wings_level_s"] <= values["sensor_hold_s"]:
+        raise sec.error("sensor_wings_level_s", "must exceed sensor_hold_s")
+    if values["gcs_wings_level_s"] <= values["gcs_hold_s"]:
+        raise sec.error("gcs_wings_level_s", "must exceed gcs_hold_s")
+    return FailsafeTimes(**values)
+
+
+def _envelope(sec: _Section) -> tuple[float, float, float]:
+    limits = []
+    for key, high in (("alpha_max_deg", 45.0), ("beta_max_deg", 30.0), ("phi_max_deg", 180.0)):
+        value = sec.number(key)
+        if not 0 < value <= high:
+            raise sec.error(key, f"must be in (0, {high:g}] deg")
+        limits.append(math.radians(value))
+    sec.finish()
+    return (limits[0], limits[1], limits[2])
