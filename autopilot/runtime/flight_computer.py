@@ -180,12 +180,12 @@ class FlightComputer:
 
     # ------------------------------------------------------------------ loop
     def _drain(self) -> None:
-        for msg in self.plant.receive():
-            if self.plant_log is not None and msg.get_type() != "HIL_SENSOR":
-                self.plant_log.write(int(getattr(msg, "time_usec", self.sim_time_us)),
-                                     [msg.get_msgbuf()])
-            elif self.plant_log is not None:
-                self.plant_log.write(int(msg.time_usec), [msg.get_msgbuf()])
+        msgs = self.plant.receive()
+        if self.plant_log is not None and msgs:
+            # One write for the whole batch, each stamped with its frame time.
+            self.plant_log.write_records(
+                [(int(getattr(m, "time_usec", self.sim_time_us)), m.get_msgbuf()) for m in msgs])
+        for msg in msgs:
             self._on_plant(msg)
         for msg in self.gcs.receive():
             self.last_gcs_wall = time.monotonic()

@@ -40,6 +40,13 @@ class TlogWriter:
         self._file.write(b"".join(stamp + bytes(f) for f in frames))
         self.records += len(frames)
 
+    def write_records(self, records: list[tuple[int, bytes]]) -> None:
+        """Write ``(time_us, frame)`` records, each with its own stamp, in one system call."""
+        if not records:
+            return
+        self._file.write(b"".join(_STAMP.pack(max(int(t), 0)) + bytes(f) for t, f in records))
+        self.records += len(records)
+
     def close(self) -> None:
         """Close the file (idempotent)."""
         if not self._file.closed:

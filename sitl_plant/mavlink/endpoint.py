@@ -80,8 +80,19 @@ class MavlinkEndpoint:
 
     def send(self, msg: Any) -> bytes:
         """Pack ``msg`` as a MAVLink 2 frame and send it; return the frame (for logs)."""
-        frame = bytes(msg.pack(self._tx))
-        self._tx.seq = (self._tx.seq + 1) % 256
+        return self.send_many([msg])[0]
+
+    def send_many(self, msgs: list[Any]) -> list[bytes]:
+        """Pack several messages and send them as one datagram (MAVLink frames back to back).
+
+        One datagram per frame group saves a system call and a wake-up of the peer per
+        message; MAVLink parsers read any number of frames from one datagram.
+        """
+        frames = []
+        for msg in msgs:
+            frames.append(bytes(msg.pack(self._tx)))
+            self._tx.seq = (self._tx.seq + 1) % 256
+        datagram = b"".join(frames)
         if self._remote is not None:
             targets = [self._remote]
         else:
@@ -89,12 +100,12 @@ class MavlinkEndpoint:
             targets = [a for a, seen in self._peers.items() if now - seen < _PEER_TTL_S]
         for address in targets:
             try:
-                self._sock.sendto(frame, address)
+                self._sock.sendto(datagram, address)
             except OSError:
                 # A peer that went away (ICMP port unreachable) is not our failure.
                 pass
-        self.counters.sent += 1
-        return frame
+        self.counters.sent += len(frames)
+        return frames
 
     def receive(self) -> list[Any]:
         """Every valid message waiting on the socket, without blocking."""

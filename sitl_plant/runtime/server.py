@@ -56,6 +56,7 @@ class ServerStats:
     invalid_commands: int = 0  #: commands refused (NaN/inf) and replaced by the last good
     stale_commands: int = 0  #: real time: periods flown without a new command
     latency_us: list[float] = field(default_factory=list)  #: frame sent -> its answer, us
+    flight_started_wall: float | None = None  #: perf_counter when the first frame went out
 
 
 class PlantServer:
@@ -93,8 +94,7 @@ class PlantServer:
                                            self.command.throttle_frac, self.settings.geo_origin)
 
     def _send_frame(self, resend: bool = False) -> None:
-        for msg in self._group():
-            self.link.send(msg)
+        self.link.send_many(self._group())
         if resend:
             self.stats.resends += 1
         else:
@@ -138,6 +138,7 @@ class PlantServer:
     def run_lockstep(self, progress: TextIO | None = None) -> None:
         """Exchange frames and commands until ``duration_s`` (or forever)."""
         self.wait_for_autopilot()
+        self.stats.flight_started_wall = time.perf_counter()
         while not self._done():
             self._send_frame()
             self._await_answer(self.frame.aircraft.time_us)
@@ -170,6 +171,7 @@ class PlantServer:
     def run_realtime(self, progress: TextIO | None = None) -> dict[str, float]:
         """One frame per period on absolute deadlines; return the loop-timing summary."""
         self.wait_for_autopilot()
+        self.stats.flight_started_wall = time.perf_counter()
         clock = WallClock(self.period_us)
         answered = True
         while not self._done():
@@ -195,6 +197,8 @@ class PlantServer:
     def report(self) -> dict[str, Any]:
         """Counters and the sensor-to-actuator latency, for the run folder."""
         lat = sorted(self.stats.latency_us) or [math.nan]
+        started = self.stats.flight_started_wall
+        flight_wall_s = time.perf_counter() - started if started is not None else math.nan
         return {"frames": self.stats.frames, "resends": self.stats.resends,
                 "invalid_commands": self.stats.invalid_commands,
                 "stale_commands": self.stats.stale_commands,
@@ -203,6 +207,9 @@ class PlantServer:
                 "link": {k: getattr(self.link.counters, k)
                          for k in self.link.counters.__slots__},
                 "end_time_us": self.frame.aircraft.time_us,
+                "flight_wall_s": flight_wall_s,
+                "x_real_time": (self.frame.aircraft.time_us * 1e-6 / flight_wall_s
+                                if flight_wall_s else math.nan),
                 "envelope_exceeded": self.frame.aircraft.envelope_exceeded}
 
     def close(self) -> None:
