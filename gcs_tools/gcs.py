@@ -45,6 +45,7 @@ from gcs_tools.link import (
     message_type,
     update_telemetry,
 )
+from gcs_tools.replay.cli import add_subcommands
 from gcs_tools.scenario import ScenarioError, load_scenario
 
 STATUSTEXT_WAIT_S = 1.0  #: how long to wait for the reason after a refusal, s
@@ -313,6 +314,7 @@ def _parser() -> argparse.ArgumentParser:
     setter.add_argument("name", type=_param_name)
     setter.add_argument("value", type=float)
     par.set_defaults(run=_cmd_param)
+    add_subcommands(sub)
     return parser
 
 
@@ -339,6 +341,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"f16-gcs: refused: {exc}", file=sys.stderr)
         return 1
     except ScenarioError as exc:
+        print(f"f16-gcs: {exc}", file=sys.stderr)
+        return 1
+    except (FileNotFoundError, ValueError) as exc:
         print(f"f16-gcs: {exc}", file=sys.stderr)
         return 1
     except OSError as exc:

@@ -17,6 +17,7 @@ from gcs_tools.link import LinkTimeout
 from gcs_tools.metrics import estimation_metrics, tracking_metrics
 from gcs_tools.processes import ChildError
 from gcs_tools.replay.flight_series import load_flight_series
+from gcs_tools.report import write_report
 from gcs_tools.scenario import Scenario, ScenarioError, load_scenario
 from gcs_tools.sitl_run import SitlOptions, run_sitl
 from sitl_plant.config import ConfigError as PlantConfigError
@@ -95,16 +96,18 @@ def sitl_metrics(run_dir: Path, wall_s: float) -> dict[str, object]:
     return metrics
 
 
-def _cmd_run(args: argparse.Namespace) -> int:
-    scenario = _resolve_scenario(args)
-    controller = "baseline" if args.controller == "backstepping" else args.controller
+#: The three runs the paper shows: (folder, controller, uncertainty).
+COMPARE_RUNS = (("tsmc-nominal", "tsmc", False), ("tsmc-uncertain", "tsmc", True),
+                ("baseline-uncertain", "baseline", True))
+
+
+def _fly_one(args: argparse.Namespace, scenario: Scenario, controller: str,
+             out: Path) -> dict[str, object]:
+    """One SITL run into ``out``; its metrics (also written to ``out/metrics.json``)."""
     plant_config = load_plant_config(args.plant_config, {"loading": scenario.plant_loading})
     trimmed = trim(TrimRequest(scenario.airspeed_m_s, scenario.altitude_m),
                    build_model(plant_config))
-    unc = "on" if scenario.coefficient_scaling or scenario.moment_disturbance else "off"
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    name = f"{scenario.name}-{controller}-unc-{unc}-{stamp}"
-    out = Path(args.out) if args.out else Path("runs") / name
+    unc = scenario.coefficient_scaling or scenario.moment_disturbance
     opt = SitlOptions(scenario=scenario, controller=controller, realtime=args.realtime,
                       seed=args.seed, out_dir=out,
                       trim_alpha_rad=trimmed.condition.alpha_rad,
@@ -114,27 +117,53 @@ def _cmd_run(args: argparse.Namespace) -> int:
                                             ap_default_config_path("autopilot.toml")),
                       autopilot_sets=tuple(args.set))
     if not args.quiet:
-        print(f"run folder: {out}", file=sys.stderr)
+        print(f"run folder: {out} ({controller}, uncertainty {'on' if unc else 'off'})",
+              file=sys.stderr)
+    wall_s = run_sitl(opt, progress=None if args.quiet else sys.stderr)
+    metrics = {"scenario": scenario.name, "controller": controller, "uncertainty": unc,
+               "rate_limits": True, "feedback": "ekf",
+               "mode": "realtime" if args.realtime else "lockstep", "seed": args.seed,
+               **sitl_metrics(out, wall_s)}
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
+    return metrics
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    scenario = _resolve_scenario(args)
+    controller = "baseline" if args.controller == "backstepping" else args.controller
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    if args.compare:
+        out = Path(args.out) if args.out else Path("runs") / f"{scenario.name}-compare-{stamp}"
+        plan = [(out / name, ctl, scenario.with_uncertainty(u)) for name, ctl, u in COMPARE_RUNS]
+    else:
+        unc = "on" if scenario.coefficient_scaling or scenario.moment_disturbance else "off"
+        name = f"{scenario.name}-{controller}-unc-{unc}-{stamp}"
+        out = Path(args.out) if args.out else Path("runs") / name
+        plan = [(out, controller, scenario)]
+    results = {}
     try:
-        wall_s = run_sitl(opt, progress=None if args.quiet else sys.stderr)
+        for run_dir, ctl, sc in plan:
+            results[run_dir.name] = _fly_one(args, sc, ctl, run_dir)
     except (ChildError, LinkTimeout) as exc:
         print(f"f16-sitl run: {exc}", file=sys.stderr)
         return 3
     except KeyboardInterrupt:
-        print("f16-sitl run: interrupted; children stopped, logs kept in " + str(out),
+        print(f"f16-sitl run: interrupted; children stopped, logs kept in {out}",
               file=sys.stderr)
         return 130
-    metrics = {"scenario": scenario.name, "controller": args.controller, "uncertainty":
-               unc == "on", "rate_limits": True, "feedback": "ekf",
-               "mode": "realtime" if args.realtime else "lockstep", "seed": args.seed,
-               **sitl_metrics(out, wall_s)}
-    text = json.dumps(metrics, indent=1)
-    (out / "metrics.json").write_text(text + "\n")
+    summary: dict[str, object] = results[out.name] if not args.compare else results
+    if args.compare:
+        report = write_report([d for d, _, _ in plan], out)
+        (out / "metrics.json").write_text(json.dumps(results, indent=1) + "\n")
+        if not args.quiet:
+            print(report.summary(), file=sys.stderr)
+    text = json.dumps(summary, indent=1)
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(text + "\n")
     print(text)
-    return 1 if metrics["diverged"] else 0
+    diverged = any(bool(m["diverged"]) for m in results.values())
+    return 1 if diverged else 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -168,6 +197,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="the paper's uncertainties (default: as the scenario says)")
     run.add_argument("--realtime", action="store_true", help="real time instead of lockstep")
     run.add_argument("--seed", type=int, help="sensor noise seed (default: the config's)")
+    run.add_argument("--compare", action="store_true",
+                     help="fly the paper's three runs (TSMC without uncertainties, TSMC and "
+                          "the baseline with) into one folder, with figures and a table")
     run.add_argument("--out", help="run folder (default: runs/<scenario>-<controller>-...)")
     run.add_argument("--json", help="also write the metrics JSON here")
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",

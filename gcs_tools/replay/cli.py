@@ -1,0 +1,121 @@
+"""``f16-gcs replay`` and ``f16-gcs report``: what a recorded flight did, and would have done."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from gcs_tools.replay.replay import CHANNELS, ReplayResult, replay_run
+
+OPEN_LOOP_NOTE = ("OPEN LOOP: the aircraft is the recorded one and cannot respond to the "
+                  "changed commands; tracking metrics are the flight's own.")
+
+
+def _overrides(items: list[str]) -> dict[str, object]:
+    out: dict[str, object] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise ValueError(f"--set {item!r}: expected dotted.key=value")
+        try:
+            out[key.strip()] = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            out[key.strip()] = text.strip()
+    return out
+
+
+def command_diff(result: ReplayResult) -> dict[str, object]:
+    """Per surface: activity of the recorded and the replayed commands and their difference.
+
+    Parameters
+    ----------
+    result : ReplayResult
+        A replay (normally with changed gains) of a recorded flight.
+
+    Returns
+    -------
+    dict
+        ``open_loop`` note, and per channel ``iadu_recorded_deg``/``iadu_replayed_deg``
+        (integral of |du/dt|), ``max_abs_diff_deg`` and ``rms_diff_deg``; throttle in
+        fractions instead of degrees.
+    """
+    rec, rep = np.array(result.recorded), np.array(result.replayed)
+    limits_deg = np.array([25.0, 21.5, 30.0, 1.0])  # wire normalisation -> physical units
+    rec, rep = rec * limits_deg, rep * limits_deg
+    ok = np.isfinite(rec).all(axis=1)
+    rec, rep = rec[ok], rep[ok]
+    diff = rep - rec
+    out: dict[str, object] = {"open_loop": OPEN_LOOP_NOTE, "frames": int(ok.sum())}
+    for i, name in enumerate(CHANNELS):
+        unit = "frac" if name == "throttle" else "deg"
+        out[name] = {
+            f"iadu_recorded_{unit}": float(np.abs(np.diff(rec[:, i])).sum()),
+            f"iadu_replayed_{unit}": float(np.abs(np.diff(rep[:, i])).sum()),
+            f"max_abs_diff_{unit}": float(np.abs(diff[:, i]).max()) if len(diff) else 0.0,
+            f"rms_diff_{unit}": float(math.sqrt(np.mean(diff[:, i] ** 2))) if len(diff)
+            else 0.0}
+    return out
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    """Replay a run folder; exit 0 if identical (or, with --set, after the diff report)."""
+    run_dir = Path(args.run_dir)
+    overrides = _overrides(args.set)
+    result = replay_run(run_dir, overrides or None)
+    for rep in result.reports:
+        print(rep.summary(), file=sys.stderr)
+        for note in rep.notes:
+            print(f"  {note}", file=sys.stderr)
+    if overrides:
+        report = {"run": str(run_dir), "overrides": overrides, **command_diff(result)}
+        text = json.dumps(report, indent=1)
+        if args.json:
+            Path(args.json).write_text(text + "\n")
+        print(OPEN_LOOP_NOTE)
+        print(text)
+        return 0
+    if result.identical:
+        print(f"replay identical: {result.compared} control steps match the record bit for "
+              "bit")
+        return 0
+    if result.divergence is None:
+        print(f"replay compared no control step ({result.frames} frames flown)",
+              file=sys.stderr)
+        return 1
+    d = result.divergence
+    print(f"replay diverges at t = {d.time_us * 1e-6:.3f} s (time_usec {d.time_us}), "
+          f"channel {d.channel}: recorded {d.recorded!r}, replayed {d.replayed!r}",
+          file=sys.stderr)
+    return 1
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """Figures, metrics table and recordings of one or more run folders."""
+    from gcs_tools.report import write_report
+
+    out = Path(args.out) if args.out else Path(args.run_dirs[0]) / "report"
+    result = write_report([Path(p) for p in args.run_dirs], out)
+    print(result.summary())
+    return 0
+
+
+def add_subcommands(sub: argparse._SubParsersAction) -> None:
+    """Register ``replay`` and ``report`` on the ``f16-gcs`` parser."""
+    rep = sub.add_parser("replay", help="replay a run folder through the flight computer's "
+                                        "cores and compare the commands bit for bit")
+    rep.add_argument("run_dir", help="run folder of f16-sitl run")
+    rep.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="change an autopilot config key (open-loop what-if)")
+    rep.add_argument("--json", help="with --set: also write the diff report here")
+    rep.set_defaults(run=cmd_replay)
+    rpt = sub.add_parser("report", help="paper-style figures, metrics table and Rerun "
+                                        "recordings of run folders")
+    rpt.add_argument("run_dirs", nargs="+", help="run folders")
+    rpt.add_argument("--out", help="output folder (default: RUN_DIR/report)")
+    rpt.set_defaults(run=cmd_report)
