@@ -73,6 +73,10 @@ class WallClock:
         """Microseconds since the clock started."""
         return (time.monotonic_ns() - self._start_ns) // 1000
 
+    def remaining_s(self) -> float:
+        """Seconds until the next deadline (negative if it has passed)."""
+        return (self._next_ns + self._period_ns - time.monotonic_ns()) * 1e-9
+
     def wait_next_tick(self) -> int:
         """Sleep until the next absolute deadline, record the lateness, return its time.
 

@@ -173,18 +173,16 @@ class PlantServer:
         self.wait_for_autopilot()
         self.stats.flight_started_wall = time.perf_counter()
         clock = WallClock(self.period_us)
-        answered = True
         while not self._done():
             self._send_frame()
             answered = False
+            # Wait for the answer until shortly before the deadline (its arrival time is
+            # the sensor-to-actuator latency), then tick on the deadline itself.
+            while (remaining := clock.remaining_s()) > 3e-4:
+                select.select([self.link], [], [], remaining - 2e-4)
+                answered = self._collect(answered)
             clock.wait_next_tick()
-            for msg in self.link.receive():
-                if msg.get_type() == "HIL_ACTUATOR_CONTROLS":
-                    t = self._take_command(msg)
-                    if t == self.frame.aircraft.time_us and not answered:
-                        answered = True
-                        self.stats.latency_us.append(
-                            (time.perf_counter() - self._sent_wall) * 1e6)
+            answered = self._collect(answered)
             if not answered:
                 self.stats.stale_commands += 1
             self._advance()
@@ -193,6 +191,16 @@ class PlantServer:
                 print(f"plant t = {self.frame.aircraft.time_s:7.2f} s (real time)",
                       file=progress, flush=True)
         return clock.timing.summary()
+
+    def _collect(self, answered: bool) -> bool:
+        """Take the newest commands; True once the current frame has been answered."""
+        for msg in self.link.receive():
+            if msg.get_type() == "HIL_ACTUATOR_CONTROLS":
+                t = self._take_command(msg)
+                if t == self.frame.aircraft.time_us and not answered:
+                    answered = True
+                    self.stats.latency_us.append((time.perf_counter() - self._sent_wall) * 1e6)
+        return answered
 
     def report(self) -> dict[str, Any]:
         """Counters and the sensor-to-actuator latency, for the run folder."""
