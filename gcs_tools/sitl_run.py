@@ -14,7 +14,6 @@ import json
 import shutil
 import sys
 import time
-import tomllib
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -23,6 +22,7 @@ from typing import TextIO
 from gcs_tools import commands
 from gcs_tools.link import GcsLink, LinkTimeout
 from gcs_tools.processes import Child, ChildError, start_child, stop_children
+from gcs_tools.replay.cli import parse_sets
 from gcs_tools.scenario import Scenario
 
 
@@ -59,14 +59,8 @@ def _plant_args(opt: SitlOptions) -> list[str]:
 
 def autopilot_overrides(opt: SitlOptions) -> dict[str, object]:
     """Every config key the flight computer is started with, beyond its config file."""
-    out: dict[str, object] = {"onboard_model.loading": opt.scenario.autopilot_loading}
-    for item in opt.autopilot_sets:
-        key, _, text = item.partition("=")
-        try:
-            out[key.strip()] = tomllib.loads(f"v = {text.strip()}")["v"]
-        except tomllib.TOMLDecodeError:
-            out[key.strip()] = text.strip()
-    return out
+    return {"onboard_model.loading": opt.scenario.autopilot_loading,
+            **parse_sets(opt.autopilot_sets)}
 
 
 def _autopilot_args(opt: SitlOptions, plant: Child) -> list[str]:

@@ -17,7 +17,8 @@ OPEN_LOOP_NOTE = ("OPEN LOOP: the aircraft is the recorded one and cannot respon
                   "changed commands; tracking metrics are the flight's own.")
 
 
-def _overrides(items: list[str]) -> dict[str, object]:
+def parse_sets(items: list[str] | tuple[str, ...]) -> dict[str, object]:
+    """``KEY=VALUE`` pairs (values read as TOML, else kept as text) into overrides."""
     out: dict[str, object] = {}
     for item in items:
         key, sep, text = item.partition("=")
@@ -66,7 +67,7 @@ def command_diff(result: ReplayResult) -> dict[str, object]:
 def cmd_replay(args: argparse.Namespace) -> int:
     """Replay a run folder; exit 0 if identical (or, with --set, after the diff report)."""
     run_dir = Path(args.run_dir)
-    overrides = _overrides(args.set)
+    overrides = parse_sets(args.set)
     result = replay_run(run_dir, overrides or None)
     for rep in result.reports:
         print(rep.summary(), file=sys.stderr)
