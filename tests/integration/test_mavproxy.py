@@ -1,0 +1,190 @@
+"""A stock ground station, MAVProxy, flies the vehicle: parameters and MAV_CMD_USER_1.
+
+MAVProxy runs headless, driven through its standard input (its shell reads commands from
+a pipe as from a terminal), with only the ``param`` and ``cmdlong`` modules, its state and
+logs under ``tmp_path`` and ``HOME`` pointed there too (no start-up scripts of the user's),
+connected to the flight computer on loopback with ``udpout``.
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import re
+import shutil
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from sitl_helpers import LINK_TIMEOUT_S, TelemetryWatch, from_vehicle, wait_sim_time, watch
+
+from autopilot.flight.parameters import PARAMS
+from autopilot.mavlink.dialect import load_dialect
+from gcs_tools import commands
+from gcs_tools.link import decode_param_value, float32
+from gcs_tools.replay.log_reader import read_tlog
+
+pytestmark = pytest.mark.integration
+
+pytest.importorskip("MAVProxy", reason="MAVProxy is not installed (pip install -e '.[test]')")
+
+MAVPROXY_SYSTEM_ID = 254  #: MAVProxy's source system here (ours is 255)
+TARGET = (8.0, 0.0, 20.0)  #: alpha, beta, phi commanded through MAVProxy, deg
+SETTLE_SIM_S = 8.0  #: simulated seconds the target may take to arrive
+ALPHA_TOLERANCE_DEG, PHI_TOLERANCE_DEG = 0.5, 2.0
+
+
+def _mavproxy_script() -> str:
+    script = shutil.which("mavproxy.py") or str(Path(sys.executable).parent / "mavproxy.py")
+    assert Path(script).exists(), "mavproxy.py is not installed beside the interpreter"
+    return script
+
+
+class MavProxy:
+    """MAVProxy as a child process: lines in through stdin, output lines read by a thread."""
+
+    def __init__(self, gcs_port: int, state_dir: Path, home: Path) -> None:
+        state_dir.mkdir(parents=True, exist_ok=True)
+        home.mkdir(parents=True, exist_ok=True)
+        self.argv = [sys.executable, _mavproxy_script(), f"--master=udpout:127.0.0.1:{gcs_port}",
+                     f"--state-basedir={state_dir}", "--default-modules=param,cmdlong",
+                     f"--source-system={MAVPROXY_SYSTEM_ID}", "--mav20"]
+        env = {**os.environ, "PYTHONUNBUFFERED": "1", "HOME": str(home), "DISPLAY": ""}
+        self.proc = subprocess.Popen(self.argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=subprocess.STDOUT, text=True, env=env,
+                                     cwd=state_dir)
+        self.lines: queue.Queue[str | None] = queue.Queue()
+        self.seen: list[str] = []
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            self.lines.put(line.rstrip("\n"))
+        self.lines.put(None)
+
+    def send(self, command: str) -> None:
+        """Type one command line."""
+        assert self.proc.stdin is not None
+        self.proc.stdin.write(command + "\n")
+        self.proc.stdin.flush()
+
+    def expect(self, pattern: str, timeout_s: float = LINK_TIMEOUT_S) -> re.Match:
+        """The first output line from now on matching ``pattern``."""
+        regex = re.compile(pattern)
+        deadline = time.monotonic() + timeout_s
+        while True:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                break
+            try:
+                line = self.lines.get(timeout=remaining)
+            except queue.Empty:
+                break
+            if line is None:
+                raise AssertionError(f"MAVProxy exited (code {self.proc.wait()}) before "
+                                     f"{pattern!r}:\n" + "\n".join(self.seen[-40:]))
+            self.seen.append(line)
+            match = regex.search(line)
+            if match:
+                return match
+        raise AssertionError(f"MAVProxy printed nothing matching {pattern!r} in "
+                             f"{timeout_s:g} s:\n" + "\n".join(self.seen[-40:]))
+
+    def close(self) -> None:
+        """Type ``exit`` and close stdin; kill it if it does not end."""
+        try:
+            if self.proc.poll() is None and self.proc.stdin is not None:
+                self.send("exit")
+                self.proc.stdin.close()
+        except (BrokenPipeError, OSError):
+            pass
+        try:
+            self.proc.wait(10.0)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        self._reader.join(5.0)
+
+
+@pytest.fixture
+def mavproxy(lockstep_pair, tmp_path):
+    mp = MavProxy(lockstep_pair.gcs_address[1], tmp_path / "mavproxy", tmp_path / "home")
+    try:
+        yield mp
+    finally:
+        mp.close()
+
+
+def _param_show(mp: MavProxy, name: str) -> float:
+    mp.send(f"param show {name}")
+    return float(mp.expect(rf"\b{name}\s+(-?[\d.]+(?:e[-+]?\d+)?)\b").group(1))
+
+
+def _served_param_lists(gcs_log: Path) -> tuple[int, int]:
+    """(PARAM_REQUEST_LIST from MAVProxy, PARAM_VALUE sent after the first) in gcs_link.tlog."""
+    requests, values = 0, 0
+    for _, msg in read_tlog(gcs_log, load_dialect()):
+        kind = msg.get_type()
+        if kind == "PARAM_REQUEST_LIST" and msg.get_srcSystem() == MAVPROXY_SYSTEM_ID:
+            requests += 1
+        elif kind == "PARAM_VALUE" and requests and from_vehicle(msg):
+            values += 1
+    return requests, values
+
+
+def test_mavproxy_fetches_sets_parameters_and_commands_a_target(lockstep_pair, mavproxy):
+    pair, mp = lockstep_pair, mavproxy
+    link = pair.link
+    tele = TelemetryWatch()
+    wait_sim_time(link, tele, 0.5)
+    # GIVEN MAVProxy connected to the flying flight computer
+    mp.expect(r"Detected vehicle 1:1|online system 1")
+    # WHEN it fetches the parameters
+    mp.send("param fetch")
+    count = int(mp.expect(r"Received (\d+) parameters").group(1))
+    # THEN it got the whole table, and the flight computer served its request
+    assert count == len(PARAMS)
+    requests, values = _served_param_lists(pair.run_dir / "gcs_link.tlog")
+    assert requests >= 1 and values >= len(PARAMS), (requests, values)
+    assert _param_show(mp, "CTL_K2_Q") == 5.0
+
+    # WHEN it sets a gain
+    link.take("PARAM_VALUE")
+    mp.send("param set CTL_K2_Q 6")
+    # THEN the vehicle echoes the new value (to every ground station), MAVProxy shows it,
+    # and a read of our own gives it too
+    def k2_q_is_6(msg) -> bool:
+        return (msg.get_type() == "PARAM_VALUE" and from_vehicle(msg)
+                and decode_param_value(msg).name == "CTL_K2_Q"
+                and decode_param_value(msg).value == 6.0)
+
+    watch(link, k2_q_is_6, on_message=tele)
+    deadline = time.monotonic() + LINK_TIMEOUT_S
+    while _param_show(mp, "CTL_K2_Q") != 6.0:  # MAVProxy takes the echo on its own thread
+        assert time.monotonic() < deadline, "MAVProxy never showed CTL_K2_Q = 6"
+        link.poll(0.1)
+    assert commands.get_param(link, "CTL_K2_Q").value == float32(6.0)
+
+    # WHEN it sends the stock MAV_CMD_USER_1 with alpha 8, beta 0, phi 20 deg
+    t_sent = tele.sim_time_s()
+    mp.send("long MAV_CMD_USER_1 {:g} {:g} {:g}".format(*TARGET))
+    # THEN the command is ACCEPTED and the aircraft flies to it
+    mp.expect(r"COMMAND_ACK.*USER_1.*ACCEPTED")
+
+    def arrived(msg) -> bool:
+        now = tele.now
+        return (now.alpha_deg is not None and now.phi_deg is not None
+                and now.target_deg is not None and now.target_deg[2] == pytest.approx(20.0)
+                and abs(now.alpha_deg - TARGET[0]) < ALPHA_TOLERANCE_DEG
+                and abs(now.phi_deg - TARGET[2]) < PHI_TOLERANCE_DEG)
+
+    watch(link, arrived, on_message=tele)
+    assert tele.now.target_deg == pytest.approx(TARGET)
+    took = tele.sim_time_s() - t_sent
+    assert took < SETTLE_SIM_S, f"the target took {took:.2f} simulated s to arrive"
+    assert mp.proc.poll() is None, "MAVProxy died"

@@ -1,0 +1,50 @@
+"""Both processes in real time for 10 s: loop timing is measured and the flight stays healthy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gcs_tools.replay.flight_series import load_flight_series
+
+pytestmark = pytest.mark.integration
+
+DURATION_S = 10.0
+FRAMES = int(DURATION_S * 250)  # 250 Hz sensor frames
+FRAME_TOLERANCE = 0.05  # +-5 %
+TIMING_KEYS = {"p50_us", "p99_us", "max_us", "overruns"}
+
+
+def _check_timing(timing: dict) -> None:
+    assert TIMING_KEYS <= set(timing), timing
+    assert isinstance(timing["overruns"], int) and timing["overruns"] >= 0, timing
+    assert 0.0 <= timing["p50_us"] <= timing["p99_us"] <= timing["max_us"], timing
+
+
+def test_realtime_run_reports_loop_timing_and_flies_healthy(sitl_pair):
+    # GIVEN the plant and the flight computer in real time, the plant stopping after 10 s
+    pair = sitl_pair(realtime=True, duration_s=DURATION_S, link=False)
+    # WHEN the plant has flown its 10 s
+    assert pair.wait_plant_exit(timeout_s=DURATION_S + 60.0) == 0
+    assert pair.autopilot.alive()
+    pair.stop()
+    assert pair.autopilot.process.returncode == 0
+    # THEN both report their loop timing
+    plant, fc = pair.plant_report(), pair.autopilot_report()
+    assert "loop_timing" in plant and "loop_timing" in fc, (plant.keys(), fc.keys())
+    _check_timing(plant["loop_timing"])
+    _check_timing(fc["loop_timing"])
+    # AND the flight was healthy: every frame sent, nearly all answered, nothing diverged
+    assert plant["end_time_us"] == int(DURATION_S * 1e6)
+    assert plant["frames"] == pytest.approx(FRAMES, rel=FRAME_TOLERANCE)
+    assert fc["frames"] == pytest.approx(FRAMES, rel=FRAME_TOLERANCE)
+    assert plant["invalid_commands"] == 0
+    assert plant["stale_commands"] <= FRAME_TOLERANCE * FRAMES, plant["stale_commands"]
+    assert not plant["envelope_exceeded"]
+    series = load_flight_series(pair.run_dir)
+    assert np.isfinite(series.truth).all() and np.isfinite(series.command_rad).all()
+    alpha_deg = np.degrees(series.truth[:, 0])
+    phi_deg = np.degrees(series.truth[:, 2])
+    # holding the engagement alpha wings level: nowhere near the envelope
+    assert np.abs(alpha_deg - alpha_deg[0]).max() < 2.0, np.abs(alpha_deg - alpha_deg[0]).max()
+    assert np.abs(phi_deg).max() < 5.0, np.abs(phi_deg).max()
