@@ -181,12 +181,13 @@ class FlightComputer:
     # ------------------------------------------------------------------ loop
     def _drain(self) -> None:
         msgs = self.plant.receive()
-        if self.plant_log is not None and msgs:
-            # One write for the whole batch, each stamped with its frame time.
-            self.plant_log.write_records(
-                [(int(getattr(m, "time_usec", self.sim_time_us)), m.get_msgbuf()) for m in msgs])
         for msg in msgs:
             self._on_plant(msg)
+        if self.plant_log is not None and msgs:
+            # After the answer has gone out; one write for the batch, each record stamped
+            # with its frame time.
+            self.plant_log.write_records(
+                [(int(getattr(m, "time_usec", self.sim_time_us)), m.get_msgbuf()) for m in msgs])
         for msg in self.gcs.receive():
             self.last_gcs_wall = time.monotonic()
             if self.gcs_log is not None:
