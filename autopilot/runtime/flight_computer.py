@@ -116,6 +116,7 @@ class FlightComputer:
         self.started_wall = time.monotonic()
         self._next_telemetry = 0.0
         self._next_second = 0.0
+        self._seconds = 0
 
     # ------------------------------------------------------------------ plant link
     def _on_plant(self, msg: Any) -> None:
@@ -214,6 +215,9 @@ class FlightComputer:
         if now >= self._next_second:
             self._next_second = now + 1.0
             self.protocol.heartbeat()
+            self._seconds += 1
+            if self._seconds % 10 == 0:
+                self._announce_timing()
             self.plant.send(codec.encode_heartbeat())
 
     def run(self) -> dict[str, Any]:
@@ -231,6 +235,20 @@ class FlightComputer:
     def _expired(self) -> bool:
         limit = self.settings.max_runtime_s
         return limit is not None and time.monotonic() - self.started_wall > limit
+
+    def load_frac(self) -> float:
+        """Share of the control period the last second's steps took (median)."""
+        recent = self.stats.wall_per_frame_us[-250:]
+        if not recent:
+            return 0.0
+        return sorted(recent)[len(recent) // 2] / self.timing.period_us
+
+    def _announce_timing(self) -> None:
+        """Real time: every 10 s, the loop's timing as an informational STATUSTEXT."""
+        if not self.settings.realtime or self.timing.ticks == 0:
+            return
+        t = self.timing.summary()
+        self.protocol.statustext(6, f"loop p99 {t['p99_us']:.0f}us overruns {t['overruns']}")
 
     def report(self) -> dict[str, Any]:
         """Counters and timing of the run, for the run folder."""

@@ -108,7 +108,8 @@ class GcsProtocol:
             sensors_fresh=fresh, estimate_healthy=bool(est is not None and est.healthy),
             controller_engaged=engaged,
             rejections=sum(rejection_counts(fc)),
-            malformed=fc.plant.counters.malformed + fc.gcs.counters.malformed))
+            malformed=fc.plant.counters.malformed + fc.gcs.counters.malformed,
+            load_frac=fc.load_frac(), overruns=fc.timing.overruns))
 
     def telemetry(self, out: FlightOutput) -> None:
         """ATTITUDE, VFR_HUD, AOA_SSA and the controller status for the newest step."""

@@ -250,7 +250,8 @@ def encode_heartbeat(*, armed: bool = False, mode: int = 0,
 
 
 def encode_sys_status(*, sensors_fresh: bool, estimate_healthy: bool, controller_engaged: bool,
-                      rejections: int, malformed: int) -> MavlinkMessage:
+                      rejections: int, malformed: int, load_frac: float = 0.0,
+                      overruns: int = 0) -> MavlinkMessage:
     """``SYS_STATUS`` with the health of sensors, estimator and control loops.
 
     Parameters
@@ -266,12 +267,16 @@ def encode_sys_status(*, sensors_fresh: bool, estimate_healthy: bool, controller
         Sensor samples refused by the estimator (``errors_count1``, saturated at 65535).
     malformed : int
         Frames dropped by the links (``errors_comm``, saturated at 65535).
+    load_frac : float
+        Share of the control period the control step takes (``load``, in 0.1 %).
+    overruns : int
+        Control-loop overruns so far (``errors_count2``, saturated at 65535).
 
     Returns
     -------
     MAVLink_sys_status_message
         Present/enabled/health bitmasks; no battery (voltage UINT16_MAX, current and
-        remaining -1); load 0.
+        remaining -1).
     """
     mav = dialect()
     sensors = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR_3D_ACCEL
@@ -286,9 +291,11 @@ def encode_sys_status(*, sensors_fresh: bool, estimate_healthy: bool, controller
     return mav.MAVLink_sys_status_message(
         onboard_control_sensors_present=sensors | ahrs | control,
         onboard_control_sensors_enabled=enabled, onboard_control_sensors_health=health,
-        load=0, voltage_battery=65535, current_battery=-1, battery_remaining=-1,
+        load=clip_int(round(load_frac * 1000.0), 0, 1000), voltage_battery=65535,
+        current_battery=-1, battery_remaining=-1,
         drop_rate_comm=0, errors_comm=clip_int(malformed, 0, 65535),
-        errors_count1=clip_int(rejections, 0, 65535), errors_count2=0, errors_count3=0,
+        errors_count1=clip_int(rejections, 0, 65535),
+        errors_count2=clip_int(overruns, 0, 65535), errors_count3=0,
         errors_count4=0)
 
 

@@ -326,6 +326,15 @@ def test_sys_status_health_is_what_a_ground_station_reads(mav, fresh, estimate_o
     assert (msg.errors_count1, msg.errors_comm) == (65535, 3)
 
 
+def test_sys_status_carries_loop_load_and_overruns(mav):
+    # GIVEN a step taking 23.4 % of its period and 70 000 overruns WHEN sent
+    msg = autopilot_to(codec.encode_sys_status(
+        sensors_fresh=True, estimate_healthy=True, controller_engaged=True, rejections=0,
+        malformed=0, load_frac=0.234, overruns=70000), mav, mav)
+    # THEN load is in 0.1 % and the overrun count saturates at the field's range
+    assert (msg.load, msg.errors_count2) == (234, 65535)
+
+
 def test_pack_for_log_gives_the_mavlink2_frame():
     frame = codec.pack_for_log(codec.encode_heartbeat())
     assert frame[0] == 0xFD
