@@ -64,7 +64,6 @@ class LinkSettings:
     system_id: int = 1  #: our MAVLink system id
     component_id: int = 1  #: MAV_COMP_ID_AUTOPILOT1
     plant_system_id: int = 1  #: the plant's system id (others on the plant link dropped)
-    plant_component_id: int = 51  #: the plant's component id (ours on the plant link: 1)
     realtime: bool = False  #: False: lockstep on the plant's frames
     wait_arm: bool = False  #: do not answer frames until a ground station arms
     telemetry_hz: float = 25.0  #: ATTITUDE, VFR_HUD, AOA_SSA, status to the GCS, Hz (wall)
