@@ -60,3 +60,17 @@ def test_no_code_reads_the_shared_folder():
     for package in ("sitl_plant", "autopilot", "gcs_tools"):
         for path in modules(package):
             assert "../shared" not in path.read_text(), path
+
+
+#: Process shells gcs_tools must never drive directly: it talks to the processes over
+#: MAVLink, and uses only their cores, codecs and config loaders in process.
+PROCESS_SHELLS = ("autopilot.runtime", "autopilot.mavlink.endpoint", "autopilot.__main__",
+                  "sitl_plant.runtime.server", "sitl_plant.mavlink.endpoint",
+                  "sitl_plant.__main__")
+
+
+@pytest.mark.parametrize("path", list(modules("gcs_tools")),
+                         ids=lambda p: str(p.relative_to(ROOT)))
+def test_gcs_tools_never_imports_a_process_shell(path):
+    bad = [n for n in imported_names(path) if n.startswith(PROCESS_SHELLS)]
+    assert not bad, f"{path.relative_to(ROOT)} imports {bad}"
