@@ -11,10 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from autopilot.config import AutopilotConfig, ConfigError, load_autopilot_config
+from autopilot.config import ConfigError, flight_law, load_autopilot_config
 from autopilot.control import types as ct
-from autopilot.estimation.initialisation import uninitialised_state
-from autopilot.flight.step import FlightLaw, FlightState
+from autopilot.flight.step import initial_flight_state
 from autopilot.runtime.flight_computer import FlightComputer, LinkSettings, warm_up_kernels
 
 
@@ -31,24 +30,6 @@ def _parse_sets(items: list[str]) -> dict[str, object]:
     return out
 
 
-def flight_law(config: AutopilotConfig, controller: str | None = None) -> FlightLaw:
-    """The flight law a config describes (``controller`` overrides the config's choice)."""
-    name = controller or config.controller
-    gains = config.tsmc.packed if name == "tsmc" else config.baseline.packed
-    return FlightLaw(name, gains, config.onboard_model.packed,
-                     config.onboard_model.morelli_coefficients, config.actuator_model.packed,
-                     config.control_step_s, config.estimator)
-
-
-def initial_flight_state(config: AutopilotConfig) -> FlightState:
-    """Before the first frame: EKF waiting to initialise, surfaces neutral, throttle 0.
-
-    The shell replaces surfaces and throttle with the actuators' reported positions
-    before the controller engages (bumpless start).
-    """
-    return FlightState(uninitialised_state(config.estimator), None, np.zeros(3), 0.0)
-
-
 def _host_port(text: str) -> tuple[str, int]:
     host, sep, port = text.rpartition(":")
     if not sep:
@@ -63,18 +44,15 @@ def _interrupt(signum: int, frame: object) -> None:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     config = load_autopilot_config(args.config, _parse_sets(args.set))
-    controller = args.controller or config.controller
-    if controller == "backstepping":
-        controller = "baseline"
-    law = flight_law(config, controller)
+    law = flight_law(config, args.controller)
     settings = LinkSettings(plant_address=args.plant, gcs_bind=(args.host, args.gcs_port),
                             realtime=args.realtime, wait_arm=args.wait_arm,
                             telemetry_hz=config.telemetry_rate_hz, failsafe=config.failsafe,
                             envelope_rad=config.envelope_rad,
                             log_dir=Path(args.log_dir) if args.log_dir else None,
                             max_runtime_s=args.max_runtime_s)
-    warm_up_kernels(law, initial_flight_state(config))
-    fc = FlightComputer(law, initial_flight_state(config), settings,
+    warm_up_kernels(law, initial_flight_state(config.estimator))
+    fc = FlightComputer(law, initial_flight_state(config.estimator), settings,
                         np.array(config.tsmc.packed[ct.GN_LIMIT]))
     host, port = fc.gcs.address
     print(f"F16-AUTOPILOT READY udp:{host}:{port}", flush=True)

@@ -30,6 +30,7 @@ from autopilot.control.types import (
 from autopilot.data import load_morelli_coefficients
 from autopilot.errors import ConfigError
 from autopilot.estimation.types import EkfParams
+from autopilot.flight.step import FlightLaw
 from autopilot.runtime.failsafe import FailsafeTimes
 
 __all__ = ["AutopilotConfig", "ConfigError", "default_config_path", "load_autopilot_config"]
@@ -349,3 +350,26 @@ def _envelope(sec: _Section) -> tuple[float, float, float]:
         limits.append(math.radians(value))
     sec.finish()
     return (limits[0], limits[1], limits[2])
+
+
+def flight_law(config: AutopilotConfig, controller: str | None = None) -> FlightLaw:
+    """The flight law a config describes.
+
+    Parameters
+    ----------
+    config : AutopilotConfig
+        A loaded config.
+    controller : str, optional
+        "tsmc", "baseline" (or its alias "backstepping"); default: the config's choice.
+
+    Returns
+    -------
+    FlightLaw
+        Controller, its packed gains, the onboard models and the EKF parameters.
+    """
+    name = controller or config.controller
+    name = "baseline" if name == "backstepping" else name
+    gains = config.tsmc.packed if name == "tsmc" else config.baseline.packed
+    return FlightLaw(name, gains, config.onboard_model.packed,
+                     config.onboard_model.morelli_coefficients, config.actuator_model.packed,
+                     config.control_step_s, config.estimator)

@@ -18,10 +18,10 @@ from typing import Any
 
 import numpy as np
 
+from autopilot.config import flight_law
 from autopilot.control import types as ct
-from autopilot.estimation.initialisation import uninitialised_state
-from autopilot.flight.step import FlightLaw, FlightState, flight_step, follow_actuators
-from autopilot.flight.targets import TargetSchedule, schedule_target, target_at
+from autopilot.flight.step import FlightState, fly_frame, initial_flight_state
+from autopilot.flight.targets import TargetSchedule, schedule_target
 from autopilot.mavlink import codec as fc_codec
 from autopilot.mavlink.assembler import FrameAssembler
 from autopilot.messages import AttitudeTarget
@@ -75,15 +75,6 @@ def wire_schedule(scenario: Scenario, trim_alpha_rad: float) -> TargetSchedule:
     return sched
 
 
-def flight_law_for(setup: LoopSetup) -> FlightLaw:
-    """The flight law of a loop setup (controller, gains, onboard models, EKF)."""
-    ap = setup.autopilot
-    name = "tsmc" if setup.controller == "tsmc" else "baseline"
-    gains = ap.tsmc.packed if name == "tsmc" else ap.baseline.packed
-    return FlightLaw(name, gains, ap.onboard_model.packed, ap.onboard_model.morelli_coefficients,
-                     ap.actuator_model.packed, ap.control_step_s, ap.estimator)
-
-
 def fly_estimated(setup: LoopSetup, sensor_params: SensorParams, seed: int,
                   progress: Callable[[float], None] | None = None) -> EstimatedLog:
     """Fly the scenario on sensors and the EKF, every frame through the codecs.
@@ -104,7 +95,7 @@ def fly_estimated(setup: LoopSetup, sensor_params: SensorParams, seed: int,
     EstimatedLog
         Records per control step, truth and estimate.
     """
-    plant, law = setup.plant, flight_law_for(setup)
+    plant, law = setup.plant, flight_law(setup.autopilot, setup.controller)
     period_us = int(round(law.dt_s * 1e6))
     n_steps, n = period_us // plant.step_us, int(round(setup.scenario.duration_s / law.dt_s))
     limits = np.array([plant.params.elevator_limit_rad, plant.params.aileron_limit_rad,
@@ -116,7 +107,7 @@ def fly_estimated(setup: LoopSetup, sensor_params: SensorParams, seed: int,
     down = _Wire(plant_codec.DIALECT, dialect, (1, 51))
     up = _Wire(dialect, plant_codec.DIALECT, (1, 1))
     assembler = FrameAssembler(limits)
-    state = FlightState(uninitialised_state(law.estimator), None, np.zeros(3), 0.0)
+    state = initial_flight_state(law.estimator)
     schedule = wire_schedule(setup.scenario, setup.trim.condition.alpha_rad)
     rec = {k: np.full((n, w), np.nan) for k, w in (("truth", 10), ("target", 3), ("cmd", 3),
                                                   ("surf", 3), ("out", ct.N_OUTPUT),
@@ -128,11 +119,9 @@ def fly_estimated(setup: LoopSetup, sensor_params: SensorParams, seed: int,
                                                      limits, command.throttle_frac,
                                                      plant_codec.GeoOrigin(0.0, 0.0)):
             sensor_frame = assembler.add(down.carry(msg))
-        state = follow_actuators(state, assembler.positions_rad, assembler.throttle_frac)
         t_s = frame.aircraft.time_s
-        schedule = target_at(schedule, frame.aircraft.time_us)
-        target = schedule.current
-        state, out = flight_step(state, sensor_frame, target, law)
+        state, schedule, out = fly_frame(state, schedule, sensor_frame, law,
+                                         (assembler.positions_rad, assembler.throttle_frac))
         _, command = plant_codec.decode_actuator_controls(
             up.carry(fc_codec.encode_surface_command(out.command, limits)), limits)
         _record(rec, k, truth, frame.aircraft.surfaces_rad, out.target, command, out)

@@ -19,6 +19,8 @@ from autopilot.control import attitude_controller, baseline_backstepping
 from autopilot.control import types as ct
 from autopilot.control.actuator_model import actuator_kernel
 from autopilot.estimation import ekf
+from autopilot.estimation.initialisation import uninitialised_state
+from autopilot.flight.targets import TargetSchedule, target_at
 from autopilot.messages import AttitudeTarget, SensorFrame, StateEstimate, SurfaceCommand
 
 FloatArray = ct.FloatArray
@@ -147,3 +149,52 @@ def follow_actuators(state: FlightState, positions_rad: FloatArray | None,
     if throttle_frac is not None and np.isfinite(throttle_frac):
         throttle = float(throttle_frac)
     return FlightState(state.estimator, None, np.array(positions_rad, dtype=float), throttle)
+
+
+def initial_flight_state(estimator: ekf.EkfParams) -> FlightState:
+    """Before the first frame: EKF waiting to start, surfaces neutral, throttle 0.
+
+    :func:`follow_actuators` replaces surfaces and throttle with the actuators' reported
+    ones until the controller engages.
+    """
+    return FlightState(uninitialised_state(estimator), None, np.zeros(3), 0.0)
+
+
+def fly_frame(state: FlightState, schedule: TargetSchedule, frame: SensorFrame,
+              law: FlightLaw, reported: tuple[FloatArray | None, float | None],
+              override: AttitudeTarget | None = None,
+              ) -> tuple[FlightState, TargetSchedule, FlightOutput]:
+    """One frame as the flight computer flies it: actuators, target in force, flight step.
+
+    The process, log replay and the in-process loop all call this, so they cannot drift
+    apart.
+
+    Parameters
+    ----------
+    state : FlightState
+        Memory from the previous frame.
+    schedule : TargetSchedule
+        Targets in force and waiting.
+    frame : SensorFrame
+        This frame's samples.
+    law : FlightLaw
+        Controller, gains and onboard models.
+    reported : tuple
+        The actuators' reported (surfaces rad (3,), throttle) or Nones, for engagement.
+    override : AttitudeTarget, optional
+        A failsafe target that replaces the schedule (wings level).
+
+    Returns
+    -------
+    tuple
+        New state, the schedule after this frame (with the hold target adopted when
+        none was given), and the step's output.
+    """
+    state = follow_actuators(state, *reported)
+    schedule = target_at(schedule, frame.time_us)
+    if override is not None:
+        schedule = TargetSchedule(override, ())
+    state, out = flight_step(state, frame, schedule.current, law)
+    if schedule.current is None and out.estimate.healthy:
+        schedule = TargetSchedule(out.target, schedule.pending)
+    return state, schedule, out

@@ -28,9 +28,9 @@ from autopilot.flight.step import (
     FlightOutput,
     FlightState,
     flight_step,
-    follow_actuators,
+    fly_frame,
 )
-from autopilot.flight.targets import TargetSchedule, target_at
+from autopilot.flight.targets import TargetSchedule
 from autopilot.mavlink import codec
 from autopilot.mavlink.assembler import FrameAssembler
 from autopilot.mavlink.endpoint import LOOPBACK, MavlinkEndpoint
@@ -144,15 +144,13 @@ class FlightComputer:
         self.sim_time_us = time_us
         if not self.armed:
             return
-        self.state = follow_actuators(self.state, self.assembler.positions_rad,
-                                      self.assembler.throttle_frac)
         wall0 = time.perf_counter()
-        self.schedule = target_at(self.schedule, time_us)
+        override = None
         if self.failsafe.mode == FlightMode.WINGS_LEVEL and self.trim_alpha_rad is not None:
-            self.schedule = TargetSchedule(AttitudeTarget(self.trim_alpha_rad, 0.0, 0.0), ())
-        self.state, out = flight_step(self.state, frame, self.schedule.current, self.law)
-        if self.schedule.current is None and out.estimate.healthy:
-            self.schedule = TargetSchedule(out.target, self.schedule.pending)
+            override = AttitudeTarget(self.trim_alpha_rad, 0.0, 0.0)
+        self.state, self.schedule, out = fly_frame(
+            self.state, self.schedule, frame, self.law,
+            (self.assembler.positions_rad, self.assembler.throttle_frac), override)
         if self.trim_alpha_rad is None and self.state.controller is not None:
             self.trim_alpha_rad = out.estimate.alpha_rad
         reply = codec.encode_surface_command(out.command, self.limits_rad)

@@ -21,12 +21,11 @@ from typing import Any
 
 import numpy as np
 
-from autopilot.config import load_autopilot_config
+from autopilot.config import flight_law, load_autopilot_config
 from autopilot.control import types as ct
-from autopilot.estimation.initialisation import uninitialised_state
 from autopilot.flight.parameters import ParamError, set_param
-from autopilot.flight.step import FlightLaw, FlightState, flight_step, follow_actuators
-from autopilot.flight.targets import TargetSchedule, refusal, schedule_target, target_at
+from autopilot.flight.step import FlightLaw, fly_frame, initial_flight_state
+from autopilot.flight.targets import TargetSchedule, refusal, schedule_target
 from autopilot.mavlink import codec
 from autopilot.mavlink.assembler import FrameAssembler
 from gcs_tools.replay.log_reader import ReadReport, read_tlog
@@ -77,19 +76,12 @@ def _run_config(run_dir: Path, overrides: dict[str, Any] | None) -> tuple[Any, s
     return config, run["controller"]
 
 
-def _law(config: Any, controller: str) -> FlightLaw:
-    gains = config.tsmc.packed if controller == "tsmc" else config.baseline.packed
-    return FlightLaw(controller, gains, config.onboard_model.packed,
-                     config.onboard_model.morelli_coefficients, config.actuator_model.packed,
-                     config.control_step_s, config.estimator)
-
-
 class _Vehicle:
     """The flight computer's memory, as replay rebuilds it."""
 
     def __init__(self, law: FlightLaw, limits: np.ndarray, estimator_params: Any) -> None:
         self.law = law
-        self.state = FlightState(uninitialised_state(estimator_params), None, np.zeros(3), 0.0)
+        self.state = initial_flight_state(estimator_params)
         self.schedule = TargetSchedule()
         self.assembler = FrameAssembler(limits)
         self.armed = False
@@ -137,7 +129,7 @@ def replay_run(run_dir: Path | str, overrides: dict[str, Any] | None = None) -> 
     run_dir = Path(run_dir)
     config, controller = _run_config(run_dir, overrides)
     limits = np.array(config.tsmc.packed[ct.GN_LIMIT])
-    vehicle = _Vehicle(_law(config, controller), limits, config.estimator)
+    vehicle = _Vehicle(flight_law(config, controller), limits, config.estimator)
     plant_rep, gcs_rep = ReadReport(run_dir / "plant_link.tlog"), ReadReport(
         run_dir / "gcs_link.tlog")
     ground = _ground_messages(gcs_rep.path, gcs_rep)
@@ -174,12 +166,8 @@ def replay_run(run_dir: Path | str, overrides: dict[str, Any] | None = None) -> 
 def _fly(vehicle: _Vehicle, frame: Any, result: ReplayResult,
          limits: np.ndarray) -> tuple[float, ...]:
     a = vehicle.assembler
-    vehicle.state = follow_actuators(vehicle.state, a.positions_rad, a.throttle_frac)
-    vehicle.schedule = target_at(vehicle.schedule, frame.time_us)
-    vehicle.state, out = flight_step(vehicle.state, frame, vehicle.schedule.current,
-                                     vehicle.law)
-    if vehicle.schedule.current is None and out.estimate.healthy:
-        vehicle.schedule = TargetSchedule(out.target, vehicle.schedule.pending)
+    vehicle.state, vehicle.schedule, out = fly_frame(
+        vehicle.state, vehicle.schedule, frame, vehicle.law, (a.positions_rad, a.throttle_frac))
     vehicle.stepped_us = frame.time_us
     msg = codec.encode_surface_command(out.command, limits)
     controls = tuple(_f32(float(c)) for c in msg.controls[:4])
