@@ -32,7 +32,6 @@ from gcs_tools.replay.log_reader import ReadReport, read_tlog
 
 CHANNELS = ("elevator", "aileron", "rudder", "throttle")
 SYSTEM_ID = 1
-ENVELOPE_RAD = tuple(np.radians([25.0, 10.0, 80.0]))
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,8 +78,9 @@ def _run_config(run_dir: Path, overrides: dict[str, Any] | None) -> tuple[Any, s
 class _Vehicle:
     """The flight computer's memory, as replay rebuilds it."""
 
-    def __init__(self, law: FlightLaw, limits: np.ndarray, estimator_params: Any) -> None:
-        self.law = law
+    def __init__(self, law: FlightLaw, limits: np.ndarray, estimator_params: Any,
+                 envelope_rad: tuple[float, float, float]) -> None:
+        self.law, self.envelope_rad = law, envelope_rad
         self.state = initial_flight_state(estimator_params)
         self.schedule = TargetSchedule()
         self.assembler = FrameAssembler(limits)
@@ -94,7 +94,7 @@ class _Vehicle:
                 self.armed = codec.arm_requested(msg)
                 return
             decoded = codec.decode_target_command(msg)
-            if decoded is not None and refusal(decoded[0], ENVELOPE_RAD) is None:
+            if decoded is not None and refusal(decoded[0], self.envelope_rad) is None:
                 self.schedule = schedule_target(self.schedule, decoded[0], decoded[1],
                                                 stamp_us)
         elif kind == "PARAM_SET" and codec.addressed_to(msg, SYSTEM_ID):
@@ -129,7 +129,8 @@ def replay_run(run_dir: Path | str, overrides: dict[str, Any] | None = None) -> 
     run_dir = Path(run_dir)
     config, controller = _run_config(run_dir, overrides)
     limits = np.array(config.tsmc.packed[ct.GN_LIMIT])
-    vehicle = _Vehicle(flight_law(config, controller), limits, config.estimator)
+    vehicle = _Vehicle(flight_law(config, controller), limits, config.estimator,
+                       config.envelope_rad)
     plant_rep, gcs_rep = ReadReport(run_dir / "plant_link.tlog"), ReadReport(
         run_dir / "gcs_link.tlog")
     ground = _ground_messages(gcs_rep.path, gcs_rep)
