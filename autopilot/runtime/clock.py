@@ -1,36 +1,11 @@
-"""Clocks for the run loop: simulated time from sensor frames, or the wall clock.
+"""Loop timing of the flight computer's real-time runs (the plant's sensor frames pace it).
 
-Nothing below ``runtime/`` knows which one is in use; cores get ``time_us`` or ``dt_s``.
+Cores never read a clock; they get ``time_us`` or ``dt_s``.
 """
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
-from typing import Protocol
-
-
-class Clock(Protocol):
-    """What the run loop asks of a clock."""
-
-    def now_us(self) -> int:
-        """The current time, us."""
-        ...
-
-
-@dataclass(slots=True)
-class SimClock:
-    """Simulated time: the ``time_usec`` of the newest sensor frame (lockstep)."""
-
-    time_us: int = 0  #: newest sensor-frame time, us
-
-    def now_us(self) -> int:
-        """The newest sensor-frame time, us."""
-        return self.time_us
-
-    def follow(self, time_us: int) -> None:
-        """Advance to a new sensor-frame time (never backwards)."""
-        self.time_us = max(self.time_us, int(time_us))
 
 
 @dataclass(slots=True)
@@ -58,39 +33,3 @@ class LoopTiming:
         return {"ticks": self.ticks, "overruns": self.overruns,
                 "p50_us": errs[len(errs) // 2], "p99_us": errs[int(0.99 * (len(errs) - 1))],
                 "max_us": errs[-1]}
-
-
-class WallClock:
-    """The wall clock, for interactive real-time runs: absolute deadlines, no drift."""
-
-    def __init__(self, period_us: int) -> None:
-        self._start_ns = time.monotonic_ns()
-        self._period_ns = period_us * 1000
-        self._next_ns = self._start_ns
-        self.timing = LoopTiming(period_us)
-
-    def now_us(self) -> int:
-        """Microseconds since the clock started."""
-        return (time.monotonic_ns() - self._start_ns) // 1000
-
-    def remaining_s(self) -> float:
-        """Seconds until the next deadline (negative if it has passed)."""
-        return (self._next_ns + self._period_ns - time.monotonic_ns()) * 1e-9
-
-    def wait_next_tick(self) -> int:
-        """Sleep until the next absolute deadline, record the lateness, return its time.
-
-        A late loop does not try to catch up with a burst: deadlines that have already
-        passed are skipped (and counted as overruns).
-        """
-        self._next_ns += self._period_ns
-        remaining = self._next_ns - time.monotonic_ns()
-        if remaining > 200_000:
-            time.sleep((remaining - 150_000) * 1e-9)
-        while time.monotonic_ns() < self._next_ns:
-            pass
-        late_ns = time.monotonic_ns() - self._next_ns
-        self.timing.record(late_ns / 1000.0)
-        if late_ns >= self._period_ns:
-            self._next_ns += (late_ns // self._period_ns) * self._period_ns
-        return (self._next_ns - self._start_ns) // 1000

@@ -17,6 +17,7 @@ import dataclasses
 import math
 import select
 import time
+from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -109,6 +110,7 @@ class FlightComputer:
         self.last: tuple[int, Any, FlightOutput | None] | None = None  # (time, msg, output)
         self.assembler = FrameAssembler(self.limits_rad)
         self.stats = _Stats()
+        self.recent_step_us: deque[float] = deque(maxlen=250)  #: the last second's steps
         self.timing = LoopTiming(int(round(law.dt_s * 1e6)))
         self.last_frame_wall: float | None = None
         self.last_gcs_wall: float | None = None
@@ -154,7 +156,10 @@ class FlightComputer:
         if self.trim_alpha_rad is None and self.state.controller is not None:
             self.trim_alpha_rad = out.estimate.alpha_rad
         reply = codec.encode_surface_command(out.command, self.limits_rad)
-        self.stats.wall_per_frame_us.append((time.perf_counter() - wall0) * 1e6)
+        step_us = (time.perf_counter() - wall0) * 1e6
+        self.recent_step_us.append(step_us)
+        if len(self.stats.wall_per_frame_us) < 1_000_000:  # about an hour at 250 Hz
+            self.stats.wall_per_frame_us.append(step_us)
         self.stats.frames += 1
         self.last = (time_us, reply, out)
         self.stepped_us = time_us
@@ -235,7 +240,7 @@ class FlightComputer:
 
     def load_frac(self) -> float:
         """Share of the control period the last second's steps took (median)."""
-        recent = self.stats.wall_per_frame_us[-250:]
+        recent = list(self.recent_step_us)
         if not recent:
             return 0.0
         return sorted(recent)[len(recent) // 2] / self.timing.period_us

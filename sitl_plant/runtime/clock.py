@@ -1,36 +1,13 @@
-"""Clocks for the run loop: simulated time from sensor frames, or the wall clock.
+"""The plant's real-time clock: absolute deadlines, and the loop's timing record.
 
-Nothing below ``runtime/`` knows which one is in use; cores get ``time_us`` or ``dt_s``.
+In lockstep the plant is the clock itself (its frames carry ``time_us``); cores never
+read a clock, they get ``time_us`` or ``dt_s``.
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Protocol
-
-
-class Clock(Protocol):
-    """What the run loop asks of a clock."""
-
-    def now_us(self) -> int:
-        """The current time, us."""
-        ...
-
-
-@dataclass(slots=True)
-class SimClock:
-    """Simulated time: the ``time_usec`` of the newest sensor frame (lockstep)."""
-
-    time_us: int = 0  #: newest sensor-frame time, us
-
-    def now_us(self) -> int:
-        """The newest sensor-frame time, us."""
-        return self.time_us
-
-    def follow(self, time_us: int) -> None:
-        """Advance to a new sensor-frame time (never backwards)."""
-        self.time_us = max(self.time_us, int(time_us))
 
 
 @dataclass(slots=True)
