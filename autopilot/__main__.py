@@ -6,28 +6,14 @@ import argparse
 import json
 import signal
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
-from autopilot.config import ConfigError, flight_law, load_autopilot_config
+from autopilot.config import ConfigError, flight_law, load_autopilot_config, parse_overrides
 from autopilot.control import types as ct
 from autopilot.flight.step import initial_flight_state
 from autopilot.runtime.flight_computer import FlightComputer, LinkSettings, warm_up_kernels
-
-
-def _parse_sets(items: list[str]) -> dict[str, object]:
-    out: dict[str, object] = {}
-    for item in items:
-        key, sep, text = item.partition("=")
-        if not sep or not key:
-            raise ConfigError(f"--set {item!r}: expected dotted.key=value")
-        try:
-            out[key.strip()] = tomllib.loads(f"v = {text.strip()}")["v"]
-        except tomllib.TOMLDecodeError:
-            out[key.strip()] = text.strip()
-    return out
 
 
 def _host_port(text: str) -> tuple[str, int]:
@@ -43,7 +29,7 @@ def _interrupt(signum: int, frame: object) -> None:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    config = load_autopilot_config(args.config, _parse_sets(args.set))
+    config = load_autopilot_config(args.config, parse_overrides(args.set))
     law = flight_law(config, args.controller)
     settings = LinkSettings(plant_address=args.plant, gcs_bind=(args.host, args.gcs_port),
                             realtime=args.realtime, wait_arm=args.wait_arm,

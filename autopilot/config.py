@@ -373,3 +373,23 @@ def flight_law(config: AutopilotConfig, controller: str | None = None) -> Flight
     return FlightLaw(name, gains, config.onboard_model.packed,
                      config.onboard_model.morelli_coefficients, config.actuator_model.packed,
                      config.control_step_s, config.estimator)
+
+
+def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
+    """``KEY=VALUE`` command-line pairs into overrides (a value is read as TOML, else text).
+
+    Raises
+    ------
+    ConfigError
+        If an item has no ``=`` or no key.
+    """
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"--set {item!r}: expected dotted.key=value")
+        try:
+            out[key.strip()] = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            out[key.strip()] = text.strip()
+    return out

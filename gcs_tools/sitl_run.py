@@ -19,10 +19,10 @@ from importlib import metadata
 from pathlib import Path
 from typing import TextIO
 
+from autopilot.config import parse_overrides
 from gcs_tools import commands
 from gcs_tools.link import GcsLink, LinkTimeout
 from gcs_tools.processes import Child, ChildError, start_child, stop_children
-from gcs_tools.replay.cli import parse_sets
 from gcs_tools.scenario import Scenario
 
 
@@ -60,7 +60,7 @@ def _plant_args(opt: SitlOptions) -> list[str]:
 def autopilot_overrides(opt: SitlOptions) -> dict[str, object]:
     """Every config key the flight computer is started with, beyond its config file."""
     return {"onboard_model.loading": opt.scenario.autopilot_loading,
-            **parse_sets(opt.autopilot_sets)}
+            **parse_overrides(opt.autopilot_sets)}
 
 
 def _autopilot_args(opt: SitlOptions, plant: Child) -> list[str]:

@@ -7,7 +7,6 @@ import dataclasses
 import json
 import math
 import sys
-import tomllib
 from pathlib import Path
 
 from sitl_plant.config import (
@@ -17,6 +16,7 @@ from sitl_plant.config import (
     build_model,
     load_plant_config,
     load_sensor_config,
+    parse_overrides,
 )
 from sitl_plant.runtime.open_loop import fly_open_loop
 from sitl_plant.runtime.server import ServerSettings, StallError, build_server
@@ -91,23 +91,9 @@ def _cmd_fly(args: argparse.Namespace) -> int:
     return 0
 
 
-def _parse_sets(items: list[str]) -> dict[str, object]:
-    """``key=value`` pairs (values parsed as TOML scalars) into an overrides dict."""
-    out: dict[str, object] = {}
-    for item in items:
-        key, sep, text = item.partition("=")
-        if not sep or not key:
-            raise ConfigError(f"--set {item!r}: expected dotted.key=value")
-        try:
-            out[key.strip()] = tomllib.loads(f"v = {text.strip()}")["v"]
-        except tomllib.TOMLDecodeError:
-            out[key.strip()] = text.strip()
-    return out
-
-
 def _cmd_run(args: argparse.Namespace) -> int:
     plant_sets, sensor_sets = {}, {}
-    for key, value in _parse_sets(args.set).items():
+    for key, value in parse_overrides(args.set).items():
         if key.startswith("sensors."):
             sensor_sets[key.removeprefix("sensors.")] = value
         else:

@@ -369,3 +369,23 @@ def load_sensor_config(path: str | Path | None = None,
     from sitl_plant.sensor_config import load_sensor_config as load
 
     return load(path, overrides)
+
+
+def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
+    """``KEY=VALUE`` command-line pairs into overrides (a value is read as TOML, else text).
+
+    Raises
+    ------
+    ConfigError
+        If an item has no ``=`` or no key.
+    """
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"--set {item!r}: expected dotted.key=value")
+        try:
+            out[key.strip()] = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            out[key.strip()] = text.strip()
+    return out

@@ -6,29 +6,15 @@ import argparse
 import json
 import math
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
+from autopilot.config import parse_overrides
 from gcs_tools.replay.replay import CHANNELS, ReplayResult, replay_run
 
 OPEN_LOOP_NOTE = ("OPEN LOOP: the aircraft is the recorded one and cannot respond to the "
                   "changed commands; tracking metrics are the flight's own.")
-
-
-def parse_sets(items: list[str] | tuple[str, ...]) -> dict[str, object]:
-    """``KEY=VALUE`` pairs (values read as TOML, else kept as text) into overrides."""
-    out: dict[str, object] = {}
-    for item in items:
-        key, sep, text = item.partition("=")
-        if not sep or not key.strip():
-            raise ValueError(f"--set {item!r}: expected dotted.key=value")
-        try:
-            out[key.strip()] = tomllib.loads(f"v = {text.strip()}")["v"]
-        except tomllib.TOMLDecodeError:
-            out[key.strip()] = text.strip()
-    return out
 
 
 def command_diff(result: ReplayResult) -> dict[str, object]:
@@ -67,7 +53,7 @@ def command_diff(result: ReplayResult) -> dict[str, object]:
 def cmd_replay(args: argparse.Namespace) -> int:
     """Replay a run folder; exit 0 if identical (or, with --set, after the diff report)."""
     run_dir = Path(args.run_dir)
-    overrides = parse_sets(args.set)
+    overrides = parse_overrides(args.set)
     result = replay_run(run_dir, overrides or None)
     for rep in result.reports:
         print(rep.summary(), file=sys.stderr)
