@@ -33,7 +33,8 @@ def command_diff(result: ReplayResult) -> dict[str, object]:
         fractions instead of degrees.
     """
     rec, rep = np.array(result.recorded), np.array(result.replayed)
-    limits_deg = np.array([25.0, 21.5, 30.0, 1.0])  # wire normalisation -> physical units
+    # The wire carries commands normalised by the surface limits; throttle is a fraction.
+    limits_deg = np.array([*np.degrees(result.limits_rad), 1.0])
     rec, rep = rec * limits_deg, rep * limits_deg
     ok = np.isfinite(rec).all(axis=1)
     rec, rep = rec[ok], rep[ok]

@@ -56,6 +56,7 @@ class ReplayResult:
     replayed: list[tuple[float, ...]] = field(default_factory=list)  #: replayed controls
     diagnostics: list[np.ndarray] = field(default_factory=list)  #: controller outputs
     reports: tuple[ReadReport, ...] = ()  #: how the logs read
+    limits_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)  #: surface limits of the wire
 
     @property
     def identical(self) -> bool:
@@ -134,7 +135,8 @@ def replay_run(run_dir: Path | str, overrides: dict[str, Any] | None = None) -> 
     plant_rep, gcs_rep = ReadReport(run_dir / "plant_link.tlog"), ReadReport(
         run_dir / "gcs_link.tlog")
     ground = _ground_messages(gcs_rep.path, gcs_rep)
-    result = ReplayResult(reports=(plant_rep, gcs_rep))
+    result = ReplayResult(reports=(plant_rep, gcs_rep),
+                          limits_rad=tuple(float(v) for v in limits))
     recorded: dict[int, tuple[float, ...]] = {}
     pending: dict[int, tuple[float, ...]] = {}
     g = 0
