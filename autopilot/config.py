@@ -8,6 +8,7 @@ degree value exists past this module.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import sys
 import tomllib
@@ -155,6 +156,7 @@ def _controllers(control: _Section) -> tuple[TsmcGains, BaselineGains]:
         surface_coefficient=ts.vector3("surface_coefficient"), rho1=rho1, rho2=rho2,
         e2dot_source=ts.take("e2dot_source"),
         e2dot_filter_tau_s=ts.number("e2dot_filter_tau_s"),
+        rate_anti_windup_margin=ts.number("rate_anti_windup_margin"),
         command_filter=common[0], ntd=common[1], ndo=common[2], limits=common[3])
     baseline = BaselineGains(k1=bs.vector3("k1"), k2=bs.vector3("k2"),
                              command_filter=common[0], ntd=common[1], ndo=common[2],
@@ -313,6 +315,7 @@ def load_autopilot_config(path: Path | str | None = None,
         model = _onboard_model(root.sub("onboard_model"))
         tsmc, baseline = _controllers(root.sub("control"))
         actuators = _actuator_model(root.sub("actuator_model"), tsmc.limits)
+        tsmc = dataclasses.replace(tsmc, servo_rate_gap_rad=actuators.rate_saturation_gap_rad)
         estimator = _estimator(root.sub("estimator"))
         failsafe, envelope = _failsafe(root.sub("failsafe")), _envelope(root.sub("envelope"))
         telemetry_hz = root.number("telemetry_rate_hz")

@@ -109,8 +109,11 @@ def prepare(scenario: Scenario, controller: str, plant_config: PlantConfig,
             aileron=dataclasses.replace(config.aileron, rate_limit_rad_s=unlimited),
             rudder=dataclasses.replace(config.rudder, rate_limit_rad_s=unlimited))
         act = autopilot_config.actuator_model
-        autopilot_config = dataclasses.replace(autopilot_config, actuator_model=(
-            ActuatorModelParams(act.bandwidth_rad_s, act.position_limits, np.full(3, unlimited))))
+        act = ActuatorModelParams(act.bandwidth_rad_s, act.position_limits,
+                                  np.full(3, unlimited))
+        tsmc = dataclasses.replace(autopilot_config.tsmc,
+                                   servo_rate_gap_rad=act.rate_saturation_gap_rad)
+        autopilot_config = dataclasses.replace(autopilot_config, actuator_model=act, tsmc=tsmc)
     plant = build_model(config)
     trimmed = trim(TrimRequest(scenario.airspeed_m_s, scenario.altitude_m), plant)
     return LoopSetup(scenario, controller, plant, autopilot_config, trimmed, rate_limits)

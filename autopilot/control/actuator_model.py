@@ -49,6 +49,11 @@ class ActuatorModelParams:
         packed.setflags(write=False)
         object.__setattr__(self, "packed", packed)
 
+    @property
+    def rate_saturation_gap_rad(self) -> FloatArray:
+        """(3,) |command - deflection| beyond which a servo runs at its rate limit, rad."""
+        return self.rate_limits_rad_s / self.bandwidth_rad_s
+
 
 @numba.njit(cache=True)
 def _lag_one(delta: float, cmd: float, dt_s: float, w: float, rate: float) -> float:

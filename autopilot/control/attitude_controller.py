@@ -45,6 +45,7 @@ from autopilot.control.types import (
     GN_K3,
     GN_L2,
     GN_LIMIT,
+    GN_RATE_GAP,
     GN_RHO1,
     GN_RHO2,
     IN_P,
@@ -149,7 +150,8 @@ def tsmc_step_kernel(state: FloatArray, inp: FloatArray, dt_s: float, gains: Flo
     limits = gains[GN_LIMIT]
     w = reaching_integrand(e2_dot, s, a, rho1, rho2, gains[GN_K2], gains[GN_K3])
     new_state[ST_NU] = integrate_with_anti_windup(state[ST_NU], w, dt_s, g2, g2_inv,
-                                                  u_unsat, limits)
+                                                  u_unsat, limits, u_act,
+                                                  gains[GN_RATE_GAP])
     new_state[ST_Z2] = z2_new
     out[OUT_CMD] = saturate_command(u_unsat, limits)
     out[OUT_E2], out[OUT_E2DOT], out[OUT_S] = e2, e2_dot, s

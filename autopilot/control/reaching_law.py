@@ -12,6 +12,13 @@ and would be pushed further out, and the remainder is mapped back (``dnu = -g2 d
 A saturated surface thus freezes its share of the integral while the other surfaces keep
 integrating.
 
+The same test also covers RATE saturation: a surface whose command leads the onboard
+actuator model's deflection by more than ``rate_gap`` (the margin times rate_limit /
+bandwidth, the gap at which the modelled servo runs at its rate limit) is treated as
+saturated in the direction of that gap. Without it the integral winds up while the servo
+slews, and the command reverses too late: the paper scenario's pitch-over from 10 deg
+to -2 deg overshoots by 3 deg under the uncertainties.
+
 References
 ----------
 Paper eq. (14), (23)-(24).
@@ -51,9 +58,12 @@ def saturate_command(u: FloatArray, limits: FloatArray) -> FloatArray:
 
 @numba.njit(cache=True)
 def integrate_with_anti_windup(nu: FloatArray, w: FloatArray, dt_s: float, g2: FloatArray,
-                               g2_inv: FloatArray, u_unsat: FloatArray,
-                               limits: FloatArray) -> FloatArray:
+                               g2_inv: FloatArray, u_unsat: FloatArray, limits: FloatArray,
+                               u_actual: FloatArray, rate_gap: FloatArray) -> FloatArray:
     """Advance ``nu`` by ``w dt`` unless that drives a saturated surface further out.
+
+    A surface is saturated when its command is on a position limit, or when the clipped
+    command leads the modelled actual deflection by at least ``rate_gap`` (rate limited).
 
     Parameters
     ----------
@@ -69,6 +79,11 @@ def integrate_with_anti_windup(nu: FloatArray, w: FloatArray, dt_s: float, g2: F
         (3,) unsaturated total command u1 + u2, rad.
     limits : numpy.ndarray
         (3,) surface limits, rad.
+    u_actual : numpy.ndarray
+        (3,) modelled actual deflections, rad.
+    rate_gap : numpy.ndarray
+        (3,) command-to-deflection gap beyond which a surface counts as rate saturated,
+        rad (``inf`` turns the rate test off).
 
     Returns
     -------
@@ -79,6 +94,9 @@ def integrate_with_anti_windup(nu: FloatArray, w: FloatArray, dt_s: float, g2: F
     for j in range(3):
         if (u_unsat[j] >= limits[j] and du2[j] > 0.0) or \
                 (u_unsat[j] <= -limits[j] and du2[j] < 0.0):
+            du2[j] = 0.0
+        gap = min(max(u_unsat[j], -limits[j]), limits[j]) - u_actual[j]
+        if abs(gap) >= rate_gap[j] and gap * du2[j] > 0.0:
             du2[j] = 0.0
     return nu - matvec3(g2, du2)
 

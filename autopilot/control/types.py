@@ -14,6 +14,7 @@ moment, positive rudder gives a negative yaw moment).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -52,7 +53,8 @@ GN_L1, GN_L2 = 17, 18
 GN_CF_WN, GN_CF_ZETA = 19, 20
 GN_E2DOT_SOURCE, GN_E2DOT_TAU = 21, 22
 GN_LIMIT = slice(23, 26)  #: elevator, aileron, rudder position limits, rad
-N_GAINS = 26
+GN_RATE_GAP = slice(26, 29)  #: TSMC: command-to-deflection gap of rate saturation, rad
+N_GAINS = 29
 E2DOT_MODEL, E2DOT_MEASURED = 0, 1
 
 # ---------------------------------------------------------------- model vector layout
@@ -203,6 +205,11 @@ class TsmcGains:
     ntd: NtdGains
     ndo: NdoGains
     limits: SurfaceLimits
+    #: anti-windup margin on the servo's rate-saturation gap, >= 1 (inf: position limits only)
+    rate_anti_windup_margin: float = math.inf
+    #: (3,) gap |command - deflection| at which the modelled servo rate-limits, rad
+    #: (rate_limit / bandwidth, from the onboard actuator model; inf: no rate limit)
+    servo_rate_gap_rad: FloatArray = field(default_factory=lambda: np.full(3, math.inf))
     packed: FloatArray = field(init=False, repr=False, compare=False)  #: (N_GAINS,)
 
     def __post_init__(self) -> None:
@@ -220,6 +227,13 @@ class TsmcGains:
             raise ConfigError("e2dot_source must be 'model' or 'measured'")
         if self.e2dot_filter_tau_s <= 0:
             raise ConfigError("e2dot_filter_tau_s must be positive")
+        if not self.rate_anti_windup_margin >= 1:
+            raise ConfigError("rate_anti_windup_margin must be >= 1 (inf turns it off)")
+        gap = np.array(self.servo_rate_gap_rad, dtype=np.float64).reshape(-1)
+        if gap.shape != (3,) or np.any(~(gap > 0)):
+            raise ConfigError("servo_rate_gap_rad must be 3 positive values (inf allowed)")
+        gap.setflags(write=False)
+        object.__setattr__(self, "servo_rate_gap_rad", gap)
         packed = _pack_common(self.k1, self.k2, self.command_filter, self.ntd, self.ndo,
                               self.limits)
         packed[GN_K3], packed[GN_A] = self.k3, self.surface_coefficient
@@ -227,6 +241,7 @@ class TsmcGains:
         packed[GN_E2DOT_SOURCE] = (E2DOT_MODEL if self.e2dot_source == "model"
                                    else E2DOT_MEASURED)
         packed[GN_E2DOT_TAU] = self.e2dot_filter_tau_s
+        packed[GN_RATE_GAP] = self.rate_anti_windup_margin * gap
         packed.setflags(write=False)
         object.__setattr__(self, "packed", packed)
 

@@ -10,6 +10,7 @@ import json
 import pytest
 
 from autopilot.config import load_autopilot_config
+from autopilot.control.types import GN_RATE_GAP
 from gcs_tools.closed_loop import fly, prepare
 from gcs_tools.metrics import AXES
 from gcs_tools.scenario import load_scenario
@@ -48,27 +49,40 @@ def test_tsmc_without_uncertainty_settles_to_0_02_deg():
         assert final[axis] <= 0.02, (axis, final)
 
 
-def test_tsmc_with_uncertainty_meets_the_phi_rms_and_final_bounds():
-    """GIVEN the paper's uncertainties WHEN the TSMC flies THEN RMS e1(phi) <= 2.0 deg and the
-    final error <= 0.1 deg on every axis.
-
-    The goal's alpha and beta RMS bounds (0.6 and 0.35 deg) are not met yet (0.63 and
-    0.56 deg: the error is accumulated at 10-13 s with all three surfaces on their limits);
-    they are checked here against the baseline only, below.
-    """
+def test_tsmc_with_uncertainty_meets_the_rms_and_final_bounds():
+    """GIVEN the paper's uncertainties WHEN the TSMC flies THEN RMS e1 <= 0.6 / 0.35 / 2.0 deg
+    (alpha / beta / phi) and the final error <= 0.1 deg on every axis."""
     m = flown("tsmc", True)
-    assert m["e1_rms_deg"]["phi"] <= 2.0, m["e1_rms_deg"]
+    for axis, bound in zip(AXES, (0.6, 0.35, 2.0), strict=True):
+        assert m["e1_rms_deg"][axis] <= bound, (axis, m["e1_rms_deg"])
     for axis in AXES:
         assert m["e1_final_deg"][axis] <= 0.1, (axis, m["e1_final_deg"])
 
 
 def test_tsmc_beats_the_baseline_under_uncertainty_with_identical_shared_gains():
     """GIVEN both controllers on the same uncertain run THEN the TSMC has the lower RMS e1 on
-    every axis and the lower control activity (integral of |du/dt|) in total."""
+    every axis and the lower control activity (integral of |du/dt|) on every surface."""
     tsmc, base = flown("tsmc", True), flown("backstepping", True)
     for axis in AXES:
         assert tsmc["e1_rms_deg"][axis] < base["e1_rms_deg"][axis], axis
-    assert sum(tsmc["iadu_deg"].values()) < sum(base["iadu_deg"].values())
+    for surface in ("elevator", "aileron", "rudder"):
+        assert tsmc["iadu_deg"][surface] < base["iadu_deg"][surface], surface
+
+
+def test_rate_aware_anti_windup_is_what_lowers_the_uncertain_alpha_and_beta_error():
+    """Ablation: GIVEN the TSMC with its anti-windup on position limits only (margin inf)
+    THEN the uncertain run's alpha and beta RMS are higher than with the rate-aware test,
+    the alpha RMS by more than 0.03 deg and the beta RMS by more than a third."""
+    scenario = load_scenario(str(CONFIGS / "scenarios" / "paper.toml")).with_uncertainty(True)
+    autopilot = load_autopilot_config(CONFIGS / "autopilot.toml", overrides={
+        "onboard_model.loading": scenario.autopilot_loading,
+        "control.tsmc.rate_anti_windup_margin": float("inf")})
+    assert autopilot.tsmc.packed[GN_RATE_GAP].tolist() == [float("inf")] * 3
+    plain = run_metrics(fly(prepare(scenario, "tsmc", load_plant_config(CONFIGS / "plant.toml"),
+                                    autopilot)))["e1_rms_deg"]
+    rate_aware = flown("tsmc", True)["e1_rms_deg"]
+    assert plain["alpha"] > rate_aware["alpha"] + 0.03, (plain, rate_aware)
+    assert plain["beta"] > 1.5 * rate_aware["beta"], (plain, rate_aware)
 
 
 def test_without_rate_limits_both_controllers_track_and_the_tsmc_settles_closer():
