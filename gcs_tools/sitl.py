@@ -10,7 +10,7 @@ from pathlib import Path
 
 from autopilot.config import ConfigError as AutopilotConfigError
 from autopilot.config import default_config_path as ap_default_config_path
-from autopilot.config import load_autopilot_config
+from autopilot.config import load_autopilot_config, parse_overrides
 from gcs_tools.closed_loop import CONTROLLERS, LoopLog, fly, prepare
 from gcs_tools.estimated_loop import fly_estimated
 from gcs_tools.link import LinkTimeout
@@ -45,7 +45,7 @@ def _cmd_offline(args: argparse.Namespace) -> int:
     if args.uncertainty is not None:
         scenario = scenario.with_uncertainty(args.uncertainty == "on")
     autopilot = load_autopilot_config(args.autopilot_config, overrides={
-        "onboard_model.loading": scenario.autopilot_loading})
+        "onboard_model.loading": scenario.autopilot_loading, **parse_overrides(args.set)})
     if not args.quiet:
         print("trimming and loading the compiled kernels (the first run after install compiles "
               "them, about 15 s) ...", file=sys.stderr, flush=True)
@@ -185,6 +185,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="feedback: the true state, or sensors and the EKF (truth)")
     off.add_argument("--seed", type=int, help="sensor noise seed (default: the config's)")
     off.add_argument("--sensor-config", help="sensor config (configs/sensors.toml)")
+    off.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override an autopilot config key")
     off.add_argument("--quiet", action="store_true", help="no progress line")
     off.set_defaults(func=_cmd_offline)
     run = sub.add_parser("run", help="fly a scenario with the plant and the flight computer "

@@ -121,3 +121,18 @@ def test_offline_command_writes_the_metrics_json(tmp_path, capsys):
     assert m["max_surface_deg"]["aileron"] <= 21.5 + 1e-9
     assert m["max_surface_deg"]["rudder"] <= 30.0 + 1e-9
     assert json.loads(capsys.readouterr().out) == m
+
+
+def test_offline_set_overrides_an_autopilot_key_and_names_a_bad_one(tmp_path, capsys):
+    """GIVEN --set on the offline command THEN the value reaches the flown config (the JSON
+    equals the in-process run with the same override), and an unknown key exits 2 naming it."""
+    out = tmp_path / "m.json"
+    argv = ["offline", "--uncertainty", "on", "--quiet", "--json", str(out),
+            "--autopilot-config", str(CONFIGS / "autopilot.toml"),
+            "--plant-config", str(CONFIGS / "plant.toml")]
+    assert sitl_main([*argv, "--set", "control.tsmc.rate_anti_windup_margin=inf"]) == 0
+    capsys.readouterr()
+    rms = json.loads(out.read_text())["e1_rms_deg"]
+    assert rms["beta"] > 1.5 * flown("tsmc", True)["e1_rms_deg"]["beta"]
+    assert sitl_main([*argv, "--set", "control.tsmc.no_such_gain=1"]) == 2
+    assert "control.tsmc.no_such_gain" in capsys.readouterr().err

@@ -89,6 +89,23 @@ def test_replay_cli_exits_non_zero_and_names_the_divergence(tmp_path, capsys):
     assert same == 0
 
 
+def test_a_run_recorded_before_a_new_config_key_names_it(tmp_path, capsys):
+    # GIVEN a copy of the run whose recorded config lacks a key this version requires
+    run = tmp_path / "run"
+    shutil.copytree(RUN, run)
+    cfg = run / "configs" / "autopilot.toml"
+    lines = cfg.read_text().splitlines(keepends=True)
+    kept = [ln for ln in lines if not ln.startswith("rate_anti_windup_margin")]
+    assert len(kept) == len(lines) - 1
+    cfg.write_text("".join(kept))
+    # WHEN f16-gcs replay runs on it
+    code = gcs_main(["replay", str(run)])
+    # THEN it stops (exit 1, bad input) with the file and the dotted key named
+    err = capsys.readouterr().err
+    assert code == 1
+    assert "autopilot.toml" in err and "control.tsmc.rate_anti_windup_margin" in err
+
+
 def test_what_if_replay_is_marked_open_loop(tmp_path, capsys):
     # GIVEN the recorded run WHEN replayed with a different k2
     out = tmp_path / "diff.json"
