@@ -11,8 +11,10 @@ SURFACES = ("elevator", "aileron", "rudder")
 FINAL_WINDOW_S = 2.0  #: e1_final is the peak |e1| over the run's last 2 s
 
 
-def _per(names: tuple[str, ...], values: np.ndarray) -> dict[str, float]:
-    return {name: float(v) for name, v in zip(names, values, strict=True)}
+def _per(names: tuple[str, ...], values: np.ndarray) -> dict[str, float | None]:
+    """Name the values; a non-finite one is None (null in JSON, which has no NaN)."""
+    return {name: float(v) if math.isfinite(v) else None
+            for name, v in zip(names, values, strict=True)}
 
 
 def tracking_metrics(time_s: np.ndarray, e1_rad: np.ndarray, command_rad: np.ndarray,
