@@ -135,7 +135,8 @@ def _common(control: _Section) -> tuple[CommandFilterGains, NtdGains, NdoGains, 
     if not isinstance(substeps, int) or isinstance(substeps, bool):
         raise ntd.error("substeps", "must be an integer")
     out = (CommandFilterGains(cf.number("natural_frequency_rad_s"), cf.number("damping_ratio")),
-           NtdGains(ntd.number("gamma"), ntd.number("delta"), substeps),
+           NtdGains(ntd.number("gamma"), ntd.number("delta"), substeps,
+                    ntd.number("damping_ratio")),
            NdoGains(ndo.number("outer_gain_1_s"), ndo.number("inner_gain_1_s")),
            SurfaceLimits(math.radians(lim.number("elevator_deg")),
                          math.radians(lim.number("aileron_deg")),
@@ -165,6 +166,21 @@ def _controllers(control: _Section) -> tuple[TsmcGains, BaselineGains]:
     bs.finish()
     control.finish()
     return tsmc, baseline
+
+
+def _check_ntd_step(ntd: NtdGains, control_rate_hz: float) -> None:
+    """Refuse an NTD whose boundary-layer spring the sub-step cannot resolve.
+
+    Inside the boundary layer the NTD is an oscillator at sqrt(gamma/delta); its
+    semi-implicit Euler sub-step h = 1 / (rate substeps) is stable below h w = 2 and
+    accurate below 1 (at h w = 3.2 it runs a limit cycle of |x2c'| ~ 17 rad/s^2).
+    """
+    h_w = math.sqrt(ntd.gamma / ntd.delta) / (control_rate_hz * ntd.substeps)
+    if h_w >= 1.0:
+        raise ConfigError(
+            f"'control.ntd.gamma' / 'control.ntd.delta' / 'control.ntd.substeps': the "
+            f"sub-step cannot resolve the boundary layer: h sqrt(gamma/delta) = {h_w:.2f} "
+            f">= 1 at control_rate_hz = {control_rate_hz:g} (raise substeps or delta)")
 
 
 def _actuator_model(sec: _Section, limits: SurfaceLimits) -> ActuatorModelParams:
@@ -314,6 +330,7 @@ def load_autopilot_config(path: Path | str | None = None,
             raise root.error("control_rate_hz", "must be in [50, 1000] Hz")
         model = _onboard_model(root.sub("onboard_model"))
         tsmc, baseline = _controllers(root.sub("control"))
+        _check_ntd_step(tsmc.ntd, rate)
         actuators = _actuator_model(root.sub("actuator_model"), tsmc.limits)
         tsmc = dataclasses.replace(tsmc, servo_rate_gap_rad=actuators.rate_saturation_gap_rad)
         estimator = _estimator(root.sub("estimator"))

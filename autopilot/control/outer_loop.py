@@ -26,6 +26,7 @@ from autopilot.control.types import (
     GN_K1,
     GN_L1,
     GN_L2,
+    GN_NTD_DAMPING,
     GN_NTD_DELTA,
     GN_NTD_GAMMA,
     GN_NTD_SUBSTEPS,
@@ -80,7 +81,7 @@ def outer_loop_kernel(state: FloatArray, inp: FloatArray, dt_s: float, gains: Fl
     x2c_bar = -matvec3(invert3(g1), gains[GN_K1] * e1 + f1 + m1_hat - yc_dot)
     y1, y2 = ntd_kernel(state[ST_NTD_Y1], state[ST_NTD_Y2], x2c_bar, dt_s,
                         gains[GN_NTD_GAMMA], gains[GN_NTD_DELTA],
-                        int(gains[GN_NTD_SUBSTEPS]))
+                        int(gains[GN_NTD_SUBSTEPS]), gains[GN_NTD_DAMPING])
     new_state[ST_YC], new_state[ST_YC_DOT] = y_c, yc_dot
     new_state[ST_NTD_Y1], new_state[ST_NTD_Y2] = y1, y2
     new_state[ST_Z1] = z1_new

@@ -1,19 +1,25 @@
 """Nonlinear tracking differentiator (NTD), paper eq. (2)-(3), per axis.
 
     y1' = y2
-    y2' = -gamma sat(y1 - v0 + y2 |y2| / (2 gamma), delta)
+    y2' = -gamma sat(y1 - v0 + y2 |y2| / (2 gamma) + 2 zeta sqrt(delta / gamma) y2, delta)
 
 The paper prints ``+gamma sat(...)``; with that sign the origin of the error dynamics is
 unstable (the error accelerates away from zero), so the stable sign of Han's
 time-optimal switching law is used. ``y1`` tracks ``v0`` and ``y2`` approximates
 ``v0'`` without differentiating ``v0``.
 
-Why ``gamma`` and ``delta`` matter: inside the boundary layer the law is a spring of
-stiffness ``gamma / delta`` (1/s^2) with only the quadratic damping ``y2|y2|/(2 delta)``,
-so the NTD rings at ``sqrt(gamma/delta)`` rad/s after a disturbance. A large
-``delta`` lowers that frequency into the closed-loop band (delta >= 0.05 with
-gamma = 300 rings at about 13 Hz), a large ``gamma`` makes it fast. Outside the boundary
-layer the NTD can follow signals whose second derivative stays below ``gamma``.
+Why ``gamma`` and ``delta`` matter: inside the boundary layer the paper's law
+(``zeta = 0``) is a spring of stiffness ``gamma / delta`` (1/s^2) with only the quadratic
+damping ``y2|y2|/(2 delta)``, which vanishes for small signals: the NTD rings at
+``w = sqrt(gamma/delta)`` rad/s after every change of its held input, and the amplitude
+decays only like 1/t. ``y2`` is the ``x2c'`` that enters the surface command, so the
+ringing goes straight to the surfaces (22 Hz on the rudder at gamma = 200, delta = 0.01).
+The linear term ``2 zeta sqrt(delta/gamma) y2`` (not in the paper) makes the boundary
+layer a damped second-order system, ``y2' = -w^2 e - 2 zeta w y2``; outside it the term
+shifts the switching curve by ``2 zeta y2 / w`` (1 ms of ``y2`` at these gains). A large
+``delta`` lowers ``w`` into the closed-loop band (delta >= 0.05 with gamma = 300 rings at
+about 13 Hz), a large ``gamma`` makes it fast. Outside the boundary layer the NTD can
+follow signals whose second derivative stays below ``gamma``.
 
 Discretisation: ``v0`` is held over the control step, which is split into ``substeps``
 semi-implicit (symplectic) Euler steps; for the linear core this is stable for
@@ -56,7 +62,8 @@ def saturate(x: float, delta: float) -> float:
 
 @numba.njit(cache=True)
 def ntd_kernel(y1: FloatArray, y2: FloatArray, v0: FloatArray, dt_s: float, gamma: float,
-               delta: float, substeps: int) -> tuple[FloatArray, FloatArray]:
+               delta: float, substeps: int,
+               damping: float) -> tuple[FloatArray, FloatArray]:
     """Advance the NTD by ``dt_s`` with the input ``v0`` held.
 
     Parameters
@@ -73,6 +80,8 @@ def ntd_kernel(y1: FloatArray, y2: FloatArray, v0: FloatArray, dt_s: float, gamm
         Boundary layer, unit of v0.
     substeps : int
         Number of integration sub-steps (>= 1).
+    damping : float
+        Boundary-layer damping ratio zeta (0: the paper's law).
 
     Returns
     -------
@@ -83,9 +92,11 @@ def ntd_kernel(y1: FloatArray, y2: FloatArray, v0: FloatArray, dt_s: float, gamm
     a = y1.copy()
     b = y2.copy()
     inv2g = 0.5 / gamma
+    lead = 2.0 * damping * np.sqrt(delta / gamma)
     for i in range(a.shape[0]):
         for _ in range(substeps):
-            b[i] -= h * gamma * saturate(a[i] - v0[i] + b[i] * abs(b[i]) * inv2g, delta)
+            b[i] -= h * gamma * saturate(a[i] - v0[i] + b[i] * abs(b[i]) * inv2g + lead * b[i],
+                                         delta)
             a[i] += h * b[i]
     return a, b
 
@@ -110,5 +121,5 @@ def step(state: NtdState, v0: FloatArray, dt_s: float, gains: NtdGains) -> NtdSt
         New state; ``y1`` tracks ``v0`` and ``y2`` is its derivative estimate.
     """
     y1, y2 = ntd_kernel(state.y1, state.y2, np.asarray(v0, dtype=np.float64), dt_s,
-                        gains.gamma, gains.delta, gains.substeps)
+                        gains.gamma, gains.delta, gains.substeps, gains.damping_ratio)
     return NtdState(y1, y2)

@@ -54,7 +54,8 @@ GN_CF_WN, GN_CF_ZETA = 19, 20
 GN_E2DOT_SOURCE, GN_E2DOT_TAU = 21, 22
 GN_LIMIT = slice(23, 26)  #: elevator, aileron, rudder position limits, rad
 GN_RATE_GAP = slice(26, 29)  #: TSMC: command-to-deflection gap of rate saturation, rad
-N_GAINS = 29
+GN_NTD_DAMPING = 29  #: boundary-layer damping ratio of the NTD (0: the paper's law)
+N_GAINS = 30
 E2DOT_MODEL, E2DOT_MEASURED = 0, 1
 
 # ---------------------------------------------------------------- model vector layout
@@ -139,12 +140,15 @@ class NtdGains:
     gamma: float  #: acceleration bound gamma, (unit of signal)/s^2, (0, 1e4]
     delta: float  #: boundary layer of sat(), unit of signal, (0, 1]
     substeps: int  #: integration sub-steps per control step, [1, 64]
+    damping_ratio: float = 0.0  #: boundary-layer damping zeta, [0, 2] (0: the paper's law)
 
     def __post_init__(self) -> None:
         if not 0 < self.gamma <= 1e4 or not 0 < self.delta <= 1:
             raise ConfigError("ntd gamma must be in (0, 1e4] and delta in (0, 1]")
         if not 1 <= self.substeps <= 64:
             raise ConfigError("ntd substeps must be in [1, 64]")
+        if not 0 <= self.damping_ratio <= 2:
+            raise ConfigError("ntd damping_ratio must be in [0, 2]")
 
 
 @dataclass(frozen=True, slots=True)
@@ -183,6 +187,7 @@ def _pack_common(k1: FloatArray, k2: FloatArray, cf: CommandFilterGains, ntd: Nt
     packed[GN_K1], packed[GN_K2] = k1, k2
     packed[GN_NTD_GAMMA], packed[GN_NTD_DELTA] = ntd.gamma, ntd.delta
     packed[GN_NTD_SUBSTEPS] = ntd.substeps
+    packed[GN_NTD_DAMPING] = ntd.damping_ratio
     packed[GN_L1], packed[GN_L2] = ndo.outer_gain_1_s, ndo.inner_gain_1_s
     packed[GN_CF_WN], packed[GN_CF_ZETA] = cf.natural_frequency_rad_s, cf.damping_ratio
     packed[GN_LIMIT] = limits.as_array()

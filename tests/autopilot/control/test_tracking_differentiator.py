@@ -48,3 +48,36 @@ def test_constant_input_converges_without_divergence():
         state = ntd.step(state, np.array([1.0, -0.5, 0.2]), 0.004, gains)
     np.testing.assert_allclose(state.y1, [1.0, -0.5, 0.2], atol=0.01)
     assert np.all(np.abs(state.y2) < 0.5)
+
+
+def _ringing_envelope(zeta: float, t0_s: float, t1_s: float) -> float:
+    """Peak |y1 - v0| over [t0, t1] after a 1e-4 step held at 250 Hz (gamma 200, delta
+    0.01): deep inside the boundary layer, where the quadratic term is negligible."""
+    gains = NtdGains(gamma=200.0, delta=0.01, substeps=4, damping_ratio=zeta)
+    state = ntd.NtdState(np.zeros(1), np.zeros(1))
+    peak = 0.0
+    for k in range(1, int(round(t1_s / 0.004)) + 1):
+        state = ntd.step(state, np.full(1, 1e-4), 0.004, gains)
+        if k * 0.004 >= t0_s:
+            peak = max(peak, abs(state.y1[0] - 1e-4))
+    return peak
+
+
+def test_paper_law_rings_on_inside_the_boundary_layer():
+    """GIVEN the paper's law (zeta = 0) and a small step WHEN run 2 s THEN the ringing at
+    sqrt(gamma/delta) has not decayed to half its amplitude (its only damping is quadratic
+    in y2, vanishing for small signals): the defect the damping term removes."""
+    assert _ringing_envelope(0.0, 1.8, 2.0) > 0.5e-4
+
+
+@pytest.mark.parametrize("zeta", [0.1, 0.3])
+def test_boundary_layer_damping_decays_at_zeta_omega(zeta):
+    """GIVEN damping zeta WHEN a small step is run THEN inside the boundary layer the error
+    is a damped oscillator y2' = -w^2 e - 2 zeta w y2, w = sqrt(gamma/delta): its envelope
+    at t is A exp(-zeta w t) / sqrt(1 - zeta^2) (within 30 % at 0.2-0.25 s)."""
+    w = math.sqrt(200.0 / 0.01)
+    t0, t1 = 0.2, 0.25
+    upper = 1e-4 * math.exp(-zeta * w * t0) / math.sqrt(1 - zeta**2)
+    lower = 1e-4 * math.exp(-zeta * w * t1) / math.sqrt(1 - zeta**2)
+    peak = _ringing_envelope(zeta, t0, t1)
+    assert 0.7 * lower <= peak <= 1.3 * upper, (peak, lower, upper)
