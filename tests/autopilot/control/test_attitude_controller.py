@@ -11,6 +11,7 @@ import pytest
 from morelli_truth_plant import observe, simulate, trim_level
 
 from autopilot.control import attitude_controller, baseline_backstepping
+from autopilot.control.onboard_model import evaluate_onboard_model
 
 
 @pytest.mark.parametrize("ctrl", [attitude_controller, baseline_backstepping])
@@ -40,6 +41,38 @@ def test_nan_input_never_reaches_a_surface(ctrl, ap_config, cruise_input):
     assert not out.diagnostics.valid
     assert out.elevator_cmd_rad == cruise_input.elevator_rad
     np.testing.assert_array_equal(new.to_array(), state.to_array())
+
+
+@pytest.mark.parametrize("ctrl", [attitude_controller, baseline_backstepping])
+def test_inner_observer_is_fed_the_actual_deflections(ctrl, ap_config, cruise_input):
+    """GIVEN two steps from the same state whose inputs differ only in the ACTUAL surface
+    deflections (A, and A + (2, -1.5, 1) deg) WHEN both are followed by the same step
+    THEN M2_hat of that step differs by -(1 - exp(-L2 dt)) (F(A) - F(B)), the exact
+    discretisation of eq. (10) with F = f2 + g2 u of the onboard model at each input and
+    L2 = c2 (1 + x2^2)."""
+    gains = ap_config.tsmc if ctrl is attitude_controller else ap_config.baseline
+    model, dt = ap_config.onboard_model, 0.004
+    inp_a = cruise_input
+    inp_b = replace(cruise_input,
+                    elevator_rad=cruise_input.elevator_rad + math.radians(2.0),
+                    aileron_rad=cruise_input.aileron_rad - math.radians(1.5),
+                    rudder_rad=cruise_input.rudder_rad + math.radians(1.0))
+    state = ctrl.initial_state(cruise_input, gains, model)
+    m2 = []
+    for inp in (inp_a, inp_b):
+        new, _ = ctrl.step(state, inp, dt, gains, model)
+        _, out = ctrl.step(new, cruise_input, dt, gains, model)
+        m2.append(out.diagnostics.m2_hat_rad_s2)
+    known = []
+    for inp in (inp_a, inp_b):
+        terms = evaluate_onboard_model(inp, model)
+        u = np.array([inp.elevator_rad, inp.aileron_rad, inp.rudder_rad])
+        known.append(terms.f2_rad_s2 + terms.g2_rad_s2_per_rad @ u)
+    x2 = np.array([cruise_input.p_rad_s, cruise_input.q_rad_s, cruise_input.r_rad_s])
+    gain = gains.ndo.inner_gain_1_s * (1.0 + x2**2)
+    predicted = -(1.0 - np.exp(-gain * dt)) * (known[0] - known[1])
+    assert np.abs(predicted).max() > 1e-4  # far above the tolerance below
+    np.testing.assert_allclose(m2[0] - m2[1], predicted, rtol=1e-6, atol=1e-10)
 
 
 def test_flat_kernel_step_time_under_20_us(ap_config, cruise_input):

@@ -41,3 +41,35 @@ def test_tracks_disturbance_on_moving_state():
         if t > 2.0:
             worst = max(worst, np.abs(out.m_hat - 0.3 * math.cos(t)).max())
     assert worst <= 0.3 * 1.0 / math.sqrt(5.0**2 + 1.0) * 1.01
+
+
+@pytest.mark.parametrize("c", [2.0, 5.0])
+def test_gain_is_the_derivative_of_the_observer_shape(c):
+    """GIVEN x from -1.5 to 1.5 (|x| near and at 1 included) WHEN p(x) and L(x) are
+    evaluated THEN L = c (1 + x^2) and the central difference of p, whose truncation
+    error for a cubic is exactly c h^2 / 3, equals L (the NDO requirement L = dp/dx)."""
+    x = np.array([-1.5, -1.0, -0.97, -0.4, 0.0, 0.25, 0.99, 1.0, 1.03, 1.5])
+    h = 1e-4
+    p_plus, _ = ndo.observer_shape(x + h, c)
+    p_minus, _ = ndo.observer_shape(x - h, c)
+    _, gain = ndo.observer_shape(x, c)
+    np.testing.assert_allclose(gain, c * (1.0 + x**2), rtol=1e-15)
+    np.testing.assert_allclose((p_plus - p_minus) / (2 * h) - c * h**2 / 3, gain,
+                               rtol=0, atol=1e-9)
+
+
+def test_tracks_large_disturbance_where_the_cubic_term_matters():
+    """GIVEN x' = M(t) = 1.5 cos(t) (x = 1.5 sin(t), so L = 5 (1 + x^2) swings from 5 to
+    16) with known part F = 0 WHEN observed with c = 5 THEN after the transient the error
+    stays within sup|M'| / min L = 1.5 / 5 (error dynamics e' = M' - L(t) e, valid only
+    if dp/dx = L) plus one step of lag, sup|M'| dt."""
+    c, dt, amp = 5.0, 0.001, 1.5
+    state = ndo.initial_state(np.zeros(3), c)
+    worst = 0.0
+    for k in range(8000):
+        t = k * dt
+        x = np.full(3, amp * math.sin(t))
+        state, out = ndo.step(state, x, np.zeros(3), dt, c)
+        if t > 2.0:
+            worst = max(worst, np.abs(out.m_hat - amp * math.cos(t)).max())
+    assert worst <= amp / c + amp * dt

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from autopilot.control.reaching_law import (
     integrate_with_anti_windup,
@@ -17,27 +18,39 @@ NO_RATE_GAP = np.full(3, np.inf)
 SERVO_GAP = np.radians([60.0, 80.0, 120.0]) / 20.2
 
 
-def test_u2_stays_bounded_while_surface_on_limit():
-    """GIVEN a persistent positive S that drives the elevator (axis q) beyond +25 deg
-    WHEN the integral is stepped 10 s THEN the elevator share of u2 stops growing once the
-    limit is reached, while the aileron share (not on its limit) keeps integrating."""
-    nu = np.zeros(3)
+@pytest.mark.parametrize("direction", [1.0, -1.0])
+def test_u2_stays_bounded_while_surface_on_limit(direction):
+    """GIVEN a persistent integrand that drives the elevator (axis q) past its +25 deg
+    (direction +1) or -25 deg (direction -1) limit and the aileron (axis p) inside its
+    limit WHEN the integral is stepped 10 s THEN the elevator share of u2 is frozen from
+    the first step on which the command is at or beyond the limit, and the aileron share
+    advances every step by exactly its unsaturated mapping (-g2^-1 w dt)_aileron; the
+    clipped command sits on the limit."""
     g2_inv = np.linalg.inv(G2)
-    u1 = np.array([0.3, 0.0, 0.0])
-    w = reaching_integrand(np.zeros(3), np.array([0.0, -1.0, 0.0]), np.full(3, 0.5), 5.0,
-                           3.0, np.full(3, 5.0), np.full(3, 0.1))
+    dt, n = 0.004, 2500
+    w = direction * np.array([0.5, 5.0, 0.0])
+    du2_plain = -g2_inv @ (w * dt)
+    assert direction * du2_plain[0] > 0  # the integrand pushes the elevator outward
+    nu = np.zeros(3)
     history = []
-    for _ in range(2500):
+    for _ in range(n):
         u2 = -g2_inv @ nu
-        nu = integrate_with_anti_windup(nu, w, 0.004, G2, g2_inv, u1 + u2, LIMITS,
-                                         u1 + u2, NO_RATE_GAP)
+        nu = integrate_with_anti_windup(nu, w, dt, G2, g2_inv, u2, LIMITS, u2, NO_RATE_GAP)
         history.append(u2)
-    history = np.array(history)
-    elevator_total = u1[0] + history[:, 0]
-    assert elevator_total.max() < LIMITS[0] + 0.01
-    assert abs(history[-1, 0] - history[-500, 0]) < 1e-12
-    cmd = saturate_command(u1 + history[-1], LIMITS)
-    assert np.all(np.abs(cmd) <= LIMITS)
+    elevator = direction * np.array(history)[:, 0]
+    on_limit = np.flatnonzero(elevator >= LIMITS[0])
+    assert on_limit.size > 0 and on_limit[0] < n // 2  # the limit is really reached
+    first = on_limit[0]
+    # overshoot is at most the one increment that crossed the limit, then it stays put
+    assert elevator[first] < LIMITS[0] + abs(du2_plain[0])
+    np.testing.assert_allclose(elevator[first:], elevator[first], rtol=0, atol=1e-12)
+    u2_final = -g2_inv @ nu
+    np.testing.assert_allclose(direction * u2_final[0], elevator[first], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(u2_final[1], n * du2_plain[1], rtol=1e-9)
+    assert abs(u2_final[1]) > 0.05 and abs(u2_final[1]) < LIMITS[1]  # really integrated
+    cmd = saturate_command(u2_final, LIMITS)
+    assert cmd[0] == direction * LIMITS[0]  # the surface sits on the limit it was driven to
+    np.testing.assert_array_equal(cmd[1:], u2_final[1:])
 
 
 def test_without_saturation_integral_is_plain():
