@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
+import math
 import sys
 import time
 from pathlib import Path
+
+import numpy as np
 
 from autopilot.config import ConfigError as AutopilotConfigError
 from autopilot.config import default_config_path as ap_default_config_path
@@ -16,13 +20,18 @@ from gcs_tools.estimated_loop import fly_estimated
 from gcs_tools.link import LinkTimeout
 from gcs_tools.metrics import estimation_metrics, tracking_metrics
 from gcs_tools.processes import ChildError
-from gcs_tools.replay.flight_series import load_flight_series
+from gcs_tools.replay.flight_series import FlightSeries, load_flight_series
 from gcs_tools.report import write_report
 from gcs_tools.scenario import Scenario, ScenarioError, load_scenario
-from gcs_tools.sitl_run import SitlOptions, run_sitl
+from gcs_tools.sitl_run import SitlOptions, autopilot_overrides, run_sitl
 from sitl_plant.config import ConfigError as PlantConfigError
 from sitl_plant.config import build_model, load_plant_config, load_sensor_config
+from sitl_plant.dynamics.envelope import ALPHA_MAX_RAD, ALPHA_MIN_RAD, BETA_MAX_RAD
 from sitl_plant.trim.solver import TrimError, TrimRequest, trim
+
+#: ``--controller`` names of the backstepping baseline (``run`` and ``f16-autopilot`` say
+#: "baseline", gcs_tools.closed_loop "backstepping").
+BASELINE_NAMES = ("backstepping", "baseline")
 
 
 def run_metrics(log: LoopLog) -> dict[str, object]:
@@ -40,16 +49,23 @@ def _progress(duration_s: float):
     return show
 
 
+def _diverged(run: str, left_s: float) -> None:
+    """The one line that says a run left the flight envelope, and when."""
+    print(f"f16-sitl: {run} left the flight envelope at t = {left_s:.1f} s (diverged)",
+          file=sys.stderr)
+
+
 def _cmd_offline(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     if args.uncertainty is not None:
         scenario = scenario.with_uncertainty(args.uncertainty == "on")
+    controller = "backstepping" if args.controller in BASELINE_NAMES else args.controller
     autopilot = load_autopilot_config(args.autopilot_config, overrides={
         "onboard_model.loading": scenario.autopilot_loading, **parse_overrides(args.set)})
     if not args.quiet:
         print("trimming and loading the compiled kernels (the first run after install compiles "
               "them, about 15 s) ...", file=sys.stderr, flush=True)
-    setup = prepare(scenario, args.controller, load_plant_config(args.plant_config), autopilot,
+    setup = prepare(scenario, controller, load_plant_config(args.plant_config), autopilot,
                     rate_limits=not args.no_rate_limits)
     show = None if args.quiet else _progress(scenario.duration_s)
     extra: dict[str, object] = {}
@@ -64,8 +80,8 @@ def _cmd_offline(args: argparse.Namespace) -> int:
         log = fly(setup, progress=show)
     if not args.quiet:
         print(file=sys.stderr)
-    metrics = {"scenario": scenario.name, "controller": args.controller,
-               "uncertainty": scenario.coefficient_scaling or scenario.moment_disturbance,
+    unc = scenario.coefficient_scaling or scenario.moment_disturbance
+    metrics = {"scenario": scenario.name, "controller": controller, "uncertainty": unc,
                "rate_limits": not args.no_rate_limits,
                "feedback": "ekf" if args.estimator == "ekf" else "truth",
                **run_metrics(log), **extra}
@@ -74,7 +90,12 @@ def _cmd_offline(args: argparse.Namespace) -> int:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(text + "\n")
     print(text)
-    return 1 if metrics["diverged"] else 0
+    if metrics["diverged"]:
+        # The in-process loop stops at the step that left the envelope.
+        _diverged(f"offline {scenario.name} ({controller}, uncertainty "
+                  f"{'on' if unc else 'off'})", float(metrics["sim_s"]))
+        return 1
+    return 0
 
 
 def _resolve_scenario(args: argparse.Namespace) -> Scenario:
@@ -101,36 +122,68 @@ COMPARE_RUNS = (("tsmc-nominal", "tsmc", False), ("tsmc-uncertain", "tsmc", True
                 ("baseline-uncertain", "baseline", True))
 
 
-def _fly_one(args: argparse.Namespace, scenario: Scenario, controller: str,
-             out: Path) -> dict[str, object]:
-    """One SITL run into ``out``; its metrics (also written to ``out/metrics.json``)."""
+def _plan_one(args: argparse.Namespace, scenario: Scenario, controller: str,
+              out: Path) -> SitlOptions:
+    """One SITL run's options, with every config its processes will read loaded and checked.
+
+    Nothing is written and nothing started: a bad file, key or ``--set`` raises here
+    (``ConfigError``, ``TrimError``), with the same overrides the plant and the flight
+    computer would be started with.
+    """
     plant_config = load_plant_config(args.plant_config, {"loading": scenario.plant_loading})
-    trimmed = trim(TrimRequest(scenario.airspeed_m_s, scenario.altitude_m),
-                   build_model(plant_config))
-    unc = scenario.coefficient_scaling or scenario.moment_disturbance
+    load_plant_config(args.plant_config, {  # as the plant process will load it
+        "loading": scenario.plant_loading,
+        "uncertainty.coefficient_scaling": scenario.coefficient_scaling,
+        "uncertainty.moment_disturbance": scenario.moment_disturbance})
+    sensors = load_sensor_config(args.sensor_config)
     opt = SitlOptions(scenario=scenario, controller=controller, realtime=args.realtime,
-                      seed=args.seed, out_dir=out,
-                      trim_alpha_rad=trimmed.condition.alpha_rad,
+                      seed=sensors.seed if args.seed is None else args.seed, out_dir=out,
+                      trim_alpha_rad=math.nan,
                       plant_config=Path(plant_config.source),
-                      sensor_config=Path(load_sensor_config(args.sensor_config).source),
+                      sensor_config=Path(sensors.source),
                       autopilot_config=Path(args.autopilot_config or
                                             ap_default_config_path("autopilot.toml")),
                       autopilot_sets=tuple(args.set))
+    load_autopilot_config(opt.autopilot_config, autopilot_overrides(opt))
+    trimmed = trim(TrimRequest(scenario.airspeed_m_s, scenario.altitude_m),
+                   build_model(plant_config))
+    return dataclasses.replace(opt, trim_alpha_rad=trimmed.condition.alpha_rad)
+
+
+def _fly_one(args: argparse.Namespace, opt: SitlOptions) -> dict[str, object]:
+    """One SITL run into ``opt.out_dir``; its metrics (also written to its metrics.json)."""
+    scenario, out = opt.scenario, opt.out_dir
+    unc = scenario.coefficient_scaling or scenario.moment_disturbance
     if not args.quiet:
-        print(f"run folder: {out} ({controller}, uncertainty {'on' if unc else 'off'})",
+        print(f"run folder: {out} ({opt.controller}, uncertainty {'on' if unc else 'off'})",
               file=sys.stderr)
     wall_s = run_sitl(opt, progress=None if args.quiet else sys.stderr)
-    metrics = {"scenario": scenario.name, "controller": controller, "uncertainty": unc,
+    metrics = {"scenario": scenario.name, "controller": opt.controller, "uncertainty": unc,
                "rate_limits": True, "feedback": "ekf",
-               "mode": "realtime" if args.realtime else "lockstep", "seed": args.seed,
+               "mode": "realtime" if args.realtime else "lockstep", "seed": opt.seed,
                **sitl_metrics(out, wall_s)}
     (out / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
     return metrics
 
 
+def envelope_exit_s(series: FlightSeries) -> float | None:
+    """Time of the first frame whose true alpha or beta is outside the plant's tables, s.
+
+    The SITL plant latches ``envelope_exceeded`` but flies on to the scenario's end, so a
+    diverged run's ``sim_s`` is its duration; this is when it left. None if no frame shows
+    it (the exit fell between frames, or the run diverged by going non-finite).
+    """
+    alpha, beta = series.truth[:, 0], series.truth[:, 1]
+    with np.errstate(invalid="ignore"):
+        outside = ~((alpha >= ALPHA_MIN_RAD) & (alpha <= ALPHA_MAX_RAD)
+                    & (np.abs(beta) <= BETA_MAX_RAD))
+    hits = np.flatnonzero(outside)
+    return float(series.time_s[hits[0]]) if len(hits) else None
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     scenario = _resolve_scenario(args)
-    controller = "baseline" if args.controller == "backstepping" else args.controller
+    controller = "baseline" if args.controller in BASELINE_NAMES else args.controller
     stamp = time.strftime("%Y%m%d-%H%M%S")
     if args.compare:
         out = Path(args.out) if args.out else Path("runs") / f"{scenario.name}-compare-{stamp}"
@@ -140,10 +193,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
         name = f"{scenario.name}-{controller}-unc-{unc}-{stamp}"
         out = Path(args.out) if args.out else Path("runs") / name
         plan = [(out, controller, scenario)]
+    # Every config of every run is checked before a folder is made or a process started.
+    options = [_plan_one(args, sc, ctl, run_dir) for run_dir, ctl, sc in plan]
     results = {}
     try:
-        for run_dir, ctl, sc in plan:
-            results[run_dir.name] = _fly_one(args, sc, ctl, run_dir)
+        for opt in options:
+            results[opt.out_dir.name] = _fly_one(args, opt)
     except (ChildError, LinkTimeout) as exc:
         print(f"f16-sitl run: {exc}", file=sys.stderr)
         return 3
@@ -162,8 +217,23 @@ def _cmd_run(args: argparse.Namespace) -> int:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(text + "\n")
     print(text)
-    diverged = any(bool(m["diverged"]) for m in results.values())
+    diverged = [opt.out_dir for opt in options if results[opt.out_dir.name]["diverged"]]
+    for run_dir in diverged:
+        left_s = envelope_exit_s(load_flight_series(run_dir))
+        _diverged(str(run_dir), float(results[run_dir.name]["sim_s"]) if left_s is None
+                  else left_s)
     return 1 if diverged else 0
+
+
+def seed_arg(text: str) -> int:
+    """Type of ``--seed`` for argparse: an integer >= 0 (the noise generator takes no other)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError("must be an integer >= 0")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -173,7 +243,8 @@ def build_parser() -> argparse.ArgumentParser:
     off = sub.add_parser("offline", help="fly a scenario in one process (no MAVLink)")
     off.add_argument("--scenario", default="paper",
                      help="scenario name in configs/scenarios/ or a .toml path (paper)")
-    off.add_argument("--controller", choices=CONTROLLERS, default="tsmc")
+    off.add_argument("--controller", choices=(*CONTROLLERS, "baseline"), default="tsmc",
+                     help="tsmc, or the backstepping baseline (backstepping or baseline)")
     off.add_argument("--uncertainty", choices=("on", "off"),
                      help="the paper's uncertainties (default: as the scenario says)")
     off.add_argument("--no-rate-limits", action="store_true",
@@ -183,7 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
     off.add_argument("--autopilot-config", help="autopilot config (configs/autopilot.toml)")
     off.add_argument("--estimator", choices=("truth", "ekf"), default="truth",
                      help="feedback: the true state, or sensors and the EKF (truth)")
-    off.add_argument("--seed", type=int, help="sensor noise seed (default: the config's)")
+    off.add_argument("--seed", type=seed_arg, help="sensor noise seed (default: the config's)")
     off.add_argument("--sensor-config", help="sensor config (configs/sensors.toml)")
     off.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                      help="override an autopilot config key")
@@ -198,7 +269,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--uncertainty", choices=("on", "off"),
                      help="the paper's uncertainties (default: as the scenario says)")
     run.add_argument("--realtime", action="store_true", help="real time instead of lockstep")
-    run.add_argument("--seed", type=int, help="sensor noise seed (default: the config's)")
+    run.add_argument("--seed", type=seed_arg, help="sensor noise seed (default: the config's)")
     run.add_argument("--compare", action="store_true",
                      help="fly the paper's three runs (TSMC without uncertainties, TSMC and "
                           "the baseline with) into one folder, with figures and a table")

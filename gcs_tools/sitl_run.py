@@ -33,7 +33,7 @@ class SitlOptions:
     scenario: Scenario  #: the scenario (uncertainty switches already applied)
     controller: str  #: "tsmc" or "baseline"
     realtime: bool  #: False: lockstep
-    seed: int | None  #: sensor noise seed (None: the sensor config's)
+    seed: int | None  #: sensor noise seed (None: the sensor config's; f16-sitl resolves it)
     out_dir: Path  #: run folder
     trim_alpha_rad: float  #: the trim alpha the "trim" targets stand for
     plant_config: Path  #: plant config file

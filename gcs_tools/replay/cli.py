@@ -51,9 +51,43 @@ def command_diff(result: ReplayResult) -> dict[str, object]:
     return out
 
 
+class NotARunFolderError(FileNotFoundError):
+    """A folder given as a run folder has no ``run.json``."""
+
+
+def check_run_folder(run_dir: Path, hint: str) -> None:
+    """Raise unless ``run_dir`` holds a run (its ``run.json``); say what it is instead.
+
+    Parameters
+    ----------
+    run_dir : Path
+        The folder named on the command line.
+    hint : str
+        What to do with a comparison folder's run folders ("replay one of its run
+        folders"); the folders follow it.
+
+    Raises
+    ------
+    NotARunFolderError
+        One line: no such folder; a comparison folder of ``f16-sitl run --compare`` (no
+        run.json of its own) with the run folders inside it; or no run.json at all.
+    """
+    if (run_dir / "run.json").is_file():
+        return
+    if not run_dir.is_dir():
+        raise NotARunFolderError(f"{run_dir}: no such folder")
+    runs = sorted(d for d in run_dir.iterdir() if (d / "run.json").is_file())
+    if runs:
+        raise NotARunFolderError(
+            f"{run_dir} is a comparison folder (f16-sitl run --compare, no run.json of its "
+            f"own); {hint}: {' '.join(str(d) for d in runs)}")
+    raise NotARunFolderError(f"{run_dir}: no run.json (not a run folder)")
+
+
 def cmd_replay(args: argparse.Namespace) -> int:
     """Replay a run folder; exit 0 if identical (or, with --set, after the diff report)."""
     run_dir = Path(args.run_dir)
+    check_run_folder(run_dir, "replay one of its run folders")
     overrides = parse_overrides(args.set)
     result = replay_run(run_dir, overrides or None)
     for rep in result.reports:
@@ -87,6 +121,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     """Figures, metrics table and recordings of one or more run folders."""
     from gcs_tools.report import write_report
 
+    for run_dir in args.run_dirs:
+        check_run_folder(Path(run_dir), "report its run folders")
     out = Path(args.out) if args.out else Path(args.run_dirs[0]) / "report"
     result = write_report([Path(p) for p in args.run_dirs], out)
     print(result.summary())

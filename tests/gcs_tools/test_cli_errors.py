@@ -1,0 +1,227 @@
+"""Command-line errors of f16-sitl, f16-plant and f16-gcs: exit code and a one-line message.
+
+Each test calls a CLI's ``main(argv)`` in process. ``f16-sitl run`` never starts its
+processes here: ``run_sitl`` is replaced by a stand-in that fails the test (the config
+errors must stop the run before it) or that writes only what the real one writes before
+its processes start.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gcs_tools import sitl, sitl_run
+from gcs_tools.gcs import main as gcs_main
+from gcs_tools.replay.flight_series import FlightSeries
+from gcs_tools.sitl import main as sitl_main
+from sitl_plant.__main__ import main as plant_main
+from sitl_plant.config import load_sensor_config
+
+from ..conftest import REPO_ROOT
+
+SENSORS = REPO_ROOT / "configs" / "sensors.toml"
+
+
+def _one_line(text: str) -> str:
+    lines = [line for line in text.splitlines() if line.strip()]
+    assert len(lines) == 1, f"expected one line, got: {text!r}"
+    return lines[0]
+
+
+@pytest.fixture
+def no_processes(monkeypatch):
+    """``f16-sitl run`` with every way to start a child or fly failing the test."""
+
+    def refuse(*_args, **_kwargs):
+        raise AssertionError("a run was started")
+
+    monkeypatch.setattr(sitl, "run_sitl", refuse)
+    monkeypatch.setattr(sitl_run, "start_child", refuse)
+
+
+# --------------------------------------------------------------- 1: configs checked first
+@pytest.mark.parametrize("compare", [False, True], ids=["single", "compare"])
+def test_run_with_a_missing_autopilot_config_stops_before_any_folder(tmp_path, capsys,
+                                                                     no_processes, compare):
+    # GIVEN an autopilot config that does not exist
+    missing, out = tmp_path / "nope" / "a.toml", tmp_path / "out"
+    argv = ["run", "--autopilot-config", str(missing), "--out", str(out), "--quiet"]
+    # WHEN f16-sitl run is asked to fly with it
+    code = sitl_main(argv + (["--compare"] if compare else []))
+    # THEN it exits 2 with one line naming the file, and made no run folder
+    line = _one_line(capsys.readouterr().err)
+    assert code == 2
+    assert line.startswith("f16-sitl: ") and str(missing) in line
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(("item", "key"), [
+    ("control.tsmc.k2=abc", "control.tsmc.k2"),
+    ("control.backstepping.k2=[6,6,6]", "control.backstepping.k2"),
+], ids=["bad-value", "unknown-key"])
+def test_run_with_a_bad_set_stops_before_any_folder(tmp_path, capsys, no_processes, item,
+                                                    key):
+    # GIVEN an override the autopilot config refuses
+    out = tmp_path / "out"
+    # WHEN f16-sitl run is asked to fly with it
+    code = sitl_main(["run", "--set", item, "--out", str(out), "--quiet"])
+    # THEN it exits 2 with one line naming the config file and the key; nothing was made
+    line = _one_line(capsys.readouterr().err)
+    assert code == 2
+    assert line.startswith("f16-sitl: ") and "autopilot.toml" in line and key in line
+    assert not out.exists()
+
+
+# --------------------------------------------------------------------- 2: --seed checked
+@pytest.mark.parametrize(("main", "argv"), [
+    (plant_main, ["run", "--port", "0", "--duration-s", "1"]),
+    (sitl_main, ["run", "--quiet"]),
+    (sitl_main, ["offline", "--estimator", "ekf", "--quiet"]),
+], ids=["f16-plant-run", "f16-sitl-run", "f16-sitl-offline"])
+@pytest.mark.parametrize("seed", ["-1", "abc", "1.5"])
+def test_a_seed_that_is_not_a_non_negative_integer_is_an_argument_error(capsys, main, argv,
+                                                                         seed):
+    # WHEN a CLI is given a seed the noise generator cannot take
+    with pytest.raises(SystemExit) as exc:
+        main([*argv, "--seed", seed])
+    # THEN argparse refuses it (exit 2), naming --seed
+    assert exc.value.code == 2
+    assert capsys.readouterr().err.splitlines()[-1].endswith(
+        "error: argument --seed: must be an integer >= 0")
+
+
+def test_seed_types_accept_zero_and_up():
+    from sitl_plant.__main__ import _seed
+
+    for parse in (sitl.seed_arg, _seed):
+        assert parse("0") == 0 and parse("7") == 7 and parse(str(2**63 - 1)) == 2**63 - 1
+
+
+# -------------------------------------------------------------- 3: the seed actually used
+def _fake_sitl(monkeypatch, metrics: dict[str, object]) -> list[sitl_run.SitlOptions]:
+    """``run_sitl`` writing only the provenance (as the real one does before its children)."""
+    flown = []
+
+    def fake_run_sitl(opt, progress=None):
+        sitl_run._write_provenance(opt)
+        flown.append(opt)
+        return 0.0
+
+    monkeypatch.setattr(sitl, "run_sitl", fake_run_sitl)
+    monkeypatch.setattr(sitl, "sitl_metrics", lambda run_dir, wall_s: dict(metrics))
+    monkeypatch.setattr(sitl_run, "start_child", lambda *a, **k: pytest.fail("started"))
+    return flown
+
+
+def test_run_without_seed_records_the_sensor_configs_seed(tmp_path, capsys, monkeypatch):
+    # GIVEN a sensor config with seed 42 and no --seed
+    sensors = tmp_path / "sensors.toml"
+    sensors.write_text(SENSORS.read_text().replace("\nseed = 1 ", "\nseed = 42 ", 1))
+    assert load_sensor_config(sensors).seed == 42
+    flown = _fake_sitl(monkeypatch, {"diverged": False, "sim_s": 20.0})
+    out = tmp_path / "run"
+    # WHEN f16-sitl run flies
+    code = sitl_main(["run", "--sensor-config", str(sensors), "--out", str(out), "--quiet"])
+    # THEN run.json and metrics.json say seed 42, and the plant is started with it
+    assert code == 0, capsys.readouterr().err
+    assert json.loads((out / "run.json").read_text())["seed"] == 42
+    assert json.loads((out / "metrics.json").read_text())["seed"] == 42
+    plant_args = sitl_run._plant_args(flown[0])
+    assert plant_args[plant_args.index("--seed") + 1] == "42"
+
+
+# ---------------------------------------------------------- 4: offline takes "baseline"
+def test_offline_accepts_baseline_for_the_backstepping_baseline(capsys):
+    # WHEN offline is asked for the baseline by the name run and f16-autopilot use
+    code = sitl_main(["offline", "--controller", "baseline", "--quiet",
+                      "--scenario", str(REPO_ROOT / "tests" / "data" /
+                                        "regression_scenario.toml")])
+    # THEN it flies the backstepping baseline
+    out = capsys.readouterr()
+    assert code == 0, out.err
+    assert json.loads(out.out)["controller"] == "backstepping"
+
+
+# ------------------------------------------------------ 5: a diverged run says so and when
+def test_offline_diverged_run_names_the_run_and_the_time(capsys):
+    # GIVEN the baseline with k2 = 10 under the paper's uncertainties (leaves the envelope)
+    code = sitl_main(["offline", "--controller", "backstepping", "--uncertainty", "on",
+                      "--set", "control.baseline.k2=[10,10,10]", "--quiet"])
+    # THEN it exits 1 with one line naming the run and the simulated time it left
+    out = capsys.readouterr()
+    metrics = json.loads(out.out)
+    assert code == 1 and metrics["diverged"]
+    assert metrics["sim_s"] < 20.0  # the loop stopped where it left the envelope
+    line = _one_line(out.err)
+    assert line == (f"f16-sitl: offline paper (backstepping, uncertainty on) left the flight "
+                    f"envelope at t = {metrics['sim_s']:.1f} s (diverged)")
+
+
+def _series(time_s: np.ndarray, alpha_rad: np.ndarray) -> FlightSeries:
+    n = len(time_s)
+    truth = np.zeros((n, 10))
+    truth[:, 0] = alpha_rad
+    z3 = np.zeros((n, 3))
+    return FlightSeries(time_s, truth, np.zeros((n, 8)), z3, z3, z3, z3, {},
+                        np.zeros(n), ())
+
+
+def test_run_diverged_names_the_run_folder_and_when_it_left(tmp_path, capsys, monkeypatch):
+    # GIVEN a SITL run whose plant reports the envelope exceeded, its truth leaving alpha
+    # 45 deg at t = 12.3 s while the plant flew on to 20 s
+    _fake_sitl(monkeypatch, {"diverged": True, "sim_s": 20.0})
+    time_s = np.arange(0.0, 20.0, 0.1)
+    series = _series(time_s, np.where(time_s >= 12.25, np.radians(50.0), 0.05))
+    monkeypatch.setattr(sitl, "load_flight_series", lambda run_dir: series)
+    out = tmp_path / "run"
+    # WHEN f16-sitl run finishes
+    code = sitl_main(["run", "--out", str(out), "--quiet"])
+    # THEN it exits 1 with one line naming the folder and the time it left the envelope
+    assert code == 1
+    assert _one_line(capsys.readouterr().err) == (
+        f"f16-sitl: {out} left the flight envelope at t = 12.3 s (diverged)")
+
+
+def test_envelope_exit_is_none_inside_the_envelope():
+    time_s = np.arange(0.0, 2.0, 0.1)
+    assert sitl.envelope_exit_s(_series(time_s, np.full(len(time_s), 0.05))) is None
+
+
+# ------------------------------------------------------------- 6: not a run folder
+@pytest.fixture
+def compare_folder(tmp_path) -> Path:
+    """A folder laid out as ``f16-sitl run --compare`` leaves it (three runs, no run.json)."""
+    folder = tmp_path / "paper-compare"
+    for name, _, _ in sitl.COMPARE_RUNS:
+        (folder / name).mkdir(parents=True)
+        (folder / name / "run.json").write_text("{}\n")
+    (folder / "metrics.json").write_text("{}\n")
+    return folder
+
+
+@pytest.mark.parametrize("command", ["replay", "report"])
+def test_replay_and_report_of_a_comparison_folder_list_its_runs(compare_folder, capsys,
+                                                                command):
+    # WHEN replay or report is given the comparison folder itself
+    code = gcs_main([command, str(compare_folder)])
+    # THEN it exits 1 with one line saying what the folder is and listing its run folders
+    line = _one_line(capsys.readouterr().err)
+    assert code == 1
+    assert line.startswith(f"f16-gcs: {compare_folder} is a comparison folder")
+    for name, _, _ in sitl.COMPARE_RUNS:
+        assert str(compare_folder / name) in line
+    assert not (compare_folder / "report").exists()
+
+
+@pytest.mark.parametrize("command", ["replay", "report"])
+def test_replay_and_report_of_a_folder_without_run_json(tmp_path, capsys, command):
+    # WHEN replay or report is given a folder that holds no run
+    code = gcs_main([command, str(tmp_path)])
+    # THEN it exits 1 and says so in one line
+    assert code == 1
+    assert _one_line(capsys.readouterr().err) == (
+        f"f16-gcs: {tmp_path}: no run.json (not a run folder)")
