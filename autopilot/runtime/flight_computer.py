@@ -289,12 +289,17 @@ def warm_up_kernels(law: FlightLaw, initial: FlightState) -> None:
     """
     g = 9.80665
     state = initial
-    for k in range(3):
-        t_us = k * int(round(law.dt_s * 1e6))
+    step_us = int(round(law.dt_s * 1e6))
+    # 0.3 s of frames: the start, then IMU-only frames and a GPS fix 0.1 s old (the delayed
+    # fusion through the history is its own path), as the plant sends them.
+    for k in range(max(3, int(round(0.3e6 / step_us)))):
+        t_us = k * step_us
         imu = ImuSample(t_us, np.array([0.4, 0.0, -g]), np.zeros(3))
+        gps_t_us = t_us if k == 0 else t_us - 100_000
+        gps = (GpsSample(gps_t_us, np.array([0.0, 0.0, -4000.0]), np.array([200.0, 0.0, 0.0]))
+               if k == 0 or (gps_t_us > 0 and k % 25 == 0) else None)
         frame = SensorFrame(
             t_us, imu, MagSample(t_us, np.array([0.21, 0.0, 0.43])),
             BaroSample(t_us, 61595.0, 261.7), PitotSample(t_us, 18000.0),
-            VaneSample(t_us, 0.046, 0.0),
-            GpsSample(t_us, np.array([0.0, 0.0, -4000.0]), np.array([200.0, 0.0, 0.0])))
+            VaneSample(t_us, 0.046, 0.0), gps)
         state, _ = flight_step(state, frame, AttitudeTarget(0.046, 0.0, 0.0), law)

@@ -117,6 +117,19 @@ class PlantServer:
         self.command = cmd
         return time_us
 
+    def warm_up(self, simulated_s: float = 0.25) -> None:
+        """Load (or, on a fresh install, compile) every kernel a frame calls, before the ready
+        line: otherwise the first frames after it stall the flight computer's stale-frame
+        failsafe while numba compiles. Flies a throwaway copy with its own generator, so the
+        run (state and noise sequence) is untouched; 0.25 s covers every sensor's rate."""
+        frame, command, rng = self.frame, self.command, np.random.default_rng(0)
+        for _ in range(max(1, int(round(simulated_s * 1e6 / self.period_us)))):
+            frame, samples, truth = advance_frame(frame, command, self.n_steps, self.model,
+                                                  self.sensor_params, rng)
+            codec.encode_frame_messages(samples, truth, frame.aircraft.surfaces_rad,
+                                        self.limits, command.throttle_frac,
+                                        self.settings.geo_origin)
+
     def _advance(self) -> None:
         self.frame, self.samples, self.truth = advance_frame(
             self.frame, self.command, self.n_steps, self.model, self.sensor_params, self.rng)
@@ -251,5 +264,7 @@ def build_server(model: PlantModel, trimmed: Any, sensor_params: SensorParams, s
     """
     rng = np.random.default_rng(seed)
     start, first, truth = initial_frame(model, trimmed, sensor_params, rng)
-    return PlantServer(model, start, first, truth, sensor_params, rng, settings,
-                       frame_period_us, trimmed.command)
+    server = PlantServer(model, start, first, truth, sensor_params, rng, settings,
+                         frame_period_us, trimmed.command)
+    server.warm_up()
+    return server
