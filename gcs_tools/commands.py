@@ -187,6 +187,10 @@ def status_text(msg: Message) -> str | None:
     return f"{status.severity_name}: {status.text}"
 
 
+class UnknownParameterError(LookupError):
+    """The vehicle said it has no parameter of that name (a STATUSTEXT, no PARAM_VALUE)."""
+
+
 def _param_named(name: str) -> Callable[[Message], bool]:
     def matches(msg: Message) -> bool:
         return is_from_vehicle(msg) and decode_param_value(msg).name == name
@@ -194,15 +198,38 @@ def _param_named(name: str) -> Callable[[Message], bool]:
     return matches
 
 
+def _no_such_param(name: str) -> Callable[[Message], bool]:
+    """Match a vehicle STATUSTEXT saying ``name`` does not exist.
+
+    The vehicle says ``no parameter NAME`` to a read, ``unknown parameter 'NAME'`` to a set.
+    """
+
+    def matches(msg: Message) -> bool:
+        if not is_from_vehicle(msg):
+            return False
+        text = decode_statustext(msg).text
+        return text in (f"no parameter {name}", f"unknown parameter {name!r}")
+
+    return matches
+
+
 def _param_exchange(link: GcsLink, request: Message, name: str, timeout_s: float) -> ParamValue:
-    link.take("PARAM_VALUE", _param_named(name))
+    value, missing = _param_named(name), _no_such_param(name)
+
+    def answer(msg: Message) -> bool:
+        return value(msg) if message_type(msg) == "PARAM_VALUE" else missing(msg)
+
+    link.take("PARAM_VALUE", value)
+    link.take("STATUSTEXT", missing)
     for _ in range(RESENDS + 1):
         link.send(request)
         try:
-            return decode_param_value(link.wait_for("PARAM_VALUE", timeout_s,
-                                                    _param_named(name)))
+            msg = link.wait_for(("PARAM_VALUE", "STATUSTEXT"), timeout_s, answer)
         except LinkTimeout:
             continue
+        if message_type(msg) == "STATUSTEXT":
+            raise UnknownParameterError(f"the vehicle has no parameter {name}")
+        return decode_param_value(msg)
     raise LinkTimeout(f"PARAM_VALUE {name}", link.address, timeout_s, RESENDS + 1)
 
 
@@ -225,9 +252,10 @@ def get_param(link: GcsLink, name: str, timeout_s: float = 3.0) -> ParamValue:
 
     Raises
     ------
+    UnknownParameterError
+        If the vehicle says it has no such parameter.
     LinkTimeout
-        If the vehicle did not answer (it does not for an unknown name; it says so in a
-        STATUSTEXT instead).
+        If the vehicle did not answer.
     """
     return _param_exchange(link, link.param_request_read(name), name, timeout_s)
 
@@ -254,6 +282,8 @@ def set_param(link: GcsLink, name: str, value: float, timeout_s: float = 3.0) ->
 
     Raises
     ------
+    UnknownParameterError
+        If the vehicle says it has no such parameter.
     LinkTimeout
         If no echo came.
     """

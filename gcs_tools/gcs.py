@@ -337,7 +337,7 @@ def main(argv: list[str] | None = None) -> int:
     except LinkTimeout as exc:
         print(f"f16-gcs: {exc}", file=sys.stderr)
         return 2
-    except commands.CommandRefusedError as exc:
+    except (commands.CommandRefusedError, commands.UnknownParameterError) as exc:
         print(f"f16-gcs: refused: {exc}", file=sys.stderr)
         return 1
     except ScenarioError as exc:

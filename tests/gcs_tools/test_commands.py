@@ -271,11 +271,13 @@ def test_get_and_set_param(vehicle_factory, dialect):
     assert vehicle.of_type("PARAM_SET")[0].param_type == dialect.MAV_PARAM_TYPE_REAL32
 
 
-def test_get_unknown_param_times_out(vehicle_factory, dialect):
+def test_get_unknown_param_ends_on_the_vehicles_statustext(vehicle_factory, dialect):
+    # GIVEN a vehicle that answers a read of an unknown name with "no parameter NAME"
     with _link(vehicle_factory(), dialect) as link:
-        with pytest.raises(LinkTimeout, match="PARAM_VALUE NOPE"):
-            commands.get_param(link, "NOPE", 0.05)
-        assert "no parameter NOPE" in commands.status_texts(link)[0].text
+        # THEN the read ends as a refusal naming it, and the text is not left in the backlog
+        with pytest.raises(commands.UnknownParameterError, match="NOPE"):
+            commands.get_param(link, "NOPE", WAIT_S)
+        assert not any("NOPE" in t.text for t in commands.status_texts(link))
 
 
 # ----------------------------------------------------------------------------- schedules

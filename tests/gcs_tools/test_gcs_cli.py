@@ -223,11 +223,11 @@ def test_param_set_refused_exits_1(vehicle_factory, capsys):
     assert "refused: NTD_GAMMA stays 10" in out and "out of range" in out
 
 
-def test_param_get_unknown_exits_2_with_the_vehicle_text(vehicle_factory, capsys):
+def test_param_get_unknown_exits_1_refused_with_the_name(vehicle_factory, capsys):
     vehicle = vehicle_factory()
-    assert main(["param", "get", "NOPE", *_at(vehicle, 0.05)]) == 2
+    assert main(["param", "get", "NOPE", *_at(vehicle, 1.0)]) == 1
     err = capsys.readouterr().err
-    assert "PARAM_VALUE NOPE" in err and "no parameter NOPE" in err
+    assert "refused" in err and "no parameter NOPE" in err
 
 
 # ----------------------------------------------------------------------------- scenario

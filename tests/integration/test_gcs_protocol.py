@@ -160,3 +160,12 @@ def test_param_set_of_a_gain_reads_back_and_an_out_of_range_value_is_refused(lin
         assert "refused" in text.text, text
     finally:
         commands.set_param(link, "CTL_K2_Q", old)
+
+
+def test_an_unknown_parameter_is_refused_by_name_not_timed_out(link):
+    """GIVEN a name the vehicle does not have WHEN read or set THEN the vehicle's STATUSTEXT
+    answer ends the exchange as a refusal naming it (not a timeout after four resends)."""
+    with pytest.raises(commands.UnknownParameterError, match="NOPE_X"):
+        commands.get_param(link, "NOPE_X")
+    with pytest.raises(commands.UnknownParameterError, match="NOPE_Y"):
+        commands.set_param(link, "NOPE_Y", 1.0)
