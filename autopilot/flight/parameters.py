@@ -3,7 +3,17 @@
 The list is fixed at start (its order and count never change after a ground station has
 read it). Each entry names the packed gain it sets, its unit (angles are exchanged in
 degrees, as people type them, and converted here once) and its range; a ``PARAM_SET``
-outside the range is refused and the current value is sent back unchanged.
+outside the range is refused and the current value is sent back unchanged. Beyond the
+ranges, a set is refused if it breaks a condition that involves other values: the NTD's
+sub-step must resolve its boundary layer (``h sqrt(gamma/delta) < 1``), and the TSMC-only
+gains cannot be set while the baseline flies (they are listed, and read 0, all the same,
+so the list does not depend on the controller).
+
+A set takes effect at the next step. A surface limit (``LIM_*``) moves the controller's
+clip and anti-windup limit and the onboard actuator model's position limit together. A
+change of an observer gain (``NDO_L1``, ``NDO_L2``) while the controller is engaged is
+made bumpless by :func:`retune_state`, which :func:`autopilot.flight.step.flight_step`
+applies to its state before the first step with the new gains.
 """
 
 from __future__ import annotations
@@ -11,11 +21,17 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from autopilot.control import types as ct
-from autopilot.flight.step import FlightLaw
+from autopilot.control.actuator_model import ActuatorModelParams
+from autopilot.errors import ConfigError
+from autopilot.estimation import ekf
+
+if TYPE_CHECKING:  # step.py imports this module (retune_state); no import cycle at run time
+    from autopilot.flight.step import FlightLaw, FlightState
 
 
 @dataclass(frozen=True, slots=True)
@@ -25,26 +41,39 @@ class Param:
     name: str  #: MAVLink param_id, at most 16 characters
     index: int  #: index into the packed gains (``types.GN_*``)
     unit: str  #: unit of the exchanged value
-    low: float  #: smallest accepted value
+    low: float  #: smallest accepted value (excluded if ``low_open``)
     high: float  #: largest accepted value
     to_si: float = 1.0  #: exchanged value times this is the packed SI value
+    low_open: bool = False  #: True: the value must exceed ``low`` (a strict condition)
+    tsmc_only: bool = False  #: True: has no effect on the baseline (sets refused there)
+
+    def in_range(self, value: float) -> bool:
+        """Whether ``value`` (exchanged unit) is finite and inside the range."""
+        above = value > self.low if self.low_open else value >= self.low
+        return math.isfinite(value) and above and value <= self.high
+
+    def range_text(self) -> str:
+        """The range as ``[low, high]`` or ``(low, high]``."""
+        return f"{'(' if self.low_open else '['}{self.low:g}, {self.high:g}]"
 
 
 def _axes(prefix: str, base: slice, suffixes: tuple[str, str, str], unit: str, low: float,
-          high: float, to_si: float = 1.0) -> list[Param]:
-    return [Param(f"{prefix}_{s}", base.start + i, unit, low, high, to_si)
+          high: float, to_si: float = 1.0, low_open: bool = False,
+          tsmc_only: bool = False) -> list[Param]:
+    return [Param(f"{prefix}_{s}", base.start + i, unit, low, high, to_si, low_open, tsmc_only)
             for i, s in enumerate(suffixes)]
 
 
 _X1, _X2 = ("AOA", "SSA", "ROLL"), ("P", "Q", "R")
 _DEG = math.pi / 180.0
 
-#: The gains and limits a ground station may read and set, in this order.
+#: The gains and limits a ground station may read and set, in this order. The lower
+#: bounds of k1 (> 1), k2 (> 0) and k3 (> 0) are the paper's conditions, strict as there.
 PARAMS: tuple[Param, ...] = (
-    *_axes("CTL_K1", ct.GN_K1, _X1, "1/s", 1.0, 100.0),
-    *_axes("CTL_K2", ct.GN_K2, _X2, "1/s^2", 0.0, 100.0),
-    *_axes("TSMC_K3", ct.GN_K3, _X2, "rad/s^3", 0.0, 10.0),
-    *_axes("TSMC_A", ct.GN_A, _X2, "s^(rho1/rho2)", 1e-3, 100.0),
+    *_axes("CTL_K1", ct.GN_K1, _X1, "1/s", 1.0, 100.0, low_open=True),
+    *_axes("CTL_K2", ct.GN_K2, _X2, "1/s^2", 0.0, 100.0, low_open=True),
+    *_axes("TSMC_K3", ct.GN_K3, _X2, "rad/s^3", 0.0, 10.0, low_open=True, tsmc_only=True),
+    *_axes("TSMC_A", ct.GN_A, _X2, "s^(rho1/rho2)", 1e-3, 100.0, tsmc_only=True),
     Param("NTD_GAMMA", ct.GN_NTD_GAMMA, "rad/s^3", 1.0, 1e4),
     Param("NTD_DELTA", ct.GN_NTD_DELTA, "rad/s", 1e-4, 1.0),
     Param("NDO_L1", ct.GN_L1, "1/s", 0.26, 100.0),
@@ -55,9 +84,13 @@ PARAMS: tuple[Param, ...] = (
 )
 _BY_NAME = {p.name: i for i, p in enumerate(PARAMS)}
 
+#: Packed onboard actuator model (``ActuatorModelParams.packed``): bandwidth, 3 position
+#: limits, 3 rate limits.
+_ACT_BANDWIDTH, _ACT_POSITION, _ACT_RATE = 0, slice(1, 4), slice(4, 7)
+
 
 class ParamError(ValueError):
-    """A parameter name that does not exist or a value outside its range."""
+    """A parameter name that does not exist or a value that is refused."""
 
 
 def param_index(name: str) -> int:
@@ -74,18 +107,112 @@ def param_value(law: FlightLaw, index: int) -> float:
     return float(law.gains[p.index] / p.to_si)
 
 
+def ntd_step_ratio(gains: ct.FloatArray, dt_s: float) -> float:
+    """``h sqrt(gamma/delta)``, ``h = dt / substeps``: the NTD sub-step against its spring.
+
+    Inside the boundary layer the NTD is an oscillator at ``sqrt(gamma/delta)`` rad/s; its
+    semi-implicit Euler sub-step resolves it only below 1 (at 3.2 it runs a limit cycle of
+    ``|x2c'|`` ~ 17 rad/s^2). The config loader refuses the same (``_check_ntd_step``).
+    """
+    h = dt_s / gains[ct.GN_NTD_SUBSTEPS]
+    return float(h * math.sqrt(gains[ct.GN_NTD_GAMMA] / gains[ct.GN_NTD_DELTA]))
+
+
+def _actuator_with_limit(actuator: ct.FloatArray, axis: int, limit_rad: float) -> ct.FloatArray:
+    """The packed onboard actuator model with one surface's position limit changed."""
+    limits = np.array(actuator[_ACT_POSITION], dtype=np.float64)
+    limits[axis] = limit_rad
+    try:
+        params = ActuatorModelParams(float(actuator[_ACT_BANDWIDTH]),
+                                     ct.SurfaceLimits(*(float(v) for v in limits)),
+                                     np.array(actuator[_ACT_RATE]))
+    except ConfigError as exc:
+        raise ParamError(str(exc)) from None
+    return params.packed
+
+
 def set_param(law: FlightLaw, name: str, value: float) -> FlightLaw:
     """A copy of ``law`` with one parameter changed (takes effect at the next step).
+
+    A ``LIM_*`` changes the controller's limit and the onboard actuator model's position
+    limit of that surface. An observer gain change needs :func:`retune_state` on the
+    flight's state to be bumpless (``flight_step`` does that).
 
     Raises
     ------
     ParamError
-        If the name is unknown or the value is not finite or outside the range.
+        If the name is unknown, the value is not finite or outside the range, a TSMC-only
+        gain is set while the baseline flies, or the NTD would become unresolved
+        (``h sqrt(gamma/delta) >= 1``). The message says why.
     """
     p = PARAMS[param_index(name)]
-    if not math.isfinite(value) or not p.low <= value <= p.high:
-        raise ParamError(f"{name} = {value} refused: range [{p.low:g}, {p.high:g}] {p.unit}")
+    if not p.in_range(value):
+        raise ParamError(f"{name} = {value} refused: range {p.range_text()} {p.unit}")
+    if p.tsmc_only and law.controller != "tsmc":
+        raise ParamError(f"{name} refused: TSMC only, {law.controller} flies")
     gains = np.array(law.gains)
     gains[p.index] = value * p.to_si
+    if p.index in (ct.GN_NTD_GAMMA, ct.GN_NTD_DELTA):
+        ratio = ntd_step_ratio(gains, law.dt_s)
+        if not ratio < 1.0:
+            raise ParamError(f"{name} = {value:g} refused: h sqrt(g/d) = {ratio:.2f} >= 1")
     gains.setflags(write=False)
-    return dataclasses.replace(law, gains=gains)
+    actuator = law.actuator
+    if ct.GN_LIMIT.start <= p.index < ct.GN_LIMIT.stop:
+        actuator = _actuator_with_limit(actuator, p.index - ct.GN_LIMIT.start, value * p.to_si)
+    return dataclasses.replace(law, gains=gains, actuator=actuator)
+
+
+def _observer_shape(x: ct.FloatArray, c: float) -> ct.FloatArray:
+    """``p(x) = c (x + x^3/3)``, as ``disturbance_observer.observer_shape`` computes it.
+
+    Plain numpy: calling the compiled one from Python would compile a new signature at
+    the first set in flight (a stall of the loop on a fresh install).
+    """
+    return c * (x + x * x * x / 3.0)
+
+
+def retune_state(state: FlightState, law: FlightLaw) -> FlightState:
+    """The flight state for flying on with ``law`` after its gains changed (pure).
+
+    Each observer reads ``M_hat = z + p(x)`` with ``p = c (x + x^3/3)``, so a new gain
+    scale ``c`` would move the estimate at once by ``(c_new - c_old)(x + x^3/3)``. Shifting
+    ``z`` by ``p_old(x) - p_new(x)`` keeps ``M_hat`` where it was at the state ``x`` of the
+    last control input (x1 = [alpha, beta, phi] for the outer observer, x2 = [p, q, r] for
+    the inner one); from there the observer converges at its new rate.
+
+    Parameters
+    ----------
+    state : FlightState
+        The state after the last step; ``controller_gains`` are the gains it was flown
+        with (None: unknown, nothing is shifted).
+    law : FlightLaw
+        The law about to fly, with the new gains.
+
+    Returns
+    -------
+    FlightState
+        ``state`` itself if the controller is not engaged; else with the observers
+        shifted (where a gain scale changed and the last input is finite) and
+        ``controller_gains`` set to ``law.gains``.
+    """
+    old, new = state.controller_gains, law.gains
+    if state.controller is None:
+        return state
+    if old is None:
+        return dataclasses.replace(state, controller_gains=new)
+    changed = [(z, float(old[g]), float(new[g]))
+               for z, g in ((ct.ST_Z1, ct.GN_L1), (ct.ST_Z2, ct.GN_L2)) if old[g] != new[g]]
+    if not changed:
+        return dataclasses.replace(state, controller_gains=new)
+    # The last control input's x1 and x2: the estimate of the EKF state it was made from.
+    last = ekf.estimate_of(state.estimator, law.estimator)
+    x1 = np.array([last.alpha_rad, last.beta_rad, last.phi_rad])
+    x2 = np.array(last.omega_b_rad_s, dtype=np.float64)
+    controller = np.array(state.controller, dtype=np.float64)
+    for z, c_old, c_new in changed:
+        x = x1 if z == ct.ST_Z1 else x2
+        if not np.isfinite(x).all():
+            continue  # no input to hold the estimate at (the controller held, too)
+        controller[z] = controller[z] + (_observer_shape(x, c_old) - _observer_shape(x, c_new))
+    return dataclasses.replace(state, controller=controller, controller_gains=new)

@@ -20,6 +20,7 @@ from autopilot.control import types as ct
 from autopilot.control.actuator_model import actuator_kernel
 from autopilot.estimation import ekf
 from autopilot.estimation.initialisation import uninitialised_state
+from autopilot.flight.parameters import retune_state
 from autopilot.flight.targets import TargetSchedule, target_at
 from autopilot.messages import AttitudeTarget, SensorFrame, StateEstimate, SurfaceCommand
 
@@ -57,6 +58,11 @@ class FlightState:
     controller: FloatArray | None  #: controller state vector; None until engaged
     surfaces_rad: FloatArray  #: (3,) onboard actuator model's deflections, rad
     throttle_frac: float  #: throttle held by the attitude loop, 0..1
+    #: the law's packed gains the controller state was last stepped with (None: not
+    #: engaged); a different ``law.gains`` at the next step is a parameter change
+    controller_gains: FloatArray | None = None
+    #: consecutive steps the engaged controller held the command (state not advanced)
+    held_steps: int = 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,8 +112,16 @@ def flight_step(state: FlightState, frame: SensorFrame, target: AttitudeTarget |
     tuple
         New :class:`FlightState` and this step's :class:`FlightOutput`. Until the
         estimate is healthy the controller is not engaged and the surfaces hold. A
-        command that is not finite is never given out: the surfaces hold instead.
+        command that is not finite is never given out: the surfaces hold instead. While
+        the estimate is unhealthy or the controller's step is invalid the command holds
+        and the controller's state is not advanced; after such a hold of more than one
+        step the controller re-engages bumplessly from the current input, as at first
+        engagement, instead of flying on with its stale state. Gains that changed since
+        the last step (a parameter set) are applied with
+        :func:`autopilot.flight.parameters.retune_state` first.
     """
+    if state.controller is not None and state.controller_gains is not law.gains:
+        state = retune_state(state, law)
     est_state, estimate, est_diag = ekf.step(state.estimator, frame, law.estimator)
     if target is None:
         alpha = estimate.alpha_rad if estimate.healthy else 0.0
@@ -119,17 +133,21 @@ def flight_step(state: FlightState, frame: SensorFrame, target: AttitudeTarget |
         out = np.full(ct.N_OUTPUT, np.nan)
         out[ct.OUT_CMD], out[ct.OUT_VALID] = state.surfaces_rad, 0.0
     else:
-        if controller is None:
+        if controller is None or state.held_steps > 1:
+            # First engagement, or back from a hold longer than one step: the observers,
+            # the NTD and e2_prev would resume from a gap of unknown size.
             controller = init_kernel(inp, law.gains, law.model, law.morelli)
         controller, out = step_kernel(controller, inp, law.dt_s, law.gains, law.model,
                                       law.morelli)
+    held = 0 if controller is None or out[ct.OUT_VALID] > 0.5 else state.held_steps + 1
     cmd_rad = out[ct.OUT_CMD]
     if not (np.isfinite(cmd_rad).all() and np.isfinite(state.throttle_frac)):
         cmd_rad = state.surfaces_rad  # never a NaN on a surface: hold
     surfaces = actuator_kernel(state.surfaces_rad, cmd_rad, law.dt_s, law.actuator)
     command = SurfaceCommand(frame.time_us, float(cmd_rad[0]), float(cmd_rad[1]),
                              float(cmd_rad[2]), state.throttle_frac)
-    new_state = FlightState(est_state, controller, surfaces, state.throttle_frac)
+    new_state = FlightState(est_state, controller, surfaces, state.throttle_frac,
+                            None if controller is None else law.gains, held)
     return new_state, FlightOutput(command, target, estimate, out, est_diag)
 
 

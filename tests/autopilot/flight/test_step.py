@@ -1,0 +1,111 @@
+"""Flight step: holds of the command, and re-engagement after them."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from autopilot.control import attitude_controller
+from autopilot.control import types as ct
+from autopilot.control.onboard_model import evaluate_onboard_model
+from autopilot.estimation import ekf
+from autopilot.flight.step import controller_input, flight_step
+
+HOLD_CAUSES = ("unhealthy estimate", "invalid step")
+
+
+def _hold(turn, n: int, cause: str, monkeypatch):
+    """Fly ``n`` frames from ``turn`` with the command held for ``cause``; the state after.
+
+    ``unhealthy estimate``: the EKF runs on but flags its estimate unhealthy.
+    ``invalid step``: a NaN throttle makes the onboard model's f1 NaN, so the
+    controller's step is invalid (the throttle is restored afterwards).
+    """
+    state = turn.state
+    if cause == "unhealthy estimate":
+        real = ekf.step
+
+        def unhealthy(*args, **kwargs):
+            est_state, estimate, diag = real(*args, **kwargs)
+            return est_state, dataclasses.replace(estimate, healthy=False), diag
+
+        monkeypatch.setattr(ekf, "step", unhealthy)
+    for j in range(n):
+        if cause == "invalid step":
+            state = dataclasses.replace(state, throttle_frac=math.nan)
+        held = state.surfaces_rad
+        state, out = flight_step(state, turn.frames[turn.k + j], turn.target, turn.law)
+        assert out.diagnostics[ct.OUT_VALID] == 0.0
+        cmd = out.command
+        np.testing.assert_array_equal([cmd.elevator_rad, cmd.aileron_rad, cmd.rudder_rad], held)
+    monkeypatch.undo()
+    return dataclasses.replace(state, throttle_frac=turn.state.throttle_frac)
+
+
+@pytest.mark.parametrize("cause", HOLD_CAUSES)
+def test_resuming_after_a_hold_reengages_bumplessly(turn, ap_config, cause, monkeypatch):
+    """GIVEN the TSMC engaged in a 50-degree turn (measured e2-dot, tau 2 ms)
+    WHEN the command is held for 50 steps (0.2 s) and the next step is valid again
+    THEN the controller restarts as at first engagement, at this step's input: the
+    observers read the steady-flight estimates M1_hat = -(f1 + g1 x2) and
+    M2_hat = -(f2 + g2 u) of the onboard model at the held deflections u, the measured
+    e2-dot starts from rest ((1 - exp(-dt/tau)) e2/dt, not (e2 - e2_stale)/dt over the
+    gap), and the command stays within 1 deg of the held deflections (resuming the
+    stale state puts the rudder 12.8 deg off)."""
+    held = _hold(turn, 50, cause, monkeypatch)
+    assert held.held_steps == 50
+    new, out = flight_step(held, turn.frames[turn.k + 50], turn.target, turn.law)
+    d = out.diagnostics
+    assert d[ct.OUT_VALID] == 1.0 and new.held_steps == 0
+    inp = controller_input(out.estimate, turn.target, held.surfaces_rad, held.throttle_frac)
+    terms = evaluate_onboard_model(ct.ControllerInput(*inp), ap_config.onboard_model)
+    x2 = inp[ct.IN_P:ct.IN_R + 1]
+    np.testing.assert_allclose(d[ct.OUT_M1], -(terms.f1_rad_s + terms.g1 @ x2),
+                               rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        d[ct.OUT_M2], -(terms.f2_rad_s2 + terms.g2_rad_s2_per_rad @ held.surfaces_rad),
+        rtol=0, atol=1e-9)
+    dt, tau = turn.law.dt_s, turn.law.gains[ct.GN_E2DOT_TAU]
+    assert tau == 0.002 and turn.law.gains[ct.GN_E2DOT_SOURCE] == ct.E2DOT_MEASURED
+    np.testing.assert_allclose(d[ct.OUT_E2DOT], (1 - math.exp(-dt / tau)) * d[ct.OUT_E2] / dt,
+                               rtol=1e-12, atol=0)
+    assert np.abs(np.degrees(d[ct.OUT_CMD] - held.surfaces_rad)).max() < 1.0
+
+
+@pytest.mark.parametrize("cause", HOLD_CAUSES)
+def test_a_hold_of_one_step_flies_on_with_the_kept_state(turn, cause, monkeypatch):
+    """GIVEN the TSMC engaged in a 50-degree turn
+    WHEN the command is held for one step only
+    THEN the controller state is kept through the hold and the next step advances it (no
+    re-engagement): the output is the TSMC kernel's on the state before the hold."""
+    held = _hold(turn, 1, cause, monkeypatch)
+    assert held.held_steps == 1
+    np.testing.assert_array_equal(held.controller, turn.state.controller)
+    new, out = flight_step(held, turn.frames[turn.k + 1], turn.target, turn.law)
+    law = turn.law
+    inp = controller_input(out.estimate, turn.target, held.surfaces_rad, held.throttle_frac)
+    expected_state, expected = attitude_controller.tsmc_step_kernel(
+        turn.state.controller, inp, law.dt_s, law.gains, law.model, law.morelli)
+    np.testing.assert_array_equal(out.diagnostics, expected)
+    np.testing.assert_array_equal(new.controller, expected_state)
+    assert new.held_steps == 0
+
+
+def test_a_flight_without_holds_is_the_kernel_chain(engaged):
+    """GIVEN the TSMC engaged at frame 1 WHEN 150 healthy, valid frames are flown THEN
+    every step's output and controller state are the TSMC kernel's on the previous state
+    (bit for bit: no re-engagement, no retuning), and the held-step count stays 0."""
+    state, law = engaged.state, engaged.law
+    for k in range(engaged.k, engaged.k + 150):
+        prev = state
+        state, out = flight_step(prev, engaged.frames[k], engaged.target, law)
+        inp = controller_input(out.estimate, engaged.target, prev.surfaces_rad,
+                               prev.throttle_frac)
+        expected_state, expected = attitude_controller.tsmc_step_kernel(
+            prev.controller, inp, law.dt_s, law.gains, law.model, law.morelli)
+        np.testing.assert_array_equal(out.diagnostics, expected)
+        np.testing.assert_array_equal(state.controller, expected_state)
+        assert state.held_steps == 0 and state.controller_gains is law.gains
