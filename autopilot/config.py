@@ -1,17 +1,23 @@
 """Load ``configs/autopilot.toml`` into frozen dataclasses (the only reader of configs/).
 
-Unknown and missing keys are errors (``ConfigError`` naming the file and the dotted
-key). Keys ending in ``_deg``/``_deg_s`` are converted to rad and rad/s here, once; no
-degree value exists past this module.
+Unknown, missing, mistyped and out-of-range keys are errors: one ``ConfigError`` line
+``<file>: '<dotted.key>' <what is wrong>``. The dataclasses built here check their own
+ranges (they are also built elsewhere) and raise ``FieldError`` naming the field; each
+is built inside ``_Section.naming``, which re-raises that naming the key, with a range
+in the key's units. Keys ending in ``_deg``/``_deg_s`` (and ``_deg_s_rt_hz``,
+``_deg_s_rt_s``) are converted to rad here, once; no degree value exists past this
+module.
 """
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import dataclasses
 import math
 import sys
 import tomllib
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,13 +26,18 @@ import numpy as np
 
 from autopilot.control.actuator_model import ActuatorModelParams
 from autopilot.control.types import (
+    SURFACE_AXES,
     BaselineGains,
     CommandFilterGains,
+    FieldError,
+    Interval,
     NdoGains,
     NtdGains,
     OnboardModelParams,
     SurfaceLimits,
     TsmcGains,
+    check_loading,
+    show_value,
 )
 from autopilot.data import load_morelli_coefficients
 from autopilot.errors import ConfigError
@@ -58,6 +69,23 @@ class AutopilotConfig:
         return 1.0 / self.control_rate_hz
 
 
+#: Suffixes of keys in degrees (converted to rad here) and their unit in messages.
+_DEGREE_UNITS = {"_deg": "deg", "_deg_s": "deg/s", "_deg_s_rt_hz": "deg/s/sqrt(Hz)",
+                 "_deg_s_rt_s": "deg/s/sqrt(s)"}
+
+
+def _file_units(key: str) -> tuple[float, str | None]:
+    """(SI -> file scale, file unit) of a key: degrees for ``*_deg*``, else SI (None)."""
+    for suffix, unit in _DEGREE_UNITS.items():
+        if key.endswith(suffix):
+            return math.degrees(1.0), unit
+    return 1.0, None
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
 class _Section:
     """Strict view of one TOML table: every key must be taken, no key may be left."""
 
@@ -78,14 +106,20 @@ class _Section:
 
     def number(self, key: str) -> float:
         value = self.take(key)
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ConfigError(f"{self._file}: '{self._key(key)}' must be a number")
+        if not _is_number(value):
+            raise self.error(key, f"must be a number, got {show_value(value)}")
         return float(value)
+
+    def integer(self, key: str) -> int:
+        value = self.take(key)
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise self.error(key, f"must be an integer, got {show_value(value)}")
+        return value
 
     def vector3(self, key: str) -> np.ndarray:
         value = self.take(key)
-        if not isinstance(value, list) or len(value) != 3:
-            raise ConfigError(f"{self._file}: '{self._key(key)}' must be a list of 3 numbers")
+        if not isinstance(value, list) or len(value) != 3 or not all(map(_is_number, value)):
+            raise self.error(key, f"must be a list of 3 numbers, got {show_value(value)}")
         return np.array(value, dtype=np.float64)
 
     def sub(self, key: str) -> _Section:
@@ -99,6 +133,44 @@ class _Section:
     def error(self, key: str, why: str) -> ConfigError:
         return ConfigError(f"{self._file}: '{self._key(key)}' {why}")
 
+    def check(self, key: str, value: float, allowed: Interval, note: str = "") -> None:
+        """Raise naming ``key`` unless ``value`` (in the file's units) is in ``allowed``."""
+        if not allowed.contains(value):
+            why = f"{allowed.text()}{f' ({note})' if note else ''}"
+            raise self.error(key, f"{why}, got {show_value(self._data.get(key, value))}")
+
+    @contextlib.contextmanager
+    def naming(self, keys: Mapping[Any, Any] | None = None) -> Iterator[None]:
+        """Build a dataclass here: a ``FieldError`` it raises is re-raised naming the key.
+
+        Parameters
+        ----------
+        keys : mapping, optional
+            Field (or ``(field, element)`` of a vector field filled from scalar keys) ->
+            its key where that differs from the field: a key of this section or a
+            ``(section, key)``. Any other field is the key of the same name here.
+        """
+        try:
+            yield
+        except FieldError as exc:
+            raise self._renamed(exc, keys or {}) from None
+
+    def _renamed(self, exc: FieldError, keys: Mapping[Any, Any]) -> ConfigError:
+        ref = keys.get((exc.field, exc.index)) if exc.index is not None else None
+        element = ref is None  # a (field, element) key is a scalar: no element to name
+        if ref is None:
+            ref = keys.get(exc.field, exc.field)
+        sec, key = ref if isinstance(ref, tuple) else (self, ref)
+        if key not in sec._data:  # not from this file (e.g. the Morelli table)
+            return ConfigError(f"{self._file}: [{self._name}] {exc}")
+        raw = sec._data[key]
+        if element and exc.index is not None and isinstance(raw, list):
+            raw = raw[exc.index] if exc.index < len(raw) else None
+        scale, unit = _file_units(key)
+        return ConfigError(f"{self._file}: " + exc.describe(
+            f"'{sec._key(key)}'", element=element, scale=scale, unit=unit,
+            value=raw if _is_number(raw) else None))
+
 
 def _onboard_model(sec: _Section) -> OnboardModelParams:
     loading_name = sec.take("loading")
@@ -108,21 +180,28 @@ def _onboard_model(sec: _Section) -> OnboardModelParams:
         entry = loadings.sub(name)
         values = (entry.number("mass_kg"), entry.number("xcg_frac_mac"))
         entry.finish()
+        with entry.naming():  # every loading, not only the chosen one
+            check_loading(*values)
         if name == loading_name:
-            chosen = values
+            chosen = (entry, *values)
     loadings.finish()
     if chosen is None:
         raise sec.error("loading", f"names no [onboard_model.loadings.{loading_name}]")
     geo, inertia = sec.sub("geometry"), sec.sub("inertia")
-    params = OnboardModelParams(
-        mass_kg=chosen[0], xcg_frac_mac=chosen[1],
-        ixx_kg_m2=inertia.number("ixx_kg_m2"), iyy_kg_m2=inertia.number("iyy_kg_m2"),
-        izz_kg_m2=inertia.number("izz_kg_m2"), ixz_kg_m2=inertia.number("ixz_kg_m2"),
-        engine_momentum_kg_m2_s=inertia.number("engine_momentum_kg_m2_s"),
-        wing_area_m2=geo.number("wing_area_m2"), span_m=geo.number("span_m"),
-        chord_m=geo.number("chord_m"), gravity_m_s2=sec.number("gravity_m_s2"),
-        thrust_per_throttle_n=sec.number("thrust_per_throttle_n"),
-        morelli_coefficients=load_morelli_coefficients())
+    keys = {"mass_kg": (chosen[0], "mass_kg"), "xcg_frac_mac": (chosen[0], "xcg_frac_mac"),
+            **{k: (inertia, k) for k in ("ixx_kg_m2", "iyy_kg_m2", "izz_kg_m2", "ixz_kg_m2",
+                                         "engine_momentum_kg_m2_s")},
+            **{k: (geo, k) for k in ("wing_area_m2", "span_m", "chord_m")}}
+    with sec.naming(keys):
+        params = OnboardModelParams(
+            mass_kg=chosen[1], xcg_frac_mac=chosen[2],
+            ixx_kg_m2=inertia.number("ixx_kg_m2"), iyy_kg_m2=inertia.number("iyy_kg_m2"),
+            izz_kg_m2=inertia.number("izz_kg_m2"), ixz_kg_m2=inertia.number("ixz_kg_m2"),
+            engine_momentum_kg_m2_s=inertia.number("engine_momentum_kg_m2_s"),
+            wing_area_m2=geo.number("wing_area_m2"), span_m=geo.number("span_m"),
+            chord_m=geo.number("chord_m"), gravity_m_s2=sec.number("gravity_m_s2"),
+            thrust_per_throttle_n=sec.number("thrust_per_throttle_n"),
+            morelli_coefficients=load_morelli_coefficients())
     geo.finish()
     inertia.finish()
     sec.finish()
@@ -131,44 +210,43 @@ def _onboard_model(sec: _Section) -> OnboardModelParams:
 
 def _common(control: _Section) -> tuple[CommandFilterGains, NtdGains, NdoGains, SurfaceLimits]:
     cf, ntd, ndo, lim = (control.sub(k) for k in ("command_filter", "ntd", "ndo", "limits"))
-    substeps = ntd.take("substeps")
-    if not isinstance(substeps, int) or isinstance(substeps, bool):
-        raise ntd.error("substeps", "must be an integer")
-    out = (CommandFilterGains(cf.number("natural_frequency_rad_s"), cf.number("damping_ratio")),
-           NtdGains(ntd.number("gamma"), ntd.number("delta"), substeps,
-                    ntd.number("damping_ratio")),
-           NdoGains(ndo.number("outer_gain_1_s"), ndo.number("inner_gain_1_s")),
-           SurfaceLimits(math.radians(lim.number("elevator_deg")),
-                         math.radians(lim.number("aileron_deg")),
-                         math.radians(lim.number("rudder_deg"))))
+    with cf.naming():
+        filt = CommandFilterGains(cf.number("natural_frequency_rad_s"),
+                                  cf.number("damping_ratio"))
+    with ntd.naming():
+        diff = NtdGains(ntd.number("gamma"), ntd.number("delta"), ntd.integer("substeps"),
+                        ntd.number("damping_ratio"))
+    with ndo.naming():
+        obs = NdoGains(ndo.number("outer_gain_1_s"), ndo.number("inner_gain_1_s"))
+    with lim.naming({f"{s}_rad": f"{s}_deg" for s in SURFACE_AXES}):
+        limits = SurfaceLimits(*(math.radians(lim.number(f"{s}_deg")) for s in SURFACE_AXES))
     for sec in (cf, ntd, ndo, lim):
         sec.finish()
-    return out
+    return filt, diff, obs, limits
 
 
 def _controllers(control: _Section) -> tuple[TsmcGains, BaselineGains]:
     common = _common(control)
     ts, bs = control.sub("tsmc"), control.sub("baseline")
-    rho1, rho2 = ts.take("rho1"), ts.take("rho2")
-    if not all(isinstance(v, int) and not isinstance(v, bool) for v in (rho1, rho2)):
-        raise ts.error("rho1", "and rho2 must be integers")
-    tsmc = TsmcGains(
-        k1=ts.vector3("k1"), k2=ts.vector3("k2"), k3=ts.vector3("k3"),
-        surface_coefficient=ts.vector3("surface_coefficient"), rho1=rho1, rho2=rho2,
-        e2dot_source=ts.take("e2dot_source"),
-        e2dot_filter_tau_s=ts.number("e2dot_filter_tau_s"),
-        rate_anti_windup_margin=ts.number("rate_anti_windup_margin"),
-        command_filter=common[0], ntd=common[1], ndo=common[2], limits=common[3])
-    baseline = BaselineGains(k1=bs.vector3("k1"), k2=bs.vector3("k2"),
-                             command_filter=common[0], ntd=common[1], ndo=common[2],
-                             limits=common[3])
+    with ts.naming():
+        tsmc = TsmcGains(
+            k1=ts.vector3("k1"), k2=ts.vector3("k2"), k3=ts.vector3("k3"),
+            surface_coefficient=ts.vector3("surface_coefficient"), rho1=ts.integer("rho1"),
+            rho2=ts.integer("rho2"), e2dot_source=ts.take("e2dot_source"),
+            e2dot_filter_tau_s=ts.number("e2dot_filter_tau_s"),
+            rate_anti_windup_margin=ts.number("rate_anti_windup_margin"),
+            command_filter=common[0], ntd=common[1], ndo=common[2], limits=common[3])
+    with bs.naming():
+        baseline = BaselineGains(k1=bs.vector3("k1"), k2=bs.vector3("k2"),
+                                 command_filter=common[0], ntd=common[1], ndo=common[2],
+                                 limits=common[3])
     ts.finish()
     bs.finish()
     control.finish()
     return tsmc, baseline
 
 
-def _check_ntd_step(ntd: NtdGains, control_rate_hz: float) -> None:
+def _check_ntd_step(ntd: NtdGains, control_rate_hz: float, file: str) -> None:
     """Refuse an NTD whose boundary-layer spring the sub-step cannot resolve.
 
     Inside the boundary layer the NTD is an oscillator at sqrt(gamma/delta); its
@@ -176,63 +254,79 @@ def _check_ntd_step(ntd: NtdGains, control_rate_hz: float) -> None:
     accurate below 1 (at h w = 3.2 it runs a limit cycle of |x2c'| ~ 17 rad/s^2).
     """
     h_w = math.sqrt(ntd.gamma / ntd.delta) / (control_rate_hz * ntd.substeps)
-    if h_w >= 1.0:
+    if not h_w < 1.0:
         raise ConfigError(
-            f"'control.ntd.gamma' / 'control.ntd.delta' / 'control.ntd.substeps': the "
-            f"sub-step cannot resolve the boundary layer: h sqrt(gamma/delta) = {h_w:.2f} "
-            f">= 1 at control_rate_hz = {control_rate_hz:g} (raise substeps or delta)")
+            f"{file}: 'control.ntd.gamma' = {show_value(ntd.gamma)} with 'control.ntd.delta' "
+            f"= {show_value(ntd.delta)} is too stiff for 'control.ntd.substeps' = "
+            f"{ntd.substeps} at 'control_rate_hz' = {show_value(control_rate_hz)}: the "
+            f"sub-step cannot resolve the boundary layer, h sqrt(gamma/delta) = {h_w:.2f} "
+            f"must be < 1 (raise substeps or delta, or lower gamma)")
 
 
 def _actuator_model(sec: _Section, limits: SurfaceLimits) -> ActuatorModelParams:
-    rates = np.radians([sec.number(f"{s}_rate_limit_deg_s")
-                        for s in ("elevator", "aileron", "rudder")])
-    params = ActuatorModelParams(sec.number("bandwidth_rad_s"), limits, rates)
+    rates = np.radians([sec.number(f"{s}_rate_limit_deg_s") for s in SURFACE_AXES])
+    with sec.naming({("rate_limits_rad_s", i): f"{s}_rate_limit_deg_s"
+                     for i, s in enumerate(SURFACE_AXES)}):
+        params = ActuatorModelParams(sec.number("bandwidth_rad_s"), limits, rates)
     sec.finish()
     return params
 
 
+#: EkfParams field -> (sub-table of [estimator], "" for itself; key). A ``*_deg*`` key
+#: is converted to rad.
+_ESTIMATOR_KEYS: dict[str, tuple[str, str]] = {
+    "gravity_m_s2": ("", "gravity_m_s2"),
+    "earth_field_ned_gauss": ("", "earth_field_ned_gauss"),
+    "gyro_noise_density_rad_s_rt_hz": ("process", "gyro_noise_density_deg_s_rt_hz"),
+    "accel_noise_density_m_s2_rt_hz": ("process", "accel_noise_density_m_s2_rt_hz"),
+    "gyro_bias_walk_rad_s_rt_s": ("process", "gyro_bias_walk_deg_s_rt_s"),
+    "accel_bias_walk_m_s2_rt_s": ("process", "accel_bias_walk_m_s2_rt_s"),
+    "wind_walk_horizontal_m_s_rt_s": ("process", "wind_walk_horizontal_m_s_rt_s"),
+    "wind_walk_vertical_m_s_rt_s": ("process", "wind_walk_vertical_m_s_rt_s"),
+    "baro_bias_walk_m_rt_s": ("process", "baro_bias_walk_m_rt_s"),
+    "mag_bias_walk_gauss_rt_s": ("process", "mag_bias_walk_gauss_rt_s"),
+    "gps_position_horizontal_sigma_m": ("measurement", "gps_position_horizontal_sigma_m"),
+    "gps_position_vertical_sigma_m": ("measurement", "gps_position_vertical_sigma_m"),
+    "gps_velocity_horizontal_sigma_m_s": ("measurement", "gps_velocity_horizontal_sigma_m_s"),
+    "gps_velocity_vertical_sigma_m_s": ("measurement", "gps_velocity_vertical_sigma_m_s"),
+    "baro_pressure_sigma_pa": ("measurement", "baro_pressure_sigma_pa"),
+    "baro_temperature_sigma_k": ("measurement", "baro_temperature_sigma_k"),
+    "mag_sigma_gauss": ("measurement", "mag_sigma_gauss"),
+    "pitot_sigma_pa": ("measurement", "pitot_sigma_pa"),
+    "vane_sigma_rad": ("measurement", "vane_sigma_deg"),
+    "vane_time_constant_s": ("measurement", "vane_time_constant_s"),
+    "gate_probability": ("", "gate_probability"),
+    "history_length": ("", "history_length"),
+    "initial_tilt_sigma_rad": ("initial", "tilt_sigma_deg"),
+    "initial_heading_sigma_rad": ("initial", "heading_sigma_deg"),
+    "initial_velocity_sigma_m_s": ("initial", "velocity_sigma_m_s"),
+    "initial_position_sigma_m": ("initial", "position_sigma_m"),
+    "initial_gyro_bias_sigma_rad_s": ("initial", "gyro_bias_sigma_deg_s"),
+    "initial_accel_bias_sigma_m_s2": ("initial", "accel_bias_sigma_m_s2"),
+    "initial_wind_sigma_m_s": ("initial", "wind_sigma_m_s"),
+    "initial_baro_bias_sigma_m": ("initial", "baro_bias_sigma_m"),
+    "initial_mag_bias_sigma_gauss": ("initial", "mag_bias_sigma_gauss"),
+    "steady_specific_force_error_m_s2": ("initial", "steady_specific_force_error_m_s2"),
+    "steady_rate_rad_s": ("initial", "steady_rate_deg_s"),
+}
+
+
 def _estimator(sec: _Section) -> EkfParams:
-    proc, meas, init = sec.sub("process"), sec.sub("measurement"), sec.sub("initial")
-    history = sec.take("history_length")
-    if not isinstance(history, int) or isinstance(history, bool):
-        raise sec.error("history_length", "must be an integer")
-    deg = math.radians
-    params = EkfParams(
-        gravity_m_s2=sec.number("gravity_m_s2"),
-        earth_field_ned_gauss=sec.vector3("earth_field_ned_gauss"),
-        gyro_noise_density_rad_s_rt_hz=deg(proc.number("gyro_noise_density_deg_s_rt_hz")),
-        accel_noise_density_m_s2_rt_hz=proc.number("accel_noise_density_m_s2_rt_hz"),
-        gyro_bias_walk_rad_s_rt_s=deg(proc.number("gyro_bias_walk_deg_s_rt_s")),
-        accel_bias_walk_m_s2_rt_s=proc.number("accel_bias_walk_m_s2_rt_s"),
-        wind_walk_horizontal_m_s_rt_s=proc.number("wind_walk_horizontal_m_s_rt_s"),
-        wind_walk_vertical_m_s_rt_s=proc.number("wind_walk_vertical_m_s_rt_s"),
-        baro_bias_walk_m_rt_s=proc.number("baro_bias_walk_m_rt_s"),
-        mag_bias_walk_gauss_rt_s=proc.number("mag_bias_walk_gauss_rt_s"),
-        gps_position_horizontal_sigma_m=meas.number("gps_position_horizontal_sigma_m"),
-        gps_position_vertical_sigma_m=meas.number("gps_position_vertical_sigma_m"),
-        gps_velocity_horizontal_sigma_m_s=meas.number("gps_velocity_horizontal_sigma_m_s"),
-        gps_velocity_vertical_sigma_m_s=meas.number("gps_velocity_vertical_sigma_m_s"),
-        baro_pressure_sigma_pa=meas.number("baro_pressure_sigma_pa"),
-        baro_temperature_sigma_k=meas.number("baro_temperature_sigma_k"),
-        mag_sigma_gauss=meas.number("mag_sigma_gauss"),
-        pitot_sigma_pa=meas.number("pitot_sigma_pa"),
-        vane_sigma_rad=deg(meas.number("vane_sigma_deg")),
-        vane_time_constant_s=meas.number("vane_time_constant_s"),
-        gate_probability=sec.number("gate_probability"),
-        history_length=history,
-        initial_tilt_sigma_rad=deg(init.number("tilt_sigma_deg")),
-        initial_heading_sigma_rad=deg(init.number("heading_sigma_deg")),
-        initial_velocity_sigma_m_s=init.number("velocity_sigma_m_s"),
-        initial_position_sigma_m=init.number("position_sigma_m"),
-        initial_gyro_bias_sigma_rad_s=deg(init.number("gyro_bias_sigma_deg_s")),
-        initial_accel_bias_sigma_m_s2=init.number("accel_bias_sigma_m_s2"),
-        initial_wind_sigma_m_s=init.number("wind_sigma_m_s"),
-        initial_baro_bias_sigma_m=init.number("baro_bias_sigma_m"),
-        initial_mag_bias_sigma_gauss=init.number("mag_bias_sigma_gauss"),
-        steady_specific_force_error_m_s2=init.number("steady_specific_force_error_m_s2"),
-        steady_rate_rad_s=deg(init.number("steady_rate_deg_s")))
-    for part in (proc, meas, init, sec):
-        part.finish()
+    parts = {"": sec, **{k: sec.sub(k) for k in ("process", "measurement", "initial")}}
+    values: dict[str, Any] = {}
+    for name, (part, key) in _ESTIMATOR_KEYS.items():
+        table = parts[part]
+        if name == "earth_field_ned_gauss":
+            values[name] = table.vector3(key)
+        elif name == "history_length":
+            values[name] = table.integer(key)
+        else:
+            value = table.number(key)
+            values[name] = math.radians(value) if _file_units(key)[1] else value
+    with sec.naming({name: (parts[part], key) for name, (part, key) in _ESTIMATOR_KEYS.items()}):
+        params = EkfParams(**values)
+    for table in parts.values():
+        table.finish()
     return params
 
 
@@ -324,20 +418,20 @@ def load_autopilot_config(path: Path | str | None = None,
         root = _Section(data, "", str(file))
         controller = root.take("controller")
         if controller not in ("tsmc", "baseline"):
-            raise root.error("controller", "must be 'tsmc' or 'baseline'")
+            raise root.error("controller",
+                             f"must be 'tsmc' or 'baseline', got {show_value(controller)}")
         rate = root.number("control_rate_hz")
-        if not 50 <= rate <= 1000:
-            raise root.error("control_rate_hz", "must be in [50, 1000] Hz")
+        root.check("control_rate_hz", rate, Interval(50.0, 1000.0, low_closed=True, unit="Hz"))
         model = _onboard_model(root.sub("onboard_model"))
         tsmc, baseline = _controllers(root.sub("control"))
-        _check_ntd_step(tsmc.ntd, rate)
+        _check_ntd_step(tsmc.ntd, rate, str(file))
         actuators = _actuator_model(root.sub("actuator_model"), tsmc.limits)
         tsmc = dataclasses.replace(tsmc, servo_rate_gap_rad=actuators.rate_saturation_gap_rad)
         estimator = _estimator(root.sub("estimator"))
         failsafe, envelope = _failsafe(root.sub("failsafe")), _envelope(root.sub("envelope"))
         telemetry_hz = root.number("telemetry_rate_hz")
-        if not 1 <= telemetry_hz <= 250:
-            raise root.error("telemetry_rate_hz", "must be in [1, 250] Hz")
+        root.check("telemetry_rate_hz", telemetry_hz,
+                   Interval(1.0, 250.0, low_closed=True, unit="Hz"))
         root.finish()
     except ConfigError as exc:
         if str(file) in str(exc):
@@ -351,13 +445,11 @@ def _failsafe(sec: _Section) -> FailsafeTimes:
     values = {k: sec.number(k) for k in ("sensor_hold_s", "sensor_wings_level_s",
                                           "gcs_hold_s", "gcs_wings_level_s")}
     sec.finish()
-    for key, value in values.items():
-        if not 0 < value <= 600:
-            raise sec.error(key, "must be in (0, 600] s")
-    if values["sensor_wings_level_s"] <= values["sensor_hold_s"]:
-        raise sec.error("sensor_wings_level_s", "must exceed sensor_hold_s")
-    if values["gcs_wings_level_s"] <= values["gcs_hold_s"]:
-        raise sec.error("gcs_wings_level_s", "must exceed gcs_hold_s")
+    for link in ("sensor", "gcs"):
+        hold = values[f"{link}_hold_s"]
+        sec.check(f"{link}_hold_s", hold, Interval(0.0, 600.0, unit="s"))
+        sec.check(f"{link}_wings_level_s", values[f"{link}_wings_level_s"],
+                  Interval(hold, 600.0, unit="s"), note=f"above '{sec._key(f'{link}_hold_s')}'")
     return FailsafeTimes(**values)
 
 
@@ -365,8 +457,7 @@ def _envelope(sec: _Section) -> tuple[float, float, float]:
     limits = []
     for key, high in (("alpha_max_deg", 45.0), ("beta_max_deg", 30.0), ("phi_max_deg", 180.0)):
         value = sec.number(key)
-        if not 0 < value <= high:
-            raise sec.error(key, f"must be in (0, {high:g}] deg")
+        sec.check(key, value, Interval(0.0, high, unit="deg"))
         limits.append(math.radians(value))
     sec.finish()
     return (limits[0], limits[1], limits[2])

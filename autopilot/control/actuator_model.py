@@ -23,8 +23,15 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from autopilot.control.types import FloatArray, SurfaceLimits
-from autopilot.errors import ConfigError
+from autopilot.control.types import (
+    SURFACE_AXES,
+    FieldError,
+    FloatArray,
+    Interval,
+    SurfaceLimits,
+    check_elements,
+    check_range,
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -33,15 +40,18 @@ class ActuatorModelParams:
 
     bandwidth_rad_s: float  #: first-order lag corner, rad/s, (0, 200]
     position_limits: SurfaceLimits  #: position limits, rad
-    rate_limits_rad_s: FloatArray  #: (3,) rate limits, rad/s, > 0
+    rate_limits_rad_s: FloatArray  #: (3,) rate limits, rad/s, > 0 (inf: none)
     packed: FloatArray = field(init=False, repr=False, compare=False)  #: (7,) w, pos, rate
 
     def __post_init__(self) -> None:
+        check_range("bandwidth_rad_s", self.bandwidth_rad_s,
+                    Interval(0.0, 200.0, unit="rad/s"))
         rates = np.array(self.rate_limits_rad_s, dtype=np.float64).reshape(-1)
-        if rates.shape != (3,) or np.any(rates <= 0):
-            raise ConfigError("actuator rate limits must be 3 positive values")
-        if not 0 < self.bandwidth_rad_s <= 200:
-            raise ConfigError("actuator bandwidth must be in (0, 200] rad/s")
+        if rates.shape != (3,):
+            raise FieldError("rate_limits_rad_s", rates.shape, "must have 3 elements",
+                             got=f"shape {rates.shape}")
+        check_elements("rate_limits_rad_s", rates, Interval(0.0, unit="rad/s", inf_ok=True),
+                       SURFACE_AXES, note="inf: no rate limit")
         rates.setflags(write=False)
         object.__setattr__(self, "rate_limits_rad_s", rates)
         packed = np.concatenate([[self.bandwidth_rad_s], self.position_limits.as_array(),

@@ -74,12 +74,157 @@ OUT_VALID = 42  #: 1.0 if every computed quantity was finite, else 0.0 (command 
 N_OUTPUT = 43
 
 
+# ---------------------------------------------------------------- validation
+def show_value(value: object) -> str:
+    """A value as an error message shows it: numbers exactly (40.0 as 40), else repr."""
+    if isinstance(value, bool | np.bool_ | str):
+        return repr(value)
+    if isinstance(value, int | np.integer):
+        return str(int(value))
+    if isinstance(value, float | np.floating):
+        text = repr(float(value))
+        return text[:-2] if text.endswith(".0") else text
+    return repr(value)
+
+
+def _bound(value: float, scale: float, up: bool) -> str:
+    """A bound in display units; a converted bound rounded inward to 4 digits."""
+    if scale == 1.0 or value == 0.0 or not math.isfinite(value):
+        return show_value(value)
+    x = value * scale
+    q = 10.0 ** (3 - math.floor(math.log10(abs(x))))
+    return show_value((math.ceil(x * q) if up else math.floor(x * q)) / q)
+
+
+@dataclass(frozen=True, slots=True)
+class Interval:
+    """The allowed range of one parameter (in its SI unit); an infinite end is no bound.
+
+    Only finite values pass, unless ``inf_ok`` (a parameter where inf means "off") lets
+    +inf through an unbounded upper end. NaN never passes.
+    """
+
+    low: float = -math.inf
+    high: float = math.inf
+    low_closed: bool = False  #: True: ``low`` itself is allowed
+    high_closed: bool = True  #: True: ``high`` itself is allowed
+    unit: str = ""  #: SI unit shown after the range ("" for none)
+    inf_ok: bool = False  #: True: +inf is allowed (with ``high = inf``)
+
+    def contains(self, value: float) -> bool:
+        """Whether ``value`` is inside (NaN is not)."""
+        v = float(value)
+        if math.isinf(v):
+            return self.inf_ok and v > 0 and math.isinf(self.high)
+        above = v >= self.low if self.low_closed else v > self.low
+        below = v <= self.high if self.high_closed else v < self.high
+        return above and below
+
+    def text(self, scale: float = 1.0, unit: str | None = None) -> str:
+        """``must be in (0, 0.6] rad`` / ``must be > 0`` in units of ``scale`` x SI."""
+        unit = self.unit if unit is None else unit
+        lo, hi = _bound(self.low, scale, up=True), _bound(self.high, scale, up=False)
+        if math.isinf(self.high):
+            words = f"must be {'>=' if self.low_closed else '>'} {lo}"
+        elif math.isinf(self.low):
+            words = f"must be {'<=' if self.high_closed else '<'} {hi}"
+        else:
+            words = (f"must be in {'[' if self.low_closed else '('}{lo}, "
+                     f"{hi}{']' if self.high_closed else ')'}")
+        words = f"{words} {unit}" if unit else words
+        return f"{words} or inf" if self.inf_ok and math.isinf(self.high) else words
+
+
+class FieldError(ConfigError):
+    """A dataclass field (or one element of a vector field) outside its range.
+
+    The message names the field (``gamma must be in (0, 10000], got -5``); the config
+    loader re-raises it naming the file and the dotted key, in the key's units.
+    """
+
+    def __init__(self, field_name: str, value: object, need: Interval | str, *,
+                 index: int | None = None, axes: tuple[str, ...] = (), note: str = "",
+                 got: str | None = None) -> None:
+        self.field = field_name  #: the dataclass field
+        self.value = value  #: the offending value (SI; the element for a vector field)
+        self.need = need  #: the allowed range, or what is required in words
+        self.index = index  #: element of a vector field, or None
+        self.axis = axes[index] if index is not None and index < len(axes) else ""
+        self.note = note  #: why the range is what it is (shown in parentheses)
+        self.got = got  #: what was found, if not just the value
+        super().__init__(self.describe(field_name))
+
+    def describe(self, name: str, *, element: bool = True, scale: float = 1.0,
+                 unit: str | None = None, value: object = None) -> str:
+        """The message for ``name`` (the field, or a quoted config key).
+
+        Parameters
+        ----------
+        name : str
+            What to call the parameter.
+        element : bool
+            Name the offending element of a vector field.
+        scale, unit : float, str
+            Show a range in units of ``scale`` x SI named ``unit`` (the config's degrees).
+        value : object, optional
+            The value to show (the config's own); default: the SI value times ``scale``.
+        """
+        where = ""
+        if element and self.index is not None:
+            where = f" element {self.index}" + (f" ({self.axis})" if self.axis else "")
+        need = self.need.text(scale, unit) if isinstance(self.need, Interval) else self.need
+        note = f" ({self.note})" if self.note else ""
+        if self.got is not None:
+            got = self.got
+        elif value is not None:
+            got = show_value(value)
+        elif scale != 1.0 and isinstance(self.value, int | float | np.number):
+            got = show_value(float(self.value) * scale)
+        else:
+            got = show_value(self.value)
+        return f"{name}{where} {need}{note}, got {got}"
+
+
+def check_range(field_name: str, value: float, allowed: Interval, note: str = "") -> None:
+    """Raise ``FieldError`` unless ``value`` is inside ``allowed``."""
+    if not allowed.contains(value):
+        raise FieldError(field_name, value, allowed, note=note)
+
+
+def check_elements(field_name: str, values: FloatArray, allowed: Interval,
+                   axes: tuple[str, ...] = (), note: str = "") -> None:
+    """Raise ``FieldError`` naming the first element of ``values`` outside ``allowed``."""
+    for i, v in enumerate(values):
+        if not allowed.contains(v):
+            raise FieldError(field_name, float(v), allowed, index=i, axes=axes, note=note)
+
+
+X1_AXES = ("alpha", "beta", "phi")  #: element names of a gain on x1 (k1)
+X2_AXES = ("p", "q", "r")  #: element names of a gain on x2 (k2, k3, a)
+SURFACE_AXES = ("elevator", "aileron", "rudder")  #: element names of a per-surface value
+_POSITIVE = Interval(0.0)
+_OVER_ONE = Interval(1.0)
+
+
 def _vec3(values: object, name: str) -> FloatArray:
-    arr = np.array(values, dtype=np.float64).reshape(-1)
+    try:
+        arr = np.array(values, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise FieldError(name, values, "must be 3 numbers") from None
     if arr.shape != (3,):
-        raise ConfigError(f"{name} must have 3 elements, got {arr.shape}")
+        raise FieldError(name, arr.shape, "must have 3 elements", got=f"shape {arr.shape}")
     arr.setflags(write=False)
     return arr
+
+
+MASS_RANGE_KG = Interval(5000.0, 20000.0, high_closed=False, unit="kg")
+XCG_RANGE_FRAC_MAC = Interval(0.2, 0.45, high_closed=False)
+
+
+def check_loading(mass_kg: float, xcg_frac_mac: float) -> None:
+    """Raise ``FieldError`` unless a loading's mass and c.g. are in the model's range."""
+    check_range("mass_kg", mass_kg, MASS_RANGE_KG)
+    check_range("xcg_frac_mac", xcg_frac_mac, XCG_RANGE_FRAC_MAC)
 
 
 @dataclass(frozen=True, slots=True)
@@ -88,10 +233,10 @@ class OnboardModelParams:
 
     mass_kg: float  #: aircraft mass, kg, (5000, 20000)
     xcg_frac_mac: float  #: c.g. position, fraction of mean chord, (0.2, 0.45)
-    ixx_kg_m2: float  #: roll inertia, kg m^2
-    iyy_kg_m2: float  #: pitch inertia, kg m^2
-    izz_kg_m2: float  #: yaw inertia, kg m^2
-    ixz_kg_m2: float  #: product of inertia (J has -Ixz off-diagonal), kg m^2
+    ixx_kg_m2: float  #: roll inertia, kg m^2, > 0
+    iyy_kg_m2: float  #: pitch inertia, kg m^2, > 0
+    izz_kg_m2: float  #: yaw inertia, kg m^2, > 0
+    ixz_kg_m2: float  #: product of inertia (J has -Ixz off-diagonal), kg m^2, Ixz^2 < Ixx Izz
     engine_momentum_kg_m2_s: float  #: engine angular momentum along +x body, kg m^2/s
     wing_area_m2: float  #: reference area S, m^2
     span_m: float  #: wing span b, m
@@ -102,12 +247,17 @@ class OnboardModelParams:
     packed: FloatArray = field(init=False, repr=False, compare=False)  #: (N_MODEL,)
 
     def __post_init__(self) -> None:
-        if self.mass_kg <= 0 or min(self.ixx_kg_m2, self.iyy_kg_m2, self.izz_kg_m2) <= 0:
-            raise ConfigError("mass and principal inertias must be positive")
-        if self.ixx_kg_m2 * self.izz_kg_m2 <= self.ixz_kg_m2**2:
-            raise ConfigError("inertia matrix must be positive definite")
+        check_loading(self.mass_kg, self.xcg_frac_mac)
+        for name in ("ixx_kg_m2", "iyy_kg_m2", "izz_kg_m2"):
+            check_range(name, getattr(self, name), Interval(0.0, unit="kg m^2"))
+        if not self.ixz_kg_m2**2 < self.ixx_kg_m2 * self.izz_kg_m2:
+            bound = math.floor(10.0 * math.sqrt(max(self.ixx_kg_m2 * self.izz_kg_m2, 0.0)))
+            raise FieldError("ixz_kg_m2", self.ixz_kg_m2,
+                             f"must satisfy ixz^2 < ixx izz, here |ixz| < {bound / 10:g} kg m^2",
+                             note="a positive-definite inertia matrix")
         if np.shape(self.morelli_coefficients) != (19, 10):
-            raise ConfigError("morelli_coefficients must have shape (19, 10)")
+            raise FieldError("morelli_coefficients", None, "must have shape (19, 10)",
+                             got=f"shape {np.shape(self.morelli_coefficients)}")
         packed = np.array(
             [self.mass_kg, self.xcg_frac_mac, self.ixx_kg_m2, self.iyy_kg_m2,
              self.izz_kg_m2, self.ixz_kg_m2, self.engine_momentum_kg_m2_s,
@@ -127,10 +277,10 @@ class CommandFilterGains:
     damping_ratio: float  #: zeta, dimensionless, (0, 1) (underdamped form)
 
     def __post_init__(self) -> None:
-        if not 0 < self.natural_frequency_rad_s <= 50:
-            raise ConfigError("command filter natural_frequency must be in (0, 50] rad/s")
-        if not 0 < self.damping_ratio < 1:
-            raise ConfigError("command filter damping_ratio must be in (0, 1)")
+        check_range("natural_frequency_rad_s", self.natural_frequency_rad_s,
+                    Interval(0.0, 50.0, unit="rad/s"))
+        check_range("damping_ratio", self.damping_ratio, Interval(0.0, 1.0, high_closed=False),
+                    note="the underdamped form")
 
 
 @dataclass(frozen=True, slots=True)
@@ -143,12 +293,10 @@ class NtdGains:
     damping_ratio: float = 0.0  #: boundary-layer damping zeta, [0, 2] (0: the paper's law)
 
     def __post_init__(self) -> None:
-        if not 0 < self.gamma <= 1e4 or not 0 < self.delta <= 1:
-            raise ConfigError("ntd gamma must be in (0, 1e4] and delta in (0, 1]")
-        if not 1 <= self.substeps <= 64:
-            raise ConfigError("ntd substeps must be in [1, 64]")
-        if not 0 <= self.damping_ratio <= 2:
-            raise ConfigError("ntd damping_ratio must be in [0, 2]")
+        check_range("gamma", self.gamma, Interval(0.0, 1e4))
+        check_range("delta", self.delta, Interval(0.0, 1.0))
+        check_range("substeps", self.substeps, Interval(1.0, 64.0, low_closed=True))
+        check_range("damping_ratio", self.damping_ratio, Interval(0.0, 2.0, low_closed=True))
 
 
 @dataclass(frozen=True, slots=True)
@@ -159,8 +307,12 @@ class NdoGains:
     inner_gain_1_s: float  #: c2 of L2, 1/s, > 0
 
     def __post_init__(self) -> None:
-        if self.outer_gain_1_s <= 0.25 or self.inner_gain_1_s <= 0:
-            raise ConfigError("ndo outer gain must exceed 0.25 and inner gain 0")
+        check_range("outer_gain_1_s", self.outer_gain_1_s, Interval(0.25, unit="1/s"),
+                    note="paper: L1 > I/4")
+        check_range("inner_gain_1_s", self.inner_gain_1_s, Interval(0.0, unit="1/s"))
+
+
+SURFACE_LIMIT_RANGE_RAD = Interval(0.0, 0.6, unit="rad")
 
 
 @dataclass(frozen=True, slots=True)
@@ -172,9 +324,8 @@ class SurfaceLimits:
     rudder_rad: float  #: rad, (0, 0.6]
 
     def __post_init__(self) -> None:
-        for value in (self.elevator_rad, self.aileron_rad, self.rudder_rad):
-            if not 0 < value <= 0.6:
-                raise ConfigError("surface limits must be in (0, 0.6] rad")
+        for name in ("elevator_rad", "aileron_rad", "rudder_rad"):
+            check_range(name, getattr(self, name), SURFACE_LIMIT_RANGE_RAD)
 
     def as_array(self) -> FloatArray:
         """Return the limits as ``[elevator, aileron, rudder]``, rad, shape (3,)."""
@@ -218,26 +369,30 @@ class TsmcGains:
     packed: FloatArray = field(init=False, repr=False, compare=False)  #: (N_GAINS,)
 
     def __post_init__(self) -> None:
-        for name in ("k1", "k2", "k3", "surface_coefficient"):
+        for name, allowed, axes, note in (
+                ("k1", _OVER_ONE, X1_AXES, "stability condition k1 > I"),
+                ("k2", _POSITIVE, X2_AXES, ""), ("k3", _POSITIVE, X2_AXES, ""),
+                ("surface_coefficient", _POSITIVE, X2_AXES, "")):
             arr = _vec3(getattr(self, name), name)
-            if np.any(arr <= 0):
-                raise ConfigError(f"{name} must be positive")
+            check_elements(name, arr, allowed, axes, note)
             object.__setattr__(self, name, arr)
-        if np.any(self.k1 <= 1):
-            raise ConfigError("k1 must exceed 1 (stability condition k1 > I)")
-        if (self.rho1 % 2 == 0 or self.rho2 % 2 == 0 or self.rho1 <= 0 or self.rho2 <= 0
-                or not 1 < self.rho1 / self.rho2 < 2):
-            raise ConfigError("rho1, rho2 must be positive odd with 1 < rho1/rho2 < 2")
+        for name in ("rho1", "rho2"):
+            value = getattr(self, name)
+            if not (value > 0 and value % 2 == 1):
+                raise FieldError(name, value, "must be a positive odd integer")
+        if not 1 < self.rho1 / self.rho2 < 2:
+            raise FieldError("rho1", self.rho1,
+                             f"must be in ({self.rho2}, {2 * self.rho2}) with rho2 = "
+                             f"{self.rho2}", note="1 < rho1/rho2 < 2")
         if self.e2dot_source not in ("model", "measured"):
-            raise ConfigError("e2dot_source must be 'model' or 'measured'")
-        if self.e2dot_filter_tau_s <= 0:
-            raise ConfigError("e2dot_filter_tau_s must be positive")
-        if not self.rate_anti_windup_margin >= 1:
-            raise ConfigError("rate_anti_windup_margin must be >= 1 (inf turns it off)")
-        gap = np.array(self.servo_rate_gap_rad, dtype=np.float64).reshape(-1)
-        if gap.shape != (3,) or np.any(~(gap > 0)):
-            raise ConfigError("servo_rate_gap_rad must be 3 positive values (inf allowed)")
-        gap.setflags(write=False)
+            raise FieldError("e2dot_source", self.e2dot_source, "must be 'model' or 'measured'")
+        check_range("e2dot_filter_tau_s", self.e2dot_filter_tau_s, Interval(0.0, unit="s"))
+        check_range("rate_anti_windup_margin", self.rate_anti_windup_margin,
+                    Interval(1.0, low_closed=True, inf_ok=True),
+                    note="inf: position limits only")
+        gap = _vec3(self.servo_rate_gap_rad, "servo_rate_gap_rad")
+        check_elements("servo_rate_gap_rad", gap, Interval(0.0, unit="rad", inf_ok=True),
+                       SURFACE_AXES, note="inf: no rate limit")
         object.__setattr__(self, "servo_rate_gap_rad", gap)
         packed = _pack_common(self.k1, self.k2, self.command_filter, self.ntd, self.ndo,
                               self.limits)
@@ -255,7 +410,7 @@ class TsmcGains:
 class BaselineGains:
     """Gains of the NDO backstepping baseline (the paper's ref. [18])."""
 
-    k1: FloatArray  #: (3,) outer-loop gain, 1/s, > 1
+    k1: FloatArray  #: (3,) outer-loop gain, 1/s, > 1 (stability condition k1 > I)
     k2: FloatArray  #: (3,) inner-loop gain, 1/s, > 0
     command_filter: CommandFilterGains
     ntd: NtdGains
@@ -264,10 +419,11 @@ class BaselineGains:
     packed: FloatArray = field(init=False, repr=False, compare=False)  #: (N_GAINS,)
 
     def __post_init__(self) -> None:
-        for name in ("k1", "k2"):
+        for name, allowed, axes, note in (
+                ("k1", _OVER_ONE, X1_AXES, "stability condition k1 > I"),
+                ("k2", _POSITIVE, X2_AXES, "")):
             arr = _vec3(getattr(self, name), name)
-            if np.any(arr <= 0):
-                raise ConfigError(f"{name} must be positive")
+            check_elements(name, arr, allowed, axes, note)
             object.__setattr__(self, name, arr)
         packed = _pack_common(self.k1, self.k2, self.command_filter, self.ntd, self.ndo,
                               self.limits)

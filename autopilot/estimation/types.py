@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.stats import chi2
 
-from autopilot.errors import ConfigError
+from autopilot.control.types import FieldError, Interval, check_range
 from autopilot.estimation.layout import (
     INNOV_SLICE,
     N_INNOV,
@@ -65,9 +65,12 @@ _NON_NEGATIVE = ("gyro_bias_walk_rad_s_rt_s", "accel_bias_walk_m_s2_rt_s",
 
 
 def _readonly(values: object, shape: tuple[int, ...], name: str) -> FloatArray:
-    arr = np.array(values, dtype=np.float64)
+    try:
+        arr = np.array(values, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise FieldError(name, values, f"must be numbers of shape {shape}") from None
     if arr.shape != shape:
-        raise ConfigError(f"{name} must have shape {shape}, got {arr.shape}")
+        raise FieldError(name, values, f"must have shape {shape}", got=f"shape {arr.shape}")
     arr.setflags(write=False)
     return arr
 
@@ -113,24 +116,25 @@ class EkfParams:
     packed: FloatArray = field(init=False, repr=False, compare=False)  #: (N_PARAMS,)
 
     def __post_init__(self) -> None:
-        if not 9.7 <= self.gravity_m_s2 <= 9.9:
-            raise ConfigError("gravity_m_s2 must be in [9.7, 9.9]")
+        check_range("gravity_m_s2", self.gravity_m_s2,
+                    Interval(9.7, 9.9, low_closed=True, unit="m/s^2"))
         earth = _readonly(self.earth_field_ned_gauss, (3,), "earth_field_ned_gauss")
-        if not 0.1 < float(np.linalg.norm(earth)) < 1.0:
-            raise ConfigError("earth_field_ned_gauss must have a norm in (0.1, 1) gauss")
+        norm = float(np.linalg.norm(earth))
+        if not 0.1 < norm < 1.0:
+            raise FieldError("earth_field_ned_gauss", norm,
+                             "must have a norm in (0.1, 1) gauss",
+                             got=f"{list(map(float, earth))} (norm {norm:.4g})")
         object.__setattr__(self, "earth_field_ned_gauss", earth)
         for name in _POSITIVE:
-            if not getattr(self, name) > 0:
-                raise ConfigError(f"{name} must be positive")
+            check_range(name, getattr(self, name), Interval(0.0))
         for name in _NON_NEGATIVE:
-            if not getattr(self, name) >= 0:
-                raise ConfigError(f"{name} must be non-negative")
-        if not 0.0 <= self.vane_time_constant_s <= 0.5:
-            raise ConfigError("vane_time_constant_s must be in [0, 0.5]")
-        if not 0.5 < self.gate_probability < 1.0:
-            raise ConfigError("gate_probability must be in (0.5, 1)")
-        if not 8 <= self.history_length <= 4096:
-            raise ConfigError("history_length must be in [8, 4096]")
+            check_range(name, getattr(self, name), Interval(0.0, low_closed=True))
+        check_range("vane_time_constant_s", self.vane_time_constant_s,
+                    Interval(0.0, 0.5, low_closed=True, unit="s"))
+        check_range("gate_probability", self.gate_probability,
+                    Interval(0.5, 1.0, high_closed=False))
+        check_range("history_length", self.history_length,
+                    Interval(8.0, 4096.0, low_closed=True))
         gates = np.array([0.0] + [float(chi2.ppf(self.gate_probability, d)) for d in range(1, 7)])
         gates.setflags(write=False)
         object.__setattr__(self, "gates_nis", gates)

@@ -40,15 +40,16 @@ def test_missing_key_names_file_and_key(tmp_path):
 
 
 def test_even_rho_is_rejected(tmp_path):
-    """GIVEN an even rho1 WHEN loaded THEN ConfigError (rho1, rho2 must be odd)."""
-    with pytest.raises(ConfigError, match="odd"):
+    """GIVEN an even rho1 WHEN loaded THEN ConfigError naming 'control.tsmc.rho1' (odd)."""
+    with pytest.raises(ConfigError, match=r"autopilot\.toml: 'control\.tsmc\.rho1' must be a "
+                                          r"positive odd integer, got 10$"):
         load_autopilot_config(AUTOPILOT_TOML, overrides={"control.tsmc.rho1": 10})
 
 
 def test_ntd_the_sub_step_cannot_resolve_is_refused():
     """GIVEN gamma = 1e4, delta = 1e-3, 4 sub-steps at 250 Hz (h sqrt(gamma/delta) = 3.2)
     WHEN loaded THEN ConfigError names the NTD keys; at h w just below 1 it loads."""
-    with pytest.raises(ConfigError, match=r"control\.ntd\.gamma.*3\.16"):
+    with pytest.raises(ConfigError, match=r"autopilot\.toml: 'control\.ntd\.gamma'.*3\.16"):
         load_autopilot_config(AUTOPILOT_TOML, overrides={"control.ntd.gamma": 1e4,
                                                          "control.ntd.delta": 1e-3})
     # h w = 0.99: sqrt(gamma/delta) = 0.99 * 250 * 4 = 990 rad/s
