@@ -29,18 +29,15 @@ from autopilot.control.types import (
     SURFACE_AXES,
     BaselineGains,
     CommandFilterGains,
-    FieldError,
-    Interval,
     NdoGains,
     NtdGains,
     OnboardModelParams,
     SurfaceLimits,
     TsmcGains,
     check_loading,
-    show_value,
 )
 from autopilot.data import load_morelli_coefficients
-from autopilot.errors import ConfigError
+from autopilot.errors import ConfigError, FieldError, Interval, show_value
 from autopilot.estimation.types import EkfParams
 from autopilot.flight.step import FlightLaw
 from autopilot.runtime.failsafe import FailsafeTimes

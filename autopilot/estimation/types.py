@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.stats import chi2
 
-from autopilot.control.types import FieldError, Interval, check_range
+from autopilot.errors import FieldError, Interval, check_range
 from autopilot.estimation.layout import (
     INNOV_SLICE,
     N_INNOV,
