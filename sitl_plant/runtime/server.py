@@ -118,10 +118,13 @@ class PlantServer:
         return time_us
 
     def warm_up(self, simulated_s: float = 0.25) -> None:
-        """Load (or, on a fresh install, compile) every kernel a frame calls, before the ready
-        line: otherwise the first frames after it stall the flight computer's stale-frame
-        failsafe while numba compiles. Flies a throwaway copy with its own generator, so the
-        run (state and noise sequence) is untouched; 0.25 s covers every sensor's rate."""
+        """Load (or, on a fresh install, compile) every kernel a frame calls.
+
+        Done before the ready line: otherwise the first frames after it stall the flight
+        computer's stale-frame failsafe while numba compiles. Flies a throwaway copy with its
+        own generator, so the run (state and noise sequence) is untouched; 0.25 s covers
+        every sensor's rate.
+        """
         frame, command, rng = self.frame, self.command, np.random.default_rng(0)
         for _ in range(max(1, int(round(simulated_s * 1e6 / self.period_us)))):
             frame, samples, truth = advance_frame(frame, command, self.n_steps, self.model,
