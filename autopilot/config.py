@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from autopilot.control.actuator_model import ActuatorModelParams
+from autopilot.control.tracking_differentiator import substep_ratio
 from autopilot.control.types import (
     SURFACE_AXES,
     BaselineGains,
@@ -246,11 +247,9 @@ def _controllers(control: _Section) -> tuple[TsmcGains, BaselineGains]:
 def _check_ntd_step(ntd: NtdGains, control_rate_hz: float, file: str) -> None:
     """Refuse an NTD whose boundary-layer spring the sub-step cannot resolve.
 
-    Inside the boundary layer the NTD is an oscillator at sqrt(gamma/delta); its
-    semi-implicit Euler sub-step h = 1 / (rate substeps) is stable below h w = 2 and
-    accurate below 1 (at h w = 3.2 it runs a limit cycle of |x2c'| ~ 17 rad/s^2).
+    That is :func:`autopilot.control.tracking_differentiator.substep_ratio` >= 1.
     """
-    h_w = math.sqrt(ntd.gamma / ntd.delta) / (control_rate_hz * ntd.substeps)
+    h_w = substep_ratio(ntd.gamma, ntd.delta, ntd.substeps, 1.0 / control_rate_hz)
     if not h_w < 1.0:
         raise ConfigError(
             f"{file}: 'control.ntd.gamma' = {show_value(ntd.gamma)} with 'control.ntd.delta' "

@@ -27,6 +27,7 @@ from gcs_tools.sitl_run import SitlOptions, autopilot_overrides, run_sitl
 from sitl_plant.config import ConfigError as PlantConfigError
 from sitl_plant.config import build_model, load_plant_config, load_sensor_config
 from sitl_plant.dynamics.envelope import ALPHA_MAX_RAD, ALPHA_MIN_RAD, BETA_MAX_RAD
+from sitl_plant.sensor_config import seed_argument
 from sitl_plant.trim.solver import TrimError, TrimRequest, trim
 
 #: ``--controller`` names of the backstepping baseline (``run`` and ``f16-autopilot`` say
@@ -225,17 +226,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 1 if diverged else 0
 
 
-def seed_arg(text: str) -> int:
-    """Type of ``--seed`` for argparse: an integer >= 0 (the noise generator takes no other)."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError("must be an integer >= 0")
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The ``f16-sitl`` argument parser."""
     parser = argparse.ArgumentParser(prog="f16-sitl", description=__doc__)
@@ -254,7 +244,8 @@ def build_parser() -> argparse.ArgumentParser:
     off.add_argument("--autopilot-config", help="autopilot config (configs/autopilot.toml)")
     off.add_argument("--estimator", choices=("truth", "ekf"), default="truth",
                      help="feedback: the true state, or sensors and the EKF (truth)")
-    off.add_argument("--seed", type=seed_arg, help="sensor noise seed (default: the config's)")
+    off.add_argument("--seed", type=seed_argument,
+                     help="sensor noise seed (default: the config's)")
     off.add_argument("--sensor-config", help="sensor config (configs/sensors.toml)")
     off.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                      help="override an autopilot config key")
@@ -269,7 +260,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--uncertainty", choices=("on", "off"),
                      help="the paper's uncertainties (default: as the scenario says)")
     run.add_argument("--realtime", action="store_true", help="real time instead of lockstep")
-    run.add_argument("--seed", type=seed_arg, help="sensor noise seed (default: the config's)")
+    run.add_argument("--seed", type=seed_argument,
+                     help="sensor noise seed (default: the config's)")
     run.add_argument("--compare", action="store_true",
                      help="fly the paper's three runs (TSMC without uncertainties, TSMC and "
                           "the baseline with) into one folder, with figures and a table")

@@ -20,6 +20,7 @@ from sitl_plant.config import (
 )
 from sitl_plant.runtime.open_loop import fly_open_loop
 from sitl_plant.runtime.server import ServerSettings, StallError, build_server
+from sitl_plant.sensor_config import seed_argument
 from sitl_plant.trim.solver import TrimError, TrimRequest, TrimResult, trim
 
 
@@ -147,17 +148,6 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--altitude-m", type=float, default=4000.0, help="altitude (4000)")
 
 
-def _seed(text: str) -> int:
-    """Type of ``--seed`` for argparse: an integer >= 0 (the noise generator takes no other)."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError("must be an integer >= 0")
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The ``f16-plant`` argument parser."""
     parser = argparse.ArgumentParser(prog="f16-plant", description=__doc__)
@@ -185,7 +175,8 @@ def build_parser() -> argparse.ArgumentParser:
     p_run.add_argument("--realtime", action="store_true", help="real time instead of lockstep")
     p_run.add_argument("--duration-s", type=float, default=None,
                        help="stop at this simulated time (default: run until stopped)")
-    p_run.add_argument("--seed", type=_seed, default=None, help="sensor noise seed (config's)")
+    p_run.add_argument("--seed", type=seed_argument, default=None,
+                       help="sensor noise seed (config's)")
     p_run.add_argument("--watchdog-s", type=float, default=10.0,
                        help="lockstep: give up after this long without an answer")
     p_run.add_argument("--connect-timeout-s", type=float, default=300.0,

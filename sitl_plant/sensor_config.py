@@ -7,6 +7,7 @@ here, once, into the SI records of :mod:`sitl_plant.sensors`.
 
 from __future__ import annotations
 
+import argparse
 import math
 import tomllib
 from dataclasses import dataclass
@@ -28,6 +29,20 @@ _SQRT_H_PER_SQRT_S = 60.0  # sqrt(3600 s / 1 h)
 _S_PER_H = 3600.0
 _MG_TO_M_S2 = 9.80665e-3  # 1 mg in m/s^2 (standard gravity)
 _MAX_SEED = 2**63 - 1
+
+
+def seed_argument(text: str) -> int:
+    """Type of a ``--seed`` option for argparse: an integer >= 0.
+
+    The noise generator takes no other; the plant's and f16-sitl's command lines share it.
+    """
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError("must be an integer >= 0")
+    return value
 
 
 @dataclass(frozen=True, slots=True)

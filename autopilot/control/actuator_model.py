@@ -59,6 +59,12 @@ class ActuatorModelParams:
         packed.setflags(write=False)
         object.__setattr__(self, "packed", packed)
 
+    @classmethod
+    def from_packed(cls, packed: FloatArray) -> ActuatorModelParams:
+        """The parameters back from their ``packed`` vector (bandwidth, positions, rates)."""
+        return cls(float(packed[0]), SurfaceLimits(*(float(v) for v in packed[1:4])),
+                   np.array(packed[4:7], dtype=np.float64))
+
     @property
     def rate_saturation_gap_rad(self) -> FloatArray:
         """(3,) |command - deflection| beyond which a servo runs at its rate limit, rad."""

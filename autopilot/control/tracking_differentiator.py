@@ -34,6 +34,7 @@ Paper eq. (2)-(3); J. Han, "From PID to active disturbance rejection control", I
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numba
@@ -48,6 +49,17 @@ class NtdState:
 
     y1: FloatArray  #: tracking signal, unit of v0
     y2: FloatArray  #: derivative signal, unit of v0 per s
+
+
+def substep_ratio(gamma: float, delta: float, substeps: int, dt_s: float) -> float:
+    """``h sqrt(gamma/delta)``, ``h = dt / substeps``: the sub-step against the boundary layer.
+
+    Inside the boundary layer the NTD is an oscillator at ``sqrt(gamma/delta)`` rad/s; the
+    semi-implicit Euler sub-step is stable below 2 and resolves it only below 1 (at 3.2 it
+    runs a limit cycle of ``|y2|`` ~ 17 rad/s^2 at gamma 1e4, delta 1e-3). The config
+    loader and the parameter protocol refuse a ratio >= 1.
+    """
+    return dt_s / substeps * math.sqrt(gamma / delta)
 
 
 @numba.njit(cache=True)

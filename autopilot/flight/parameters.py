@@ -27,6 +27,7 @@ import numpy as np
 
 from autopilot.control import types as ct
 from autopilot.control.actuator_model import ActuatorModelParams
+from autopilot.control.tracking_differentiator import substep_ratio
 from autopilot.errors import ConfigError
 from autopilot.estimation import ekf
 
@@ -84,11 +85,6 @@ PARAMS: tuple[Param, ...] = (
 )
 _BY_NAME = {p.name: i for i, p in enumerate(PARAMS)}
 
-#: Packed onboard actuator model (``ActuatorModelParams.packed``): bandwidth, 3 position
-#: limits, 3 rate limits.
-_ACT_BANDWIDTH, _ACT_POSITION, _ACT_RATE = 0, slice(1, 4), slice(4, 7)
-
-
 class ParamError(ValueError):
     """A parameter name that does not exist or a value that is refused."""
 
@@ -108,24 +104,22 @@ def param_value(law: FlightLaw, index: int) -> float:
 
 
 def ntd_step_ratio(gains: ct.FloatArray, dt_s: float) -> float:
-    """``h sqrt(gamma/delta)``, ``h = dt / substeps``: the NTD sub-step against its spring.
+    """The NTD's sub-step ratio ``h sqrt(gamma/delta)`` of packed gains at step ``dt_s``.
 
-    Inside the boundary layer the NTD is an oscillator at ``sqrt(gamma/delta)`` rad/s; its
-    semi-implicit Euler sub-step resolves it only below 1 (at 3.2 it runs a limit cycle of
-    ``|x2c'|`` ~ 17 rad/s^2). The config loader refuses the same (``_check_ntd_step``).
+    See :func:`autopilot.control.tracking_differentiator.substep_ratio`.
     """
-    h = dt_s / gains[ct.GN_NTD_SUBSTEPS]
-    return float(h * math.sqrt(gains[ct.GN_NTD_GAMMA] / gains[ct.GN_NTD_DELTA]))
+    return substep_ratio(float(gains[ct.GN_NTD_GAMMA]), float(gains[ct.GN_NTD_DELTA]),
+                         int(gains[ct.GN_NTD_SUBSTEPS]), dt_s)
 
 
 def _actuator_with_limit(actuator: ct.FloatArray, axis: int, limit_rad: float) -> ct.FloatArray:
     """The packed onboard actuator model with one surface's position limit changed."""
-    limits = np.array(actuator[_ACT_POSITION], dtype=np.float64)
+    params = ActuatorModelParams.from_packed(actuator)
+    limits = params.position_limits.as_array()
     limits[axis] = limit_rad
     try:
-        params = ActuatorModelParams(float(actuator[_ACT_BANDWIDTH]),
-                                     ct.SurfaceLimits(*(float(v) for v in limits)),
-                                     np.array(actuator[_ACT_RATE]))
+        params = dataclasses.replace(
+            params, position_limits=ct.SurfaceLimits(*(float(v) for v in limits)))
     except ConfigError as exc:
         raise ParamError(str(exc)) from None
     return params.packed

@@ -94,11 +94,11 @@ def test_a_seed_that_is_not_a_non_negative_integer_is_an_argument_error(capsys, 
         "error: argument --seed: must be an integer >= 0")
 
 
-def test_seed_types_accept_zero_and_up():
-    from sitl_plant.__main__ import _seed
+def test_seed_type_accepts_zero_and_up():
+    from sitl_plant.sensor_config import seed_argument
 
-    for parse in (sitl.seed_arg, _seed):
-        assert parse("0") == 0 and parse("7") == 7 and parse(str(2**63 - 1)) == 2**63 - 1
+    parse = seed_argument
+    assert parse("0") == 0 and parse("7") == 7 and parse(str(2**63 - 1)) == 2**63 - 1
 
 
 # -------------------------------------------------------------- 3: the seed actually used
