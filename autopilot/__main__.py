@@ -31,15 +31,24 @@ def _interrupt(signum: int, frame: object) -> None:
 def _cmd_run(args: argparse.Namespace) -> int:
     config = load_autopilot_config(args.config, parse_overrides(args.set))
     law = flight_law(config, args.controller)
-    settings = LinkSettings(plant_address=args.plant, gcs_bind=(args.host, args.gcs_port),
-                            realtime=args.realtime, wait_arm=args.wait_arm,
-                            telemetry_hz=config.telemetry_rate_hz, failsafe=config.failsafe,
-                            envelope_rad=config.envelope_rad,
-                            log_dir=Path(args.log_dir) if args.log_dir else None,
-                            max_runtime_s=args.max_runtime_s)
+    settings = LinkSettings(
+        plant_address=args.plant,
+        gcs_bind=(args.host, args.gcs_port),
+        realtime=args.realtime,
+        wait_arm=args.wait_arm,
+        telemetry_hz=config.telemetry_rate_hz,
+        failsafe=config.failsafe,
+        envelope_rad=config.envelope_rad,
+        log_dir=Path(args.log_dir) if args.log_dir else None,
+        max_runtime_s=args.max_runtime_s,
+    )
     warm_up_kernels(law, initial_flight_state(config.estimator))
-    fc = FlightComputer(law, initial_flight_state(config.estimator), settings,
-                        np.array(config.tsmc.packed[ct.GN_LIMIT]))
+    fc = FlightComputer(
+        law,
+        initial_flight_state(config.estimator),
+        settings,
+        np.array(config.tsmc.packed[ct.GN_LIMIT]),
+    )
     host, port = fc.gcs.address
     print(f"F16-AUTOPILOT READY udp:{host}:{port}", flush=True)
     signal.signal(signal.SIGTERM, _interrupt)
@@ -60,17 +69,30 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="fly: plant link in, surfaces out, GCS served")
     run.add_argument("--config", help="autopilot config (default: configs/autopilot.toml)")
-    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                     help="override a config key, e.g. control.tsmc.k2=[6,6,6]")
-    run.add_argument("--controller", choices=("tsmc", "baseline", "backstepping"),
-                     help="controller (default: the config's)")
-    run.add_argument("--plant", type=_host_port, default=("127.0.0.1", 4560),
-                     help="plant address HOST:PORT (127.0.0.1:4560)")
+    run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config key, e.g. control.tsmc.k2=[6,6,6]",
+    )
+    run.add_argument(
+        "--controller",
+        choices=("tsmc", "baseline", "backstepping"),
+        help="controller (default: the config's)",
+    )
+    run.add_argument(
+        "--plant",
+        type=_host_port,
+        default=("127.0.0.1", 4560),
+        help="plant address HOST:PORT (127.0.0.1:4560)",
+    )
     run.add_argument("--host", default="127.0.0.1", help="address for ground stations")
     run.add_argument("--gcs-port", type=int, default=14550, help="GCS port (14550; 0 = any)")
     run.add_argument("--realtime", action="store_true", help="real time instead of lockstep")
-    run.add_argument("--wait-arm", action="store_true",
-                     help="answer the plant only after a ground station arms")
+    run.add_argument(
+        "--wait-arm", action="store_true", help="answer the plant only after a ground station arms"
+    )
     run.add_argument("--log-dir", help="write plant_link/gcs_link/flight .tlog files here")
     run.add_argument("--report", help="write counters and timing to this JSON file")
     run.add_argument("--max-runtime-s", type=float, help="stop after this much wall time")

@@ -68,8 +68,12 @@ class AutopilotConfig:
 
 
 #: Suffixes of keys in degrees (converted to rad here) and their unit in messages.
-_DEGREE_UNITS = {"_deg": "deg", "_deg_s": "deg/s", "_deg_s_rt_hz": "deg/s/sqrt(Hz)",
-                 "_deg_s_rt_s": "deg/s/sqrt(s)"}
+_DEGREE_UNITS = {
+    "_deg": "deg",
+    "_deg_s": "deg/s",
+    "_deg_s_rt_hz": "deg/s/sqrt(Hz)",
+    "_deg_s_rt_s": "deg/s/sqrt(s)",
+}
 
 
 def _file_units(key: str) -> tuple[float, str | None]:
@@ -165,9 +169,16 @@ class _Section:
         if element and exc.index is not None and isinstance(raw, list):
             raw = raw[exc.index] if exc.index < len(raw) else None
         scale, unit = _file_units(key)
-        return ConfigError(f"{self._file}: " + exc.describe(
-            f"'{sec._key(key)}'", element=element, scale=scale, unit=unit,
-            value=raw if _is_number(raw) else None))
+        return ConfigError(
+            f"{self._file}: "
+            + exc.describe(
+                f"'{sec._key(key)}'",
+                element=element,
+                scale=scale,
+                unit=unit,
+                value=raw if _is_number(raw) else None,
+            )
+        )
 
 
 def _onboard_model(sec: _Section) -> OnboardModelParams:
@@ -186,20 +197,31 @@ def _onboard_model(sec: _Section) -> OnboardModelParams:
     if chosen is None:
         raise sec.error("loading", f"names no [onboard_model.loadings.{loading_name}]")
     geo, inertia = sec.sub("geometry"), sec.sub("inertia")
-    keys = {"mass_kg": (chosen[0], "mass_kg"), "xcg_frac_mac": (chosen[0], "xcg_frac_mac"),
-            **{k: (inertia, k) for k in ("ixx_kg_m2", "iyy_kg_m2", "izz_kg_m2", "ixz_kg_m2",
-                                         "engine_momentum_kg_m2_s")},
-            **{k: (geo, k) for k in ("wing_area_m2", "span_m", "chord_m")}}
+    keys = {
+        "mass_kg": (chosen[0], "mass_kg"),
+        "xcg_frac_mac": (chosen[0], "xcg_frac_mac"),
+        **{
+            k: (inertia, k)
+            for k in ("ixx_kg_m2", "iyy_kg_m2", "izz_kg_m2", "ixz_kg_m2", "engine_momentum_kg_m2_s")
+        },
+        **{k: (geo, k) for k in ("wing_area_m2", "span_m", "chord_m")},
+    }
     with sec.naming(keys):
         params = OnboardModelParams(
-            mass_kg=chosen[1], xcg_frac_mac=chosen[2],
-            ixx_kg_m2=inertia.number("ixx_kg_m2"), iyy_kg_m2=inertia.number("iyy_kg_m2"),
-            izz_kg_m2=inertia.number("izz_kg_m2"), ixz_kg_m2=inertia.number("ixz_kg_m2"),
+            mass_kg=chosen[1],
+            xcg_frac_mac=chosen[2],
+            ixx_kg_m2=inertia.number("ixx_kg_m2"),
+            iyy_kg_m2=inertia.number("iyy_kg_m2"),
+            izz_kg_m2=inertia.number("izz_kg_m2"),
+            ixz_kg_m2=inertia.number("ixz_kg_m2"),
             engine_momentum_kg_m2_s=inertia.number("engine_momentum_kg_m2_s"),
-            wing_area_m2=geo.number("wing_area_m2"), span_m=geo.number("span_m"),
-            chord_m=geo.number("chord_m"), gravity_m_s2=sec.number("gravity_m_s2"),
+            wing_area_m2=geo.number("wing_area_m2"),
+            span_m=geo.number("span_m"),
+            chord_m=geo.number("chord_m"),
+            gravity_m_s2=sec.number("gravity_m_s2"),
             thrust_per_throttle_n=sec.number("thrust_per_throttle_n"),
-            morelli_coefficients=load_morelli_coefficients())
+            morelli_coefficients=load_morelli_coefficients(),
+        )
     geo.finish()
     inertia.finish()
     sec.finish()
@@ -209,11 +231,14 @@ def _onboard_model(sec: _Section) -> OnboardModelParams:
 def _common(control: _Section) -> tuple[CommandFilterGains, NtdGains, NdoGains, SurfaceLimits]:
     cf, ntd, ndo, lim = (control.sub(k) for k in ("command_filter", "ntd", "ndo", "limits"))
     with cf.naming():
-        filt = CommandFilterGains(cf.number("natural_frequency_rad_s"),
-                                  cf.number("damping_ratio"))
+        filt = CommandFilterGains(cf.number("natural_frequency_rad_s"), cf.number("damping_ratio"))
     with ntd.naming():
-        diff = NtdGains(ntd.number("gamma"), ntd.number("delta"), ntd.integer("substeps"),
-                        ntd.number("damping_ratio"))
+        diff = NtdGains(
+            ntd.number("gamma"),
+            ntd.number("delta"),
+            ntd.integer("substeps"),
+            ntd.number("damping_ratio"),
+        )
     with ndo.naming():
         obs = NdoGains(ndo.number("outer_gain_1_s"), ndo.number("inner_gain_1_s"))
     with lim.naming({f"{s}_rad": f"{s}_deg" for s in SURFACE_AXES}):
@@ -228,16 +253,29 @@ def _controllers(control: _Section) -> tuple[TsmcGains, BaselineGains]:
     ts, bs = control.sub("tsmc"), control.sub("baseline")
     with ts.naming():
         tsmc = TsmcGains(
-            k1=ts.vector3("k1"), k2=ts.vector3("k2"), k3=ts.vector3("k3"),
-            surface_coefficient=ts.vector3("surface_coefficient"), rho1=ts.integer("rho1"),
-            rho2=ts.integer("rho2"), e2dot_source=ts.take("e2dot_source"),
+            k1=ts.vector3("k1"),
+            k2=ts.vector3("k2"),
+            k3=ts.vector3("k3"),
+            surface_coefficient=ts.vector3("surface_coefficient"),
+            rho1=ts.integer("rho1"),
+            rho2=ts.integer("rho2"),
+            e2dot_source=ts.take("e2dot_source"),
             e2dot_filter_tau_s=ts.number("e2dot_filter_tau_s"),
             rate_anti_windup_margin=ts.number("rate_anti_windup_margin"),
-            command_filter=common[0], ntd=common[1], ndo=common[2], limits=common[3])
+            command_filter=common[0],
+            ntd=common[1],
+            ndo=common[2],
+            limits=common[3],
+        )
     with bs.naming():
-        baseline = BaselineGains(k1=bs.vector3("k1"), k2=bs.vector3("k2"),
-                                 command_filter=common[0], ntd=common[1], ndo=common[2],
-                                 limits=common[3])
+        baseline = BaselineGains(
+            k1=bs.vector3("k1"),
+            k2=bs.vector3("k2"),
+            command_filter=common[0],
+            ntd=common[1],
+            ndo=common[2],
+            limits=common[3],
+        )
     ts.finish()
     bs.finish()
     control.finish()
@@ -256,13 +294,15 @@ def _check_ntd_step(ntd: NtdGains, control_rate_hz: float, file: str) -> None:
             f"= {show_value(ntd.delta)} is too stiff for 'control.ntd.substeps' = "
             f"{ntd.substeps} at 'control_rate_hz' = {show_value(control_rate_hz)}: the "
             f"sub-step cannot resolve the boundary layer, h sqrt(gamma/delta) = {h_w:.2f} "
-            f"must be < 1 (raise substeps or delta, or lower gamma)")
+            f"must be < 1 (raise substeps or delta, or lower gamma)"
+        )
 
 
 def _actuator_model(sec: _Section, limits: SurfaceLimits) -> ActuatorModelParams:
     rates = np.radians([sec.number(f"{s}_rate_limit_deg_s") for s in SURFACE_AXES])
-    with sec.naming({("rate_limits_rad_s", i): f"{s}_rate_limit_deg_s"
-                     for i, s in enumerate(SURFACE_AXES)}):
+    with sec.naming(
+        {("rate_limits_rad_s", i): f"{s}_rate_limit_deg_s" for i, s in enumerate(SURFACE_AXES)}
+    ):
         params = ActuatorModelParams(sec.number("bandwidth_rad_s"), limits, rates)
     sec.finish()
     return params
@@ -339,9 +379,11 @@ def default_config_path(name: str = "autopilot.toml") -> Path:
     Path
         The first existing candidate (the ``./configs`` one if none exists).
     """
-    candidates = [Path.cwd() / "configs" / name,
-                  Path(__file__).resolve().parent.parent / "configs" / name,
-                  Path(sys.prefix) / "share" / "f16-tsmc-sitl" / "configs" / name]
+    candidates = [
+        Path.cwd() / "configs" / name,
+        Path(__file__).resolve().parent.parent / "configs" / name,
+        Path(sys.prefix) / "share" / "f16-tsmc-sitl" / "configs" / name,
+    ]
     return next((c for c in candidates if c.is_file()), candidates[0])
 
 
@@ -381,8 +423,9 @@ def apply_overrides(data: dict[str, Any], overrides: dict[str, Any], file: str) 
     return result
 
 
-def load_autopilot_config(path: Path | str | None = None,
-                          overrides: dict[str, Any] | None = None) -> AutopilotConfig:
+def load_autopilot_config(
+    path: Path | str | None = None, overrides: dict[str, Any] | None = None
+) -> AutopilotConfig:
     """Read and validate the autopilot configuration.
 
     Parameters
@@ -414,8 +457,9 @@ def load_autopilot_config(path: Path | str | None = None,
         root = _Section(data, "", str(file))
         controller = root.take("controller")
         if controller not in ("tsmc", "baseline"):
-            raise root.error("controller",
-                             f"must be 'tsmc' or 'baseline', got {show_value(controller)}")
+            raise root.error(
+                "controller", f"must be 'tsmc' or 'baseline', got {show_value(controller)}"
+            )
         rate = root.number("control_rate_hz")
         root.check("control_rate_hz", rate, Interval(50.0, 1000.0, low_closed=True, unit="Hz"))
         model = _onboard_model(root.sub("onboard_model"))
@@ -426,26 +470,43 @@ def load_autopilot_config(path: Path | str | None = None,
         estimator = _estimator(root.sub("estimator"))
         failsafe, envelope = _failsafe(root.sub("failsafe")), _envelope(root.sub("envelope"))
         telemetry_hz = root.number("telemetry_rate_hz")
-        root.check("telemetry_rate_hz", telemetry_hz,
-                   Interval(1.0, 250.0, low_closed=True, unit="Hz"))
+        root.check(
+            "telemetry_rate_hz", telemetry_hz, Interval(1.0, 250.0, low_closed=True, unit="Hz")
+        )
         root.finish()
     except ConfigError as exc:
         if str(file) in str(exc):
             raise
         raise ConfigError(f"{file}: {exc}") from exc
-    return AutopilotConfig(controller, rate, model, tsmc, baseline, actuators, estimator,
-                           failsafe, envelope, telemetry_hz)
+    return AutopilotConfig(
+        controller,
+        rate,
+        model,
+        tsmc,
+        baseline,
+        actuators,
+        estimator,
+        failsafe,
+        envelope,
+        telemetry_hz,
+    )
 
 
 def _failsafe(sec: _Section) -> FailsafeTimes:
-    values = {k: sec.number(k) for k in ("sensor_hold_s", "sensor_wings_level_s",
-                                          "gcs_hold_s", "gcs_wings_level_s")}
+    values = {
+        k: sec.number(k)
+        for k in ("sensor_hold_s", "sensor_wings_level_s", "gcs_hold_s", "gcs_wings_level_s")
+    }
     sec.finish()
     for link in ("sensor", "gcs"):
         hold = values[f"{link}_hold_s"]
         sec.check(f"{link}_hold_s", hold, Interval(0.0, 600.0, unit="s"))
-        sec.check(f"{link}_wings_level_s", values[f"{link}_wings_level_s"],
-                  Interval(hold, 600.0, unit="s"), note=f"above '{sec._key(f'{link}_hold_s')}'")
+        sec.check(
+            f"{link}_wings_level_s",
+            values[f"{link}_wings_level_s"],
+            Interval(hold, 600.0, unit="s"),
+            note=f"above '{sec._key(f'{link}_hold_s')}'",
+        )
     return FailsafeTimes(**values)
 
 
@@ -477,9 +538,15 @@ def flight_law(config: AutopilotConfig, controller: str | None = None) -> Flight
     name = controller or config.controller
     name = "baseline" if name == "backstepping" else name
     gains = config.tsmc.packed if name == "tsmc" else config.baseline.packed
-    return FlightLaw(name, gains, config.onboard_model.packed,
-                     config.onboard_model.morelli_coefficients, config.actuator_model.packed,
-                     config.control_step_s, config.estimator)
+    return FlightLaw(
+        name,
+        gains,
+        config.onboard_model.packed,
+        config.onboard_model.morelli_coefficients,
+        config.actuator_model.packed,
+        config.control_step_s,
+        config.estimator,
+    )
 
 
 def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:

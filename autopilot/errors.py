@@ -74,8 +74,10 @@ class Interval:
         elif math.isinf(self.low):
             words = f"must be {'<=' if self.high_closed else '<'} {hi}"
         else:
-            words = (f"must be in {'[' if self.low_closed else '('}{lo}, "
-                     f"{hi}{']' if self.high_closed else ')'}")
+            words = (
+                f"must be in {'[' if self.low_closed else '('}{lo}, "
+                f"{hi}{']' if self.high_closed else ')'}"
+            )
         words = f"{words} {unit}" if unit else words
         return f"{words} or inf" if self.inf_ok and math.isinf(self.high) else words
 
@@ -87,9 +89,17 @@ class FieldError(ConfigError):
     loader re-raises it naming the file and the dotted key, in the key's units.
     """
 
-    def __init__(self, field_name: str, value: object, need: Interval | str, *,
-                 index: int | None = None, axes: tuple[str, ...] = (), note: str = "",
-                 got: str | None = None) -> None:
+    def __init__(
+        self,
+        field_name: str,
+        value: object,
+        need: Interval | str,
+        *,
+        index: int | None = None,
+        axes: tuple[str, ...] = (),
+        note: str = "",
+        got: str | None = None,
+    ) -> None:
         self.field = field_name  #: the dataclass field
         self.value = value  #: the offending value (SI; the element for a vector field)
         self.need = need  #: the allowed range, or what is required in words
@@ -99,8 +109,15 @@ class FieldError(ConfigError):
         self.got = got  #: what was found, if not just the value
         super().__init__(self.describe(field_name))
 
-    def describe(self, name: str, *, element: bool = True, scale: float = 1.0,
-                 unit: str | None = None, value: object = None) -> str:
+    def describe(
+        self,
+        name: str,
+        *,
+        element: bool = True,
+        scale: float = 1.0,
+        unit: str | None = None,
+        value: object = None,
+    ) -> str:
         """The message for ``name`` (the field, or a quoted config key).
 
         Parameters
@@ -136,8 +153,13 @@ def check_range(field_name: str, value: float, allowed: Interval, note: str = ""
         raise FieldError(field_name, value, allowed, note=note)
 
 
-def check_elements(field_name: str, values: npt.NDArray[np.float64], allowed: Interval,
-                   axes: tuple[str, ...] = (), note: str = "") -> None:
+def check_elements(
+    field_name: str,
+    values: npt.NDArray[np.float64],
+    allowed: Interval,
+    axes: tuple[str, ...] = (),
+    note: str = "",
+) -> None:
     """Raise ``FieldError`` naming the first element of ``values`` outside ``allowed``."""
     for i, v in enumerate(values):
         if not allowed.contains(v):

@@ -33,8 +33,9 @@ GOAL_STEP_US = 20.0
 
 def setups(uncertainty: bool):
     scenario = load_scenario("paper").with_uncertainty(uncertainty)
-    autopilot = load_autopilot_config(overrides={
-        "onboard_model.loading": scenario.autopilot_loading})
+    autopilot = load_autopilot_config(
+        overrides={"onboard_model.loading": scenario.autopilot_loading}
+    )
     plant = load_plant_config()
     return {c: prepare(scenario, c, plant, autopilot) for c in ("tsmc", "backstepping")}
 
@@ -52,14 +53,20 @@ def time_step(setup, log, samples: int = 5000) -> tuple[float, float]:
     """Median and p99 of the bare kernel call, on the flight's own inputs."""
     ap = setup.autopilot
     if setup.controller == "tsmc":
-        kernel, init, gains = (attitude_controller.tsmc_step_kernel,
-                               attitude_controller.initial_state_kernel, ap.tsmc.packed)
+        kernel, init, gains = (
+            attitude_controller.tsmc_step_kernel,
+            attitude_controller.initial_state_kernel,
+            ap.tsmc.packed,
+        )
     else:
-        kernel, init, gains = (baseline_backstepping.baseline_step_kernel,
-                               baseline_backstepping.initial_state_kernel, ap.baseline.packed)
+        kernel, init, gains = (
+            baseline_backstepping.baseline_step_kernel,
+            baseline_backstepping.initial_state_kernel,
+            ap.baseline.packed,
+        )
     model, coef = ap.onboard_model.packed, ap.onboard_model.morelli_coefficients
     inp = np.zeros(ct.N_INPUT)
-    inp[ct.IN_ALPHA:ct.IN_R + 1] = log.truth[0, 0:8]
+    inp[ct.IN_ALPHA : ct.IN_R + 1] = log.truth[0, 0:8]
     inp[ct.IN_AIRSPEED] = log.truth[0, 8]
     inp[ct.IN_QBAR] = 16000.0
     inp[ct.IN_THROTTLE] = setup.trim.command.throttle_frac
@@ -67,7 +74,7 @@ def time_step(setup, log, samples: int = 5000) -> tuple[float, float]:
     times = []
     rows = np.linspace(0, len(log.time_s) - 1, samples).astype(int)
     for k in rows:
-        inp[ct.IN_ALPHA:ct.IN_R + 1] = log.truth[k, 0:8]
+        inp[ct.IN_ALPHA : ct.IN_R + 1] = log.truth[k, 0:8]
         inp[ct.IN_AIRSPEED] = log.truth[k, 8]
         inp[ct.IN_TARGET] = log.target_rad[k]
         inp[ct.IN_SURFACE] = log.surface_rad[k]
@@ -89,16 +96,27 @@ def main(argv: list[str] | None = None) -> int:
             rate, log = time_scenario(setup, args.repeats)
             median_us, p99_us = time_step(setup, log)
             key = f"{controller}, uncertainty {'on' if uncertainty else 'off'}"
-            figures[key] = {"x_real_time": rate, "step_median_us": median_us,
-                            "step_p99_us": p99_us, "diverged": log.diverged}
-            print(f"{key:<28} scenario {rate:7.1f}x real time   controller step "
-                  f"median {median_us:5.2f} us, p99 {p99_us:5.2f} us", flush=True)
+            figures[key] = {
+                "x_real_time": rate,
+                "step_median_us": median_us,
+                "step_p99_us": p99_us,
+                "diverged": log.diverged,
+            }
+            print(
+                f"{key:<28} scenario {rate:7.1f}x real time   controller step "
+                f"median {median_us:5.2f} us, p99 {p99_us:5.2f} us",
+                flush=True,
+            )
     worst_rate = min(f["x_real_time"] for f in figures.values())
     worst_step = max(f["step_median_us"] for f in figures.values())
-    print(f"\nGoal >= {GOAL_REALTIME:g}x real time: slowest run {worst_rate:.1f}x -> "
-          f"{'MET' if worst_rate >= GOAL_REALTIME else 'NOT MET'}")
-    print(f"Goal controller step <= {GOAL_STEP_US:g} us: slowest median {worst_step:.2f} us -> "
-          f"{'MET' if worst_step <= GOAL_STEP_US else 'NOT MET'}")
+    print(
+        f"\nGoal >= {GOAL_REALTIME:g}x real time: slowest run {worst_rate:.1f}x -> "
+        f"{'MET' if worst_rate >= GOAL_REALTIME else 'NOT MET'}"
+    )
+    print(
+        f"Goal controller step <= {GOAL_STEP_US:g} us: slowest median {worst_step:.2f} us -> "
+        f"{'MET' if worst_step <= GOAL_STEP_US else 'NOT MET'}"
+    )
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=1))
     return 0

@@ -81,8 +81,14 @@ def _euler_to_matrix(phi: float, theta: float, psi: float) -> np.ndarray:
 
 def _matrix_to_quat(r: np.ndarray) -> np.ndarray:
     w = math.sqrt(max(0.0, 1.0 + r[0, 0] + r[1, 1] + r[2, 2])) / 2.0
-    return np.array([w, (r[2, 1] - r[1, 2]) / (4 * w), (r[0, 2] - r[2, 0]) / (4 * w),
-                     (r[1, 0] - r[0, 1]) / (4 * w)])
+    return np.array(
+        [
+            w,
+            (r[2, 1] - r[1, 2]) / (4 * w),
+            (r[0, 2] - r[2, 0]) / (4 * w),
+            (r[1, 0] - r[0, 1]) / (4 * w),
+        ]
+    )
 
 
 def _isa(h: float) -> tuple[float, float]:
@@ -99,7 +105,7 @@ class Flight:
 def coordinated_turn(seconds: float, seed: int) -> Flight:
     """Frames of a steady coordinated turn with sensor noise (the benchmark's input)."""
     rng = np.random.default_rng(seed)
-    v, alpha, bank, wind = 200.0, math.radians(5.0), math.radians(45.0), np.array([8., -5, 0])
+    v, alpha, bank, wind = 200.0, math.radians(5.0), math.radians(45.0), np.array([8.0, -5, 0])
     rate = G * math.tan(bank) / v
     r0 = _euler_to_matrix(bank, alpha * math.cos(bank), 0.3)
     v_r_b = v * np.array([math.cos(alpha), 0.0, math.sin(alpha)])
@@ -113,8 +119,11 @@ def coordinated_turn(seconds: float, seed: int) -> Flight:
     frames = []
     for k in range(n):
         t_us, r = k * IMU_PERIOD_US, _rot_z(rate * k * IMU_PERIOD_US * 1e-6) @ r0
-        imu = ImuSample(t_us, force_b + 0.01 * rng.standard_normal(3),
-                        omega_b + math.radians(0.03) * rng.standard_normal(3))
+        imu = ImuSample(
+            t_us,
+            force_b + 0.01 * rng.standard_normal(3),
+            omega_b + math.radians(0.03) * rng.standard_normal(3),
+        )
         extra: dict = {}
         if k % 5 == 0:
             p_s, t_k = _isa(-pos[k, 2])
@@ -122,18 +131,24 @@ def coordinated_turn(seconds: float, seed: int) -> Flight:
             extra = dict(
                 mag=MagSample(t_us, r.T @ FIELD_NED + 0.002 * rng.standard_normal(3)),
                 baro=BaroSample(t_us, p_s + 2.0 * rng.standard_normal(), t_k),
-                pitot=PitotSample(t_us, p_s * ((1 + 0.2 * mach**2) ** 3.5 - 1)
-                                  + 5.0 * rng.standard_normal()),
-                vanes=VaneSample(t_us, alpha + math.radians(0.1) * rng.standard_normal(),
-                                 math.radians(0.1) * rng.standard_normal()))
+                pitot=PitotSample(
+                    t_us, p_s * ((1 + 0.2 * mach**2) ** 3.5 - 1) + 5.0 * rng.standard_normal()
+                ),
+                vanes=VaneSample(
+                    t_us,
+                    alpha + math.radians(0.1) * rng.standard_normal(),
+                    math.radians(0.1) * rng.standard_normal(),
+                ),
+            )
         if k % 25 == 0 and k >= 25:
             j = k - 25
-            extra["gps"] = GpsSample(j * IMU_PERIOD_US, pos[j] + [0.5, 0.5, 1.0] *
-                                     rng.standard_normal(3),
-                                     vel[j] + [0.05, 0.05, 0.1] * rng.standard_normal(3))
+            extra["gps"] = GpsSample(
+                j * IMU_PERIOD_US,
+                pos[j] + [0.5, 0.5, 1.0] * rng.standard_normal(3),
+                vel[j] + [0.05, 0.05, 0.1] * rng.standard_normal(3),
+            )
         frames.append(SensorFrame(t_us, imu, **extra))
-    known = KnownState(0, _matrix_to_quat(r0), vel[0], pos[0], wind, math.radians(0.5), 1.0,
-                       1.0)
+    known = KnownState(0, _matrix_to_quat(r0), vel[0], pos[0], wind, math.radians(0.5), 1.0, 1.0)
     return Flight(frames, known)
 
 
@@ -145,8 +160,14 @@ def _skew(v: np.ndarray) -> np.ndarray:
 def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     w1, x1, y1, z1 = a
     w2, x2, y2, z2 = b
-    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+    return np.array(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ]
+    )
 
 
 def _qexp(rv: np.ndarray) -> np.ndarray:
@@ -158,9 +179,13 @@ def _qexp(rv: np.ndarray) -> np.ndarray:
 
 def _qrot(q: np.ndarray) -> np.ndarray:
     w, x, y, z = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 class FilterpyEkf:
@@ -172,11 +197,16 @@ class FilterpyEkf:
         self.pos, self.w = np.array(known.position_ned_m), np.array(known.wind_ned_m_s)
         self.bg, self.ba, self.bh, self.bm = np.zeros(3), np.zeros(3), 0.0, np.zeros(3)
         self.ekf = ExtendedKalmanFilter(dim_x=N_ERR, dim_z=6)
-        sig = ([known.attitude_sigma_rad] * 3 + [known.velocity_sigma_m_s] * 3
-               + [known.position_sigma_m] * 3 + [params.initial_gyro_bias_sigma_rad_s] * 3
-               + [params.initial_accel_bias_sigma_m_s2] * 3 + [params.initial_wind_sigma_m_s] * 3
-               + [params.initial_baro_bias_sigma_m]
-               + [params.initial_mag_bias_sigma_gauss] * 3)
+        sig = (
+            [known.attitude_sigma_rad] * 3
+            + [known.velocity_sigma_m_s] * 3
+            + [known.position_sigma_m] * 3
+            + [params.initial_gyro_bias_sigma_rad_s] * 3
+            + [params.initial_accel_bias_sigma_m_s2] * 3
+            + [params.initial_wind_sigma_m_s] * 3
+            + [params.initial_baro_bias_sigma_m]
+            + [params.initial_mag_bias_sigma_gauss] * 3
+        )
         self.ekf.P = np.diag(np.square(sig))
         self.last = np.concatenate([imu.omega_b_rad_s, imu.specific_force_b_m_s2])
         self.t_us = known.time_us
@@ -197,15 +227,25 @@ class FilterpyEkf:
         F[3:6, 0:3], F[3:6, 12:15] = -r_mid @ _skew(f) * dt, -r_mid * dt
         F[6:9, 3:6] = dt * np.eye(3)
         p = self.p
-        q = np.array([p.gyro_noise_density_rad_s_rt_hz] * 3
-                     + [p.accel_noise_density_m_s2_rt_hz] * 3 + [0.0] * 3
-                     + [p.gyro_bias_walk_rad_s_rt_s] * 3 + [p.accel_bias_walk_m_s2_rt_s] * 3
-                     + [p.wind_walk_horizontal_m_s_rt_s] * 2 + [p.wind_walk_vertical_m_s_rt_s]
-                     + [p.baro_bias_walk_m_rt_s] + [p.mag_bias_walk_gauss_rt_s] * 3) ** 2 * dt
+        q = (
+            np.array(
+                [p.gyro_noise_density_rad_s_rt_hz] * 3
+                + [p.accel_noise_density_m_s2_rt_hz] * 3
+                + [0.0] * 3
+                + [p.gyro_bias_walk_rad_s_rt_s] * 3
+                + [p.accel_bias_walk_m_s2_rt_s] * 3
+                + [p.wind_walk_horizontal_m_s_rt_s] * 2
+                + [p.wind_walk_vertical_m_s_rt_s]
+                + [p.baro_bias_walk_m_rt_s]
+                + [p.mag_bias_walk_gauss_rt_s] * 3
+            )
+            ** 2
+            * dt
+        )
         self.ekf.F, self.ekf.Q = F, np.diag(q)
         self.ekf.x = np.zeros(N_ERR)
         self.ekf.predict()
-        self.hist = [(t, a + dp, b + dv) for t, a, b in self.hist[-self.p.history_length + 1:]]
+        self.hist = [(t, a + dp, b + dv) for t, a, b in self.hist[-self.p.history_length + 1 :]]
         self.hist.append((float(t_us), np.zeros(3), np.zeros(3)))
 
     def _fuse(self, z: np.ndarray, h: np.ndarray, H: np.ndarray, r_diag: np.ndarray) -> None:
@@ -243,9 +283,15 @@ class FilterpyEkf:
         H = np.zeros((6, N_ERR))
         H[0:3, 6:9], H[3:6, 3:6] = np.eye(3), np.eye(3)
         p = self.p
-        r = np.array([p.gps_position_horizontal_sigma_m] * 2 + [p.gps_position_vertical_sigma_m]
-                     + [p.gps_velocity_horizontal_sigma_m_s] * 2
-                     + [p.gps_velocity_vertical_sigma_m_s]) ** 2
+        r = (
+            np.array(
+                [p.gps_position_horizontal_sigma_m] * 2
+                + [p.gps_position_vertical_sigma_m]
+                + [p.gps_velocity_horizontal_sigma_m_s] * 2
+                + [p.gps_velocity_vertical_sigma_m_s]
+            )
+            ** 2
+        )
         z = np.concatenate([fr.gps.position_ned_m, fr.gps.velocity_ned_m_s])
         self._fuse(z, np.concatenate([self.pos - dp, self.v - dv]), H, r)
 
@@ -258,14 +304,19 @@ class FilterpyEkf:
             H = np.zeros((1, N_ERR))
             H[0, 8], H[0, 18] = -1.0, 1.0
             dh_dp = -288.15 * 287.05287 * ratio / (G * ps)
-            self._fuse(np.array([288.15 / 0.0065 * (1 - ratio)]),
-                       np.array([-self.pos[2] + self.bh]), H, np.array([(2.0 * dh_dp) ** 2]))
+            self._fuse(
+                np.array([288.15 / 0.0065 * (1 - ratio)]),
+                np.array([-self.pos[2] + self.bh]),
+                H,
+                np.array([(2.0 * dh_dp) ** 2]),
+            )
         if fr.mag is not None:
             h = _qrot(self.q).T @ p.earth_field_ned_gauss
             H = np.zeros((3, N_ERR))
             H[:, 0:3], H[:, 19:22] = _skew(h), np.eye(3)
-            self._fuse(np.asarray(fr.mag.field_b_gauss), h + self.bm, H,
-                       np.full(3, p.mag_sigma_gauss**2))
+            self._fuse(
+                np.asarray(fr.mag.field_b_gauss), h + self.bm, H, np.full(3, p.mag_sigma_gauss**2)
+            )
         if fr.pitot is not None:
             rel = self.v - self.w
             speed = float(np.linalg.norm(rel))
@@ -276,10 +327,14 @@ class FilterpyEkf:
             dq_dv = 1.4 * ps * m * (1 + 0.2 * m * m) ** 2.5 / a
             H[0, 3:6], H[0, 15:18] = dq_dv * rel / speed, -dq_dv * rel / speed
             q_c = ps * ((1 + 0.2 * m * m) ** 3.5 - 1)
-            r = (p.pitot_sigma_pa**2 + (q_c / ps * p.baro_pressure_sigma_pa) ** 2
-                 + (dq_dv * speed / (2 * tk) * p.baro_temperature_sigma_k) ** 2)
-            self._fuse(np.array([fr.pitot.differential_pressure_pa]), np.array([q_c]), H,
-                       np.array([r]))
+            r = (
+                p.pitot_sigma_pa**2
+                + (q_c / ps * p.baro_pressure_sigma_pa) ** 2
+                + (dq_dv * speed / (2 * tk) * p.baro_temperature_sigma_k) ** 2
+            )
+            self._fuse(
+                np.array([fr.pitot.differential_pressure_pa]), np.array([q_c]), H, np.array([r])
+            )
         if fr.vanes is not None:
             self._vanes(fr)
 
@@ -294,11 +349,19 @@ class FilterpyEkf:
         om, f = self.last[:3] - self.bg, self.last[3:] - self.ba
         v_r_dot = -np.cross(om, v_r) + f + _qrot(self.q)[2] * p.gravity_m_s2
         speed_dot = float(v_r @ v_r_dot) / math.sqrt(V2)
-        rates = np.array([(u * v_r_dot[2] - w * v_r_dot[0]) / s2,
-                          (v_r_dot[1] - v * speed_dot / math.sqrt(V2)) / s])
+        rates = np.array(
+            [
+                (u * v_r_dot[2] - w * v_r_dot[0]) / s2,
+                (v_r_dot[1] - v * speed_dot / math.sqrt(V2)) / s,
+            ]
+        )
         h = np.array([math.atan2(w, u), math.asin(v / math.sqrt(V2))])
-        self._fuse(np.array([fr.vanes.alpha_rad, fr.vanes.beta_rad]),
-                   h - p.vane_time_constant_s * rates, d @ J, np.full(2, p.vane_sigma_rad**2))
+        self._fuse(
+            np.array([fr.vanes.alpha_rad, fr.vanes.beta_rad]),
+            h - p.vane_time_constant_s * rates,
+            d @ J,
+            np.full(2, p.vane_sigma_rad**2),
+        )
 
     def step(self, fr: SensorFrame) -> None:
         imu = np.concatenate([fr.imu.omega_b_rad_s, fr.imu.specific_force_b_m_s2])
@@ -380,16 +443,22 @@ def frame_kinds(frames: list[SensorFrame]) -> dict[str, np.ndarray]:
 
 
 def summary(samples: np.ndarray) -> dict[str, float]:
-    return {"median_us": float(np.median(samples)), "p99_us": float(np.percentile(samples, 99)),
-            "mean_us": float(np.mean(samples))}
+    return {
+        "median_us": float(np.median(samples)),
+        "p99_us": float(np.percentile(samples, 99)),
+        "mean_us": float(np.mean(samples)),
+    }
 
 
 def run(args: argparse.Namespace) -> dict:
     params = load_autopilot_config().estimator
     flight = coordinated_turn(args.seconds, seed=1)
     kinds = frame_kinds(flight.frames)
-    print(f"{len(flight.frames) - 1} frames per round ({args.seconds:g} s at 250 Hz); "
-          "compiling/loading kernels ...", flush=True)
+    print(
+        f"{len(flight.frames) - 1} frames per round ({args.seconds:g} s at 250 Hz); "
+        "compiling/loading kernels ...",
+        flush=True,
+    )
     time_ours(coordinated_turn(2.0, seed=2), params)
     times: dict[str, list[np.ndarray]] = {"ours": [], "filterpy": []}
     attitude = {}
@@ -397,17 +466,25 @@ def run(args: argparse.Namespace) -> dict:
         for key, fn in (("ours", time_ours), ("filterpy", time_filterpy)):
             t, attitude[key] = fn(flight, params)
             times[key].append(t)
-        print(f"  round {i + 1}/{args.rounds}: ours median {np.median(times['ours'][-1]):6.1f} us"
-              f"  filterpy median {np.median(times['filterpy'][-1]):7.1f} us", flush=True)
-    figures: dict = {"seconds": args.seconds, "rounds": args.rounds,
-                     "frames_per_round": len(flight.frames) - 1}
+        print(
+            f"  round {i + 1}/{args.rounds}: ours median {np.median(times['ours'][-1]):6.1f} us"
+            f"  filterpy median {np.median(times['filterpy'][-1]):7.1f} us",
+            flush=True,
+        )
+    figures: dict = {
+        "seconds": args.seconds,
+        "rounds": args.rounds,
+        "frames_per_round": len(flight.frames) - 1,
+    }
     for key in times:
         all_t = np.concatenate(times[key])
-        per_kind = {k: summary(np.concatenate([t[m] for t in times[key]]))
-                    for k, m in kinds.items()}
+        per_kind = {
+            k: summary(np.concatenate([t[m] for t in times[key]])) for k, m in kinds.items()
+        }
         figures[key] = {"all": summary(all_t), **per_kind}
-    figures["ratio_median"] = (figures["filterpy"]["all"]["median_us"]
-                               / figures["ours"]["all"]["median_us"])
+    figures["ratio_median"] = (
+        figures["filterpy"]["all"]["median_us"] / figures["ours"]["all"]["median_us"]
+    )
     figures["ratio_p99"] = figures["filterpy"]["all"]["p99_us"] / figures["ours"]["all"]["p99_us"]
     dq = abs(float(np.dot(attitude["ours"], attitude["filterpy"])))
     figures["final_attitude_difference_deg"] = math.degrees(2 * math.acos(min(1.0, dq)))
@@ -415,42 +492,59 @@ def run(args: argparse.Namespace) -> dict:
     import filterpy
     import numba
 
-    figures["versions"] = {"python": platform.python_version(), "numpy": np.__version__,
-                           "numba": numba.__version__, "filterpy": filterpy.__version__}
+    figures["versions"] = {
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+        "filterpy": filterpy.__version__,
+    }
     return figures
 
 
 def print_report(fig: dict) -> None:
     print()
-    print(f"EKF step per IMU frame, {fig['rounds']} rounds x {fig['frames_per_round']} frames "
-          "(us; 80 % IMU only, 16 % + mag/baro/pitot/vanes, 4 % + GPS as well)")
-    print(f"  {'':<22}{'median':>9}{'p99':>9}{'mean':>9}   median by frame kind: "
-          "imu / +air / +air+gps")
+    print(
+        f"EKF step per IMU frame, {fig['rounds']} rounds x {fig['frames_per_round']} frames "
+        "(us; 80 % IMU only, 16 % + mag/baro/pitot/vanes, 4 % + GPS as well)"
+    )
+    print(
+        f"  {'':<22}{'median':>9}{'p99':>9}{'mean':>9}   median by frame kind: "
+        "imu / +air / +air+gps"
+    )
     for key, label in (("ours", "ours (step)"), ("filterpy", "filterpy EKF (numpy)")):
         a = fig[key]["all"]
-        kinds = " / ".join(f"{fig[key][k]['median_us']:.1f}"
-                           for k in ("imu_only", "imu_air", "imu_air_gps"))
-        print(f"  {label:<22}{a['median_us']:>9.1f}{a['p99_us']:>9.1f}{a['mean_us']:>9.1f}"
-              f"   {kinds}")
-    print(f"  ratio filterpy / ours: median {fig['ratio_median']:.1f}x, "
-          f"p99 {fig['ratio_p99']:.1f}x")
-    print(f"  final attitudes of the two filters differ by "
-          f"{fig['final_attitude_difference_deg']:.2e} deg")
+        kinds = " / ".join(
+            f"{fig[key][k]['median_us']:.1f}" for k in ("imu_only", "imu_air", "imu_air_gps")
+        )
+        print(
+            f"  {label:<22}{a['median_us']:>9.1f}{a['p99_us']:>9.1f}{a['mean_us']:>9.1f}   {kinds}"
+        )
+    print(
+        f"  ratio filterpy / ours: median {fig['ratio_median']:.1f}x, p99 {fig['ratio_p99']:.1f}x"
+    )
+    print(
+        f"  final attitudes of the two filters differ by "
+        f"{fig['final_attitude_difference_deg']:.2e} deg"
+    )
     fp = fig["filterpy_functional"]
-    print("filterpy functional calls, 22 states (median us): predict "
-          f"{fp['predict_us']:.1f}; update dim 1/2/3/6: "
-          + " / ".join(f"{fp[f'update_dim{m}_us']:.1f}" for m in (1, 2, 3, 6)))
+    print(
+        "filterpy functional calls, 22 states (median us): predict "
+        f"{fp['predict_us']:.1f}; update dim 1/2/3/6: "
+        + " / ".join(f"{fp[f'update_dim{m}_us']:.1f}" for m in (1, 2, 3, 6))
+    )
     met = "MET" if fig["ours"]["all"]["median_us"] <= GOAL_MEDIAN_US else "NOT MET"
-    print(f"Verdict: ours median {fig['ours']['all']['median_us']:.1f} us per IMU step; "
-          f"goal <= {GOAL_MEDIAN_US:g} us is {met}.")
+    print(
+        f"Verdict: ours median {fig['ours']['all']['median_us']:.1f} us per IMU step; "
+        f"goal <= {GOAL_MEDIAN_US:g} us is {met}."
+    )
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=20.0,
-                        help="simulated seconds per round (default 20)")
-    parser.add_argument("--rounds", type=int, default=5,
-                        help="interleaved rounds (default 5)")
+    parser.add_argument(
+        "--seconds", type=float, default=20.0, help="simulated seconds per round (default 20)"
+    )
+    parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds (default 5)")
     parser.add_argument("--json", type=Path, metavar="PATH", help="also write the figures here")
     args = parser.parse_args(argv)
     if args.seconds < 3 or args.rounds < 1:

@@ -104,8 +104,14 @@ def quiet_jsbsim_env() -> dict[str, str]:
 
 def probe_startup(code: str) -> dict:
     """Run one start-up probe in a fresh interpreter and return its figures."""
-    done = subprocess.run([sys.executable, "-c", code], cwd=REPO_ROOT, env=quiet_jsbsim_env(),
-                          capture_output=True, text=True, check=True)
+    done = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=REPO_ROOT,
+        env=quiet_jsbsim_env(),
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
@@ -164,10 +170,19 @@ class OursPlant:
         from sitl_plant.messages import PlantState
 
         m = self.model
-        x = rk4_advance(self.state.x, self.u, self.state.time_s, self.dt_s, n_steps, m.params,
-                        m.tables, m.engine)
-        self.state = PlantState(self.state.time_us + n_steps * m.step_us, x,
-                                self.state.envelope_exceeded)
+        x = rk4_advance(
+            self.state.x,
+            self.u,
+            self.state.time_s,
+            self.dt_s,
+            n_steps,
+            m.params,
+            m.tables,
+            m.engine,
+        )
+        self.state = PlantState(
+            self.state.time_us + n_steps * m.step_us, x, self.state.envelope_exceeded
+        )
 
     def flight(self) -> tuple[float, float, float]:
         """(simulated time s, true airspeed m/s, altitude m) now."""
@@ -222,20 +237,29 @@ def sim_rate(run, n_steps: int) -> float:
     return n_steps * DT_S / (time.perf_counter() - t0)
 
 
-def interleaved_rounds(ours: OursPlant, theirs: JSBSimPlant, seconds: float,
-                       rounds: int) -> dict[str, list[float]]:
+def interleaved_rounds(
+    ours: OursPlant, theirs: JSBSimPlant, seconds: float, rounds: int
+) -> dict[str, list[float]]:
     """Time every path once per round, in turn, and collect the rates."""
     n_steps = round(seconds / DT_S)
-    paths = {"ours_step": ours.run_per_step, "jsbsim": theirs.run_per_step,
-             "ours_control": ours.run_per_control_period, "ours_batched": ours.run_batched}
+    paths = {
+        "ours_step": ours.run_per_step,
+        "jsbsim": theirs.run_per_step,
+        "ours_control": ours.run_per_control_period,
+        "ours_batched": ours.run_batched,
+    }
     for run in paths.values():
         run(WARMUP_STEPS)
     rates: dict[str, list[float]] = {key: [] for key in paths}
     for i in range(rounds):
         for key, run in paths.items():
             rates[key].append(sim_rate(run, n_steps))
-        print(f"  round {i + 1}/{rounds}: " + "  ".join(
-            f"{key} {rates[key][-1]:7.1f}" for key in paths) + "  sim s per wall s", flush=True)
+        print(
+            f"  round {i + 1}/{rounds}: "
+            + "  ".join(f"{key} {rates[key][-1]:7.1f}" for key in paths)
+            + "  sim s per wall s",
+            flush=True,
+        )
     return rates
 
 
@@ -244,20 +268,26 @@ def interleaved_rounds(ours: OursPlant, theirs: JSBSimPlant, seconds: float,
 
 def verdict(ratio: float) -> str:
     met = "MET" if ratio >= GOAL_RATIO else "NOT MET"
-    return (f"Verdict: ours per step call runs at {ratio:.2f}x JSBSim; "
-            f"goal ours >= {GOAL_RATIO:g}x JSBSim is {met}.")
+    return (
+        f"Verdict: ours per step call runs at {ratio:.2f}x JSBSim; "
+        f"goal ours >= {GOAL_RATIO:g}x JSBSim is {met}."
+    )
 
 
 def print_report(figures: dict) -> None:
     med, ratio, start = figures["median"], figures["ratio_vs_jsbsim"], figures["startup"]
     print()
-    print(f"Speed at 1 kHz, median of {figures['rounds']} rounds of {figures['seconds']:g} "
-          "simulated s (x real time = simulated s per wall s)")
+    print(
+        f"Speed at 1 kHz, median of {figures['rounds']} rounds of {figures['seconds']:g} "
+        "simulated s (x real time = simulated s per wall s)"
+    )
     print(f"  {'path':<32}{'x real time':>12}{'vs JSBSim':>11}")
-    rows = (("JSBSim f16, fdm.run() per step", "jsbsim"),
-            ("ours, step() per step", "ours_step"),
-            ("ours, step() per 4-step period", "ours_control"),
-            ("ours, batched rk4_advance", "ours_batched"))
+    rows = (
+        ("JSBSim f16, fdm.run() per step", "jsbsim"),
+        ("ours, step() per step", "ours_step"),
+        ("ours, step() per 4-step period", "ours_control"),
+        ("ours, batched rk4_advance", "ours_batched"),
+    )
     for label, key in rows:
         print(f"  {label:<32}{med[key]:>12.1f}{ratio[key]:>10.2f}x")
     print()
@@ -265,8 +295,10 @@ def print_report(figures: dict) -> None:
     print(f"  {'':<10}{'import':>9}{'model load':>12}{'first step':>12}  first step is")
     for label, key in (("ours", "ours"), ("JSBSim", "jsbsim")):
         ms = {k: 1e3 * start[key][k] for k in ("import_s", "load_s", "first_step_s")}
-        print(f"  {label:<10}{ms['import_s']:>9.1f}{ms['load_s']:>12.1f}"
-              f"{ms['first_step_s']:>12.1f}  {start[key]['first_step_kind']}")
+        print(
+            f"  {label:<10}{ms['import_s']:>9.1f}{ms['load_s']:>12.1f}"
+            f"{ms['first_step_s']:>12.1f}  {start[key]['first_step_kind']}"
+        )
     print()
     print("Flight after all rounds and warm-up (sim time s, airspeed m/s, altitude m):")
     for label, key in (("ours", "ours"), ("JSBSim", "jsbsim")):
@@ -278,12 +310,24 @@ def print_report(figures: dict) -> None:
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=20.0,
-                        help="simulated seconds per round and path (default 20)")
-    parser.add_argument("--rounds", type=int, default=5,
-                        help="interleaved rounds; each side reports its median (default 5)")
-    parser.add_argument("--startup-runs", type=int, default=3,
-                        help="fresh interpreters per start-up measurement (default 3)")
+    parser.add_argument(
+        "--seconds",
+        type=float,
+        default=20.0,
+        help="simulated seconds per round and path (default 20)",
+    )
+    parser.add_argument(
+        "--rounds",
+        type=int,
+        default=5,
+        help="interleaved rounds; each side reports its median (default 5)",
+    )
+    parser.add_argument(
+        "--startup-runs",
+        type=int,
+        default=3,
+        help="fresh interpreters per start-up measurement (default 3)",
+    )
     parser.add_argument("--json", type=Path, metavar="PATH", help="also write the figures here")
     args = parser.parse_args(argv)
     if args.seconds <= 0 or args.rounds < 1 or args.startup_runs < 1:
@@ -294,13 +338,18 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     if not jsbsim_available():
-        print("JSBSim is not installed; install the benchmark extra from the repository root:\n"
-              "    pip install '.[bench]'", file=sys.stderr)
+        print(
+            "JSBSim is not installed; install the benchmark extra from the repository root:\n"
+            "    pip install '.[bench]'",
+            file=sys.stderr,
+        )
         return 2
 
     print("Start-up probes ...", flush=True)
-    startup = {"ours": median_startup(_OURS_STARTUP, args.startup_runs),
-               "jsbsim": median_startup(_JSBSIM_STARTUP, args.startup_runs)}
+    startup = {
+        "ours": median_startup(_OURS_STARTUP, args.startup_runs),
+        "jsbsim": median_startup(_JSBSIM_STARTUP, args.startup_runs),
+    }
 
     print(f"Trimming both at {AIRSPEED_M_S:g} m/s, {ALTITUDE_M:g} m ...", flush=True)
     ours, theirs = OursPlant(), JSBSimPlant()
@@ -310,16 +359,25 @@ def main(argv: list[str] | None = None) -> int:
     import numba
 
     figures = {
-        "seconds": args.seconds, "rounds": args.rounds, "dt_s": DT_S,
-        "airspeed_m_s": AIRSPEED_M_S, "altitude_m": ALTITUDE_M,
-        "rates_sim_s_per_wall_s": rates, "median": median,
+        "seconds": args.seconds,
+        "rounds": args.rounds,
+        "dt_s": DT_S,
+        "airspeed_m_s": AIRSPEED_M_S,
+        "altitude_m": ALTITUDE_M,
+        "rates_sim_s_per_wall_s": rates,
+        "median": median,
         "ratio_vs_jsbsim": {k: v / median["jsbsim"] for k, v in median.items()},
-        "goal_ratio": GOAL_RATIO, "goal_met": median["ours_step"] / median["jsbsim"] >= GOAL_RATIO,
+        "goal_ratio": GOAL_RATIO,
+        "goal_met": median["ours_step"] / median["jsbsim"] >= GOAL_RATIO,
         "startup": startup,
         "flight": {"ours": ours.flight(), "jsbsim": theirs.flight()},
         "trim": {"ours": ours.trim_note, "jsbsim": theirs.trim_note},
-        "versions": {"python": platform.python_version(), "numba": numba.__version__,
-                     "numpy": np.__version__, "jsbsim": theirs.version},
+        "versions": {
+            "python": platform.python_version(),
+            "numba": numba.__version__,
+            "numpy": np.__version__,
+            "jsbsim": theirs.version,
+        },
     }
     print_report(figures)
     if args.json is not None:

@@ -30,31 +30,66 @@ def main() -> None:
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
-        plant = start_child("plant", ["-m", "sitl_plant", "run", "--port", "0", "--loading",
-                                      "paper", "--realtime", "--duration-s",
-                                      str(args.duration_s), "--report",
-                                      str(out / "plant.json")], out)
+        plant = start_child(
+            "plant",
+            [
+                "-m",
+                "sitl_plant",
+                "run",
+                "--port",
+                "0",
+                "--loading",
+                "paper",
+                "--realtime",
+                "--duration-s",
+                str(args.duration_s),
+                "--report",
+                str(out / "plant.json"),
+            ],
+            out,
+        )
         host, port = plant.address
-        ap = start_child("autopilot", ["-m", "autopilot", "run", "--plant", f"{host}:{port}",
-                                       "--gcs-port", "0", "--realtime", "--set",
-                                       'onboard_model.loading="paper"', "--report",
-                                       str(out / "autopilot.json")], out)
+        ap = start_child(
+            "autopilot",
+            [
+                "-m",
+                "autopilot",
+                "run",
+                "--plant",
+                f"{host}:{port}",
+                "--gcs-port",
+                "0",
+                "--realtime",
+                "--set",
+                'onboard_model.loading="paper"',
+                "--report",
+                str(out / "autopilot.json"),
+            ],
+            out,
+        )
         try:
             plant.process.wait(args.duration_s + 120)
         finally:
             stop_children([plant, ap])
         p = json.loads((out / "plant.json").read_text())
         a = json.loads((out / "autopilot.json").read_text())
-    rows = [("plant loop (absolute deadlines)", p["loop_timing"]),
-            ("flight computer (frame arrivals)", a["loop_timing"])]
-    print(f"{'loop':34s} {'ticks':>7s} {'p50 us':>8s} {'p99 us':>8s} {'max us':>9s} "
-          f"{'overruns':>8s}")
+    rows = [
+        ("plant loop (absolute deadlines)", p["loop_timing"]),
+        ("flight computer (frame arrivals)", a["loop_timing"]),
+    ]
+    print(
+        f"{'loop':34s} {'ticks':>7s} {'p50 us':>8s} {'p99 us':>8s} {'max us':>9s} {'overruns':>8s}"
+    )
     for name, t in rows:
-        print(f"{name:34s} {t['ticks']:7d} {t['p50_us']:8.1f} {t['p99_us']:8.1f} "
-              f"{t['max_us']:9.1f} {t['overruns']:8d}")
+        print(
+            f"{name:34s} {t['ticks']:7d} {t['p50_us']:8.1f} {t['p99_us']:8.1f} "
+            f"{t['max_us']:9.1f} {t['overruns']:8d}"
+        )
     lat = p["latency_us"]
-    print(f"sensor-to-actuator latency: p50 {lat['p50']:.0f} us, p99 {lat['p99']:.0f} us, "
-          f"max {lat['max']:.0f} us; periods without a new command: {p['stale_commands']}")
+    print(
+        f"sensor-to-actuator latency: p50 {lat['p50']:.0f} us, p99 {lat['p99']:.0f} us, "
+        f"max {lat['max']:.0f} us; periods without a new command: {p['stale_commands']}"
+    )
     worst = max(t["p99_us"] for _, t in rows)
     overruns = sum(t["overruns"] for _, t in rows)
     met = worst <= GOAL_P99_US and overruns == 0

@@ -63,8 +63,9 @@ def bare_round_trip(frames: int) -> float:
         while True:
             select.select([sock], [], [], 1.0)
             got = rx.parse_buffer(sock.recv(65535)) or []
-            if any(m.get_type() == "HIL_ACTUATOR_CONTROLS" and m.time_usec == k * 4000
-                   for m in got):
+            if any(
+                m.get_type() == "HIL_ACTUATOR_CONTROLS" and m.time_usec == k * 4000 for m in got
+            ):
                 break
     wall = time.perf_counter() - wall0
     sock.sendto(mav.MAVLink_heartbeat_message(0, 0, 0, 0, 8, 3).pack(tx), ("127.0.0.1", port))
@@ -74,11 +75,24 @@ def bare_round_trip(frames: int) -> float:
 
 def pipeline(out: Path) -> dict:
     """One lockstep paper run through f16-sitl; the plant's and autopilot's reports."""
-    cmd = [sys.executable, "-m", "gcs_tools.sitl", "run", "--seed", "1", "--uncertainty",
-           "on", "--out", str(out), "--quiet"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "gcs_tools.sitl",
+        "run",
+        "--seed",
+        "1",
+        "--uncertainty",
+        "on",
+        "--out",
+        str(out),
+        "--quiet",
+    ]
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
-    return {"plant": json.loads((out / "plant.json").read_text()),
-            "autopilot": json.loads((out / "autopilot.json").read_text())}
+    return {
+        "plant": json.loads((out / "plant.json").read_text()),
+        "autopilot": json.loads((out / "autopilot.json").read_text()),
+    }
 
 
 def main() -> None:
@@ -93,13 +107,18 @@ def main() -> None:
             full.append(rep["plant"]["x_real_time"])
             step_us.append(rep["autopilot"]["step_us"]["p50"])
             bare.append(bare_round_trip(rep["plant"]["frames"]))
-            print(f"round {r + 1}: pipeline {full[-1]:.1f}x, bare round trip {bare[-1]:.1f}x "
-                  f"real time", flush=True)
+            print(
+                f"round {r + 1}: pipeline {full[-1]:.1f}x, bare round trip {bare[-1]:.1f}x "
+                f"real time",
+                flush=True,
+            )
     f, b = statistics.median(full), statistics.median(bare)
     print(f"\nfull pipeline (2 processes, sensors, EKF, TSMC, logs): {f:6.1f}x real time")
     print(f"bare pymavlink lockstep round trip (no work):          {b:6.1f}x real time")
-    print(f"pipeline / ceiling: {f / b:.2f}; flight-computer step (EKF + TSMC + encode) "
-          f"p50 {statistics.median(step_us):.0f} us")
+    print(
+        f"pipeline / ceiling: {f / b:.2f}; flight-computer step (EKF + TSMC + encode) "
+        f"p50 {statistics.median(step_us):.0f} us"
+    )
     print(f"goal >= {GOAL_X:.0f}x: {'MET' if f >= GOAL_X else 'NOT MET'}")
 
 

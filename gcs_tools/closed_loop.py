@@ -32,8 +32,20 @@ CONTROLLERS = ("tsmc", "backstepping")
 
 #: Columns of the per-step log (all SI and rad).
 LOG_TRUTH = ("alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "airspeed", "altitude")
-_TRUTH_IDX = np.array([po.OUT_ALPHA, po.OUT_BETA, po.OUT_PHI, po.OUT_THETA, po.OUT_PSI,
-                       po.OUT_P, po.OUT_Q, po.OUT_R, po.OUT_AIRSPEED, po.OUT_ALTITUDE])
+_TRUTH_IDX = np.array(
+    [
+        po.OUT_ALPHA,
+        po.OUT_BETA,
+        po.OUT_PHI,
+        po.OUT_THETA,
+        po.OUT_PSI,
+        po.OUT_P,
+        po.OUT_Q,
+        po.OUT_R,
+        po.OUT_AIRSPEED,
+        po.OUT_ALTITUDE,
+    ]
+)
 #: Plant outputs read by the controller, in the order of its inputs IN_ALPHA..IN_R.
 _ATTITUDE_IDX = _TRUTH_IDX[:8]
 
@@ -70,8 +82,13 @@ class LoopLog:
         return self.truth[:, 0:3] - self.y_c_rad
 
 
-def prepare(scenario: Scenario, controller: str, plant_config: PlantConfig,
-            autopilot_config: AutopilotConfig, rate_limits: bool = True) -> LoopSetup:
+def prepare(
+    scenario: Scenario,
+    controller: str,
+    plant_config: PlantConfig,
+    autopilot_config: AutopilotConfig,
+    rate_limits: bool = True,
+) -> LoopSetup:
     """Resolve a scenario against the configs: loadings, uncertainty switches, the trim.
 
     Parameters
@@ -95,24 +112,29 @@ def prepare(scenario: Scenario, controller: str, plant_config: PlantConfig,
     if controller not in CONTROLLERS:
         raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
     if scenario.plant_loading not in plant_config.loadings:
-        raise ValueError(f"{scenario.source}: plant_loading {scenario.plant_loading!r} is not "
-                         f"in {plant_config.source}")
-    unc = dataclasses.replace(plant_config.uncertainty,
-                              coefficient_scaling=scenario.coefficient_scaling,
-                              moment_disturbance=scenario.moment_disturbance)
-    config = dataclasses.replace(plant_config, loading_name=scenario.plant_loading,
-                                 uncertainty=unc)
+        raise ValueError(
+            f"{scenario.source}: plant_loading {scenario.plant_loading!r} is not "
+            f"in {plant_config.source}"
+        )
+    unc = dataclasses.replace(
+        plant_config.uncertainty,
+        coefficient_scaling=scenario.coefficient_scaling,
+        moment_disturbance=scenario.moment_disturbance,
+    )
+    config = dataclasses.replace(plant_config, loading_name=scenario.plant_loading, uncertainty=unc)
     if not rate_limits:
         unlimited = 1e6
         config = dataclasses.replace(
-            config, elevator=dataclasses.replace(config.elevator, rate_limit_rad_s=unlimited),
+            config,
+            elevator=dataclasses.replace(config.elevator, rate_limit_rad_s=unlimited),
             aileron=dataclasses.replace(config.aileron, rate_limit_rad_s=unlimited),
-            rudder=dataclasses.replace(config.rudder, rate_limit_rad_s=unlimited))
+            rudder=dataclasses.replace(config.rudder, rate_limit_rad_s=unlimited),
+        )
         act = autopilot_config.actuator_model
-        act = ActuatorModelParams(act.bandwidth_rad_s, act.position_limits,
-                                  np.full(3, unlimited))
-        tsmc = dataclasses.replace(autopilot_config.tsmc,
-                                   servo_rate_gap_rad=act.rate_saturation_gap_rad)
+        act = ActuatorModelParams(act.bandwidth_rad_s, act.position_limits, np.full(3, unlimited))
+        tsmc = dataclasses.replace(
+            autopilot_config.tsmc, servo_rate_gap_rad=act.rate_saturation_gap_rad
+        )
         autopilot_config = dataclasses.replace(autopilot_config, actuator_model=act, tsmc=tsmc)
     plant = build_model(config)
     trimmed = trim(TrimRequest(scenario.airspeed_m_s, scenario.altitude_m), plant)
@@ -121,15 +143,21 @@ def prepare(scenario: Scenario, controller: str, plant_config: PlantConfig,
 
 def _controller_kernels(setup: LoopSetup) -> tuple[Callable, Callable, np.ndarray]:
     if setup.controller == "tsmc":
-        return (attitude_controller.tsmc_step_kernel, attitude_controller.initial_state_kernel,
-                setup.autopilot.tsmc.packed)
-    return (baseline_backstepping.baseline_step_kernel,
-            baseline_backstepping.initial_state_kernel, setup.autopilot.baseline.packed)
+        return (
+            attitude_controller.tsmc_step_kernel,
+            attitude_controller.initial_state_kernel,
+            setup.autopilot.tsmc.packed,
+        )
+    return (
+        baseline_backstepping.baseline_step_kernel,
+        baseline_backstepping.initial_state_kernel,
+        setup.autopilot.baseline.packed,
+    )
 
 
 def _fill_truth_input(inp: np.ndarray, y: np.ndarray) -> None:
     """Write the plant's outputs (truth feedback) into the controller input vector."""
-    inp[ct.IN_ALPHA:ct.IN_R + 1] = y[_ATTITUDE_IDX]
+    inp[ct.IN_ALPHA : ct.IN_R + 1] = y[_ATTITUDE_IDX]
     inp[ct.IN_AIRSPEED], inp[ct.IN_QBAR] = y[po.OUT_AIRSPEED], y[po.OUT_QBAR]
 
 
@@ -141,7 +169,7 @@ def _warm_up(setup: LoopSetup, inp: np.ndarray, x: np.ndarray, u: np.ndarray) ->
     y = po.compute_outputs(x, u[3], 0.0, plant.params, plant.tables, plant.engine)
     probe = inp.copy()
     _fill_truth_input(probe, y)
-    probe[ct.IN_SURFACE] = x[sl.ELEVATOR:sl.RUDDER + 1]
+    probe[ct.IN_SURFACE] = x[sl.ELEVATOR : sl.RUDDER + 1]
     step_kernel(init_kernel(probe, gains, model_vec, coef), probe, 0.004, gains, model_vec, coef)
     actuator_kernel(probe[ct.IN_SURFACE], probe[ct.IN_SURFACE], 0.004, ap.actuator_model.packed)
     advance_packed(x, u, 0.0, plant.step_us * 1e-6, 1, *plant.packed)
@@ -168,17 +196,21 @@ def fly(setup: LoopSetup, progress: Callable[[float], None] | None = None) -> Lo
     act_params = ap.actuator_model.packed
     control_us = int(round(1e6 / ap.control_rate_hz))
     if control_us % plant.step_us:
-        raise ValueError(f"control period {control_us} us is not a multiple of the plant step "
-                         f"{plant.step_us} us")
+        raise ValueError(
+            f"control period {control_us} us is not a multiple of the plant step {plant.step_us} us"
+        )
     n_sub, dt_c = control_us // plant.step_us, control_us * 1e-6
     n = int(round(setup.scenario.duration_s * 1e6 / control_us))
     params, tables, engine = plant.packed
     c = setup.trim.command
     u = np.array([c.elevator_rad, c.aileron_rad, c.rudder_rad, c.throttle_frac])
     x = setup.trim.state().x
-    trim_x1 = (setup.trim.condition.alpha_rad, setup.trim.condition.beta_rad,
-               setup.trim.condition.phi_rad)
-    modelled = x[sl.ELEVATOR:sl.RUDDER + 1].copy()
+    trim_x1 = (
+        setup.trim.condition.alpha_rad,
+        setup.trim.condition.beta_rad,
+        setup.trim.condition.phi_rad,
+    )
+    modelled = x[sl.ELEVATOR : sl.RUDDER + 1].copy()
     inp = np.zeros(ct.N_INPUT)
     inp[ct.IN_THROTTLE] = c.throttle_frac
     log_t, log_truth, log_tgt = np.zeros(n), np.zeros((n, 10)), np.zeros((n, 3))
@@ -199,16 +231,23 @@ def fly(setup: LoopSetup, progress: Callable[[float], None] | None = None) -> Lo
         u[0:3] = out[ct.OUT_CMD]
         log_t[k], log_tgt[k], log_out[k] = t_s, inp[ct.IN_TARGET], out
         log_truth[k] = y[_TRUTH_IDX]
-        log_cmd[k], log_surf[k] = u[0:3], x[sl.ELEVATOR:sl.RUDDER + 1]
+        log_cmd[k], log_surf[k] = u[0:3], x[sl.ELEVATOR : sl.RUDDER + 1]
         modelled = actuator_kernel(modelled, u[0:3], dt_c, act_params)
-        x, inside = advance_packed(x, u, t_s, plant.step_us * 1e-6, n_sub, params, tables,
-                                   engine)
+        x, inside = advance_packed(x, u, t_s, plant.step_us * 1e-6, n_sub, params, tables, engine)
         if not inside or not np.isfinite(x).all():
             diverged = True
             break
         if progress is not None and k % int(1.0 / dt_c) == 0:
             progress(t_s)
     m = k + 1
-    return LoopLog(log_t[:m], log_truth[:m], log_tgt[:m], log_out[:m, ct.OUT_YC],
-                   log_cmd[:m], log_surf[:m], log_out[:m], diverged,
-                   time.perf_counter() - wall0)
+    return LoopLog(
+        log_t[:m],
+        log_truth[:m],
+        log_tgt[:m],
+        log_out[:m, ct.OUT_YC],
+        log_cmd[:m],
+        log_surf[:m],
+        log_out[:m],
+        diverged,
+        time.perf_counter() - wall0,
+    )

@@ -64,13 +64,20 @@ def _command(link: GcsLink, build: Callable[[int], Message], timeout_s: float) -
             return decode_ack(link.wait_for("COMMAND_ACK", timeout_s, matches))
         except LinkTimeout:
             continue
-    raise LinkTimeout(f"COMMAND_ACK for {link.command_name(command)}", link.address,
-                      timeout_s, RESENDS + 1)
+    raise LinkTimeout(
+        f"COMMAND_ACK for {link.command_name(command)}", link.address, timeout_s, RESENDS + 1
+    )
 
 
-def send_target(link: GcsLink, alpha_deg: float, beta_deg: float, phi_deg: float,
-                effective_s: float = 0.0, timeout_s: float = 3.0,
-                use_user_1: bool = False) -> Ack:
+def send_target(
+    link: GcsLink,
+    alpha_deg: float,
+    beta_deg: float,
+    phi_deg: float,
+    effective_s: float = 0.0,
+    timeout_s: float = 3.0,
+    use_user_1: bool = False,
+) -> Ack:
     """Send an attitude target and return the vehicle's answer.
 
     Parameters
@@ -97,8 +104,13 @@ def send_target(link: GcsLink, alpha_deg: float, beta_deg: float, phi_deg: float
     LinkTimeout
         If no acknowledgement came after :data:`RESENDS` resends.
     """
-    return _command(link, lambda c: link.target_command(
-        alpha_deg, beta_deg, phi_deg, effective_s, use_user_1, confirmation=c), timeout_s)
+    return _command(
+        link,
+        lambda c: link.target_command(
+            alpha_deg, beta_deg, phi_deg, effective_s, use_user_1, confirmation=c
+        ),
+        timeout_s,
+    )
 
 
 def arm(link: GcsLink, timeout_s: float = 3.0, arm: bool = True) -> Ack:
@@ -290,8 +302,9 @@ def set_param(link: GcsLink, name: str, value: float, timeout_s: float = 3.0) ->
     return _param_exchange(link, link.param_set(name, value), name, timeout_s)
 
 
-def fetch_params(link: GcsLink, timeout_s: float = 10.0,
-                 idle_s: float = 0.5) -> dict[str, ParamValue]:
+def fetch_params(
+    link: GcsLink, timeout_s: float = 10.0, idle_s: float = 0.5
+) -> dict[str, ParamValue]:
     """Read the vehicle's whole parameter table.
 
     Requests the list, collects ``PARAM_VALUE`` until ``param_count`` distinct indexes have
@@ -328,8 +341,9 @@ def fetch_params(link: GcsLink, timeout_s: float = 10.0,
             missing = "all" if count is None else f"{count - len(by_index)} of {count}"
             raise LinkTimeout(f"PARAM_VALUE ({missing} missing)", link.address, timeout_s)
         try:
-            p = decode_param_value(link.wait_for("PARAM_VALUE", min(idle_s, remaining),
-                                                 is_from_vehicle))
+            p = decode_param_value(
+                link.wait_for("PARAM_VALUE", min(idle_s, remaining), is_from_vehicle)
+            )
         except LinkTimeout:
             _request_missing(link, count, by_index)
             continue
@@ -348,8 +362,9 @@ def _request_missing(link: GcsLink, count: int | None, have: dict[int, ParamValu
             link.send(link.param_request_read(index=index))
 
 
-def schedule_targets_deg(scenario: Scenario, trim_alpha_rad: float,
-                         time_base_s: float = 0.0) -> list[tuple[float, float, float, float]]:
+def schedule_targets_deg(
+    scenario: Scenario, trim_alpha_rad: float, time_base_s: float = 0.0
+) -> list[tuple[float, float, float, float]]:
     """The schedule as the (effective_s, alpha_deg, beta_deg, phi_deg) targets sent.
 
     Parameters
@@ -373,14 +388,18 @@ def schedule_targets_deg(scenario: Scenario, trim_alpha_rad: float,
     out = []
     for seg in scenario.segments:
         values = (seg.alpha_rad, seg.beta_rad, seg.phi_rad)
-        a, b, p = (math.degrees(t if v is None else v) for v, t in zip(values, trim,
-                                                                        strict=True))
+        a, b, p = (math.degrees(t if v is None else v) for v, t in zip(values, trim, strict=True))
         out.append((time_base_s + seg.start_s, a, b, p))
     return out
 
 
-def upload_schedule(link: GcsLink, scenario: Scenario, trim_alpha_rad: float,
-                    time_base_s: float = 0.0, timeout_s: float = 3.0) -> list[Ack]:
+def upload_schedule(
+    link: GcsLink,
+    scenario: Scenario,
+    trim_alpha_rad: float,
+    time_base_s: float = 0.0,
+    timeout_s: float = 3.0,
+) -> list[Ack]:
     """Send every segment of a scenario as a time-tagged target, each acknowledged.
 
     Parameters
@@ -412,7 +431,8 @@ def upload_schedule(link: GcsLink, scenario: Scenario, trim_alpha_rad: float,
     for effective_s, a, b, p in schedule_targets_deg(scenario, trim_alpha_rad, time_base_s):
         ack = send_target(link, a, b, p, effective_s, timeout_s)
         if not ack.accepted:
-            raise CommandRefusedError(ack, f"target alpha {a:g}, beta {b:g}, phi {p:g} deg "
-                                      f"at t = {effective_s:g} s")
+            raise CommandRefusedError(
+                ack, f"target alpha {a:g}, beta {b:g}, phi {p:g} deg at t = {effective_s:g} s"
+            )
         acks.append(ack)
     return acks

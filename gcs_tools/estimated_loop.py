@@ -70,13 +70,18 @@ def wire_schedule(scenario: Scenario, trim_alpha_rad: float) -> TargetSchedule:
     for start_s, *angles_deg in schedule_targets_deg(scenario, trim_alpha_rad):
         a, b, p = (math.radians(float(np.float32(v))) for v in angles_deg)
         start = float(np.float32(start_s))
-        sched = schedule_target(sched, AttitudeTarget(a, b, p),
-                                round(start * 1e6) if start > 0 else None, 0)
+        sched = schedule_target(
+            sched, AttitudeTarget(a, b, p), round(start * 1e6) if start > 0 else None, 0
+        )
     return sched
 
 
-def fly_estimated(setup: LoopSetup, sensor_params: SensorParams, seed: int,
-                  progress: Callable[[float], None] | None = None) -> EstimatedLog:
+def fly_estimated(
+    setup: LoopSetup,
+    sensor_params: SensorParams,
+    seed: int,
+    progress: Callable[[float], None] | None = None,
+) -> EstimatedLog:
     """Fly the scenario on sensors and the EKF, every frame through the codecs.
 
     Parameters
@@ -98,8 +103,13 @@ def fly_estimated(setup: LoopSetup, sensor_params: SensorParams, seed: int,
     plant, law = setup.plant, flight_law(setup.autopilot, setup.controller)
     period_us = int(round(law.dt_s * 1e6))
     n_steps, n = period_us // plant.step_us, int(round(setup.scenario.duration_s / law.dt_s))
-    limits = np.array([plant.params.elevator_limit_rad, plant.params.aileron_limit_rad,
-                       plant.params.rudder_limit_rad])
+    limits = np.array(
+        [
+            plant.params.elevator_limit_rad,
+            plant.params.aileron_limit_rad,
+            plant.params.rudder_limit_rad,
+        ]
+    )
     rng = np.random.default_rng(seed)
     frame, samples, truth = initial_frame(plant, setup.trim, sensor_params, rng)
     command = setup.trim.command
@@ -109,21 +119,36 @@ def fly_estimated(setup: LoopSetup, sensor_params: SensorParams, seed: int,
     assembler = FrameAssembler(limits)
     state = initial_flight_state(law.estimator)
     schedule = wire_schedule(setup.scenario, setup.trim.condition.alpha_rad)
-    rec = {k: np.full((n, w), np.nan) for k, w in (("truth", 10), ("target", 3), ("cmd", 3),
-                                                  ("surf", 3), ("out", ct.N_OUTPUT),
-                                                  ("est", 8))}
+    rec = {
+        k: np.full((n, w), np.nan)
+        for k, w in (
+            ("truth", 10),
+            ("target", 3),
+            ("cmd", 3),
+            ("surf", 3),
+            ("out", ct.N_OUTPUT),
+            ("est", 8),
+        )
+    }
     diverged, k = False, 0
     wall0 = time.perf_counter()
     for k in range(n):
-        for msg in plant_codec.encode_frame_messages(samples, truth, frame.aircraft.surfaces_rad,
-                                                     limits, command.throttle_frac,
-                                                     plant_codec.GeoOrigin(0.0, 0.0)):
+        for msg in plant_codec.encode_frame_messages(
+            samples,
+            truth,
+            frame.aircraft.surfaces_rad,
+            limits,
+            command.throttle_frac,
+            plant_codec.GeoOrigin(0.0, 0.0),
+        ):
             sensor_frame = assembler.add(down.carry(msg))
         t_s = frame.aircraft.time_s
-        state, schedule, out = fly_frame(state, schedule, sensor_frame, law,
-                                         (assembler.positions_rad, assembler.throttle_frac))
+        state, schedule, out = fly_frame(
+            state, schedule, sensor_frame, law, (assembler.positions_rad, assembler.throttle_frac)
+        )
         _, command = plant_codec.decode_actuator_controls(
-            up.carry(fc_codec.encode_surface_command(out.command, limits)), limits)
+            up.carry(fc_codec.encode_surface_command(out.command, limits)), limits
+        )
         _record(rec, k, truth, frame.aircraft.surfaces_rad, out.target, command, out)
         frame, samples, truth = advance_frame(frame, command, n_steps, plant, sensor_params, rng)
         if frame.aircraft.envelope_exceeded or not np.isfinite(frame.aircraft.x).all():
@@ -133,26 +158,55 @@ def fly_estimated(setup: LoopSetup, sensor_params: SensorParams, seed: int,
             progress(t_s)
     m = k + 1
     t = np.arange(m) * law.dt_s
-    loop = LoopLog(t, rec["truth"][:m], rec["target"][:m], rec["out"][:m, ct.OUT_YC],
-                   rec["cmd"][:m], rec["surf"][:m], rec["out"][:m], diverged,
-                   time.perf_counter() - wall0)
+    loop = LoopLog(
+        t,
+        rec["truth"][:m],
+        rec["target"][:m],
+        rec["out"][:m, ct.OUT_YC],
+        rec["cmd"][:m],
+        rec["surf"][:m],
+        rec["out"][:m],
+        diverged,
+        time.perf_counter() - wall0,
+    )
     return EstimatedLog(loop, rec["est"][:m], dict(_rejections(state)))
 
 
-def _record(rec: dict[str, np.ndarray], k: int, truth: Any, surfaces: np.ndarray,
-            target: AttitudeTarget, command: Any, out: Any) -> None:
+def _record(
+    rec: dict[str, np.ndarray],
+    k: int,
+    truth: Any,
+    surfaces: np.ndarray,
+    target: AttitudeTarget,
+    command: Any,
+    out: Any,
+) -> None:
     q = truth.quaternion_bn
     phi, theta, psi = euler_from_quaternion(q[0], q[1], q[2], q[3])
-    rec["truth"][k] = (truth.alpha_rad, truth.beta_rad, phi, theta, psi, *truth.omega_b_rad_s,
-                       truth.airspeed_m_s, -truth.position_ned_m[2])
+    rec["truth"][k] = (
+        truth.alpha_rad,
+        truth.beta_rad,
+        phi,
+        theta,
+        psi,
+        *truth.omega_b_rad_s,
+        truth.airspeed_m_s,
+        -truth.position_ned_m[2],
+    )
     rec["target"][k] = (target.alpha_rad, target.beta_rad, target.phi_rad)
     rec["cmd"][k] = (command.elevator_rad, command.aileron_rad, command.rudder_rad)
     rec["surf"][k] = surfaces
     rec["out"][k] = out.diagnostics
     e = out.estimate
     if e.healthy:
-        rec["est"][k] = (e.alpha_rad, e.beta_rad, e.phi_rad, e.theta_rad, e.psi_rad,
-                         *e.omega_b_rad_s)
+        rec["est"][k] = (
+            e.alpha_rad,
+            e.beta_rad,
+            e.phi_rad,
+            e.theta_rad,
+            e.psi_rad,
+            *e.omega_b_rad_s,
+        )
 
 
 def _rejections(state: FlightState) -> dict[str, int]:

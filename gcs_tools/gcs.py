@@ -99,8 +99,11 @@ def _format_text(status: StatusText) -> str:
 
 
 def _num(value: float | None, width: int = 6, digits: int = 2) -> str:
-    return "-".rjust(width) if value is None or not math.isfinite(value) else (
-        f"{value:{width}.{digits}f}")
+    return (
+        "-".rjust(width)
+        if value is None or not math.isfinite(value)
+        else (f"{value:{width}.{digits}f}")
+    )
 
 
 def _triple(values: tuple[float, float, float] | None) -> str:
@@ -123,23 +126,35 @@ def format_telemetry(tel: Telemetry) -> str:
     target = tel.target_deg or (None, None, None)
     mode = tel.mode or "-"
     armed = "" if tel.armed is None else (" armed" if tel.armed else " disarmed")
-    return (f"t {_num(tel.sim_time_s, 7, 2)} s {mode}{armed} | "
-            f"aoa {_num(tel.alpha_now_deg)} (tgt {_num(target[0])}) "
-            f"beta {_num(tel.beta_deg)} (tgt {_num(target[1])}) "
-            f"phi {_num(tel.phi_deg)} (tgt {_num(target[2])}) deg | "
-            f"e1 {_triple(tel.e1_deg)} | elev/ail/rud {_triple(tel.surface_deg)} deg")
+    return (
+        f"t {_num(tel.sim_time_s, 7, 2)} s {mode}{armed} | "
+        f"aoa {_num(tel.alpha_now_deg)} (tgt {_num(target[0])}) "
+        f"beta {_num(tel.beta_deg)} (tgt {_num(target[1])}) "
+        f"phi {_num(tel.phi_deg)} (tgt {_num(target[2])}) deg | "
+        f"e1 {_triple(tel.e1_deg)} | elev/ail/rud {_triple(tel.surface_deg)} deg"
+    )
 
 
 def _open(args: argparse.Namespace, display: _Display | None = None) -> GcsLink:
-    return GcsLink((args.host, args.port), log_path=args.tlog,
-                   on_message=None if display is None else display.on_message)
+    return GcsLink(
+        (args.host, args.port),
+        log_path=args.tlog,
+        on_message=None if display is None else display.on_message,
+    )
 
 
 # ------------------------------------------------------------------------- subcommands
 def _cmd_command(args: argparse.Namespace) -> int:
     with _open(args) as link:
-        ack = commands.send_target(link, args.alpha_deg, args.beta_deg, args.phi_deg,
-                                   args.at_s, args.timeout_s, args.user_1)
+        ack = commands.send_target(
+            link,
+            args.alpha_deg,
+            args.beta_deg,
+            args.phi_deg,
+            args.at_s,
+            args.timeout_s,
+            args.user_1,
+        )
         texts = commands.status_texts(link, 0.0 if ack.accepted else STATUSTEXT_WAIT_S)
     print(f"{ack.command_name}: {ack.result_name}")
     for status in texts:
@@ -163,8 +178,11 @@ def _cmd_scenario(args: argparse.Namespace) -> int:
         if trim_alpha_deg is None:
             if not was_armed:
                 if args.no_arm:
-                    print("f16-gcs: the vehicle is not armed, so it sends no angle of attack: "
-                          "pass --trim-alpha-deg, or drop --no-arm", file=sys.stderr)
+                    print(
+                        "f16-gcs: the vehicle is not armed, so it sends no angle of attack: "
+                        "pass --trim-alpha-deg, or drop --no-arm",
+                        file=sys.stderr,
+                    )
                     return 1
                 _arm(link, args)
                 was_armed = True
@@ -172,13 +190,13 @@ def _cmd_scenario(args: argparse.Namespace) -> int:
             trim_alpha_deg = display.tel.alpha_now_deg
             print(f"trim alpha {trim_alpha_deg:.3f} deg (from the vehicle)")
         base_s = display.tel.sim_time_s or 0.0
-        acks = commands.upload_schedule(link, scenario, math.radians(trim_alpha_deg), base_s,
-                                        args.timeout_s)
+        acks = commands.upload_schedule(
+            link, scenario, math.radians(trim_alpha_deg), base_s, args.timeout_s
+        )
         print(f"{scenario.name}: {len(acks)} targets accepted, t0 = {base_s:.3f} s simulated")
         if not was_armed and not args.no_arm:
             _arm(link, args)
-        return _watch(link, display, (base_s, base_s + scenario.duration_s),
-                      args.timeout_s)
+        return _watch(link, display, (base_s, base_s + scenario.duration_s), args.timeout_s)
 
 
 def _arm(link: GcsLink, args: argparse.Namespace) -> None:
@@ -187,8 +205,7 @@ def _arm(link: GcsLink, args: argparse.Namespace) -> None:
         raise commands.CommandRefusedError(ack, "arm")
 
 
-def _watch(link: GcsLink, display: _Display, span_s: tuple[float, float],
-           stall_s: float) -> int:
+def _watch(link: GcsLink, display: _Display, span_s: tuple[float, float], stall_s: float) -> int:
     """Show progress until the simulated time reaches ``span_s[1]``; raise if it stops."""
     start_s, end_s = span_s
     last_progress = time.monotonic()
@@ -200,12 +217,14 @@ def _watch(link: GcsLink, display: _Display, span_s: tuple[float, float],
         elif time.monotonic() - last_progress > stall_s:
             display.finish()
             where = "never started" if last_t is None else f"stopped at {last_t:.3f} s"
-            raise LinkTimeout(f"F16_CONTROLLER_STATUS (simulated time {where})",
-                              link.address, stall_s)
+            raise LinkTimeout(
+                f"F16_CONTROLLER_STATUS (simulated time {where})", link.address, stall_s
+            )
         if last_t is not None:
             done = min(max((last_t - start_s) / (end_s - start_s), 0.0), 1.0)
-            display.show(f"[{100.0 * done:3.0f}%] " + format_telemetry(display.tel),
-                         force=last_t >= end_s)
+            display.show(
+                f"[{100.0 * done:3.0f}%] " + format_telemetry(display.tel), force=last_t >= end_s
+            )
     display.finish()
     print("scenario done")
     return 0
@@ -225,8 +244,11 @@ def _cmd_monitor(args: argparse.Namespace) -> int:
         end = None if args.duration_s is None else time.monotonic() + args.duration_s
         while end is None or time.monotonic() < end:
             link.poll(POLL_S if end is None else max(min(POLL_S, end - time.monotonic()), 0))
-            display.show(format_telemetry(display.tel) if display.received else
-                         f"waiting for telemetry from {args.host}:{args.port} ...")
+            display.show(
+                format_telemetry(display.tel)
+                if display.received
+                else f"waiting for telemetry from {args.host}:{args.port} ..."
+            )
         display.finish()
         if not display.received:
             raise LinkTimeout("telemetry", link.address, args.duration_s)
@@ -245,8 +267,9 @@ def _cmd_param(args: argparse.Namespace) -> int:
 
 def _param_action(link: GcsLink, args: argparse.Namespace) -> int:
     if args.action == "list":
-        table = commands.fetch_params(link, (commands.RESENDS + 1) * args.timeout_s,
-                                      min(0.5, args.timeout_s))
+        table = commands.fetch_params(
+            link, (commands.RESENDS + 1) * args.timeout_s, min(0.5, args.timeout_s)
+        )
         for p in table.values():
             print(f"{p.name:<16} {p.value:g}")
         print(f"{len(table)} parameters")
@@ -277,27 +300,35 @@ def _parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--host", default=LOOPBACK, help="flight computer host (%(default)s)")
     common.add_argument("--port", type=int, default=14550, help="its GCS port (%(default)s)")
-    common.add_argument("--timeout-s", type=float, default=3.0,
-                        help="wait for each answer, s (%(default)s)")
+    common.add_argument(
+        "--timeout-s", type=float, default=3.0, help="wait for each answer, s (%(default)s)"
+    )
     common.add_argument("--tlog", default=None, help="record the link to this .tlog")
     parser = argparse.ArgumentParser(
-        prog="f16-gcs", description="Ground station of the F-16 SITL: targets, scenarios, "
-        "telemetry, parameters. Exit status: 0 done, 1 refused, 2 no answer.")
+        prog="f16-gcs",
+        description="Ground station of the F-16 SITL: targets, scenarios, "
+        "telemetry, parameters. Exit status: 0 done, 1 refused, 2 no answer.",
+    )
     sub = parser.add_subparsers(dest="subcommand", required=True)
 
     cmd = sub.add_parser("command", parents=[common], help="send one alpha/beta/phi target")
     cmd.add_argument("--alpha-deg", type=float, required=True)
     cmd.add_argument("--beta-deg", type=float, required=True)
     cmd.add_argument("--phi-deg", type=float, required=True)
-    cmd.add_argument("--at-s", type=float, default=0.0,
-                     help="simulated time it takes effect, s (0: now)")
+    cmd.add_argument(
+        "--at-s", type=float, default=0.0, help="simulated time it takes effect, s (0: now)"
+    )
     cmd.add_argument("--user-1", action="store_true", help="send it as MAV_CMD_USER_1")
     cmd.set_defaults(run=_cmd_command)
 
     scen = sub.add_parser("scenario", parents=[common], help="fly a scenario's schedule")
     scen.add_argument("file", help="scenario TOML, or a name in configs/scenarios")
-    scen.add_argument("--trim-alpha-deg", type=float, default=None,
-                      help='alpha for "trim" targets, deg (default: the vehicle\'s alpha)')
+    scen.add_argument(
+        "--trim-alpha-deg",
+        type=float,
+        default=None,
+        help='alpha for "trim" targets, deg (default: the vehicle\'s alpha)',
+    )
     scen.add_argument("--no-arm", action="store_true", help="do not arm the vehicle")
     scen.set_defaults(run=_cmd_scenario)
 

@@ -63,11 +63,15 @@ class LinkTimeout(TimeoutError):  # noqa: N818 - a timeout, not a program error
         How many times the request was sent.
     """
 
-    def __init__(self, what: str, address: tuple[str, int], waited_s: float,
-                 attempts: int = 1) -> None:
+    def __init__(
+        self, what: str, address: tuple[str, int], waited_s: float, attempts: int = 1
+    ) -> None:
         self.what, self.address, self.waited_s, self.attempts = what, address, waited_s, attempts
-        tries = f" after {attempts} attempts of {waited_s:g} s" if attempts > 1 else (
-            f" within {waited_s:g} s")
+        tries = (
+            f" after {attempts} attempts of {waited_s:g} s"
+            if attempts > 1
+            else (f" within {waited_s:g} s")
+        )
         super().__init__(f"no {what} from {address[0]}:{address[1]}{tries}")
 
 
@@ -186,9 +190,12 @@ def decode_ack(msg: Message) -> Ack:
     Ack
         Command id and result, with their names.
     """
-    return Ack(int(msg.command), int(msg.result),
-               _enum_name(msg, "MAV_CMD", msg.command, ""),
-               _enum_name(msg, "MAV_RESULT", msg.result, "MAV_RESULT_"))
+    return Ack(
+        int(msg.command),
+        int(msg.result),
+        _enum_name(msg, "MAV_CMD", msg.command, ""),
+        _enum_name(msg, "MAV_RESULT", msg.result, "MAV_RESULT_"),
+    )
 
 
 def decode_param_value(msg: Message) -> ParamValue:
@@ -204,8 +211,9 @@ def decode_param_value(msg: Message) -> ParamValue:
     ParamValue
         Name, value, index and count.
     """
-    return ParamValue(_text(msg.param_id), float(msg.param_value), int(msg.param_index),
-                      int(msg.param_count))
+    return ParamValue(
+        _text(msg.param_id), float(msg.param_value), int(msg.param_index), int(msg.param_count)
+    )
 
 
 def decode_statustext(msg: Message) -> StatusText:
@@ -221,9 +229,11 @@ def decode_statustext(msg: Message) -> StatusText:
     StatusText
         Severity and text.
     """
-    return StatusText(int(msg.severity),
-                      _enum_name(msg, "MAV_SEVERITY", msg.severity, "MAV_SEVERITY_"),
-                      _text(msg.text))
+    return StatusText(
+        int(msg.severity),
+        _enum_name(msg, "MAV_SEVERITY", msg.severity, "MAV_SEVERITY_"),
+        _text(msg.text),
+    )
 
 
 def _degrees3(values: Iterable[float]) -> tuple[float, float, float]:
@@ -249,23 +259,36 @@ def update_telemetry(snapshot: Telemetry, msg: Message) -> Telemetry:
     """
     kind = message_type(msg)
     if kind == "ATTITUDE":
-        return replace(snapshot, phi_deg=math.degrees(msg.roll),
-                       theta_deg=math.degrees(msg.pitch), psi_deg=math.degrees(msg.yaw))
+        return replace(
+            snapshot,
+            phi_deg=math.degrees(msg.roll),
+            theta_deg=math.degrees(msg.pitch),
+            psi_deg=math.degrees(msg.yaw),
+        )
     if kind == "AOA_SSA":  # the stock message carries degrees
         return replace(snapshot, alpha_deg=float(msg.AOA), beta_deg=float(msg.SSA))
     if kind == "VFR_HUD":
-        return replace(snapshot, airspeed_m_s=float(msg.airspeed), altitude_m=float(msg.alt),
-                       climb_m_s=float(msg.climb), throttle_pct=float(msg.throttle))
+        return replace(
+            snapshot,
+            airspeed_m_s=float(msg.airspeed),
+            altitude_m=float(msg.alt),
+            climb_m_s=float(msg.climb),
+            throttle_pct=float(msg.throttle),
+        )
     if kind == "F16_CONTROLLER_STATUS":
         y_c, e1 = _degrees3(msg.y_c), _degrees3(msg.e1)
-        return replace(snapshot, sim_time_s=msg.time_usec * 1e-6,
-                       target_deg=_degrees3(msg.target), y_c_deg=y_c, e1_deg=e1,
-                       tracked_deg=(y_c[0] + e1[0], y_c[1] + e1[1], y_c[2] + e1[2]),
-                       surface_deg=_degrees3(msg.surface_cmd),
-                       controller=_enum_name(msg, "F16_CONTROLLER", msg.controller,
-                                             "F16_CONTROLLER_"),
-                       mode=_enum_name(msg, "F16_FLIGHT_MODE", msg.mode, "F16_FLIGHT_MODE_"),
-                       rejected_samples=int(msg.rejected_samples))
+        return replace(
+            snapshot,
+            sim_time_s=msg.time_usec * 1e-6,
+            target_deg=_degrees3(msg.target),
+            y_c_deg=y_c,
+            e1_deg=e1,
+            tracked_deg=(y_c[0] + e1[0], y_c[1] + e1[1], y_c[2] + e1[2]),
+            surface_deg=_degrees3(msg.surface_cmd),
+            controller=_enum_name(msg, "F16_CONTROLLER", msg.controller, "F16_CONTROLLER_"),
+            mode=_enum_name(msg, "F16_FLIGHT_MODE", msg.mode, "F16_FLIGHT_MODE_"),
+            rejected_samples=int(msg.rejected_samples),
+        )
     if kind == "SYS_STATUS":
         enabled = int(msg.onboard_control_sensors_enabled)
         healthy = (enabled & int(msg.onboard_control_sensors_health)) == enabled
@@ -310,10 +333,15 @@ class GcsLink:
     target_system = VEHICLE_SYSTEM_ID
     target_component = VEHICLE_COMPONENT_ID
 
-    def __init__(self, address: tuple[str, int] = DEFAULT_ADDRESS,
-                 dialect: ModuleType | None = None, system_id: int = 255,
-                 component_id: int = 190, log_path: Path | str | None = None,
-                 on_message: Callable[[Message], None] | None = None) -> None:
+    def __init__(
+        self,
+        address: tuple[str, int] = DEFAULT_ADDRESS,
+        dialect: ModuleType | None = None,
+        system_id: int = 255,
+        component_id: int = 190,
+        log_path: Path | str | None = None,
+        on_message: Callable[[Message], None] | None = None,
+    ) -> None:
         self._dialect = dialect if dialect is not None else load_vehicle_dialect()
         self._address = (str(address[0]), int(address[1]))
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -396,8 +424,11 @@ class GcsLink:
     def heartbeat(self) -> None:
         """Send a GCS heartbeat (MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, active)."""
         d = self._dialect
-        self.send(d.MAVLink_heartbeat_message(d.MAV_TYPE_GCS, d.MAV_AUTOPILOT_INVALID, 0, 0,
-                                              d.MAV_STATE_ACTIVE, 3))
+        self.send(
+            d.MAVLink_heartbeat_message(
+                d.MAV_TYPE_GCS, d.MAV_AUTOPILOT_INVALID, 0, 0, d.MAV_STATE_ACTIVE, 3
+            )
+        )
         self._next_heartbeat = time.monotonic() + HEARTBEAT_PERIOD_S
 
     def _keep_alive(self) -> float:
@@ -473,8 +504,9 @@ class GcsLink:
         out.extend(self._receive(0.0 if out else timeout_s))
         return out
 
-    def take(self, msg_type: str | tuple[str, ...],
-             predicate: Callable[[Message], bool] | None = None) -> list[Message]:
+    def take(
+        self, msg_type: str | tuple[str, ...], predicate: Callable[[Message], bool] | None = None
+    ) -> list[Message]:
         """Remove and return the backlogged messages of ``msg_type`` matching ``predicate``.
 
         Parameters
@@ -497,8 +529,12 @@ class GcsLink:
         self._backlog = deque(rest, maxlen=BACKLOG_SIZE)
         return hits
 
-    def wait_for(self, msg_type: str | tuple[str, ...], timeout_s: float,
-                 predicate: Callable[[Message], bool] | None = None) -> Message:
+    def wait_for(
+        self,
+        msg_type: str | tuple[str, ...],
+        timeout_s: float,
+        predicate: Callable[[Message], bool] | None = None,
+    ) -> Message:
         """The first message of ``msg_type`` matching ``predicate``, backlog included.
 
         Everything else received meanwhile goes to the backlog. The GCS heartbeat keeps
@@ -534,8 +570,11 @@ class GcsLink:
             remaining = deadline - time.monotonic()
             found = None
             for msg in self._receive(min(remaining, to_heartbeat)):
-                if found is None and msg.get_type() in types and (
-                        predicate is None or predicate(msg)):
+                if (
+                    found is None
+                    and msg.get_type() in types
+                    and (predicate is None or predicate(msg))
+                ):
                     found = msg
                 else:
                     self._backlog.append(msg)
@@ -545,15 +584,22 @@ class GcsLink:
                 raise LinkTimeout("/".join(types), self._address, timeout_s)
 
     # ------------------------------------------------------------------ messages to send
-    def _command_long(self, command: int, params: tuple[float, ...],
-                      confirmation: int) -> Message:
+    def _command_long(self, command: int, params: tuple[float, ...], confirmation: int) -> Message:
         p = (tuple(float(v) for v in params) + (0.0,) * 7)[:7]
         return self._dialect.MAVLink_command_long_message(
-            self.target_system, self.target_component, command, confirmation % 256, *p)
+            self.target_system, self.target_component, command, confirmation % 256, *p
+        )
 
-    def target_command(self, alpha_deg: float, beta_deg: float, phi_deg: float,
-                       effective_s: float = 0.0, use_user_1: bool = False, *,
-                       confirmation: int = 0) -> Message:
+    def target_command(
+        self,
+        alpha_deg: float,
+        beta_deg: float,
+        phi_deg: float,
+        effective_s: float = 0.0,
+        use_user_1: bool = False,
+        *,
+        confirmation: int = 0,
+    ) -> Message:
         """The attitude-target ``COMMAND_LONG``.
 
         Parameters
@@ -575,8 +621,9 @@ class GcsLink:
         """
         d = self._dialect
         command = d.MAV_CMD_USER_1 if use_user_1 else d.MAV_CMD_F16_ATTITUDE_TARGET
-        return self._command_long(command, (alpha_deg, beta_deg, phi_deg, effective_s),
-                                  confirmation)
+        return self._command_long(
+            command, (alpha_deg, beta_deg, phi_deg, effective_s), confirmation
+        )
 
     def arm_command(self, arm: bool = True, *, confirmation: int = 0) -> Message:
         """The ``MAV_CMD_COMPONENT_ARM_DISARM`` command (param1 = 1 arms, 0 disarms).
@@ -593,8 +640,9 @@ class GcsLink:
         Message
             The command, ready for :meth:`send`.
         """
-        return self._command_long(self._dialect.MAV_CMD_COMPONENT_ARM_DISARM,
-                                  (1.0 if arm else 0.0,), confirmation)
+        return self._command_long(
+            self._dialect.MAV_CMD_COMPONENT_ARM_DISARM, (1.0 if arm else 0.0,), confirmation
+        )
 
     @staticmethod
     def command_id(msg: Message) -> int:
@@ -622,14 +670,19 @@ class GcsLink:
             The request, ready for :meth:`send`.
         """
         d = self._dialect
-        return d.MAVLink_param_set_message(self.target_system, self.target_component,
-                                           _param_id(name), float(value),
-                                           d.MAV_PARAM_TYPE_REAL32)
+        return d.MAVLink_param_set_message(
+            self.target_system,
+            self.target_component,
+            _param_id(name),
+            float(value),
+            d.MAV_PARAM_TYPE_REAL32,
+        )
 
     def param_request_list(self) -> Message:
         """A ``PARAM_REQUEST_LIST``."""
-        return self._dialect.MAVLink_param_request_list_message(self.target_system,
-                                                                self.target_component)
+        return self._dialect.MAVLink_param_request_list_message(
+            self.target_system, self.target_component
+        )
 
     def param_request_read(self, name: str = "", index: int = -1) -> Message:
         """A ``PARAM_REQUEST_READ`` by name (``index`` = -1) or by index.
@@ -647,7 +700,8 @@ class GcsLink:
             The request, ready for :meth:`send`.
         """
         return self._dialect.MAVLink_param_request_read_message(
-            self.target_system, self.target_component, _param_id(name), int(index))
+            self.target_system, self.target_component, _param_id(name), int(index)
+        )
 
 
 def _param_id(name: str) -> bytes:
@@ -659,5 +713,6 @@ def _param_id(name: str) -> bytes:
 
 def is_from_vehicle(msg: Message) -> bool:
     """True if ``msg`` comes from the flight computer (system 1, component 1)."""
-    return (msg.get_srcSystem() == VEHICLE_SYSTEM_ID
-            and msg.get_srcComponent() == VEHICLE_COMPONENT_ID)
+    return (
+        msg.get_srcSystem() == VEHICLE_SYSTEM_ID and msg.get_srcComponent() == VEHICLE_COMPONENT_ID
+    )

@@ -13,13 +13,19 @@ FINAL_WINDOW_S = 2.0  #: e1_final is the peak |e1| over the run's last 2 s
 
 def _per(names: tuple[str, ...], values: np.ndarray) -> dict[str, float | None]:
     """Name the values; a non-finite one is None (null in JSON, which has no NaN)."""
-    return {name: float(v) if math.isfinite(v) else None
-            for name, v in zip(names, values, strict=True)}
+    return {
+        name: float(v) if math.isfinite(v) else None for name, v in zip(names, values, strict=True)
+    }
 
 
-def tracking_metrics(time_s: np.ndarray, e1_rad: np.ndarray, command_rad: np.ndarray,
-                     surface_rad: np.ndarray, airspeed_m_s: np.ndarray,
-                     diverged: bool) -> dict[str, object]:
+def tracking_metrics(
+    time_s: np.ndarray,
+    e1_rad: np.ndarray,
+    command_rad: np.ndarray,
+    surface_rad: np.ndarray,
+    airspeed_m_s: np.ndarray,
+    diverged: bool,
+) -> dict[str, object]:
     """The run's metrics, angles in degrees.
 
     Parameters
@@ -47,13 +53,14 @@ def tracking_metrics(time_s: np.ndarray, e1_rad: np.ndarray, command_rad: np.nda
     e1 = np.degrees(np.abs(e1_rad))
     final = time_s >= time_s[-1] - FINAL_WINDOW_S + 1e-9
     return {
-        "e1_rms_deg": _per(AXES, np.sqrt(np.mean(e1 ** 2, axis=0))),
+        "e1_rms_deg": _per(AXES, np.sqrt(np.mean(e1**2, axis=0))),
         "e1_peak_deg": _per(AXES, e1.max(axis=0)),
         "e1_final_deg": _per(AXES, e1[final].max(axis=0)),
         "iadu_deg": _per(SURFACES, np.degrees(np.abs(np.diff(command_rad, axis=0)).sum(axis=0))),
         "max_surface_deg": _per(SURFACES, np.degrees(np.abs(surface_rad).max(axis=0))),
         "min_airspeed_m_s": float(airspeed_m_s.min()),
-        "sim_s": float(time_s[-1] - time_s[0] + (time_s[1] - time_s[0])) if len(time_s) > 1
+        "sim_s": float(time_s[-1] - time_s[0] + (time_s[1] - time_s[0]))
+        if len(time_s) > 1
         else 0.0,
         "diverged": bool(diverged) or not math.isfinite(float(e1.sum())),
     }
@@ -64,8 +71,9 @@ ESTIMATED_RATES = ("p", "q", "r")
 CONVERGENCE_S = 5.0  #: estimation errors are taken after the EKF's first 5 s
 
 
-def estimation_metrics(time_s: np.ndarray, truth: np.ndarray,
-                       estimate: np.ndarray) -> dict[str, dict[str, float]]:
+def estimation_metrics(
+    time_s: np.ndarray, truth: np.ndarray, estimate: np.ndarray
+) -> dict[str, dict[str, float]]:
     """RMS estimation errors after :data:`CONVERGENCE_S`, degrees and degrees per second.
 
     Parameters
@@ -86,6 +94,8 @@ def estimation_metrics(time_s: np.ndarray, truth: np.ndarray,
     keep = (time_s >= time_s[0] + CONVERGENCE_S) & np.isfinite(estimate).all(axis=1)
     err = estimate[keep] - truth[keep, :8]
     err[:, 4] = (err[:, 4] + math.pi) % (2.0 * math.pi) - math.pi  # heading wraps
-    rms = np.degrees(np.sqrt(np.mean(err ** 2, axis=0))) if keep.any() else np.full(8, np.nan)
-    return {"estimation_rms_deg": _per(ESTIMATED_ANGLES, rms[:5]),
-            "estimation_rms_rate_deg_s": _per(ESTIMATED_RATES, rms[5:])}
+    rms = np.degrees(np.sqrt(np.mean(err**2, axis=0))) if keep.any() else np.full(8, np.nan)
+    return {
+        "estimation_rms_deg": _per(ESTIMATED_ANGLES, rms[:5]),
+        "estimation_rms_rate_deg_s": _per(ESTIMATED_RATES, rms[5:]),
+    }

@@ -72,8 +72,9 @@ def start_child(name: str, args: list[str], run_dir: Path, ready_timeout_s: floa
     stderr_path = run_dir / f"{name}.stderr.log"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     with stderr_path.open("wb") as err:
-        proc = subprocess.Popen([sys.executable, *args], stdout=subprocess.PIPE, stderr=err,
-                                env=env)
+        proc = subprocess.Popen(
+            [sys.executable, *args], stdout=subprocess.PIPE, stderr=err, env=env
+        )
     child = Child(name, proc, stderr_path)
     deadline = time.monotonic() + ready_timeout_s
     assert proc.stdout is not None
@@ -81,8 +82,9 @@ def start_child(name: str, args: list[str], run_dir: Path, ready_timeout_s: floa
         remaining = deadline - time.monotonic()
         if remaining <= 0:
             stop_children([child])
-            raise ChildError(f"{name} printed no ready line in {ready_timeout_s:.0f} s\n"
-                             f"{child.stderr_tail()}")
+            raise ChildError(
+                f"{name} printed no ready line in {ready_timeout_s:.0f} s\n{child.stderr_tail()}"
+            )
         ready, _, _ = select.select([proc.stdout], [], [], min(remaining, 0.5))
         if ready:
             line = proc.stdout.readline().decode(errors="replace").strip()
@@ -91,8 +93,10 @@ def start_child(name: str, args: list[str], run_dir: Path, ready_timeout_s: floa
                 child.address = (host, int(port))
                 return child
         if proc.poll() is not None:
-            raise ChildError(f"{name} exited with code {proc.returncode} before it was ready\n"
-                             f"{child.stderr_tail()}")
+            raise ChildError(
+                f"{name} exited with code {proc.returncode} before it was ready\n"
+                f"{child.stderr_tail()}"
+            )
 
 
 def stop_children(children: list[Child], grace_s: float = 10.0) -> None:

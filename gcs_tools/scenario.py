@@ -55,9 +55,18 @@ class Scenario:
 
     def with_uncertainty(self, on: bool) -> Scenario:
         """The same scenario with both uncertainties switched on or off."""
-        return Scenario(self.source, self.name, self.duration_s, self.airspeed_m_s,
-                        self.altitude_m, self.plant_loading, self.autopilot_loading, on, on,
-                        self.segments)
+        return Scenario(
+            self.source,
+            self.name,
+            self.duration_s,
+            self.airspeed_m_s,
+            self.altitude_m,
+            self.plant_loading,
+            self.autopilot_loading,
+            on,
+            on,
+            self.segments,
+        )
 
 
 def _take(table: dict[str, Any], key: str, kind: type, where: str) -> Any:
@@ -91,8 +100,11 @@ def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
     _no_extra(data, {"name", "duration_s", "trim", "uncertainty", "segment"}, source)
     trim = _take(data, "trim", dict, source)
     unc = _take(data, "uncertainty", dict, source)
-    _no_extra(trim, {"airspeed_m_s", "altitude_m", "plant_loading", "autopilot_loading"},
-              f"{source} [trim]")
+    _no_extra(
+        trim,
+        {"airspeed_m_s", "altitude_m", "plant_loading", "autopilot_loading"},
+        f"{source} [trim]",
+    )
     _no_extra(unc, {"coefficient_scaling", "moment_disturbance"}, f"{source} [uncertainty]")
     segments = []
     for k, seg in enumerate(_take(data, "segment", list, source)):
@@ -101,9 +113,14 @@ def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
         for key in ("alpha_deg", "beta_deg", "phi_deg"):
             if key not in seg:
                 raise ScenarioError(f"{where}: missing key '{key}'")
-        segments.append(Segment(_take(seg, "start_s", float, where),
-                                _angle(seg, "alpha_deg", where), _angle(seg, "beta_deg", where),
-                                _angle(seg, "phi_deg", where)))
+        segments.append(
+            Segment(
+                _take(seg, "start_s", float, where),
+                _angle(seg, "alpha_deg", where),
+                _angle(seg, "beta_deg", where),
+                _angle(seg, "phi_deg", where),
+            )
+        )
     if not segments or segments[0].start_s != 0.0:
         raise ScenarioError(f"{source}: the first [[segment]] must start at start_s = 0")
     if any(b.start_s <= a.start_s for a, b in zip(segments, segments[1:], strict=False)):
@@ -111,14 +128,18 @@ def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
     duration = _take(data, "duration_s", float, source)
     if not duration > 0.0:
         raise ScenarioError(f"{source}: key 'duration_s' must be > 0")
-    return Scenario(source, _take(data, "name", str, source), duration,
-                    _take(trim, "airspeed_m_s", float, f"{source} [trim]"),
-                    _take(trim, "altitude_m", float, f"{source} [trim]"),
-                    _take(trim, "plant_loading", str, f"{source} [trim]"),
-                    _take(trim, "autopilot_loading", str, f"{source} [trim]"),
-                    _take(unc, "coefficient_scaling", bool, f"{source} [uncertainty]"),
-                    _take(unc, "moment_disturbance", bool, f"{source} [uncertainty]"),
-                    tuple(segments))
+    return Scenario(
+        source,
+        _take(data, "name", str, source),
+        duration,
+        _take(trim, "airspeed_m_s", float, f"{source} [trim]"),
+        _take(trim, "altitude_m", float, f"{source} [trim]"),
+        _take(trim, "plant_loading", str, f"{source} [trim]"),
+        _take(trim, "autopilot_loading", str, f"{source} [trim]"),
+        _take(unc, "coefficient_scaling", bool, f"{source} [uncertainty]"),
+        _take(unc, "moment_disturbance", bool, f"{source} [uncertainty]"),
+        tuple(segments),
+    )
 
 
 def load_scenario(name_or_path: str) -> Scenario:

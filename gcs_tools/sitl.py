@@ -37,23 +37,31 @@ BASELINE_NAMES = ("backstepping", "baseline")
 
 def run_metrics(log: LoopLog) -> dict[str, object]:
     """The metrics JSON of a closed-loop log, with the wall time."""
-    metrics = tracking_metrics(log.time_s, log.e1_rad, log.command_rad, log.surface_rad,
-                               log.truth[:, 8], log.diverged)
+    metrics = tracking_metrics(
+        log.time_s, log.e1_rad, log.command_rad, log.surface_rad, log.truth[:, 8], log.diverged
+    )
     metrics["wall_s"] = log.wall_s
     return metrics
 
 
 def _progress(duration_s: float):
     def show(t_s: float) -> None:
-        print(f"\rflying: {t_s:5.1f} / {duration_s:.1f} s simulated", end="", file=sys.stderr,
-              flush=True)
+        print(
+            f"\rflying: {t_s:5.1f} / {duration_s:.1f} s simulated",
+            end="",
+            file=sys.stderr,
+            flush=True,
+        )
+
     return show
 
 
 def _diverged(run: str, left_s: float) -> None:
     """The one line that says a run left the flight envelope, and when."""
-    print(f"f16-sitl: {run} left the flight envelope at t = {left_s:.1f} s (diverged)",
-          file=sys.stderr)
+    print(
+        f"f16-sitl: {run} left the flight envelope at t = {left_s:.1f} s (diverged)",
+        file=sys.stderr,
+    )
 
 
 def _cmd_offline(args: argparse.Namespace) -> int:
@@ -61,13 +69,27 @@ def _cmd_offline(args: argparse.Namespace) -> int:
     if args.uncertainty is not None:
         scenario = scenario.with_uncertainty(args.uncertainty == "on")
     controller = "backstepping" if args.controller in BASELINE_NAMES else args.controller
-    autopilot = load_autopilot_config(args.autopilot_config, overrides={
-        "onboard_model.loading": scenario.autopilot_loading, **parse_overrides(args.set)})
+    autopilot = load_autopilot_config(
+        args.autopilot_config,
+        overrides={
+            "onboard_model.loading": scenario.autopilot_loading,
+            **parse_overrides(args.set),
+        },
+    )
     if not args.quiet:
-        print("trimming and loading the compiled kernels (the first run after install compiles "
-              "them, about 15 s) ...", file=sys.stderr, flush=True)
-    setup = prepare(scenario, controller, load_plant_config(args.plant_config), autopilot,
-                    rate_limits=not args.no_rate_limits)
+        print(
+            "trimming and loading the compiled kernels (the first run after install compiles "
+            "them, about 15 s) ...",
+            file=sys.stderr,
+            flush=True,
+        )
+    setup = prepare(
+        scenario,
+        controller,
+        load_plant_config(args.plant_config),
+        autopilot,
+        rate_limits=not args.no_rate_limits,
+    )
     show = None if args.quiet else _progress(scenario.duration_s)
     extra: dict[str, object] = {}
     if args.estimator == "ekf":
@@ -75,17 +97,25 @@ def _cmd_offline(args: argparse.Namespace) -> int:
         seed = sensors.seed if args.seed is None else args.seed
         est = fly_estimated(setup, sensors.params, seed, progress=show)
         log = est.loop
-        extra = {"seed": seed, **estimation_metrics(log.time_s, log.truth, est.estimate),
-                 "estimator_rejections": est.rejections}
+        extra = {
+            "seed": seed,
+            **estimation_metrics(log.time_s, log.truth, est.estimate),
+            "estimator_rejections": est.rejections,
+        }
     else:
         log = fly(setup, progress=show)
     if not args.quiet:
         print(file=sys.stderr)
     unc = scenario.coefficient_scaling or scenario.moment_disturbance
-    metrics = {"scenario": scenario.name, "controller": controller, "uncertainty": unc,
-               "rate_limits": not args.no_rate_limits,
-               "feedback": "ekf" if args.estimator == "ekf" else "truth",
-               **run_metrics(log), **extra}
+    metrics = {
+        "scenario": scenario.name,
+        "controller": controller,
+        "uncertainty": unc,
+        "rate_limits": not args.no_rate_limits,
+        "feedback": "ekf" if args.estimator == "ekf" else "truth",
+        **run_metrics(log),
+        **extra,
+    }
     text = json.dumps(metrics, indent=1)
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
@@ -93,8 +123,10 @@ def _cmd_offline(args: argparse.Namespace) -> int:
     print(text)
     if metrics["diverged"]:
         # The in-process loop stops at the step that left the envelope.
-        _diverged(f"offline {scenario.name} ({controller}, uncertainty "
-                  f"{'on' if unc else 'off'})", float(metrics["sim_s"]))
+        _diverged(
+            f"offline {scenario.name} ({controller}, uncertainty {'on' if unc else 'off'})",
+            float(metrics["sim_s"]),
+        )
         return 1
     return 0
 
@@ -110,21 +142,30 @@ def sitl_metrics(run_dir: Path, wall_s: float) -> dict[str, object]:
     """The metrics JSON of a SITL run folder, from its logs (same keys as offline)."""
     series = load_flight_series(run_dir)
     plant_report = json.loads((run_dir / "plant.json").read_text())
-    metrics = tracking_metrics(series.time_s, series.e1_rad, series.command_rad,
-                               series.surface_rad, series.truth[:, 8],
-                               bool(plant_report.get("envelope_exceeded", False)))
+    metrics = tracking_metrics(
+        series.time_s,
+        series.e1_rad,
+        series.command_rad,
+        series.surface_rad,
+        series.truth[:, 8],
+        bool(plant_report.get("envelope_exceeded", False)),
+    )
     metrics["wall_s"] = wall_s
     metrics.update(estimation_metrics(series.time_s, series.truth, series.estimate))
     return metrics
 
 
 #: The three runs the paper shows: (folder, controller, uncertainty).
-COMPARE_RUNS = (("tsmc-nominal", "tsmc", False), ("tsmc-uncertain", "tsmc", True),
-                ("baseline-uncertain", "baseline", True))
+COMPARE_RUNS = (
+    ("tsmc-nominal", "tsmc", False),
+    ("tsmc-uncertain", "tsmc", True),
+    ("baseline-uncertain", "baseline", True),
+)
 
 
-def _plan_one(args: argparse.Namespace, scenario: Scenario, controller: str,
-              out: Path) -> SitlOptions:
+def _plan_one(
+    args: argparse.Namespace, scenario: Scenario, controller: str, out: Path
+) -> SitlOptions:
     """One SITL run's options, with every config its processes will read loaded and checked.
 
     Nothing is written and nothing started: a bad file, key or ``--set`` raises here
@@ -132,22 +173,31 @@ def _plan_one(args: argparse.Namespace, scenario: Scenario, controller: str,
     computer would be started with.
     """
     plant_config = load_plant_config(args.plant_config, {"loading": scenario.plant_loading})
-    load_plant_config(args.plant_config, {  # as the plant process will load it
-        "loading": scenario.plant_loading,
-        "uncertainty.coefficient_scaling": scenario.coefficient_scaling,
-        "uncertainty.moment_disturbance": scenario.moment_disturbance})
+    load_plant_config(
+        args.plant_config,
+        {  # as the plant process will load it
+            "loading": scenario.plant_loading,
+            "uncertainty.coefficient_scaling": scenario.coefficient_scaling,
+            "uncertainty.moment_disturbance": scenario.moment_disturbance,
+        },
+    )
     sensors = load_sensor_config(args.sensor_config)
-    opt = SitlOptions(scenario=scenario, controller=controller, realtime=args.realtime,
-                      seed=sensors.seed if args.seed is None else args.seed, out_dir=out,
-                      trim_alpha_rad=math.nan,
-                      plant_config=Path(plant_config.source),
-                      sensor_config=Path(sensors.source),
-                      autopilot_config=Path(args.autopilot_config or
-                                            ap_default_config_path("autopilot.toml")),
-                      autopilot_sets=tuple(args.set))
+    opt = SitlOptions(
+        scenario=scenario,
+        controller=controller,
+        realtime=args.realtime,
+        seed=sensors.seed if args.seed is None else args.seed,
+        out_dir=out,
+        trim_alpha_rad=math.nan,
+        plant_config=Path(plant_config.source),
+        sensor_config=Path(sensors.source),
+        autopilot_config=Path(args.autopilot_config or ap_default_config_path("autopilot.toml")),
+        autopilot_sets=tuple(args.set),
+    )
     load_autopilot_config(opt.autopilot_config, autopilot_overrides(opt))
-    trimmed = trim(TrimRequest(scenario.airspeed_m_s, scenario.altitude_m),
-                   build_model(plant_config))
+    trimmed = trim(
+        TrimRequest(scenario.airspeed_m_s, scenario.altitude_m), build_model(plant_config)
+    )
     return dataclasses.replace(opt, trim_alpha_rad=trimmed.condition.alpha_rad)
 
 
@@ -156,13 +206,21 @@ def _fly_one(args: argparse.Namespace, opt: SitlOptions) -> dict[str, object]:
     scenario, out = opt.scenario, opt.out_dir
     unc = scenario.coefficient_scaling or scenario.moment_disturbance
     if not args.quiet:
-        print(f"run folder: {out} ({opt.controller}, uncertainty {'on' if unc else 'off'})",
-              file=sys.stderr)
+        print(
+            f"run folder: {out} ({opt.controller}, uncertainty {'on' if unc else 'off'})",
+            file=sys.stderr,
+        )
     wall_s = run_sitl(opt, progress=None if args.quiet else sys.stderr)
-    metrics = {"scenario": scenario.name, "controller": opt.controller, "uncertainty": unc,
-               "rate_limits": True, "feedback": "ekf",
-               "mode": "realtime" if args.realtime else "lockstep", "seed": opt.seed,
-               **sitl_metrics(out, wall_s)}
+    metrics = {
+        "scenario": scenario.name,
+        "controller": opt.controller,
+        "uncertainty": unc,
+        "rate_limits": True,
+        "feedback": "ekf",
+        "mode": "realtime" if args.realtime else "lockstep",
+        "seed": opt.seed,
+        **sitl_metrics(out, wall_s),
+    }
     (out / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
     return metrics
 
@@ -176,8 +234,9 @@ def envelope_exit_s(series: FlightSeries) -> float | None:
     """
     alpha, beta = series.truth[:, 0], series.truth[:, 1]
     with np.errstate(invalid="ignore"):
-        outside = ~((alpha >= ALPHA_MIN_RAD) & (alpha <= ALPHA_MAX_RAD)
-                    & (np.abs(beta) <= BETA_MAX_RAD))
+        outside = ~(
+            (alpha >= ALPHA_MIN_RAD) & (alpha <= ALPHA_MAX_RAD) & (np.abs(beta) <= BETA_MAX_RAD)
+        )
     hits = np.flatnonzero(outside)
     return float(series.time_s[hits[0]]) if len(hits) else None
 
@@ -204,8 +263,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"f16-sitl run: {exc}", file=sys.stderr)
         return 3
     except KeyboardInterrupt:
-        print(f"f16-sitl run: interrupted; children stopped, logs kept in {out}",
-              file=sys.stderr)
+        print(f"f16-sitl run: interrupted; children stopped, logs kept in {out}", file=sys.stderr)
         return 130
     summary: dict[str, object] = results[out.name] if not args.compare else results
     if args.compare:
@@ -221,8 +279,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     diverged = [opt.out_dir for opt in options if results[opt.out_dir.name]["diverged"]]
     for run_dir in diverged:
         left_s = envelope_exit_s(load_flight_series(run_dir))
-        _diverged(str(run_dir), float(results[run_dir.name]["sim_s"]) if left_s is None
-                  else left_s)
+        _diverged(str(run_dir), float(results[run_dir.name]["sim_s"]) if left_s is None else left_s)
     return 1 if diverged else 0
 
 
@@ -231,44 +288,78 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="f16-sitl", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     off = sub.add_parser("offline", help="fly a scenario in one process (no MAVLink)")
-    off.add_argument("--scenario", default="paper",
-                     help="scenario name in configs/scenarios/ or a .toml path (paper)")
-    off.add_argument("--controller", choices=(*CONTROLLERS, "baseline"), default="tsmc",
-                     help="tsmc, or the backstepping baseline (backstepping or baseline)")
-    off.add_argument("--uncertainty", choices=("on", "off"),
-                     help="the paper's uncertainties (default: as the scenario says)")
-    off.add_argument("--no-rate-limits", action="store_true",
-                     help="actuators without rate limits (ablation)")
+    off.add_argument(
+        "--scenario",
+        default="paper",
+        help="scenario name in configs/scenarios/ or a .toml path (paper)",
+    )
+    off.add_argument(
+        "--controller",
+        choices=(*CONTROLLERS, "baseline"),
+        default="tsmc",
+        help="tsmc, or the backstepping baseline (backstepping or baseline)",
+    )
+    off.add_argument(
+        "--uncertainty",
+        choices=("on", "off"),
+        help="the paper's uncertainties (default: as the scenario says)",
+    )
+    off.add_argument(
+        "--no-rate-limits", action="store_true", help="actuators without rate limits (ablation)"
+    )
     off.add_argument("--json", help="also write the metrics JSON here")
     off.add_argument("--plant-config", help="plant config (configs/plant.toml)")
     off.add_argument("--autopilot-config", help="autopilot config (configs/autopilot.toml)")
-    off.add_argument("--estimator", choices=("truth", "ekf"), default="truth",
-                     help="feedback: the true state, or sensors and the EKF (truth)")
-    off.add_argument("--seed", type=seed_argument,
-                     help="sensor noise seed (default: the config's)")
+    off.add_argument(
+        "--estimator",
+        choices=("truth", "ekf"),
+        default="truth",
+        help="feedback: the true state, or sensors and the EKF (truth)",
+    )
+    off.add_argument("--seed", type=seed_argument, help="sensor noise seed (default: the config's)")
     off.add_argument("--sensor-config", help="sensor config (configs/sensors.toml)")
-    off.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                     help="override an autopilot config key")
+    off.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override an autopilot config key",
+    )
     off.add_argument("--quiet", action="store_true", help="no progress line")
     off.set_defaults(func=_cmd_offline)
-    run = sub.add_parser("run", help="fly a scenario with the plant and the flight computer "
-                                     "as two processes over UDP MAVLink")
-    run.add_argument("--scenario", default="paper",
-                     help="scenario name in configs/scenarios/ or a .toml path (paper)")
-    run.add_argument("--controller", choices=("tsmc", "backstepping", "baseline"),
-                     default="tsmc")
-    run.add_argument("--uncertainty", choices=("on", "off"),
-                     help="the paper's uncertainties (default: as the scenario says)")
+    run = sub.add_parser(
+        "run",
+        help="fly a scenario with the plant and the flight computer "
+        "as two processes over UDP MAVLink",
+    )
+    run.add_argument(
+        "--scenario",
+        default="paper",
+        help="scenario name in configs/scenarios/ or a .toml path (paper)",
+    )
+    run.add_argument("--controller", choices=("tsmc", "backstepping", "baseline"), default="tsmc")
+    run.add_argument(
+        "--uncertainty",
+        choices=("on", "off"),
+        help="the paper's uncertainties (default: as the scenario says)",
+    )
     run.add_argument("--realtime", action="store_true", help="real time instead of lockstep")
-    run.add_argument("--seed", type=seed_argument,
-                     help="sensor noise seed (default: the config's)")
-    run.add_argument("--compare", action="store_true",
-                     help="fly the paper's three runs (TSMC without uncertainties, TSMC and "
-                          "the baseline with) into one folder, with figures and a table")
+    run.add_argument("--seed", type=seed_argument, help="sensor noise seed (default: the config's)")
+    run.add_argument(
+        "--compare",
+        action="store_true",
+        help="fly the paper's three runs (TSMC without uncertainties, TSMC and "
+        "the baseline with) into one folder, with figures and a table",
+    )
     run.add_argument("--out", help="run folder (default: runs/<scenario>-<controller>-...)")
     run.add_argument("--json", help="also write the metrics JSON here")
-    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                     help="override an autopilot config key")
+    run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override an autopilot config key",
+    )
     run.add_argument("--plant-config", help="plant config (configs/plant.toml)")
     run.add_argument("--sensor-config", help="sensor config (configs/sensors.toml)")
     run.add_argument("--autopilot-config", help="autopilot config (configs/autopilot.toml)")

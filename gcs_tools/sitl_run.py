@@ -44,12 +44,31 @@ class SitlOptions:
 
 def _plant_args(opt: SitlOptions) -> list[str]:
     sc = opt.scenario
-    args = ["-m", "sitl_plant", "run", "--port", "0", "--config", str(opt.plant_config),
-            "--sensors", str(opt.sensor_config), "--loading", sc.plant_loading,
-            "--airspeed-m-s", repr(sc.airspeed_m_s), "--altitude-m", repr(sc.altitude_m),
-            "--duration-s", repr(sc.duration_s), "--report", str(opt.out_dir / "plant.json"),
-            "--set", f"uncertainty.coefficient_scaling={str(sc.coefficient_scaling).lower()}",
-            "--set", f"uncertainty.moment_disturbance={str(sc.moment_disturbance).lower()}"]
+    args = [
+        "-m",
+        "sitl_plant",
+        "run",
+        "--port",
+        "0",
+        "--config",
+        str(opt.plant_config),
+        "--sensors",
+        str(opt.sensor_config),
+        "--loading",
+        sc.plant_loading,
+        "--airspeed-m-s",
+        repr(sc.airspeed_m_s),
+        "--altitude-m",
+        repr(sc.altitude_m),
+        "--duration-s",
+        repr(sc.duration_s),
+        "--report",
+        str(opt.out_dir / "plant.json"),
+        "--set",
+        f"uncertainty.coefficient_scaling={str(sc.coefficient_scaling).lower()}",
+        "--set",
+        f"uncertainty.moment_disturbance={str(sc.moment_disturbance).lower()}",
+    ]
     if opt.seed is not None:
         args += ["--seed", str(opt.seed)]
     if opt.realtime:
@@ -59,17 +78,34 @@ def _plant_args(opt: SitlOptions) -> list[str]:
 
 def autopilot_overrides(opt: SitlOptions) -> dict[str, object]:
     """Every config key the flight computer is started with, beyond its config file."""
-    return {"onboard_model.loading": opt.scenario.autopilot_loading,
-            **parse_overrides(opt.autopilot_sets)}
+    return {
+        "onboard_model.loading": opt.scenario.autopilot_loading,
+        **parse_overrides(opt.autopilot_sets),
+    }
 
 
 def _autopilot_args(opt: SitlOptions, plant: Child) -> list[str]:
     assert plant.address is not None
-    args = ["-m", "autopilot", "run", "--config", str(opt.autopilot_config),
-            "--plant", f"{plant.address[0]}:{plant.address[1]}", "--gcs-port", "0",
-            "--controller", opt.controller, "--log-dir", str(opt.out_dir), "--wait-arm",
-            "--report", str(opt.out_dir / "autopilot.json"),
-            "--set", f"onboard_model.loading=\"{opt.scenario.autopilot_loading}\""]
+    args = [
+        "-m",
+        "autopilot",
+        "run",
+        "--config",
+        str(opt.autopilot_config),
+        "--plant",
+        f"{plant.address[0]}:{plant.address[1]}",
+        "--gcs-port",
+        "0",
+        "--controller",
+        opt.controller,
+        "--log-dir",
+        str(opt.out_dir),
+        "--wait-arm",
+        "--report",
+        str(opt.out_dir / "autopilot.json"),
+        "--set",
+        f'onboard_model.loading="{opt.scenario.autopilot_loading}"',
+    ]
     for item in opt.autopilot_sets:
         args += ["--set", item]
     if opt.realtime:
@@ -82,51 +118,73 @@ def _write_provenance(opt: SitlOptions) -> None:
     out.mkdir(parents=True, exist_ok=True)
     configs = out / "configs"
     configs.mkdir(exist_ok=True)
-    for src, name in ((opt.plant_config, "plant.toml"), (opt.sensor_config, "sensors.toml"),
-                      (opt.autopilot_config, "autopilot.toml"),
-                      (Path(opt.scenario.source), "scenario.toml")):
+    for src, name in (
+        (opt.plant_config, "plant.toml"),
+        (opt.sensor_config, "sensors.toml"),
+        (opt.autopilot_config, "autopilot.toml"),
+        (Path(opt.scenario.source), "scenario.toml"),
+    ):
         shutil.copyfile(src, configs / name)
     try:
         version = metadata.version("f16-tsmc-sitl")
     except metadata.PackageNotFoundError:
         version = "unknown"
-    (out / "run.json").write_text(json.dumps({
-        "software_version": version, "python": sys.version.split()[0],
-        "scenario": opt.scenario.name, "controller": opt.controller,
-        "uncertainty": {"coefficient_scaling": opt.scenario.coefficient_scaling,
-                        "moment_disturbance": opt.scenario.moment_disturbance},
-        "mode": "realtime" if opt.realtime else "lockstep", "seed": opt.seed,
-        "trim_alpha_rad": opt.trim_alpha_rad,
-        "autopilot_overrides": autopilot_overrides(opt),
-    }, indent=1) + "\n")
+    (out / "run.json").write_text(
+        json.dumps(
+            {
+                "software_version": version,
+                "python": sys.version.split()[0],
+                "scenario": opt.scenario.name,
+                "controller": opt.controller,
+                "uncertainty": {
+                    "coefficient_scaling": opt.scenario.coefficient_scaling,
+                    "moment_disturbance": opt.scenario.moment_disturbance,
+                },
+                "mode": "realtime" if opt.realtime else "lockstep",
+                "seed": opt.seed,
+                "trim_alpha_rad": opt.trim_alpha_rad,
+                "autopilot_overrides": autopilot_overrides(opt),
+            },
+            indent=1,
+        )
+        + "\n"
+    )
 
 
-def _fly(link: GcsLink, opt: SitlOptions, plant: Child, autopilot: Child,
-         progress: TextIO | None) -> None:
+def _fly(
+    link: GcsLink, opt: SitlOptions, plant: Child, autopilot: Child, progress: TextIO | None
+) -> None:
     link.wait_for("HEARTBEAT", timeout_s=60.0)
     commands.upload_schedule(link, opt.scenario, opt.trim_alpha_rad)
     commands.arm(link, timeout_s=5.0)
     wall0, shown = time.monotonic(), -1.0
     while plant.alive():
         if not autopilot.alive():
-            raise ChildError(f"autopilot exited with code {autopilot.process.returncode} "
-                             f"mid-run\n{autopilot.stderr_tail()}")
+            raise ChildError(
+                f"autopilot exited with code {autopilot.process.returncode} "
+                f"mid-run\n{autopilot.stderr_tail()}"
+            )
         for msg in link.poll(0.2):
             sim_s = commands.sim_time_s(msg)
             if progress is not None and sim_s is not None and sim_s - shown >= 0.5:
                 shown = sim_s
                 rate = sim_s / max(time.monotonic() - wall0, 1e-9)
-                print(f"\rflying {opt.scenario.name}: {sim_s:5.1f} / "
-                      f"{opt.scenario.duration_s:.1f} s simulated ({rate:4.1f}x real time)",
-                      end="", file=progress, flush=True)
+                print(
+                    f"\rflying {opt.scenario.name}: {sim_s:5.1f} / "
+                    f"{opt.scenario.duration_s:.1f} s simulated ({rate:4.1f}x real time)",
+                    end="",
+                    file=progress,
+                    flush=True,
+                )
             text = commands.status_text(msg)
             if text is not None and progress is not None:
                 print(f"\n[autopilot] {text}", file=progress, flush=True)
     if progress is not None:
         print(file=progress, flush=True)
     if plant.process.returncode != 0:
-        raise ChildError(f"plant exited with code {plant.process.returncode}\n"
-                         f"{plant.stderr_tail()}")
+        raise ChildError(
+            f"plant exited with code {plant.process.returncode}\n{plant.stderr_tail()}"
+        )
 
 
 def run_sitl(opt: SitlOptions, progress: TextIO | None = sys.stderr) -> float:

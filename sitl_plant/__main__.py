@@ -28,14 +28,21 @@ def _config_with_overrides(args: argparse.Namespace) -> PlantConfig:
     config = load_plant_config(args.config)
     if args.loading is not None:
         if args.loading not in config.loadings:
-            raise ConfigError(f"--loading {args.loading!r}: not among {sorted(config.loadings)}"
-                              f" in {config.source}")
+            raise ConfigError(
+                f"--loading {args.loading!r}: not among {sorted(config.loadings)}"
+                f" in {config.source}"
+            )
         config = dataclasses.replace(config, loading_name=args.loading)
     if args.mass_kg is not None or args.xcg is not None:
-        loading = Loading(args.mass_kg if args.mass_kg is not None else config.loading.mass_kg,
-                          args.xcg if args.xcg is not None else config.loading.xcg_frac_cbar)
-        config = dataclasses.replace(config, loadings={**config.loadings, "command-line": loading},
-                                     loading_name="command-line")
+        loading = Loading(
+            args.mass_kg if args.mass_kg is not None else config.loading.mass_kg,
+            args.xcg if args.xcg is not None else config.loading.xcg_frac_cbar,
+        )
+        config = dataclasses.replace(
+            config,
+            loadings={**config.loadings, "command-line": loading},
+            loading_name="command-line",
+        )
     return config
 
 
@@ -43,29 +50,45 @@ def trim_summary(result: TrimResult) -> dict[str, float]:
     """The trim as a flat dict in the units people read (degrees, newtons)."""
     c, u = result.condition, result.command
     return {
-        "airspeed_m_s": c.airspeed_m_s, "altitude_m": -c.position_ned_m[2],
-        "alpha_deg": math.degrees(c.alpha_rad), "beta_deg": math.degrees(c.beta_rad),
-        "theta_deg": math.degrees(c.theta_rad), "phi_deg": math.degrees(c.phi_rad),
-        "p_deg_s": math.degrees(c.omega_b_rad_s[0]), "q_deg_s": math.degrees(c.omega_b_rad_s[1]),
+        "airspeed_m_s": c.airspeed_m_s,
+        "altitude_m": -c.position_ned_m[2],
+        "alpha_deg": math.degrees(c.alpha_rad),
+        "beta_deg": math.degrees(c.beta_rad),
+        "theta_deg": math.degrees(c.theta_rad),
+        "phi_deg": math.degrees(c.phi_rad),
+        "p_deg_s": math.degrees(c.omega_b_rad_s[0]),
+        "q_deg_s": math.degrees(c.omega_b_rad_s[1]),
         "r_deg_s": math.degrees(c.omega_b_rad_s[2]),
-        "elevator_deg": math.degrees(u.elevator_rad), "aileron_deg": math.degrees(u.aileron_rad),
-        "rudder_deg": math.degrees(u.rudder_rad), "throttle": u.throttle_frac,
-        "power_pct": c.power_pct, "thrust_n": result.thrust_n, "residual": result.residual,
+        "elevator_deg": math.degrees(u.elevator_rad),
+        "aileron_deg": math.degrees(u.aileron_rad),
+        "rudder_deg": math.degrees(u.rudder_rad),
+        "throttle": u.throttle_frac,
+        "power_pct": c.power_pct,
+        "thrust_n": result.thrust_n,
+        "residual": result.residual,
     }
 
 
 def _cmd_trim(args: argparse.Namespace) -> int:
     config = _config_with_overrides(args)
     model = build_model(config)
-    req = TrimRequest(args.airspeed_m_s, args.altitude_m, turn_rate_rad_s=args.turn_rate_rad_s,
-                      pull_up_rate_rad_s=args.pull_up_rate_rad_s)
+    req = TrimRequest(
+        args.airspeed_m_s,
+        args.altitude_m,
+        turn_rate_rad_s=args.turn_rate_rad_s,
+        pull_up_rate_rad_s=args.pull_up_rate_rad_s,
+    )
     try:
         result = trim(req, model)
     except TrimError as exc:
         print(f"f16-plant trim: {exc}", file=sys.stderr)
         return 2
-    summary = {"loading": config.loading_name, "mass_kg": config.loading.mass_kg,
-               "xcg_frac_cbar": config.loading.xcg_frac_cbar, **trim_summary(result)}
+    summary = {
+        "loading": config.loading_name,
+        "mass_kg": config.loading.mass_kg,
+        "xcg_frac_cbar": config.loading.xcg_frac_cbar,
+        **trim_summary(result),
+    }
     if args.json:
         print(json.dumps(summary))
     else:
@@ -84,10 +107,15 @@ def _cmd_fly(args: argparse.Namespace) -> int:
     except TrimError as exc:
         print(f"f16-plant fly: {exc}", file=sys.stderr)
         return 2
-    summary = fly_open_loop(result, model, args.duration_s, Path(args.out),
-                            elevator_step_rad=math.radians(args.elevator_step_deg),
-                            config_text=Path(config.source).read_text(),
-                            progress=sys.stderr)
+    summary = fly_open_loop(
+        result,
+        model,
+        args.duration_s,
+        Path(args.out),
+        elevator_step_rad=math.radians(args.elevator_step_deg),
+        config_text=Path(config.source).read_text(),
+        progress=sys.stderr,
+    )
     print(json.dumps(summary, indent=1))
     return 0
 
@@ -110,11 +138,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"f16-plant run: {exc}", file=sys.stderr)
         return 2
     seed = sensors.seed if args.seed is None else args.seed
-    settings = ServerSettings(bind=(args.host, args.port), realtime=args.realtime,
-                              duration_s=args.duration_s, watchdog_s=args.watchdog_s,
-                              connect_timeout_s=args.connect_timeout_s)
-    server = build_server(model, trimmed, sensors.params, seed, settings,
-                          frame_period_us=sensors.frame_period_us)
+    settings = ServerSettings(
+        bind=(args.host, args.port),
+        realtime=args.realtime,
+        duration_s=args.duration_s,
+        watchdog_s=args.watchdog_s,
+        connect_timeout_s=args.connect_timeout_s,
+    )
+    server = build_server(
+        model, trimmed, sensors.params, seed, settings, frame_period_us=sensors.frame_period_us
+    )
     host, port = server.address
     print(f"F16-PLANT READY udp:{host}:{port}", flush=True)
     try:
@@ -161,27 +194,49 @@ def build_parser() -> argparse.ArgumentParser:
     p_fly = sub.add_parser("fly", help="fly open loop from a level trim and write a run folder")
     _add_common(p_fly)
     p_fly.add_argument("--duration-s", type=float, default=10.0)
-    p_fly.add_argument("--elevator-step-deg", type=float, default=0.0,
-                       help="elevator step added to the trim at t = 1 s (deg)")
+    p_fly.add_argument(
+        "--elevator-step-deg",
+        type=float,
+        default=0.0,
+        help="elevator step added to the trim at t = 1 s (deg)",
+    )
     p_fly.add_argument("--out", default="runs/open-loop", help="run folder")
     p_fly.set_defaults(func=_cmd_fly)
     p_run = sub.add_parser("run", help="serve the plant to a flight computer over UDP MAVLink 2")
     _add_common(p_run)
     p_run.add_argument("--sensors", help="sensor config (default: configs/sensors.toml)")
-    p_run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                       help="override a plant config key (sensors.KEY for the sensor config)")
+    p_run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a plant config key (sensors.KEY for the sensor config)",
+    )
     p_run.add_argument("--host", default="127.0.0.1", help="address to bind (loopback)")
     p_run.add_argument("--port", type=int, default=4560, help="UDP port (4560; 0 = any free)")
     p_run.add_argument("--realtime", action="store_true", help="real time instead of lockstep")
-    p_run.add_argument("--duration-s", type=float, default=None,
-                       help="stop at this simulated time (default: run until stopped)")
-    p_run.add_argument("--seed", type=seed_argument, default=None,
-                       help="sensor noise seed (config's)")
-    p_run.add_argument("--watchdog-s", type=float, default=10.0,
-                       help="lockstep: give up after this long without an answer")
-    p_run.add_argument("--connect-timeout-s", type=float, default=300.0,
-                       help="how long to wait for the flight computer to appear (300; its "
-                            "first start after an install compiles its kernels)")
+    p_run.add_argument(
+        "--duration-s",
+        type=float,
+        default=None,
+        help="stop at this simulated time (default: run until stopped)",
+    )
+    p_run.add_argument(
+        "--seed", type=seed_argument, default=None, help="sensor noise seed (config's)"
+    )
+    p_run.add_argument(
+        "--watchdog-s",
+        type=float,
+        default=10.0,
+        help="lockstep: give up after this long without an answer",
+    )
+    p_run.add_argument(
+        "--connect-timeout-s",
+        type=float,
+        default=300.0,
+        help="how long to wait for the flight computer to appear (300; its "
+        "first start after an install compiles its kernels)",
+    )
     p_run.add_argument("--report", help="write counters and timing to this JSON file")
     p_run.add_argument("--progress", action="store_true", help="show simulated time")
     p_run.set_defaults(func=_cmd_run)

@@ -24,8 +24,17 @@ if TYPE_CHECKING:
     from sitl_plant.sensor_config import SensorConfig
 
 #: The book's rounded c1..c9 (English units; c3, c4, c7, c9 per slug ft^2).
-BOOK_ROUNDED_COEFFICIENTS = (-0.770, 0.02755, 1.055e-4, 1.642e-6, 0.9604, 1.759e-2,
-                             1.792e-5, -0.7336, 1.587e-5)
+BOOK_ROUNDED_COEFFICIENTS = (
+    -0.770,
+    0.02755,
+    1.055e-4,
+    1.642e-6,
+    0.9604,
+    1.759e-2,
+    1.792e-5,
+    -0.7336,
+    1.587e-5,
+)
 _PER_INERTIA = (2, 3, 6, 8)  # indices of c3, c4, c7, c9
 
 
@@ -147,15 +156,19 @@ def default_config_path(name: str) -> Path:
     Path
         The first existing candidate (the ``./configs`` one if none exists).
     """
-    candidates = [Path.cwd() / "configs" / name,
-                  Path(__file__).resolve().parents[1] / "configs" / name,
-                  Path(sys.prefix) / "share" / "f16-tsmc-sitl" / "configs" / name]
+    candidates = [
+        Path.cwd() / "configs" / name,
+        Path(__file__).resolve().parents[1] / "configs" / name,
+        Path(sys.prefix) / "share" / "f16-tsmc-sitl" / "configs" / name,
+    ]
     return next((c for c in candidates if c.is_file()), candidates[0])
 
 
 def _servo(table: _Table) -> ServoLimits:
-    limits = ServoLimits(math.radians(table.number("limit_deg", 0.1, 90.0)),
-                         math.radians(table.number("rate_limit_deg_s", 1.0, 2000.0)))
+    limits = ServoLimits(
+        math.radians(table.number("limit_deg", 0.1, 90.0)),
+        math.radians(table.number("rate_limit_deg_s", 1.0, 2000.0)),
+    )
     table.done()
     return limits
 
@@ -164,8 +177,9 @@ def _loadings(table: _Table) -> dict[str, Loading]:
     result = {}
     for name in list(table._data):
         sub = table.sub(name)
-        result[name] = Loading(sub.number("mass_kg", 1000.0, 30000.0),
-                               sub.number("xcg_frac_cbar", 0.1, 0.5))
+        result[name] = Loading(
+            sub.number("mass_kg", 1000.0, 30000.0), sub.number("xcg_frac_cbar", 0.1, 0.5)
+        )
         sub.done()
     table.done()
     return result
@@ -175,12 +189,14 @@ def _uncertainty(t: _Table) -> Uncertainty:
     amplitude = t.take("disturbance_amplitude_nm", list)
     if len(amplitude) != 3 or not all(isinstance(a, int | float) for a in amplitude):
         raise t.error("disturbance_amplitude_nm", "expected 3 numbers (roll, pitch, yaw)")
-    result = Uncertainty(t.take("coefficient_scaling", bool),
-                         t.number("coefficient_amplitude", 0.0, 0.99),
-                         t.number("coefficient_omega_rad_s", 0.0, 1000.0),
-                         t.take("moment_disturbance", bool),
-                         (float(amplitude[0]), float(amplitude[1]), float(amplitude[2])),
-                         t.number("disturbance_omega_rad_s", 0.0, 1000.0))
+    result = Uncertainty(
+        t.take("coefficient_scaling", bool),
+        t.number("coefficient_amplitude", 0.0, 0.99),
+        t.number("coefficient_omega_rad_s", 0.0, 1000.0),
+        t.take("moment_disturbance", bool),
+        (float(amplitude[0]), float(amplitude[1]), float(amplitude[2])),
+        t.number("disturbance_omega_rad_s", 0.0, 1000.0),
+    )
     t.done()
     return result
 
@@ -210,15 +226,29 @@ def parse_plant_config(data: dict[str, Any], source: str) -> PlantConfig:
     loadings = _loadings(top.sub("loadings"))
     if loading_name not in loadings:
         raise top.error("loading", f"{loading_name!r} is not among {sorted(loadings)}")
-    geo, inertia, env, aero = top.sub("geometry"), top.sub("inertia"), top.sub("environment"), \
-        top.sub("aero")
+    geo, inertia, env, aero = (
+        top.sub("geometry"),
+        top.sub("inertia"),
+        top.sub("environment"),
+        top.sub("aero"),
+    )
     integ, act = top.sub("integration"), top.sub("actuators")
     config = PlantConfig(
-        source=source, loading_name=loading_name, loadings=loadings,
+        source=source,
+        loading_name=loading_name,
+        loadings=loadings,
         wing_area_m2=geo.number("wing_area_m2", 1.0, 1000.0),
-        span_m=geo.number("span_m", 1.0, 100.0), chord_m=geo.number("chord_m", 0.1, 50.0),
-        inertia_kg_m2=tuple(inertia.number(k, 0.0, 1e7) for k in (  # type: ignore[arg-type]
-            "ixx_kg_m2", "iyy_kg_m2", "izz_kg_m2", "ixz_kg_m2")),
+        span_m=geo.number("span_m", 1.0, 100.0),
+        chord_m=geo.number("chord_m", 0.1, 50.0),
+        inertia_kg_m2=tuple(
+            inertia.number(k, 0.0, 1e7)
+            for k in (  # type: ignore[arg-type]
+                "ixx_kg_m2",
+                "iyy_kg_m2",
+                "izz_kg_m2",
+                "ixz_kg_m2",
+            )
+        ),
         engine_momentum_kg_m2_s=inertia.number("engine_momentum_kg_m2_s", -1e5, 1e5),
         inertia_coefficients=inertia.choice("coefficients", ("exact", "book_rounded")),
         atmosphere=env.choice("atmosphere", ATMOSPHERE_MODELS),
@@ -226,8 +256,11 @@ def parse_plant_config(data: dict[str, Any], source: str) -> PlantConfig:
         damping=aero.choice("damping", DAMPING_VARIANTS),
         step_us=int(integ.take("step_us", int)),
         actuator_bandwidth_rad_s=act.number("bandwidth_rad_s", 0.1, 1000.0),
-        elevator=_servo(act.sub("elevator")), aileron=_servo(act.sub("aileron")),
-        rudder=_servo(act.sub("rudder")), uncertainty=_uncertainty(top.sub("uncertainty")))
+        elevator=_servo(act.sub("elevator")),
+        aileron=_servo(act.sub("aileron")),
+        rudder=_servo(act.sub("rudder")),
+        uncertainty=_uncertainty(top.sub("uncertainty")),
+    )
     if not 100 <= config.step_us <= 10000:
         raise integ.error("step_us", f"{config.step_us} outside [100, 10000]")
     for table in (geo, inertia, env, aero, integ, act, top):
@@ -271,8 +304,9 @@ def apply_overrides(data: dict[str, Any], overrides: dict[str, Any], file: str) 
     return result
 
 
-def load_plant_config(path: str | Path | None = None,
-                      overrides: dict[str, Any] | None = None) -> PlantConfig:
+def load_plant_config(
+    path: str | Path | None = None, overrides: dict[str, Any] | None = None
+) -> PlantConfig:
     """Read and validate a plant config file (default: the shipped ``configs/plant.toml``).
 
     Parameters
@@ -313,20 +347,37 @@ def plant_params(config: PlantConfig) -> PlantParams:
         Parameters in SI.
     """
     if config.inertia_coefficients == "book_rounded":
-        c = [v / SLUG_FT2_TO_KG_M2 if i in _PER_INERTIA else v
-             for i, v in enumerate(BOOK_ROUNDED_COEFFICIENTS)]
+        c = [
+            v / SLUG_FT2_TO_KG_M2 if i in _PER_INERTIA else v
+            for i, v in enumerate(BOOK_ROUNDED_COEFFICIENTS)
+        ]
     else:
         c = list(inertia_coefficients(*config.inertia_kg_m2))
     u = config.uncertainty
     return PlantParams(
-        config.loading.mass_kg, config.loading.xcg_frac_cbar, config.wing_area_m2,
-        config.span_m, config.chord_m, *c, config.engine_momentum_kg_m2_s, config.gravity_m_s2,
+        config.loading.mass_kg,
+        config.loading.xcg_frac_cbar,
+        config.wing_area_m2,
+        config.span_m,
+        config.chord_m,
+        *c,
+        config.engine_momentum_kg_m2_s,
+        config.gravity_m_s2,
         ATMOSPHERE_MODELS.index(config.atmosphere),
-        config.elevator.limit_rad, config.aileron.limit_rad, config.rudder.limit_rad,
-        config.elevator.rate_limit_rad_s, config.aileron.rate_limit_rad_s,
-        config.rudder.rate_limit_rad_s, config.actuator_bandwidth_rad_s,
-        u.coefficient_scaling, u.coefficient_amplitude, u.coefficient_omega_rad_s,
-        u.moment_disturbance, *u.disturbance_amplitude_nm, u.disturbance_omega_rad_s)
+        config.elevator.limit_rad,
+        config.aileron.limit_rad,
+        config.rudder.limit_rad,
+        config.elevator.rate_limit_rad_s,
+        config.aileron.rate_limit_rad_s,
+        config.rudder.rate_limit_rad_s,
+        config.actuator_bandwidth_rad_s,
+        u.coefficient_scaling,
+        u.coefficient_amplitude,
+        u.coefficient_omega_rad_s,
+        u.moment_disturbance,
+        *u.disturbance_amplitude_nm,
+        u.disturbance_omega_rad_s,
+    )
 
 
 def build_model(config: PlantConfig) -> PlantModel:
@@ -342,12 +393,14 @@ def build_model(config: PlantConfig) -> PlantModel:
     PlantModel
         Ready to step.
     """
-    return PlantModel.create(plant_params(config), load_aero_tables(config.damping),
-                             load_engine_tables(), config.step_us)
+    return PlantModel.create(
+        plant_params(config), load_aero_tables(config.damping), load_engine_tables(), config.step_us
+    )
 
 
-def load_sensor_config(path: str | Path | None = None,
-                       overrides: dict[str, Any] | None = None) -> SensorConfig:
+def load_sensor_config(
+    path: str | Path | None = None, overrides: dict[str, Any] | None = None
+) -> SensorConfig:
     """Read and validate a sensor config (default: the shipped ``configs/sensors.toml``).
 
     The sensor tables are read by :mod:`sitl_plant.sensor_config`, with this module's

@@ -36,8 +36,12 @@ class ActuatorCommand:
         """
         values = (self.elevator_rad, self.aileron_rad, self.rudder_rad, self.throttle_frac)
         isfinite = math.isfinite
-        if not (isfinite(values[0]) and isfinite(values[1]) and isfinite(values[2])
-                and isfinite(values[3])):
+        if not (
+            isfinite(values[0])
+            and isfinite(values[1])
+            and isfinite(values[2])
+            and isfinite(values[3])
+        ):
             for f, value in zip(fields(self), values, strict=True):
                 if not isfinite(value):
                     raise InvalidCommandError(f"actuator command {f.name} is {value}; rejected")
@@ -59,22 +63,22 @@ class PlantState:
     @property
     def quaternion_bn(self) -> FloatArray:
         """Attitude quaternion body->NED ``[w, x, y, z]``, (4,)."""
-        return self.x[sl.QW:sl.QZ + 1].copy()
+        return self.x[sl.QW : sl.QZ + 1].copy()
 
     @property
     def velocity_b_m_s(self) -> FloatArray:
         """Velocity relative to the air in body FRD, m/s, (3,)."""
-        return self.x[sl.U:sl.W + 1].copy()
+        return self.x[sl.U : sl.W + 1].copy()
 
     @property
     def omega_b_rad_s(self) -> FloatArray:
         """Body angular rates (p, q, r), rad/s, (3,)."""
-        return self.x[sl.P:sl.R + 1].copy()
+        return self.x[sl.P : sl.R + 1].copy()
 
     @property
     def position_ned_m(self) -> FloatArray:
         """Position north, east, down from the origin, m, (3,)."""
-        return self.x[sl.NORTH:sl.DOWN + 1].copy()
+        return self.x[sl.NORTH : sl.DOWN + 1].copy()
 
     @property
     def power_pct(self) -> float:
@@ -84,7 +88,7 @@ class PlantState:
     @property
     def surfaces_rad(self) -> FloatArray:
         """Actual (elevator, aileron, rudder) deflections, rad, (3,)."""
-        return self.x[sl.ELEVATOR:sl.RUDDER + 1].copy()
+        return self.x[sl.ELEVATOR : sl.RUDDER + 1].copy()
 
     @property
     def time_s(self) -> float:

@@ -33,15 +33,22 @@ class PlantModel:
     packed: tuple[np.ndarray, np.ndarray, np.ndarray]  #: the three records, flattened
 
     @classmethod
-    def create(cls, params: PlantParams, tables: AeroTables, engine: EngineTables,
-               step_us: int) -> PlantModel:
+    def create(
+        cls, params: PlantParams, tables: AeroTables, engine: EngineTables, step_us: int
+    ) -> PlantModel:
         """Assemble a model and its packed copy for the per-step kernel."""
-        return cls(params, tables, engine, step_us,
-                   (pack_params(params), pack_tables(tables), pack_engine(engine)))
+        return cls(
+            params,
+            tables,
+            engine,
+            step_us,
+            (pack_params(params), pack_tables(tables), pack_engine(engine)),
+        )
 
 
-def step(state: PlantState, command: ActuatorCommand, model: PlantModel,
-         n_steps: int = 1) -> PlantState:
+def step(
+    state: PlantState, command: ActuatorCommand, model: PlantModel, n_steps: int = 1
+) -> PlantState:
     """Advance the aircraft ``n_steps`` integration steps under a held command.
 
     Parameters
@@ -66,20 +73,29 @@ def step(state: PlantState, command: ActuatorCommand, model: PlantModel,
         If an input is NaN or infinite (the state is then left untouched).
     """
     params, tables, engine = model.packed
-    x, inside = advance_packed(state.x, command.validated_array(), state.time_us * 1e-6,
-                               model.step_us * 1e-6, n_steps, params, tables, engine)
-    return PlantState(state.time_us + n_steps * model.step_us, x,
-                      state.envelope_exceeded or not inside)
+    x, inside = advance_packed(
+        state.x,
+        command.validated_array(),
+        state.time_us * 1e-6,
+        model.step_us * 1e-6,
+        n_steps,
+        params,
+        tables,
+        engine,
+    )
+    return PlantState(
+        state.time_us + n_steps * model.step_us, x, state.envelope_exceeded or not inside
+    )
 
 
 def derivative(state: PlantState, command: ActuatorCommand, model: PlantModel) -> np.ndarray:
     """The packed state derivative (layout :mod:`sitl_plant.dynamics.state_layout`)."""
-    return state_derivative(state.x, command.validated_array(), state.time_s, model.params,
-                            model.tables, model.engine)
+    return state_derivative(
+        state.x, command.validated_array(), state.time_s, model.params, model.tables, model.engine
+    )
 
 
-def compute_outputs(state: PlantState, command: ActuatorCommand,
-                    model: PlantModel) -> PlantOutputs:
+def compute_outputs(state: PlantState, command: ActuatorCommand, model: PlantModel) -> PlantOutputs:
     """Flow and Euler angles, rates, air data and load factors of a state.
 
     Parameters
@@ -96,14 +112,30 @@ def compute_outputs(state: PlantState, command: ActuatorCommand,
     PlantOutputs
         The observable quantities, SI and rad.
     """
-    y = out.compute_outputs(state.x, command.throttle_frac, state.time_s, model.params,
-                            model.tables, model.engine)
+    y = out.compute_outputs(
+        state.x, command.throttle_frac, state.time_s, model.params, model.tables, model.engine
+    )
     return PlantOutputs(
-        state.time_us, y[out.OUT_ALPHA], y[out.OUT_BETA], y[out.OUT_PHI], y[out.OUT_THETA],
-        y[out.OUT_PSI], y[out.OUT_P], y[out.OUT_Q], y[out.OUT_R], y[out.OUT_AIRSPEED],
-        y[out.OUT_ALTITUDE], y[out.OUT_QBAR], y[out.OUT_MACH], y[out.OUT_RHO],
-        y[out.OUT_P_STATIC], y[out.OUT_FX:out.OUT_FZ + 1].copy(), y[out.OUT_NZ],
-        y[out.OUT_NY], bool(in_envelope(y[out.OUT_ALPHA], y[out.OUT_BETA])))
+        state.time_us,
+        y[out.OUT_ALPHA],
+        y[out.OUT_BETA],
+        y[out.OUT_PHI],
+        y[out.OUT_THETA],
+        y[out.OUT_PSI],
+        y[out.OUT_P],
+        y[out.OUT_Q],
+        y[out.OUT_R],
+        y[out.OUT_AIRSPEED],
+        y[out.OUT_ALTITUDE],
+        y[out.OUT_QBAR],
+        y[out.OUT_MACH],
+        y[out.OUT_RHO],
+        y[out.OUT_P_STATIC],
+        y[out.OUT_FX : out.OUT_FZ + 1].copy(),
+        y[out.OUT_NZ],
+        y[out.OUT_NY],
+        bool(in_envelope(y[out.OUT_ALPHA], y[out.OUT_BETA])),
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -141,11 +173,12 @@ def state_from_condition(condition: FlightCondition, time_us: int = 0) -> PlantS
     ca, sa = np.cos(condition.alpha_rad), np.sin(condition.alpha_rad)
     cb, sb = np.cos(condition.beta_rad), np.sin(condition.beta_rad)
     v = condition.airspeed_m_s
-    x[sl.U:sl.W + 1] = (v * ca * cb, v * sb, v * sa * cb)
-    x[sl.QW:sl.QZ + 1] = quaternion_from_euler(condition.phi_rad, condition.theta_rad,
-                                               condition.psi_rad)
-    x[sl.P:sl.R + 1] = condition.omega_b_rad_s
-    x[sl.NORTH:sl.DOWN + 1] = condition.position_ned_m
+    x[sl.U : sl.W + 1] = (v * ca * cb, v * sb, v * sa * cb)
+    x[sl.QW : sl.QZ + 1] = quaternion_from_euler(
+        condition.phi_rad, condition.theta_rad, condition.psi_rad
+    )
+    x[sl.P : sl.R + 1] = condition.omega_b_rad_s
+    x[sl.NORTH : sl.DOWN + 1] = condition.position_ned_m
     x[sl.POWER] = condition.power_pct
-    x[sl.ELEVATOR:sl.RUDDER + 1] = condition.surfaces_rad
+    x[sl.ELEVATOR : sl.RUDDER + 1] = condition.surfaces_rad
     return PlantState(time_us, x)

@@ -61,8 +61,9 @@ class SensorConfig:
 
 def _vector3(table: _Table, key: str, low: float, high: float) -> FloatArray:
     value = table.take(key, list)
-    if len(value) != 3 or not all(isinstance(v, int | float) and not isinstance(v, bool)
-                                  for v in value):
+    if len(value) != 3 or not all(
+        isinstance(v, int | float) and not isinstance(v, bool) for v in value
+    ):
         raise table.error(key, f"expected 3 numbers, got {value!r}")
     if not all(low <= v <= high and math.isfinite(v) for v in value):
         raise table.error(key, f"{value} outside [{low}, {high}]")
@@ -74,73 +75,98 @@ def _period_us(table: _Table, frame_us: int | None = None) -> int:
     rate_hz = table.number("rate_hz", 0.1, 10000.0)
     period = 1e6 / rate_hz
     if abs(period - round(period)) > 1e-6:
-        raise table.error("rate_hz", f"1e6/{rate_hz} = {period} us is not a whole number "
-                                     "of microseconds")
+        raise table.error(
+            "rate_hz", f"1e6/{rate_hz} = {period} us is not a whole number of microseconds"
+        )
     if frame_us is not None and round(period) % frame_us:
-        raise table.error("rate_hz", f"period {round(period)} us is not a multiple of the "
-                                     f"IMU period {frame_us} us")
+        raise table.error(
+            "rate_hz",
+            f"period {round(period)} us is not a multiple of the IMU period {frame_us} us",
+        )
     return round(period)
 
 
 def _imu(t: _Table) -> ImuParams:
     gyro, accel = t.sub("gyro"), t.sub("accel")
     params = ImuParams(
-        period_us=_period_us(t), lever_arm_b_m=_vector3(t, "lever_arm_b_m", -20.0, 20.0),
+        period_us=_period_us(t),
+        lever_arm_b_m=_vector3(t, "lever_arm_b_m", -20.0, 20.0),
         gyro_noise_density_rad_s_sqrt_hz=gyro.number("angle_random_walk_deg_sqrt_h", 0.0, 10.0)
-        * DEG_TO_RAD / _SQRT_H_PER_SQRT_S,
+        * DEG_TO_RAD
+        / _SQRT_H_PER_SQRT_S,
         gyro_bias_sigma_rad_s=gyro.number("turn_on_bias_sigma_deg_h", 0.0, 36000.0)
-        * DEG_TO_RAD / _S_PER_H,
+        * DEG_TO_RAD
+        / _S_PER_H,
         gyro_bias_walk_rad_s_sqrt_s=gyro.number("bias_walk_deg_h_sqrt_h", 0.0, 1000.0)
-        * DEG_TO_RAD / _S_PER_H / _SQRT_H_PER_SQRT_S,
+        * DEG_TO_RAD
+        / _S_PER_H
+        / _SQRT_H_PER_SQRT_S,
         gyro_resolution_rad_s=gyro.number("resolution_deg_s", 0.0, 1.0) * DEG_TO_RAD,
-        accel_noise_density_m_s2_sqrt_hz=accel.number("velocity_random_walk_m_s_sqrt_h",
-                                                      0.0, 10.0) / _SQRT_H_PER_SQRT_S,
+        accel_noise_density_m_s2_sqrt_hz=accel.number("velocity_random_walk_m_s_sqrt_h", 0.0, 10.0)
+        / _SQRT_H_PER_SQRT_S,
         accel_bias_sigma_m_s2=accel.number("turn_on_bias_sigma_mg", 0.0, 1000.0) * _MG_TO_M_S2,
         accel_bias_walk_m_s2_sqrt_s=accel.number("bias_walk_mg_sqrt_h", 0.0, 100.0)
-        * _MG_TO_M_S2 / _SQRT_H_PER_SQRT_S,
-        accel_resolution_m_s2=accel.number("resolution_m_s2", 0.0, 1.0))
+        * _MG_TO_M_S2
+        / _SQRT_H_PER_SQRT_S,
+        accel_resolution_m_s2=accel.number("resolution_m_s2", 0.0, 1.0),
+    )
     for table in (gyro, accel, t):
         table.done()
     return params
 
 
 def _mag(t: _Table, frame_us: int) -> MagParams:
-    params = MagParams(_period_us(t, frame_us), _vector3(t, "earth_field_ned_gauss", -1.0, 1.0),
-                       t.number("noise_sigma_gauss", 0.0, 0.1),
-                       t.number("turn_on_bias_sigma_gauss", 0.0, 0.5))
+    params = MagParams(
+        _period_us(t, frame_us),
+        _vector3(t, "earth_field_ned_gauss", -1.0, 1.0),
+        t.number("noise_sigma_gauss", 0.0, 0.1),
+        t.number("turn_on_bias_sigma_gauss", 0.0, 0.5),
+    )
     t.done()
     return params
 
 
 def _baro(t: _Table, frame_us: int) -> BaroParams:
-    params = BaroParams(_period_us(t, frame_us), t.number("pressure_noise_sigma_pa", 0.0, 1000.0),
-                        t.number("pressure_bias_sigma_pa", 0.0, 5000.0),
-                        t.number("temperature_noise_sigma_k", 0.0, 10.0))
+    params = BaroParams(
+        _period_us(t, frame_us),
+        t.number("pressure_noise_sigma_pa", 0.0, 1000.0),
+        t.number("pressure_bias_sigma_pa", 0.0, 5000.0),
+        t.number("temperature_noise_sigma_k", 0.0, 10.0),
+    )
     t.done()
     return params
 
 
 def _pitot(t: _Table, frame_us: int) -> PitotParams:
-    params = PitotParams(_period_us(t, frame_us), t.number("noise_sigma_pa", 0.0, 1000.0),
-                         t.number("bias_sigma_pa", 0.0, 1000.0))
+    params = PitotParams(
+        _period_us(t, frame_us),
+        t.number("noise_sigma_pa", 0.0, 1000.0),
+        t.number("bias_sigma_pa", 0.0, 1000.0),
+    )
     t.done()
     return params
 
 
 def _vanes(t: _Table, frame_us: int) -> VaneParams:
-    params = VaneParams(_period_us(t, frame_us), t.number("time_constant_s", 0.0, 1.0),
-                        t.number("noise_sigma_deg", 0.0, 5.0) * DEG_TO_RAD,
-                        t.number("bias_sigma_deg", 0.0, 10.0) * DEG_TO_RAD)
+    params = VaneParams(
+        _period_us(t, frame_us),
+        t.number("time_constant_s", 0.0, 1.0),
+        t.number("noise_sigma_deg", 0.0, 5.0) * DEG_TO_RAD,
+        t.number("bias_sigma_deg", 0.0, 10.0) * DEG_TO_RAD,
+    )
     t.done()
     return params
 
 
 def _gps(t: _Table, frame_us: int) -> GpsParams:
-    params = GpsParams(_period_us(t, frame_us), round(t.number("latency_s", 0.0, 2.0) * 1e6),
-                       t.number("position_horizontal_sigma_m", 0.0, 100.0),
-                       t.number("position_vertical_sigma_m", 0.0, 100.0),
-                       t.number("velocity_horizontal_sigma_m_s", 0.0, 10.0),
-                       t.number("velocity_vertical_sigma_m_s", 0.0, 10.0))
+    params = GpsParams(
+        _period_us(t, frame_us),
+        round(t.number("latency_s", 0.0, 2.0) * 1e6),
+        t.number("position_horizontal_sigma_m", 0.0, 100.0),
+        t.number("position_vertical_sigma_m", 0.0, 100.0),
+        t.number("velocity_horizontal_sigma_m_s", 0.0, 10.0),
+        t.number("velocity_vertical_sigma_m_s", 0.0, 10.0),
+    )
     t.done()
     return params
 
@@ -173,10 +199,14 @@ def parse_sensor_config(data: dict[str, Any], source: str) -> SensorConfig:
     imu = _imu(top.sub("imu"))
     frame_us = imu.period_us
     try:
-        params = SensorParams(imu, _mag(top.sub("mag"), frame_us),
-                              _baro(top.sub("baro"), frame_us),
-                              _pitot(top.sub("pitot"), frame_us),
-                              _vanes(top.sub("vanes"), frame_us), _gps(top.sub("gps"), frame_us))
+        params = SensorParams(
+            imu,
+            _mag(top.sub("mag"), frame_us),
+            _baro(top.sub("baro"), frame_us),
+            _pitot(top.sub("pitot"), frame_us),
+            _vanes(top.sub("vanes"), frame_us),
+            _gps(top.sub("gps"), frame_us),
+        )
     except ValueError as exc:
         if isinstance(exc, ConfigError):
             raise
@@ -185,8 +215,9 @@ def parse_sensor_config(data: dict[str, Any], source: str) -> SensorConfig:
     return SensorConfig(source, seed, params)
 
 
-def load_sensor_config(path: str | Path | None = None,
-                       overrides: dict[str, Any] | None = None) -> SensorConfig:
+def load_sensor_config(
+    path: str | Path | None = None, overrides: dict[str, Any] | None = None
+) -> SensorConfig:
     """Read and validate a sensor config (default: the shipped ``configs/sensors.toml``).
 
     Parameters

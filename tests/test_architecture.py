@@ -10,8 +10,19 @@ CORE_DIRS = {
     "sitl_plant": ["aero", "atmosphere", "engine", "actuators", "dynamics", "sensors", "trim"],
     "autopilot": ["estimation", "control", "flight"],
 }
-BANNED = {"socket", "time", "pymavlink", "logging", "random", "os", "subprocess", "threading",
-          "asyncio", "select", "selectors"}
+BANNED = {
+    "socket",
+    "time",
+    "pymavlink",
+    "logging",
+    "random",
+    "os",
+    "subprocess",
+    "threading",
+    "asyncio",
+    "select",
+    "selectors",
+}
 OTHER = {"sitl_plant": "autopilot", "autopilot": "sitl_plant"}
 
 
@@ -39,8 +50,14 @@ def test_cores_import_no_io_clock_or_randomness(path):
     bad = [n for n in imported_names(path) if n.split(".")[0] in BANNED]
     assert not bad, f"{path.relative_to(ROOT)} imports {bad}"
     text = path.read_text()
-    for forbidden in ("os.environ", "np.random.seed", "numpy.random.seed", "perf_counter",
-                      "time.time(", "open("):
+    for forbidden in (
+        "os.environ",
+        "np.random.seed",
+        "numpy.random.seed",
+        "perf_counter",
+        "time.time(",
+        "open(",
+    ):
         assert forbidden not in text, f"{path.relative_to(ROOT)} uses {forbidden}"
 
 
@@ -64,13 +81,17 @@ def test_no_code_reads_the_shared_folder():
 
 #: Process shells gcs_tools must never drive directly: it talks to the processes over
 #: MAVLink, and uses only their cores, codecs and config loaders in process.
-PROCESS_SHELLS = ("autopilot.runtime", "autopilot.mavlink.endpoint", "autopilot.__main__",
-                  "sitl_plant.runtime.server", "sitl_plant.mavlink.endpoint",
-                  "sitl_plant.__main__")
+PROCESS_SHELLS = (
+    "autopilot.runtime",
+    "autopilot.mavlink.endpoint",
+    "autopilot.__main__",
+    "sitl_plant.runtime.server",
+    "sitl_plant.mavlink.endpoint",
+    "sitl_plant.__main__",
+)
 
 
-@pytest.mark.parametrize("path", list(modules("gcs_tools")),
-                         ids=lambda p: str(p.relative_to(ROOT)))
+@pytest.mark.parametrize("path", list(modules("gcs_tools")), ids=lambda p: str(p.relative_to(ROOT)))
 def test_gcs_tools_never_imports_a_process_shell(path):
     bad = [n for n in imported_names(path) if n.startswith(PROCESS_SHELLS)]
     assert not bad, f"{path.relative_to(ROOT)} imports {bad}"

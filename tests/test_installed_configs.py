@@ -7,8 +7,9 @@ from autopilot.config import default_config_path as autopilot_config_path
 from sitl_plant.config import default_config_path as plant_config_path
 
 
-@pytest.mark.parametrize("name", ["autopilot.toml", "plant.toml", "sensors.toml",
-                                  "scenarios/paper.toml"])
+@pytest.mark.parametrize(
+    "name", ["autopilot.toml", "plant.toml", "sensors.toml", "scenarios/paper.toml"]
+)
 def test_shipped_configs_are_found_outside_the_repository_root(tmp_path, monkeypatch, name):
     monkeypatch.chdir(tmp_path)  # no ./configs here
     for find in (autopilot_config_path, plant_config_path):

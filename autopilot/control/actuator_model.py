@@ -44,26 +44,33 @@ class ActuatorModelParams:
     packed: FloatArray = field(init=False, repr=False, compare=False)  #: (7,) w, pos, rate
 
     def __post_init__(self) -> None:
-        check_range("bandwidth_rad_s", self.bandwidth_rad_s,
-                    Interval(0.0, 200.0, unit="rad/s"))
+        check_range("bandwidth_rad_s", self.bandwidth_rad_s, Interval(0.0, 200.0, unit="rad/s"))
         rates = np.array(self.rate_limits_rad_s, dtype=np.float64).reshape(-1)
         if rates.shape != (3,):
-            raise FieldError("rate_limits_rad_s", rates.shape, "must have 3 elements",
-                             got=f"shape {rates.shape}")
-        check_elements("rate_limits_rad_s", rates, Interval(0.0, unit="rad/s", inf_ok=True),
-                       SURFACE_AXES, note="inf: no rate limit")
+            raise FieldError(
+                "rate_limits_rad_s", rates.shape, "must have 3 elements", got=f"shape {rates.shape}"
+            )
+        check_elements(
+            "rate_limits_rad_s",
+            rates,
+            Interval(0.0, unit="rad/s", inf_ok=True),
+            SURFACE_AXES,
+            note="inf: no rate limit",
+        )
         rates.setflags(write=False)
         object.__setattr__(self, "rate_limits_rad_s", rates)
-        packed = np.concatenate([[self.bandwidth_rad_s], self.position_limits.as_array(),
-                                 rates])
+        packed = np.concatenate([[self.bandwidth_rad_s], self.position_limits.as_array(), rates])
         packed.setflags(write=False)
         object.__setattr__(self, "packed", packed)
 
     @classmethod
     def from_packed(cls, packed: FloatArray) -> ActuatorModelParams:
         """The parameters back from their ``packed`` vector (bandwidth, positions, rates)."""
-        return cls(float(packed[0]), SurfaceLimits(*(float(v) for v in packed[1:4])),
-                   np.array(packed[4:7], dtype=np.float64))
+        return cls(
+            float(packed[0]),
+            SurfaceLimits(*(float(v) for v in packed[1:4])),
+            np.array(packed[4:7], dtype=np.float64),
+        )
 
     @property
     def rate_saturation_gap_rad(self) -> FloatArray:
@@ -86,8 +93,9 @@ def _lag_one(delta: float, cmd: float, dt_s: float, w: float, rate: float) -> fl
 
 
 @numba.njit(cache=True)
-def actuator_kernel(delta: FloatArray, cmd: FloatArray, dt_s: float,
-                    packed: FloatArray) -> FloatArray:
+def actuator_kernel(
+    delta: FloatArray, cmd: FloatArray, dt_s: float, packed: FloatArray
+) -> FloatArray:
     """Advance the three surfaces by ``dt_s`` with the commands held.
 
     Parameters
@@ -115,8 +123,9 @@ def actuator_kernel(delta: FloatArray, cmd: FloatArray, dt_s: float,
     return out
 
 
-def step(deflection_rad: FloatArray, command_rad: FloatArray, dt_s: float,
-         params: ActuatorModelParams) -> FloatArray:
+def step(
+    deflection_rad: FloatArray, command_rad: FloatArray, dt_s: float, params: ActuatorModelParams
+) -> FloatArray:
     """Advance the onboard actuator model by ``dt_s``.
 
     Parameters
@@ -135,5 +144,9 @@ def step(deflection_rad: FloatArray, command_rad: FloatArray, dt_s: float,
     numpy.ndarray
         (3,) new modelled deflections, rad.
     """
-    return actuator_kernel(np.asarray(deflection_rad, dtype=np.float64),
-                           np.asarray(command_rad, dtype=np.float64), dt_s, params.packed)
+    return actuator_kernel(
+        np.asarray(deflection_rad, dtype=np.float64),
+        np.asarray(command_rad, dtype=np.float64),
+        dt_s,
+        params.packed,
+    )

@@ -77,8 +77,14 @@ from autopilot.control.types import (
 
 
 @numba.njit(cache=True)
-def _e2_dot(state: FloatArray, gains: FloatArray, e2: FloatArray, predicted: FloatArray,
-            dt_s: float, new_state: FloatArray) -> FloatArray:
+def _e2_dot(
+    state: FloatArray,
+    gains: FloatArray,
+    e2: FloatArray,
+    predicted: FloatArray,
+    dt_s: float,
+    new_state: FloatArray,
+) -> FloatArray:
     """Select e2' (rad/s^2); always advance the measured-derivative filter."""
     raw = (e2 - state[ST_E2_PREV]) / dt_s
     k = 1.0 - math.exp(-dt_s / gains[GN_E2DOT_TAU])
@@ -90,8 +96,9 @@ def _e2_dot(state: FloatArray, gains: FloatArray, e2: FloatArray, predicted: Flo
 
 
 @numba.njit(cache=True)
-def finalize_step(state: FloatArray, inp: FloatArray, new_state: FloatArray,
-                  out: FloatArray) -> FloatArray:
+def finalize_step(
+    state: FloatArray, inp: FloatArray, new_state: FloatArray, out: FloatArray
+) -> FloatArray:
     """Hold the actual deflections and the old state if anything is not finite."""
     ok = np.all(np.isfinite(new_state)) and np.all(np.isfinite(out))
     out[OUT_VALID] = 1.0 if ok else 0.0
@@ -102,8 +109,14 @@ def finalize_step(state: FloatArray, inp: FloatArray, new_state: FloatArray,
 
 
 @numba.njit(cache=True)
-def tsmc_step_kernel(state: FloatArray, inp: FloatArray, dt_s: float, gains: FloatArray,
-                     model: FloatArray, coef: FloatArray) -> tuple[FloatArray, FloatArray]:
+def tsmc_step_kernel(
+    state: FloatArray,
+    inp: FloatArray,
+    dt_s: float,
+    gains: FloatArray,
+    model: FloatArray,
+    coef: FloatArray,
+) -> tuple[FloatArray, FloatArray]:
     """Run one TSMC step on flat vectors (the hot-loop entry point).
 
     Parameters
@@ -137,9 +150,8 @@ def tsmc_step_kernel(state: FloatArray, inp: FloatArray, dt_s: float, gains: Flo
     x2c, x2c_dot = out[OUT_X2C], out[OUT_X2C_DOT]
     u_act = inp[IN_SURFACE].copy()
     known2 = f2 + matvec3(g2, u_act)
-    z2_new, m2_hat, _ = ndo_kernel(state[ST_Z2], inp[IN_P:IN_R + 1], known2, dt_s,
-                                   gains[GN_L2])
-    e2 = inp[IN_P:IN_R + 1] - x2c
+    z2_new, m2_hat, _ = ndo_kernel(state[ST_Z2], inp[IN_P : IN_R + 1], known2, dt_s, gains[GN_L2])
+    e2 = inp[IN_P : IN_R + 1] - x2c
     e2_dot = _e2_dot(state, gains, e2, known2 + m2_hat - x2c_dot, dt_s, new_state)
     a, rho1, rho2 = gains[GN_A], gains[GN_RHO1], gains[GN_RHO2]
     s = sliding_surface(e2, e2_dot, a, rho1, rho2)
@@ -149,9 +161,9 @@ def tsmc_step_kernel(state: FloatArray, inp: FloatArray, dt_s: float, gains: Flo
     u_unsat = u1 + u2
     limits = gains[GN_LIMIT]
     w = reaching_integrand(e2_dot, s, a, rho1, rho2, gains[GN_K2], gains[GN_K3])
-    new_state[ST_NU] = integrate_with_anti_windup(state[ST_NU], w, dt_s, g2, g2_inv,
-                                                  u_unsat, limits, u_act,
-                                                  gains[GN_RATE_GAP])
+    new_state[ST_NU] = integrate_with_anti_windup(
+        state[ST_NU], w, dt_s, g2, g2_inv, u_unsat, limits, u_act, gains[GN_RATE_GAP]
+    )
     new_state[ST_Z2] = z2_new
     out[OUT_CMD] = saturate_command(u_unsat, limits)
     out[OUT_E2], out[OUT_E2DOT], out[OUT_S] = e2, e2_dot, s
@@ -160,15 +172,15 @@ def tsmc_step_kernel(state: FloatArray, inp: FloatArray, dt_s: float, gains: Flo
 
 
 @numba.njit(cache=True)
-def initial_state_kernel(inp: FloatArray, gains: FloatArray, model: FloatArray,
-                         coef: FloatArray) -> FloatArray:
+def initial_state_kernel(
+    inp: FloatArray, gains: FloatArray, model: FloatArray, coef: FloatArray
+) -> FloatArray:
     """Return the bumpless engagement state vector (N_STATE_TSMC,); see ``initial_state``."""
     f1, g1, f2, g2, _, _ = compute_model_terms(inp, model, coef)
     return initial_common_state(inp, gains, f1, g1, f2, g2, N_STATE_TSMC)
 
 
-def initial_state(inp: ControllerInput, gains: TsmcGains,
-                  model: OnboardModelParams) -> TsmcState:
+def initial_state(inp: ControllerInput, gains: TsmcGains, model: OnboardModelParams) -> TsmcState:
     """Return the state for engaging the TSMC in steady flight without a command jump.
 
     Parameters
@@ -187,13 +199,15 @@ def initial_state(inp: ControllerInput, gains: TsmcGains,
         steady-flight estimates ``M1_hat = -(f1 + g1 x2)`` and ``M2_hat = -(f2 + g2 u)``,
         reaching-law integral zero; the first command then equals ``u``.
     """
-    vec = initial_state_kernel(inp.to_array(), gains.packed, model.packed,
-                               model.morelli_coefficients)
+    vec = initial_state_kernel(
+        inp.to_array(), gains.packed, model.packed, model.morelli_coefficients
+    )
     return TsmcState.from_array(vec)
 
 
-def step(state: TsmcState, inp: ControllerInput, dt_s: float, gains: TsmcGains,
-         model: OnboardModelParams) -> tuple[TsmcState, ControllerOutput]:
+def step(
+    state: TsmcState, inp: ControllerInput, dt_s: float, gains: TsmcGains, model: OnboardModelParams
+) -> tuple[TsmcState, ControllerOutput]:
     """Run one TSMC control step.
 
     Parameters
@@ -214,6 +228,12 @@ def step(state: TsmcState, inp: ControllerInput, dt_s: float, gains: TsmcGains,
     tuple
         New state and the saturated surface command with diagnostics.
     """
-    new_vec, out = tsmc_step_kernel(state.to_array(), inp.to_array(), dt_s, gains.packed,
-                                    model.packed, model.morelli_coefficients)
+    new_vec, out = tsmc_step_kernel(
+        state.to_array(),
+        inp.to_array(),
+        dt_s,
+        gains.packed,
+        model.packed,
+        model.morelli_coefficients,
+    )
     return TsmcState.from_array(new_vec), ControllerOutput.from_array(out)

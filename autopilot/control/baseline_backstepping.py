@@ -54,8 +54,14 @@ from autopilot.control.types import (
 
 
 @numba.njit(cache=True)
-def baseline_step_kernel(state: FloatArray, inp: FloatArray, dt_s: float, gains: FloatArray,
-                         model: FloatArray, coef: FloatArray) -> tuple[FloatArray, FloatArray]:
+def baseline_step_kernel(
+    state: FloatArray,
+    inp: FloatArray,
+    dt_s: float,
+    gains: FloatArray,
+    model: FloatArray,
+    coef: FloatArray,
+) -> tuple[FloatArray, FloatArray]:
     """Run one baseline step on flat vectors (the hot-loop entry point).
 
     Parameters
@@ -82,7 +88,7 @@ def baseline_step_kernel(state: FloatArray, inp: FloatArray, dt_s: float, gains:
     new_state = np.empty(N_STATE_BASELINE)
     out = np.zeros(N_OUTPUT)
     outer_loop_kernel(state, inp, dt_s, gains, f1, g1, new_state, out)
-    x2 = inp[IN_P:IN_R + 1]
+    x2 = inp[IN_P : IN_R + 1]
     known2 = f2 + matvec3(g2, inp[IN_SURFACE].copy())
     z2_new, m2_hat, _ = ndo_kernel(state[ST_Z2], x2, known2, dt_s, gains[GN_L2])
     e2 = x2 - out[OUT_X2C]
@@ -96,15 +102,17 @@ def baseline_step_kernel(state: FloatArray, inp: FloatArray, dt_s: float, gains:
 
 
 @numba.njit(cache=True)
-def initial_state_kernel(inp: FloatArray, gains: FloatArray, model: FloatArray,
-                         coef: FloatArray) -> FloatArray:
+def initial_state_kernel(
+    inp: FloatArray, gains: FloatArray, model: FloatArray, coef: FloatArray
+) -> FloatArray:
     """Return the bumpless engagement state vector (N_STATE_BASELINE,)."""
     f1, g1, f2, g2, _, _ = compute_model_terms(inp, model, coef)
     return initial_common_state(inp, gains, f1, g1, f2, g2, N_STATE_BASELINE)
 
 
-def initial_state(inp: ControllerInput, gains: BaselineGains,
-                  model: OnboardModelParams) -> BaselineState:
+def initial_state(
+    inp: ControllerInput, gains: BaselineGains, model: OnboardModelParams
+) -> BaselineState:
     """Return the state for engaging the baseline in steady flight without a jump.
 
     Parameters
@@ -121,13 +129,19 @@ def initial_state(inp: ControllerInput, gains: BaselineGains,
     BaselineState
         Same engagement rule as ``attitude_controller.initial_state``.
     """
-    vec = initial_state_kernel(inp.to_array(), gains.packed, model.packed,
-                               model.morelli_coefficients)
+    vec = initial_state_kernel(
+        inp.to_array(), gains.packed, model.packed, model.morelli_coefficients
+    )
     return BaselineState.from_array(vec)
 
 
-def step(state: BaselineState, inp: ControllerInput, dt_s: float, gains: BaselineGains,
-         model: OnboardModelParams) -> tuple[BaselineState, ControllerOutput]:
+def step(
+    state: BaselineState,
+    inp: ControllerInput,
+    dt_s: float,
+    gains: BaselineGains,
+    model: OnboardModelParams,
+) -> tuple[BaselineState, ControllerOutput]:
     """Run one baseline control step.
 
     Parameters
@@ -148,7 +162,12 @@ def step(state: BaselineState, inp: ControllerInput, dt_s: float, gains: Baselin
     tuple
         New state and the saturated surface command with diagnostics.
     """
-    new_vec, out = baseline_step_kernel(state.to_array(), inp.to_array(), dt_s,
-                                        gains.packed, model.packed,
-                                        model.morelli_coefficients)
+    new_vec, out = baseline_step_kernel(
+        state.to_array(),
+        inp.to_array(),
+        dt_s,
+        gains.packed,
+        model.packed,
+        model.morelli_coefficients,
+    )
     return BaselineState.from_array(new_vec), ControllerOutput.from_array(out)

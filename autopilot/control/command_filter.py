@@ -57,13 +57,18 @@ def transition_matrix(wn: float, zeta: float, dt_s: float) -> tuple[float, float
     wd = wn * math.sqrt(1.0 - zeta * zeta)
     decay = math.exp(-sigma * dt_s)
     c, s = math.cos(wd * dt_s), math.sin(wd * dt_s)
-    return (decay * (c + sigma / wd * s), decay * s / wd,
-            -decay * wn * wn / wd * s, decay * (c - sigma / wd * s))
+    return (
+        decay * (c + sigma / wd * s),
+        decay * s / wd,
+        -decay * wn * wn / wd * s,
+        decay * (c - sigma / wd * s),
+    )
 
 
 @numba.njit(cache=True)
-def command_filter_kernel(y: FloatArray, ydot: FloatArray, y_d: FloatArray, dt_s: float,
-                          wn: float, zeta: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+def command_filter_kernel(
+    y: FloatArray, ydot: FloatArray, y_d: FloatArray, dt_s: float, wn: float, zeta: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Advance the filter one step with ``y_d`` held over it.
 
     Parameters
@@ -91,8 +96,9 @@ def command_filter_kernel(y: FloatArray, ydot: FloatArray, y_d: FloatArray, dt_s
     return y_new, yd_new, ydd_new
 
 
-def step(state: CommandFilterState, y_d_rad: FloatArray, dt_s: float,
-         gains: CommandFilterGains) -> tuple[CommandFilterState, CommandFilterOutput]:
+def step(
+    state: CommandFilterState, y_d_rad: FloatArray, dt_s: float, gains: CommandFilterGains
+) -> tuple[CommandFilterState, CommandFilterOutput]:
     """Advance the command filter by ``dt_s``.
 
     Parameters
@@ -111,7 +117,12 @@ def step(state: CommandFilterState, y_d_rad: FloatArray, dt_s: float,
     tuple
         New state and the filtered command with its derivatives.
     """
-    y, yd, ydd = command_filter_kernel(state.y_c_rad, state.y_c_dot_rad_s,
-                                       np.asarray(y_d_rad, dtype=np.float64), dt_s,
-                                       gains.natural_frequency_rad_s, gains.damping_ratio)
+    y, yd, ydd = command_filter_kernel(
+        state.y_c_rad,
+        state.y_c_dot_rad_s,
+        np.asarray(y_d_rad, dtype=np.float64),
+        dt_s,
+        gains.natural_frequency_rad_s,
+        gains.damping_ratio,
+    )
     return CommandFilterState(y, yd), CommandFilterOutput(y, yd, ydd)

@@ -57,8 +57,9 @@ def observer_shape(x: FloatArray, c: float) -> tuple[FloatArray, FloatArray]:
 
 
 @numba.njit(cache=True)
-def ndo_kernel(z: FloatArray, x: FloatArray, known_rate: FloatArray, dt_s: float,
-               c: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+def ndo_kernel(
+    z: FloatArray, x: FloatArray, known_rate: FloatArray, dt_s: float, c: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Read the disturbance estimate and advance the observer one step.
 
     Parameters
@@ -110,8 +111,9 @@ def initial_state(x: FloatArray, c: float, m_hat0: FloatArray | None = None) -> 
     return NdoState(m0 - p)
 
 
-def step(state: NdoState, x: FloatArray, known_rate: FloatArray, dt_s: float,
-         c: float) -> tuple[NdoState, NdoOutput]:
+def step(
+    state: NdoState, x: FloatArray, known_rate: FloatArray, dt_s: float, c: float
+) -> tuple[NdoState, NdoOutput]:
     """Advance one observer by ``dt_s``.
 
     Parameters
@@ -132,6 +134,7 @@ def step(state: NdoState, x: FloatArray, known_rate: FloatArray, dt_s: float,
     tuple
         New state and the estimate read at the start of the step.
     """
-    z_new, m_hat, gain = ndo_kernel(state.z, np.asarray(x, dtype=np.float64),
-                                    np.asarray(known_rate, dtype=np.float64), dt_s, c)
+    z_new, m_hat, gain = ndo_kernel(
+        state.z, np.asarray(x, dtype=np.float64), np.asarray(known_rate, dtype=np.float64), dt_s, c
+    )
     return NdoState(z_new), NdoOutput(m_hat, gain)

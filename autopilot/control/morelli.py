@@ -43,11 +43,25 @@ def _poly(c: FloatArray, row: int, order: int, x: float) -> float:
 def _static_lateral(c: FloatArray, a: float, b: float) -> tuple[float, float]:
     """Return C_l0 and C_n0 (letters h and o)."""
     a2, b2 = a * a, b * b
-    cl0 = (c[_H, 0] * b + c[_H, 1] * a * b + c[_H, 2] * a2 * b + c[_H, 3] * b2
-           + c[_H, 4] * a * b2 + c[_H, 5] * a2 * a * b + c[_H, 6] * a2 * a2 * b
-           + c[_H, 7] * a2 * b2)
-    cn0 = (c[_O, 0] * b + c[_O, 1] * a * b + c[_O, 2] * b2 + c[_O, 3] * a * b2
-           + c[_O, 4] * a2 * b + c[_O, 5] * a2 * b2 + c[_O, 6] * a2 * a * b)
+    cl0 = (
+        c[_H, 0] * b
+        + c[_H, 1] * a * b
+        + c[_H, 2] * a2 * b
+        + c[_H, 3] * b2
+        + c[_H, 4] * a * b2
+        + c[_H, 5] * a2 * a * b
+        + c[_H, 6] * a2 * a2 * b
+        + c[_H, 7] * a2 * b2
+    )
+    cn0 = (
+        c[_O, 0] * b
+        + c[_O, 1] * a * b
+        + c[_O, 2] * b2
+        + c[_O, 3] * a * b2
+        + c[_O, 4] * a2 * b
+        + c[_O, 5] * a2 * b2
+        + c[_O, 6] * a2 * a * b
+    )
     return cl0, cn0
 
 
@@ -55,22 +69,56 @@ def _static_lateral(c: FloatArray, a: float, b: float) -> tuple[float, float]:
 def _control_power(c: FloatArray, a: float, b: float) -> tuple[float, float, float, float]:
     """Return C_l,da, C_l,dr, C_n,da, C_n,dr (letters k, l, r, s), per rad."""
     a2 = a * a
-    clda = (c[_K, 0] + c[_K, 1] * a + c[_K, 2] * b + c[_K, 3] * a2 + c[_K, 4] * a * b
-            + c[_K, 5] * a2 * b + c[_K, 6] * a2 * a)
-    cldr = (c[_L, 0] + c[_L, 1] * a + c[_L, 2] * b + c[_L, 3] * a * b + c[_L, 4] * a2 * b
-            + c[_L, 5] * a2 * a * b + c[_L, 6] * b * b)
-    cnda = (c[_R, 0] + c[_R, 1] * a + c[_R, 2] * b + c[_R, 3] * a * b + c[_R, 4] * a2 * b
-            + c[_R, 5] * a2 * a * b + c[_R, 6] * a2 + c[_R, 7] * a2 * a
-            + c[_R, 8] * b * b * b + c[_R, 9] * a * b * b * b)
-    cndr = (c[_S, 0] + c[_S, 1] * a + c[_S, 2] * b + c[_S, 3] * a * b + c[_S, 4] * a2 * b
-            + c[_S, 5] * a2)
+    clda = (
+        c[_K, 0]
+        + c[_K, 1] * a
+        + c[_K, 2] * b
+        + c[_K, 3] * a2
+        + c[_K, 4] * a * b
+        + c[_K, 5] * a2 * b
+        + c[_K, 6] * a2 * a
+    )
+    cldr = (
+        c[_L, 0]
+        + c[_L, 1] * a
+        + c[_L, 2] * b
+        + c[_L, 3] * a * b
+        + c[_L, 4] * a2 * b
+        + c[_L, 5] * a2 * a * b
+        + c[_L, 6] * b * b
+    )
+    cnda = (
+        c[_R, 0]
+        + c[_R, 1] * a
+        + c[_R, 2] * b
+        + c[_R, 3] * a * b
+        + c[_R, 4] * a2 * b
+        + c[_R, 5] * a2 * a * b
+        + c[_R, 6] * a2
+        + c[_R, 7] * a2 * a
+        + c[_R, 8] * b * b * b
+        + c[_R, 9] * a * b * b * b
+    )
+    cndr = (
+        c[_S, 0]
+        + c[_S, 1] * a
+        + c[_S, 2] * b
+        + c[_S, 3] * a * b
+        + c[_S, 4] * a2 * b
+        + c[_S, 5] * a2
+    )
     return clda, cldr, cnda, cndr
 
 
 @numba.njit(cache=True)
-def compute_coefficients(c: FloatArray, angles_rad: FloatArray, surfaces_rad: FloatArray,
-                         rates_hat: FloatArray, xcg_frac_mac: float,
-                         chord_over_span: float) -> tuple[FloatArray, FloatArray]:
+def compute_coefficients(
+    c: FloatArray,
+    angles_rad: FloatArray,
+    surfaces_rad: FloatArray,
+    rates_hat: FloatArray,
+    xcg_frac_mac: float,
+    chord_over_span: float,
+) -> tuple[FloatArray, FloatArray]:
     """Compute the body-axis force and moment coefficients and their control derivatives.
 
     Parameters
@@ -103,14 +151,28 @@ def compute_coefficients(c: FloatArray, angles_rad: FloatArray, surfaces_rad: Fl
     de, da, dr = surfaces_rad[0], surfaces_rad[1], surfaces_rad[2]
     ph, qh, rh = rates_hat[0], rates_hat[1], rates_hat[2]
     a2 = a * a
-    cx0 = (c[_A, 0] + c[_A, 1] * a + c[_A, 2] * de * de + c[_A, 3] * de + c[_A, 4] * a * de
-           + c[_A, 5] * a2 + c[_A, 6] * a2 * a)
+    cx0 = (
+        c[_A, 0]
+        + c[_A, 1] * a
+        + c[_A, 2] * de * de
+        + c[_A, 3] * de
+        + c[_A, 4] * a * de
+        + c[_A, 5] * a2
+        + c[_A, 6] * a2 * a
+    )
     cy0 = c[_C, 0] * b + c[_C, 1] * da + c[_C, 2] * dr
-    cz_alpha = (c[_F, 0] + c[_F, 1] * a + c[_F, 2] * a2 + c[_F, 3] * a2 * a
-                + c[_F, 4] * a2 * a2)
+    cz_alpha = c[_F, 0] + c[_F, 1] * a + c[_F, 2] * a2 + c[_F, 3] * a2 * a + c[_F, 4] * a2 * a2
     cz0 = cz_alpha * (1.0 - b * b) + c[_F, 5] * de
-    cm0 = (c[_M, 0] + c[_M, 1] * a + c[_M, 2] * de + c[_M, 3] * a * de + c[_M, 4] * de * de
-           + c[_M, 5] * a2 * de + c[_M, 6] * de * de * de + c[_M, 7] * a * de * de)
+    cm0 = (
+        c[_M, 0]
+        + c[_M, 1] * a
+        + c[_M, 2] * de
+        + c[_M, 3] * a * de
+        + c[_M, 4] * de * de
+        + c[_M, 5] * a2 * de
+        + c[_M, 6] * de * de * de
+        + c[_M, 7] * a * de * de
+    )
     cl0, cn0 = _static_lateral(c, a, b)
     clda, cldr, cnda, cndr = _control_power(c, a, b)
     shift = MORELLI_XCG_REF - xcg_frac_mac
@@ -120,15 +182,28 @@ def compute_coefficients(c: FloatArray, angles_rad: FloatArray, surfaces_rad: Fl
     out[CZ] = cz0 + _poly(c, _G, 4, a) * qh
     out[CL] = cl0 + _poly(c, _I, 3, a) * ph + _poly(c, _J, 4, a) * rh + clda * da + cldr * dr
     out[CM] = cm0 + _poly(c, _N, 5, a) * qh + out[CZ] * shift
-    out[CN] = (cn0 + _poly(c, _P, 4, a) * ph + _poly(c, _Q, 2, a) * rh + cnda * da
-               + cndr * dr - out[CY] * shift * chord_over_span)
+    out[CN] = (
+        cn0
+        + _poly(c, _P, 4, a) * ph
+        + _poly(c, _Q, 2, a) * rh
+        + cnda * da
+        + cndr * dr
+        - out[CY] * shift * chord_over_span
+    )
     d = np.zeros((6, 3))
     d[CX, 0] = 2.0 * c[_A, 2] * de + c[_A, 3] + c[_A, 4] * a
     d[CY, 1], d[CY, 2] = c[_C, 1], c[_C, 2]
     d[CZ, 0] = c[_F, 5]
     d[CL, 1], d[CL, 2] = clda, cldr
-    d[CM, 0] = (c[_M, 2] + c[_M, 3] * a + 2.0 * c[_M, 4] * de + c[_M, 5] * a2
-                + 3.0 * c[_M, 6] * de * de + 2.0 * c[_M, 7] * a * de + c[_F, 5] * shift)
+    d[CM, 0] = (
+        c[_M, 2]
+        + c[_M, 3] * a
+        + 2.0 * c[_M, 4] * de
+        + c[_M, 5] * a2
+        + 3.0 * c[_M, 6] * de * de
+        + 2.0 * c[_M, 7] * a * de
+        + c[_F, 5] * shift
+    )
     d[CN, 1] = cnda - c[_C, 1] * shift * chord_over_span
     d[CN, 2] = cndr - c[_C, 2] * shift * chord_over_span
     return out, d

@@ -118,8 +118,9 @@ def _wind_angle_rates(inp: FloatArray, acc_b: FloatArray) -> tuple[float, float]
 
 
 @numba.njit(cache=True)
-def compute_model_terms(inp: FloatArray, model: FloatArray, coef: FloatArray) -> tuple[
-        FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+def compute_model_terms(
+    inp: FloatArray, model: FloatArray, coef: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """Evaluate f1, g1, f2, g2, f3 and h(x1) u of eq. (1).
 
     Parameters
@@ -149,13 +150,16 @@ def compute_model_terms(inp: FloatArray, model: FloatArray, coef: FloatArray) ->
     angles = np.array([alpha, beta])
     rates_hat = np.array([p * span / (2.0 * v), q * chord / (2.0 * v), r * span / (2.0 * v)])
     surf = inp[IN_SURFACE].copy()
-    cfu, dcdu = compute_coefficients(coef, angles, surf, rates_hat, model[MD_XCG],
-                                     chord / span)
-    cf0, _ = compute_coefficients(coef, angles, np.zeros(3), rates_hat, model[MD_XCG],
-                                  chord / span)
+    cfu, dcdu = compute_coefficients(coef, angles, surf, rates_hat, model[MD_XCG], chord / span)
+    cf0, _ = compute_coefficients(coef, angles, np.zeros(3), rates_hat, model[MD_XCG], chord / span)
     g = model[MD_G]
-    grav_b = np.array([-g * math.sin(theta), g * math.cos(theta) * math.sin(phi),
-                       g * math.cos(theta) * math.cos(phi)])
+    grav_b = np.array(
+        [
+            -g * math.sin(theta),
+            g * math.cos(theta) * math.sin(phi),
+            g * math.cos(theta) * math.cos(phi),
+        ]
+    )
     qs_m = qbar * area / mass
     acc0 = qs_m * cf0[0:3] + grav_b
     acc0[0] += model[MD_THRUST_PER_THROTTLE] * inp[IN_THROTTLE] / mass
@@ -164,8 +168,12 @@ def compute_model_terms(inp: FloatArray, model: FloatArray, coef: FloatArray) ->
     h1u = np.zeros(3)
     h1u[0], h1u[1] = _wind_angle_rates(inp, qs_m * (cfu[0:3] - cf0[0:3]))
     g1 = compute_kinematic_matrix(alpha, beta, phi, theta)
-    f3 = np.array([q * math.cos(phi) - r * math.sin(phi),
-                   (q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta)])
+    f3 = np.array(
+        [
+            q * math.cos(phi) - r * math.sin(phi),
+            (q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta),
+        ]
+    )
     scale = np.array([qbar * area * span, qbar * area * chord, qbar * area * span])
     moment = scale * cfu[3:6]
     dmdu = np.empty((3, 3))
@@ -196,6 +204,7 @@ def evaluate_onboard_model(inp: ControllerInput, model: OnboardModelParams) -> O
     OnboardModelTerms
         f1, g1, f2, g2, f3 and the surface force term h(x1) u.
     """
-    f1, g1, f2, g2, f3, h1u = compute_model_terms(inp.to_array(), model.packed,
-                                                  model.morelli_coefficients)
+    f1, g1, f2, g2, f3, h1u = compute_model_terms(
+        inp.to_array(), model.packed, model.morelli_coefficients
+    )
     return OnboardModelTerms(f1, g1, f2, g2, f3, h1u)

@@ -52,9 +52,16 @@ from autopilot.control.types import (
 
 
 @numba.njit(cache=True)
-def outer_loop_kernel(state: FloatArray, inp: FloatArray, dt_s: float, gains: FloatArray,
-                      f1: FloatArray, g1: FloatArray, new_state: FloatArray,
-                      out: FloatArray) -> None:
+def outer_loop_kernel(
+    state: FloatArray,
+    inp: FloatArray,
+    dt_s: float,
+    gains: FloatArray,
+    f1: FloatArray,
+    g1: FloatArray,
+    new_state: FloatArray,
+    out: FloatArray,
+) -> None:
     """Run the outer loop; write its state into ``new_state`` and signals into ``out``.
 
     Parameters
@@ -73,15 +80,23 @@ def outer_loop_kernel(state: FloatArray, inp: FloatArray, dt_s: float, gains: Fl
         Written: ``ST_YC .. ST_Z1`` of the new state and ``OUT_YC .. OUT_X2C_DOT``.
     """
     x1 = inp[0:3]
-    x2 = inp[IN_P:IN_R + 1]
-    y_c, yc_dot, _ = command_filter_kernel(state[ST_YC], state[ST_YC_DOT], inp[IN_TARGET],
-                                           dt_s, gains[GN_CF_WN], gains[GN_CF_ZETA])
+    x2 = inp[IN_P : IN_R + 1]
+    y_c, yc_dot, _ = command_filter_kernel(
+        state[ST_YC], state[ST_YC_DOT], inp[IN_TARGET], dt_s, gains[GN_CF_WN], gains[GN_CF_ZETA]
+    )
     e1 = x1 - y_c
     z1_new, m1_hat, _ = ndo_kernel(state[ST_Z1], x1, f1 + matvec3(g1, x2), dt_s, gains[GN_L1])
     x2c_bar = -matvec3(invert3(g1), gains[GN_K1] * e1 + f1 + m1_hat - yc_dot)
-    y1, y2 = ntd_kernel(state[ST_NTD_Y1], state[ST_NTD_Y2], x2c_bar, dt_s,
-                        gains[GN_NTD_GAMMA], gains[GN_NTD_DELTA],
-                        int(gains[GN_NTD_SUBSTEPS]), gains[GN_NTD_DAMPING])
+    y1, y2 = ntd_kernel(
+        state[ST_NTD_Y1],
+        state[ST_NTD_Y2],
+        x2c_bar,
+        dt_s,
+        gains[GN_NTD_GAMMA],
+        gains[GN_NTD_DELTA],
+        int(gains[GN_NTD_SUBSTEPS]),
+        gains[GN_NTD_DAMPING],
+    )
     new_state[ST_YC], new_state[ST_YC_DOT] = y_c, yc_dot
     new_state[ST_NTD_Y1], new_state[ST_NTD_Y2] = y1, y2
     new_state[ST_Z1] = z1_new
@@ -91,8 +106,15 @@ def outer_loop_kernel(state: FloatArray, inp: FloatArray, dt_s: float, gains: Fl
 
 
 @numba.njit(cache=True)
-def initial_common_state(inp: FloatArray, gains: FloatArray, f1: FloatArray, g1: FloatArray,
-                         f2: FloatArray, g2: FloatArray, n_state: int) -> FloatArray:
+def initial_common_state(
+    inp: FloatArray,
+    gains: FloatArray,
+    f1: FloatArray,
+    g1: FloatArray,
+    f2: FloatArray,
+    g2: FloatArray,
+    n_state: int,
+) -> FloatArray:
     """Return a state for engaging the controller in steady flight (bumpless).
 
     The command filter starts at the current x1 at rest, the NTD at the current rates at
@@ -119,7 +141,7 @@ def initial_common_state(inp: FloatArray, gains: FloatArray, f1: FloatArray, g1:
     """
     state = np.zeros(n_state)
     x1 = inp[0:3].copy()
-    x2 = inp[IN_P:IN_R + 1].copy()
+    x2 = inp[IN_P : IN_R + 1].copy()
     state[ST_YC] = x1
     state[ST_NTD_Y1] = x2
     p1, _ = observer_shape(x1, gains[GN_L1])

@@ -35,15 +35,21 @@ from autopilot.control.types import FloatArray
 
 
 @numba.njit(cache=True)
-def reaching_integrand(e2_dot: FloatArray, s: FloatArray, a: FloatArray, rho1: float,
-                       rho2: float, k2: FloatArray, k3: FloatArray) -> FloatArray:
+def reaching_integrand(
+    e2_dot: FloatArray,
+    s: FloatArray,
+    a: FloatArray,
+    rho1: float,
+    rho2: float,
+    k2: FloatArray,
+    k3: FloatArray,
+) -> FloatArray:
     """Return the integrand of u2 in eq. (14), rad/s^3, shape (3,)."""
     r = rho1 / rho2
     w = np.empty(3)
     for i in range(3):
         sgn = 1.0 if s[i] > 0.0 else (-1.0 if s[i] < 0.0 else 0.0)
-        w[i] = rho2 / (a[i] * rho1) * signed_power(e2_dot[i], 2.0 - r) + k2[i] * s[i] \
-            + k3[i] * sgn
+        w[i] = rho2 / (a[i] * rho1) * signed_power(e2_dot[i], 2.0 - r) + k2[i] * s[i] + k3[i] * sgn
     return w
 
 
@@ -57,9 +63,17 @@ def saturate_command(u: FloatArray, limits: FloatArray) -> FloatArray:
 
 
 @numba.njit(cache=True)
-def integrate_with_anti_windup(nu: FloatArray, w: FloatArray, dt_s: float, g2: FloatArray,
-                               g2_inv: FloatArray, u_unsat: FloatArray, limits: FloatArray,
-                               u_actual: FloatArray, rate_gap: FloatArray) -> FloatArray:
+def integrate_with_anti_windup(
+    nu: FloatArray,
+    w: FloatArray,
+    dt_s: float,
+    g2: FloatArray,
+    g2_inv: FloatArray,
+    u_unsat: FloatArray,
+    limits: FloatArray,
+    u_actual: FloatArray,
+    rate_gap: FloatArray,
+) -> FloatArray:
     """Advance ``nu`` by ``w dt`` unless that drives a saturated surface further out.
 
     A surface is saturated when its command is on a position limit, or when the clipped
@@ -92,8 +106,9 @@ def integrate_with_anti_windup(nu: FloatArray, w: FloatArray, dt_s: float, g2: F
     """
     du2 = -matvec3(g2_inv, w * dt_s)
     for j in range(3):
-        if (u_unsat[j] >= limits[j] and du2[j] > 0.0) or \
-                (u_unsat[j] <= -limits[j] and du2[j] < 0.0):
+        if (u_unsat[j] >= limits[j] and du2[j] > 0.0) or (
+            u_unsat[j] <= -limits[j] and du2[j] < 0.0
+        ):
             du2[j] = 0.0
         gap = min(max(u_unsat[j], -limits[j]), limits[j]) - u_actual[j]
         if abs(gap) >= rate_gap[j] and gap * du2[j] > 0.0:
@@ -102,7 +117,8 @@ def integrate_with_anti_windup(nu: FloatArray, w: FloatArray, dt_s: float, g2: F
 
 
 @numba.njit(cache=True)
-def equivalent_control(g2_inv: FloatArray, f2: FloatArray, m2_hat: FloatArray,
-                       x2c_dot: FloatArray) -> FloatArray:
+def equivalent_control(
+    g2_inv: FloatArray, f2: FloatArray, m2_hat: FloatArray, x2c_dot: FloatArray
+) -> FloatArray:
     """Return u1 = -g2^-1 (f2 + M2_hat - x2c') of eq. (14), rad, shape (3,)."""
     return -matvec3(g2_inv, f2 + m2_hat - x2c_dot)

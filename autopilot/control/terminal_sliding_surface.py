@@ -45,8 +45,9 @@ def signed_power(x: float, exponent: float) -> float:
 
 
 @numba.njit(cache=True)
-def sliding_surface(e2: FloatArray, e2_dot: FloatArray, a: FloatArray, rho1: float,
-                    rho2: float) -> FloatArray:
+def sliding_surface(
+    e2: FloatArray, e2_dot: FloatArray, a: FloatArray, rho1: float, rho2: float
+) -> FloatArray:
     """Evaluate eq. (11) per axis.
 
     Parameters

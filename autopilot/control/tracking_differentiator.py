@@ -73,9 +73,16 @@ def saturate(x: float, delta: float) -> float:
 
 
 @numba.njit(cache=True)
-def ntd_kernel(y1: FloatArray, y2: FloatArray, v0: FloatArray, dt_s: float, gamma: float,
-               delta: float, substeps: int,
-               damping: float) -> tuple[FloatArray, FloatArray]:
+def ntd_kernel(
+    y1: FloatArray,
+    y2: FloatArray,
+    v0: FloatArray,
+    dt_s: float,
+    gamma: float,
+    delta: float,
+    substeps: int,
+    damping: float,
+) -> tuple[FloatArray, FloatArray]:
     """Advance the NTD by ``dt_s`` with the input ``v0`` held.
 
     Parameters
@@ -107,8 +114,9 @@ def ntd_kernel(y1: FloatArray, y2: FloatArray, v0: FloatArray, dt_s: float, gamm
     lead = 2.0 * damping * np.sqrt(delta / gamma)
     for i in range(a.shape[0]):
         for _ in range(substeps):
-            b[i] -= h * gamma * saturate(a[i] - v0[i] + b[i] * abs(b[i]) * inv2g + lead * b[i],
-                                         delta)
+            b[i] -= (
+                h * gamma * saturate(a[i] - v0[i] + b[i] * abs(b[i]) * inv2g + lead * b[i], delta)
+            )
             a[i] += h * b[i]
     return a, b
 
@@ -132,6 +140,14 @@ def step(state: NtdState, v0: FloatArray, dt_s: float, gains: NtdGains) -> NtdSt
     NtdState
         New state; ``y1`` tracks ``v0`` and ``y2`` is its derivative estimate.
     """
-    y1, y2 = ntd_kernel(state.y1, state.y2, np.asarray(v0, dtype=np.float64), dt_s,
-                        gains.gamma, gains.delta, gains.substeps, gains.damping_ratio)
+    y1, y2 = ntd_kernel(
+        state.y1,
+        state.y2,
+        np.asarray(v0, dtype=np.float64),
+        dt_s,
+        gains.gamma,
+        gains.delta,
+        gains.substeps,
+        gains.damping_ratio,
+    )
     return NtdState(y1, y2)

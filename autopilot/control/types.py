@@ -132,21 +132,43 @@ class OnboardModelParams:
             check_range(name, getattr(self, name), Interval(0.0, unit="kg m^2"))
         if not self.ixz_kg_m2**2 < self.ixx_kg_m2 * self.izz_kg_m2:
             bound = math.floor(10.0 * math.sqrt(max(self.ixx_kg_m2 * self.izz_kg_m2, 0.0)))
-            raise FieldError("ixz_kg_m2", self.ixz_kg_m2,
-                             f"must satisfy ixz^2 < ixx izz, here |ixz| < {bound / 10:g} kg m^2",
-                             note="a positive-definite inertia matrix")
+            raise FieldError(
+                "ixz_kg_m2",
+                self.ixz_kg_m2,
+                f"must satisfy ixz^2 < ixx izz, here |ixz| < {bound / 10:g} kg m^2",
+                note="a positive-definite inertia matrix",
+            )
         if np.shape(self.morelli_coefficients) != (19, 10):
-            raise FieldError("morelli_coefficients", None, "must have shape (19, 10)",
-                             got=f"shape {np.shape(self.morelli_coefficients)}")
+            raise FieldError(
+                "morelli_coefficients",
+                None,
+                "must have shape (19, 10)",
+                got=f"shape {np.shape(self.morelli_coefficients)}",
+            )
         packed = np.array(
-            [self.mass_kg, self.xcg_frac_mac, self.ixx_kg_m2, self.iyy_kg_m2,
-             self.izz_kg_m2, self.ixz_kg_m2, self.engine_momentum_kg_m2_s,
-             self.wing_area_m2, self.span_m, self.chord_m, self.gravity_m_s2,
-             self.thrust_per_throttle_n], dtype=np.float64)
+            [
+                self.mass_kg,
+                self.xcg_frac_mac,
+                self.ixx_kg_m2,
+                self.iyy_kg_m2,
+                self.izz_kg_m2,
+                self.ixz_kg_m2,
+                self.engine_momentum_kg_m2_s,
+                self.wing_area_m2,
+                self.span_m,
+                self.chord_m,
+                self.gravity_m_s2,
+                self.thrust_per_throttle_n,
+            ],
+            dtype=np.float64,
+        )
         packed.setflags(write=False)
         object.__setattr__(self, "packed", packed)
-        object.__setattr__(self, "morelli_coefficients",
-                           np.ascontiguousarray(self.morelli_coefficients, dtype=np.float64))
+        object.__setattr__(
+            self,
+            "morelli_coefficients",
+            np.ascontiguousarray(self.morelli_coefficients, dtype=np.float64),
+        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -157,10 +179,17 @@ class CommandFilterGains:
     damping_ratio: float  #: zeta, dimensionless, (0, 1) (underdamped form)
 
     def __post_init__(self) -> None:
-        check_range("natural_frequency_rad_s", self.natural_frequency_rad_s,
-                    Interval(0.0, 50.0, unit="rad/s"))
-        check_range("damping_ratio", self.damping_ratio, Interval(0.0, 1.0, high_closed=False),
-                    note="the underdamped form")
+        check_range(
+            "natural_frequency_rad_s",
+            self.natural_frequency_rad_s,
+            Interval(0.0, 50.0, unit="rad/s"),
+        )
+        check_range(
+            "damping_ratio",
+            self.damping_ratio,
+            Interval(0.0, 1.0, high_closed=False),
+            note="the underdamped form",
+        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -187,8 +216,12 @@ class NdoGains:
     inner_gain_1_s: float  #: c2 of L2, 1/s, > 0
 
     def __post_init__(self) -> None:
-        check_range("outer_gain_1_s", self.outer_gain_1_s, Interval(0.25, unit="1/s"),
-                    note="paper: L1 > I/4")
+        check_range(
+            "outer_gain_1_s",
+            self.outer_gain_1_s,
+            Interval(0.25, unit="1/s"),
+            note="paper: L1 > I/4",
+        )
         check_range("inner_gain_1_s", self.inner_gain_1_s, Interval(0.0, unit="1/s"))
 
 
@@ -212,8 +245,14 @@ class SurfaceLimits:
         return np.array([self.elevator_rad, self.aileron_rad, self.rudder_rad])
 
 
-def _pack_common(k1: FloatArray, k2: FloatArray, cf: CommandFilterGains, ntd: NtdGains,
-                 ndo: NdoGains, limits: SurfaceLimits) -> FloatArray:
+def _pack_common(
+    k1: FloatArray,
+    k2: FloatArray,
+    cf: CommandFilterGains,
+    ntd: NtdGains,
+    ndo: NdoGains,
+    limits: SurfaceLimits,
+) -> FloatArray:
     packed = np.zeros(N_GAINS)
     packed[GN_K1], packed[GN_K2] = k1, k2
     packed[GN_NTD_GAMMA], packed[GN_NTD_DELTA] = ntd.gamma, ntd.delta
@@ -250,9 +289,11 @@ class TsmcGains:
 
     def __post_init__(self) -> None:
         for name, allowed, axes, note in (
-                ("k1", _OVER_ONE, X1_AXES, "stability condition k1 > I"),
-                ("k2", _POSITIVE, X2_AXES, ""), ("k3", _POSITIVE, X2_AXES, ""),
-                ("surface_coefficient", _POSITIVE, X2_AXES, "")):
+            ("k1", _OVER_ONE, X1_AXES, "stability condition k1 > I"),
+            ("k2", _POSITIVE, X2_AXES, ""),
+            ("k3", _POSITIVE, X2_AXES, ""),
+            ("surface_coefficient", _POSITIVE, X2_AXES, ""),
+        ):
             arr = _vec3(getattr(self, name), name)
             check_elements(name, arr, allowed, axes, note)
             object.__setattr__(self, name, arr)
@@ -261,25 +302,36 @@ class TsmcGains:
             if not (value > 0 and value % 2 == 1):
                 raise FieldError(name, value, "must be a positive odd integer")
         if not 1 < self.rho1 / self.rho2 < 2:
-            raise FieldError("rho1", self.rho1,
-                             f"must be in ({self.rho2}, {2 * self.rho2}) with rho2 = "
-                             f"{self.rho2}", note="1 < rho1/rho2 < 2")
+            raise FieldError(
+                "rho1",
+                self.rho1,
+                f"must be in ({self.rho2}, {2 * self.rho2}) with rho2 = {self.rho2}",
+                note="1 < rho1/rho2 < 2",
+            )
         if self.e2dot_source not in ("model", "measured"):
             raise FieldError("e2dot_source", self.e2dot_source, "must be 'model' or 'measured'")
         check_range("e2dot_filter_tau_s", self.e2dot_filter_tau_s, Interval(0.0, unit="s"))
-        check_range("rate_anti_windup_margin", self.rate_anti_windup_margin,
-                    Interval(1.0, low_closed=True, inf_ok=True),
-                    note="inf: position limits only")
+        check_range(
+            "rate_anti_windup_margin",
+            self.rate_anti_windup_margin,
+            Interval(1.0, low_closed=True, inf_ok=True),
+            note="inf: position limits only",
+        )
         gap = _vec3(self.servo_rate_gap_rad, "servo_rate_gap_rad")
-        check_elements("servo_rate_gap_rad", gap, Interval(0.0, unit="rad", inf_ok=True),
-                       SURFACE_AXES, note="inf: no rate limit")
+        check_elements(
+            "servo_rate_gap_rad",
+            gap,
+            Interval(0.0, unit="rad", inf_ok=True),
+            SURFACE_AXES,
+            note="inf: no rate limit",
+        )
         object.__setattr__(self, "servo_rate_gap_rad", gap)
-        packed = _pack_common(self.k1, self.k2, self.command_filter, self.ntd, self.ndo,
-                              self.limits)
+        packed = _pack_common(
+            self.k1, self.k2, self.command_filter, self.ntd, self.ndo, self.limits
+        )
         packed[GN_K3], packed[GN_A] = self.k3, self.surface_coefficient
         packed[GN_RHO1], packed[GN_RHO2] = self.rho1, self.rho2
-        packed[GN_E2DOT_SOURCE] = (E2DOT_MODEL if self.e2dot_source == "model"
-                                   else E2DOT_MEASURED)
+        packed[GN_E2DOT_SOURCE] = E2DOT_MODEL if self.e2dot_source == "model" else E2DOT_MEASURED
         packed[GN_E2DOT_TAU] = self.e2dot_filter_tau_s
         packed[GN_RATE_GAP] = self.rate_anti_windup_margin * gap
         packed.setflags(write=False)
@@ -300,13 +352,15 @@ class BaselineGains:
 
     def __post_init__(self) -> None:
         for name, allowed, axes, note in (
-                ("k1", _OVER_ONE, X1_AXES, "stability condition k1 > I"),
-                ("k2", _POSITIVE, X2_AXES, "")):
+            ("k1", _OVER_ONE, X1_AXES, "stability condition k1 > I"),
+            ("k2", _POSITIVE, X2_AXES, ""),
+        ):
             arr = _vec3(getattr(self, name), name)
             check_elements(name, arr, allowed, axes, note)
             object.__setattr__(self, name, arr)
-        packed = _pack_common(self.k1, self.k2, self.command_filter, self.ntd, self.ndo,
-                              self.limits)
+        packed = _pack_common(
+            self.k1, self.k2, self.command_filter, self.ntd, self.ndo, self.limits
+        )
         packed.setflags(write=False)
         object.__setattr__(self, "packed", packed)
 
@@ -371,11 +425,21 @@ class ControllerOutput:
     def from_array(out: FloatArray) -> ControllerOutput:
         """Build the output from a flat kernel output vector (layout ``OUT_*``)."""
         diag = ControllerDiagnostics(
-            out[OUT_YC].copy(), out[OUT_YC_DOT].copy(), out[OUT_E1].copy(),
-            out[OUT_E2].copy(), out[OUT_E2DOT].copy(), out[OUT_S].copy(),
-            out[OUT_M1].copy(), out[OUT_M2].copy(), out[OUT_U1].copy(), out[OUT_U2].copy(),
-            out[OUT_X2C_BAR].copy(), out[OUT_X2C].copy(), out[OUT_X2C_DOT].copy(),
-            bool(out[OUT_VALID] > 0.5))
+            out[OUT_YC].copy(),
+            out[OUT_YC_DOT].copy(),
+            out[OUT_E1].copy(),
+            out[OUT_E2].copy(),
+            out[OUT_E2DOT].copy(),
+            out[OUT_S].copy(),
+            out[OUT_M1].copy(),
+            out[OUT_M2].copy(),
+            out[OUT_U1].copy(),
+            out[OUT_U2].copy(),
+            out[OUT_X2C_BAR].copy(),
+            out[OUT_X2C].copy(),
+            out[OUT_X2C_DOT].copy(),
+            bool(out[OUT_VALID] > 0.5),
+        )
         return ControllerOutput(float(out[0]), float(out[1]), float(out[2]), diag)
 
 
@@ -400,7 +464,7 @@ class TsmcState:
     @staticmethod
     def from_array(state: FloatArray) -> TsmcState:
         """Build the state from a flat vector of layout ``ST_*``."""
-        return TsmcState(*(state[3 * i:3 * i + 3].copy() for i in range(9)))
+        return TsmcState(*(state[3 * i : 3 * i + 3].copy() for i in range(9)))
 
 
 @dataclass(frozen=True, slots=True)
@@ -421,4 +485,4 @@ class BaselineState:
     @staticmethod
     def from_array(state: FloatArray) -> BaselineState:
         """Build the state from a flat vector of layout ``ST_*`` (first 18 entries)."""
-        return BaselineState(*(state[3 * i:3 * i + 3].copy() for i in range(6)))
+        return BaselineState(*(state[3 * i : 3 * i + 3].copy() for i in range(6)))

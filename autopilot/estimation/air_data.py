@@ -56,8 +56,9 @@ def isa_pressure_temperature(altitude_m: float) -> tuple[float, float]:
 
 
 @numba.njit(cache=True)
-def impact_pressure_pa(airspeed_m_s: float, static_pressure_pa: float,
-                       temperature_k: float) -> tuple[float, float]:
+def impact_pressure_pa(
+    airspeed_m_s: float, static_pressure_pa: float, temperature_k: float
+) -> tuple[float, float]:
     """Return the pitot impact pressure q_c and its derivative with respect to airspeed.
 
     Subsonic: ``q_c = p ((1 + 0.2 M^2)^3.5 - 1)``; supersonic (Rayleigh pitot):
@@ -87,19 +88,23 @@ def impact_pressure_pa(airspeed_m_s: float, static_pressure_pa: float,
     p = static_pressure_pa
     if mach <= 1.0:
         base = 1.0 + 0.2 * mach * mach
-        q_c = p * (base ** 3.5 - 1.0)
-        dq_dm = 1.4 * p * mach * base ** 2.5
+        q_c = p * (base**3.5 - 1.0)
+        dq_dm = 1.4 * p * mach * base**2.5
     else:
         den = 7.0 * mach * mach - 1.0
-        q_c = p * (_RAYLEIGH_K * mach ** 7 / den ** 2.5 - 1.0)
-        dq_dm = p * _RAYLEIGH_K * mach ** 6 * (14.0 * mach * mach - 7.0) / den ** 3.5
+        q_c = p * (_RAYLEIGH_K * mach**7 / den**2.5 - 1.0)
+        dq_dm = p * _RAYLEIGH_K * mach**6 * (14.0 * mach * mach - 7.0) / den**3.5
     return q_c, dq_dm / sound_m_s
 
 
 @numba.njit(cache=True)
-def impact_pressure_air_data_variance(airspeed_m_s: float, static_pressure_pa: float,
-                                      temperature_k: float, pressure_sigma_pa: float,
-                                      temperature_sigma_k: float) -> float:
+def impact_pressure_air_data_variance(
+    airspeed_m_s: float,
+    static_pressure_pa: float,
+    temperature_k: float,
+    pressure_sigma_pa: float,
+    temperature_sigma_k: float,
+) -> float:
     """Return the variance the baro's noise adds to a predicted impact pressure, Pa^2.
 
     At a given airspeed ``q_c = p g(M)`` with ``M = V / sqrt(gamma R T)``, so
@@ -127,8 +132,9 @@ def impact_pressure_air_data_variance(airspeed_m_s: float, static_pressure_pa: f
 
 
 @numba.njit(cache=True)
-def airspeed_from_impact_pressure(q_c_pa: float, static_pressure_pa: float,
-                                  temperature_k: float) -> float:
+def airspeed_from_impact_pressure(
+    q_c_pa: float, static_pressure_pa: float, temperature_k: float
+) -> float:
     """Return the true airspeed (m/s) that gives an impact pressure (inverse of the above).
 
     Closed form below Mach 1, Newton iterations on the Rayleigh formula above.

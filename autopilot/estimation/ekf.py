@@ -86,27 +86,62 @@ from autopilot.estimation.types import (
 )
 from autopilot.messages import FloatArray, SensorFrame, StateEstimate
 
-__all__ = ["EkfDiagnostics", "EkfParams", "EkfState", "FusionStatus", "KnownState",
-           "RejectionCounts", "Source", "estimate_of", "initial_state", "pack_frame",
-           "state_from_known", "step", "uninitialised_state"]
+__all__ = [
+    "EkfDiagnostics",
+    "EkfParams",
+    "EkfState",
+    "FusionStatus",
+    "KnownState",
+    "RejectionCounts",
+    "Source",
+    "estimate_of",
+    "initial_state",
+    "pack_frame",
+    "state_from_known",
+    "step",
+    "uninitialised_state",
+]
 
 _REJECTED = (ST_REJECTED_GATE, ST_REJECTED_NONFINITE, ST_REJECTED_STALE)
 
 
 @numba.njit(cache=True)
-def _frame_kernel(x: FloatArray, P: FloatArray, last_imu: FloatArray, history: FloatArray,
-                  air: FloatArray, aligned: bool, meas: FloatArray, present: FloatArray,
-                  time_us: float, dt_s: float, params: FloatArray, gyro_sample_var: float
-                  ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, bool,
-                             FloatArray, FloatArray, IntArray, FloatArray, FloatArray, bool,
-                             bool]:
+def _frame_kernel(
+    x: FloatArray,
+    P: FloatArray,
+    last_imu: FloatArray,
+    history: FloatArray,
+    air: FloatArray,
+    aligned: bool,
+    meas: FloatArray,
+    present: FloatArray,
+    time_us: float,
+    dt_s: float,
+    params: FloatArray,
+    gyro_sample_var: float,
+) -> tuple[
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    bool,
+    FloatArray,
+    FloatArray,
+    IntArray,
+    FloatArray,
+    FloatArray,
+    bool,
+    bool,
+]:
     """``fuse_frame`` then ``compute_estimate`` in one compiled call.
 
     Also returns whether any source was rejected and whether the estimate is healthy
     (every value finite, every variance >= 0).
     """
     x, P, imu, history, air, aligned, innov, nis, status = fuse_frame(
-        x, P, last_imu, history, air, aligned, meas, present, time_us, dt_s, params)
+        x, P, last_imu, history, air, aligned, meas, present, time_us, dt_s, params
+    )
     est, var = compute_estimate(x, P, imu[0:3].copy(), air, gyro_sample_var)
     rejected = False
     for code in status:
@@ -138,8 +173,7 @@ def pack_frame(frame: SensorFrame) -> tuple[FloatArray, FloatArray]:
         meas[MZ_MAG] = frame.mag.field_b_gauss
         present[Source.MAG] = 1.0
     if frame.baro is not None:
-        meas[MZ_BARO_P], meas[MZ_BARO_T] = (frame.baro.static_pressure_pa,
-                                            frame.baro.temperature_k)
+        meas[MZ_BARO_P], meas[MZ_BARO_T] = (frame.baro.static_pressure_pa, frame.baro.temperature_k)
         present[Source.BARO] = 1.0
     if frame.pitot is not None:
         meas[MZ_PITOT] = frame.pitot.differential_pressure_pa
@@ -155,15 +189,23 @@ def pack_frame(frame: SensorFrame) -> tuple[FloatArray, FloatArray]:
     return meas, present
 
 
-def _to_estimate(time_us: int, est: FloatArray, var: FloatArray,
-                 healthy: bool) -> StateEstimate:
+def _to_estimate(time_us: int, est: FloatArray, var: FloatArray, healthy: bool) -> StateEstimate:
     e = est.tolist()
     rates = est[EST_RATES].copy()
     return StateEstimate(
-        time_us=time_us, alpha_rad=e[EST_ALPHA], beta_rad=e[EST_BETA], phi_rad=e[EST_PHI],
-        theta_rad=e[EST_THETA], psi_rad=e[EST_PSI], omega_b_rad_s=rates,
-        airspeed_m_s=e[EST_AIRSPEED], altitude_m=e[EST_ALTITUDE], qbar_pa=e[EST_QBAR],
-        variance=var, healthy=healthy)
+        time_us=time_us,
+        alpha_rad=e[EST_ALPHA],
+        beta_rad=e[EST_BETA],
+        phi_rad=e[EST_PHI],
+        theta_rad=e[EST_THETA],
+        psi_rad=e[EST_PSI],
+        omega_b_rad_s=rates,
+        airspeed_m_s=e[EST_AIRSPEED],
+        altitude_m=e[EST_ALTITUDE],
+        qbar_pa=e[EST_QBAR],
+        variance=var,
+        healthy=healthy,
+    )
 
 
 def estimate_of(state: EkfState, params: EkfParams) -> StateEstimate:
@@ -184,20 +226,21 @@ def estimate_of(state: EkfState, params: EkfParams) -> StateEstimate:
     if not state.initialised:
         nan = np.full(N_EST, np.nan)
         return _to_estimate(state.time_us, nan, nan.copy(), False)
-    est, var = compute_estimate(state.nominal, state.covariance, state.last_imu[0:3].copy(),
-                                state.air, 0.0)
+    est, var = compute_estimate(
+        state.nominal, state.covariance, state.last_imu[0:3].copy(), state.air, 0.0
+    )
     healthy = bool(np.all(np.isfinite(est)) and np.all(var >= 0.0))
     return _to_estimate(state.time_us, est, var, healthy)
 
 
 def _count_rejections(counts: RejectionCounts, status: IntArray) -> RejectionCounts:
     rejected = [int(status[s]) in _REJECTED for s in range(N_SOURCES)]
-    return RejectionCounts(*(c + int(r) for c, r in zip(counts.as_tuple(), rejected,
-                                                        strict=True)))
+    return RejectionCounts(*(c + int(r) for c, r in zip(counts.as_tuple(), rejected, strict=True)))
 
 
-def _step_uninitialised(state: EkfState, frame: SensorFrame,
-                        params: EkfParams) -> tuple[EkfState, StateEstimate, EkfDiagnostics]:
+def _step_uninitialised(
+    state: EkfState, frame: SensorFrame, params: EkfParams
+) -> tuple[EkfState, StateEstimate, EkfDiagnostics]:
     pending = merge_pending(state.pending, frame)
     if missing_for_initialisation(pending, params):
         waiting = dataclasses.replace(state, time_us=frame.imu.time_us, pending=pending)
@@ -206,8 +249,9 @@ def _step_uninitialised(state: EkfState, frame: SensorFrame,
     return started, estimate_of(started, params), empty_diagnostics()
 
 
-def step(state: EkfState, frame: SensorFrame,
-         params: EkfParams) -> tuple[EkfState, StateEstimate, EkfDiagnostics]:
+def step(
+    state: EkfState, frame: SensorFrame, params: EkfParams
+) -> tuple[EkfState, StateEstimate, EkfDiagnostics]:
     """Advance the EKF by one sensor frame.
 
     Parameters
@@ -230,15 +274,36 @@ def step(state: EkfState, frame: SensorFrame,
         return _step_uninitialised(state, frame, params)
     time_us = frame.imu.time_us
     dt_s = max(time_us - state.time_us, 0) * 1e-6
-    gyro_var = params.gyro_noise_density_rad_s_rt_hz ** 2 / dt_s if dt_s > 0 else 0.0
+    gyro_var = params.gyro_noise_density_rad_s_rt_hz**2 / dt_s if dt_s > 0 else 0.0
     meas, present = pack_frame(frame)
     x, P, imu, history, air, aligned, innov, nis, status, est, var, rejected, healthy = (
-        _frame_kernel(state.nominal, state.covariance, state.last_imu, state.history,
-                      state.air, state.gps_aligned, meas, present, float(time_us), dt_s,
-                      params.packed, gyro_var))
+        _frame_kernel(
+            state.nominal,
+            state.covariance,
+            state.last_imu,
+            state.history,
+            state.air,
+            state.gps_aligned,
+            meas,
+            present,
+            float(time_us),
+            dt_s,
+            params.packed,
+            gyro_var,
+        )
+    )
     estimate = _to_estimate(time_us, est, var, healthy)
     counts = _count_rejections(state.rejections, status) if rejected else state.rejections
-    new_state = EkfState(time_us=time_us, nominal=x, covariance=P, last_imu=imu,
-                         omega_b_rad_s=estimate.omega_b_rad_s, air=air, history=history,
-                         rejections=counts, initialised=True, gps_aligned=aligned)
+    new_state = EkfState(
+        time_us=time_us,
+        nominal=x,
+        covariance=P,
+        last_imu=imu,
+        omega_b_rad_s=estimate.omega_b_rad_s,
+        air=air,
+        history=history,
+        rejections=counts,
+        initialised=True,
+        gps_aligned=aligned,
+    )
     return new_state, estimate, EkfDiagnostics(innov, nis, status)

@@ -117,9 +117,15 @@ def _all_finite(a: FloatArray) -> bool:
 
 
 @numba.njit(cache=True)
-def _fuse(x: FloatArray, P: FloatArray, z: FloatArray, h: FloatArray, H: FloatArray,
-          r_diag: FloatArray, gate_nis: float
-          ) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
+def _fuse(
+    x: FloatArray,
+    P: FloatArray,
+    z: FloatArray,
+    h: FloatArray,
+    H: FloatArray,
+    r_diag: FloatArray,
+    gate_nis: float,
+) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
     """Gate and fuse one measurement; return (x, P, innovation, nis, status)."""
     y = z - h
     if not (_all_finite(y) and _all_finite(H) and _all_finite(r_diag)):
@@ -131,9 +137,16 @@ def _fuse(x: FloatArray, P: FloatArray, z: FloatArray, h: FloatArray, H: FloatAr
 
 
 @numba.njit(cache=True)
-def _predict(x: FloatArray, P: FloatArray, last_imu: FloatArray, imu: FloatArray,
-             history: FloatArray, time_us: float, dt_s: float, params: FloatArray
-             ) -> tuple[FloatArray, FloatArray, FloatArray]:
+def _predict(
+    x: FloatArray,
+    P: FloatArray,
+    last_imu: FloatArray,
+    imu: FloatArray,
+    history: FloatArray,
+    time_us: float,
+    dt_s: float,
+    params: FloatArray,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Strapdown + covariance prediction; returns (x, P, history)."""
     mean = 0.5 * (last_imu + imu)
     omega = mean[0:3] - x[NOM_BG]
@@ -145,8 +158,9 @@ def _predict(x: FloatArray, P: FloatArray, last_imu: FloatArray, imu: FloatArray
 
 
 @numba.njit(cache=True)
-def _shift_history(history: FloatArray, time_us: float, dp: FloatArray,
-                   dv: FloatArray) -> FloatArray:
+def _shift_history(
+    history: FloatArray, time_us: float, dp: FloatArray, dv: FloatArray
+) -> FloatArray:
     """Age the history by one step: add this step's increments, push a row for now."""
     hist = np.empty_like(history)
     for i in range(history.shape[0] - 1, 0, -1):
@@ -160,8 +174,9 @@ def _shift_history(history: FloatArray, time_us: float, dp: FloatArray,
 
 
 @numba.njit(cache=True)
-def delayed_increments(history: FloatArray,
-                       fix_time_us: float) -> tuple[FloatArray, FloatArray, bool]:
+def delayed_increments(
+    history: FloatArray, fix_time_us: float
+) -> tuple[FloatArray, FloatArray, bool]:
     """Return what the prediction added since ``fix_time_us`` (linear between IMU steps).
 
     Parameters
@@ -193,8 +208,9 @@ def delayed_increments(history: FloatArray,
 
 
 @numba.njit(cache=True)
-def _reset_position(x: FloatArray, P: FloatArray, position_ned_m: FloatArray,
-                    params: FloatArray) -> tuple[FloatArray, FloatArray]:
+def _reset_position(
+    x: FloatArray, P: FloatArray, position_ned_m: FloatArray, params: FloatArray
+) -> tuple[FloatArray, FloatArray]:
     """Set the position to a fix; keep the baro reading consistent through its bias."""
     x = x.copy()
     x[NOM_BH] += position_ned_m[2] - x[NOM_P.start + 2]
@@ -210,9 +226,15 @@ def _reset_position(x: FloatArray, P: FloatArray, position_ned_m: FloatArray,
 
 
 @numba.njit(cache=True)
-def _fuse_gps(x: FloatArray, P: FloatArray, z: FloatArray, age_s: float, history: FloatArray,
-              aligned: bool, params: FloatArray
-              ) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
+def _fuse_gps(
+    x: FloatArray,
+    P: FloatArray,
+    z: FloatArray,
+    age_s: float,
+    history: FloatArray,
+    aligned: bool,
+    params: FloatArray,
+) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
     """GPS position and velocity at the fix time; returns (x, P, innovation, nis, status)."""
     dp, dv, ok = delayed_increments(history, history[0, HIST_TIME] - max(age_s, 0.0) * 1e6)
     h, H = gps_model(x, dp, dv)
@@ -230,8 +252,9 @@ def _fuse_gps(x: FloatArray, P: FloatArray, z: FloatArray, age_s: float, history
 
 
 @numba.njit(cache=True)
-def _fuse_baro(x: FloatArray, P: FloatArray, pressure_pa: float,
-               params: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
+def _fuse_baro(
+    x: FloatArray, P: FloatArray, pressure_pa: float, params: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
     """Baro altitude from the ISA troposphere; returns (x, P, innovation, nis, status)."""
     altitude_m, dh_dp = baro_altitude_m(pressure_pa)
     h, H = baro_model(x)
@@ -240,27 +263,31 @@ def _fuse_baro(x: FloatArray, P: FloatArray, pressure_pa: float,
 
 
 @numba.njit(cache=True)
-def _fuse_pitot(x: FloatArray, P: FloatArray, q_c_pa: float, air: FloatArray,
-                params: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
+def _fuse_pitot(
+    x: FloatArray, P: FloatArray, q_c_pa: float, air: FloatArray, params: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
     """Pitot q_c predicted with the last baro sample; its noise widens R."""
     p_s, t_k = _air_for_pitot(x, air)
     h, H = pitot_model(x, p_s, t_k)
     rel = x[NOM_V] - x[NOM_WIND]
     airspeed = np.sqrt(rel @ rel)
     r = params[PR_PITOT_PA] ** 2 + impact_pressure_air_data_variance(
-        airspeed, p_s, t_k, params[PR_BARO_PA], params[PR_BARO_T_SIGMA])
+        airspeed, p_s, t_k, params[PR_BARO_PA], params[PR_BARO_T_SIGMA]
+    )
     return _fuse(x, P, np.array([q_c_pa]), h, H, np.array([r]), params[PR_GATE.start + 1])
 
 
 @numba.njit(cache=True)
-def _fuse_vanes(x: FloatArray, P: FloatArray, z: FloatArray, imu_corrected: FloatArray,
-                params: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
+def _fuse_vanes(
+    x: FloatArray, P: FloatArray, z: FloatArray, imu_corrected: FloatArray, params: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
     """Vanes compared with the lagged angles ``alpha - tau alpha'`` (first-order lag)."""
     h, H = vane_model(x)
     tau = params[PR_VANE_TAU]
     if tau > 0.0:
-        h = h - tau * air_angle_rates(x, imu_corrected[0:3].copy(), imu_corrected[3:6].copy(),
-                                      params[PR_GRAVITY])
+        h = h - tau * air_angle_rates(
+            x, imu_corrected[0:3].copy(), imu_corrected[3:6].copy(), params[PR_GRAVITY]
+        )
     return _fuse(x, P, z, h, H, np.full(2, params[PR_VANE] ** 2), params[PR_GATE.start + 2])
 
 
@@ -283,10 +310,17 @@ def _kept_air(air: FloatArray, pressure_pa: float, temperature_k: float) -> Floa
 
 
 @numba.njit(cache=True)
-def _aiding(x: FloatArray, P: FloatArray, meas: FloatArray, present: FloatArray,
-            history: FloatArray, air: FloatArray, aligned: bool, imu: FloatArray,
-            params: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, bool, FloatArray,
-                                         FloatArray, IntArray]:
+def _aiding(
+    x: FloatArray,
+    P: FloatArray,
+    meas: FloatArray,
+    present: FloatArray,
+    history: FloatArray,
+    air: FloatArray,
+    aligned: bool,
+    imu: FloatArray,
+    params: FloatArray,
+) -> tuple[FloatArray, FloatArray, FloatArray, bool, FloatArray, FloatArray, IntArray]:
     """Fuse every aiding source present; returns (x, P, air, aligned, innov, nis, status)."""
     innov = np.full(N_INNOV, np.nan)
     nis = np.full(N_SOURCES, np.nan)
@@ -295,7 +329,7 @@ def _aiding(x: FloatArray, P: FloatArray, meas: FloatArray, present: FloatArray,
         if present[src] == 0.0:
             continue
         if src == SRC_GPS:
-            z = meas[MZ_GPS_P.start:MZ_GPS_V.stop].copy()
+            z = meas[MZ_GPS_P.start : MZ_GPS_V.stop].copy()
             x, P, y, n, st = _fuse_gps(x, P, z, meas[MZ_GPS_AGE], history, aligned, params)
             aligned = aligned or st == ST_RESET
         elif src == SRC_BARO:
@@ -304,8 +338,9 @@ def _aiding(x: FloatArray, P: FloatArray, meas: FloatArray, present: FloatArray,
         elif src == SRC_MAG:
             h, H = mag_model(x, params[PR_FIELD].copy())
             r_diag = np.full(3, params[PR_MAG] ** 2)
-            x, P, y, n, st = _fuse(x, P, meas[MZ_MAG].copy(), h, H, r_diag,
-                                   params[PR_GATE.start + 3])
+            x, P, y, n, st = _fuse(
+                x, P, meas[MZ_MAG].copy(), h, H, r_diag, params[PR_GATE.start + 3]
+            )
         elif src == SRC_PITOT:
             x, P, y, n, st = _fuse_pitot(x, P, meas[MZ_PITOT], air, params)
         else:
@@ -314,17 +349,35 @@ def _aiding(x: FloatArray, P: FloatArray, meas: FloatArray, present: FloatArray,
             corrected[3:6] -= x[NOM_BA]
             x, P, y, n, st = _fuse_vanes(x, P, meas[MZ_VANES].copy(), corrected, params)
         start = _INNOV_START[src]
-        innov[start:start + y.size] = y
+        innov[start : start + y.size] = y
         nis[src], status[src] = n, st
     return x, P, air, aligned, innov, nis, status
 
 
 @numba.njit(cache=True)
-def fuse_frame(x: FloatArray, P: FloatArray, last_imu: FloatArray, history: FloatArray,
-               air: FloatArray, aligned: bool, meas: FloatArray, present: FloatArray,
-               time_us: float, dt_s: float, params: FloatArray
-               ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, bool,
-                          FloatArray, FloatArray, IntArray]:
+def fuse_frame(
+    x: FloatArray,
+    P: FloatArray,
+    last_imu: FloatArray,
+    history: FloatArray,
+    air: FloatArray,
+    aligned: bool,
+    meas: FloatArray,
+    present: FloatArray,
+    time_us: float,
+    dt_s: float,
+    params: FloatArray,
+) -> tuple[
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    bool,
+    FloatArray,
+    FloatArray,
+    IntArray,
+]:
     """Run one frame: predict with the IMU, then fuse the aiding sources present.
 
     Parameters
@@ -358,13 +411,14 @@ def fuse_frame(x: FloatArray, P: FloatArray, last_imu: FloatArray, history: Floa
         ``(x, P, last_imu, history, air, aligned, innovations, nis, status)``; status per
         source as ``FusionStatus`` codes (the IMU's included).
     """
-    imu = meas[MZ_GYRO.start:MZ_ACCEL.stop].copy()
+    imu = meas[MZ_GYRO.start : MZ_ACCEL.stop].copy()
     imu_ok = _all_finite(imu)
     if not imu_ok:
         imu = last_imu.copy()
     prev = last_imu if _all_finite(last_imu) else imu
     x, P, history = _predict(x, P, prev, imu, history, time_us, dt_s, params)
-    x, P, air, aligned, innov, nis, status = _aiding(x, P, meas, present, history, air,
-                                                     aligned, imu, params)
+    x, P, air, aligned, innov, nis, status = _aiding(
+        x, P, meas, present, history, air, aligned, imu, params
+    )
     status[SRC_IMU] = ST_ACCEPTED if imu_ok else ST_REJECTED_NONFINITE
     return x, P, imu, history, air, aligned, innov, nis, status

@@ -59,32 +59,52 @@ def _empty_history(params: EkfParams, time_us: int) -> FloatArray:
     return history
 
 
-def _covariance(attitude_ned_var: FloatArray, r_body_to_ned: FloatArray, velocity_var: float,
-                position_var: float, params: EkfParams) -> FloatArray:
+def _covariance(
+    attitude_ned_var: FloatArray,
+    r_body_to_ned: FloatArray,
+    velocity_var: float,
+    position_var: float,
+    params: EkfParams,
+) -> FloatArray:
     """Diagonal initial covariance; the attitude block given in NED axes, rotated to body."""
     P = np.zeros((N_ERROR, N_ERROR))
     P[ERR_TH, ERR_TH] = r_body_to_ned.T @ np.diag(attitude_ned_var) @ r_body_to_ned
     P[ERR_V, ERR_V] = velocity_var * np.eye(3)
     P[ERR_P, ERR_P] = position_var * np.eye(3)
-    P[ERR_BG, ERR_BG] = params.initial_gyro_bias_sigma_rad_s ** 2 * np.eye(3)
-    P[ERR_BA, ERR_BA] = params.initial_accel_bias_sigma_m_s2 ** 2 * np.eye(3)
-    P[ERR_WIND, ERR_WIND] = params.initial_wind_sigma_m_s ** 2 * np.eye(3)
-    P[ERR_BH, ERR_BH] = params.initial_baro_bias_sigma_m ** 2
-    P[ERR_BM, ERR_BM] = params.initial_mag_bias_sigma_gauss ** 2 * np.eye(3)
+    P[ERR_BG, ERR_BG] = params.initial_gyro_bias_sigma_rad_s**2 * np.eye(3)
+    P[ERR_BA, ERR_BA] = params.initial_accel_bias_sigma_m_s2**2 * np.eye(3)
+    P[ERR_WIND, ERR_WIND] = params.initial_wind_sigma_m_s**2 * np.eye(3)
+    P[ERR_BH, ERR_BH] = params.initial_baro_bias_sigma_m**2
+    P[ERR_BM, ERR_BM] = params.initial_mag_bias_sigma_gauss**2 * np.eye(3)
     return P
 
 
-def _assemble(time_us: int, nominal: FloatArray, P: FloatArray, imu: ImuSample | None,
-              aligned: bool, params: EkfParams, air: FloatArray | None = None) -> EkfState:
+def _assemble(
+    time_us: int,
+    nominal: FloatArray,
+    P: FloatArray,
+    imu: ImuSample | None,
+    aligned: bool,
+    params: EkfParams,
+    air: FloatArray | None = None,
+) -> EkfState:
     last_imu = np.full(6, np.nan)
     omega = np.full(3, np.nan)
     if imu is not None:
         last_imu = np.concatenate([imu.omega_b_rad_s, imu.specific_force_b_m_s2]).astype(float)
         omega = np.array(imu.omega_b_rad_s, dtype=float)
-    return EkfState(time_us=time_us, nominal=nominal, covariance=P, last_imu=last_imu,
-                    omega_b_rad_s=omega, air=np.full(2, np.nan) if air is None else air,
-                    history=_empty_history(params, time_us), rejections=RejectionCounts(),
-                    initialised=True, gps_aligned=aligned)
+    return EkfState(
+        time_us=time_us,
+        nominal=nominal,
+        covariance=P,
+        last_imu=last_imu,
+        omega_b_rad_s=omega,
+        air=np.full(2, np.nan) if air is None else air,
+        history=_empty_history(params, time_us),
+        rejections=RejectionCounts(),
+        initialised=True,
+        gps_aligned=aligned,
+    )
 
 
 def uninitialised_state(params: EkfParams, time_us: int = 0) -> EkfState:
@@ -102,11 +122,18 @@ def uninitialised_state(params: EkfParams, time_us: int = 0) -> EkfState:
     EkfState
         ``initialised`` False, arrays NaN, no pending samples.
     """
-    return EkfState(time_us=time_us, nominal=np.full(N_NOMINAL, np.nan),
-                    covariance=np.full((N_ERROR, N_ERROR), np.nan),
-                    last_imu=np.full(6, np.nan), omega_b_rad_s=np.full(3, np.nan),
-                    air=np.full(2, np.nan), history=_empty_history(params, time_us),
-                    rejections=RejectionCounts(), initialised=False, gps_aligned=False)
+    return EkfState(
+        time_us=time_us,
+        nominal=np.full(N_NOMINAL, np.nan),
+        covariance=np.full((N_ERROR, N_ERROR), np.nan),
+        last_imu=np.full(6, np.nan),
+        omega_b_rad_s=np.full(3, np.nan),
+        air=np.full(2, np.nan),
+        history=_empty_history(params, time_us),
+        rejections=RejectionCounts(),
+        initialised=False,
+        gps_aligned=False,
+    )
 
 
 def missing_for_initialisation(frame: SensorFrame, params: EkfParams) -> tuple[str, ...]:
@@ -130,8 +157,10 @@ def missing_for_initialisation(frame: SensorFrame, params: EkfParams) -> tuple[s
         missing.append("gps or pitot and vanes")
     force = float(np.linalg.norm(frame.imu.specific_force_b_m_s2))
     rate = float(np.linalg.norm(frame.imu.omega_b_rad_s))
-    if not (abs(force - params.gravity_m_s2) <= params.steady_specific_force_error_m_s2
-            and rate <= params.steady_rate_rad_s):
+    if not (
+        abs(force - params.gravity_m_s2) <= params.steady_specific_force_error_m_s2
+        and rate <= params.steady_rate_rad_s
+    ):
         missing.append("steady flight")
     return tuple(missing)
 
@@ -140,10 +169,15 @@ def merge_pending(pending: SensorFrame | None, frame: SensorFrame) -> SensorFram
     """Return ``frame`` with its absent samples filled from ``pending`` (newest of each)."""
     if pending is None:
         return frame
-    return SensorFrame(time_us=frame.time_us, imu=frame.imu,
-                       mag=frame.mag or pending.mag, baro=frame.baro or pending.baro,
-                       pitot=frame.pitot or pending.pitot, vanes=frame.vanes or pending.vanes,
-                       gps=frame.gps or pending.gps)
+    return SensorFrame(
+        time_us=frame.time_us,
+        imu=frame.imu,
+        mag=frame.mag or pending.mag,
+        baro=frame.baro or pending.baro,
+        pitot=frame.pitot or pending.pitot,
+        vanes=frame.vanes or pending.vanes,
+        gps=frame.gps or pending.gps,
+    )
 
 
 def _attitude_from_sensors(frame: SensorFrame, params: EkfParams) -> FloatArray:
@@ -198,24 +232,28 @@ def initial_state(frame: SensorFrame, params: EkfParams) -> EkfState:
         nominal[NOM_BH] = h_baro + nominal[NOM_P.start + 2]
     else:
         assert frame.pitot is not None and frame.vanes is not None
-        v = airspeed_from_impact_pressure(frame.pitot.differential_pressure_pa,
-                                          frame.baro.static_pressure_pa,
-                                          frame.baro.temperature_k)
+        v = airspeed_from_impact_pressure(
+            frame.pitot.differential_pressure_pa,
+            frame.baro.static_pressure_pa,
+            frame.baro.temperature_k,
+        )
         a, b = frame.vanes.alpha_rad, frame.vanes.beta_rad
         v_b = v * np.array([math.cos(a) * math.cos(b), math.sin(b), math.sin(a) * math.cos(b)])
         nominal[NOM_V] = r @ v_b
         nominal[NOM_P.start + 2] = -h_baro
-    att_var = np.array([params.initial_tilt_sigma_rad ** 2] * 2
-                       + [params.initial_heading_sigma_rad ** 2])
-    P = _covariance(att_var, r, params.initial_velocity_sigma_m_s ** 2,
-                    params.initial_position_sigma_m ** 2, params)
+    att_var = np.array(
+        [params.initial_tilt_sigma_rad**2] * 2 + [params.initial_heading_sigma_rad**2]
+    )
+    P = _covariance(
+        att_var, r, params.initial_velocity_sigma_m_s**2, params.initial_position_sigma_m**2, params
+    )
     air = np.array([frame.baro.static_pressure_pa, frame.baro.temperature_k], dtype=float)
-    return _assemble(frame.imu.time_us, nominal, P, frame.imu, frame.gps is not None, params,
-                     air)
+    return _assemble(frame.imu.time_us, nominal, P, frame.imu, frame.gps is not None, params, air)
 
 
-def state_from_known(known: KnownState, params: EkfParams,
-                     imu: ImuSample | None = None) -> EkfState:
+def state_from_known(
+    known: KnownState, params: EkfParams, imu: ImuSample | None = None
+) -> EkfState:
     """Initialise the EKF at a known attitude, velocity, position and wind.
 
     Parameters
@@ -239,6 +277,11 @@ def state_from_known(known: KnownState, params: EkfParams,
     nominal[NOM_P] = known.position_ned_m
     nominal[NOM_WIND] = known.wind_ned_m_s
     r = quat_to_rotation(nominal[NOM_Q].copy())
-    P = _covariance(np.full(3, known.attitude_sigma_rad ** 2), r,
-                    known.velocity_sigma_m_s ** 2, known.position_sigma_m ** 2, params)
+    P = _covariance(
+        np.full(3, known.attitude_sigma_rad**2),
+        r,
+        known.velocity_sigma_m_s**2,
+        known.position_sigma_m**2,
+        params,
+    )
     return _assemble(known.time_us, nominal, P, imu, True, params)

@@ -40,8 +40,9 @@ def _row_patterns(M: FloatArray) -> tuple[IntArray, IntArray]:
 
 
 @numba.njit(cache=True)
-def predict(x: FloatArray, P: FloatArray, F: FloatArray,
-            Q: FloatArray) -> tuple[FloatArray, FloatArray]:
+def predict(
+    x: FloatArray, P: FloatArray, F: FloatArray, Q: FloatArray
+) -> tuple[FloatArray, FloatArray]:
     """Return the prior ``(F x, F P F^T + Q)`` (as ``filterpy.kalman.predict`` with u = 0).
 
     Loops over the non-zeros of ``F`` only (the error-state transition is the identity
@@ -82,8 +83,9 @@ def predict(x: FloatArray, P: FloatArray, F: FloatArray,
 
 
 @numba.njit(cache=True)
-def _sparse_rows_times(F: FloatArray, cols: IntArray, counts: IntArray,
-                       M: FloatArray) -> FloatArray:
+def _sparse_rows_times(
+    F: FloatArray, cols: IntArray, counts: IntArray, M: FloatArray
+) -> FloatArray:
     """``F @ M`` with ``F``'s non-zeros given per row (``_row_patterns``)."""
     n_rows, n = F.shape[0], M.shape[1]
     out = np.zeros((n_rows, n))
@@ -112,8 +114,9 @@ def _nonzero_columns(H: FloatArray) -> tuple[IntArray, int]:
 
 
 @numba.njit(cache=True)
-def update(x: FloatArray, P: FloatArray, z: FloatArray, r_diag: FloatArray, H: FloatArray,
-           gate_nis: float) -> tuple[FloatArray, FloatArray, float, bool]:
+def update(
+    x: FloatArray, P: FloatArray, z: FloatArray, r_diag: FloatArray, H: FloatArray, gate_nis: float
+) -> tuple[FloatArray, FloatArray, float, bool]:
     """Return the posterior of ``z = H x + v``, ``v ~ N(0, diag(r))``, unless it is gated out.
 
     The components are processed one after the other as scalar updates, each against the

@@ -86,8 +86,7 @@ class Source(enum.IntEnum):
 
 N_SOURCES = 6
 SOURCE_DIM = (6, 1, 3, 1, 2, 0)  #: measurement dimension by source
-INNOV_SLICE = (slice(0, 6), slice(6, 7), slice(7, 10), slice(10, 11), slice(11, 13),
-               slice(13, 13))
+INNOV_SLICE = (slice(0, 6), slice(6, 7), slice(7, 10), slice(10, 11), slice(11, 13), slice(13, 13))
 N_INNOV = 13
 
 

@@ -58,9 +58,13 @@ from autopilot.messages import FloatArray
 
 # ---------------------------------------------------------------- process model
 @numba.njit(cache=True)
-def propagate_nominal(x: FloatArray, omega_b_rad_s: FloatArray, force_b_m_s2: FloatArray,
-                      dt_s: float, gravity_m_s2: float
-                      ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+def propagate_nominal(
+    x: FloatArray,
+    omega_b_rad_s: FloatArray,
+    force_b_m_s2: FloatArray,
+    dt_s: float,
+    gravity_m_s2: float,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Strapdown step of the nominal state with bias-corrected IMU means.
 
     ``q <- q (x) Exp(omega dt)``, ``v <- v + (R_mid f + g) dt``,
@@ -104,8 +108,9 @@ def propagate_nominal(x: FloatArray, omega_b_rad_s: FloatArray, force_b_m_s2: Fl
 
 
 @numba.njit(cache=True)
-def error_transition(r_mid: FloatArray, omega_b_rad_s: FloatArray, force_b_m_s2: FloatArray,
-                     dt_s: float) -> FloatArray:
+def error_transition(
+    r_mid: FloatArray, omega_b_rad_s: FloatArray, force_b_m_s2: FloatArray, dt_s: float
+) -> FloatArray:
     """Return the discrete error-state transition ``F`` (N_ERROR, N_ERROR) of one step.
 
     Parameters
@@ -167,8 +172,18 @@ def process_noise(params: FloatArray, dt_s: float) -> FloatArray:
     Sola (2017), eq. (270).
     """
     Q = np.zeros((N_ERROR, N_ERROR))
-    sigma2 = np.array([params[PR_GYRO_NOISE], params[PR_ACCEL_NOISE], params[PR_GYRO_WALK],
-                       params[PR_ACCEL_WALK]]) ** 2 * dt_s
+    sigma2 = (
+        np.array(
+            [
+                params[PR_GYRO_NOISE],
+                params[PR_ACCEL_NOISE],
+                params[PR_GYRO_WALK],
+                params[PR_ACCEL_WALK],
+            ]
+        )
+        ** 2
+        * dt_s
+    )
     wind_h, wind_v = params[PR_WIND_WALK_H] ** 2 * dt_s, params[PR_WIND_WALK_V] ** 2 * dt_s
     mag = params[PR_MAG_WALK] ** 2 * dt_s
     for i in range(3):
@@ -212,8 +227,9 @@ def inject_error(x: FloatArray, dx: FloatArray) -> FloatArray:
 
 # ---------------------------------------------------------------- measurement models
 @numba.njit(cache=True)
-def gps_model(x: FloatArray, dp_back_m: FloatArray,
-              dv_back_m_s: FloatArray) -> tuple[FloatArray, FloatArray]:
+def gps_model(
+    x: FloatArray, dp_back_m: FloatArray, dv_back_m_s: FloatArray
+) -> tuple[FloatArray, FloatArray]:
     """Predict a GPS fix taken earlier: position and velocity NED at the fix time.
 
     Parameters
@@ -295,8 +311,9 @@ def vane_model(x: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 
 @numba.njit(cache=True)
-def air_angle_rates(x: FloatArray, omega_b_rad_s: FloatArray, force_b_m_s2: FloatArray,
-                    gravity_m_s2: float) -> FloatArray:
+def air_angle_rates(
+    x: FloatArray, omega_b_rad_s: FloatArray, force_b_m_s2: FloatArray, gravity_m_s2: float
+) -> FloatArray:
     """Return ``[alpha', beta']`` (rad/s) from the state and the bias-corrected IMU.
 
     ``v_r' = -omega x v_r + f + R^T g`` (wind constant), then
@@ -333,8 +350,9 @@ def air_angle_rates(x: FloatArray, omega_b_rad_s: FloatArray, force_b_m_s2: Floa
 
 
 @numba.njit(cache=True)
-def pitot_model(x: FloatArray, static_pressure_pa: float,
-                temperature_k: float) -> tuple[FloatArray, FloatArray]:
+def pitot_model(
+    x: FloatArray, static_pressure_pa: float, temperature_k: float
+) -> tuple[FloatArray, FloatArray]:
     """Predict the pitot impact pressure q_c (Pa) from the airspeed and its (1, N_ERROR) H.
 
     Parameters
@@ -357,4 +375,3 @@ def pitot_model(x: FloatArray, static_pressure_pa: float,
         H[0, ERR_V.start + i] = dq_dv * rel[i] / airspeed
         H[0, ERR_WIND.start + i] = -dq_dv * rel[i] / airspeed
     return np.array([q_c]), H
-

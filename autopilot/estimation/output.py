@@ -69,8 +69,9 @@ def _row_quadratic_forms(J: FloatArray, P: FloatArray) -> FloatArray:
 
 
 @numba.njit(cache=True)
-def compute_estimate(x: FloatArray, P: FloatArray, gyro_rad_s: FloatArray, air: FloatArray,
-                     gyro_sample_var: float) -> tuple[FloatArray, FloatArray]:
+def compute_estimate(
+    x: FloatArray, P: FloatArray, gyro_rad_s: FloatArray, air: FloatArray, gyro_sample_var: float
+) -> tuple[FloatArray, FloatArray]:
     """Return the estimate vector (layout ``EST_*``) and its variances.
 
     Parameters
@@ -94,11 +95,11 @@ def compute_estimate(x: FloatArray, P: FloatArray, gyro_rad_s: FloatArray, air: 
     """
     est = np.empty(N_EST)
     J = np.zeros((N_EST, N_ERROR))
-    angles, J[EST_ALPHA:EST_BETA + 1] = vane_model(x)
+    angles, J[EST_ALPHA : EST_BETA + 1] = vane_model(x)
     est[EST_ALPHA], est[EST_BETA] = angles[0], angles[1]
     euler = quat_to_euler(x[NOM_Q].copy())
-    est[EST_PHI:EST_PSI + 1] = euler
-    J[EST_PHI:EST_PSI + 1, ERR_TH] = euler_rate_matrix(euler[0], euler[1])
+    est[EST_PHI : EST_PSI + 1] = euler
+    J[EST_PHI : EST_PSI + 1, ERR_TH] = euler_rate_matrix(euler[0], euler[1])
     est[EST_RATES] = gyro_rad_s - x[NOM_BG]
     for i in range(3):
         J[EST_RATES.start + i, ERR_BG.start + i] = -1.0

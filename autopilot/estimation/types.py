@@ -50,18 +50,37 @@ from autopilot.messages import FloatArray, SensorFrame
 IntArray = npt.NDArray[np.int64]
 
 _POSITIVE = (
-    "gyro_noise_density_rad_s_rt_hz", "accel_noise_density_m_s2_rt_hz",
-    "gps_position_horizontal_sigma_m", "gps_position_vertical_sigma_m",
-    "gps_velocity_horizontal_sigma_m_s", "gps_velocity_vertical_sigma_m_s",
-    "baro_pressure_sigma_pa", "mag_sigma_gauss", "pitot_sigma_pa", "vane_sigma_rad",
-    "initial_tilt_sigma_rad", "initial_heading_sigma_rad", "initial_velocity_sigma_m_s",
-    "initial_position_sigma_m", "initial_gyro_bias_sigma_rad_s",
-    "initial_accel_bias_sigma_m_s2", "initial_wind_sigma_m_s", "initial_baro_bias_sigma_m",
+    "gyro_noise_density_rad_s_rt_hz",
+    "accel_noise_density_m_s2_rt_hz",
+    "gps_position_horizontal_sigma_m",
+    "gps_position_vertical_sigma_m",
+    "gps_velocity_horizontal_sigma_m_s",
+    "gps_velocity_vertical_sigma_m_s",
+    "baro_pressure_sigma_pa",
+    "mag_sigma_gauss",
+    "pitot_sigma_pa",
+    "vane_sigma_rad",
+    "initial_tilt_sigma_rad",
+    "initial_heading_sigma_rad",
+    "initial_velocity_sigma_m_s",
+    "initial_position_sigma_m",
+    "initial_gyro_bias_sigma_rad_s",
+    "initial_accel_bias_sigma_m_s2",
+    "initial_wind_sigma_m_s",
+    "initial_baro_bias_sigma_m",
     "initial_mag_bias_sigma_gauss",
-    "steady_specific_force_error_m_s2", "steady_rate_rad_s")
-_NON_NEGATIVE = ("gyro_bias_walk_rad_s_rt_s", "accel_bias_walk_m_s2_rt_s",
-                 "wind_walk_horizontal_m_s_rt_s", "wind_walk_vertical_m_s_rt_s",
-                 "baro_bias_walk_m_rt_s", "mag_bias_walk_gauss_rt_s", "baro_temperature_sigma_k")
+    "steady_specific_force_error_m_s2",
+    "steady_rate_rad_s",
+)
+_NON_NEGATIVE = (
+    "gyro_bias_walk_rad_s_rt_s",
+    "accel_bias_walk_m_s2_rt_s",
+    "wind_walk_horizontal_m_s_rt_s",
+    "wind_walk_vertical_m_s_rt_s",
+    "baro_bias_walk_m_rt_s",
+    "mag_bias_walk_gauss_rt_s",
+    "baro_temperature_sigma_k",
+)
 
 
 def _readonly(values: object, shape: tuple[int, ...], name: str) -> FloatArray:
@@ -116,25 +135,32 @@ class EkfParams:
     packed: FloatArray = field(init=False, repr=False, compare=False)  #: (N_PARAMS,)
 
     def __post_init__(self) -> None:
-        check_range("gravity_m_s2", self.gravity_m_s2,
-                    Interval(9.7, 9.9, low_closed=True, unit="m/s^2"))
+        check_range(
+            "gravity_m_s2", self.gravity_m_s2, Interval(9.7, 9.9, low_closed=True, unit="m/s^2")
+        )
         earth = _readonly(self.earth_field_ned_gauss, (3,), "earth_field_ned_gauss")
         norm = float(np.linalg.norm(earth))
         if not 0.1 < norm < 1.0:
-            raise FieldError("earth_field_ned_gauss", norm,
-                             "must have a norm in (0.1, 1) gauss",
-                             got=f"{list(map(float, earth))} (norm {norm:.4g})")
+            raise FieldError(
+                "earth_field_ned_gauss",
+                norm,
+                "must have a norm in (0.1, 1) gauss",
+                got=f"{list(map(float, earth))} (norm {norm:.4g})",
+            )
         object.__setattr__(self, "earth_field_ned_gauss", earth)
         for name in _POSITIVE:
             check_range(name, getattr(self, name), Interval(0.0))
         for name in _NON_NEGATIVE:
             check_range(name, getattr(self, name), Interval(0.0, low_closed=True))
-        check_range("vane_time_constant_s", self.vane_time_constant_s,
-                    Interval(0.0, 0.5, low_closed=True, unit="s"))
-        check_range("gate_probability", self.gate_probability,
-                    Interval(0.5, 1.0, high_closed=False))
-        check_range("history_length", self.history_length,
-                    Interval(8.0, 4096.0, low_closed=True))
+        check_range(
+            "vane_time_constant_s",
+            self.vane_time_constant_s,
+            Interval(0.0, 0.5, low_closed=True, unit="s"),
+        )
+        check_range(
+            "gate_probability", self.gate_probability, Interval(0.5, 1.0, high_closed=False)
+        )
+        check_range("history_length", self.history_length, Interval(8.0, 4096.0, low_closed=True))
         gates = np.array([0.0] + [float(chi2.ppf(self.gate_probability, d)) for d in range(1, 7)])
         gates.setflags(write=False)
         object.__setattr__(self, "gates_nis", gates)
@@ -228,15 +254,18 @@ class EkfDiagnostics:
 
     def rejected(self, source: Source) -> bool:
         """Return True if the source had a sample in this frame and it was not fused."""
-        return self.status_of(source) in (FusionStatus.REJECTED_GATE,
-                                          FusionStatus.REJECTED_NONFINITE,
-                                          FusionStatus.REJECTED_STALE)
+        return self.status_of(source) in (
+            FusionStatus.REJECTED_GATE,
+            FusionStatus.REJECTED_NONFINITE,
+            FusionStatus.REJECTED_STALE,
+        )
 
 
 def empty_diagnostics() -> EkfDiagnostics:
     """Return diagnostics with every source absent."""
-    return EkfDiagnostics(np.full(N_INNOV, np.nan), np.full(N_SOURCES, np.nan),
-                          np.zeros(N_SOURCES, dtype=np.int64))
+    return EkfDiagnostics(
+        np.full(N_INNOV, np.nan), np.full(N_SOURCES, np.nan), np.zeros(N_SOURCES, dtype=np.int64)
+    )
 
 
 @dataclass(frozen=True, slots=True)

@@ -58,11 +58,21 @@ class Param:
         return f"{'(' if self.low_open else '['}{self.low:g}, {self.high:g}]"
 
 
-def _axes(prefix: str, base: slice, suffixes: tuple[str, str, str], unit: str, low: float,
-          high: float, to_si: float = 1.0, low_open: bool = False,
-          tsmc_only: bool = False) -> list[Param]:
-    return [Param(f"{prefix}_{s}", base.start + i, unit, low, high, to_si, low_open, tsmc_only)
-            for i, s in enumerate(suffixes)]
+def _axes(
+    prefix: str,
+    base: slice,
+    suffixes: tuple[str, str, str],
+    unit: str,
+    low: float,
+    high: float,
+    to_si: float = 1.0,
+    low_open: bool = False,
+    tsmc_only: bool = False,
+) -> list[Param]:
+    return [
+        Param(f"{prefix}_{s}", base.start + i, unit, low, high, to_si, low_open, tsmc_only)
+        for i, s in enumerate(suffixes)
+    ]
 
 
 _X1, _X2 = ("AOA", "SSA", "ROLL"), ("P", "Q", "R")
@@ -84,6 +94,7 @@ PARAMS: tuple[Param, ...] = (
     *_axes("LIM", ct.GN_LIMIT, ("ELEV_DEG", "AIL_DEG", "RUD_DEG"), "deg", 1.0, 34.0, _DEG),
 )
 _BY_NAME = {p.name: i for i, p in enumerate(PARAMS)}
+
 
 class ParamError(ValueError):
     """A parameter name that does not exist or a value that is refused."""
@@ -108,8 +119,12 @@ def ntd_step_ratio(gains: ct.FloatArray, dt_s: float) -> float:
 
     See :func:`autopilot.control.tracking_differentiator.substep_ratio`.
     """
-    return substep_ratio(float(gains[ct.GN_NTD_GAMMA]), float(gains[ct.GN_NTD_DELTA]),
-                         int(gains[ct.GN_NTD_SUBSTEPS]), dt_s)
+    return substep_ratio(
+        float(gains[ct.GN_NTD_GAMMA]),
+        float(gains[ct.GN_NTD_DELTA]),
+        int(gains[ct.GN_NTD_SUBSTEPS]),
+        dt_s,
+    )
 
 
 def _actuator_with_limit(actuator: ct.FloatArray, axis: int, limit_rad: float) -> ct.FloatArray:
@@ -119,7 +134,8 @@ def _actuator_with_limit(actuator: ct.FloatArray, axis: int, limit_rad: float) -
     limits[axis] = limit_rad
     try:
         params = dataclasses.replace(
-            params, position_limits=ct.SurfaceLimits(*(float(v) for v in limits)))
+            params, position_limits=ct.SurfaceLimits(*(float(v) for v in limits))
+        )
     except ConfigError as exc:
         raise ParamError(str(exc)) from None
     return params.packed
@@ -195,8 +211,11 @@ def retune_state(state: FlightState, law: FlightLaw) -> FlightState:
         return state
     if old is None:
         return dataclasses.replace(state, controller_gains=new)
-    changed = [(z, float(old[g]), float(new[g]))
-               for z, g in ((ct.ST_Z1, ct.GN_L1), (ct.ST_Z2, ct.GN_L2)) if old[g] != new[g]]
+    changed = [
+        (z, float(old[g]), float(new[g]))
+        for z, g in ((ct.ST_Z1, ct.GN_L1), (ct.ST_Z2, ct.GN_L2))
+        if old[g] != new[g]
+    ]
     if not changed:
         return dataclasses.replace(state, controller_gains=new)
     # The last control input's x1 and x2: the estimate of the EKF state it was made from.

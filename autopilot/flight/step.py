@@ -45,8 +45,10 @@ class FlightLaw:
         if self.controller == "tsmc":
             return attitude_controller.tsmc_step_kernel, attitude_controller.initial_state_kernel
         if self.controller == "baseline":
-            return (baseline_backstepping.baseline_step_kernel,
-                    baseline_backstepping.initial_state_kernel)
+            return (
+                baseline_backstepping.baseline_step_kernel,
+                baseline_backstepping.initial_state_kernel,
+            )
         raise ValueError(f"controller must be one of {CONTROLLERS}, got {self.controller!r}")
 
 
@@ -76,14 +78,18 @@ class FlightOutput:
     estimator: ekf.EkfDiagnostics  #: innovations and rejections of this frame
 
 
-def controller_input(estimate: StateEstimate, target: AttitudeTarget,
-                     surfaces_rad: FloatArray, throttle_frac: float) -> FloatArray:
+def controller_input(
+    estimate: StateEstimate, target: AttitudeTarget, surfaces_rad: FloatArray, throttle_frac: float
+) -> FloatArray:
     """The controller's input vector (layout ``types.IN_*``) from an estimate and a target."""
     inp = np.empty(ct.N_INPUT)
-    inp[ct.IN_ALPHA], inp[ct.IN_BETA], inp[ct.IN_PHI] = (estimate.alpha_rad, estimate.beta_rad,
-                                                         estimate.phi_rad)
+    inp[ct.IN_ALPHA], inp[ct.IN_BETA], inp[ct.IN_PHI] = (
+        estimate.alpha_rad,
+        estimate.beta_rad,
+        estimate.phi_rad,
+    )
     inp[ct.IN_THETA], inp[ct.IN_PSI] = estimate.theta_rad, estimate.psi_rad
-    inp[ct.IN_P:ct.IN_R + 1] = estimate.omega_b_rad_s
+    inp[ct.IN_P : ct.IN_R + 1] = estimate.omega_b_rad_s
     inp[ct.IN_AIRSPEED], inp[ct.IN_QBAR] = estimate.airspeed_m_s, estimate.qbar_pa
     inp[ct.IN_THROTTLE] = throttle_frac
     inp[ct.IN_TARGET] = (target.alpha_rad, target.beta_rad, target.phi_rad)
@@ -91,8 +97,9 @@ def controller_input(estimate: StateEstimate, target: AttitudeTarget,
     return inp
 
 
-def flight_step(state: FlightState, frame: SensorFrame, target: AttitudeTarget | None,
-                law: FlightLaw) -> tuple[FlightState, FlightOutput]:
+def flight_step(
+    state: FlightState, frame: SensorFrame, target: AttitudeTarget | None, law: FlightLaw
+) -> tuple[FlightState, FlightOutput]:
     """Estimate, control and command for one sensor frame.
 
     Parameters
@@ -137,22 +144,29 @@ def flight_step(state: FlightState, frame: SensorFrame, target: AttitudeTarget |
             # First engagement, or back from a hold longer than one step: the observers,
             # the NTD and e2_prev would resume from a gap of unknown size.
             controller = init_kernel(inp, law.gains, law.model, law.morelli)
-        controller, out = step_kernel(controller, inp, law.dt_s, law.gains, law.model,
-                                      law.morelli)
+        controller, out = step_kernel(controller, inp, law.dt_s, law.gains, law.model, law.morelli)
     held = 0 if controller is None or out[ct.OUT_VALID] > 0.5 else state.held_steps + 1
     cmd_rad = out[ct.OUT_CMD]
     if not (np.isfinite(cmd_rad).all() and np.isfinite(state.throttle_frac)):
         cmd_rad = state.surfaces_rad  # never a NaN on a surface: hold
     surfaces = actuator_kernel(state.surfaces_rad, cmd_rad, law.dt_s, law.actuator)
-    command = SurfaceCommand(frame.time_us, float(cmd_rad[0]), float(cmd_rad[1]),
-                             float(cmd_rad[2]), state.throttle_frac)
-    new_state = FlightState(est_state, controller, surfaces, state.throttle_frac,
-                            None if controller is None else law.gains, held)
+    command = SurfaceCommand(
+        frame.time_us, float(cmd_rad[0]), float(cmd_rad[1]), float(cmd_rad[2]), state.throttle_frac
+    )
+    new_state = FlightState(
+        est_state,
+        controller,
+        surfaces,
+        state.throttle_frac,
+        None if controller is None else law.gains,
+        held,
+    )
     return new_state, FlightOutput(command, target, estimate, out, est_diag)
 
 
-def follow_actuators(state: FlightState, positions_rad: FloatArray | None,
-                     throttle_frac: float | None) -> FlightState:
+def follow_actuators(
+    state: FlightState, positions_rad: FloatArray | None, throttle_frac: float | None
+) -> FlightState:
     """Until the controller engages, take the actuators' reported positions (bumpless).
 
     The onboard actuator model starts from the surfaces the plant reports and the attitude
@@ -178,10 +192,14 @@ def initial_flight_state(estimator: ekf.EkfParams) -> FlightState:
     return FlightState(uninitialised_state(estimator), None, np.zeros(3), 0.0)
 
 
-def fly_frame(state: FlightState, schedule: TargetSchedule, frame: SensorFrame,
-              law: FlightLaw, reported: tuple[FloatArray | None, float | None],
-              override: AttitudeTarget | None = None,
-              ) -> tuple[FlightState, TargetSchedule, FlightOutput]:
+def fly_frame(
+    state: FlightState,
+    schedule: TargetSchedule,
+    frame: SensorFrame,
+    law: FlightLaw,
+    reported: tuple[FloatArray | None, float | None],
+    override: AttitudeTarget | None = None,
+) -> tuple[FlightState, TargetSchedule, FlightOutput]:
     """One frame as the flight computer flies it: actuators, target in force, flight step.
 
     The process, log replay and the in-process loop all call this, so they cannot drift

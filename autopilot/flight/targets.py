@@ -37,9 +37,12 @@ def refusal(target: AttitudeTarget, envelope_rad: tuple[float, float, float]) ->
     str or None
         A reason short enough for a STATUSTEXT, or None if accepted.
     """
-    for name, value, limit in zip(("alpha", "beta", "phi"),
-                                  (target.alpha_rad, target.beta_rad, target.phi_rad),
-                                  envelope_rad, strict=True):
+    for name, value, limit in zip(
+        ("alpha", "beta", "phi"),
+        (target.alpha_rad, target.beta_rad, target.phi_rad),
+        envelope_rad,
+        strict=True,
+    ):
         if not math.isfinite(value):
             return f"{name} is {value}"
         if abs(value) > limit:
@@ -47,8 +50,9 @@ def refusal(target: AttitudeTarget, envelope_rad: tuple[float, float, float]) ->
     return None
 
 
-def schedule_target(sched: TargetSchedule, target: AttitudeTarget, effective_us: int | None,
-                    now_us: int) -> TargetSchedule:
+def schedule_target(
+    sched: TargetSchedule, target: AttitudeTarget, effective_us: int | None, now_us: int
+) -> TargetSchedule:
     """Add an accepted target: in force now, or at ``effective_us`` if that is later.
 
     A target for now also cancels the targets that were waiting.

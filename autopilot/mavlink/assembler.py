@@ -35,8 +35,9 @@ class FrameAssembler:
         """Take one plant-link message; return the completed frame on ``HIL_SENSOR``."""
         kind = msg.get_type()
         if kind == "HIL_SENSOR":
-            frame = codec.assemble_frame(msg, aoa_ssa=self._vanes, hil_gps=self._gps,
-                                         home=self.home)
+            frame = codec.assemble_frame(
+                msg, aoa_ssa=self._vanes, hil_gps=self._gps, home=self.home
+            )
             self._vanes = self._gps = None
             return frame
         if kind == "AOA_SSA":
@@ -47,5 +48,6 @@ class FrameAssembler:
             self._gps = msg
         elif kind == "ACTUATOR_OUTPUT_STATUS":
             self.positions_rad, self.throttle_frac = codec.decode_actuator_positions(
-                msg, self.limits_rad)
+                msg, self.limits_rad
+            )
         return None

@@ -100,8 +100,11 @@ def stock_definitions_dir() -> Path:
         If the installed pymavlink carries no ``ardupilotmega.xml``.
     """
     package = Path(pymavlink.__file__).resolve().parent
-    for folder in (package / "dialects" / "v20", package / "message_definitions" / "v1.0",
-                   package.parent / "message_definitions" / "v1.0"):
+    for folder in (
+        package / "dialects" / "v20",
+        package / "message_definitions" / "v1.0",
+        package.parent / "message_definitions" / "v1.0",
+    ):
         if (folder / _STOCK_ROOT_XML).is_file():
             return folder
     raise DialectError(f"no {_STOCK_ROOT_XML} inside the installed pymavlink ({package})")
@@ -198,8 +201,9 @@ def generate_dialect(xml_path: Path, stock_dir: Path, output_py: Path) -> None:
     sources = definition_files(xml_path, stock_dir)
     for path in sources:
         shutil.copyfile(path, build / path.name)
-    opts = mavgen.Opts(str(output_py), wire_protocol=mavparse.PROTOCOL_2_0,
-                       language="Python3", validate=True)
+    opts = mavgen.Opts(
+        str(output_py), wire_protocol=mavparse.PROTOCOL_2_0, language="Python3", validate=True
+    )
     log = io.StringIO()
     try:
         with contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
@@ -215,8 +219,11 @@ def _is_safe_folder(folder: Path) -> bool:
     if not hasattr(os, "getuid"):
         return True
     info = folder.lstat()
-    return (stat.S_ISDIR(info.st_mode) and info.st_uid == os.getuid()
-            and not info.st_mode & stat.S_IWOTH)
+    return (
+        stat.S_ISDIR(info.st_mode)
+        and info.st_uid == os.getuid()
+        and not info.st_mode & stat.S_IWOTH
+    )
 
 
 def _ensure_private_folder(folder: Path) -> None:

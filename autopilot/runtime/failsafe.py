@@ -47,8 +47,9 @@ def _level(age_s: float | None, hold_s: float, wings_s: float) -> FlightMode:
     return FlightMode.WINGS_LEVEL if age_s >= wings_s else FlightMode.HOLD
 
 
-def update_failsafe(state: FailsafeState, sensor_age_s: float | None, gcs_age_s: float | None,
-                    times: FailsafeTimes) -> tuple[FailsafeState, list[tuple[int, str]]]:
+def update_failsafe(
+    state: FailsafeState, sensor_age_s: float | None, gcs_age_s: float | None, times: FailsafeTimes
+) -> tuple[FailsafeState, list[tuple[int, str]]]:
     """Decide the modes from the link ages; return the announcements of any change.
 
     Parameters

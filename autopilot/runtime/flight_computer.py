@@ -69,8 +69,11 @@ class LinkSettings:
     wait_arm: bool = False  #: do not answer frames until a ground station arms
     telemetry_hz: float = 25.0  #: ATTITUDE, VFR_HUD, AOA_SSA, status to the GCS, Hz (wall)
     failsafe: FailsafeTimes = FailsafeTimes(0.5, 2.0, 5.0, 15.0)  #: failsafe thresholds
-    envelope_rad: tuple[float, float, float] = (math.radians(25.0), math.radians(10.0),
-                                                math.radians(80.0))  #: |alpha|,|beta|,|phi|
+    envelope_rad: tuple[float, float, float] = (
+        math.radians(25.0),
+        math.radians(10.0),
+        math.radians(80.0),
+    )  #: |alpha|,|beta|,|phi|
     log_dir: Path | None = None  #: where plant_link.tlog and gcs_link.tlog go
     max_runtime_s: float | None = None  #: stop after this much wall time (tests)
 
@@ -85,16 +88,27 @@ class _Stats:
 class FlightComputer:
     """The flight-computer process's shell (owns both links and the logs)."""
 
-    def __init__(self, law: FlightLaw, initial: FlightState, settings: LinkSettings,
-                 surface_limits_rad: np.ndarray) -> None:
+    def __init__(
+        self,
+        law: FlightLaw,
+        initial: FlightState,
+        settings: LinkSettings,
+        surface_limits_rad: np.ndarray,
+    ) -> None:
         self.law, self.state, self.settings = law, initial, settings
         self.limits_rad = np.asarray(surface_limits_rad, dtype=float)
         dialect = codec.load_dialect()
-        self.plant = MavlinkEndpoint(dialect, (LOOPBACK, 0), settings.plant_address,
-                                     settings.system_id, settings.component_id,
-                                     {settings.plant_system_id})
-        self.gcs = MavlinkEndpoint(dialect, settings.gcs_bind, None, settings.system_id,
-                                   settings.component_id)
+        self.plant = MavlinkEndpoint(
+            dialect,
+            (LOOPBACK, 0),
+            settings.plant_address,
+            settings.system_id,
+            settings.component_id,
+            {settings.plant_system_id},
+        )
+        self.gcs = MavlinkEndpoint(
+            dialect, settings.gcs_bind, None, settings.system_id, settings.component_id
+        )
         self.protocol = gcs_protocol.GcsProtocol(self)
         log_dir = settings.log_dir
         self.plant_log = TlogWriter(log_dir / "plant_link.tlog") if log_dir else None
@@ -151,8 +165,13 @@ class FlightComputer:
         if self.failsafe.mode == FlightMode.WINGS_LEVEL and self.trim_alpha_rad is not None:
             override = AttitudeTarget(self.trim_alpha_rad, 0.0, 0.0)
         self.state, self.schedule, out = fly_frame(
-            self.state, self.schedule, frame, self.law,
-            (self.assembler.positions_rad, self.assembler.throttle_frac), override)
+            self.state,
+            self.schedule,
+            frame,
+            self.law,
+            (self.assembler.positions_rad, self.assembler.throttle_frac),
+            override,
+        )
         if self.trim_alpha_rad is None and self.state.controller is not None:
             self.trim_alpha_rad = out.estimate.alpha_rad
         reply = codec.encode_surface_command(out.command, self.limits_rad)
@@ -190,7 +209,8 @@ class FlightComputer:
             # After the answer has gone out; one write for the batch, each record stamped
             # with its frame time.
             self.plant_log.write_records(
-                [(int(getattr(m, "time_usec", self.sim_time_us)), m.get_msgbuf()) for m in msgs])
+                [(int(getattr(m, "time_usec", self.sim_time_us)), m.get_msgbuf()) for m in msgs]
+            )
         for msg in self.gcs.receive():
             self.last_gcs_wall = time.monotonic()
             if self.gcs_log is not None:
@@ -207,8 +227,9 @@ class FlightComputer:
         now = time.monotonic()
         sensor_age = None if self.last_frame_wall is None else now - self.last_frame_wall
         gcs_age = None if self.last_gcs_wall is None else now - self.last_gcs_wall
-        self.failsafe, notes = update_failsafe(self.failsafe, sensor_age, gcs_age,
-                                               self.settings.failsafe)
+        self.failsafe, notes = update_failsafe(
+            self.failsafe, sensor_age, gcs_age, self.settings.failsafe
+        )
         for severity, text in notes:
             self.protocol.statustext(severity, text)
         if now >= self._next_telemetry and self.last is not None and self.last[2] is not None:
@@ -256,9 +277,13 @@ class FlightComputer:
         """Counters and timing of the run, for the run folder."""
         per = sorted(self.stats.wall_per_frame_us) or [0.0]
         out: dict[str, Any] = {
-            "frames": self.stats.frames, "repeated_frames": self.stats.repeats,
-            "step_us": {"p50": per[len(per) // 2], "p99": per[int(0.99 * (len(per) - 1))],
-                        "max": per[-1]},
+            "frames": self.stats.frames,
+            "repeated_frames": self.stats.repeats,
+            "step_us": {
+                "p50": per[len(per) // 2],
+                "p99": per[int(0.99 * (len(per) - 1))],
+                "max": per[-1],
+            },
             "plant_link": _counters(self.plant.counters),
             "gcs_link": _counters(self.gcs.counters),
             "estimator_rejections": dataclasses.asdict(self.state.estimator.rejections),
@@ -280,7 +305,6 @@ def _counters(c: Any) -> dict[str, int]:
     return {k: getattr(c, k) for k in c.__slots__}
 
 
-
 def warm_up_kernels(law: FlightLaw, initial: FlightState) -> None:
     """Load (after a fresh install: compile) every kernel before saying ready.
 
@@ -296,10 +320,18 @@ def warm_up_kernels(law: FlightLaw, initial: FlightState) -> None:
         t_us = k * step_us
         imu = ImuSample(t_us, np.array([0.4, 0.0, -g]), np.zeros(3))
         gps_t_us = t_us if k == 0 else t_us - 100_000
-        gps = (GpsSample(gps_t_us, np.array([0.0, 0.0, -4000.0]), np.array([200.0, 0.0, 0.0]))
-               if k == 0 or (gps_t_us > 0 and k % 25 == 0) else None)
+        gps = (
+            GpsSample(gps_t_us, np.array([0.0, 0.0, -4000.0]), np.array([200.0, 0.0, 0.0]))
+            if k == 0 or (gps_t_us > 0 and k % 25 == 0)
+            else None
+        )
         frame = SensorFrame(
-            t_us, imu, MagSample(t_us, np.array([0.21, 0.0, 0.43])),
-            BaroSample(t_us, 61595.0, 261.7), PitotSample(t_us, 18000.0),
-            VaneSample(t_us, 0.046, 0.0), gps)
+            t_us,
+            imu,
+            MagSample(t_us, np.array([0.21, 0.0, 0.43])),
+            BaroSample(t_us, 61595.0, 261.7),
+            PitotSample(t_us, 18000.0),
+            VaneSample(t_us, 0.046, 0.0),
+            gps,
+        )
         state, _ = flight_step(state, frame, AttitudeTarget(0.046, 0.0, 0.0), law)

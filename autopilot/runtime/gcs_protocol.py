@@ -67,8 +67,9 @@ class GcsProtocol:
             self._ack(command, codec.MAV_RESULT_DENIED)
             self.statustext(SEVERITY_WARNING, f"target refused: {why}")  # <= 50 chars
             return
-        self.fc.schedule = schedule_target(self.fc.schedule, target, effective_us,
-                                           self.fc.command_stamp_us)
+        self.fc.schedule = schedule_target(
+            self.fc.schedule, target, effective_us, self.fc.command_stamp_us
+        )
         self._ack(command, codec.MAV_RESULT_ACCEPTED)
 
     def _param_set(self, name: str, value: float) -> None:
@@ -88,8 +89,9 @@ class GcsProtocol:
 
     def _send_param(self, index: int) -> None:
         p = PARAMS[index]
-        self.fc.send_gcs(codec.encode_param_value(p.name, param_value(self.fc.law, index),
-                                                  index, len(PARAMS)))
+        self.fc.send_gcs(
+            codec.encode_param_value(p.name, param_value(self.fc.law, index), index, len(PARAMS))
+        )
 
     def statustext(self, severity: int, text: str) -> None:
         """Send a STATUSTEXT (at most 50 characters are kept)."""
@@ -99,17 +101,25 @@ class GcsProtocol:
         """HEARTBEAT (fixed wing, generic) and SYS_STATUS with the sensor health bits."""
         fc = self.fc
         mode = fc.failsafe.mode
-        fc.send_gcs(codec.encode_heartbeat(armed=fc.armed, mode=int(mode),
-                                           critical=mode != FlightMode.NORMAL))
+        fc.send_gcs(
+            codec.encode_heartbeat(
+                armed=fc.armed, mode=int(mode), critical=mode != FlightMode.NORMAL
+            )
+        )
         fresh = fc.failsafe.sensor_mode == FlightMode.NORMAL and fc.last is not None
         est = fc.last[2].estimate if fc.last is not None and fc.last[2] is not None else None
         engaged = fc.state.controller is not None
-        fc.send_gcs(codec.encode_sys_status(
-            sensors_fresh=fresh, estimate_healthy=bool(est is not None and est.healthy),
-            controller_engaged=engaged,
-            rejections=sum(rejection_counts(fc)),
-            malformed=fc.plant.counters.malformed + fc.gcs.counters.malformed,
-            load_frac=fc.load_frac(), overruns=fc.timing.overruns))
+        fc.send_gcs(
+            codec.encode_sys_status(
+                sensors_fresh=fresh,
+                estimate_healthy=bool(est is not None and est.healthy),
+                controller_engaged=engaged,
+                rejections=sum(rejection_counts(fc)),
+                malformed=fc.plant.counters.malformed + fc.gcs.counters.malformed,
+                load_frac=fc.load_frac(),
+                overruns=fc.timing.overruns,
+            )
+        )
 
     def telemetry(self, out: FlightOutput) -> None:
         """ATTITUDE, VFR_HUD, AOA_SSA and the controller status for the newest step."""
@@ -127,18 +137,29 @@ class GcsProtocol:
         target = out.target
         tgt = (target.alpha_rad, target.beta_rad, target.phi_rad)
         return codec.encode_controller_status(
-            time_us=out.command.time_us, controller=CONTROLLER_IDS[fc.law.controller],
-            mode=int(fc.failsafe.mode), target_rad=tgt, y_c_rad=d[ct.OUT_YC],
-            e1_rad=d[ct.OUT_E1], s=d[ct.OUT_S], m1_hat=d[ct.OUT_M1], m2_hat=d[ct.OUT_M2],
-            u1_rad=d[ct.OUT_U1], u2_rad=d[ct.OUT_U2], surface_cmd_rad=d[ct.OUT_CMD],
-            rejected_samples=min(sum(rejection_counts(fc)), 65535))
+            time_us=out.command.time_us,
+            controller=CONTROLLER_IDS[fc.law.controller],
+            mode=int(fc.failsafe.mode),
+            target_rad=tgt,
+            y_c_rad=d[ct.OUT_YC],
+            e1_rad=d[ct.OUT_E1],
+            s=d[ct.OUT_S],
+            m1_hat=d[ct.OUT_M1],
+            m2_hat=d[ct.OUT_M2],
+            u1_rad=d[ct.OUT_U1],
+            u2_rad=d[ct.OUT_U2],
+            surface_cmd_rad=d[ct.OUT_CMD],
+            rejected_samples=min(sum(rejection_counts(fc)), 65535),
+        )
 
     def flight_record(self, out: FlightOutput) -> list[bytes]:
         """One step for the onboard log (not sent): estimate and controller status."""
         est = out.estimate
-        return [codec.pack_for_log(codec.encode_attitude(est.time_us // 1000, est)),
-                codec.pack_for_log(codec.encode_aoa_ssa(est.time_us, est)),
-                codec.pack_for_log(self.status_message(out))]
+        return [
+            codec.pack_for_log(codec.encode_attitude(est.time_us // 1000, est)),
+            codec.pack_for_log(codec.encode_aoa_ssa(est.time_us, est)),
+            codec.pack_for_log(self.status_message(out)),
+        ]
 
 
 def rejection_counts(fc: FlightComputer) -> tuple[int, ...]:

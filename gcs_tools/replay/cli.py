@@ -13,8 +13,10 @@ import numpy as np
 from autopilot.config import parse_overrides
 from gcs_tools.replay.replay import CHANNELS, ReplayResult, replay_run
 
-OPEN_LOOP_NOTE = ("OPEN LOOP: the aircraft is the recorded one and cannot respond to the "
-                  "changed commands; tracking metrics are the flight's own.")
+OPEN_LOOP_NOTE = (
+    "OPEN LOOP: the aircraft is the recorded one and cannot respond to the "
+    "changed commands; tracking metrics are the flight's own."
+)
 
 
 def command_diff(result: ReplayResult) -> dict[str, object]:
@@ -46,8 +48,8 @@ def command_diff(result: ReplayResult) -> dict[str, object]:
             f"iadu_recorded_{unit}": float(np.abs(np.diff(rec[:, i])).sum()),
             f"iadu_replayed_{unit}": float(np.abs(np.diff(rep[:, i])).sum()),
             f"max_abs_diff_{unit}": float(np.abs(diff[:, i]).max()) if len(diff) else 0.0,
-            f"rms_diff_{unit}": float(math.sqrt(np.mean(diff[:, i] ** 2))) if len(diff)
-            else 0.0}
+            f"rms_diff_{unit}": float(math.sqrt(np.mean(diff[:, i] ** 2))) if len(diff) else 0.0,
+        }
     return out
 
 
@@ -80,7 +82,8 @@ def check_run_folder(run_dir: Path, hint: str) -> None:
     if runs:
         raise NotARunFolderError(
             f"{run_dir} is a comparison folder (f16-sitl run --compare, no run.json of its "
-            f"own); {hint}: {' '.join(str(d) for d in runs)}")
+            f"own); {hint}: {' '.join(str(d) for d in runs)}"
+        )
     raise NotARunFolderError(f"{run_dir}: no run.json (not a run folder)")
 
 
@@ -103,17 +106,17 @@ def cmd_replay(args: argparse.Namespace) -> int:
         print(text)
         return 0
     if result.identical:
-        print(f"replay identical: {result.compared} control steps match the record bit for "
-              "bit")
+        print(f"replay identical: {result.compared} control steps match the record bit for bit")
         return 0
     if result.divergence is None:
-        print(f"replay compared no control step ({result.frames} frames flown)",
-              file=sys.stderr)
+        print(f"replay compared no control step ({result.frames} frames flown)", file=sys.stderr)
         return 1
     d = result.divergence
-    print(f"replay diverges at t = {d.time_us * 1e-6:.3f} s (time_usec {d.time_us}), "
-          f"channel {d.channel}: recorded {d.recorded!r}, replayed {d.replayed!r}",
-          file=sys.stderr)
+    print(
+        f"replay diverges at t = {d.time_us * 1e-6:.3f} s (time_usec {d.time_us}), "
+        f"channel {d.channel}: recorded {d.recorded!r}, replayed {d.replayed!r}",
+        file=sys.stderr,
+    )
     return 1
 
 
@@ -131,15 +134,24 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def add_subcommands(sub: argparse._SubParsersAction) -> None:
     """Register ``replay`` and ``report`` on the ``f16-gcs`` parser."""
-    rep = sub.add_parser("replay", help="replay a run folder through the flight computer's "
-                                        "cores and compare the commands bit for bit")
+    rep = sub.add_parser(
+        "replay",
+        help="replay a run folder through the flight computer's "
+        "cores and compare the commands bit for bit",
+    )
     rep.add_argument("run_dir", help="run folder of f16-sitl run")
-    rep.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                     help="change an autopilot config key (open-loop what-if)")
+    rep.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="change an autopilot config key (open-loop what-if)",
+    )
     rep.add_argument("--json", help="with --set: also write the diff report here")
     rep.set_defaults(run=cmd_replay)
-    rpt = sub.add_parser("report", help="paper-style figures, metrics table and Rerun "
-                                        "recordings of run folders")
+    rpt = sub.add_parser(
+        "report", help="paper-style figures, metrics table and Rerun recordings of run folders"
+    )
     rpt.add_argument("run_dirs", nargs="+", help="run folders")
     rpt.add_argument("--out", help="output folder (default: RUN_DIR/report)")
     rpt.set_defaults(run=cmd_report)

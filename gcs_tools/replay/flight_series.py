@@ -47,16 +47,28 @@ class FlightSeries:
 def _truth_row(msg: object) -> list[float]:
     t = codec.decode_truth(msg, None)
     w, x, y, z = (float(v) for v in t.quaternion_bn)
-    r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                  [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                  [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    r = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
     u, v, wb = r.T @ t.velocity_ned_m_s  # still air: body velocity relative to the air
     speed = math.sqrt(u * u + v * v + wb * wb)
     phi = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
     theta = math.asin(max(-1.0, min(1.0, 2 * (w * y - x * z))))
     psi = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return [math.atan2(wb, u), math.asin(v / speed) if speed > 0 else 0.0, phi, theta, psi,
-            *t.omega_b_rad_s, t.true_airspeed_m_s, -t.position_ned_m[2]]
+    return [
+        math.atan2(wb, u),
+        math.asin(v / speed) if speed > 0 else 0.0,
+        phi,
+        theta,
+        psi,
+        *t.omega_b_rad_s,
+        t.true_airspeed_m_s,
+        -t.position_ned_m[2],
+    ]
 
 
 def _read_plant_link(path: Path, report: ReadReport) -> tuple[dict, dict, dict]:
@@ -66,8 +78,9 @@ def _read_plant_link(path: Path, report: ReadReport) -> tuple[dict, dict, dict]:
         if kind == "HIL_STATE_QUATERNION":
             truth[int(msg.time_usec)] = _truth_row(msg)
         elif kind == "ACTUATOR_OUTPUT_STATUS":
-            surfaces[int(msg.time_usec)] = codec.decode_actuator_positions(
-                msg, SURFACE_LIMITS_RAD)[0]
+            surfaces[int(msg.time_usec)] = codec.decode_actuator_positions(msg, SURFACE_LIMITS_RAD)[
+                0
+            ]
         elif kind == "HIL_ACTUATOR_CONTROLS":
             t, cmd = plant_codec.decode_actuator_controls(msg, SURFACE_LIMITS_RAD)
             commands[t] = (cmd.elevator_rad, cmd.aileron_rad, cmd.rudder_rad)
@@ -79,8 +92,14 @@ def _read_flight(path: Path, report: ReadReport) -> tuple[dict, dict, dict]:
     for stamp, msg in read_tlog(path, codec.load_dialect(), report):
         kind = msg.get_type()
         if kind == "ATTITUDE":
-            attitude[stamp] = (msg.roll, msg.pitch, msg.yaw, msg.rollspeed, msg.pitchspeed,
-                               msg.yawspeed)
+            attitude[stamp] = (
+                msg.roll,
+                msg.pitch,
+                msg.yaw,
+                msg.rollspeed,
+                msg.pitchspeed,
+                msg.yawspeed,
+            )
         elif kind == "AOA_SSA":
             flow[stamp] = (math.radians(msg.AOA), math.radians(msg.SSA))
         elif kind == "F16_CONTROLLER_STATUS":
@@ -111,11 +130,17 @@ def load_flight_series(run_dir: Path | str) -> FlightSeries:
     st = [status[t] for t in times]
     est = [(*flow.get(t, (math.nan,) * 2), *attitude.get(t, (math.nan,) * 6)) for t in times]
     return FlightSeries(
-        time_s=np.array(times) * 1e-6, truth=np.array([truth[t] for t in times]),
-        estimate=np.array(est, dtype=float), target_rad=np.array([s.target_rad for s in st]),
+        time_s=np.array(times) * 1e-6,
+        truth=np.array([truth[t] for t in times]),
+        estimate=np.array(est, dtype=float),
+        target_rad=np.array([s.target_rad for s in st]),
         y_c_rad=np.array([s.y_c_rad for s in st]),
         command_rad=np.array([commands[t] for t in times]),
         surface_rad=np.array([surfaces[t] for t in times]),
-        status={k: np.array([getattr(s, k) for s in st])
-                for k in ("e1_rad", "s", "m1_hat", "m2_hat", "u1_rad", "u2_rad")},
-        mode=np.array([s.mode for s in st]), reports=reports)
+        status={
+            k: np.array([getattr(s, k) for s in st])
+            for k in ("e1_rad", "s", "m1_hat", "m2_hat", "u1_rad", "u2_rad")
+        },
+        mode=np.array([s.mode for s in st]),
+        reports=reports,
+    )

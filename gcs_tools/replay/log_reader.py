@@ -49,8 +49,9 @@ def _frame_length(buf: bytes, offset: int) -> int | None:
     return None
 
 
-def read_tlog(path: Path | str, dialect: ModuleType,
-              report: ReadReport | None = None) -> Iterator[tuple[int, Any]]:
+def read_tlog(
+    path: Path | str, dialect: ModuleType, report: ReadReport | None = None
+) -> Iterator[tuple[int, Any]]:
     """Yield ``(time_us, message)`` for every readable record of a ``.tlog``.
 
     Parameters
@@ -85,7 +86,7 @@ def read_tlog(path: Path | str, dialect: ModuleType,
             rep.notes.append(f"incomplete record at byte {offset}")
             break
         try:
-            msgs = parser.parse_buffer(buf[offset + _STAMP.size:end]) or []
+            msgs = parser.parse_buffer(buf[offset + _STAMP.size : end]) or []
         except Exception:  # noqa: BLE001 - an unreadable frame is counted, not fatal
             msgs = []
             parser = dialect.MAVLink(None)

@@ -79,8 +79,13 @@ def _run_config(run_dir: Path, overrides: dict[str, Any] | None) -> tuple[Any, s
 class _Vehicle:
     """The flight computer's memory, as replay rebuilds it."""
 
-    def __init__(self, law: FlightLaw, limits: np.ndarray, estimator_params: Any,
-                 envelope_rad: tuple[float, float, float]) -> None:
+    def __init__(
+        self,
+        law: FlightLaw,
+        limits: np.ndarray,
+        estimator_params: Any,
+        envelope_rad: tuple[float, float, float],
+    ) -> None:
         self.law, self.envelope_rad = law, envelope_rad
         self.state = initial_flight_state(estimator_params)
         self.schedule = TargetSchedule()
@@ -96,8 +101,7 @@ class _Vehicle:
                 return
             decoded = codec.decode_target_command(msg)
             if decoded is not None and refusal(decoded[0], self.envelope_rad) is None:
-                self.schedule = schedule_target(self.schedule, decoded[0], decoded[1],
-                                                stamp_us)
+                self.schedule = schedule_target(self.schedule, decoded[0], decoded[1], stamp_us)
         elif kind == "PARAM_SET" and codec.addressed_to(msg, SYSTEM_ID):
             try:
                 self.law = set_param(self.law, *codec.decode_param_set(msg))
@@ -108,8 +112,11 @@ class _Vehicle:
 def _ground_messages(path: Path, report: ReadReport) -> list[tuple[int, Any]]:
     if not path.exists():
         return []
-    return [(s, m) for s, m in read_tlog(path, codec.load_dialect(), report)
-            if m.get_srcSystem() != SYSTEM_ID]
+    return [
+        (s, m)
+        for s, m in read_tlog(path, codec.load_dialect(), report)
+        if m.get_srcSystem() != SYSTEM_ID
+    ]
 
 
 def replay_run(run_dir: Path | str, overrides: dict[str, Any] | None = None) -> ReplayResult:
@@ -130,13 +137,15 @@ def replay_run(run_dir: Path | str, overrides: dict[str, Any] | None = None) -> 
     run_dir = Path(run_dir)
     config, controller = _run_config(run_dir, overrides)
     limits = np.array(config.tsmc.packed[ct.GN_LIMIT])
-    vehicle = _Vehicle(flight_law(config, controller), limits, config.estimator,
-                       config.envelope_rad)
-    plant_rep, gcs_rep = ReadReport(run_dir / "plant_link.tlog"), ReadReport(
-        run_dir / "gcs_link.tlog")
+    vehicle = _Vehicle(
+        flight_law(config, controller), limits, config.estimator, config.envelope_rad
+    )
+    plant_rep, gcs_rep = (
+        ReadReport(run_dir / "plant_link.tlog"),
+        ReadReport(run_dir / "gcs_link.tlog"),
+    )
     ground = _ground_messages(gcs_rep.path, gcs_rep)
-    result = ReplayResult(reports=(plant_rep, gcs_rep),
-                          limits_rad=tuple(float(v) for v in limits))
+    result = ReplayResult(reports=(plant_rep, gcs_rep), limits_rad=tuple(float(v) for v in limits))
     recorded: dict[int, tuple[float, ...]] = {}
     pending: dict[int, tuple[float, ...]] = {}
     g = 0
@@ -166,11 +175,13 @@ def replay_run(run_dir: Path | str, overrides: dict[str, Any] | None = None) -> 
     return result
 
 
-def _fly(vehicle: _Vehicle, frame: Any, result: ReplayResult,
-         limits: np.ndarray) -> tuple[float, ...]:
+def _fly(
+    vehicle: _Vehicle, frame: Any, result: ReplayResult, limits: np.ndarray
+) -> tuple[float, ...]:
     a = vehicle.assembler
     vehicle.state, vehicle.schedule, out = fly_frame(
-        vehicle.state, vehicle.schedule, frame, vehicle.law, (a.positions_rad, a.throttle_frac))
+        vehicle.state, vehicle.schedule, frame, vehicle.law, (a.positions_rad, a.throttle_frac)
+    )
     vehicle.stepped_us = frame.time_us
     msg = codec.encode_surface_command(out.command, limits)
     controls = tuple(_f32(float(c)) for c in msg.controls[:4])
@@ -181,8 +192,9 @@ def _fly(vehicle: _Vehicle, frame: Any, result: ReplayResult,
     return controls
 
 
-def _first_difference(time_us: int, recorded: tuple[float, ...],
-                      replayed: tuple[float, ...]) -> Divergence | None:
+def _first_difference(
+    time_us: int, recorded: tuple[float, ...], replayed: tuple[float, ...]
+) -> Divergence | None:
     for name, a, b in zip(CHANNELS, recorded, replayed, strict=True):
         if struct.pack("<f", a) != struct.pack("<f", b):
             return Divergence(time_us, name, a, b)

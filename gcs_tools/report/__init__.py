@@ -17,7 +17,19 @@ from gcs_tools.report.tables import (
 )
 
 __all__ = [
-    "FIGURE_KEYS", "LabelledRun", "ReportResult", "ReportRun", "metrics_table",
-    "paper_figures", "read_positions_ned_m", "run_role", "save_figures", "saturation_times",
-    "settling_times", "skipped_figures", "write_report", "write_rrd", "write_table",
+    "FIGURE_KEYS",
+    "LabelledRun",
+    "ReportResult",
+    "ReportRun",
+    "metrics_table",
+    "paper_figures",
+    "read_positions_ned_m",
+    "run_role",
+    "save_figures",
+    "saturation_times",
+    "settling_times",
+    "skipped_figures",
+    "write_report",
+    "write_rrd",
+    "write_table",
 ]

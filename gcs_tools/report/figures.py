@@ -34,9 +34,11 @@ FILTERED_LABEL = "filtered command $y_c$"  #: Figs. 1-3: the command filter's ou
 _AXES = (("alpha", r"\alpha"), ("beta", r"\beta"), ("phi", r"\phi"))
 _SURFACES = (("elevator", r"\delta_e"), ("aileron", r"\delta_a"), ("rudder", r"\delta_r"))
 #: Figure keys in the paper's order.
-FIGURE_KEYS = (*(f"fig{i + 1}_{name}" for i, (name, _) in enumerate(_AXES)),
-               *(f"fig{i + 4}_{name}" for i, (name, _) in enumerate(_AXES)),
-               *(f"fig{i + 7}_{name}" for i, (name, _) in enumerate(_SURFACES)))
+FIGURE_KEYS = (
+    *(f"fig{i + 1}_{name}" for i, (name, _) in enumerate(_AXES)),
+    *(f"fig{i + 4}_{name}" for i, (name, _) in enumerate(_AXES)),
+    *(f"fig{i + 7}_{name}" for i, (name, _) in enumerate(_SURFACES)),
+)
 _FIG_SIZE_IN = (6.4, 3.6)
 _DPI = 120
 
@@ -69,22 +71,28 @@ def _response_figures(nominal: list[LabelledRun]) -> dict[str, Figure]:
     figs = {}
     first = nominal[0].series
     for i, (name, symbol) in enumerate(_AXES):
-        fig, ax = _new_figure(f"Fig. {i + 1}  Time response of ${symbol}$ "
-                              "(without uncertainties)", f"${symbol}$ (deg)")
-        ax.plot(first.time_s, np.degrees(first.target_rad[:, i]), "k--", lw=1.0,
-                label=TARGET_LABEL)
-        ax.plot(first.time_s, np.degrees(first.y_c_rad[:, i]), color="tab:gray", lw=1.0,
-                label=FILTERED_LABEL)
+        fig, ax = _new_figure(
+            f"Fig. {i + 1}  Time response of ${symbol}$ (without uncertainties)",
+            f"${symbol}$ (deg)",
+        )
+        ax.plot(first.time_s, np.degrees(first.target_rad[:, i]), "k--", lw=1.0, label=TARGET_LABEL)
+        ax.plot(
+            first.time_s,
+            np.degrees(first.y_c_rad[:, i]),
+            color="tab:gray",
+            lw=1.0,
+            label=FILTERED_LABEL,
+        )
         for run in nominal:
-            ax.plot(run.series.time_s, np.degrees(run.series.truth[:, i]), lw=1.4,
-                    label=run.label)
+            ax.plot(run.series.time_s, np.degrees(run.series.truth[:, i]), lw=1.4, label=run.label)
         ax.legend(loc="best")
         figs[f"fig{i + 1}_{name}"] = fig
     return figs
 
 
-def _overlay(runs: list[LabelledRun], key_base: int, names: tuple[tuple[str, str], ...],
-             pick: str) -> dict[str, Figure]:
+def _overlay(
+    runs: list[LabelledRun], key_base: int, names: tuple[tuple[str, str], ...], pick: str
+) -> dict[str, Figure]:
     figs = {}
     for i, (name, symbol) in enumerate(names):
         number = key_base + i

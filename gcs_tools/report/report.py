@@ -97,8 +97,9 @@ def _describe(run_dirs: Sequence[Path]) -> list[ReportRun]:
             raise FileNotFoundError(f"{info_path}: no run.json in the run folder")
         roles.append(run_role(json.loads(info_path.read_text())))
         seen[run_dir.name] += 1
-        names.append(run_dir.name if seen[run_dir.name] == 1
-                     else f"{run_dir.name}-{seen[run_dir.name]}")
+        names.append(
+            run_dir.name if seen[run_dir.name] == 1 else f"{run_dir.name}-{seen[run_dir.name]}"
+        )
     per_role = Counter(roles)
     runs = []
     for run_dir, role, name in zip(run_dirs, roles, names, strict=True):
@@ -152,9 +153,17 @@ def write_report(run_dirs: Sequence[Path | str], out_dir: Path | str) -> ReportR
     for run in runs:
         positions = rerun_log.read_positions_ned_m(run.run_dir, series[run.name].time_s)
         recordings[run.name] = rerun_log.write_rrd(
-            series[run.name], out / "recordings" / f"{run.name}.rrd",
-            f"{run.name} ({run.role})", positions)
-    return ReportResult(runs=tuple(runs), figures=pngs,
-                        skipped_figures=figures.skipped_figures(labelled),
-                        notes=_notes(runs), table_json=table_json, table_md=table_md,
-                        recordings=recordings)
+            series[run.name],
+            out / "recordings" / f"{run.name}.rrd",
+            f"{run.name} ({run.role})",
+            positions,
+        )
+    return ReportResult(
+        runs=tuple(runs),
+        figures=pngs,
+        skipped_figures=figures.skipped_figures(labelled),
+        notes=_notes(runs),
+        table_json=table_json,
+        table_md=table_md,
+        recordings=recordings,
+    )

@@ -40,9 +40,18 @@ APPLICATION_ID = "f16_sitl"
 AXES = ("alpha", "beta", "phi")
 RATES = ("p", "q", "r")
 SURFACES = ("elevator", "aileron", "rudder")
-_STATE = (("alpha", "deg"), ("beta", "deg"), ("phi", "deg"), ("theta", "deg"),
-          ("psi", "deg"), ("p", "deg/s"), ("q", "deg/s"), ("r", "deg/s"),
-          ("airspeed", "m/s"), ("altitude", "m"))
+_STATE = (
+    ("alpha", "deg"),
+    ("beta", "deg"),
+    ("phi", "deg"),
+    ("theta", "deg"),
+    ("psi", "deg"),
+    ("p", "deg/s"),
+    ("q", "deg/s"),
+    ("r", "deg/s"),
+    ("airspeed", "m/s"),
+    ("altitude", "m"),
+)
 #: Half sizes of the fuselage and wing boxes, m (body FRD): an F-16's 15 m by 9.5 m.
 _FUSELAGE_HALF_M = (7.5, 0.7, 0.8)
 _WING_HALF_M = (2.0, 4.75, 0.1)
@@ -54,8 +63,7 @@ def _deg(values: np.ndarray) -> np.ndarray:
     return np.degrees(np.asarray(values, dtype=float))
 
 
-def _group(prefix: str, names: tuple[str, ...], values: np.ndarray,
-           unit: str) -> list[Channel]:
+def _group(prefix: str, names: tuple[str, ...], values: np.ndarray, unit: str) -> list[Channel]:
     return [(f"{prefix}/{name}", values[:, i], unit) for i, name in enumerate(names)]
 
 
@@ -76,10 +84,10 @@ def scalar_channels(series: FlightSeries) -> list[Channel]:
     display = np.column_stack([_deg(truth[:, :8]), truth[:, 8:10]])
     estimate = _deg(series.estimate)
     st = series.status
-    channels = [(f"/state/{name}", display[:, i], unit) for i, (name, unit) in
-                enumerate(_STATE)]
-    channels += [(f"/estimate/{name}", estimate[:, i], unit) for i, (name, unit) in
-                 enumerate(_STATE[:8])]
+    channels = [(f"/state/{name}", display[:, i], unit) for i, (name, unit) in enumerate(_STATE)]
+    channels += [
+        (f"/estimate/{name}", estimate[:, i], unit) for i, (name, unit) in enumerate(_STATE[:8])
+    ]
     channels += _group("/command/target", AXES, _deg(series.target_rad), "deg")
     channels += _group("/command/y_c", AXES, _deg(series.y_c_rad), "deg")
     channels += _group("/error/e1", AXES, _deg(series.e1_rad), "deg")
@@ -94,8 +102,9 @@ def scalar_channels(series: FlightSeries) -> list[Channel]:
     return channels
 
 
-def quaternion_xyzw_from_euler(phi_rad: np.ndarray, theta_rad: np.ndarray,
-                               psi_rad: np.ndarray) -> np.ndarray:
+def quaternion_xyzw_from_euler(
+    phi_rad: np.ndarray, theta_rad: np.ndarray, psi_rad: np.ndarray
+) -> np.ndarray:
     """Body-to-NED quaternions from 3-2-1 Euler angles, in Rerun's (x, y, z, w) order.
 
     Parameters
@@ -111,8 +120,14 @@ def quaternion_xyzw_from_euler(phi_rad: np.ndarray, theta_rad: np.ndarray,
     cr, sr = np.cos(phi_rad / 2), np.sin(phi_rad / 2)
     cp, sp = np.cos(theta_rad / 2), np.sin(theta_rad / 2)
     cy, sy = np.cos(psi_rad / 2), np.sin(psi_rad / 2)
-    return np.column_stack([sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-                            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy])
+    return np.column_stack(
+        [
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+            cr * cp * cy + sr * sp * sy,
+        ]
+    )
 
 
 def read_positions_ned_m(run_dir: Path | str, time_s: np.ndarray) -> np.ndarray | None:
@@ -148,28 +163,47 @@ def read_positions_ned_m(run_dir: Path | str, time_s: np.ndarray) -> np.ndarray 
     return np.array([positions[int(t)] for t in stamps])
 
 
-def _log_aircraft(rec: rr.RecordingStream, series: FlightSeries, time_col: rr.TimeColumn,
-                  position_ned_m: np.ndarray) -> None:
+def _log_aircraft(
+    rec: rr.RecordingStream,
+    series: FlightSeries,
+    time_col: rr.TimeColumn,
+    position_ned_m: np.ndarray,
+) -> None:
     truth = np.asarray(series.truth, dtype=float)
     quat = quaternion_xyzw_from_euler(truth[:, 2], truth[:, 3], truth[:, 4])
     rec.log("/", rr.ViewCoordinates.FRD, static=True)
-    rec.log("/aircraft/body", rr.Boxes3D(half_sizes=[_FUSELAGE_HALF_M, _WING_HALF_M],
-                                         colors=[(150, 160, 170), (110, 120, 130)],
-                                         fill_mode="solid"), static=True)
-    rec.log("/aircraft/axes", rr.Arrows3D(vectors=[(12.0, 0, 0), (0, 7.0, 0), (0, 0, 5.0)],
-                                          colors=[(230, 60, 60), (60, 200, 60),
-                                                  (60, 100, 230)],
-                                          labels=["x (nose)", "y (right wing)", "z (down)"]),
-            static=True)
-    rec.log("/trajectory", rr.LineStrips3D([position_ned_m], colors=[(255, 170, 0)]),
-            static=True)
-    rec.send_columns("/aircraft", indexes=[time_col],
-                     columns=rr.Transform3D.columns(translation=position_ned_m,
-                                                    quaternion=quat))
+    rec.log(
+        "/aircraft/body",
+        rr.Boxes3D(
+            half_sizes=[_FUSELAGE_HALF_M, _WING_HALF_M],
+            colors=[(150, 160, 170), (110, 120, 130)],
+            fill_mode="solid",
+        ),
+        static=True,
+    )
+    rec.log(
+        "/aircraft/axes",
+        rr.Arrows3D(
+            vectors=[(12.0, 0, 0), (0, 7.0, 0), (0, 0, 5.0)],
+            colors=[(230, 60, 60), (60, 200, 60), (60, 100, 230)],
+            labels=["x (nose)", "y (right wing)", "z (down)"],
+        ),
+        static=True,
+    )
+    rec.log("/trajectory", rr.LineStrips3D([position_ned_m], colors=[(255, 170, 0)]), static=True)
+    rec.send_columns(
+        "/aircraft",
+        indexes=[time_col],
+        columns=rr.Transform3D.columns(translation=position_ned_m, quaternion=quat),
+    )
 
 
-def write_rrd(series: FlightSeries, path: Path | str, recording_name: str,
-              position_ned_m: np.ndarray | None = None) -> Path:
+def write_rrd(
+    series: FlightSeries,
+    path: Path | str,
+    recording_name: str,
+    position_ned_m: np.ndarray | None = None,
+) -> Path:
     """Write a run's series as a Rerun recording file.
 
     Parameters
@@ -196,8 +230,12 @@ def write_rrd(series: FlightSeries, path: Path | str, recording_name: str,
     """
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    rec = rr.RecordingStream(APPLICATION_ID, make_default=False, make_thread_default=False,
-                             recording_id=uuid.uuid5(uuid.NAMESPACE_URL, recording_name))
+    rec = rr.RecordingStream(
+        APPLICATION_ID,
+        make_default=False,
+        make_thread_default=False,
+        recording_id=uuid.uuid5(uuid.NAMESPACE_URL, recording_name),
+    )
     if not rec.is_enabled():
         raise RuntimeError("Rerun logging is disabled in this process (RERUN=off)")
     rec.save(out)
@@ -209,8 +247,9 @@ def write_rrd(series: FlightSeries, path: Path | str, recording_name: str,
         rec.send_columns(entity, indexes=[time_col], columns=rr.Scalars.columns(scalars=values))
     if position_ned_m is None:
         altitude_m = np.asarray(series.truth, dtype=float)[:, 9]
-        position_ned_m = np.column_stack([np.zeros_like(altitude_m), np.zeros_like(altitude_m),
-                                          -altitude_m])
+        position_ned_m = np.column_stack(
+            [np.zeros_like(altitude_m), np.zeros_like(altitude_m), -altitude_m]
+        )
     _log_aircraft(rec, series, time_col, np.asarray(position_ned_m, dtype=float))
     rec.disconnect()
     return out

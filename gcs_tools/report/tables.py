@@ -46,10 +46,13 @@ DEFINITIONS = {
         "per target step (a change > 1e-4 rad of any axis's target): time from the step to "
         "the first sample after which |e1| stays within max(2 % of that axis's step size, "
         "0.1 deg) until the next step or the run's end; 0 if it never leaves the band, "
-        "null if it is outside the band at the window's end; the table shows the worst step"),
+        "null if it is outside the band at the window's end; the table shows the worst step"
+    ),
     "iadu_deg": "sum over steps of |change of the surface command|, deg",
-    "saturation_s": ("time with |actual surface| >= 99 % of its position limit (elevator "
-                     "25, aileron 21.5, rudder 30 deg), each sample held until the next"),
+    "saturation_s": (
+        "time with |actual surface| >= 99 % of its position limit (elevator "
+        "25, aileron 21.5, rudder 30 deg), each sample held until the next"
+    ),
 }
 
 
@@ -88,8 +91,9 @@ def step_indices(target_rad: np.ndarray) -> np.ndarray:
     return np.flatnonzero(jump) + 1
 
 
-def settling_times(time_s: np.ndarray, target_rad: np.ndarray,
-                   e1_rad: np.ndarray) -> list[StepSettling]:
+def settling_times(
+    time_s: np.ndarray, target_rad: np.ndarray, e1_rad: np.ndarray
+) -> list[StepSettling]:
     """Settling time of each axis after each target step.
 
     For step k at sample i_k, the window runs to the next step (or the run's end). The band
@@ -129,8 +133,9 @@ def settling_times(time_s: np.ndarray, target_rad: np.ndarray,
     return result
 
 
-def saturation_times(time_s: np.ndarray, surface_rad: np.ndarray,
-                     limits_rad: np.ndarray = SURFACE_LIMITS_RAD) -> dict[str, float]:
+def saturation_times(
+    time_s: np.ndarray, surface_rad: np.ndarray, limits_rad: np.ndarray = SURFACE_LIMITS_RAD
+) -> dict[str, float]:
     """Time each surface spends at or beyond 99 % of its position limit.
 
     Sample i counts for ``t[i+1] - t[i]`` (the last sample for the step before it) when
@@ -181,21 +186,39 @@ def run_metrics(series: FlightSeries, label: str, role: str) -> dict[str, object
         ``e1_ss_deg``, ``settling_time_s``), ``surfaces`` (per surface: ``iadu_deg``,
         ``saturation_s``) and ``steps`` (every :class:`StepSettling`, angles in deg).
     """
-    base = tracking_metrics(series.time_s, series.e1_rad, series.command_rad,
-                            series.surface_rad, series.truth[:, 8], diverged=False)
+    base = tracking_metrics(
+        series.time_s,
+        series.e1_rad,
+        series.command_rad,
+        series.surface_rad,
+        series.truth[:, 8],
+        diverged=False,
+    )
     steps = settling_times(series.time_s, series.target_rad, series.e1_rad)
     saturation = saturation_times(series.time_s, series.surface_rad)
-    axes = {a: {"e1_rms_deg": base["e1_rms_deg"][a], "e1_peak_deg": base["e1_peak_deg"][a],
-                "e1_ss_deg": base["e1_final_deg"][a], "settling_time_s": _worst(steps, a)}
-            for a in AXES}
-    surfaces = {s: {"iadu_deg": base["iadu_deg"][s], "saturation_s": saturation[s]}
-                for s in SURFACES}
-    step_rows = [{"axis": s.axis, "step_time_s": s.step_time_s,
-                  "step_size_deg": math.degrees(s.step_size_rad),
-                  "band_deg": math.degrees(s.band_rad), "settling_time_s": s.settling_time_s}
-                 for s in steps]
-    return {"label": label, "role": role, "axes": axes, "surfaces": surfaces,
-            "steps": step_rows}
+    axes = {
+        a: {
+            "e1_rms_deg": base["e1_rms_deg"][a],
+            "e1_peak_deg": base["e1_peak_deg"][a],
+            "e1_ss_deg": base["e1_final_deg"][a],
+            "settling_time_s": _worst(steps, a),
+        }
+        for a in AXES
+    }
+    surfaces = {
+        s: {"iadu_deg": base["iadu_deg"][s], "saturation_s": saturation[s]} for s in SURFACES
+    }
+    step_rows = [
+        {
+            "axis": s.axis,
+            "step_time_s": s.step_time_s,
+            "step_size_deg": math.degrees(s.step_size_rad),
+            "band_deg": math.degrees(s.band_rad),
+            "settling_time_s": s.settling_time_s,
+        }
+        for s in steps
+    ]
+    return {"label": label, "role": role, "axes": axes, "surfaces": surfaces, "steps": step_rows}
 
 
 def metrics_table(runs: Sequence[tuple[FlightSeries, str, str]]) -> dict[str, object]:
@@ -211,8 +234,10 @@ def metrics_table(runs: Sequence[tuple[FlightSeries, str, str]]) -> dict[str, ob
     dict
         ``definitions`` (text of every column) and ``runs`` (:func:`run_metrics` each).
     """
-    return {"definitions": DEFINITIONS,
-            "runs": [run_metrics(series, label, role) for series, label, role in runs]}
+    return {
+        "definitions": DEFINITIONS,
+        "runs": [run_metrics(series, label, role) for series, label, role in runs],
+    }
 
 
 def _fmt(value: float | None) -> str:
@@ -237,16 +262,23 @@ def table_markdown(table: dict[str, object]) -> str:
         Two pipe tables; numbers with :data:`MD_DECIMALS` decimals, ``n/a`` for null.
     """
     runs = table["runs"]
-    lines = ["## Tracking per axis", "",
-             "| run | role | axis | " + " | ".join(AXIS_COLUMNS) + " |",
-             "|---|---|---|" + "---:|" * len(AXIS_COLUMNS)]
+    lines = [
+        "## Tracking per axis",
+        "",
+        "| run | role | axis | " + " | ".join(AXIS_COLUMNS) + " |",
+        "|---|---|---|" + "---:|" * len(AXIS_COLUMNS),
+    ]
     for run in runs:
         for axis, row in run["axes"].items():
             cells = " | ".join(_fmt(row[c]) for c in AXIS_COLUMNS)
             lines.append(f"| {run['label']} | {run['role']} | {axis} | {cells} |")
-    lines += ["", "## Control activity per surface", "",
-              "| run | role | surface | " + " | ".join(SURFACE_COLUMNS) + " |",
-              "|---|---|---|" + "---:|" * len(SURFACE_COLUMNS)]
+    lines += [
+        "",
+        "## Control activity per surface",
+        "",
+        "| run | role | surface | " + " | ".join(SURFACE_COLUMNS) + " |",
+        "|---|---|---|" + "---:|" * len(SURFACE_COLUMNS),
+    ]
     for run in runs:
         for surface, row in run["surfaces"].items():
             cells = " | ".join(_fmt(row[c]) for c in SURFACE_COLUMNS)

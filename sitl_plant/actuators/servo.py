@@ -16,8 +16,13 @@ import numba
 
 
 @numba.njit(cache=True, error_model="numpy")
-def servo_rate_rad_s(command_rad: float, position_rad: float, limit_rad: float,
-                     rate_limit_rad_s: float, bandwidth_rad_s: float) -> float:
+def servo_rate_rad_s(
+    command_rad: float,
+    position_rad: float,
+    limit_rad: float,
+    rate_limit_rad_s: float,
+    bandwidth_rad_s: float,
+) -> float:
     """Surface rate for a commanded deflection.
 
     Parameters

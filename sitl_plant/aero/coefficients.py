@@ -81,20 +81,23 @@ def compute_aero_coefficients(
     # Every table shares the alpha grid: locate alpha (and each other argument) once.
     ia, fa = segment(alpha_rad, tables.alpha0_rad, tables.dalpha_rad, tables.cz.shape[0])
     ie, fe = segment(el, tables.el0_rad, tables.del_rad, tables.cx.shape[1])
-    iab, fab = segment(abs(beta_rad), tables.absbeta0_rad, tables.dabsbeta_rad,
-                       tables.cl.shape[1])
+    iab, fab = segment(abs(beta_rad), tables.absbeta0_rad, tables.dabsbeta_rad, tables.cl.shape[1])
     ib, fb = segment(beta_rad, tables.beta0_rad, tables.dbeta_rad, tables.dlda.shape[1])
 
     cx0 = blend2(tables.cx, ia, fa, ie, fe)
     cy0 = -0.02 * beta_deg + 0.021 * ail_n + 0.086 * rdr_n
     cz0 = blend1(tables.cz, ia, fa) * (1.0 - (beta_deg / 57.3) ** 2) - 0.19 * (el_deg / 25.0)
     cm0 = blend2(tables.cm, ia, fa, ie, fe)
-    cl0 = (sgn_beta * blend2(tables.cl, ia, fa, iab, fab)
-           + blend2(tables.dlda, ia, fa, ib, fb) * ail_n
-           + blend2(tables.dldr, ia, fa, ib, fb) * rdr_n)
-    cn0 = (sgn_beta * blend2(tables.cn, ia, fa, iab, fab)
-           + blend2(tables.dnda, ia, fa, ib, fb) * ail_n
-           + blend2(tables.dndr, ia, fa, ib, fb) * rdr_n)
+    cl0 = (
+        sgn_beta * blend2(tables.cl, ia, fa, iab, fab)
+        + blend2(tables.dlda, ia, fa, ib, fb) * ail_n
+        + blend2(tables.dldr, ia, fa, ib, fb) * rdr_n
+    )
+    cn0 = (
+        sgn_beta * blend2(tables.cn, ia, fa, iab, fab)
+        + blend2(tables.dnda, ia, fa, ib, fb) * ail_n
+        + blend2(tables.dndr, ia, fa, ib, fb) * rdr_n
+    )
 
     d = tables.damp
     cx = cx0 + blend1(d[CXQ], ia, fa) * q_hat
@@ -102,6 +105,10 @@ def compute_aero_coefficients(
     cz = cz0 + blend1(d[CZQ], ia, fa) * q_hat
     cl = cl0 + blend1(d[CLR], ia, fa) * r_hat + blend1(d[CLP], ia, fa) * p_hat
     cm = cm0 + blend1(d[CMQ], ia, fa) * q_hat + cz * (XCG_REF_FRAC_CBAR - xcg_frac_cbar)
-    cn = (cn0 + blend1(d[CNR], ia, fa) * r_hat + blend1(d[CNP], ia, fa) * p_hat
-          - cy * (XCG_REF_FRAC_CBAR - xcg_frac_cbar) * cbar_over_b)
+    cn = (
+        cn0
+        + blend1(d[CNR], ia, fa) * r_hat
+        + blend1(d[CNP], ia, fa) * p_hat
+        - cy * (XCG_REF_FRAC_CBAR - xcg_frac_cbar) * cbar_over_b
+    )
     return cx, cy, cz, cl, cm, cn

@@ -103,7 +103,8 @@ def load_aero_tables(damping_variant: str = "book") -> AeroTables:
     """
     if damping_variant not in DAMPING_VARIANTS:
         raise ValueError(
-            f"damping_variant must be one of {DAMPING_VARIANTS}, got {damping_variant!r}")
+            f"damping_variant must be one of {DAMPING_VARIANTS}, got {damping_variant!r}"
+        )
     t = load_raw_tables()["tables"]
     alpha0, dalpha = _uniform_axis(t["CX"]["axes"][0]["breakpoints"], DEG_TO_RAD, "alpha")
     el0, d_el = _uniform_axis(t["CX"]["axes"][1]["breakpoints"], DEG_TO_RAD, "el")
@@ -118,9 +119,24 @@ def load_aero_tables(damping_variant: str = "book") -> AeroTables:
         return np.ascontiguousarray(np.array(t[name]["data"], dtype=np.float64))
 
     return AeroTables(
-        alpha0, dalpha, el0, d_el, ab0, dab, b0, db,
-        arr("CX"), arr("CZ"), arr("CM"), arr("CL"), arr("CN"),
-        arr("DLDA"), arr("DLDR"), arr("DNDA"), arr("DNDR"), np.ascontiguousarray(damp),
+        alpha0,
+        dalpha,
+        el0,
+        d_el,
+        ab0,
+        dab,
+        b0,
+        db,
+        arr("CX"),
+        arr("CZ"),
+        arr("CM"),
+        arr("CL"),
+        arr("CN"),
+        arr("DLDA"),
+        arr("DLDR"),
+        arr("DNDA"),
+        arr("DNDR"),
+        np.ascontiguousarray(damp),
     )
 
 
@@ -192,8 +208,9 @@ def interp1(data: FloatArray, x0: float, dx: float, x: float) -> float:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def interp2(data: FloatArray, x0: float, dx: float, y0: float, dy: float,
-            x: float, y: float) -> float:
+def interp2(
+    data: FloatArray, x0: float, dx: float, y0: float, dy: float, x: float, y: float
+) -> float:
     """Bilinear interpolation with linear extrapolation on a uniform 2-D grid.
 
     Parameters

@@ -27,9 +27,11 @@ _GAMMA_AIR = 1.4
 _G0_M_S2 = 9.80665
 _EARTH_RADIUS_M = 6356766.0
 #: (base geopotential altitude m, base temperature K, lapse K/m, base pressure Pa)
-_ISA_LAYERS = ((0.0, 288.15, -0.0065, 101325.0),
-               (11000.0, 216.65, 0.0, 22632.06),
-               (20000.0, 216.65, 0.001, 5474.889))
+_ISA_LAYERS = (
+    (0.0, 288.15, -0.0065, 101325.0),
+    (11000.0, 216.65, 0.0, 22632.06),
+    (20000.0, 216.65, 0.001, 5474.889),
+)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -49,11 +51,15 @@ def stevens_lewis_atmosphere(altitude_m: float) -> tuple[float, float, float, fl
     h_ft = altitude_m / FT_TO_M
     tfac = 1.0 - 0.703e-5 * h_ft
     temp_r = 390.0 if h_ft >= 35000.0 else 519.0 * tfac
-    rho_slug_ft3 = 2.377e-3 * tfac ** 4.14
+    rho_slug_ft3 = 2.377e-3 * tfac**4.14
     sound_ft_s = math.sqrt(1.4 * 1716.3 * temp_r)
     ps_psf = 1715.0 * rho_slug_ft3 * temp_r
-    return (rho_slug_ft3 * SLUG_FT3_TO_KG_M3, sound_ft_s * FT_TO_M, ps_psf * PSF_TO_PA,
-            temp_r * RANKINE_TO_K)
+    return (
+        rho_slug_ft3 * SLUG_FT3_TO_KG_M3,
+        sound_ft_s * FT_TO_M,
+        ps_psf * PSF_TO_PA,
+        temp_r * RANKINE_TO_K,
+    )
 
 
 @numba.njit(cache=True, error_model="numpy")

@@ -23,9 +23,16 @@ FloatArray = npt.NDArray[np.float64]
 
 
 @numba.njit(cache=True, error_model="numpy")
-def rk4_advance(x: FloatArray, command: FloatArray, t0_s: float, dt_s: float, n_steps: int,
-                params: PlantParams, tables: AeroTables,
-                engine: EngineTables) -> FloatArray:
+def rk4_advance(
+    x: FloatArray,
+    command: FloatArray,
+    t0_s: float,
+    dt_s: float,
+    n_steps: int,
+    params: PlantParams,
+    tables: AeroTables,
+    engine: EngineTables,
+) -> FloatArray:
     """``n_steps`` RK4 steps under one held command; the quaternion is renormalised each step.
 
     Parameters
@@ -74,9 +81,16 @@ def rk4_advance(x: FloatArray, command: FloatArray, t0_s: float, dt_s: float, n_
 
 
 @numba.njit(cache=True, error_model="numpy")
-def advance_packed(x: FloatArray, command: FloatArray, t0_s: float, dt_s: float, n_steps: int,
-                   params: FloatArray, tables: FloatArray,
-                   engine: FloatArray) -> tuple[FloatArray, bool]:
+def advance_packed(
+    x: FloatArray,
+    command: FloatArray,
+    t0_s: float,
+    dt_s: float,
+    n_steps: int,
+    params: FloatArray,
+    tables: FloatArray,
+    engine: FloatArray,
+) -> tuple[FloatArray, bool]:
     """:func:`rk4_advance` on packed parameters, plus the envelope check (the per-step entry).
 
     Parameters
@@ -91,7 +105,15 @@ def advance_packed(x: FloatArray, command: FloatArray, t0_s: float, dt_s: float,
     tuple
         (state at ``t0_s + n_steps dt_s``, whether alpha and beta are inside the tables).
     """
-    y = rk4_advance(x, command, t0_s, dt_s, n_steps, unpack_params(params),
-                    unpack_tables(tables), unpack_engine(engine))
+    y = rk4_advance(
+        x,
+        command,
+        t0_s,
+        dt_s,
+        n_steps,
+        unpack_params(params),
+        unpack_tables(tables),
+        unpack_engine(engine),
+    )
     vt = math.sqrt(y[sl.U] ** 2 + y[sl.V] ** 2 + y[sl.W] ** 2)
     return y, in_envelope(math.atan2(y[sl.W], y[sl.U]), math.asin(y[sl.V] / vt))

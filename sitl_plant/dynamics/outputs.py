@@ -24,9 +24,16 @@ OUT_FX, OUT_FY, OUT_FZ = 14, 15, 16  #: specific force (aero + thrust)/m, body, 
 OUT_NZ, OUT_NY = 17, 18  #: normal (-Z/mg, up positive) and lateral (Y/mg) load factors, g
 N_OUTPUTS = 19
 
+
 @numba.njit(cache=True, error_model="numpy")
-def compute_outputs(x: FloatArray, throttle_frac: float, t_s: float, params: PlantParams,
-                    tables: AeroTables, engine: EngineTables) -> FloatArray:
+def compute_outputs(
+    x: FloatArray,
+    throttle_frac: float,
+    t_s: float,
+    params: PlantParams,
+    tables: AeroTables,
+    engine: EngineTables,
+) -> FloatArray:
     """The observable quantities of a state (layout ``OUT_*``), SI and rad.
 
     Parameters
@@ -73,8 +80,14 @@ N_TRUTH = N_OUTPUTS + 7
 
 
 @numba.njit(cache=True, error_model="numpy")
-def compute_sensor_truth(x: FloatArray, command: FloatArray, t_s: float, params: FloatArray,
-                         tables: FloatArray, engine: FloatArray) -> FloatArray:
+def compute_sensor_truth(
+    x: FloatArray,
+    command: FloatArray,
+    t_s: float,
+    params: FloatArray,
+    tables: FloatArray,
+    engine: FloatArray,
+) -> FloatArray:
     """Outputs plus what the sensors also need, from the packed records in one call.
 
     Parameters
@@ -99,7 +112,7 @@ def compute_sensor_truth(x: FloatArray, command: FloatArray, t_s: float, params:
     out[:N_OUTPUTS] = compute_outputs(x, command[3], t_s, p, tb, en)
     dx = np.empty(sl.N_STATES)
     write_derivative(x, command, t_s, p, tb, en, dx)
-    out[TRUTH_OMEGA_DOT] = dx[sl.P:sl.R + 1]
-    out[TRUTH_V_NED] = rotate_body_to_ned(x[sl.QW:sl.QZ + 1], x[sl.U:sl.W + 1])
+    out[TRUTH_OMEGA_DOT] = dx[sl.P : sl.R + 1]
+    out[TRUTH_V_NED] = rotate_body_to_ned(x[sl.QW : sl.QZ + 1], x[sl.U : sl.W + 1])
     out[TRUTH_TEMPERATURE] = atmosphere(p.atmosphere_model, -x[sl.DOWN])[3]
     return out

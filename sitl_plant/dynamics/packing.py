@@ -18,8 +18,18 @@ from sitl_plant.dynamics.params import PlantParams
 FloatArray = npt.NDArray[np.float64]
 
 _N_AERO_SCALARS = 8
-_AERO_SHAPES = ((12, 5), (12,), (12, 5), (12, 7), (12, 7), (12, 7), (12, 7), (12, 7), (12, 7),
-                (9, 12))
+_AERO_SHAPES = (
+    (12, 5),
+    (12,),
+    (12, 5),
+    (12, 7),
+    (12, 7),
+    (12, 7),
+    (12, 7),
+    (12, 7),
+    (12, 7),
+    (9, 12),
+)
 _N_ENGINE_SCALARS = 4
 _ENGINE_SHAPE = (6, 6)
 
@@ -35,8 +45,9 @@ def pack_tables(tables: AeroTables) -> FloatArray:
     for arr, shape in zip(arrays, _AERO_SHAPES, strict=True):
         if arr.shape != shape:
             raise ValueError(f"aero table of shape {arr.shape}, expected {shape}")
-    return np.concatenate([np.array(tables[:_N_AERO_SCALARS], dtype=np.float64),
-                           *(a.ravel() for a in arrays)])
+    return np.concatenate(
+        [np.array(tables[:_N_AERO_SCALARS], dtype=np.float64), *(a.ravel() for a in arrays)]
+    )
 
 
 def pack_engine(engine: EngineTables) -> FloatArray:
@@ -44,41 +55,100 @@ def pack_engine(engine: EngineTables) -> FloatArray:
     for arr in engine[_N_ENGINE_SCALARS:]:
         if arr.shape != _ENGINE_SHAPE:
             raise ValueError(f"thrust table of shape {arr.shape}, expected {_ENGINE_SHAPE}")
-    return np.concatenate([np.array(engine[:_N_ENGINE_SCALARS], dtype=np.float64),
-                           *(a.ravel() for a in engine[_N_ENGINE_SCALARS:])])
+    return np.concatenate(
+        [
+            np.array(engine[:_N_ENGINE_SCALARS], dtype=np.float64),
+            *(a.ravel() for a in engine[_N_ENGINE_SCALARS:]),
+        ]
+    )
 
 
 @numba.njit(cache=True, error_model="numpy")
 def unpack_params(a: FloatArray) -> PlantParams:
     """Rebuild :class:`PlantParams` from :func:`pack_params` output (compiled)."""
-    return PlantParams(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10],
-                       a[11], a[12], a[13], a[14], a[15], int(a[16]), a[17], a[18], a[19],
-                       a[20], a[21], a[22], a[23], a[24] != 0.0, a[25], a[26], a[27] != 0.0,
-                       a[28], a[29], a[30], a[31])
+    return PlantParams(
+        a[0],
+        a[1],
+        a[2],
+        a[3],
+        a[4],
+        a[5],
+        a[6],
+        a[7],
+        a[8],
+        a[9],
+        a[10],
+        a[11],
+        a[12],
+        a[13],
+        a[14],
+        a[15],
+        int(a[16]),
+        a[17],
+        a[18],
+        a[19],
+        a[20],
+        a[21],
+        a[22],
+        a[23],
+        a[24] != 0.0,
+        a[25],
+        a[26],
+        a[27] != 0.0,
+        a[28],
+        a[29],
+        a[30],
+        a[31],
+    )
 
 
 @numba.njit(cache=True, error_model="numpy")
 def unpack_tables(a: FloatArray) -> AeroTables:
     """Rebuild :class:`AeroTables` from :func:`pack_tables` output (compiled, no copies)."""
     o = _N_AERO_SCALARS
-    cx = a[o:o + 60].reshape((12, 5))
-    cz = a[o + 60:o + 72]
-    cm = a[o + 72:o + 132].reshape((12, 5))
+    cx = a[o : o + 60].reshape((12, 5))
+    cz = a[o + 60 : o + 72]
+    cm = a[o + 72 : o + 132].reshape((12, 5))
     o += 132
-    cl = a[o:o + 84].reshape((12, 7))
-    cn = a[o + 84:o + 168].reshape((12, 7))
-    dlda = a[o + 168:o + 252].reshape((12, 7))
-    dldr = a[o + 252:o + 336].reshape((12, 7))
-    dnda = a[o + 336:o + 420].reshape((12, 7))
-    dndr = a[o + 420:o + 504].reshape((12, 7))
-    damp = a[o + 504:o + 612].reshape((9, 12))
-    return AeroTables(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], cx, cz, cm, cl, cn,
-                      dlda, dldr, dnda, dndr, damp)
+    cl = a[o : o + 84].reshape((12, 7))
+    cn = a[o + 84 : o + 168].reshape((12, 7))
+    dlda = a[o + 168 : o + 252].reshape((12, 7))
+    dldr = a[o + 252 : o + 336].reshape((12, 7))
+    dnda = a[o + 336 : o + 420].reshape((12, 7))
+    dndr = a[o + 420 : o + 504].reshape((12, 7))
+    damp = a[o + 504 : o + 612].reshape((9, 12))
+    return AeroTables(
+        a[0],
+        a[1],
+        a[2],
+        a[3],
+        a[4],
+        a[5],
+        a[6],
+        a[7],
+        cx,
+        cz,
+        cm,
+        cl,
+        cn,
+        dlda,
+        dldr,
+        dnda,
+        dndr,
+        damp,
+    )
 
 
 @numba.njit(cache=True, error_model="numpy")
 def unpack_engine(a: FloatArray) -> EngineTables:
     """Rebuild :class:`EngineTables` from :func:`pack_engine` output (compiled, no copies)."""
     o = _N_ENGINE_SCALARS
-    return EngineTables(a[0], a[1], a[2], a[3], a[o:o + 36].reshape((6, 6)),
-                        a[o + 36:o + 72].reshape((6, 6)), a[o + 72:o + 108].reshape((6, 6)))
+    return EngineTables(
+        a[0],
+        a[1],
+        a[2],
+        a[3],
+        a[o : o + 36].reshape((6, 6)),
+        a[o + 36 : o + 72].reshape((6, 6)),
+        a[o + 72 : o + 108].reshape((6, 6)),
+    )

@@ -28,17 +28,18 @@ def quaternion_from_euler(phi_rad: float, theta_rad: float, psi_rad: float) -> F
     cr, sr = math.cos(0.5 * phi_rad), math.sin(0.5 * phi_rad)
     cp, sp = math.cos(0.5 * theta_rad), math.sin(0.5 * theta_rad)
     cy, sy = math.cos(0.5 * psi_rad), math.sin(0.5 * psi_rad)
-    return np.array([
-        cr * cp * cy + sr * sp * sy,
-        sr * cp * cy - cr * sp * sy,
-        cr * sp * cy + sr * cp * sy,
-        cr * cp * sy - sr * sp * cy,
-    ])
+    return np.array(
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ]
+    )
 
 
 @numba.njit(cache=True, error_model="numpy")
-def euler_from_quaternion(qw: float, qx: float, qy: float,
-                          qz: float) -> tuple[float, float, float]:
+def euler_from_quaternion(qw: float, qx: float, qy: float, qz: float) -> tuple[float, float, float]:
     """3-2-1 Euler angles of a body->NED quaternion.
 
     Parameters
@@ -56,7 +57,6 @@ def euler_from_quaternion(qw: float, qx: float, qy: float,
     theta = math.asin(min(max(s, -1.0), 1.0))
     psi = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
     return phi, theta, psi
-
 
 
 @numba.njit(cache=True)
@@ -77,10 +77,19 @@ def rotate_body_to_ned(q: FloatArray, v_b: FloatArray) -> FloatArray:
     """
     w, x, y, z = q[0], q[1], q[2], q[3]
     out = np.empty(3)
-    out[0] = ((1 - 2 * (y * y + z * z)) * v_b[0] + 2 * (x * y - w * z) * v_b[1]
-              + 2 * (x * z + w * y) * v_b[2])
-    out[1] = (2 * (x * y + w * z) * v_b[0] + (1 - 2 * (x * x + z * z)) * v_b[1]
-              + 2 * (y * z - w * x) * v_b[2])
-    out[2] = (2 * (x * z - w * y) * v_b[0] + 2 * (y * z + w * x) * v_b[1]
-              + (1 - 2 * (x * x + y * y)) * v_b[2])
+    out[0] = (
+        (1 - 2 * (y * y + z * z)) * v_b[0]
+        + 2 * (x * y - w * z) * v_b[1]
+        + 2 * (x * z + w * y) * v_b[2]
+    )
+    out[1] = (
+        2 * (x * y + w * z) * v_b[0]
+        + (1 - 2 * (x * x + z * z)) * v_b[1]
+        + 2 * (y * z - w * x) * v_b[2]
+    )
+    out[2] = (
+        2 * (x * z - w * y) * v_b[0]
+        + 2 * (y * z + w * x) * v_b[1]
+        + (1 - 2 * (x * x + y * y)) * v_b[2]
+    )
     return out

@@ -68,13 +68,17 @@ def disturbance_moments_nm(params: PlantParams, t_s: float) -> tuple[float, floa
     if not params.moment_disturbance:
         return 0.0, 0.0, 0.0
     s = math.sin(params.disturbance_omega_rad_s * t_s)
-    return (params.disturbance_roll_nm * s, params.disturbance_pitch_nm * s,
-            params.disturbance_yaw_nm * s)
+    return (
+        params.disturbance_roll_nm * s,
+        params.disturbance_pitch_nm * s,
+        params.disturbance_yaw_nm * s,
+    )
 
 
 @numba.njit(cache=True, error_model="numpy")
-def air_data(x: FloatArray, params: PlantParams) -> tuple[float, float, float, float, float,
-                                                           float, float]:
+def air_data(
+    x: FloatArray, params: PlantParams
+) -> tuple[float, float, float, float, float, float, float]:
     """Airspeed, flow angles and atmosphere at the current state (still air).
 
     Parameters
@@ -99,9 +103,14 @@ def air_data(x: FloatArray, params: PlantParams) -> tuple[float, float, float, f
 
 
 @numba.njit(cache=True, error_model="numpy")
-def forces_and_moments(x: FloatArray, throttle_frac: float, t_s: float, params: PlantParams,
-                       tables: AeroTables, engine: EngineTables) -> tuple[
-                           float, float, float, float, float, float, float]:
+def forces_and_moments(
+    x: FloatArray,
+    throttle_frac: float,
+    t_s: float,
+    params: PlantParams,
+    tables: AeroTables,
+    engine: EngineTables,
+) -> tuple[float, float, float, float, float, float, float]:
     """Body-axis aerodynamic + thrust force and moment (N, N m) and power-level rate.
 
     Parameters
@@ -125,25 +134,41 @@ def forces_and_moments(x: FloatArray, throttle_frac: float, t_s: float, params: 
     """
     vt, alpha, beta, _, mach, qbar, _ = air_data(x, params)
     half_v = 0.5 / vt
-    rates_hat = (x[sl.P] * params.b_m * half_v, x[sl.Q] * params.cbar_m * half_v,
-                 x[sl.R] * params.b_m * half_v)
+    rates_hat = (
+        x[sl.P] * params.b_m * half_v,
+        x[sl.Q] * params.cbar_m * half_v,
+        x[sl.R] * params.b_m * half_v,
+    )
     surfaces = (x[sl.ELEVATOR], x[sl.AILERON], x[sl.RUDDER])
     cx, cy, cz, cl, cm, cn = compute_aero_coefficients(
-        tables, alpha, beta, surfaces, rates_hat, params.xcg_frac_cbar,
-        params.cbar_m / params.b_m)
+        tables, alpha, beta, surfaces, rates_hat, params.xcg_frac_cbar, params.cbar_m / params.b_m
+    )
     k = uncertainty_scale(params, t_s)
     qs = qbar * params.s_m2 * k
     d_l, d_m, d_n = disturbance_moments_nm(params, t_s)
     power = x[sl.POWER]
     thrust = thrust_n(engine, power, -x[sl.DOWN], mach)
     power_dot = power_rate_pct_s(power, throttle_gearing_pct(throttle_frac))
-    return (qs * cx + thrust, qs * cy, qs * cz, qs * params.b_m * cl + d_l,
-            qs * params.cbar_m * cm + d_m, qs * params.b_m * cn + d_n, power_dot)
+    return (
+        qs * cx + thrust,
+        qs * cy,
+        qs * cz,
+        qs * params.b_m * cl + d_l,
+        qs * params.cbar_m * cm + d_m,
+        qs * params.b_m * cn + d_n,
+        power_dot,
+    )
 
 
 @numba.njit(cache=True, error_model="numpy")
-def state_derivative(x: FloatArray, command: FloatArray, t_s: float, params: PlantParams,
-                     tables: AeroTables, engine: EngineTables) -> FloatArray:
+def state_derivative(
+    x: FloatArray,
+    command: FloatArray,
+    t_s: float,
+    params: PlantParams,
+    tables: AeroTables,
+    engine: EngineTables,
+) -> FloatArray:
     """Time derivative of the packed plant state (a new array; see :func:`write_derivative`).
 
     Parameters
@@ -170,8 +195,15 @@ def state_derivative(x: FloatArray, command: FloatArray, t_s: float, params: Pla
 
 
 @numba.njit(cache=True, error_model="numpy")
-def write_derivative(x: FloatArray, command: FloatArray, t_s: float, params: PlantParams,
-                     tables: AeroTables, engine: EngineTables, dx: FloatArray) -> None:
+def write_derivative(
+    x: FloatArray,
+    command: FloatArray,
+    t_s: float,
+    params: PlantParams,
+    tables: AeroTables,
+    engine: EngineTables,
+    dx: FloatArray,
+) -> None:
     """Time derivative of the packed plant state, written into ``dx``.
 
     ``dx`` is the integrator's scratch array, so the hot loop allocates nothing.
@@ -192,15 +224,27 @@ def write_derivative(x: FloatArray, command: FloatArray, t_s: float, params: Pla
         (N_STATES,) output, dx/dt.
     """
     bw = params.actuator_bandwidth_rad_s
-    dx[sl.ELEVATOR] = servo_rate_rad_s(command[sl.CMD_ELEVATOR], x[sl.ELEVATOR],
-                                       params.elevator_limit_rad, params.elevator_rate_rad_s, bw)
-    dx[sl.AILERON] = servo_rate_rad_s(command[sl.CMD_AILERON], x[sl.AILERON],
-                                      params.aileron_limit_rad, params.aileron_rate_rad_s, bw)
-    dx[sl.RUDDER] = servo_rate_rad_s(command[sl.CMD_RUDDER], x[sl.RUDDER],
-                                     params.rudder_limit_rad, params.rudder_rate_rad_s, bw)
+    dx[sl.ELEVATOR] = servo_rate_rad_s(
+        command[sl.CMD_ELEVATOR],
+        x[sl.ELEVATOR],
+        params.elevator_limit_rad,
+        params.elevator_rate_rad_s,
+        bw,
+    )
+    dx[sl.AILERON] = servo_rate_rad_s(
+        command[sl.CMD_AILERON],
+        x[sl.AILERON],
+        params.aileron_limit_rad,
+        params.aileron_rate_rad_s,
+        bw,
+    )
+    dx[sl.RUDDER] = servo_rate_rad_s(
+        command[sl.CMD_RUDDER], x[sl.RUDDER], params.rudder_limit_rad, params.rudder_rate_rad_s, bw
+    )
 
     fx, fy, fz, m_l, m_m, m_n, dx[sl.POWER] = forces_and_moments(
-        x, command[sl.CMD_THROTTLE], t_s, params, tables, engine)
+        x, command[sl.CMD_THROTTLE], t_s, params, tables, engine
+    )
 
     qw, qx, qy, qz = x[sl.QW], x[sl.QX], x[sl.QY], x[sl.QZ]
     u, v, w = x[sl.U], x[sl.V], x[sl.W]
@@ -225,8 +269,14 @@ def write_derivative(x: FloatArray, command: FloatArray, t_s: float, params: Pla
     dx[sl.QY] = 0.5 * (qw * q + qz * p - qx * r)
     dx[sl.QZ] = 0.5 * (qw * r + qx * q - qy * p)
 
-    dx[sl.NORTH] = ((1 - 2 * (qy * qy + qz * qz)) * u + 2 * (qx * qy - qw * qz) * v
-                    + 2 * (qx * qz + qw * qy) * w)
-    dx[sl.EAST] = (2 * (qx * qy + qw * qz) * u + (1 - 2 * (qx * qx + qz * qz)) * v
-                   + 2 * (qy * qz - qw * qx) * w)
+    dx[sl.NORTH] = (
+        (1 - 2 * (qy * qy + qz * qz)) * u
+        + 2 * (qx * qy - qw * qz) * v
+        + 2 * (qx * qz + qw * qy) * w
+    )
+    dx[sl.EAST] = (
+        2 * (qx * qy + qw * qz) * u
+        + (1 - 2 * (qx * qx + qz * qz)) * v
+        + 2 * (qy * qz - qw * qx) * w
+    )
     dx[sl.DOWN] = d_x * u + d_y * v + d_z * w

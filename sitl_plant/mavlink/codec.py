@@ -39,13 +39,24 @@ PA_PER_HPA = 100.0
 SEA_LEVEL_DENSITY_KG_M3 = 1.225  #: ISA sea-level density, for equivalent airspeed
 
 #: fields_updated bits of HIL_SENSOR, per sensor
-IMU_BITS = (mavlink.HIL_SENSOR_UPDATED_XACC | mavlink.HIL_SENSOR_UPDATED_YACC
-            | mavlink.HIL_SENSOR_UPDATED_ZACC | mavlink.HIL_SENSOR_UPDATED_XGYRO
-            | mavlink.HIL_SENSOR_UPDATED_YGYRO | mavlink.HIL_SENSOR_UPDATED_ZGYRO)
-MAG_BITS = (mavlink.HIL_SENSOR_UPDATED_XMAG | mavlink.HIL_SENSOR_UPDATED_YMAG
-            | mavlink.HIL_SENSOR_UPDATED_ZMAG)
-BARO_BITS = (mavlink.HIL_SENSOR_UPDATED_ABS_PRESSURE | mavlink.HIL_SENSOR_UPDATED_PRESSURE_ALT
-             | mavlink.HIL_SENSOR_UPDATED_TEMPERATURE)
+IMU_BITS = (
+    mavlink.HIL_SENSOR_UPDATED_XACC
+    | mavlink.HIL_SENSOR_UPDATED_YACC
+    | mavlink.HIL_SENSOR_UPDATED_ZACC
+    | mavlink.HIL_SENSOR_UPDATED_XGYRO
+    | mavlink.HIL_SENSOR_UPDATED_YGYRO
+    | mavlink.HIL_SENSOR_UPDATED_ZGYRO
+)
+MAG_BITS = (
+    mavlink.HIL_SENSOR_UPDATED_XMAG
+    | mavlink.HIL_SENSOR_UPDATED_YMAG
+    | mavlink.HIL_SENSOR_UPDATED_ZMAG
+)
+BARO_BITS = (
+    mavlink.HIL_SENSOR_UPDATED_ABS_PRESSURE
+    | mavlink.HIL_SENSOR_UPDATED_PRESSURE_ALT
+    | mavlink.HIL_SENSOR_UPDATED_TEMPERATURE
+)
 PITOT_BITS = mavlink.HIL_SENSOR_UPDATED_DIFF_PRESSURE
 
 GPS_FIX_3D = 3
@@ -64,7 +75,8 @@ _ISA_TROPOPAUSE_M = 11000.0
 _ISA_TROPOPAUSE_K = _ISA_SEA_LEVEL_K + _ISA_LAPSE_K_M * _ISA_TROPOPAUSE_M
 _ISA_TROPOSPHERE_EXPONENT = -_ISA_R_J_KG_K * _ISA_LAPSE_K_M / STANDARD_GRAVITY_M_S2
 _ISA_TROPOPAUSE_PA = _ISA_SEA_LEVEL_PA * (_ISA_TROPOPAUSE_K / _ISA_SEA_LEVEL_K) ** (
-    1.0 / _ISA_TROPOSPHERE_EXPONENT)
+    1.0 / _ISA_TROPOSPHERE_EXPONENT
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -131,7 +143,8 @@ def ned_to_lat_lon_deg(north_m: float, east_m: float, origin: GeoOrigin) -> tupl
     meridian_m, prime_vertical_m = earth_radii_m(origin.lat_deg)
     lat_deg = origin.lat_deg + math.degrees(north_m / meridian_m)
     lon_deg = origin.lon_deg + math.degrees(
-        east_m / (prime_vertical_m * math.cos(math.radians(origin.lat_deg))))
+        east_m / (prime_vertical_m * math.cos(math.radians(origin.lat_deg)))
+    )
     return lat_deg, (lon_deg + 180.0) % 360.0 - 180.0
 
 
@@ -152,7 +165,7 @@ def pressure_altitude_m(static_pressure_pa: float) -> float:
         return math.nan
     if static_pressure_pa >= _ISA_TROPOPAUSE_PA:
         ratio = static_pressure_pa / _ISA_SEA_LEVEL_PA
-        return _ISA_SEA_LEVEL_K / _ISA_LAPSE_K_M * (ratio ** _ISA_TROPOSPHERE_EXPONENT - 1.0)
+        return _ISA_SEA_LEVEL_K / _ISA_LAPSE_K_M * (ratio**_ISA_TROPOSPHERE_EXPONENT - 1.0)
     scale_height_m = _ISA_R_J_KG_K * _ISA_TROPOPAUSE_K / STANDARD_GRAVITY_M_S2
     return _ISA_TROPOPAUSE_M - scale_height_m * math.log(static_pressure_pa / _ISA_TROPOPAUSE_PA)
 
@@ -175,11 +188,14 @@ def _uint16_known(value: float) -> int:
 
 def _lat_lon_alt(position_ned_m: FloatArray, origin: GeoOrigin) -> tuple[int, int, int]:
     """(lat 1e-7 deg, lon 1e-7 deg, alt mm MSL) of a NED position."""
-    lat_deg, lon_deg = ned_to_lat_lon_deg(float(position_ned_m[0]), float(position_ned_m[1]),
-                                          origin)
-    return (_clip_int(lat_deg * 1e7, -900_000_000, 900_000_000),
-            _clip_int(lon_deg * 1e7, -1_800_000_000, 1_800_000_000),
-            _clip_int(-1000.0 * float(position_ned_m[2]), -_INT32_MAX, _INT32_MAX))
+    lat_deg, lon_deg = ned_to_lat_lon_deg(
+        float(position_ned_m[0]), float(position_ned_m[1]), origin
+    )
+    return (
+        _clip_int(lat_deg * 1e7, -900_000_000, 900_000_000),
+        _clip_int(lon_deg * 1e7, -1_800_000_000, 1_800_000_000),
+        _clip_int(-1000.0 * float(position_ned_m[2]), -_INT32_MAX, _INT32_MAX),
+    )
 
 
 def _hil_sensor(frame: SensorFrame) -> mavlink.MAVLink_hil_sensor_message:
@@ -201,32 +217,59 @@ def _hil_sensor(frame: SensorFrame) -> mavlink.MAVLink_hil_sensor_message:
         diff_hpa = frame.pitot.differential_pressure_pa / PA_PER_HPA
     return mavlink.MAVLink_hil_sensor_message(
         time_usec=frame.time_us,
-        xacc=float(acc[0]), yacc=float(acc[1]), zacc=float(acc[2]),
-        xgyro=float(gyro[0]), ygyro=float(gyro[1]), zgyro=float(gyro[2]),
-        xmag=float(mag[0]), ymag=float(mag[1]), zmag=float(mag[2]),
-        abs_pressure=float(abs_hpa), diff_pressure=float(diff_hpa),
-        pressure_alt=float(pressure_alt), temperature=float(temperature_c),
-        fields_updated=fields, id=0)
+        xacc=float(acc[0]),
+        yacc=float(acc[1]),
+        zacc=float(acc[2]),
+        xgyro=float(gyro[0]),
+        ygyro=float(gyro[1]),
+        zgyro=float(gyro[2]),
+        xmag=float(mag[0]),
+        ymag=float(mag[1]),
+        zmag=float(mag[2]),
+        abs_pressure=float(abs_hpa),
+        diff_pressure=float(diff_hpa),
+        pressure_alt=float(pressure_alt),
+        temperature=float(temperature_c),
+        fields_updated=fields,
+        id=0,
+    )
 
 
-def _hil_gps(gps: GpsSample, origin: GeoOrigin,
-             quality: GpsFixQuality) -> mavlink.MAVLink_hil_gps_message:
+def _hil_gps(
+    gps: GpsSample, origin: GeoOrigin, quality: GpsFixQuality
+) -> mavlink.MAVLink_hil_gps_message:
     lat, lon, alt = _lat_lon_alt(gps.position_ned_m, origin)
     vn, ve, vd = (float(v) for v in gps.velocity_ned_m_s)
     vel_cm_s = _uint16_known(100.0 * math.hypot(vn, ve))
-    cog_cdeg = (_UINT16_UNKNOWN if vel_cm_s == 0
-                else round(math.degrees(math.atan2(ve, vn)) % 360.0 * 100.0) % 36000)
+    cog_cdeg = (
+        _UINT16_UNKNOWN
+        if vel_cm_s == 0
+        else round(math.degrees(math.atan2(ve, vn)) % 360.0 * 100.0) % 36000
+    )
     return mavlink.MAVLink_hil_gps_message(
-        time_usec=gps.time_us, fix_type=GPS_FIX_3D, lat=lat, lon=lon, alt=alt,
-        eph=_uint16_known(100.0 * quality.hdop), epv=_uint16_known(100.0 * quality.vdop),
-        vel=vel_cm_s, vn=_int16(100.0 * vn), ve=_int16(100.0 * ve), vd=_int16(100.0 * vd),
-        cog=cog_cdeg, satellites_visible=_clip_int(quality.satellites_visible, 0, 254),
-        id=0, yaw=0)
+        time_usec=gps.time_us,
+        fix_type=GPS_FIX_3D,
+        lat=lat,
+        lon=lon,
+        alt=alt,
+        eph=_uint16_known(100.0 * quality.hdop),
+        epv=_uint16_known(100.0 * quality.vdop),
+        vel=vel_cm_s,
+        vn=_int16(100.0 * vn),
+        ve=_int16(100.0 * ve),
+        vd=_int16(100.0 * vd),
+        cog=cog_cdeg,
+        satellites_visible=_clip_int(quality.satellites_visible, 0, 254),
+        id=0,
+        yaw=0,
+    )
 
 
-def encode_sensor_frame(frame: SensorFrame, origin: GeoOrigin,
-                        gps_quality: GpsFixQuality = NOMINAL_GPS_QUALITY,
-                        ) -> list[mavlink.MAVLink_message]:
+def encode_sensor_frame(
+    frame: SensorFrame,
+    origin: GeoOrigin,
+    gps_quality: GpsFixQuality = NOMINAL_GPS_QUALITY,
+) -> list[mavlink.MAVLink_message]:
     """The messages that carry one sensor frame, ``HIL_SENSOR`` last.
 
     Parameters
@@ -251,9 +294,13 @@ def encode_sensor_frame(frame: SensorFrame, origin: GeoOrigin,
     """
     out: list[mavlink.MAVLink_message] = []
     if frame.vanes is not None:
-        out.append(mavlink.MAVLink_aoa_ssa_message(
-            time_usec=frame.vanes.time_us, AOA=math.degrees(frame.vanes.alpha_rad),
-            SSA=math.degrees(frame.vanes.beta_rad)))
+        out.append(
+            mavlink.MAVLink_aoa_ssa_message(
+                time_usec=frame.vanes.time_us,
+                AOA=math.degrees(frame.vanes.alpha_rad),
+                SSA=math.degrees(frame.vanes.beta_rad),
+            )
+        )
     if frame.gps is not None:
         out.append(_hil_gps(frame.gps, origin, gps_quality))
     out.append(_hil_sensor(frame))
@@ -261,21 +308,35 @@ def encode_sensor_frame(frame: SensorFrame, origin: GeoOrigin,
 
 
 @overload
-def encode_truth(truth: SensorTruth, origin: GeoOrigin, /, *,
-                 indicated_airspeed_m_s: float | None = None,
-                 ) -> mavlink.MAVLink_hil_state_quaternion_message: ...
+def encode_truth(
+    truth: SensorTruth,
+    origin: GeoOrigin,
+    /,
+    *,
+    indicated_airspeed_m_s: float | None = None,
+) -> mavlink.MAVLink_hil_state_quaternion_message: ...
 
 
 @overload
-def encode_truth(time_us: int, quaternion_bn: FloatArray, omega_b_rad_s: FloatArray,
-                 position_ned_m: FloatArray, velocity_ned_m_s: FloatArray,
-                 airspeed_m_s: float, specific_force_b_m_s2: FloatArray, origin: GeoOrigin, /,
-                 *, indicated_airspeed_m_s: float | None = None,
-                 ) -> mavlink.MAVLink_hil_state_quaternion_message: ...
+def encode_truth(
+    time_us: int,
+    quaternion_bn: FloatArray,
+    omega_b_rad_s: FloatArray,
+    position_ned_m: FloatArray,
+    velocity_ned_m_s: FloatArray,
+    airspeed_m_s: float,
+    specific_force_b_m_s2: FloatArray,
+    origin: GeoOrigin,
+    /,
+    *,
+    indicated_airspeed_m_s: float | None = None,
+) -> mavlink.MAVLink_hil_state_quaternion_message: ...
 
 
-def encode_truth(*args: Any, indicated_airspeed_m_s: float | None = None,
-                 ) -> mavlink.MAVLink_hil_state_quaternion_message:
+def encode_truth(
+    *args: Any,
+    indicated_airspeed_m_s: float | None = None,
+) -> mavlink.MAVLink_hil_state_quaternion_message:
     """Ground truth as ``HIL_STATE_QUATERNION`` (for logs and evaluation only).
 
     Two call forms: ``encode_truth(truth, origin)`` with a
@@ -303,12 +364,20 @@ def encode_truth(*args: Any, indicated_airspeed_m_s: float | None = None,
     """
     if len(args) == 2 and isinstance(args[0], SensorTruth):
         truth, origin = args
-        values = (truth.time_us, truth.quaternion_bn, truth.omega_b_rad_s, truth.position_ned_m,
-                  truth.velocity_ned_m_s, truth.airspeed_m_s, truth.specific_force_b_m_s2)
+        values = (
+            truth.time_us,
+            truth.quaternion_bn,
+            truth.omega_b_rad_s,
+            truth.position_ned_m,
+            truth.velocity_ned_m_s,
+            truth.airspeed_m_s,
+            truth.specific_force_b_m_s2,
+        )
         if indicated_airspeed_m_s is None:
             density = truth.static_pressure_pa / (_ISA_R_J_KG_K * truth.temperature_k)
             indicated_airspeed_m_s = truth.airspeed_m_s * math.sqrt(
-                max(density, 0.0) / SEA_LEVEL_DENSITY_KG_M3)
+                max(density, 0.0) / SEA_LEVEL_DENSITY_KG_M3
+            )
     elif len(args) == 8:
         values, origin = args[:7], args[7]
     else:
@@ -316,23 +385,33 @@ def encode_truth(*args: Any, indicated_airspeed_m_s: float | None = None,
     return _hil_state_quaternion(values, origin, indicated_airspeed_m_s)
 
 
-def _hil_state_quaternion(values: tuple[Any, ...], origin: GeoOrigin,
-                          indicated_airspeed_m_s: float | None,
-                          ) -> mavlink.MAVLink_hil_state_quaternion_message:
+def _hil_state_quaternion(
+    values: tuple[Any, ...],
+    origin: GeoOrigin,
+    indicated_airspeed_m_s: float | None,
+) -> mavlink.MAVLink_hil_state_quaternion_message:
     time_us, quaternion_bn, omega, position, velocity, airspeed_m_s, force = values
     lat, lon, alt = _lat_lon_alt(position, origin)
     ias = airspeed_m_s if indicated_airspeed_m_s is None else indicated_airspeed_m_s
     to_mg = 1000.0 / STANDARD_GRAVITY_M_S2
     return mavlink.MAVLink_hil_state_quaternion_message(
-        time_usec=int(time_us), attitude_quaternion=[float(q) for q in quaternion_bn],
-        rollspeed=float(omega[0]), pitchspeed=float(omega[1]), yawspeed=float(omega[2]),
-        lat=lat, lon=lon, alt=alt,
-        vx=_int16(100.0 * float(velocity[0])), vy=_int16(100.0 * float(velocity[1])),
+        time_usec=int(time_us),
+        attitude_quaternion=[float(q) for q in quaternion_bn],
+        rollspeed=float(omega[0]),
+        pitchspeed=float(omega[1]),
+        yawspeed=float(omega[2]),
+        lat=lat,
+        lon=lon,
+        alt=alt,
+        vx=_int16(100.0 * float(velocity[0])),
+        vy=_int16(100.0 * float(velocity[1])),
         vz=_int16(100.0 * float(velocity[2])),
         ind_airspeed=_clip_int(100.0 * ias, 0, _UINT16_UNKNOWN),
         true_airspeed=_clip_int(100.0 * airspeed_m_s, 0, _UINT16_UNKNOWN),
-        xacc=_int16(to_mg * float(force[0])), yacc=_int16(to_mg * float(force[1])),
-        zacc=_int16(to_mg * float(force[2])))
+        xacc=_int16(to_mg * float(force[0])),
+        yacc=_int16(to_mg * float(force[1])),
+        zacc=_int16(to_mg * float(force[2])),
+    )
 
 
 def _limits(limits_rad: Sequence[float] | FloatArray) -> tuple[float, float, float]:
@@ -349,10 +428,12 @@ def _expect(msg: mavlink.MAVLink_message, msg_id: int) -> None:
         raise TypeError(f"expected MAVLink message id {msg_id}, got {msg.get_type()}")
 
 
-def encode_actuator_positions(time_us: int, surfaces_rad: FloatArray,
-                              limits_rad: Sequence[float] | FloatArray,
-                              throttle_frac: float | None = None,
-                              ) -> mavlink.MAVLink_actuator_output_status_message:
+def encode_actuator_positions(
+    time_us: int,
+    surfaces_rad: FloatArray,
+    limits_rad: Sequence[float] | FloatArray,
+    throttle_frac: float | None = None,
+) -> mavlink.MAVLink_actuator_output_status_message:
     """The measured surface deflections as ``ACTUATOR_OUTPUT_STATUS`` (position sensor).
 
     ``ACTUATOR_OUTPUT_STATUS`` is chosen over ``SERVO_OUTPUT_RAW`` (integer PWM steps would
@@ -383,13 +464,16 @@ def encode_actuator_positions(time_us: int, surfaces_rad: FloatArray,
     if throttle_frac is not None:
         actuator.append(float(throttle_frac))
     return mavlink.MAVLink_actuator_output_status_message(
-        time_usec=int(time_us), active=(1 << len(actuator)) - 1,
-        actuator=actuator + [0.0] * (32 - len(actuator)))
+        time_usec=int(time_us),
+        active=(1 << len(actuator)) - 1,
+        actuator=actuator + [0.0] * (32 - len(actuator)),
+    )
 
 
-def decode_actuator_controls(msg: mavlink.MAVLink_hil_actuator_controls_message,
-                             limits_rad: Sequence[float] | FloatArray,
-                             ) -> tuple[int, ActuatorCommand]:
+def decode_actuator_controls(
+    msg: mavlink.MAVLink_hil_actuator_controls_message,
+    limits_rad: Sequence[float] | FloatArray,
+) -> tuple[int, ActuatorCommand]:
     """The autopilot's command from ``HIL_ACTUATOR_CONTROLS``.
 
     Parameters
@@ -411,9 +495,11 @@ def decode_actuator_controls(msg: mavlink.MAVLink_hil_actuator_controls_message,
     elevator, aileron, rudder = _limits(limits_rad)
     controls = msg.controls
     return int(msg.time_usec), ActuatorCommand(
-        elevator_rad=float(controls[0]) * elevator, aileron_rad=float(controls[1]) * aileron,
+        elevator_rad=float(controls[0]) * elevator,
+        aileron_rad=float(controls[1]) * aileron,
         rudder_rad=float(controls[2]) * rudder,
-        throttle_frac=float(controls[THROTTLE_CHANNEL]))
+        throttle_frac=float(controls[THROTTLE_CHANNEL]),
+    )
 
 
 def encode_heartbeat() -> mavlink.MAVLink_heartbeat_message:
@@ -426,13 +512,23 @@ def encode_heartbeat() -> mavlink.MAVLink_heartbeat_message:
         ``system_status`` MAV_STATE_ACTIVE.
     """
     return mavlink.MAVLink_heartbeat_message(
-        type=mavlink.MAV_TYPE_GENERIC, autopilot=mavlink.MAV_AUTOPILOT_INVALID, base_mode=0,
-        custom_mode=0, system_status=mavlink.MAV_STATE_ACTIVE, mavlink_version=3)
+        type=mavlink.MAV_TYPE_GENERIC,
+        autopilot=mavlink.MAV_AUTOPILOT_INVALID,
+        base_mode=0,
+        custom_mode=0,
+        system_status=mavlink.MAV_STATE_ACTIVE,
+        mavlink_version=3,
+    )
 
 
-def encode_frame_messages(frame: SensorFrame, truth: SensorTruth, surfaces_rad: FloatArray,
-                          limits_rad: FloatArray, throttle_frac: float,
-                          origin: GeoOrigin) -> list[mavlink.MAVLink_message]:
+def encode_frame_messages(
+    frame: SensorFrame,
+    truth: SensorTruth,
+    surfaces_rad: FloatArray,
+    limits_rad: FloatArray,
+    throttle_frac: float,
+    origin: GeoOrigin,
+) -> list[mavlink.MAVLink_message]:
     """Everything the plant sends for one frame, in order, ``HIL_SENSOR`` last.
 
     ``AOA_SSA`` and ``HIL_GPS`` when sampled, ``HIL_STATE_QUATERNION`` (truth, for logs),
@@ -460,6 +556,7 @@ def encode_frame_messages(frame: SensorFrame, truth: SensorTruth, surfaces_rad: 
     """
     msgs = encode_sensor_frame(frame, origin)
     msgs.insert(-1, encode_truth(truth, origin))
-    msgs.insert(-1, encode_actuator_positions(frame.time_us, surfaces_rad, limits_rad,
-                                              throttle_frac))
+    msgs.insert(
+        -1, encode_actuator_positions(frame.time_us, surfaces_rad, limits_rad, throttle_frac)
+    )
     return msgs

@@ -47,9 +47,15 @@ class MavlinkEndpoint:
         Source system ids to accept; ``None`` accepts any.
     """
 
-    def __init__(self, dialect: ModuleType, bind: tuple[str, int],
-                 remote: tuple[str, int] | None, system_id: int, component_id: int,
-                 accept_systems: set[int] | None = None) -> None:
+    def __init__(
+        self,
+        dialect: ModuleType,
+        bind: tuple[str, int],
+        remote: tuple[str, int] | None,
+        system_id: int,
+        component_id: int,
+        accept_systems: set[int] | None = None,
+    ) -> None:
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
         self._sock.bind(bind)

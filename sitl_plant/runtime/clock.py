@@ -32,9 +32,13 @@ class LoopTiming:
         if not self.errors_us:
             return {"ticks": 0, "overruns": 0, "p50_us": 0.0, "p99_us": 0.0, "max_us": 0.0}
         errs = sorted(self.errors_us)
-        return {"ticks": self.ticks, "overruns": self.overruns,
-                "p50_us": errs[len(errs) // 2], "p99_us": errs[int(0.99 * (len(errs) - 1))],
-                "max_us": errs[-1]}
+        return {
+            "ticks": self.ticks,
+            "overruns": self.overruns,
+            "p50_us": errs[len(errs) // 2],
+            "p99_us": errs[int(0.99 * (len(errs) - 1))],
+            "max_us": errs[-1],
+        }
 
 
 class WallClock:

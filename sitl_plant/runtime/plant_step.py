@@ -53,19 +53,30 @@ def sensor_truth(state: PlantState, command: ActuatorCommand, model: PlantModel)
     x = state.x
     y = out.compute_sensor_truth(x, command.validated_array(), state.time_s, *model.packed)
     return SensorTruth(
-        time_us=state.time_us, quaternion_bn=x[sl.QW:sl.QZ + 1].copy(),
-        omega_b_rad_s=x[sl.P:sl.R + 1].copy(), omega_dot_b_rad_s2=y[out.TRUTH_OMEGA_DOT],
-        specific_force_b_m_s2=y[out.OUT_FX:out.OUT_FZ + 1],
-        position_ned_m=x[sl.NORTH:sl.DOWN + 1].copy(), velocity_ned_m_s=y[out.TRUTH_V_NED],
+        time_us=state.time_us,
+        quaternion_bn=x[sl.QW : sl.QZ + 1].copy(),
+        omega_b_rad_s=x[sl.P : sl.R + 1].copy(),
+        omega_dot_b_rad_s2=y[out.TRUTH_OMEGA_DOT],
+        specific_force_b_m_s2=y[out.OUT_FX : out.OUT_FZ + 1],
+        position_ned_m=x[sl.NORTH : sl.DOWN + 1].copy(),
+        velocity_ned_m_s=y[out.TRUTH_V_NED],
         static_pressure_pa=float(y[out.OUT_P_STATIC]),
-        temperature_k=float(y[out.TRUTH_TEMPERATURE]), mach=float(y[out.OUT_MACH]),
-        airspeed_m_s=float(y[out.OUT_AIRSPEED]), alpha_rad=float(y[out.OUT_ALPHA]),
-        beta_rad=float(y[out.OUT_BETA]))
+        temperature_k=float(y[out.TRUTH_TEMPERATURE]),
+        mach=float(y[out.OUT_MACH]),
+        airspeed_m_s=float(y[out.OUT_AIRSPEED]),
+        alpha_rad=float(y[out.OUT_ALPHA]),
+        beta_rad=float(y[out.OUT_BETA]),
+    )
 
 
-def advance_frame(frame: PlantFrame, command: ActuatorCommand, n_steps: int, model: PlantModel,
-                  sensor_params: SensorParams,
-                  rng: np.random.Generator) -> tuple[PlantFrame, SensorFrame, SensorTruth]:
+def advance_frame(
+    frame: PlantFrame,
+    command: ActuatorCommand,
+    n_steps: int,
+    model: PlantModel,
+    sensor_params: SensorParams,
+    rng: np.random.Generator,
+) -> tuple[PlantFrame, SensorFrame, SensorTruth]:
     """Hold ``command`` for ``n_steps`` integration steps, then sample the sensors.
 
     Parameters
@@ -100,8 +111,9 @@ def advance_frame(frame: PlantFrame, command: ActuatorCommand, n_steps: int, mod
     return PlantFrame(aircraft, sensors), samples, truth
 
 
-def initial_frame(model: PlantModel, trimmed: TrimResult, sensor_params: SensorParams,
-                  rng: np.random.Generator) -> tuple[PlantFrame, SensorFrame, SensorTruth]:
+def initial_frame(
+    model: PlantModel, trimmed: TrimResult, sensor_params: SensorParams, rng: np.random.Generator
+) -> tuple[PlantFrame, SensorFrame, SensorTruth]:
     """The state at t = 0 (the trim) with its sensors initialised and first sampled.
 
     Parameters

@@ -62,22 +62,43 @@ class ServerStats:
 class PlantServer:
     """Serve the plant on a UDP endpoint (a shell: owns the socket)."""
 
-    def __init__(self, model: PlantModel, start: PlantFrame, first: SensorFrame,
-                 first_truth: SensorTruth, sensor_params: SensorParams,
-                 rng: np.random.Generator, settings: ServerSettings,
-                 frame_period_us: int, trim_command: ActuatorCommand) -> None:
+    def __init__(
+        self,
+        model: PlantModel,
+        start: PlantFrame,
+        first: SensorFrame,
+        first_truth: SensorTruth,
+        sensor_params: SensorParams,
+        rng: np.random.Generator,
+        settings: ServerSettings,
+        frame_period_us: int,
+        trim_command: ActuatorCommand,
+    ) -> None:
         self.model, self.frame, self.samples, self.truth = model, start, first, first_truth
         self.sensor_params, self.rng, self.settings = sensor_params, rng, settings
         if frame_period_us % model.step_us:
-            raise ValueError(f"sensor frame period {frame_period_us} us is not a multiple of "
-                             f"the integration step {model.step_us} us")
+            raise ValueError(
+                f"sensor frame period {frame_period_us} us is not a multiple of "
+                f"the integration step {model.step_us} us"
+            )
         self.n_steps = frame_period_us // model.step_us
         self.period_us = frame_period_us
         self.command = trim_command
-        self.limits = np.array([model.params.elevator_limit_rad, model.params.aileron_limit_rad,
-                                model.params.rudder_limit_rad])
-        self.link = MavlinkEndpoint(codec.DIALECT, settings.bind, None, settings.system_id,
-                                    settings.component_id, {settings.autopilot_system_id})
+        self.limits = np.array(
+            [
+                model.params.elevator_limit_rad,
+                model.params.aileron_limit_rad,
+                model.params.rudder_limit_rad,
+            ]
+        )
+        self.link = MavlinkEndpoint(
+            codec.DIALECT,
+            settings.bind,
+            None,
+            settings.system_id,
+            settings.component_id,
+            {settings.autopilot_system_id},
+        )
         self.stats = ServerStats()
         self._next_heartbeat = 0.0
         self._sent_wall = 0.0
@@ -89,9 +110,14 @@ class PlantServer:
 
     def _group(self) -> list[Any]:
         """Every message of the current frame; HIL_SENSOR last (it completes the frame)."""
-        return codec.encode_frame_messages(self.samples, self.truth,
-                                           self.frame.aircraft.surfaces_rad, self.limits,
-                                           self.command.throttle_frac, self.settings.geo_origin)
+        return codec.encode_frame_messages(
+            self.samples,
+            self.truth,
+            self.frame.aircraft.surfaces_rad,
+            self.limits,
+            self.command.throttle_frac,
+            self.settings.geo_origin,
+        )
 
     def _send_frame(self, resend: bool = False) -> None:
         self.link.send_many(self._group())
@@ -127,15 +153,22 @@ class PlantServer:
         """
         frame, command, rng = self.frame, self.command, np.random.default_rng(0)
         for _ in range(max(1, int(round(simulated_s * 1e6 / self.period_us)))):
-            frame, samples, truth = advance_frame(frame, command, self.n_steps, self.model,
-                                                  self.sensor_params, rng)
-            codec.encode_frame_messages(samples, truth, frame.aircraft.surfaces_rad,
-                                        self.limits, command.throttle_frac,
-                                        self.settings.geo_origin)
+            frame, samples, truth = advance_frame(
+                frame, command, self.n_steps, self.model, self.sensor_params, rng
+            )
+            codec.encode_frame_messages(
+                samples,
+                truth,
+                frame.aircraft.surfaces_rad,
+                self.limits,
+                command.throttle_frac,
+                self.settings.geo_origin,
+            )
 
     def _advance(self) -> None:
         self.frame, self.samples, self.truth = advance_frame(
-            self.frame, self.command, self.n_steps, self.model, self.sensor_params, self.rng)
+            self.frame, self.command, self.n_steps, self.model, self.sensor_params, self.rng
+        )
 
     def _done(self) -> bool:
         d = self.settings.duration_s
@@ -146,8 +179,10 @@ class PlantServer:
         deadline = time.monotonic() + self.settings.connect_timeout_s
         while not self.link.has_peer:
             if time.monotonic() > deadline:
-                raise StallError(f"no autopilot heard on udp:{self.address[0]}:"
-                                 f"{self.address[1]} within {self.settings.connect_timeout_s} s")
+                raise StallError(
+                    f"no autopilot heard on udp:{self.address[0]}:"
+                    f"{self.address[1]} within {self.settings.connect_timeout_s} s"
+                )
             select.select([self.link], [], [], 0.1)
             self.link.receive()
 
@@ -161,8 +196,7 @@ class PlantServer:
             self._advance()
             self._heartbeat()
             if progress is not None and self.stats.frames % 2500 == 0:
-                print(f"plant t = {self.frame.aircraft.time_s:7.2f} s", file=progress,
-                      flush=True)
+                print(f"plant t = {self.frame.aircraft.time_s:7.2f} s", file=progress, flush=True)
 
     def _await_answer(self, time_us: int) -> None:
         waited_from = time.monotonic()
@@ -170,10 +204,12 @@ class PlantServer:
         while True:
             now = time.monotonic()
             if now - waited_from > self.settings.watchdog_s:
-                raise StallError(f"lockstep stalled: no HIL_ACTUATOR_CONTROLS for time_usec "
-                                 f"{time_us} from the autopilot (system "
-                                 f"{self.settings.autopilot_system_id}) in "
-                                 f"{self.settings.watchdog_s:.1f} s")
+                raise StallError(
+                    f"lockstep stalled: no HIL_ACTUATOR_CONTROLS for time_usec "
+                    f"{time_us} from the autopilot (system "
+                    f"{self.settings.autopilot_system_id}) in "
+                    f"{self.settings.watchdog_s:.1f} s"
+                )
             if now >= resend_at:
                 self._send_frame(resend=True)
                 resend_at = now + self.settings.resend_timeout_s
@@ -204,8 +240,11 @@ class PlantServer:
             self._advance()
             self._heartbeat()
             if progress is not None and self.stats.frames % 250 == 0:
-                print(f"plant t = {self.frame.aircraft.time_s:7.2f} s (real time)",
-                      file=progress, flush=True)
+                print(
+                    f"plant t = {self.frame.aircraft.time_s:7.2f} s (real time)",
+                    file=progress,
+                    flush=True,
+                )
         return clock.timing.summary()
 
     def _collect(self, answered: bool) -> bool:
@@ -223,26 +262,38 @@ class PlantServer:
         lat = sorted(self.stats.latency_us) or [math.nan]
         started = self.stats.flight_started_wall
         flight_wall_s = time.perf_counter() - started if started is not None else math.nan
-        return {"frames": self.stats.frames, "resends": self.stats.resends,
-                "invalid_commands": self.stats.invalid_commands,
-                "stale_commands": self.stats.stale_commands,
-                "latency_us": {"p50": lat[len(lat) // 2], "p99": lat[int(0.99 * (len(lat) - 1))],
-                               "max": lat[-1]},
-                "link": {k: getattr(self.link.counters, k)
-                         for k in self.link.counters.__slots__},
-                "end_time_us": self.frame.aircraft.time_us,
-                "flight_wall_s": flight_wall_s,
-                "x_real_time": (self.frame.aircraft.time_us * 1e-6 / flight_wall_s
-                                if flight_wall_s else math.nan),
-                "envelope_exceeded": self.frame.aircraft.envelope_exceeded}
+        return {
+            "frames": self.stats.frames,
+            "resends": self.stats.resends,
+            "invalid_commands": self.stats.invalid_commands,
+            "stale_commands": self.stats.stale_commands,
+            "latency_us": {
+                "p50": lat[len(lat) // 2],
+                "p99": lat[int(0.99 * (len(lat) - 1))],
+                "max": lat[-1],
+            },
+            "link": {k: getattr(self.link.counters, k) for k in self.link.counters.__slots__},
+            "end_time_us": self.frame.aircraft.time_us,
+            "flight_wall_s": flight_wall_s,
+            "x_real_time": (
+                self.frame.aircraft.time_us * 1e-6 / flight_wall_s if flight_wall_s else math.nan
+            ),
+            "envelope_exceeded": self.frame.aircraft.envelope_exceeded,
+        }
 
     def close(self) -> None:
         """Close the link."""
         self.link.close()
 
 
-def build_server(model: PlantModel, trimmed: Any, sensor_params: SensorParams, seed: int,
-                 settings: ServerSettings, frame_period_us: int) -> PlantServer:
+def build_server(
+    model: PlantModel,
+    trimmed: Any,
+    sensor_params: SensorParams,
+    seed: int,
+    settings: ServerSettings,
+    frame_period_us: int,
+) -> PlantServer:
     """A server starting from a trim, its sensors initialised from one seeded generator.
 
     Parameters
@@ -267,7 +318,8 @@ def build_server(model: PlantModel, trimmed: Any, sensor_params: SensorParams, s
     """
     rng = np.random.default_rng(seed)
     start, first, truth = initial_frame(model, trimmed, sensor_params, rng)
-    server = PlantServer(model, start, first, truth, sensor_params, rng, settings,
-                         frame_period_us, trimmed.command)
+    server = PlantServer(
+        model, start, first, truth, sensor_params, rng, settings, frame_period_us, trimmed.command
+    )
     server.warm_up()
     return server

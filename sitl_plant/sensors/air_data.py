@@ -46,10 +46,13 @@ class BaroParams:
     temperature_noise_sigma_k: float  #: per-sample white noise, K, >= 0
 
     def __post_init__(self) -> None:
-        _validate("barometer", self.period_us,
-                  pressure_noise_sigma_pa=self.pressure_noise_sigma_pa,
-                  pressure_bias_sigma_pa=self.pressure_bias_sigma_pa,
-                  temperature_noise_sigma_k=self.temperature_noise_sigma_k)
+        _validate(
+            "barometer",
+            self.period_us,
+            pressure_noise_sigma_pa=self.pressure_noise_sigma_pa,
+            pressure_bias_sigma_pa=self.pressure_bias_sigma_pa,
+            temperature_noise_sigma_k=self.temperature_noise_sigma_k,
+        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,8 +64,12 @@ class PitotParams:
     bias_sigma_pa: float  #: turn-on (zero-offset) bias sigma, Pa, >= 0
 
     def __post_init__(self) -> None:
-        _validate("pitot", self.period_us, noise_sigma_pa=self.noise_sigma_pa,
-                  bias_sigma_pa=self.bias_sigma_pa)
+        _validate(
+            "pitot",
+            self.period_us,
+            noise_sigma_pa=self.noise_sigma_pa,
+            bias_sigma_pa=self.bias_sigma_pa,
+        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,8 +82,13 @@ class VaneParams:
     bias_sigma_rad: float  #: turn-on (alignment) bias sigma per vane, rad, >= 0
 
     def __post_init__(self) -> None:
-        _validate("vane", self.period_us, time_constant_s=self.time_constant_s,
-                  noise_sigma_rad=self.noise_sigma_rad, bias_sigma_rad=self.bias_sigma_rad)
+        _validate(
+            "vane",
+            self.period_us,
+            time_constant_s=self.time_constant_s,
+            noise_sigma_rad=self.noise_sigma_rad,
+            bias_sigma_rad=self.bias_sigma_rad,
+        )
 
 
 def impact_pressure_pa(static_pressure_pa: float, mach: float) -> float:
@@ -102,8 +114,9 @@ def impact_pressure_pa(static_pressure_pa: float, mach: float) -> float:
     return static_pressure_pa * ((1.2 * m2) ** 3.5 * (6.0 / (7.0 * m2 - 1.0)) ** 2.5 - 1.0)
 
 
-def sample_barometer(truth: SensorTruth, bias_pa: float, params: BaroParams,
-                     z: FloatArray) -> BaroSample:
+def sample_barometer(
+    truth: SensorTruth, bias_pa: float, params: BaroParams, z: FloatArray
+) -> BaroSample:
     """One barometer reading.
 
     Parameters
@@ -126,11 +139,13 @@ def sample_barometer(truth: SensorTruth, bias_pa: float, params: BaroParams,
     return BaroSample(
         truth.time_us,
         truth.static_pressure_pa + bias_pa + params.pressure_noise_sigma_pa * z_pressure,
-        truth.temperature_k + params.temperature_noise_sigma_k * z_temperature)
+        truth.temperature_k + params.temperature_noise_sigma_k * z_temperature,
+    )
 
 
-def sample_pitot(truth: SensorTruth, bias_pa: float, params: PitotParams,
-                 z: FloatArray) -> PitotSample:
+def sample_pitot(
+    truth: SensorTruth, bias_pa: float, params: PitotParams, z: FloatArray
+) -> PitotSample:
     """One differential-pressure reading.
 
     Parameters
@@ -194,8 +209,13 @@ def step_vane_lag(lag_rad: float, true_angle_rad: float, gain: float) -> float:
     return lag_rad + gain * (true_angle_rad - lag_rad)
 
 
-def sample_vanes(time_us: int, lagged_rad: tuple[float, float], bias_rad: tuple[float, float],
-                 params: VaneParams, z: FloatArray) -> VaneSample:
+def sample_vanes(
+    time_us: int,
+    lagged_rad: tuple[float, float],
+    bias_rad: tuple[float, float],
+    params: VaneParams,
+    z: FloatArray,
+) -> VaneSample:
     """One reading of the alpha and beta vanes.
 
     Parameters
@@ -218,5 +238,8 @@ def sample_vanes(time_us: int, lagged_rad: tuple[float, float], bias_rad: tuple[
     """
     z_alpha, z_beta = z.tolist()
     sigma = params.noise_sigma_rad
-    return VaneSample(time_us, lagged_rad[0] + bias_rad[0] + sigma * z_alpha,
-                      lagged_rad[1] + bias_rad[1] + sigma * z_beta)
+    return VaneSample(
+        time_us,
+        lagged_rad[0] + bias_rad[0] + sigma * z_alpha,
+        lagged_rad[1] + bias_rad[1] + sigma * z_beta,
+    )

@@ -32,10 +32,16 @@ class GpsParams:
 
     def __post_init__(self) -> None:
         if self.period_us <= 0 or self.latency_us < 0:
-            raise ValueError(f"GPS period_us must be > 0 and latency_us >= 0, got "
-                             f"{self.period_us}, {self.latency_us}")
-        for name in ("position_horizontal_sigma_m", "position_vertical_sigma_m",
-                     "velocity_horizontal_sigma_m_s", "velocity_vertical_sigma_m_s"):
+            raise ValueError(
+                f"GPS period_us must be > 0 and latency_us >= 0, got "
+                f"{self.period_us}, {self.latency_us}"
+            )
+        for name in (
+            "position_horizontal_sigma_m",
+            "position_vertical_sigma_m",
+            "velocity_horizontal_sigma_m_s",
+            "velocity_vertical_sigma_m_s",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"GPS {name} must be finite and >= 0, got {value}")
@@ -61,12 +67,14 @@ def take_gps_fix(truth: SensorTruth, params: GpsParams, z: FloatArray) -> GpsSam
     h_p, v_p = params.position_horizontal_sigma_m, params.position_vertical_sigma_m
     h_v, v_v = params.velocity_horizontal_sigma_m_s, params.velocity_vertical_sigma_m_s
     noise = z * np.array((h_p, h_p, v_p, h_v, h_v, v_v))
-    return GpsSample(truth.time_us, truth.position_ned_m + noise[0:3],
-                     truth.velocity_ned_m_s + noise[3:6])
+    return GpsSample(
+        truth.time_us, truth.position_ned_m + noise[0:3], truth.velocity_ned_m_s + noise[3:6]
+    )
 
 
-def deliver_gps_fix(pending: tuple[GpsSample, ...], time_us: int,
-                    latency_us: int) -> tuple[tuple[GpsSample, ...], GpsSample | None]:
+def deliver_gps_fix(
+    pending: tuple[GpsSample, ...], time_us: int, latency_us: int
+) -> tuple[tuple[GpsSample, ...], GpsSample | None]:
     """Hand over the oldest fix in flight if its latency has passed.
 
     Parameters

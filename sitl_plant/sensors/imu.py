@@ -45,10 +45,16 @@ class ImuParams:
     def __post_init__(self) -> None:
         if self.period_us <= 0:
             raise ValueError(f"IMU period_us must be > 0, got {self.period_us}")
-        for name in ("gyro_noise_density_rad_s_sqrt_hz", "gyro_bias_sigma_rad_s",
-                     "gyro_bias_walk_rad_s_sqrt_s", "gyro_resolution_rad_s",
-                     "accel_noise_density_m_s2_sqrt_hz", "accel_bias_sigma_m_s2",
-                     "accel_bias_walk_m_s2_sqrt_s", "accel_resolution_m_s2"):
+        for name in (
+            "gyro_noise_density_rad_s_sqrt_hz",
+            "gyro_bias_sigma_rad_s",
+            "gyro_bias_walk_rad_s_sqrt_s",
+            "gyro_resolution_rad_s",
+            "accel_noise_density_m_s2_sqrt_hz",
+            "accel_bias_sigma_m_s2",
+            "accel_bias_walk_m_s2_sqrt_s",
+            "accel_resolution_m_s2",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"IMU {name} must be finite and >= 0, got {value}")
@@ -71,9 +77,12 @@ class ImuParams:
         return self.accel_noise_density_m_s2_sqrt_hz / math.sqrt(self.period_s)
 
 
-def specific_force_at_imu_b_m_s2(specific_force_cg_b_m_s2: FloatArray, omega_b_rad_s: FloatArray,
-                                 omega_dot_b_rad_s2: FloatArray,
-                                 lever_arm_b_m: FloatArray) -> FloatArray:
+def specific_force_at_imu_b_m_s2(
+    specific_force_cg_b_m_s2: FloatArray,
+    omega_b_rad_s: FloatArray,
+    omega_dot_b_rad_s2: FloatArray,
+    lever_arm_b_m: FloatArray,
+) -> FloatArray:
     """Specific force at a point offset from the c.g. of a rigid body.
 
     Parameters
@@ -101,15 +110,22 @@ def specific_force_at_imu_b_m_s2(specific_force_cg_b_m_s2: FloatArray, omega_b_r
     pd, qd, rd = omega_dot_b_rad_s2.tolist()
     x, y, z = lever_arm_b_m.tolist()
     wr_x, wr_y, wr_z = q * z - r * y, r * x - p * z, p * y - q * x
-    return specific_force_cg_b_m_s2 + np.array((
-        qd * z - rd * y + q * wr_z - r * wr_y,
-        rd * x - pd * z + r * wr_x - p * wr_z,
-        pd * y - qd * x + p * wr_y - q * wr_x))
+    return specific_force_cg_b_m_s2 + np.array(
+        (
+            qd * z - rd * y + q * wr_z - r * wr_y,
+            rd * x - pd * z + r * wr_x - p * wr_z,
+            pd * y - qd * x + p * wr_y - q * wr_x,
+        )
+    )
 
 
-def sample_imu(truth: SensorTruth, gyro_bias_b_rad_s: FloatArray,
-               accel_bias_b_m_s2: FloatArray, params: ImuParams,
-               z: FloatArray) -> tuple[ImuSample, FloatArray, FloatArray]:
+def sample_imu(
+    truth: SensorTruth,
+    gyro_bias_b_rad_s: FloatArray,
+    accel_bias_b_m_s2: FloatArray,
+    params: ImuParams,
+    z: FloatArray,
+) -> tuple[ImuSample, FloatArray, FloatArray]:
     """One IMU reading, and the biases walked on to the next frame.
 
     Parameters
@@ -135,14 +151,21 @@ def sample_imu(truth: SensorTruth, gyro_bias_b_rad_s: FloatArray,
         (3,) accelerometer bias for the next frame, m/s^2.
     """
     specific_force = specific_force_at_imu_b_m_s2(
-        truth.specific_force_b_m_s2, truth.omega_b_rad_s, truth.omega_dot_b_rad_s2,
-        params.lever_arm_b_m)
+        truth.specific_force_b_m_s2,
+        truth.omega_b_rad_s,
+        truth.omega_dot_b_rad_s2,
+        params.lever_arm_b_m,
+    )
     gyro = truth.omega_b_rad_s + gyro_bias_b_rad_s + params.gyro_sigma_rad_s * z[0:3]
     accel = specific_force + accel_bias_b_m_s2 + params.accel_sigma_m_s2 * z[3:6]
-    sample = ImuSample(truth.time_us, quantise(accel, params.accel_resolution_m_s2),
-                       quantise(gyro, params.gyro_resolution_rad_s))
+    sample = ImuSample(
+        truth.time_us,
+        quantise(accel, params.accel_resolution_m_s2),
+        quantise(gyro, params.gyro_resolution_rad_s),
+    )
     dt_s = params.period_s
-    return (sample,
-            random_walk_step(gyro_bias_b_rad_s, params.gyro_bias_walk_rad_s_sqrt_s, dt_s, z[6:9]),
-            random_walk_step(accel_bias_b_m_s2, params.accel_bias_walk_m_s2_sqrt_s, dt_s,
-                             z[9:12]))
+    return (
+        sample,
+        random_walk_step(gyro_bias_b_rad_s, params.gyro_bias_walk_rad_s_sqrt_s, dt_s, z[6:9]),
+        random_walk_step(accel_bias_b_m_s2, params.accel_bias_walk_m_s2_sqrt_s, dt_s, z[9:12]),
+    )

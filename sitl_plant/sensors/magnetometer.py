@@ -60,17 +60,24 @@ def rotate_ned_to_body(quaternion_bn: FloatArray, vector_ned: FloatArray) -> Flo
     w, x, y, z = quaternion_bn.tolist()
     n, e, d = vector_ned.tolist()
     # Rows of R^T are the columns of the body->NED direction-cosine matrix.
-    return np.array((
-        (w * w + x * x - y * y - z * z) * n + 2.0 * (x * y + w * z) * e
-        + 2.0 * (x * z - w * y) * d,
-        2.0 * (x * y - w * z) * n + (w * w - x * x + y * y - z * z) * e
-        + 2.0 * (y * z + w * x) * d,
-        2.0 * (x * z + w * y) * n + 2.0 * (y * z - w * x) * e
-        + (w * w - x * x - y * y + z * z) * d))
+    return np.array(
+        (
+            (w * w + x * x - y * y - z * z) * n
+            + 2.0 * (x * y + w * z) * e
+            + 2.0 * (x * z - w * y) * d,
+            2.0 * (x * y - w * z) * n
+            + (w * w - x * x + y * y - z * z) * e
+            + 2.0 * (y * z + w * x) * d,
+            2.0 * (x * z + w * y) * n
+            + 2.0 * (y * z - w * x) * e
+            + (w * w - x * x - y * y + z * z) * d,
+        )
+    )
 
 
-def sample_magnetometer(truth: SensorTruth, bias_b_gauss: FloatArray, params: MagParams,
-                        z: FloatArray) -> MagSample:
+def sample_magnetometer(
+    truth: SensorTruth, bias_b_gauss: FloatArray, params: MagParams, z: FloatArray
+) -> MagSample:
     """One magnetometer reading.
 
     Parameters

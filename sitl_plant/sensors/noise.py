@@ -85,8 +85,7 @@ def random_walk_step(bias: Value, sigma_walk: float, dt_s: float, z: Value) -> V
     return bias + (sigma_walk * math.sqrt(dt_s)) * z
 
 
-def gauss_markov_step(bias: Value, sigma_ss: float, tau_s: float, dt_s: float,
-                      z: Value) -> Value:
+def gauss_markov_step(bias: Value, sigma_ss: float, tau_s: float, dt_s: float, z: Value) -> Value:
     """Advance a first-order Gauss-Markov bias by one step (exact discretisation).
 
     Parameters

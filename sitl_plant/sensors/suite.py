@@ -52,8 +52,10 @@ class SensorParams:
         for name in ("mag", "baro", "pitot", "vanes", "gps"):
             period_us = getattr(self, name).period_us
             if period_us % frame_us:
-                raise ValueError(f"{name} period {period_us} us is not a multiple of the "
-                                 f"IMU period {frame_us} us")
+                raise ValueError(
+                    f"{name} period {period_us} us is not a multiple of the "
+                    f"IMU period {frame_us} us"
+                )
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,8 +79,9 @@ class SensorSuiteState:
     next_gps_us: int  #: time the next GPS fix is due to be taken, us
 
 
-def initial_sensor_state(truth: SensorTruth, params: SensorParams,
-                         rng: np.random.Generator) -> SensorSuiteState:
+def initial_sensor_state(
+    truth: SensorTruth, params: SensorParams, rng: np.random.Generator
+) -> SensorSuiteState:
     """The suite at switch-on: biases drawn, vanes at the true angles, every sensor due.
 
     Parameters
@@ -105,14 +108,22 @@ def initial_sensor_state(truth: SensorTruth, params: SensorParams,
         mag_bias_b_gauss=params.mag.bias_sigma_gauss * z[6:9],
         baro_bias_pa=params.baro.pressure_bias_sigma_pa * z_baro,
         pitot_bias_pa=params.pitot.bias_sigma_pa * z_pitot,
-        vane_bias_alpha_rad=vane_sigma * z_alpha, vane_bias_beta_rad=vane_sigma * z_beta,
-        vane_lag_alpha_rad=truth.alpha_rad, vane_lag_beta_rad=truth.beta_rad,
-        gps_pending=(), next_mag_us=t, next_baro_us=t, next_pitot_us=t, next_vanes_us=t,
-        next_gps_us=t)
+        vane_bias_alpha_rad=vane_sigma * z_alpha,
+        vane_bias_beta_rad=vane_sigma * z_beta,
+        vane_lag_alpha_rad=truth.alpha_rad,
+        vane_lag_beta_rad=truth.beta_rad,
+        gps_pending=(),
+        next_mag_us=t,
+        next_baro_us=t,
+        next_pitot_us=t,
+        next_vanes_us=t,
+        next_gps_us=t,
+    )
 
 
-def sample_sensors(state: SensorSuiteState, truth: SensorTruth, params: SensorParams,
-                   rng: np.random.Generator) -> tuple[SensorSuiteState, SensorFrame]:
+def sample_sensors(
+    state: SensorSuiteState, truth: SensorTruth, params: SensorParams, rng: np.random.Generator
+) -> tuple[SensorSuiteState, SensorFrame]:
     """One sensor frame at ``truth.time_us``: the IMU, and every other sensor that is due.
 
     Parameters
@@ -139,40 +150,57 @@ def sample_sensors(state: SensorSuiteState, truth: SensorTruth, params: SensorPa
     mag_due, baro_due = t >= state.next_mag_us, t >= state.next_baro_us
     pitot_due, vanes_due = t >= state.next_pitot_us, t >= state.next_vanes_us
     gps_due = t >= state.next_gps_us
-    z = rng.standard_normal(IMU_DRAWS + MAG_DRAWS * mag_due + BARO_DRAWS * baro_due
-                            + PITOT_DRAWS * pitot_due + VANE_DRAWS * vanes_due
-                            + GPS_DRAWS * gps_due)
-    imu, gyro_bias, accel_bias = sample_imu(truth, state.gyro_bias_b_rad_s,
-                                            state.accel_bias_b_m_s2, params.imu, z[:IMU_DRAWS])
+    z = rng.standard_normal(
+        IMU_DRAWS
+        + MAG_DRAWS * mag_due
+        + BARO_DRAWS * baro_due
+        + PITOT_DRAWS * pitot_due
+        + VANE_DRAWS * vanes_due
+        + GPS_DRAWS * gps_due
+    )
+    imu, gyro_bias, accel_bias = sample_imu(
+        truth, state.gyro_bias_b_rad_s, state.accel_bias_b_m_s2, params.imu, z[:IMU_DRAWS]
+    )
     i = IMU_DRAWS
     mag = baro = pitot = vanes = None
     if mag_due:
-        mag = sample_magnetometer(truth, state.mag_bias_b_gauss, params.mag, z[i:i + MAG_DRAWS])
+        mag = sample_magnetometer(truth, state.mag_bias_b_gauss, params.mag, z[i : i + MAG_DRAWS])
         i += MAG_DRAWS
     if baro_due:
-        baro = sample_barometer(truth, state.baro_bias_pa, params.baro, z[i:i + BARO_DRAWS])
+        baro = sample_barometer(truth, state.baro_bias_pa, params.baro, z[i : i + BARO_DRAWS])
         i += BARO_DRAWS
     if pitot_due:
-        pitot = sample_pitot(truth, state.pitot_bias_pa, params.pitot, z[i:i + PITOT_DRAWS])
+        pitot = sample_pitot(truth, state.pitot_bias_pa, params.pitot, z[i : i + PITOT_DRAWS])
         i += PITOT_DRAWS
     if vanes_due:
-        vanes = sample_vanes(t, (state.vane_lag_alpha_rad, state.vane_lag_beta_rad),
-                             (state.vane_bias_alpha_rad, state.vane_bias_beta_rad),
-                             params.vanes, z[i:i + VANE_DRAWS])
+        vanes = sample_vanes(
+            t,
+            (state.vane_lag_alpha_rad, state.vane_lag_beta_rad),
+            (state.vane_bias_alpha_rad, state.vane_bias_beta_rad),
+            params.vanes,
+            z[i : i + VANE_DRAWS],
+        )
         i += VANE_DRAWS
     pending = state.gps_pending
     if gps_due:
-        pending = (*pending, take_gps_fix(truth, params.gps, z[i:i + GPS_DRAWS]))
+        pending = (*pending, take_gps_fix(truth, params.gps, z[i : i + GPS_DRAWS]))
     pending, gps = deliver_gps_fix(pending, t, params.gps.latency_us)
     gain = vane_lag_gain(params.imu.period_s, params.vanes.time_constant_s)
     next_state = SensorSuiteState(
-        gyro_bias, accel_bias, state.mag_bias_b_gauss, state.baro_bias_pa, state.pitot_bias_pa,
-        state.vane_bias_alpha_rad, state.vane_bias_beta_rad,
+        gyro_bias,
+        accel_bias,
+        state.mag_bias_b_gauss,
+        state.baro_bias_pa,
+        state.pitot_bias_pa,
+        state.vane_bias_alpha_rad,
+        state.vane_bias_beta_rad,
         step_vane_lag(state.vane_lag_alpha_rad, truth.alpha_rad, gain),
-        step_vane_lag(state.vane_lag_beta_rad, truth.beta_rad, gain), pending,
+        step_vane_lag(state.vane_lag_beta_rad, truth.beta_rad, gain),
+        pending,
         state.next_mag_us + params.mag.period_us * mag_due,
         state.next_baro_us + params.baro.period_us * baro_due,
         state.next_pitot_us + params.pitot.period_us * pitot_due,
         state.next_vanes_us + params.vanes.period_us * vanes_due,
-        state.next_gps_us + params.gps.period_us * gps_due)
+        state.next_gps_us + params.gps.period_us * gps_due,
+    )
     return next_state, SensorFrame(t, imu, mag, baro, pitot, vanes, gps)

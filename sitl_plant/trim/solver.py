@@ -66,9 +66,10 @@ def _turn_coordination_phi(turn_g: float, alpha: float, beta: float, gamma: floa
         return 0.0
     a = 1.0 - turn_g * math.tan(alpha) * math.sin(beta)
     b = math.sin(gamma) / math.cos(beta)
-    c = 1.0 + turn_g ** 2 * math.cos(beta) ** 2
+    c = 1.0 + turn_g**2 * math.cos(beta) ** 2
     num = (a - b * b) + b * math.tan(alpha) * math.sqrt(
-        c * (1.0 - b * b) + turn_g ** 2 * math.sin(beta) ** 2)
+        c * (1.0 - b * b) + turn_g**2 * math.sin(beta) ** 2
+    )
     den = a * a - b * b * (1.0 + c * math.tan(alpha) ** 2)
     return math.atan(turn_g * math.cos(beta) / math.cos(alpha) * num / den)
 
@@ -87,13 +88,25 @@ def _condition(z: np.ndarray, req: TrimRequest, gravity_m_s2: float) -> FlightCo
     phi = _turn_coordination_phi(w_turn * req.airspeed_m_s / gravity_m_s2, alpha, beta, gamma)
     theta = _rate_of_climb_theta(alpha, beta, phi, gamma)
     if w_turn != 0.0:
-        rates = (-w_turn * math.sin(theta), w_turn * math.sin(phi) * math.cos(theta),
-                 w_turn * math.cos(phi) * math.cos(theta))
+        rates = (
+            -w_turn * math.sin(theta),
+            w_turn * math.sin(phi) * math.cos(theta),
+            w_turn * math.cos(phi) * math.cos(theta),
+        )
     else:
         rates = (0.0, req.pull_up_rate_rad_s, 0.0)
-    return FlightCondition(req.airspeed_m_s, alpha, beta, phi, theta, req.heading_rad, rates,
-                           (0.0, 0.0, -req.altitude_m), throttle_gearing_pct(throttle),
-                           (el, ail, rdr))
+    return FlightCondition(
+        req.airspeed_m_s,
+        alpha,
+        beta,
+        phi,
+        theta,
+        req.heading_rad,
+        rates,
+        (0.0, 0.0, -req.altitude_m),
+        throttle_gearing_pct(throttle),
+        (el, ail, rdr),
+    )
 
 
 def _residual(z: np.ndarray, req: TrimRequest, model: PlantModel) -> np.ndarray:
@@ -137,14 +150,35 @@ def trim(req: TrimRequest, model: PlantModel) -> TrimResult:
     if req.turn_rate_rad_s != 0.0 and req.pull_up_rate_rad_s != 0.0:
         raise ValueError("trim either a coordinated turn or a pull-up, not both")
     p = model.params
-    lo = [0.0, -p.elevator_limit_rad, -p.aileron_limit_rad, -p.rudder_limit_rad,
-          math.radians(-10.0), math.radians(-30.0)]
-    hi = [1.0, p.elevator_limit_rad, p.aileron_limit_rad, p.rudder_limit_rad,
-          math.radians(45.0), math.radians(30.0)]
+    lo = [
+        0.0,
+        -p.elevator_limit_rad,
+        -p.aileron_limit_rad,
+        -p.rudder_limit_rad,
+        math.radians(-10.0),
+        math.radians(-30.0),
+    ]
+    hi = [
+        1.0,
+        p.elevator_limit_rad,
+        p.aileron_limit_rad,
+        p.rudder_limit_rad,
+        math.radians(45.0),
+        math.radians(30.0),
+    ]
     z0 = np.array([0.3, math.radians(-1.0), 0.0, 0.0, math.radians(3.0), 0.0])
-    sol = least_squares(_residual, z0, bounds=(lo, hi), args=(req, model), method="trf",
-                        x_scale=[0.1, 0.05, 0.05, 0.05, 0.05, 0.05],
-                        xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=2000)
+    sol = least_squares(
+        _residual,
+        z0,
+        bounds=(lo, hi),
+        args=(req, model),
+        method="trf",
+        x_scale=[0.1, 0.05, 0.05, 0.05, 0.05, 0.05],
+        xtol=1e-15,
+        ftol=1e-15,
+        gtol=1e-15,
+        max_nfev=2000,
+    )
     residual = float(np.linalg.norm(sol.fun))
     cond = _condition(sol.x, req, p.gravity_m_s2)
     if residual > TRIM_TOLERANCE:
@@ -152,9 +186,9 @@ def trim(req: TrimRequest, model: PlantModel) -> TrimResult:
             f"no trim at {req.airspeed_m_s:g} m/s, {req.altitude_m:g} m: best residual "
             f"{residual:.3g} (tolerance {TRIM_TOLERANCE:g}) at alpha "
             f"{math.degrees(cond.alpha_rad):.2f} deg, throttle {sol.x[0]:.3f}, elevator "
-            f"{math.degrees(sol.x[1]):.2f} deg")
-    command = ActuatorCommand(float(sol.x[1]), float(sol.x[2]), float(sol.x[3]),
-                              float(sol.x[0]))
+            f"{math.degrees(sol.x[1]):.2f} deg"
+        )
+    command = ActuatorCommand(float(sol.x[1]), float(sol.x[2]), float(sol.x[3]), float(sol.x[0]))
     state = state_from_condition(cond)
 
     mach = air_data(state.x, p)[4]

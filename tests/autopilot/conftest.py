@@ -31,9 +31,21 @@ def onboard_model(ap_config):
 def cruise_input():
     """A generic flight condition near 200 m/s, 4000 m, slightly asymmetric."""
     return ControllerInput(
-        alpha_rad=math.radians(4.0), beta_rad=math.radians(2.0), phi_rad=math.radians(10.0),
-        theta_rad=math.radians(5.0), psi_rad=0.3, p_rad_s=0.1, q_rad_s=0.05, r_rad_s=-0.04,
-        airspeed_m_s=200.0, dynamic_pressure_pa=16_410.0, throttle_frac=0.24,
-        alpha_target_rad=math.radians(4.0), beta_target_rad=0.0, phi_target_rad=0.0,
-        elevator_rad=math.radians(-3.0), aileron_rad=math.radians(2.0),
-        rudder_rad=math.radians(-1.5))
+        alpha_rad=math.radians(4.0),
+        beta_rad=math.radians(2.0),
+        phi_rad=math.radians(10.0),
+        theta_rad=math.radians(5.0),
+        psi_rad=0.3,
+        p_rad_s=0.1,
+        q_rad_s=0.05,
+        r_rad_s=-0.04,
+        airspeed_m_s=200.0,
+        dynamic_pressure_pa=16_410.0,
+        throttle_frac=0.24,
+        alpha_target_rad=math.radians(4.0),
+        beta_target_rad=0.0,
+        phi_target_rad=0.0,
+        elevator_rad=math.radians(-3.0),
+        aileron_rad=math.radians(2.0),
+        rudder_rad=math.radians(-1.5),
+    )

@@ -31,8 +31,7 @@ def test_unknown_key_names_file_and_key(tmp_path):
 
 def test_missing_key_names_file_and_key(tmp_path):
     """GIVEN a removed key WHEN loaded THEN ConfigError names the file and the key."""
-    lines = [ln for ln in AUTOPILOT_TOML.read_text().splitlines()
-             if not ln.startswith("gamma =")]
+    lines = [ln for ln in AUTOPILOT_TOML.read_text().splitlines() if not ln.startswith("gamma =")]
     path = tmp_path / "ap.toml"
     path.write_text("\n".join(lines))
     with pytest.raises(ConfigError, match=r"ap\.toml.*control\.ntd\.gamma"):
@@ -41,8 +40,11 @@ def test_missing_key_names_file_and_key(tmp_path):
 
 def test_even_rho_is_rejected(tmp_path):
     """GIVEN an even rho1 WHEN loaded THEN ConfigError naming 'control.tsmc.rho1' (odd)."""
-    with pytest.raises(ConfigError, match=r"autopilot\.toml: 'control\.tsmc\.rho1' must be a "
-                                          r"positive odd integer, got 10$"):
+    with pytest.raises(
+        ConfigError,
+        match=r"autopilot\.toml: 'control\.tsmc\.rho1' must be a "
+        r"positive odd integer, got 10$",
+    ):
         load_autopilot_config(AUTOPILOT_TOML, overrides={"control.tsmc.rho1": 10})
 
 
@@ -50,8 +52,9 @@ def test_ntd_the_sub_step_cannot_resolve_is_refused():
     """GIVEN gamma = 1e4, delta = 1e-3, 4 sub-steps at 250 Hz (h sqrt(gamma/delta) = 3.2)
     WHEN loaded THEN ConfigError names the NTD keys; at h w just below 1 it loads."""
     with pytest.raises(ConfigError, match=r"autopilot\.toml: 'control\.ntd\.gamma'.*3\.16"):
-        load_autopilot_config(AUTOPILOT_TOML, overrides={"control.ntd.gamma": 1e4,
-                                                         "control.ntd.delta": 1e-3})
+        load_autopilot_config(
+            AUTOPILOT_TOML, overrides={"control.ntd.gamma": 1e4, "control.ntd.delta": 1e-3}
+        )
     # h w = 0.99: sqrt(gamma/delta) = 0.99 * 250 * 4 = 990 rad/s
     delta = 200.0 / 990.0**2
     cfg = load_autopilot_config(AUTOPILOT_TOML, overrides={"control.ntd.delta": delta})
@@ -62,7 +65,7 @@ def test_rate_anti_windup_gap_comes_from_the_actuator_model(ap_config):
     """GIVEN the shipped config THEN the TSMC's rate gap is margin * rate / bandwidth per
     surface (60, 80, 120 deg/s over 20.2 rad/s)."""
     from autopilot.control.types import GN_RATE_GAP
-    expected = (ap_config.tsmc.rate_anti_windup_margin
-                * np.radians([60.0, 80.0, 120.0]) / 20.2)
+
+    expected = ap_config.tsmc.rate_anti_windup_margin * np.radians([60.0, 80.0, 120.0]) / 20.2
     np.testing.assert_allclose(ap_config.tsmc.packed[GN_RATE_GAP], expected, rtol=1e-12)
     assert ap_config.tsmc.rate_anti_windup_margin >= 1.0

@@ -109,8 +109,7 @@ def _error(overrides: dict[str, object]) -> str:
     return message
 
 
-@pytest.mark.parametrize(("key", "value", "fragment"), CASES,
-                         ids=[f"{k}={v}" for k, v, _ in CASES])
+@pytest.mark.parametrize(("key", "value", "fragment"), CASES, ids=[f"{k}={v}" for k, v, _ in CASES])
 def test_out_of_range_value_names_the_file_and_the_dotted_key(key, value, fragment):
     # WHEN the shipped config is loaded with one value out of its range
     message = _error({key: value})
@@ -123,8 +122,13 @@ def test_out_of_range_value_names_the_file_and_the_dotted_key(key, value, fragme
 
 def test_every_estimator_sigma_and_walk_names_its_key():
     # GIVEN every [estimator] key with a "> 0" or ">= 0" range
-    ranged = {"gravity_m_s2", "earth_field_ned_gauss", "gate_probability", "history_length",
-              "vane_time_constant_s"}
+    ranged = {
+        "gravity_m_s2",
+        "earth_field_ned_gauss",
+        "gate_probability",
+        "history_length",
+        "vane_time_constant_s",
+    }
     for field, (part, key) in config_module._ESTIMATOR_KEYS.items():
         if field in ranged:
             continue
@@ -143,31 +147,44 @@ def test_estimator_key_table_covers_every_ekf_field():
 
 def test_the_ntd_sub_step_check_names_its_keys():
     message = _error({"control.ntd.gamma": 1e4, "control.ntd.delta": 1e-3})
-    assert message.startswith(f"{AUTOPILOT_TOML}: 'control.ntd.gamma' = 10000 with "
-                              f"'control.ntd.delta' = 0.001 is too stiff for "
-                              f"'control.ntd.substeps' = 4 at 'control_rate_hz' = 250")
+    assert message.startswith(
+        f"{AUTOPILOT_TOML}: 'control.ntd.gamma' = 10000 with "
+        f"'control.ntd.delta' = 0.001 is too stiff for "
+        f"'control.ntd.substeps' = 4 at 'control_rate_hz' = 250"
+    )
     assert "h sqrt(gamma/delta) = 3.16 must be < 1" in message
 
 
-@pytest.mark.parametrize(("key", "value"), [
-    ("control.tsmc.k2", [1, "a", 3]), ("control.tsmc.k2", [1, 2]),
-    ("control.baseline.k1", [True, 10, 10]), ("estimator.earth_field_ned_gauss", 0.5)])
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [
+        ("control.tsmc.k2", [1, "a", 3]),
+        ("control.tsmc.k2", [1, 2]),
+        ("control.baseline.k1", [True, 10, 10]),
+        ("estimator.earth_field_ned_gauss", 0.5),
+    ],
+)
 def test_mistyped_vector_names_the_key(key, value):
     message = _error({key: value})
     assert message.startswith(f"{AUTOPILOT_TOML}: '{key}' must be a list of 3 numbers, got ")
 
 
-@pytest.mark.parametrize(("key", "value"), [
-    ("control.ntd.substeps", 4.5), ("control.tsmc.rho1", 11.0), ("control.tsmc.rho2", "7"),
-    ("estimator.history_length", 64.5)])
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [
+        ("control.ntd.substeps", 4.5),
+        ("control.tsmc.rho1", 11.0),
+        ("control.tsmc.rho2", "7"),
+        ("estimator.history_length", 64.5),
+    ],
+)
 def test_non_integer_names_the_key(key, value):
     message = _error({key: value})
     assert message.startswith(f"{AUTOPILOT_TOML}: '{key}' must be an integer, got ")
 
 
 def test_a_baseline_k1_above_one_loads():
-    cfg = load_autopilot_config(AUTOPILOT_TOML,
-                                overrides={"control.baseline.k1": [1.01, 2.0, 3.0]})
+    cfg = load_autopilot_config(AUTOPILOT_TOML, overrides={"control.baseline.k1": [1.01, 2.0, 3.0]})
     np.testing.assert_array_equal(cfg.baseline.k1, [1.01, 2.0, 3.0])
 
 
@@ -175,24 +192,55 @@ def test_a_baseline_k1_above_one_loads():
 def test_dataclasses_built_outside_the_loader_name_the_field(ap_config):
     tsmc = ap_config.tsmc
     cases = [
-        (lambda: NtdGains(gamma=-5.0, delta=0.01, substeps=4),
-         "gamma must be in (0, 10000], got -5", "gamma", None),
-        (lambda: SurfaceLimits(0.7, 0.3, 0.3),
-         "elevator_rad must be in (0, 0.6] rad, got 0.7", "elevator_rad", None),
-        (lambda: CommandFilterGains(4.0, 1.5),
-         "damping_ratio must be in (0, 1) (the underdamped form), got 1.5", "damping_ratio",
-         None),
-        (lambda: NdoGains(0.1, 5.0),
-         "outer_gain_1_s must be > 0.25 1/s (paper: L1 > I/4), got 0.1", "outer_gain_1_s",
-         None),
-        (lambda: BaselineGains(np.array([10.0, 1.0, 10.0]), np.full(3, 5.0),
-                               tsmc.command_filter, tsmc.ntd, tsmc.ndo, tsmc.limits),
-         "k1 element 1 (beta) must be > 1 (stability condition k1 > I), got 1", "k1", 1),
-        (lambda: ActuatorModelParams(20.2, tsmc.limits, np.array([1.0, 0.0, 1.0])),
-         "rate_limits_rad_s element 1 (aileron) must be > 0 rad/s or inf", "rate_limits_rad_s",
-         1),
-        (lambda: dataclasses.replace(ap_config.estimator, vane_sigma_rad=-0.1),
-         "vane_sigma_rad must be > 0, got -0.1", "vane_sigma_rad", None),
+        (
+            lambda: NtdGains(gamma=-5.0, delta=0.01, substeps=4),
+            "gamma must be in (0, 10000], got -5",
+            "gamma",
+            None,
+        ),
+        (
+            lambda: SurfaceLimits(0.7, 0.3, 0.3),
+            "elevator_rad must be in (0, 0.6] rad, got 0.7",
+            "elevator_rad",
+            None,
+        ),
+        (
+            lambda: CommandFilterGains(4.0, 1.5),
+            "damping_ratio must be in (0, 1) (the underdamped form), got 1.5",
+            "damping_ratio",
+            None,
+        ),
+        (
+            lambda: NdoGains(0.1, 5.0),
+            "outer_gain_1_s must be > 0.25 1/s (paper: L1 > I/4), got 0.1",
+            "outer_gain_1_s",
+            None,
+        ),
+        (
+            lambda: BaselineGains(
+                np.array([10.0, 1.0, 10.0]),
+                np.full(3, 5.0),
+                tsmc.command_filter,
+                tsmc.ntd,
+                tsmc.ndo,
+                tsmc.limits,
+            ),
+            "k1 element 1 (beta) must be > 1 (stability condition k1 > I), got 1",
+            "k1",
+            1,
+        ),
+        (
+            lambda: ActuatorModelParams(20.2, tsmc.limits, np.array([1.0, 0.0, 1.0])),
+            "rate_limits_rad_s element 1 (aileron) must be > 0 rad/s or inf",
+            "rate_limits_rad_s",
+            1,
+        ),
+        (
+            lambda: dataclasses.replace(ap_config.estimator, vane_sigma_rad=-0.1),
+            "vane_sigma_rad must be > 0, got -0.1",
+            "vane_sigma_rad",
+            None,
+        ),
     ]
     for build, message, field, index in cases:
         with pytest.raises(FieldError) as exc:

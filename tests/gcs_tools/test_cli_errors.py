@@ -45,8 +45,9 @@ def no_processes(monkeypatch):
 
 # --------------------------------------------------------------- 1: configs checked first
 @pytest.mark.parametrize("compare", [False, True], ids=["single", "compare"])
-def test_run_with_a_missing_autopilot_config_stops_before_any_folder(tmp_path, capsys,
-                                                                     no_processes, compare):
+def test_run_with_a_missing_autopilot_config_stops_before_any_folder(
+    tmp_path, capsys, no_processes, compare
+):
     # GIVEN an autopilot config that does not exist
     missing, out = tmp_path / "nope" / "a.toml", tmp_path / "out"
     argv = ["run", "--autopilot-config", str(missing), "--out", str(out), "--quiet"]
@@ -59,12 +60,15 @@ def test_run_with_a_missing_autopilot_config_stops_before_any_folder(tmp_path, c
     assert not out.exists()
 
 
-@pytest.mark.parametrize(("item", "key"), [
-    ("control.tsmc.k2=abc", "control.tsmc.k2"),
-    ("control.backstepping.k2=[6,6,6]", "control.backstepping.k2"),
-], ids=["bad-value", "unknown-key"])
-def test_run_with_a_bad_set_stops_before_any_folder(tmp_path, capsys, no_processes, item,
-                                                    key):
+@pytest.mark.parametrize(
+    ("item", "key"),
+    [
+        ("control.tsmc.k2=abc", "control.tsmc.k2"),
+        ("control.backstepping.k2=[6,6,6]", "control.backstepping.k2"),
+    ],
+    ids=["bad-value", "unknown-key"],
+)
+def test_run_with_a_bad_set_stops_before_any_folder(tmp_path, capsys, no_processes, item, key):
     # GIVEN an override the autopilot config refuses
     out = tmp_path / "out"
     # WHEN f16-sitl run is asked to fly with it
@@ -77,21 +81,27 @@ def test_run_with_a_bad_set_stops_before_any_folder(tmp_path, capsys, no_process
 
 
 # --------------------------------------------------------------------- 2: --seed checked
-@pytest.mark.parametrize(("main", "argv"), [
-    (plant_main, ["run", "--port", "0", "--duration-s", "1"]),
-    (sitl_main, ["run", "--quiet"]),
-    (sitl_main, ["offline", "--estimator", "ekf", "--quiet"]),
-], ids=["f16-plant-run", "f16-sitl-run", "f16-sitl-offline"])
+@pytest.mark.parametrize(
+    ("main", "argv"),
+    [
+        (plant_main, ["run", "--port", "0", "--duration-s", "1"]),
+        (sitl_main, ["run", "--quiet"]),
+        (sitl_main, ["offline", "--estimator", "ekf", "--quiet"]),
+    ],
+    ids=["f16-plant-run", "f16-sitl-run", "f16-sitl-offline"],
+)
 @pytest.mark.parametrize("seed", ["-1", "abc", "1.5"])
-def test_a_seed_that_is_not_a_non_negative_integer_is_an_argument_error(capsys, main, argv,
-                                                                         seed):
+def test_a_seed_that_is_not_a_non_negative_integer_is_an_argument_error(capsys, main, argv, seed):
     # WHEN a CLI is given a seed the noise generator cannot take
     with pytest.raises(SystemExit) as exc:
         main([*argv, "--seed", seed])
     # THEN argparse refuses it (exit 2), naming --seed
     assert exc.value.code == 2
-    assert capsys.readouterr().err.splitlines()[-1].endswith(
-        "error: argument --seed: must be an integer >= 0")
+    assert (
+        capsys.readouterr()
+        .err.splitlines()[-1]
+        .endswith("error: argument --seed: must be an integer >= 0")
+    )
 
 
 def test_seed_type_accepts_zero_and_up():
@@ -137,9 +147,16 @@ def test_run_without_seed_records_the_sensor_configs_seed(tmp_path, capsys, monk
 # ---------------------------------------------------------- 4: offline takes "baseline"
 def test_offline_accepts_baseline_for_the_backstepping_baseline(capsys):
     # WHEN offline is asked for the baseline by the name run and f16-autopilot use
-    code = sitl_main(["offline", "--controller", "baseline", "--quiet",
-                      "--scenario", str(REPO_ROOT / "tests" / "data" /
-                                        "regression_scenario.toml")])
+    code = sitl_main(
+        [
+            "offline",
+            "--controller",
+            "baseline",
+            "--quiet",
+            "--scenario",
+            str(REPO_ROOT / "tests" / "data" / "regression_scenario.toml"),
+        ]
+    )
     # THEN it flies the backstepping baseline
     out = capsys.readouterr()
     assert code == 0, out.err
@@ -149,16 +166,28 @@ def test_offline_accepts_baseline_for_the_backstepping_baseline(capsys):
 # ------------------------------------------------------ 5: a diverged run says so and when
 def test_offline_diverged_run_names_the_run_and_the_time(capsys):
     # GIVEN the baseline with k2 = 10 under the paper's uncertainties (leaves the envelope)
-    code = sitl_main(["offline", "--controller", "backstepping", "--uncertainty", "on",
-                      "--set", "control.baseline.k2=[10,10,10]", "--quiet"])
+    code = sitl_main(
+        [
+            "offline",
+            "--controller",
+            "backstepping",
+            "--uncertainty",
+            "on",
+            "--set",
+            "control.baseline.k2=[10,10,10]",
+            "--quiet",
+        ]
+    )
     # THEN it exits 1 with one line naming the run and the simulated time it left
     out = capsys.readouterr()
     metrics = json.loads(out.out)
     assert code == 1 and metrics["diverged"]
     assert metrics["sim_s"] < 20.0  # the loop stopped where it left the envelope
     line = _one_line(out.err)
-    assert line == (f"f16-sitl: offline paper (backstepping, uncertainty on) left the flight "
-                    f"envelope at t = {metrics['sim_s']:.1f} s (diverged)")
+    assert line == (
+        f"f16-sitl: offline paper (backstepping, uncertainty on) left the flight "
+        f"envelope at t = {metrics['sim_s']:.1f} s (diverged)"
+    )
 
 
 def _series(time_s: np.ndarray, alpha_rad: np.ndarray) -> FlightSeries:
@@ -166,8 +195,7 @@ def _series(time_s: np.ndarray, alpha_rad: np.ndarray) -> FlightSeries:
     truth = np.zeros((n, 10))
     truth[:, 0] = alpha_rad
     z3 = np.zeros((n, 3))
-    return FlightSeries(time_s, truth, np.zeros((n, 8)), z3, z3, z3, z3, {},
-                        np.zeros(n), ())
+    return FlightSeries(time_s, truth, np.zeros((n, 8)), z3, z3, z3, z3, {}, np.zeros(n), ())
 
 
 def test_run_diverged_names_the_run_folder_and_when_it_left(tmp_path, capsys, monkeypatch):
@@ -183,7 +211,8 @@ def test_run_diverged_names_the_run_folder_and_when_it_left(tmp_path, capsys, mo
     # THEN it exits 1 with one line naming the folder and the time it left the envelope
     assert code == 1
     assert _one_line(capsys.readouterr().err) == (
-        f"f16-sitl: {out} left the flight envelope at t = 12.3 s (diverged)")
+        f"f16-sitl: {out} left the flight envelope at t = 12.3 s (diverged)"
+    )
 
 
 def test_envelope_exit_is_none_inside_the_envelope():
@@ -204,8 +233,7 @@ def compare_folder(tmp_path) -> Path:
 
 
 @pytest.mark.parametrize("command", ["replay", "report"])
-def test_replay_and_report_of_a_comparison_folder_list_its_runs(compare_folder, capsys,
-                                                                command):
+def test_replay_and_report_of_a_comparison_folder_list_its_runs(compare_folder, capsys, command):
     # WHEN replay or report is given the comparison folder itself
     code = gcs_main([command, str(compare_folder)])
     # THEN it exits 1 with one line saying what the folder is and listing its run folders
@@ -224,4 +252,5 @@ def test_replay_and_report_of_a_folder_without_run_json(tmp_path, capsys, comman
     # THEN it exits 1 and says so in one line
     assert code == 1
     assert _one_line(capsys.readouterr().err) == (
-        f"f16-gcs: {tmp_path}: no run.json (not a run folder)")
+        f"f16-gcs: {tmp_path}: no run.json (not a run folder)"
+    )

@@ -24,11 +24,18 @@ from ..conftest import CONFIGS  # noqa: TID252
 @functools.cache
 def flown(controller: str, uncertainty: bool, rate_limits: bool = True) -> dict:
     scenario = load_scenario(str(CONFIGS / "scenarios" / "paper.toml")).with_uncertainty(
-        uncertainty)
-    autopilot = load_autopilot_config(CONFIGS / "autopilot.toml", overrides={
-        "onboard_model.loading": scenario.autopilot_loading})
-    setup = prepare(scenario, controller, load_plant_config(CONFIGS / "plant.toml"), autopilot,
-                    rate_limits=rate_limits)
+        uncertainty
+    )
+    autopilot = load_autopilot_config(
+        CONFIGS / "autopilot.toml", overrides={"onboard_model.loading": scenario.autopilot_loading}
+    )
+    setup = prepare(
+        scenario,
+        controller,
+        load_plant_config(CONFIGS / "plant.toml"),
+        autopilot,
+        rate_limits=rate_limits,
+    )
     return run_metrics(fly(setup))
 
 
@@ -74,12 +81,17 @@ def test_rate_aware_anti_windup_is_what_lowers_the_uncertain_alpha_and_beta_erro
     THEN the uncertain run's alpha and beta RMS are higher than with the rate-aware test,
     the alpha RMS by more than 0.03 deg and the beta RMS by more than a third."""
     scenario = load_scenario(str(CONFIGS / "scenarios" / "paper.toml")).with_uncertainty(True)
-    autopilot = load_autopilot_config(CONFIGS / "autopilot.toml", overrides={
-        "onboard_model.loading": scenario.autopilot_loading,
-        "control.tsmc.rate_anti_windup_margin": float("inf")})
+    autopilot = load_autopilot_config(
+        CONFIGS / "autopilot.toml",
+        overrides={
+            "onboard_model.loading": scenario.autopilot_loading,
+            "control.tsmc.rate_anti_windup_margin": float("inf"),
+        },
+    )
     assert autopilot.tsmc.packed[GN_RATE_GAP].tolist() == [float("inf")] * 3
-    plain = run_metrics(fly(prepare(scenario, "tsmc", load_plant_config(CONFIGS / "plant.toml"),
-                                    autopilot)))["e1_rms_deg"]
+    plain = run_metrics(
+        fly(prepare(scenario, "tsmc", load_plant_config(CONFIGS / "plant.toml"), autopilot))
+    )["e1_rms_deg"]
     rate_aware = flown("tsmc", True)["e1_rms_deg"]
     assert plain["alpha"] > rate_aware["alpha"] + 0.03, (plain, rate_aware)
     assert plain["beta"] > 1.5 * rate_aware["beta"], (plain, rate_aware)
@@ -105,10 +117,24 @@ def test_shared_gains_are_identical_for_both_controllers():
 
 def test_offline_command_writes_the_metrics_json(tmp_path, capsys):
     out = tmp_path / "m.json"
-    rc = sitl_main(["offline", "--scenario", str(CONFIGS / "scenarios" / "paper.toml"),
-                    "--controller", "backstepping", "--uncertainty", "off", "--quiet",
-                    "--plant-config", str(CONFIGS / "plant.toml"),
-                    "--autopilot-config", str(CONFIGS / "autopilot.toml"), "--json", str(out)])
+    rc = sitl_main(
+        [
+            "offline",
+            "--scenario",
+            str(CONFIGS / "scenarios" / "paper.toml"),
+            "--controller",
+            "backstepping",
+            "--uncertainty",
+            "off",
+            "--quiet",
+            "--plant-config",
+            str(CONFIGS / "plant.toml"),
+            "--autopilot-config",
+            str(CONFIGS / "autopilot.toml"),
+            "--json",
+            str(out),
+        ]
+    )
     assert rc == 0
     m = json.loads(out.read_text())
     for key in ("e1_rms_deg", "e1_peak_deg", "e1_final_deg"):
@@ -127,9 +153,18 @@ def test_offline_set_overrides_an_autopilot_key_and_names_a_bad_one(tmp_path, ca
     """GIVEN --set on the offline command THEN the value reaches the flown config (the JSON
     equals the in-process run with the same override), and an unknown key exits 2 naming it."""
     out = tmp_path / "m.json"
-    argv = ["offline", "--uncertainty", "on", "--quiet", "--json", str(out),
-            "--autopilot-config", str(CONFIGS / "autopilot.toml"),
-            "--plant-config", str(CONFIGS / "plant.toml")]
+    argv = [
+        "offline",
+        "--uncertainty",
+        "on",
+        "--quiet",
+        "--json",
+        str(out),
+        "--autopilot-config",
+        str(CONFIGS / "autopilot.toml"),
+        "--plant-config",
+        str(CONFIGS / "plant.toml"),
+    ]
     assert sitl_main([*argv, "--set", "control.tsmc.rate_anti_windup_margin=inf"]) == 0
     capsys.readouterr()
     rms = json.loads(out.read_text())["e1_rms_deg"]

@@ -22,8 +22,13 @@ def dialect():
     return load_dialect()
 
 
-PARAMS = {"CTL_K1_AOA": 10.0, "CTL_K2_P": 5.0, "TSMC_K3_P": 2.0, "NTD_GAMMA": 10.0,
-          "LIM_ELEV_DEG": 25.0}
+PARAMS = {
+    "CTL_K1_AOA": 10.0,
+    "CTL_K2_P": 5.0,
+    "TSMC_K3_P": 2.0,
+    "NTD_GAMMA": 10.0,
+    "LIM_ELEV_DEG": 25.0,
+}
 
 
 class FakeVehicle:
@@ -36,8 +41,15 @@ class FakeVehicle:
     answer with acks that are not the GCS's.
     """
 
-    def __init__(self, dialect, *, drop_every_2nd_command=False, lose_param_index=None,
-                 foreign_acks=False, user_1=True):
+    def __init__(
+        self,
+        dialect,
+        *,
+        drop_every_2nd_command=False,
+        lose_param_index=None,
+        foreign_acks=False,
+        user_1=True,
+    ):
         self.d = dialect
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
@@ -120,8 +132,10 @@ class FakeVehicle:
         if msg.command == d.MAV_CMD_COMPONENT_ARM_DISARM:
             result = d.MAV_RESULT_ACCEPTED
         elif msg.command in targets:
-            inside = all(abs(v) <= lim for v, lim in
-                         zip((msg.param1, msg.param2, msg.param3), (25, 10, 80), strict=True))
+            inside = all(
+                abs(v) <= lim
+                for v, lim in zip((msg.param1, msg.param2, msg.param3), (25, 10, 80), strict=True)
+            )
             result = d.MAV_RESULT_ACCEPTED if inside else d.MAV_RESULT_DENIED
         else:
             result = d.MAV_RESULT_UNSUPPORTED
@@ -131,9 +145,15 @@ class FakeVehicle:
 
     def _param(self, index):
         name = list(self.params)[index]
-        self.send(self.d.MAVLink_param_value_message(
-            name.encode(), self.params[name], self.d.MAV_PARAM_TYPE_REAL32, len(self.params),
-            index))
+        self.send(
+            self.d.MAVLink_param_value_message(
+                name.encode(),
+                self.params[name],
+                self.d.MAV_PARAM_TYPE_REAL32,
+                len(self.params),
+                index,
+            )
+        )
 
     def _text(self, severity, text):
         self.send(self.d.MAVLink_statustext_message(severity, text.encode()))
@@ -160,8 +180,7 @@ def _link(vehicle, dialect):
 
 
 # ----------------------------------------------------------------------------- targets
-def test_target_in_envelope_is_accepted_and_carries_degrees_and_time(vehicle_factory,
-                                                                      dialect):
+def test_target_in_envelope_is_accepted_and_carries_degrees_and_time(vehicle_factory, dialect):
     # GIVEN a vehicle
     vehicle = vehicle_factory()
     with _link(vehicle, dialect) as link:
@@ -282,15 +301,25 @@ def test_get_unknown_param_ends_on_the_vehicles_statustext(vehicle_factory, dial
 
 # ----------------------------------------------------------------------------- schedules
 def _scenario(alpha_1=10.0):
-    return parse_scenario({
-        "name": "t", "duration_s": 20.0,
-        "trim": {"airspeed_m_s": 200.0, "altitude_m": 4000.0, "plant_loading": "paper",
-                 "autopilot_loading": "paper"},
-        "uncertainty": {"coefficient_scaling": False, "moment_disturbance": False},
-        "segment": [{"start_s": 0.0, "alpha_deg": "trim", "beta_deg": 0.0, "phi_deg": 0.0},
-                    {"start_s": 1.0, "alpha_deg": alpha_1, "beta_deg": 0.0, "phi_deg": 50.0},
-                    {"start_s": 10.0, "alpha_deg": -2.0, "beta_deg": "trim", "phi_deg": 0.0}],
-    }, "test")
+    return parse_scenario(
+        {
+            "name": "t",
+            "duration_s": 20.0,
+            "trim": {
+                "airspeed_m_s": 200.0,
+                "altitude_m": 4000.0,
+                "plant_loading": "paper",
+                "autopilot_loading": "paper",
+            },
+            "uncertainty": {"coefficient_scaling": False, "moment_disturbance": False},
+            "segment": [
+                {"start_s": 0.0, "alpha_deg": "trim", "beta_deg": 0.0, "phi_deg": 0.0},
+                {"start_s": 1.0, "alpha_deg": alpha_1, "beta_deg": 0.0, "phi_deg": 50.0},
+                {"start_s": 10.0, "alpha_deg": -2.0, "beta_deg": "trim", "phi_deg": 0.0},
+            ],
+        },
+        "test",
+    )
 
 
 def test_upload_schedule_sends_time_tagged_targets(vehicle_factory, dialect):
@@ -330,8 +359,7 @@ def test_watch_helpers_pick_time_and_text_from_vehicle_messages(dialect):
     def received(msg, mav=vehicle_tx):
         return rx.parse_buffer(msg.pack(mav))[0]
 
-    status = d.MAVLink_f16_controller_status_message(
-        1_250_000, 0, 0, *([[0.0] * 3] * 9), 0)
+    status = d.MAVLink_f16_controller_status_message(1_250_000, 0, 0, *([[0.0] * 3] * 9), 0)
     text = d.MAVLink_statustext_message(2, b"sensor frames stale")
     assert commands.sim_time_s(received(status)) == 1.25
     assert commands.status_text(received(text)) == "CRITICAL: sensor frames stale"

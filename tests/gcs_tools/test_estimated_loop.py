@@ -27,15 +27,17 @@ SEED = 1
 @functools.cache
 def setup_for(controller: str):
     scenario = load_scenario(str(CONFIGS / "scenarios" / "paper.toml")).with_uncertainty(True)
-    autopilot = load_autopilot_config(CONFIGS / "autopilot.toml", overrides={
-        "onboard_model.loading": scenario.autopilot_loading})
+    autopilot = load_autopilot_config(
+        CONFIGS / "autopilot.toml", overrides={"onboard_model.loading": scenario.autopilot_loading}
+    )
     return prepare(scenario, controller, load_plant_config(CONFIGS / "plant.toml"), autopilot)
 
 
 @functools.cache
 def on_ekf(controller: str = "tsmc"):
-    return fly_estimated(setup_for(controller), load_sensor_config(CONFIGS / "sensors.toml")
-                         .params, SEED)
+    return fly_estimated(
+        setup_for(controller), load_sensor_config(CONFIGS / "sensors.toml").params, SEED
+    )
 
 
 def test_estimation_errors_meet_the_goals_after_convergence():
@@ -66,8 +68,7 @@ def test_the_estimator_rejects_almost_nothing_from_healthy_sensors():
     est = on_ekf()
     n_frames = len(est.loop.time_s)
     # THEN under 1 % of any 50 Hz source's samples fail their gate (20 s = 1000 samples)
-    assert all(count <= 0.01 * n_frames / 5 for count in est.rejections.values()), \
-        est.rejections
+    assert all(count <= 0.01 * n_frames / 5 for count in est.rejections.values()), est.rejections
 
 
 def test_the_estimate_is_healthy_from_the_first_seconds():
@@ -80,8 +81,20 @@ def test_the_estimate_is_healthy_from_the_first_seconds():
 
 def test_offline_cli_writes_the_estimation_metrics(tmp_path, capsys):
     out = tmp_path / "m.json"
-    code = sitl_main(["offline", "--estimator", "ekf", "--seed", str(SEED), "--quiet",
-                      "--uncertainty", "on", "--json", str(out)])
+    code = sitl_main(
+        [
+            "offline",
+            "--estimator",
+            "ekf",
+            "--seed",
+            str(SEED),
+            "--quiet",
+            "--uncertainty",
+            "on",
+            "--json",
+            str(out),
+        ]
+    )
     import json
 
     m = json.loads(out.read_text())
@@ -90,4 +103,5 @@ def test_offline_cli_writes_the_estimation_metrics(tmp_path, capsys):
     assert set(m["estimation_rms_deg"]) == {"alpha", "beta", "phi", "theta", "psi"}
     assert set(m["estimation_rms_rate_deg_s"]) == {"p", "q", "r"}
     assert m["e1_rms_deg"]["alpha"] == pytest.approx(
-        run_metrics(on_ekf().loop)["e1_rms_deg"]["alpha"], rel=1e-12)
+        run_metrics(on_ekf().loop)["e1_rms_deg"]["alpha"], rel=1e-12
+    )

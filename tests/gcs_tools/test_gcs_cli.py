@@ -76,9 +76,16 @@ class FakeVehicle:
         if self._peer is None:
             return
         d = self.d
-        self.send(d.MAVLink_heartbeat_message(
-            d.MAV_TYPE_FIXED_WING, d.MAV_AUTOPILOT_GENERIC,
-            d.MAV_MODE_FLAG_SAFETY_ARMED if self.armed else 0, 0, d.MAV_STATE_ACTIVE, 3))
+        self.send(
+            d.MAVLink_heartbeat_message(
+                d.MAV_TYPE_FIXED_WING,
+                d.MAV_AUTOPILOT_GENERIC,
+                d.MAV_MODE_FLAG_SAFETY_ARMED if self.armed else 0,
+                0,
+                d.MAV_STATE_ACTIVE,
+                3,
+            )
+        )
         if not self.armed:
             return
         if not self._engaged:
@@ -86,12 +93,29 @@ class FakeVehicle:
             self._text(6, "controller engaged")
         self.time_us += SIM_STEP_US
         a = math.radians(self.alpha_deg)
-        self.send(d.MAVLink_attitude_message(self.time_us // 1000, math.radians(20.0), 0.05,
-                                             0.0, 0.0, 0.0, 0.0))
+        self.send(
+            d.MAVLink_attitude_message(
+                self.time_us // 1000, math.radians(20.0), 0.05, 0.0, 0.0, 0.0, 0.0
+            )
+        )
         self.send(d.MAVLink_aoa_ssa_message(self.time_us, self.alpha_deg, 0.0))
-        self.send(d.MAVLink_f16_controller_status_message(
-            self.time_us, 0, 0, [a, 0.0, 0.0], [a, 0.0, 0.0], [0.0] * 3, [0.0] * 3,
-            [0.0] * 3, [0.0] * 3, [0.0] * 3, [0.0] * 3, [math.radians(-3.0), 0.0, 0.0], 0))
+        self.send(
+            d.MAVLink_f16_controller_status_message(
+                self.time_us,
+                0,
+                0,
+                [a, 0.0, 0.0],
+                [a, 0.0, 0.0],
+                [0.0] * 3,
+                [0.0] * 3,
+                [0.0] * 3,
+                [0.0] * 3,
+                [0.0] * 3,
+                [0.0] * 3,
+                [math.radians(-3.0), 0.0, 0.0],
+                0,
+            )
+        )
 
     def _handle(self, msg):
         kind = msg.get_type()
@@ -120,8 +144,10 @@ class FakeVehicle:
             self.send(d.MAVLink_command_ack_message(msg.command, d.MAV_RESULT_ACCEPTED))
             self._text(6, "armed" if self.armed else "disarmed")
         elif msg.command in (d.MAV_CMD_F16_ATTITUDE_TARGET, d.MAV_CMD_USER_1):
-            inside = all(abs(v) <= lim for v, lim in
-                         zip((msg.param1, msg.param2, msg.param3), (25, 10, 80), strict=True))
+            inside = all(
+                abs(v) <= lim
+                for v, lim in zip((msg.param1, msg.param2, msg.param3), (25, 10, 80), strict=True)
+            )
             result = d.MAV_RESULT_ACCEPTED if inside else d.MAV_RESULT_DENIED
             self.send(d.MAVLink_command_ack_message(msg.command, result))
             if not inside:
@@ -131,17 +157,26 @@ class FakeVehicle:
 
     def _param(self, index):
         name = list(self.params)[index]
-        self.send(self.d.MAVLink_param_value_message(
-            name.encode(), self.params[name], self.d.MAV_PARAM_TYPE_REAL32, len(self.params),
-            index))
+        self.send(
+            self.d.MAVLink_param_value_message(
+                name.encode(),
+                self.params[name],
+                self.d.MAV_PARAM_TYPE_REAL32,
+                len(self.params),
+                index,
+            )
+        )
 
     def _text(self, severity, text):
         self.send(self.d.MAVLink_statustext_message(severity, text.encode()))
 
     def targets(self):
         d = self.d
-        return [c[1:] for c in self.commands
-                if c[0] in (d.MAV_CMD_F16_ATTITUDE_TARGET, d.MAV_CMD_USER_1)]
+        return [
+            c[1:]
+            for c in self.commands
+            if c[0] in (d.MAV_CMD_F16_ATTITUDE_TARGET, d.MAV_CMD_USER_1)
+        ]
 
 
 @pytest.fixture
@@ -172,8 +207,20 @@ def _at(vehicle, timeout_s=WAIT_S):
 # ----------------------------------------------------------------------------- command
 def test_command_accepted_exits_0(vehicle_factory, capsys):
     vehicle = vehicle_factory()
-    code = main(["command", "--alpha-deg", "5", "--beta-deg", "0", "--phi-deg", "30",
-                 "--at-s", "2.5", *_at(vehicle)])
+    code = main(
+        [
+            "command",
+            "--alpha-deg",
+            "5",
+            "--beta-deg",
+            "0",
+            "--phi-deg",
+            "30",
+            "--at-s",
+            "2.5",
+            *_at(vehicle),
+        ]
+    )
     assert code == 0
     assert "MAV_CMD_F16_ATTITUDE_TARGET: ACCEPTED" in capsys.readouterr().out
     assert vehicle.commands == [(vehicle.d.MAV_CMD_F16_ATTITUDE_TARGET, 5.0, 0.0, 30.0, 2.5)]
@@ -181,23 +228,48 @@ def test_command_accepted_exits_0(vehicle_factory, capsys):
 
 def test_command_as_user_1(vehicle_factory, capsys):
     vehicle = vehicle_factory()
-    code = main(["command", "--alpha-deg", "5", "--beta-deg", "0", "--phi-deg", "0",
-                 "--user-1", *_at(vehicle)])
+    code = main(
+        [
+            "command",
+            "--alpha-deg",
+            "5",
+            "--beta-deg",
+            "0",
+            "--phi-deg",
+            "0",
+            "--user-1",
+            *_at(vehicle),
+        ]
+    )
     assert code == 0 and "MAV_CMD_USER_1: ACCEPTED" in capsys.readouterr().out
 
 
 def test_command_denied_exits_1_and_prints_the_reason(vehicle_factory, capsys):
     vehicle = vehicle_factory()
-    code = main(["command", "--alpha-deg", "40", "--beta-deg", "0", "--phi-deg", "0",
-                 *_at(vehicle)])
+    code = main(
+        ["command", "--alpha-deg", "40", "--beta-deg", "0", "--phi-deg", "0", *_at(vehicle)]
+    )
     out = capsys.readouterr().out
     assert code == 1
     assert "DENIED" in out and "vehicle WARNING: target refused" in out
 
 
 def test_command_without_answer_exits_2_naming_the_address(silent_port, capsys):
-    code = main(["command", "--alpha-deg", "5", "--beta-deg", "0", "--phi-deg", "0",
-                 "--port", str(silent_port), "--timeout-s", "0.05"])
+    code = main(
+        [
+            "command",
+            "--alpha-deg",
+            "5",
+            "--beta-deg",
+            "0",
+            "--phi-deg",
+            "0",
+            "--port",
+            str(silent_port),
+            "--timeout-s",
+            "0.05",
+        ]
+    )
     err = capsys.readouterr().err
     assert code == 2
     assert f"127.0.0.1:{silent_port}" in err and "COMMAND_ACK" in err
@@ -267,8 +339,7 @@ def scenario_file(tmp_path):
     return str(path)
 
 
-def test_scenario_uploads_then_arms_and_flies_to_the_end(vehicle_factory, scenario_file,
-                                                         capsys):
+def test_scenario_uploads_then_arms_and_flies_to_the_end(vehicle_factory, scenario_file, capsys):
     # GIVEN a vehicle waiting to be armed (lockstep) and a trim alpha on the command line
     vehicle = vehicle_factory(armed=False)
     # WHEN the scenario is flown
@@ -287,8 +358,9 @@ def test_scenario_uploads_then_arms_and_flies_to_the_end(vehicle_factory, scenar
     assert "scenario done" in out
 
 
-def test_scenario_on_a_flying_vehicle_takes_its_alpha_and_time(vehicle_factory,
-                                                               scenario_file, capsys):
+def test_scenario_on_a_flying_vehicle_takes_its_alpha_and_time(
+    vehicle_factory, scenario_file, capsys
+):
     # GIVEN a vehicle already flying at t = 10 s and alpha 3 deg
     vehicle = vehicle_factory(armed=True, start_us=10_000_000, alpha_deg=3.0)
     # WHEN the scenario is flown without a trim alpha
@@ -311,8 +383,7 @@ def test_scenario_bad_file_exits_1(tmp_path, capsys):
 
 
 def test_scenario_without_vehicle_exits_2(silent_port, scenario_file, capsys):
-    assert main(["scenario", scenario_file, "--port", str(silent_port),
-                 "--timeout-s", "0.1"]) == 2
+    assert main(["scenario", scenario_file, "--port", str(silent_port), "--timeout-s", "0.1"]) == 2
     assert f"HEARTBEAT from 127.0.0.1:{silent_port}" in capsys.readouterr().err
 
 

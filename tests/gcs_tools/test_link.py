@@ -59,10 +59,20 @@ class FakeVehicle:
 
     def controller_status(self, time_us):
         return self.d.MAVLink_f16_controller_status_message(
-            time_us, 0, 1, [math.radians(10.0), 0.0, math.radians(50.0)],
-            [math.radians(9.0), 0.0, math.radians(45.0)], [math.radians(-1.0), 0.0, 0.0],
-            [0.0] * 3, [0.0] * 3, [0.0] * 3, [0.0] * 3, [0.0] * 3,
-            [math.radians(-5.0), math.radians(2.0), 0.0], 7)
+            time_us,
+            0,
+            1,
+            [math.radians(10.0), 0.0, math.radians(50.0)],
+            [math.radians(9.0), 0.0, math.radians(45.0)],
+            [math.radians(-1.0), 0.0, 0.0],
+            [0.0] * 3,
+            [0.0] * 3,
+            [0.0] * 3,
+            [0.0] * 3,
+            [0.0] * 3,
+            [math.radians(-5.0), math.radians(2.0), 0.0],
+            7,
+        )
 
     def close(self):
         self.sock.close()
@@ -114,10 +124,12 @@ def test_wait_for_returns_the_match_and_keeps_the_rest(vehicle, dialect):
         vehicle.receive("HEARTBEAT")
         d = dialect
         # WHEN a STATUSTEXT, a PARAM_VALUE and two acks are waiting
-        vehicle.send(d.MAVLink_statustext_message(4, b"hello"),
-                     d.MAVLink_param_value_message(b"NTD_GAMMA", 10.0, 9, 1, 0),
-                     d.MAVLink_command_ack_message(400, d.MAV_RESULT_DENIED),
-                     d.MAVLink_command_ack_message(52100, d.MAV_RESULT_ACCEPTED))
+        vehicle.send(
+            d.MAVLink_statustext_message(4, b"hello"),
+            d.MAVLink_param_value_message(b"NTD_GAMMA", 10.0, 9, 1, 0),
+            d.MAVLink_command_ack_message(400, d.MAV_RESULT_DENIED),
+            d.MAVLink_command_ack_message(52100, d.MAV_RESULT_ACCEPTED),
+        )
         ack = link.wait_for("COMMAND_ACK", WAIT_S, lambda m: decode_ack(m).command == 52100)
         # THEN the matching ack comes back, the others are kept for later, in order
         assert decode_ack(ack).accepted
@@ -127,12 +139,17 @@ def test_wait_for_returns_the_match_and_keeps_the_rest(vehicle, dialect):
         rest = link.poll(0.0)
     assert [m.get_type() for m in rest] == ["PARAM_VALUE"]
     # AND the callback saw every message as it arrived
-    assert [m.get_type() for m in seen] == ["STATUSTEXT", "PARAM_VALUE", "COMMAND_ACK",
-                                            "COMMAND_ACK"]
+    assert [m.get_type() for m in seen] == [
+        "STATUSTEXT",
+        "PARAM_VALUE",
+        "COMMAND_ACK",
+        "COMMAND_ACK",
+    ]
 
 
 def test_wait_for_times_out_naming_what_and_where_and_keeps_heartbeating(
-        vehicle, dialect, monkeypatch):
+    vehicle, dialect, monkeypatch
+):
     # GIVEN a vehicle that never answers and a fast heartbeat period
     monkeypatch.setattr(link_module, "HEARTBEAT_PERIOD_S", 0.05)
     with GcsLink(vehicle.address, dialect) as link:
@@ -177,18 +194,25 @@ def test_decoders_and_telemetry_in_degrees(vehicle, dialect):
     def roundtrip(msg):
         return rx.parse_buffer(msg.pack(vehicle.tx))[0]
 
-    pv = decode_param_value(roundtrip(d.MAVLink_param_value_message(b"LIM_ELEV_DEG", 25.0, 9,
-                                                                    12, 3)))
+    pv = decode_param_value(
+        roundtrip(d.MAVLink_param_value_message(b"LIM_ELEV_DEG", 25.0, 9, 12, 3))
+    )
     assert (pv.name, pv.value, pv.index, pv.count) == ("LIM_ELEV_DEG", 25.0, 3, 12)
     tel = Telemetry()
-    for msg in (d.MAVLink_attitude_message(0, math.radians(30.0), math.radians(4.0), 0.5,
-                                           0, 0, 0),
-                d.MAVLink_aoa_ssa_message(0, 4.5, -0.5),
-                d.MAVLink_vfr_hud_message(200.0, 200.0, 90, 40, 4000.0, 1.5),
-                vehicle.controller_status(2_500_000),
-                d.MAVLink_heartbeat_message(d.MAV_TYPE_FIXED_WING, d.MAV_AUTOPILOT_GENERIC,
-                                            d.MAV_MODE_FLAG_SAFETY_ARMED, 2,
-                                            d.MAV_STATE_ACTIVE, 3)):
+    for msg in (
+        d.MAVLink_attitude_message(0, math.radians(30.0), math.radians(4.0), 0.5, 0, 0, 0),
+        d.MAVLink_aoa_ssa_message(0, 4.5, -0.5),
+        d.MAVLink_vfr_hud_message(200.0, 200.0, 90, 40, 4000.0, 1.5),
+        vehicle.controller_status(2_500_000),
+        d.MAVLink_heartbeat_message(
+            d.MAV_TYPE_FIXED_WING,
+            d.MAV_AUTOPILOT_GENERIC,
+            d.MAV_MODE_FLAG_SAFETY_ARMED,
+            2,
+            d.MAV_STATE_ACTIVE,
+            3,
+        ),
+    ):
         tel = update_telemetry(tel, roundtrip(msg))
     assert tel.phi_deg == pytest.approx(30.0, abs=1e-4)
     assert (tel.alpha_deg, tel.beta_deg) == pytest.approx((4.5, -0.5))
@@ -212,7 +236,7 @@ def read_tlog(path, dialect):
         (stamp,) = struct.unpack_from(">Q", data, pos)
         assert data[pos + 8] == 0xFD
         length = 12 + data[pos + 9] + (13 if data[pos + 10] & 1 else 0)
-        (msg,) = rx.parse_buffer(data[pos + 8:pos + 8 + length])
+        (msg,) = rx.parse_buffer(data[pos + 8 : pos + 8 + length])
         out.append((stamp, msg))
         pos += 8 + length
     return out
@@ -222,8 +246,10 @@ def _exchange_with_log(vehicle, dialect, path):
     with GcsLink(vehicle.address, dialect, log_path=path) as link:
         link.send(link.target_command(5.0, 0.0, 10.0))
         vehicle.receive("COMMAND_LONG")
-        vehicle.send(dialect.MAVLink_command_ack_message(52100, dialect.MAV_RESULT_ACCEPTED),
-                     vehicle.controller_status(4_000))
+        vehicle.send(
+            dialect.MAVLink_command_ack_message(52100, dialect.MAV_RESULT_ACCEPTED),
+            vehicle.controller_status(4_000),
+        )
         link.wait_for("F16_CONTROLLER_STATUS", WAIT_S)
 
 
@@ -238,8 +264,11 @@ def test_tlog_reads_back_with_the_link_reader(vehicle, dialect, tmp_path):
     records = read_tlog(path, dialect)
     kinds = [m.get_type() for _, m in records]
     assert "HEARTBEAT" in kinds  # the GCS heartbeat sent while waiting
-    assert [k for k in kinds if k != "HEARTBEAT"] == ["COMMAND_LONG", "COMMAND_ACK",
-                                                      "F16_CONTROLLER_STATUS"]
+    assert [k for k in kinds if k != "HEARTBEAT"] == [
+        "COMMAND_LONG",
+        "COMMAND_ACK",
+        "F16_CONTROLLER_STATUS",
+    ]
     assert all(t0 <= stamp <= t1 for stamp, _ in records)
     assert [s for s, _ in records] == sorted(s for s, _ in records)
 
@@ -261,5 +290,8 @@ def test_tlog_reads_back_with_mavutil(vehicle, dialect, tmp_path, monkeypatch):
                 assert abs(msg._timestamp - time.time()) < 60.0
     finally:
         log.close()
-    assert [k for k in kinds if k != "HEARTBEAT"] == ["COMMAND_LONG", "COMMAND_ACK",
-                                                      "F16_CONTROLLER_STATUS"]
+    assert [k for k in kinds if k != "HEARTBEAT"] == [
+        "COMMAND_LONG",
+        "COMMAND_ACK",
+        "F16_CONTROLLER_STATUS",
+    ]

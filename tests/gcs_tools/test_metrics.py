@@ -11,6 +11,7 @@ from gcs_tools.metrics import estimation_metrics, tracking_metrics
 def _strict(text: str) -> object:
     def refuse(name: str) -> None:
         raise ValueError(f"non-standard JSON constant {name}")
+
     return json.loads(text, parse_constant=refuse)
 
 

@@ -52,5 +52,3 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo) -> Itera
         for pair in list(ACTIVE):
             for title, text in pair.stderr_tails():
                 report.sections.append((title, text or "(empty)"))
-
-

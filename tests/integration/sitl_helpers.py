@@ -84,8 +84,7 @@ class SitlPair:
 
     def stderr_tails(self, lines: int = 40) -> list[tuple[str, str]]:
         """(title, text) of each child's standard error tail."""
-        return [(f"{c.name} stderr ({c.stderr_path})", c.stderr_tail(lines))
-                for c in self.children]
+        return [(f"{c.name} stderr ({c.stderr_path})", c.stderr_tail(lines)) for c in self.children]
 
 
 def _read_json(path: Path) -> dict[str, Any]:
@@ -93,12 +92,34 @@ def _read_json(path: Path) -> dict[str, Any]:
     return json.loads(path.read_text())
 
 
-def plant_args(run_dir: Path, *, realtime: bool, duration_s: float | None, seed: int,
-               sets: tuple[str, ...] = ()) -> list[str]:
+def plant_args(
+    run_dir: Path,
+    *,
+    realtime: bool,
+    duration_s: float | None,
+    seed: int,
+    sets: tuple[str, ...] = (),
+) -> list[str]:
     """Arguments of ``python -m sitl_plant run`` for the paper's trim (200 m/s, 4000 m)."""
-    args = ["-m", "sitl_plant", "run", "--port", "0", "--host", LOOPBACK, "--loading", "paper",
-            "--airspeed-m-s", "200", "--altitude-m", "4000", "--seed", str(seed),
-            "--report", str(run_dir / "plant.json")]
+    args = [
+        "-m",
+        "sitl_plant",
+        "run",
+        "--port",
+        "0",
+        "--host",
+        LOOPBACK,
+        "--loading",
+        "paper",
+        "--airspeed-m-s",
+        "200",
+        "--altitude-m",
+        "4000",
+        "--seed",
+        str(seed),
+        "--report",
+        str(run_dir / "plant.json"),
+    ]
     if duration_s is not None:
         args += ["--duration-s", repr(float(duration_s))]
     if realtime:
@@ -108,14 +129,34 @@ def plant_args(run_dir: Path, *, realtime: bool, duration_s: float | None, seed:
     return args
 
 
-def autopilot_args(run_dir: Path, plant: tuple[str, int], *, realtime: bool, wait_arm: bool,
-                   sets: tuple[str, ...] = ()) -> list[str]:
+def autopilot_args(
+    run_dir: Path,
+    plant: tuple[str, int],
+    *,
+    realtime: bool,
+    wait_arm: bool,
+    sets: tuple[str, ...] = (),
+) -> list[str]:
     """Arguments of ``python -m autopilot run`` against ``plant`` (paper loading onboard)."""
-    args = ["-m", "autopilot", "run", "--plant", f"{plant[0]}:{plant[1]}", "--host", LOOPBACK,
-            "--gcs-port", "0", "--log-dir", str(run_dir),
-            "--report", str(run_dir / "autopilot.json"),
-            "--max-runtime-s", repr(AUTOPILOT_MAX_RUNTIME_S),
-            "--set", 'onboard_model.loading="paper"']
+    args = [
+        "-m",
+        "autopilot",
+        "run",
+        "--plant",
+        f"{plant[0]}:{plant[1]}",
+        "--host",
+        LOOPBACK,
+        "--gcs-port",
+        "0",
+        "--log-dir",
+        str(run_dir),
+        "--report",
+        str(run_dir / "autopilot.json"),
+        "--max-runtime-s",
+        repr(AUTOPILOT_MAX_RUNTIME_S),
+        "--set",
+        'onboard_model.loading="paper"',
+    ]
     if realtime:
         args.append("--realtime")
     if wait_arm:
@@ -125,9 +166,17 @@ def autopilot_args(run_dir: Path, plant: tuple[str, int], *, realtime: bool, wai
     return args
 
 
-def launch_pair(run_dir: Path, *, realtime: bool = False, duration_s: float | None = 3600.0,
-                seed: int = 1, wait_arm: bool = False, plant_sets: tuple[str, ...] = (),
-                autopilot_sets: tuple[str, ...] = (), link: bool = True) -> SitlPair:
+def launch_pair(
+    run_dir: Path,
+    *,
+    realtime: bool = False,
+    duration_s: float | None = 3600.0,
+    seed: int = 1,
+    wait_arm: bool = False,
+    plant_sets: tuple[str, ...] = (),
+    autopilot_sets: tuple[str, ...] = (),
+    link: bool = True,
+) -> SitlPair:
     """Start a plant, then a flight computer against it; optionally connect a GcsLink.
 
     Parameters
@@ -153,13 +202,20 @@ def launch_pair(run_dir: Path, *, realtime: bool = False, duration_s: float | No
         Running; stop it with :meth:`SitlPair.stop`.
     """
     run_dir.mkdir(parents=True, exist_ok=True)
-    plant = start_child("plant", plant_args(run_dir, realtime=realtime, duration_s=duration_s,
-                                            seed=seed, sets=plant_sets), run_dir)
+    plant = start_child(
+        "plant",
+        plant_args(run_dir, realtime=realtime, duration_s=duration_s, seed=seed, sets=plant_sets),
+        run_dir,
+    )
     try:
         assert plant.address is not None
-        autopilot = start_child("autopilot", autopilot_args(
-            run_dir, plant.address, realtime=realtime, wait_arm=wait_arm, sets=autopilot_sets),
-            run_dir)
+        autopilot = start_child(
+            "autopilot",
+            autopilot_args(
+                run_dir, plant.address, realtime=realtime, wait_arm=wait_arm, sets=autopilot_sets
+            ),
+            run_dir,
+        )
     except BaseException:
         stop_children([plant])
         raise
@@ -181,8 +237,12 @@ def from_vehicle(msg: Message) -> bool:
     return msg.get_srcSystem() == 1 and msg.get_srcComponent() == 1
 
 
-def watch(link: GcsLink, until: Callable[[Message], bool], timeout_s: float = LINK_TIMEOUT_S,
-          on_message: Callable[[Message], None] | None = None) -> Message:
+def watch(
+    link: GcsLink,
+    until: Callable[[Message], bool],
+    timeout_s: float = LINK_TIMEOUT_S,
+    on_message: Callable[[Message], None] | None = None,
+) -> Message:
     """Poll ``link`` (its heartbeat keeps going) until a message satisfies ``until``.
 
     Every message polled is passed to ``on_message`` first. Raises AssertionError naming
@@ -195,8 +255,9 @@ def watch(link: GcsLink, until: Callable[[Message], bool], timeout_s: float = LI
                 on_message(msg)
             if until(msg):
                 return msg
-    raise AssertionError(f"nothing satisfying {getattr(until, '__name__', until)} came in "
-                         f"{timeout_s:g} s")
+    raise AssertionError(
+        f"nothing satisfying {getattr(until, '__name__', until)} came in {timeout_s:g} s"
+    )
 
 
 class TelemetryWatch:
@@ -214,9 +275,11 @@ class TelemetryWatch:
         return -math.inf if self.now.sim_time_s is None else self.now.sim_time_s
 
 
-def wait_sim_time(link: GcsLink, tele: TelemetryWatch, t_s: float,
-                  timeout_s: float = LINK_TIMEOUT_S) -> None:
+def wait_sim_time(
+    link: GcsLink, tele: TelemetryWatch, t_s: float, timeout_s: float = LINK_TIMEOUT_S
+) -> None:
     """Wait until the controller status reports simulated time >= ``t_s``."""
+
     def reached(msg: Message) -> bool:
         return tele.sim_time_s() >= t_s
 
@@ -224,12 +287,15 @@ def wait_sim_time(link: GcsLink, tele: TelemetryWatch, t_s: float,
     watch(link, reached, timeout_s, tele)
 
 
-def is_type(kind: str, predicate: Callable[[Message], bool] | None = None
-            ) -> Callable[[Message], bool]:
+def is_type(
+    kind: str, predicate: Callable[[Message], bool] | None = None
+) -> Callable[[Message], bool]:
     """A predicate: a message of the vehicle of type ``kind`` (and ``predicate``)."""
+
     def match(msg: Message) -> bool:
-        return (msg.get_type() == kind and from_vehicle(msg)
-                and (predicate is None or predicate(msg)))
+        return (
+            msg.get_type() == kind and from_vehicle(msg) and (predicate is None or predicate(msg))
+        )
 
     match.__name__ = kind
     return match
@@ -244,8 +310,9 @@ class RawPeer:
     peer it heard from in the last 10 s).
     """
 
-    def __init__(self, address: tuple[str, int], system_id: int = 255,
-                 component_id: int = 190) -> None:
+    def __init__(
+        self, address: tuple[str, int], system_id: int = 255, component_id: int = 190
+    ) -> None:
         from autopilot.mavlink.dialect import load_dialect
 
         self.dialect = load_dialect()
@@ -270,8 +337,11 @@ class RawPeer:
     def heartbeat(self) -> None:
         """Send one GCS heartbeat."""
         d = self.dialect
-        self.send(d.MAVLink_heartbeat_message(d.MAV_TYPE_GCS, d.MAV_AUTOPILOT_INVALID, 0, 0,
-                                              d.MAV_STATE_ACTIVE, 3))
+        self.send(
+            d.MAVLink_heartbeat_message(
+                d.MAV_TYPE_GCS, d.MAV_AUTOPILOT_INVALID, 0, 0, d.MAV_STATE_ACTIVE, 3
+            )
+        )
 
     def receive(self, timeout_s: float) -> list[Message]:
         """Wait up to ``timeout_s`` for a datagram, then everything waiting; valid messages."""
@@ -286,8 +356,12 @@ class RawPeer:
             out.extend(m for m in msgs if m.get_type() != "BAD_DATA")
         return out
 
-    def wait(self, until: Callable[[Message], bool], timeout_s: float = LINK_TIMEOUT_S,
-             on_message: Callable[[Message], None] | None = None) -> Message:
+    def wait(
+        self,
+        until: Callable[[Message], bool],
+        timeout_s: float = LINK_TIMEOUT_S,
+        on_message: Callable[[Message], None] | None = None,
+    ) -> Message:
         """Read (never send) until a message satisfies ``until``; AssertionError on timeout."""
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
@@ -296,8 +370,9 @@ class RawPeer:
                     on_message(msg)
                 if until(msg):
                     return msg
-        raise AssertionError(f"nothing satisfying {getattr(until, '__name__', until)} came "
-                             f"in {timeout_s:g} s")
+        raise AssertionError(
+            f"nothing satisfying {getattr(until, '__name__', until)} came in {timeout_s:g} s"
+        )
 
     def close(self) -> None:
         """Close the socket."""
@@ -313,7 +388,7 @@ def udp_ports_of(pid: int) -> set[int]:
         except OSError:
             continue
         if target.startswith("socket:["):
-            inodes.add(target[len("socket:["):-1])
+            inodes.add(target[len("socket:[") : -1])
     ports = set()
     for line in Path("/proc/net/udp").read_text().splitlines()[1:]:
         fields = line.split()

@@ -33,7 +33,7 @@ pytestmark = pytest.mark.integration
 NORMAL, HOLD, WINGS_LEVEL = 0, 1, 2  # F16_FLIGHT_MODE / HEARTBEAT custom_mode
 CRITICAL = 2  # MAV_SEVERITY_CRITICAL
 # SYS_STATUS bits of the sensors fed by the plant's frames
-SENSOR_BITS = (0x01 | 0x02 | 0x04 | 0x08 | 0x10 | 0x20)  # gyro accel mag baro pitot gps
+SENSOR_BITS = 0x01 | 0x02 | 0x04 | 0x08 | 0x10 | 0x20  # gyro accel mag baro pitot gps
 
 
 def _modes_in_order(seq: list[int]) -> bool:
@@ -59,21 +59,22 @@ class _Recorder:
             self.heartbeat_modes.append(int(msg.custom_mode))
         elif kind == "F16_CONTROLLER_STATUS":
             self.status_modes.append(int(msg.mode))
-            self.status_targets.append((int(msg.mode),
-                                        tuple(math.degrees(v) for v in msg.target)))
+            self.status_targets.append((int(msg.mode), tuple(math.degrees(v) for v in msg.target)))
         elif kind == "STATUSTEXT":
             t = decode_statustext(msg)
             self.texts.append((t.severity, t.text))
         elif kind == "SYS_STATUS":
-            self.health.append((int(msg.onboard_control_sensors_enabled),
-                                int(msg.onboard_control_sensors_health)))
+            self.health.append(
+                (int(msg.onboard_control_sensors_enabled), int(msg.onboard_control_sensors_health))
+            )
 
 
 def test_stale_sensor_frames_hold_then_wings_level(sitl_pair):
     # GIVEN a flying pair with short sensor failsafes. The hold stage lasts 1.7 s here,
     # longer than the 1 Hz heartbeat period, so a heartbeat is sure to show it.
-    pair = sitl_pair(autopilot_sets=("failsafe.sensor_hold_s=0.3",
-                                     "failsafe.sensor_wings_level_s=2.0"))
+    pair = sitl_pair(
+        autopilot_sets=("failsafe.sensor_hold_s=0.3", "failsafe.sensor_wings_level_s=2.0")
+    )
     link = pair.link
     tele = TelemetryWatch()
     wait_sim_time(link, tele, 1.0)
@@ -108,23 +109,26 @@ def test_stale_sensor_frames_hold_then_wings_level(sitl_pair):
 
 def test_silent_ground_station_hold_then_wings_level_then_back(sitl_pair):
     # GIVEN a flying pair whose only ground station is a plain socket that talks when told
-    pair = sitl_pair(link=False, autopilot_sets=("failsafe.gcs_hold_s=1.0",
-                                                 "failsafe.gcs_wings_level_s=2.0"))
+    pair = sitl_pair(
+        link=False, autopilot_sets=("failsafe.gcs_hold_s=1.0", "failsafe.gcs_wings_level_s=2.0")
+    )
     gcs = RawPeer(pair.gcs_address)
     try:
         d = gcs.dialect
         gcs.heartbeat()
         gcs.wait(is_type("F16_CONTROLLER_STATUS", lambda m: m.time_usec > 500_000))
         # WHEN it sends a target (acknowledged) and then nothing at all
-        gcs.send(d.MAVLink_command_long_message(1, 1, d.MAV_CMD_USER_1, 0,
-                                                6.0, 0.0, 10.0, 0.0, 0.0, 0.0, 0.0))
+        gcs.send(
+            d.MAVLink_command_long_message(
+                1, 1, d.MAV_CMD_USER_1, 0, 6.0, 0.0, 10.0, 0.0, 0.0, 0.0, 0.0
+            )
+        )
         silent_from = time.monotonic()
         ack = gcs.wait(is_type("COMMAND_ACK", lambda m: m.command == d.MAV_CMD_USER_1))
         assert ack.result == d.MAV_RESULT_ACCEPTED
         rec = _Recorder()
         gcs.wait(is_type("HEARTBEAT", lambda m: m.custom_mode == WINGS_LEVEL), on_message=rec)
-        gcs.wait(is_type("F16_CONTROLLER_STATUS", lambda m: m.mode == WINGS_LEVEL),
-                 on_message=rec)
+        gcs.wait(is_type("F16_CONTROLLER_STATUS", lambda m: m.mode == WINGS_LEVEL), on_message=rec)
         silent_s = time.monotonic() - silent_from
         # THEN it held the last target, then flew wings level, announcing each critically
         assert silent_s >= 2.0, silent_s
@@ -140,8 +144,10 @@ def test_silent_ground_station_hold_then_wings_level_then_back(sitl_pair):
         # WHEN the ground station talks again
         rec = _Recorder()
         gcs.heartbeat()
-        gcs.wait(is_type("STATUSTEXT", lambda m: "GCS link back" in decode_statustext(m).text),
-                 on_message=rec)
+        gcs.wait(
+            is_type("STATUSTEXT", lambda m: "GCS link back" in decode_statustext(m).text),
+            on_message=rec,
+        )
         # THEN the mode is NORMAL again, in the status and in the heartbeat
         gcs.wait(is_type("F16_CONTROLLER_STATUS", lambda m: m.mode == NORMAL))
         gcs.heartbeat()
@@ -162,8 +168,10 @@ RUN_S = 30.0  #: simulated length of the run
 
 def _junk(rng: np.random.Generator, bad_crc: bytes, wrong_system: bytes) -> list[bytes]:
     """Random datagrams and frames, shuffled by ``rng``."""
-    out = [rng.integers(0, 256, int(rng.integers(1, 301)), dtype=np.uint8).tobytes()
-           for _ in range(N_RANDOM)]
+    out = [
+        rng.integers(0, 256, int(rng.integers(1, 301)), dtype=np.uint8).tobytes()
+        for _ in range(N_RANDOM)
+    ]
     out += [bad_crc] * N_BAD_CRC + [wrong_system] * N_WRONG_SYSTEM
     order = rng.permutation(len(out))
     return [out[i] for i in order]
@@ -182,13 +190,14 @@ def _blast(sock, port: int, datagrams: list[bytes]) -> None:
         while udp_queue(port)[0] > QUEUE_LOW_BYTES:
             assert time.monotonic() < deadline, f"port {port} stopped reading its socket"
             time.sleep(0.001)  # polling the queue length with a deadline
-        for data in datagrams[start:start + BATCH]:
+        for data in datagrams[start : start + BATCH]:
             sock.sendto(data, ("127.0.0.1", port))
 
 
-@pytest.mark.skipif(not Path("/proc/net/udp").exists(),
-                    reason="finds the flight computer's plant-link port and the socket queues "
-                           "in Linux /proc")
+@pytest.mark.skipif(
+    not Path("/proc/net/udp").exists(),
+    reason="finds the flight computer's plant-link port and the socket queues in Linux /proc",
+)
 def test_junk_datagrams_are_counted_and_change_nothing(sitl_pair):
     # GIVEN a flying lockstep pair with a finite run
     pair = sitl_pair(link=False, duration_s=RUN_S)
@@ -207,18 +216,23 @@ def test_junk_datagrams_are_counted_and_change_nothing(sitl_pair):
     stranger = d.MAVLink(None, srcSystem=7, srcComponent=1)
     controls = d.MAVLink_hil_actuator_controls_message(10**12, [1.0] * 16, 0, 0)
     sensor = d.MAVLink_hil_sensor_message(10**12, *([1.0] * 13), 0x1FFF)
-    command = d.MAVLink_command_long_message(7, 1, d.MAV_CMD_USER_1, 0, JUNK_ALPHA_DEG,
-                                             0, 0, 0, 0, 0, 0)
-    gcs_command = d.MAVLink_command_long_message(1, 1, d.MAV_CMD_USER_1, 0, JUNK_ALPHA_DEG,
-                                                 0, 0, 0, 0, 0, 0)
+    command = d.MAVLink_command_long_message(
+        7, 1, d.MAV_CMD_USER_1, 0, JUNK_ALPHA_DEG, 0, 0, 0, 0, 0, 0
+    )
+    gcs_command = d.MAVLink_command_long_message(
+        1, 1, d.MAV_CMD_USER_1, 0, JUNK_ALPHA_DEG, 0, 0, 0, 0, 0, 0
+    )
     rng = np.random.default_rng(20240613)
     plan = {
-        plant_port: _junk(rng, _broken_crc(bytes(controls.pack(as_fc))),
-                          bytes(controls.pack(stranger))),
-        fc_plant_port: _junk(rng, _broken_crc(bytes(sensor.pack(as_plant))),
-                             bytes(sensor.pack(stranger))),
-        gcs_port: _junk(rng, _broken_crc(bytes(gcs_command.pack(as_gcs))),
-                        bytes(command.pack(stranger))),
+        plant_port: _junk(
+            rng, _broken_crc(bytes(controls.pack(as_fc))), bytes(controls.pack(stranger))
+        ),
+        fc_plant_port: _junk(
+            rng, _broken_crc(bytes(sensor.pack(as_plant))), bytes(sensor.pack(stranger))
+        ),
+        gcs_port: _junk(
+            rng, _broken_crc(bytes(gcs_command.pack(as_gcs))), bytes(command.pack(stranger))
+        ),
     }
     drops_before = {port: udp_queue(port)[1] for port in plan}
     try:

@@ -34,8 +34,11 @@ ALPHA_TOLERANCE_DEG = 0.5  # "arrived": |alpha - target| below this (vane estima
 
 @pytest.fixture(scope="module")
 def pair(tmp_path_factory: pytest.TempPathFactory):
-    p = launch_pair(tmp_path_factory.mktemp("gcs-protocol"), duration_s=3600.0,
-                    autopilot_sets=("failsafe.gcs_hold_s=300", "failsafe.gcs_wings_level_s=600"))
+    p = launch_pair(
+        tmp_path_factory.mktemp("gcs-protocol"),
+        duration_s=3600.0,
+        autopilot_sets=("failsafe.gcs_hold_s=300", "failsafe.gcs_wings_level_s=600"),
+    )
     try:
         yield p
     finally:
@@ -54,15 +57,18 @@ def _flying(link, tele: TelemetryWatch, after_s: float = 0.5) -> None:
     wait_sim_time(link, tele, after_s)
 
 
-@pytest.mark.parametrize(("target_deg", "axis", "user_1"), [
-    ((40.0, 0.0, 0.0), "alpha", False),
-    ((5.0, 15.0, 0.0), "beta", False),
-    ((5.0, 0.0, 90.0), "phi", True),
-    ((math.nan, 0.0, 0.0), "alpha", True),
-    ((5.0, math.nan, 0.0), "beta", False),
-], ids=["alpha-40", "beta-15", "phi-90-user1", "alpha-nan-user1", "beta-nan"])
-def test_target_outside_the_envelope_is_denied_with_the_axis_named(link, target_deg, axis,
-                                                                   user_1):
+@pytest.mark.parametrize(
+    ("target_deg", "axis", "user_1"),
+    [
+        ((40.0, 0.0, 0.0), "alpha", False),
+        ((5.0, 15.0, 0.0), "beta", False),
+        ((5.0, 0.0, 90.0), "phi", True),
+        ((math.nan, 0.0, 0.0), "alpha", True),
+        ((5.0, math.nan, 0.0), "beta", False),
+    ],
+    ids=["alpha-40", "beta-15", "phi-90-user1", "alpha-nan-user1", "beta-nan"],
+)
+def test_target_outside_the_envelope_is_denied_with_the_axis_named(link, target_deg, axis, user_1):
     # GIVEN a flying flight computer
     tele = TelemetryWatch()
     _flying(link, tele)
@@ -71,8 +77,11 @@ def test_target_outside_the_envelope_is_denied_with_the_axis_named(link, target_
     ack = commands.send_target(link, *target_deg, use_user_1=user_1)
     # THEN it is DENIED, a STATUSTEXT says which axis, and the target in force is unchanged
     assert ack.result_name == "DENIED", ack
-    text = decode_statustext(link.wait_for(
-        "STATUSTEXT", LINK_TIMEOUT_S, lambda m: "refused" in decode_statustext(m).text))
+    text = decode_statustext(
+        link.wait_for(
+            "STATUSTEXT", LINK_TIMEOUT_S, lambda m: "refused" in decode_statustext(m).text
+        )
+    )
     assert axis in text.text, text
     now = tele.sim_time_s()
     wait_sim_time(link, tele, now + 0.1)
@@ -96,8 +105,7 @@ def test_accepted_user_1_target_moves_the_aircraft(link):
     # THEN the vane alpha the flight computer reports arrives within a few simulated seconds
     def arrived(msg) -> bool:
         a = tele.now.alpha_deg
-        return (msg.get_type() == "AOA_SSA" and a is not None
-                and abs(a - 8.0) < ALPHA_TOLERANCE_DEG)
+        return msg.get_type() == "AOA_SSA" and a is not None and abs(a - 8.0) < ALPHA_TOLERANCE_DEG
 
     watch(link, arrived, on_message=tele)
     assert tele.now.target_deg is not None and tele.now.target_deg[0] == pytest.approx(8.0)
@@ -110,11 +118,11 @@ def test_unknown_command_is_unsupported(link):
     d = link.dialect
     link.take("COMMAND_ACK")
     # WHEN a command the flight computer does not implement is sent (NAV_TAKEOFF)
-    link.send(d.MAVLink_command_long_message(1, 1, d.MAV_CMD_NAV_TAKEOFF, 0,
-                                             0, 0, 0, 0, 0, 0, 100))
+    link.send(d.MAVLink_command_long_message(1, 1, d.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 0, 100))
     # THEN it is acknowledged UNSUPPORTED
-    ack = decode_ack(link.wait_for("COMMAND_ACK", LINK_TIMEOUT_S,
-                                   lambda m: m.command == d.MAV_CMD_NAV_TAKEOFF))
+    ack = decode_ack(
+        link.wait_for("COMMAND_ACK", LINK_TIMEOUT_S, lambda m: m.command == d.MAV_CMD_NAV_TAKEOFF)
+    )
     assert ack.result_name == "UNSUPPORTED", ack
 
 
@@ -155,8 +163,11 @@ def test_param_set_of_a_gain_reads_back_and_an_out_of_range_value_is_refused(lin
         # THEN the value is unchanged and a STATUSTEXT says why
         assert refused.value == float32(6.0)
         assert commands.get_param(link, "CTL_K2_Q").value == float32(6.0)
-        text = decode_statustext(link.wait_for(
-            "STATUSTEXT", LINK_TIMEOUT_S, lambda m: "CTL_K2_Q" in decode_statustext(m).text))
+        text = decode_statustext(
+            link.wait_for(
+                "STATUSTEXT", LINK_TIMEOUT_S, lambda m: "CTL_K2_Q" in decode_statustext(m).text
+            )
+        )
         assert "refused" in text.text, text
     finally:
         commands.set_param(link, "CTL_K2_Q", old)

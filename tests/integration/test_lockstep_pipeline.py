@@ -74,18 +74,21 @@ def f16_sitl(*args: str | Path) -> subprocess.CompletedProcess:
     proc = subprocess.run(argv, capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
     if proc.returncode != 0:
         out = Path(str(args[args.index("--out") + 1])) if "--out" in args else None
-        children = "" if out is None else (
-            f"\n--- plant stderr\n{_tail(out / 'plant.stderr.log')}"
-            f"\n--- autopilot stderr\n{_tail(out / 'autopilot.stderr.log')}")
-        pytest.fail(f"{' '.join(argv)} exited {proc.returncode}\n{proc.stderr[-3000:]}"
-                    f"{children}")
+        children = (
+            ""
+            if out is None
+            else (
+                f"\n--- plant stderr\n{_tail(out / 'plant.stderr.log')}"
+                f"\n--- autopilot stderr\n{_tail(out / 'autopilot.stderr.log')}"
+            )
+        )
+        pytest.fail(f"{' '.join(argv)} exited {proc.returncode}\n{proc.stderr[-3000:]}{children}")
     return proc
 
 
 def sitl_run(out: Path, scenario: str | Path, seed: int, *extra: str) -> dict:
     """A lockstep ``f16-sitl run`` into ``out``; its metrics JSON."""
-    f16_sitl("run", "--scenario", scenario, "--seed", str(seed), "--out", out, "--quiet",
-             *extra)
+    f16_sitl("run", "--scenario", scenario, "--seed", str(seed), "--out", out, "--quiet", *extra)
     return json.loads((out / "metrics.json").read_text())
 
 
@@ -118,14 +121,27 @@ def test_lockstep_paper_run_matches_the_offline_loop(tmp_path):
     # WHEN it is flown by the two processes in lockstep and by the offline loop on the EKF
     run = tmp_path / "sitl"
     sitl = sitl_run(run, "paper", 1, "--uncertainty", "on")
-    f16_sitl("offline", "--scenario", "paper", "--uncertainty", "on", "--estimator", "ekf",
-             "--seed", "1", "--quiet", "--json", tmp_path / "offline.json")
+    f16_sitl(
+        "offline",
+        "--scenario",
+        "paper",
+        "--uncertainty",
+        "on",
+        "--estimator",
+        "ekf",
+        "--seed",
+        "1",
+        "--quiet",
+        "--json",
+        tmp_path / "offline.json",
+    )
     offline = json.loads((tmp_path / "offline.json").read_text())
     # THEN they track equally well
     assert not sitl["diverged"] and not offline["diverged"]
     for axis in AXES:
-        assert sitl["e1_rms_deg"][axis] == pytest.approx(offline["e1_rms_deg"][axis],
-                                                         rel=RMS_TOLERANCE), axis
+        assert sitl["e1_rms_deg"][axis] == pytest.approx(
+            offline["e1_rms_deg"][axis], rel=RMS_TOLERANCE
+        ), axis
     # AND the surface commands the plant received are the offline loop's, bit for bit
     scenario = load_scenario("paper").with_uncertainty(True)
     autopilot = load_autopilot_config(None, {"onboard_model.loading": scenario.autopilot_loading})
@@ -134,8 +150,7 @@ def test_lockstep_paper_run_matches_the_offline_loop(tmp_path):
     wire = load_flight_series(run).command_rad
     assert wire.shape == loop.command_rad.shape == (int(scenario.duration_s * 250), 3)
     assert wire.dtype == loop.command_rad.dtype == np.float64
-    assert wire.tobytes() == loop.command_rad.tobytes(), _first_difference(wire,
-                                                                           loop.command_rad)
+    assert wire.tobytes() == loop.command_rad.tobytes(), _first_difference(wire, loop.command_rad)
 
 
 @pytest.fixture(scope="module")
@@ -144,8 +159,7 @@ def short_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     base = tmp_path_factory.mktemp("short-runs")
     scenario = base / "short-step.toml"
     scenario.write_text(SHORT_SCENARIO)
-    runs = {"seed1": base / "seed1", "seed1-again": base / "seed1-again",
-            "seed2": base / "seed2"}
+    runs = {"seed1": base / "seed1", "seed1-again": base / "seed1-again", "seed2": base / "seed2"}
     for name, out in runs.items():
         sitl_run(out, scenario, 2 if name == "seed2" else 1)
     return runs
@@ -171,16 +185,23 @@ def _mavlogdump() -> list[str]:
     return [sys.executable, script]
 
 
-@pytest.mark.parametrize(("log", "types"), [
-    ("plant_link.tlog", ("HIL_SENSOR", "HIL_ACTUATOR_CONTROLS", "HEARTBEAT")),
-    ("gcs_link.tlog", ("HEARTBEAT",)),
-])
+@pytest.mark.parametrize(
+    ("log", "types"),
+    [
+        ("plant_link.tlog", ("HIL_SENSOR", "HIL_ACTUATOR_CONTROLS", "HEARTBEAT")),
+        ("gcs_link.tlog", ("HEARTBEAT",)),
+    ],
+)
 def test_mavlogdump_reads_the_logs(short_runs, log, types):
     # GIVEN a lockstep run's log
     path = short_runs["seed1"] / log
     # WHEN pymavlink's own mavlogdump.py dumps it
-    proc = subprocess.run([*_mavlogdump(), "--types", ",".join(types), str(path)],
-                          capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
+    proc = subprocess.run(
+        [*_mavlogdump(), "--types", ",".join(types), str(path)],
+        capture_output=True,
+        text=True,
+        timeout=RUN_TIMEOUT_S,
+    )
     # THEN it reads it without an error and prints the messages asked for
     assert proc.returncode == 0, proc.stderr[-3000:]
     counts = {t: sum(f": {t} {{" in line for line in proc.stdout.splitlines()) for t in types}

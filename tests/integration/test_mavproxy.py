@@ -49,13 +49,25 @@ class MavProxy:
     def __init__(self, gcs_port: int, state_dir: Path, home: Path) -> None:
         state_dir.mkdir(parents=True, exist_ok=True)
         home.mkdir(parents=True, exist_ok=True)
-        self.argv = [sys.executable, _mavproxy_script(), f"--master=udpout:127.0.0.1:{gcs_port}",
-                     f"--state-basedir={state_dir}", "--default-modules=param,cmdlong",
-                     f"--source-system={MAVPROXY_SYSTEM_ID}", "--mav20"]
+        self.argv = [
+            sys.executable,
+            _mavproxy_script(),
+            f"--master=udpout:127.0.0.1:{gcs_port}",
+            f"--state-basedir={state_dir}",
+            "--default-modules=param,cmdlong",
+            f"--source-system={MAVPROXY_SYSTEM_ID}",
+            "--mav20",
+        ]
         env = {**os.environ, "PYTHONUNBUFFERED": "1", "HOME": str(home), "DISPLAY": ""}
-        self.proc = subprocess.Popen(self.argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True, env=env,
-                                     cwd=state_dir)
+        self.proc = subprocess.Popen(
+            self.argv,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            env=env,
+            cwd=state_dir,
+        )
         self.lines: queue.Queue[str | None] = queue.Queue()
         self.seen: list[str] = []
         self._reader = threading.Thread(target=self._read, daemon=True)
@@ -86,14 +98,18 @@ class MavProxy:
             except queue.Empty:
                 break
             if line is None:
-                raise AssertionError(f"MAVProxy exited (code {self.proc.wait()}) before "
-                                     f"{pattern!r}:\n" + "\n".join(self.seen[-40:]))
+                raise AssertionError(
+                    f"MAVProxy exited (code {self.proc.wait()}) before "
+                    f"{pattern!r}:\n" + "\n".join(self.seen[-40:])
+                )
             self.seen.append(line)
             match = regex.search(line)
             if match:
                 return match
-        raise AssertionError(f"MAVProxy printed nothing matching {pattern!r} in "
-                             f"{timeout_s:g} s:\n" + "\n".join(self.seen[-40:]))
+        raise AssertionError(
+            f"MAVProxy printed nothing matching {pattern!r} in "
+            f"{timeout_s:g} s:\n" + "\n".join(self.seen[-40:])
+        )
 
     def close(self) -> None:
         """Type ``exit`` and close stdin; kill it if it does not end."""
@@ -156,12 +172,16 @@ def test_mavproxy_fetches_sets_parameters_and_commands_a_target(lockstep_pair, m
     # WHEN it sets a gain
     link.take("PARAM_VALUE")
     mp.send("param set CTL_K2_Q 6")
+
     # THEN the vehicle echoes the new value (to every ground station), MAVProxy shows it,
     # and a read of our own gives it too
     def k2_q_is_6(msg) -> bool:
-        return (msg.get_type() == "PARAM_VALUE" and from_vehicle(msg)
-                and decode_param_value(msg).name == "CTL_K2_Q"
-                and decode_param_value(msg).value == 6.0)
+        return (
+            msg.get_type() == "PARAM_VALUE"
+            and from_vehicle(msg)
+            and decode_param_value(msg).name == "CTL_K2_Q"
+            and decode_param_value(msg).value == 6.0
+        )
 
     watch(link, k2_q_is_6, on_message=tele)
     deadline = time.monotonic() + LINK_TIMEOUT_S
@@ -178,10 +198,14 @@ def test_mavproxy_fetches_sets_parameters_and_commands_a_target(lockstep_pair, m
 
     def arrived(msg) -> bool:
         now = tele.now
-        return (now.alpha_deg is not None and now.phi_deg is not None
-                and now.target_deg is not None and now.target_deg[2] == pytest.approx(20.0)
-                and abs(now.alpha_deg - TARGET[0]) < ALPHA_TOLERANCE_DEG
-                and abs(now.phi_deg - TARGET[2]) < PHI_TOLERANCE_DEG)
+        return (
+            now.alpha_deg is not None
+            and now.phi_deg is not None
+            and now.target_deg is not None
+            and now.target_deg[2] == pytest.approx(20.0)
+            and abs(now.alpha_deg - TARGET[0]) < ALPHA_TOLERANCE_DEG
+            and abs(now.phi_deg - TARGET[2]) < PHI_TOLERANCE_DEG
+        )
 
     watch(link, arrived, on_message=tele)
     assert tele.now.target_deg == pytest.approx(TARGET)

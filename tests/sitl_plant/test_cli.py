@@ -11,8 +11,18 @@ from sitl_plant.__main__ import main
 
 from ..conftest import REPO_ROOT  # noqa: TID252
 
-KEYS = {"alpha_deg", "beta_deg", "theta_deg", "phi_deg", "elevator_deg", "aileron_deg",
-        "rudder_deg", "throttle", "thrust_n", "residual"}
+KEYS = {
+    "alpha_deg",
+    "beta_deg",
+    "theta_deg",
+    "phi_deg",
+    "elevator_deg",
+    "aileron_deg",
+    "rudder_deg",
+    "throttle",
+    "thrust_n",
+    "residual",
+}
 
 
 def run_json(capsys, *args):
@@ -38,8 +48,17 @@ def test_turn_trim_from_the_command_line(capsys):
 
 
 def test_no_trim_exits_non_zero_and_says_how_close(capsys):
-    rc = main(["trim", "--airspeed-m-s", "40", "--altitude-m", "4000",
-               "--config", str(REPO_ROOT / "configs/plant.toml")])
+    rc = main(
+        [
+            "trim",
+            "--airspeed-m-s",
+            "40",
+            "--altitude-m",
+            "4000",
+            "--config",
+            str(REPO_ROOT / "configs/plant.toml"),
+        ]
+    )
     err = capsys.readouterr().err
     assert rc != 0
     assert "no trim" in err and "best residual" in err
@@ -54,9 +73,13 @@ def test_fly_writes_a_run_folder(tmp_path):
     """GIVEN the installed console entry WHEN flying 2 s open loop THEN the run folder holds a
     trajectory, the config used and a summary showing the trim held."""
     out = tmp_path / "run"
-    proc = subprocess.run([sys.executable, "-m", "sitl_plant", "fly", "--duration-s", "2",
-                           "--out", str(out)], cwd=REPO_ROOT, capture_output=True, text=True,
-                          timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "sitl_plant", "fly", "--duration-s", "2", "--out", str(out)],
+        cwd=REPO_ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["altitude_m"][1] == pytest.approx(4000.0, abs=0.01)

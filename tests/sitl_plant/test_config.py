@@ -28,8 +28,11 @@ def test_shipped_config_has_both_loadings_and_the_book_limits(plant_config):
 def test_missing_key_is_named():
     data = shipped()
     del data["actuators"]["aileron"]["rate_limit_deg_s"]
-    with pytest.raises(ConfigError, match=r"plant\.toml: missing key 'actuators\.aileron\."
-                                          r"rate_limit_deg_s'"):
+    with pytest.raises(
+        ConfigError,
+        match=r"plant\.toml: missing key 'actuators\.aileron\."
+        r"rate_limit_deg_s'",
+    ):
         parse_plant_config(data, "plant.toml")
 
 
@@ -47,12 +50,15 @@ def test_unknown_top_level_key_is_named():
         parse_plant_config(data, "plant.toml")
 
 
-@pytest.mark.parametrize(("section", "key", "value", "why"), [
-    ("environment", "atmosphere", "mars", "not one of"),
-    ("integration", "step_us", 5, "outside"),
-    ("geometry", "span_m", "wide", "expected float"),
-    ("uncertainty", "moment_disturbance", 1, "expected bool"),
-])
+@pytest.mark.parametrize(
+    ("section", "key", "value", "why"),
+    [
+        ("environment", "atmosphere", "mars", "not one of"),
+        ("integration", "step_us", 5, "outside"),
+        ("geometry", "span_m", "wide", "expected float"),
+        ("uncertainty", "moment_disturbance", 1, "expected bool"),
+    ],
+)
 def test_bad_values_are_named(section, key, value, why):
     data = shipped()
     data[section][key] = value

@@ -20,7 +20,9 @@ from autopilot.messages import AttitudeTarget
 def _is_target_command(msg: MavlinkMessage) -> bool:
     mav = dialect()
     return msg.get_msgId() == mav.MAVLINK_MSG_ID_COMMAND_LONG and msg.command in (
-        mav.MAV_CMD_F16_ATTITUDE_TARGET, mav.MAV_CMD_USER_1)
+        mav.MAV_CMD_F16_ATTITUDE_TARGET,
+        mav.MAV_CMD_USER_1,
+    )
 
 
 def decode_attitude_target(msg: MavlinkMessage) -> AttitudeTarget | None:
@@ -40,8 +42,11 @@ def decode_attitude_target(msg: MavlinkMessage) -> AttitudeTarget | None:
     """
     if not _is_target_command(msg):
         return None
-    return AttitudeTarget(alpha_rad=math.radians(msg.param1), beta_rad=math.radians(msg.param2),
-                          phi_rad=math.radians(msg.param3))
+    return AttitudeTarget(
+        alpha_rad=math.radians(msg.param1),
+        beta_rad=math.radians(msg.param2),
+        phi_rad=math.radians(msg.param3),
+    )
 
 
 def decode_target_command(msg: MavlinkMessage) -> tuple[AttitudeTarget, int | None] | None:
@@ -63,14 +68,20 @@ def decode_target_command(msg: MavlinkMessage) -> tuple[AttitudeTarget, int | No
     if target is None:
         return None
     effective_s = float(msg.param4)
-    effective_us = round(effective_s * 1e6) if math.isfinite(effective_s) and effective_s > 0 \
-        else None
+    effective_us = (
+        round(effective_s * 1e6) if math.isfinite(effective_s) and effective_s > 0 else None
+    )
     return target, effective_us
 
 
-def encode_attitude_target(target: AttitudeTarget, target_system: int, target_component: int,
-                           *, effective_us: int | None = None,
-                           stock_command: bool = False) -> MavlinkMessage:
+def encode_attitude_target(
+    target: AttitudeTarget,
+    target_system: int,
+    target_component: int,
+    *,
+    effective_us: int | None = None,
+    stock_command: bool = False,
+) -> MavlinkMessage:
     """An attitude target as the ``COMMAND_LONG`` a ground station sends.
 
     Parameters
@@ -94,11 +105,18 @@ def encode_attitude_target(target: AttitudeTarget, target_system: int, target_co
     mav = dialect()
     command = mav.MAV_CMD_USER_1 if stock_command else mav.MAV_CMD_F16_ATTITUDE_TARGET
     return mav.MAVLink_command_long_message(
-        target_system=int(target_system), target_component=int(target_component),
-        command=command, confirmation=0, param1=math.degrees(target.alpha_rad),
-        param2=math.degrees(target.beta_rad), param3=math.degrees(target.phi_rad),
-        param4=0.0 if effective_us is None else effective_us * 1e-6, param5=0.0, param6=0.0,
-        param7=0.0)
+        target_system=int(target_system),
+        target_component=int(target_component),
+        command=command,
+        confirmation=0,
+        param1=math.degrees(target.alpha_rad),
+        param2=math.degrees(target.beta_rad),
+        param3=math.degrees(target.phi_rad),
+        param4=0.0 if effective_us is None else effective_us * 1e-6,
+        param5=0.0,
+        param6=0.0,
+        param7=0.0,
+    )
 
 
 def addressed_to(msg: MavlinkMessage, system_id: int) -> bool:
@@ -153,8 +171,9 @@ def arm_requested(msg: MavlinkMessage) -> bool:
     return float(msg.param1) == 1.0
 
 
-def encode_command_ack(command: int, result: int, *, target_system: int = 0,
-                       target_component: int = 0) -> MavlinkMessage:
+def encode_command_ack(
+    command: int, result: int, *, target_system: int = 0, target_component: int = 0
+) -> MavlinkMessage:
     """``COMMAND_ACK`` for a command.
 
     Parameters
@@ -172,8 +191,13 @@ def encode_command_ack(command: int, result: int, *, target_system: int = 0,
         Progress and result_param2 zero.
     """
     return dialect().MAVLink_command_ack_message(
-        command=int(command), result=int(result), progress=0, result_param2=0,
-        target_system=int(target_system), target_component=int(target_component))
+        command=int(command),
+        result=int(result),
+        progress=0,
+        result_param2=0,
+        target_system=int(target_system),
+        target_component=int(target_component),
+    )
 
 
 def _ascii(text: str, limit: int) -> bytes:
@@ -195,9 +219,9 @@ def encode_statustext(severity: int, text: str) -> MavlinkMessage:
     MAVLink_statustext_message
         ``id`` 0, ``chunk_seq`` 0.
     """
-    return dialect().MAVLink_statustext_message(severity=int(severity),
-                                             text=_ascii(text, STATUSTEXT_MAX_CHARS),
-                                             id=0, chunk_seq=0)
+    return dialect().MAVLink_statustext_message(
+        severity=int(severity), text=_ascii(text, STATUSTEXT_MAX_CHARS), id=0, chunk_seq=0
+    )
 
 
 def encode_param_value(name: str, value: float, index: int, count: int) -> MavlinkMessage:
@@ -228,8 +252,12 @@ def encode_param_value(name: str, value: float, index: int, count: int) -> Mavli
         raise ValueError(f"parameter id {name!r} must be at most 16 ASCII characters")
     mav = dialect()
     return mav.MAVLink_param_value_message(
-        param_id=name.encode("ascii"), param_value=float(value),
-        param_type=mav.MAV_PARAM_TYPE_REAL32, param_count=int(count), param_index=int(index))
+        param_id=name.encode("ascii"),
+        param_value=float(value),
+        param_type=mav.MAV_PARAM_TYPE_REAL32,
+        param_count=int(count),
+        param_index=int(index),
+    )
 
 
 def decode_param_request_read(msg: MavlinkMessage) -> tuple[str, int]:

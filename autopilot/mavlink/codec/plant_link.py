@@ -56,8 +56,9 @@ class TruthSample:
     specific_force_b_m_s2: FloatArray  #: (3,) specific force, m/s^2, FRD
 
 
-def decode_hil_sensor(msg: MavlinkMessage) -> tuple[
-        ImuSample, MagSample | None, BaroSample | None, PitotSample | None]:
+def decode_hil_sensor(
+    msg: MavlinkMessage,
+) -> tuple[ImuSample, MagSample | None, BaroSample | None, PitotSample | None]:
     """The samples of one ``HIL_SENSOR``, by its ``fields_updated`` bits.
 
     Parameters
@@ -77,25 +78,34 @@ def decode_hil_sensor(msg: MavlinkMessage) -> tuple[
     expect_message(msg, mav.MAVLINK_MSG_ID_HIL_SENSOR)
     time_us = int(msg.time_usec)
     bits = int(msg.fields_updated)
-    imu = ImuSample(time_us=time_us,
-                    specific_force_b_m_s2=as_vector((msg.xacc, msg.yacc, msg.zacc)),
-                    omega_b_rad_s=as_vector((msg.xgyro, msg.ygyro, msg.zgyro)))
-    mag_bits = (mav.HIL_SENSOR_UPDATED_XMAG | mav.HIL_SENSOR_UPDATED_YMAG
-                | mav.HIL_SENSOR_UPDATED_ZMAG)
+    imu = ImuSample(
+        time_us=time_us,
+        specific_force_b_m_s2=as_vector((msg.xacc, msg.yacc, msg.zacc)),
+        omega_b_rad_s=as_vector((msg.xgyro, msg.ygyro, msg.zgyro)),
+    )
+    mag_bits = (
+        mav.HIL_SENSOR_UPDATED_XMAG | mav.HIL_SENSOR_UPDATED_YMAG | mav.HIL_SENSOR_UPDATED_ZMAG
+    )
     mag = None
     if bits & mag_bits == mag_bits:
         mag = MagSample(time_us=time_us, field_b_gauss=as_vector((msg.xmag, msg.ymag, msg.zmag)))
     baro = None
     if bits & mav.HIL_SENSOR_UPDATED_ABS_PRESSURE:
-        temperature_k = (float(msg.temperature) + CELSIUS_ZERO_K
-                         if bits & mav.HIL_SENSOR_UPDATED_TEMPERATURE else math.nan)
-        baro = BaroSample(time_us=time_us,
-                          static_pressure_pa=float(msg.abs_pressure) * PA_PER_HPA,
-                          temperature_k=temperature_k)
+        temperature_k = (
+            float(msg.temperature) + CELSIUS_ZERO_K
+            if bits & mav.HIL_SENSOR_UPDATED_TEMPERATURE
+            else math.nan
+        )
+        baro = BaroSample(
+            time_us=time_us,
+            static_pressure_pa=float(msg.abs_pressure) * PA_PER_HPA,
+            temperature_k=temperature_k,
+        )
     pitot = None
     if bits & mav.HIL_SENSOR_UPDATED_DIFF_PRESSURE:
-        pitot = PitotSample(time_us=time_us,
-                            differential_pressure_pa=float(msg.diff_pressure) * PA_PER_HPA)
+        pitot = PitotSample(
+            time_us=time_us, differential_pressure_pa=float(msg.diff_pressure) * PA_PER_HPA
+        )
     return imu, mag, baro, pitot
 
 
@@ -116,8 +126,11 @@ def decode_aoa_ssa(msg: MavlinkMessage, time_us: int | None = None) -> VaneSampl
         Angle of attack and sideslip, rad.
     """
     expect_message(msg, dialect().MAVLINK_MSG_ID_AOA_SSA)
-    return VaneSample(time_us=int(msg.time_usec) if time_us is None else int(time_us),
-                      alpha_rad=math.radians(msg.AOA), beta_rad=math.radians(msg.SSA))
+    return VaneSample(
+        time_us=int(msg.time_usec) if time_us is None else int(time_us),
+        alpha_rad=math.radians(msg.AOA),
+        beta_rad=math.radians(msg.SSA),
+    )
 
 
 def home_from_hil_gps(msg: MavlinkMessage) -> GeoOrigin:
@@ -157,14 +170,20 @@ def decode_hil_gps(msg: MavlinkMessage, home: GeoOrigin | None) -> GpsSample | N
     expect_message(msg, dialect().MAVLINK_MSG_ID_HIL_GPS)
     if msg.fix_type < GPS_FIX_3D:
         return None
-    return GpsSample(time_us=int(msg.time_usec),
-                     position_ned_m=geo_position(msg.lat, msg.lon, msg.alt, home),
-                     velocity_ned_m_s=as_vector((msg.vn, msg.ve, msg.vd)) * 0.01)
+    return GpsSample(
+        time_us=int(msg.time_usec),
+        position_ned_m=geo_position(msg.lat, msg.lon, msg.alt, home),
+        velocity_ned_m_s=as_vector((msg.vn, msg.ve, msg.vd)) * 0.01,
+    )
 
 
-def assemble_frame(hil_sensor: MavlinkMessage, *, aoa_ssa: MavlinkMessage | None = None,
-                   hil_gps: MavlinkMessage | None = None,
-                   home: GeoOrigin | None = None) -> SensorFrame:
+def assemble_frame(
+    hil_sensor: MavlinkMessage,
+    *,
+    aoa_ssa: MavlinkMessage | None = None,
+    hil_gps: MavlinkMessage | None = None,
+    home: GeoOrigin | None = None,
+) -> SensorFrame:
     """The sensor frame carried by one ``HIL_SENSOR`` and the messages sent with it.
 
     The plant sends ``AOA_SSA`` and ``HIL_GPS`` (when those sensors sampled) before the
@@ -189,9 +208,14 @@ def assemble_frame(hil_sensor: MavlinkMessage, *, aoa_ssa: MavlinkMessage | None
     """
     imu, mag, baro, pitot = decode_hil_sensor(hil_sensor)
     return SensorFrame(
-        time_us=imu.time_us, imu=imu, mag=mag, baro=baro, pitot=pitot,
+        time_us=imu.time_us,
+        imu=imu,
+        mag=mag,
+        baro=baro,
+        pitot=pitot,
         vanes=None if aoa_ssa is None else decode_aoa_ssa(aoa_ssa),
-        gps=None if hil_gps is None else decode_hil_gps(hil_gps, home))
+        gps=None if hil_gps is None else decode_hil_gps(hil_gps, home),
+    )
 
 
 def decode_truth(msg: MavlinkMessage, home: GeoOrigin | None) -> TruthSample:
@@ -213,17 +237,21 @@ def decode_truth(msg: MavlinkMessage, home: GeoOrigin | None) -> TruthSample:
     expect_message(msg, dialect().MAVLINK_MSG_ID_HIL_STATE_QUATERNION)
     mg = STANDARD_GRAVITY_M_S2 * 1e-3
     return TruthSample(
-        time_us=int(msg.time_usec), quaternion_bn=as_vector(msg.attitude_quaternion),
+        time_us=int(msg.time_usec),
+        quaternion_bn=as_vector(msg.attitude_quaternion),
         omega_b_rad_s=as_vector((msg.rollspeed, msg.pitchspeed, msg.yawspeed)),
         position_ned_m=geo_position(msg.lat, msg.lon, msg.alt, home),
         velocity_ned_m_s=as_vector((msg.vx, msg.vy, msg.vz)) * 0.01,
         indicated_airspeed_m_s=msg.ind_airspeed * 0.01,
         true_airspeed_m_s=msg.true_airspeed * 0.01,
-        specific_force_b_m_s2=as_vector((msg.xacc, msg.yacc, msg.zacc)) * mg)
+        specific_force_b_m_s2=as_vector((msg.xacc, msg.yacc, msg.zacc)) * mg,
+    )
 
 
-def decode_actuator_positions(msg: MavlinkMessage, limits_rad: Sequence[float] | FloatArray,
-                              ) -> tuple[FloatArray, float]:
+def decode_actuator_positions(
+    msg: MavlinkMessage,
+    limits_rad: Sequence[float] | FloatArray,
+) -> tuple[FloatArray, float]:
     """The measured surfaces and throttle from the plant's ``ACTUATOR_OUTPUT_STATUS``.
 
     Parameters
@@ -240,13 +268,18 @@ def decode_actuator_positions(msg: MavlinkMessage, limits_rad: Sequence[float] |
         ((3,) elevator, aileron, rudder, rad; throttle 0..1, NaN if the plant sent none).
     """
     expect_message(msg, dialect().MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS)
-    throttle = (float(msg.actuator[THROTTLE_CHANNEL])
-                if int(msg.active) & (1 << THROTTLE_CHANNEL) else math.nan)
+    throttle = (
+        float(msg.actuator[THROTTLE_CHANNEL])
+        if int(msg.active) & (1 << THROTTLE_CHANNEL)
+        else math.nan
+    )
     return as_vector(msg.actuator[:N_SURFACES]) * surface_limits(limits_rad), throttle
 
 
-def encode_surface_command(cmd: SurfaceCommand, limits_rad: Sequence[float] | FloatArray,
-                           ) -> MavlinkMessage:
+def encode_surface_command(
+    cmd: SurfaceCommand,
+    limits_rad: Sequence[float] | FloatArray,
+) -> MavlinkMessage:
     """The flight computer's output as ``HIL_ACTUATOR_CONTROLS``.
 
     Parameters
@@ -264,9 +297,13 @@ def encode_surface_command(cmd: SurfaceCommand, limits_rad: Sequence[float] | Fl
         ``flags`` 0.
     """
     mav = dialect()
-    surfaces = (as_vector((cmd.elevator_rad, cmd.aileron_rad, cmd.rudder_rad))
-                / surface_limits(limits_rad))
+    surfaces = as_vector((cmd.elevator_rad, cmd.aileron_rad, cmd.rudder_rad)) / surface_limits(
+        limits_rad
+    )
     controls = [float(v) for v in surfaces] + [float(cmd.throttle_frac)]
     return mav.MAVLink_hil_actuator_controls_message(
-        time_usec=int(cmd.time_us), controls=controls + [0.0] * (N_CONTROLS - len(controls)),
-        mode=mav.MAV_MODE_FLAG_HIL_ENABLED | mav.MAV_MODE_FLAG_SAFETY_ARMED, flags=0)
+        time_usec=int(cmd.time_us),
+        controls=controls + [0.0] * (N_CONTROLS - len(controls)),
+        mode=mav.MAV_MODE_FLAG_HIL_ENABLED | mav.MAV_MODE_FLAG_SAFETY_ARMED,
+        flags=0,
+    )

@@ -37,9 +37,14 @@ def encode_attitude(time_boot_ms: int, estimate: StateEstimate) -> MavlinkMessag
     """
     omega = estimate.omega_b_rad_s
     return dialect().MAVLink_attitude_message(
-        time_boot_ms=int(time_boot_ms) % 2**32, roll=float(estimate.phi_rad),
-        pitch=float(estimate.theta_rad), yaw=math.remainder(estimate.psi_rad, math.tau),
-        rollspeed=float(omega[0]), pitchspeed=float(omega[1]), yawspeed=float(omega[2]))
+        time_boot_ms=int(time_boot_ms) % 2**32,
+        roll=float(estimate.phi_rad),
+        pitch=float(estimate.theta_rad),
+        yaw=math.remainder(estimate.psi_rad, math.tau),
+        rollspeed=float(omega[0]),
+        pitchspeed=float(omega[1]),
+        yawspeed=float(omega[2]),
+    )
 
 
 def climb_rate_m_s(estimate: StateEstimate) -> float:
@@ -92,7 +97,9 @@ def encode_vfr_hud(estimate: StateEstimate, throttle_frac: float) -> MavlinkMess
         groundspeed=math.sqrt(max(true_airspeed * true_airspeed - climb * climb, 0.0)),
         heading=clip_int(math.degrees(estimate.psi_rad) % 360.0, 0, 359),
         throttle=clip_int(100.0 * min(max(throttle_frac, 0.0), 1.0), 0, 100),
-        alt=float(estimate.altitude_m), climb=climb)
+        alt=float(estimate.altitude_m),
+        climb=climb,
+    )
 
 
 def encode_aoa_ssa(time_us: int, estimate: StateEstimate) -> MavlinkMessage:
@@ -110,9 +117,11 @@ def encode_aoa_ssa(time_us: int, estimate: StateEstimate) -> MavlinkMessage:
     MAVLink_aoa_ssa_message
         AOA and SSA, deg.
     """
-    return dialect().MAVLink_aoa_ssa_message(time_usec=int(time_us),
-                                          AOA=math.degrees(estimate.alpha_rad),
-                                          SSA=math.degrees(estimate.beta_rad))
+    return dialect().MAVLink_aoa_ssa_message(
+        time_usec=int(time_us),
+        AOA=math.degrees(estimate.alpha_rad),
+        SSA=math.degrees(estimate.beta_rad),
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -138,17 +147,35 @@ class ControllerStatus:
     rejected_samples: int  #: sensor samples refused since start (sent saturated at 65535)
 
 
-_STATUS_ARRAYS = (("target", "target_rad"), ("y_c", "y_c_rad"), ("e1", "e1_rad"), ("s", "s"),
-                  ("m1_hat", "m1_hat"), ("m2_hat", "m2_hat"), ("u1", "u1_rad"),
-                  ("u2", "u2_rad"), ("surface_cmd", "surface_cmd_rad"))
+_STATUS_ARRAYS = (
+    ("target", "target_rad"),
+    ("y_c", "y_c_rad"),
+    ("e1", "e1_rad"),
+    ("s", "s"),
+    ("m1_hat", "m1_hat"),
+    ("m2_hat", "m2_hat"),
+    ("u1", "u1_rad"),
+    ("u2", "u2_rad"),
+    ("surface_cmd", "surface_cmd_rad"),
+)
 
 
 def encode_controller_status(
-        *, time_us: int, controller: int, mode: int, target_rad: Sequence[float],
-        y_c_rad: Sequence[float], e1_rad: Sequence[float], s: Sequence[float],
-        m1_hat: Sequence[float], m2_hat: Sequence[float], u1_rad: Sequence[float],
-        u2_rad: Sequence[float], surface_cmd_rad: Sequence[float],
-        rejected_samples: int) -> MavlinkMessage:
+    *,
+    time_us: int,
+    controller: int,
+    mode: int,
+    target_rad: Sequence[float],
+    y_c_rad: Sequence[float],
+    e1_rad: Sequence[float],
+    s: Sequence[float],
+    m1_hat: Sequence[float],
+    m2_hat: Sequence[float],
+    u1_rad: Sequence[float],
+    u2_rad: Sequence[float],
+    surface_cmd_rad: Sequence[float],
+    rejected_samples: int,
+) -> MavlinkMessage:
     """The controller's internal signals as the dialect's ``F16_CONTROLLER_STATUS``.
 
     The keywords are the fields of :class:`ControllerStatus`, so
@@ -187,16 +214,28 @@ def encode_controller_status(
     ValueError
         If an array does not have 3 values.
     """
-    given = {"target_rad": target_rad, "y_c_rad": y_c_rad, "e1_rad": e1_rad, "s": s,
-             "m1_hat": m1_hat, "m2_hat": m2_hat, "u1_rad": u1_rad, "u2_rad": u2_rad,
-             "surface_cmd_rad": surface_cmd_rad}
+    given = {
+        "target_rad": target_rad,
+        "y_c_rad": y_c_rad,
+        "e1_rad": e1_rad,
+        "s": s,
+        "m1_hat": m1_hat,
+        "m2_hat": m2_hat,
+        "u1_rad": u1_rad,
+        "u2_rad": u2_rad,
+        "surface_cmd_rad": surface_cmd_rad,
+    }
     arrays = {wire: [float(v) for v in given[name]] for wire, name in _STATUS_ARRAYS}
     for wire, array in arrays.items():
         if len(array) != 3:
             raise ValueError(f"controller status {wire} needs 3 values, got {len(array)}")
     return dialect().MAVLink_f16_controller_status_message(
-        time_usec=int(time_us), controller=int(controller), mode=int(mode),
-        rejected_samples=clip_int(rejected_samples, 0, 65535), **arrays)
+        time_usec=int(time_us),
+        controller=int(controller),
+        mode=int(mode),
+        rejected_samples=clip_int(rejected_samples, 0, 65535),
+        **arrays,
+    )
 
 
 def decode_controller_status(msg: MavlinkMessage) -> ControllerStatus:
@@ -214,13 +253,18 @@ def decode_controller_status(msg: MavlinkMessage) -> ControllerStatus:
     """
     expect_message(msg, dialect().MAVLINK_MSG_ID_F16_CONTROLLER_STATUS)
     arrays = {name: as_vector(getattr(msg, wire)) for wire, name in _STATUS_ARRAYS}
-    return ControllerStatus(time_us=int(msg.time_usec), controller=int(msg.controller),
-                            mode=int(msg.mode), rejected_samples=int(msg.rejected_samples),
-                            **arrays)
+    return ControllerStatus(
+        time_us=int(msg.time_usec),
+        controller=int(msg.controller),
+        mode=int(msg.mode),
+        rejected_samples=int(msg.rejected_samples),
+        **arrays,
+    )
 
 
-def encode_heartbeat(*, armed: bool = False, mode: int = 0,
-                     critical: bool = False) -> MavlinkMessage:
+def encode_heartbeat(
+    *, armed: bool = False, mode: int = 0, critical: bool = False
+) -> MavlinkMessage:
     """The flight computer's ``HEARTBEAT``: a fixed-wing generic autopilot in HIL.
 
     Parameters
@@ -240,18 +284,39 @@ def encode_heartbeat(*, armed: bool = False, mode: int = 0,
         ``system_status`` CRITICAL, ACTIVE (armed) or STANDBY.
     """
     mav = dialect()
-    base_mode = (mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mav.MAV_MODE_FLAG_STABILIZE_ENABLED
-                 | mav.MAV_MODE_FLAG_HIL_ENABLED | (mav.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0))
-    status = (mav.MAV_STATE_CRITICAL if critical
-              else mav.MAV_STATE_ACTIVE if armed else mav.MAV_STATE_STANDBY)
+    base_mode = (
+        mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        | mav.MAV_MODE_FLAG_STABILIZE_ENABLED
+        | mav.MAV_MODE_FLAG_HIL_ENABLED
+        | (mav.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
+    )
+    status = (
+        mav.MAV_STATE_CRITICAL
+        if critical
+        else mav.MAV_STATE_ACTIVE
+        if armed
+        else mav.MAV_STATE_STANDBY
+    )
     return mav.MAVLink_heartbeat_message(
-        type=mav.MAV_TYPE_FIXED_WING, autopilot=mav.MAV_AUTOPILOT_GENERIC, base_mode=base_mode,
-        custom_mode=int(mode), system_status=status, mavlink_version=3)
+        type=mav.MAV_TYPE_FIXED_WING,
+        autopilot=mav.MAV_AUTOPILOT_GENERIC,
+        base_mode=base_mode,
+        custom_mode=int(mode),
+        system_status=status,
+        mavlink_version=3,
+    )
 
 
-def encode_sys_status(*, sensors_fresh: bool, estimate_healthy: bool, controller_engaged: bool,
-                      rejections: int, malformed: int, load_frac: float = 0.0,
-                      overruns: int = 0) -> MavlinkMessage:
+def encode_sys_status(
+    *,
+    sensors_fresh: bool,
+    estimate_healthy: bool,
+    controller_engaged: bool,
+    rejections: int,
+    malformed: int,
+    load_frac: float = 0.0,
+    overruns: int = 0,
+) -> MavlinkMessage:
     """``SYS_STATUS`` with the health of sensors, estimator and control loops.
 
     Parameters
@@ -279,24 +344,40 @@ def encode_sys_status(*, sensors_fresh: bool, estimate_healthy: bool, controller
         remaining -1).
     """
     mav = dialect()
-    sensors = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR_3D_ACCEL
-               | mav.MAV_SYS_STATUS_SENSOR_3D_MAG | mav.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
-               | mav.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE | mav.MAV_SYS_STATUS_SENSOR_GPS)
-    control = (mav.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
-               | mav.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION)
+    sensors = (
+        mav.MAV_SYS_STATUS_SENSOR_3D_GYRO
+        | mav.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+        | mav.MAV_SYS_STATUS_SENSOR_3D_MAG
+        | mav.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+        | mav.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE
+        | mav.MAV_SYS_STATUS_SENSOR_GPS
+    )
+    control = (
+        mav.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+        | mav.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+    )
     ahrs = mav.MAV_SYS_STATUS_AHRS
     enabled = sensors | ahrs | (control if controller_engaged else 0)
-    health = ((sensors if sensors_fresh else 0) | (ahrs if estimate_healthy else 0)
-              | (control if controller_engaged else 0))
+    health = (
+        (sensors if sensors_fresh else 0)
+        | (ahrs if estimate_healthy else 0)
+        | (control if controller_engaged else 0)
+    )
     return mav.MAVLink_sys_status_message(
         onboard_control_sensors_present=sensors | ahrs | control,
-        onboard_control_sensors_enabled=enabled, onboard_control_sensors_health=health,
-        load=clip_int(round(load_frac * 1000.0), 0, 1000), voltage_battery=65535,
-        current_battery=-1, battery_remaining=-1,
-        drop_rate_comm=0, errors_comm=clip_int(malformed, 0, 65535),
+        onboard_control_sensors_enabled=enabled,
+        onboard_control_sensors_health=health,
+        load=clip_int(round(load_frac * 1000.0), 0, 1000),
+        voltage_battery=65535,
+        current_battery=-1,
+        battery_remaining=-1,
+        drop_rate_comm=0,
+        errors_comm=clip_int(malformed, 0, 65535),
         errors_count1=clip_int(rejections, 0, 65535),
-        errors_count2=clip_int(overruns, 0, 65535), errors_count3=0,
-        errors_count4=0)
+        errors_count2=clip_int(overruns, 0, 65535),
+        errors_count3=0,
+        errors_count4=0,
+    )
 
 
 def pack_for_log(msg: MavlinkMessage, system_id: int = 1, component_id: int = 1) -> bytes:

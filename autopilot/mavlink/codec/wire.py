@@ -104,8 +104,10 @@ def lat_lon_to_ned_m(lat_deg: float, lon_deg: float, home: GeoOrigin) -> tuple[f
     """
     meridian_m, prime_vertical_m = earth_radii_m(home.lat_deg)
     dlon_deg = (lon_deg - home.lon_deg + 180.0) % 360.0 - 180.0
-    return (math.radians(lat_deg - home.lat_deg) * meridian_m,
-            math.radians(dlon_deg) * prime_vertical_m * math.cos(math.radians(home.lat_deg)))
+    return (
+        math.radians(lat_deg - home.lat_deg) * meridian_m,
+        math.radians(dlon_deg) * prime_vertical_m * math.cos(math.radians(home.lat_deg)),
+    )
 
 
 def clip_int(value: float, low: int, high: int) -> int:
@@ -164,8 +166,9 @@ def surface_limits(limits_rad: Sequence[float] | FloatArray) -> FloatArray:
     """
     limits = as_vector(limits_rad)
     if limits.shape != (N_SURFACES,) or not np.all(limits > 0.0):
-        raise ValueError(f"need 3 positive surface limits (elevator, aileron, rudder), got "
-                         f"{tuple(limits_rad)}")
+        raise ValueError(
+            f"need 3 positive surface limits (elevator, aileron, rudder), got {tuple(limits_rad)}"
+        )
     return limits
 
 

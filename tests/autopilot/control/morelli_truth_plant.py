@@ -35,8 +35,14 @@ def derivative(x, surf, thrust_n, m: OnboardModelParams, t_s, uncertain):
     alpha, beta = math.atan2(w, u), math.asin(v / vt)
     qbar = 0.5 * RHO_4000M_KG_M3 * vt * vt
     rates_hat = np.array([p * m.span_m, q * m.chord_m, r * m.span_m]) / (2 * vt)
-    c, _ = compute_coefficients(m.morelli_coefficients, np.array([alpha, beta]), surf,
-                                rates_hat, m.xcg_frac_mac, m.chord_m / m.span_m)
+    c, _ = compute_coefficients(
+        m.morelli_coefficients,
+        np.array([alpha, beta]),
+        surf,
+        rates_hat,
+        m.xcg_frac_mac,
+        m.chord_m / m.span_m,
+    )
     dist = np.zeros(3)
     if uncertain:
         c = c * (1.0 + 0.5 * math.sin(0.5 * math.pi * t_s))
@@ -47,16 +53,24 @@ def derivative(x, surf, thrust_n, m: OnboardModelParams, t_s, uncertain):
     ay = qs * c[1] / m.mass_kg + g * math.cos(theta) * math.sin(phi)
     az = qs * c[2] / m.mass_kg + g * math.cos(theta) * math.cos(phi)
     omega = np.array([p, q, r])
-    jmat = np.array([[m.ixx_kg_m2, 0, -m.ixz_kg_m2], [0, m.iyy_kg_m2, 0],
-                     [-m.ixz_kg_m2, 0, m.izz_kg_m2]])
+    jmat = np.array(
+        [[m.ixx_kg_m2, 0, -m.ixz_kg_m2], [0, m.iyy_kg_m2, 0], [-m.ixz_kg_m2, 0, m.izz_kg_m2]]
+    )
     moment = qs * np.array([m.span_m * c[3], m.chord_m * c[4], m.span_m * c[5]]) + dist
     hvec = jmat @ omega + np.array([m.engine_momentum_kg_m2_s, 0, 0])
     omega_dot = np.linalg.solve(jmat, moment - np.cross(omega, hvec))
     sphi, cphi, tth = math.sin(phi), math.cos(phi), math.tan(theta)
-    return np.array([
-        r * v - q * w + ax, p * w - r * u + ay, q * u - p * v + az,
-        p + tth * (q * sphi + r * cphi), q * cphi - r * sphi,
-        (q * sphi + r * cphi) / math.cos(theta), *omega_dot])
+    return np.array(
+        [
+            r * v - q * w + ax,
+            p * w - r * u + ay,
+            q * u - p * v + az,
+            p + tth * (q * sphi + r * cphi),
+            q * cphi - r * sphi,
+            (q * sphi + r * cphi) / math.cos(theta),
+            *omega_dot,
+        ]
+    )
 
 
 def trim_level(m: OnboardModelParams, vt_m_s: float) -> Trim:
@@ -73,16 +87,51 @@ def trim_level(m: OnboardModelParams, vt_m_s: float) -> Trim:
 def observe(x, surf, target_rad, throttle, vt_dummy=None) -> ControllerInput:
     u, v, w, phi, theta, psi, p, q, r = x
     vt = math.sqrt(u * u + v * v + w * w)
-    return ControllerInput(math.atan2(w, u), math.asin(v / vt), phi, theta, psi, p, q, r, vt,
-                           0.5 * RHO_4000M_KG_M3 * vt * vt, throttle, *target_rad, *surf)
+    return ControllerInput(
+        math.atan2(w, u),
+        math.asin(v / vt),
+        phi,
+        theta,
+        psi,
+        p,
+        q,
+        r,
+        vt,
+        0.5 * RHO_4000M_KG_M3 * vt * vt,
+        throttle,
+        *target_rad,
+        *surf,
+    )
 
 
-def simulate(step_fn, state0, gains, m, act, trim: Trim, schedule, t_end_s, uncertain,
-             dt_ctrl=0.004, substeps=4):
+def simulate(
+    step_fn,
+    state0,
+    gains,
+    m,
+    act,
+    trim: Trim,
+    schedule,
+    t_end_s,
+    uncertain,
+    dt_ctrl=0.004,
+    substeps=4,
+):
     """Fly ``step_fn`` (a controller kernel on flat arrays); return arrays of t, x1, cmd."""
     vt = 200.0
-    x = np.array([vt * math.cos(trim.alpha_rad), 0, vt * math.sin(trim.alpha_rad), 0,
-                  trim.alpha_rad, 0, 0, 0, 0])
+    x = np.array(
+        [
+            vt * math.cos(trim.alpha_rad),
+            0,
+            vt * math.sin(trim.alpha_rad),
+            0,
+            trim.alpha_rad,
+            0,
+            0,
+            0,
+            0,
+        ]
+    )
     surf = np.array([trim.elevator_rad, 0.0, 0.0])
     throttle = trim.thrust_n / m.thrust_per_throttle_n
     state = state0
@@ -92,8 +141,7 @@ def simulate(step_fn, state0, gains, m, act, trim: Trim, schedule, t_end_s, unce
     for k in range(n):
         t = k * dt_ctrl
         inp = observe(x, surf, schedule(t), throttle).to_array()
-        state, out = step_fn(state, inp, dt_ctrl, gains.packed, m.packed,
-                             m.morelli_coefficients)
+        state, out = step_fn(state, inp, dt_ctrl, gains.packed, m.packed, m.morelli_coefficients)
         cmd = out[0:3].copy()
         for j in range(substeps):
             tj = t + j * h

@@ -19,14 +19,19 @@ def test_engagement_in_steady_flight_is_bumpless(ctrl, ap_config, cruise_input):
     """GIVEN the engagement state at a condition with zero rates and target = current
     WHEN one step runs THEN the command equals the actual deflection (no jump)."""
     gains = ap_config.tsmc if ctrl is attitude_controller else ap_config.baseline
-    inp = replace(cruise_input, p_rad_s=0.0, q_rad_s=0.0, r_rad_s=0.0,
-                  alpha_target_rad=cruise_input.alpha_rad,
-                  beta_target_rad=cruise_input.beta_rad, phi_target_rad=cruise_input.phi_rad)
+    inp = replace(
+        cruise_input,
+        p_rad_s=0.0,
+        q_rad_s=0.0,
+        r_rad_s=0.0,
+        alpha_target_rad=cruise_input.alpha_rad,
+        beta_target_rad=cruise_input.beta_rad,
+        phi_target_rad=cruise_input.phi_rad,
+    )
     state = ctrl.initial_state(inp, gains, ap_config.onboard_model)
     _, out = ctrl.step(state, inp, 0.004, gains, ap_config.onboard_model)
     cmd = [out.elevator_cmd_rad, out.aileron_cmd_rad, out.rudder_cmd_rad]
-    np.testing.assert_allclose(cmd, [inp.elevator_rad, inp.aileron_rad, inp.rudder_rad],
-                               atol=1e-9)
+    np.testing.assert_allclose(cmd, [inp.elevator_rad, inp.aileron_rad, inp.rudder_rad], atol=1e-9)
     assert out.diagnostics.valid
 
 
@@ -53,10 +58,12 @@ def test_inner_observer_is_fed_the_actual_deflections(ctrl, ap_config, cruise_in
     gains = ap_config.tsmc if ctrl is attitude_controller else ap_config.baseline
     model, dt = ap_config.onboard_model, 0.004
     inp_a = cruise_input
-    inp_b = replace(cruise_input,
-                    elevator_rad=cruise_input.elevator_rad + math.radians(2.0),
-                    aileron_rad=cruise_input.aileron_rad - math.radians(1.5),
-                    rudder_rad=cruise_input.rudder_rad + math.radians(1.0))
+    inp_b = replace(
+        cruise_input,
+        elevator_rad=cruise_input.elevator_rad + math.radians(2.0),
+        aileron_rad=cruise_input.aileron_rad - math.radians(1.5),
+        rudder_rad=cruise_input.rudder_rad + math.radians(1.0),
+    )
     state = ctrl.initial_state(cruise_input, gains, model)
     m2 = []
     for inp in (inp_a, inp_b):
@@ -102,14 +109,25 @@ def _fly(ap_config, ctrl, gains, uncertain):
             return (math.radians(5.0), 0.0, math.radians(20.0))
         return (trim.alpha_rad, 0.0, 0.0)
 
-    x0 = np.array([200 * math.cos(trim.alpha_rad), 0, 200 * math.sin(trim.alpha_rad), 0,
-                   trim.alpha_rad, 0, 0, 0, 0])
+    x0 = np.array(
+        [
+            200 * math.cos(trim.alpha_rad),
+            0,
+            200 * math.sin(trim.alpha_rad),
+            0,
+            trim.alpha_rad,
+            0,
+            0,
+            0,
+            0,
+        ]
+    )
     inp = observe(x0, [trim.elevator_rad, 0, 0], schedule(0), 0.2)
-    kernel = (ctrl.tsmc_step_kernel if ctrl is attitude_controller
-              else ctrl.baseline_step_kernel)
+    kernel = ctrl.tsmc_step_kernel if ctrl is attitude_controller else ctrl.baseline_step_kernel
     s0 = ctrl.initial_state(inp, gains, m).to_array()
-    _, x1, cmd, y_c = simulate(kernel, s0, gains, m, ap_config.actuator_model, trim,
-                               schedule, 8.0, uncertain)
+    _, x1, cmd, y_c = simulate(
+        kernel, s0, gains, m, ap_config.actuator_model, trim, schedule, 8.0, uncertain
+    )
     err_deg = np.degrees(x1 - y_c)
     travel_deg = np.sum(np.abs(np.diff(np.degrees(cmd), axis=0)), axis=0)
     return err_deg, travel_deg

@@ -28,14 +28,20 @@ def _off_target_step(ap_config, cruise_input):
     x1 = np.array([cruise_input.alpha_rad, cruise_input.beta_rad, cruise_input.phi_rad])
     x2 = np.array([cruise_input.p_rad_s, cruise_input.q_rad_s, cruise_input.r_rad_s])
     y_c = x1 - E1
-    inp = replace(cruise_input, alpha_target_rad=y_c[0], beta_target_rad=y_c[1],
-                  phi_target_rad=y_c[2])
+    inp = replace(
+        cruise_input, alpha_target_rad=y_c[0], beta_target_rad=y_c[1], phi_target_rad=y_c[2]
+    )
     terms = evaluate_onboard_model(inp, model)
     x2c = x2 - np.linalg.solve(terms.g1, gains.k1 * E1)
     c2 = gains.ndo.inner_gain_1_s
-    state = replace(baseline_backstepping.initial_state(inp, gains, model), y_c_rad=y_c,
-                    y_c_dot_rad_s=np.zeros(3), x2c_rad_s=x2c, x2c_dot_rad_s2=np.zeros(3),
-                    z2_rad_s2=M2_HAT - c2 * (x2 + x2**3 / 3))
+    state = replace(
+        baseline_backstepping.initial_state(inp, gains, model),
+        y_c_rad=y_c,
+        y_c_dot_rad_s=np.zeros(3),
+        x2c_rad_s=x2c,
+        x2c_dot_rad_s2=np.zeros(3),
+        z2_rad_s2=M2_HAT - c2 * (x2 + x2**3 / 3),
+    )
     _, out = baseline_backstepping.step(state, inp, 0.004, gains, model)
     return out, terms, x2
 
@@ -51,12 +57,12 @@ def test_command_matches_the_backstepping_law_off_target(ap_config, cruise_input
     np.testing.assert_allclose(d.e1_rad, E1, rtol=0, atol=1e-12)
     np.testing.assert_allclose(d.m2_hat_rad_s2, M2_HAT, rtol=0, atol=1e-12)
     e2 = x2 - d.x2c_rad_s
-    np.testing.assert_allclose(e2, np.linalg.solve(terms.g1, ap_config.baseline.k1 * E1),
-                               rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(
+        e2, np.linalg.solve(terms.g1, ap_config.baseline.k1 * E1), rtol=1e-6, atol=1e-9
+    )
     k2 = ap_config.baseline.k2
     g2_inv = np.linalg.inv(terms.g2_rad_s2_per_rad)
-    expected = g2_inv @ (d.x2c_dot_rad_s2 - k2 * e2 - terms.f2_rad_s2 - M2_HAT
-                         - terms.g1.T @ E1)
+    expected = g2_inv @ (d.x2c_dot_rad_s2 - k2 * e2 - terms.f2_rad_s2 - M2_HAT - terms.g1.T @ E1)
     # each error term moves the command far beyond the tolerance: a flipped k2 or a
     # dropped -g1^T e1 cannot pass
     for share in (k2 * e2, terms.g1.T @ E1):

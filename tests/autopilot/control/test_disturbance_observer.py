@@ -54,8 +54,7 @@ def test_gain_is_the_derivative_of_the_observer_shape(c):
     p_minus, _ = ndo.observer_shape(x - h, c)
     _, gain = ndo.observer_shape(x, c)
     np.testing.assert_allclose(gain, c * (1.0 + x**2), rtol=1e-15)
-    np.testing.assert_allclose((p_plus - p_minus) / (2 * h) - c * h**2 / 3, gain,
-                               rtol=0, atol=1e-9)
+    np.testing.assert_allclose((p_plus - p_minus) / (2 * h) - c * h**2 / 3, gain, rtol=0, atol=1e-9)
 
 
 def test_tracks_large_disturbance_where_the_cubic_term_matters():

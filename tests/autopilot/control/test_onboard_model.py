@@ -13,9 +13,14 @@ from autopilot.control.onboard_model import evaluate_onboard_model
 
 
 def _coef(model, alpha_deg, surf_rad=(0.0, 0.0, 0.0), beta_deg=0.0, xcg=0.35):
-    return compute_coefficients(model.morelli_coefficients,
-                                np.radians([alpha_deg, beta_deg]), np.array(surf_rad),
-                                np.zeros(3), xcg, model.chord_m / model.span_m)
+    return compute_coefficients(
+        model.morelli_coefficients,
+        np.radians([alpha_deg, beta_deg]),
+        np.array(surf_rad),
+        np.zeros(3),
+        xcg,
+        model.chord_m / model.span_m,
+    )
 
 
 def test_cz0_at_5_deg_matches_morelli_md(onboard_model):
@@ -54,8 +59,10 @@ def test_analytic_control_derivatives_match_finite_differences(onboard_model):
         dp, dm = surf.copy(), surf.copy()
         dp[j] += h
         dm[j] -= h
-        fd = (_coef(onboard_model, 12.0, dp, beta_deg=4.0)[0]
-              - _coef(onboard_model, 12.0, dm, beta_deg=4.0)[0]) / (2 * h)
+        fd = (
+            _coef(onboard_model, 12.0, dp, beta_deg=4.0)[0]
+            - _coef(onboard_model, 12.0, dm, beta_deg=4.0)[0]
+        ) / (2 * h)
         np.testing.assert_allclose(d[:, j], fd, atol=1e-6)
 
 
@@ -64,8 +71,7 @@ def test_g2_is_jacobian_of_angular_acceleration(onboard_model, cruise_input):
     f2 + g2 u (the modelled angular acceleration) in u THEN they agree, and
     f2 + g2 u reproduces J^-1 (M - w x (J w + h)) at the actual deflection."""
     terms = evaluate_onboard_model(cruise_input, onboard_model)
-    u0 = np.array([cruise_input.elevator_rad, cruise_input.aileron_rad,
-                   cruise_input.rudder_rad])
+    u0 = np.array([cruise_input.elevator_rad, cruise_input.aileron_rad, cruise_input.rudder_rad])
 
     def accel(u):
         inp = replace(cruise_input, elevator_rad=u[0], aileron_rad=u[1], rudder_rad=u[2])
@@ -86,8 +92,9 @@ def test_g1_reproduces_kinematic_rates(onboard_model, cruise_input):
     terms = evaluate_onboard_model(cruise_input, onboard_model)
     i = cruise_input
     w = np.array([i.p_rad_s, i.q_rad_s, i.r_rad_s])
-    phi_dot = i.p_rad_s + math.tan(i.theta_rad) * (i.q_rad_s * math.sin(i.phi_rad)
-                                                    + i.r_rad_s * math.cos(i.phi_rad))
+    phi_dot = i.p_rad_s + math.tan(i.theta_rad) * (
+        i.q_rad_s * math.sin(i.phi_rad) + i.r_rad_s * math.cos(i.phi_rad)
+    )
     assert math.isclose((terms.g1 @ w)[2], phi_dot, rel_tol=1e-12)
     assert terms.f1_rad_s[2] == 0.0
 

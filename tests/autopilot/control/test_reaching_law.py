@@ -57,15 +57,23 @@ def test_without_saturation_integral_is_plain():
     """GIVEN commands inside the limits WHEN stepped THEN nu advances by w dt exactly."""
     g2_inv = np.linalg.inv(G2)
     w = np.array([0.1, -0.2, 0.3])
-    nu = integrate_with_anti_windup(np.zeros(3), w, 0.004, G2, g2_inv, np.zeros(3), LIMITS,
-                                    np.zeros(3), NO_RATE_GAP)
+    nu = integrate_with_anti_windup(
+        np.zeros(3), w, 0.004, G2, g2_inv, np.zeros(3), LIMITS, np.zeros(3), NO_RATE_GAP
+    )
     np.testing.assert_allclose(nu, w * 0.004, atol=1e-15)
 
 
 def test_integrand_terms_match_eq_14():
     """GIVEN e2' = 8, S = -2 WHEN evaluated THEN w = rho2/(a rho1) 8^(1/3) + k2 S - k3."""
-    w = reaching_integrand(np.full(3, 8.0), np.full(3, -2.0), np.full(3, 0.5), 5.0, 3.0,
-                           np.full(3, 5.0), np.full(3, 0.1))
+    w = reaching_integrand(
+        np.full(3, 8.0),
+        np.full(3, -2.0),
+        np.full(3, 0.5),
+        5.0,
+        3.0,
+        np.full(3, 5.0),
+        np.full(3, 0.1),
+    )
     np.testing.assert_allclose(w, 3.0 / 2.5 * 2.0 - 10.0 - 0.1)
 
 
@@ -79,8 +87,9 @@ def test_rate_saturated_surface_freezes_its_share_in_the_gap_direction():
     du2_plain = -g2_inv @ (w * 0.004)
     assert du2_plain[0] > 0  # the integrand pushes the elevator further toward its command
     u_cmd = np.radians([10.0, 0.0, 0.0])
-    nu = integrate_with_anti_windup(np.zeros(3), w, 0.004, G2, g2_inv, u_cmd, LIMITS,
-                                    np.zeros(3), SERVO_GAP)
+    nu = integrate_with_anti_windup(
+        np.zeros(3), w, 0.004, G2, g2_inv, u_cmd, LIMITS, np.zeros(3), SERVO_GAP
+    )
     du2 = -g2_inv @ nu
     assert du2[0] == 0.0
     np.testing.assert_allclose(du2[1:], du2_plain[1:], rtol=1e-12, atol=1e-18)
@@ -94,11 +103,20 @@ def test_rate_gap_lets_the_integral_pull_back_and_small_gaps_through():
     w = np.array([0.0, -1.0, 0.0])
     assert (-g2_inv @ w)[0] < 0
     for u_cmd in (np.radians([10.0, 0.0, 0.0]), np.radians([2.9, 0.0, 0.0])):
-        nu = integrate_with_anti_windup(np.zeros(3), w, 0.004, G2, g2_inv, u_cmd, LIMITS,
-                                        np.zeros(3), SERVO_GAP)
+        nu = integrate_with_anti_windup(
+            np.zeros(3), w, 0.004, G2, g2_inv, u_cmd, LIMITS, np.zeros(3), SERVO_GAP
+        )
         np.testing.assert_allclose(nu, w * 0.004, atol=1e-15)
     w_push = -w
-    nu = integrate_with_anti_windup(np.zeros(3), w_push, 0.004, G2, g2_inv,
-                                    np.radians([2.9, 0.0, 0.0]), LIMITS, np.zeros(3),
-                                    SERVO_GAP)
+    nu = integrate_with_anti_windup(
+        np.zeros(3),
+        w_push,
+        0.004,
+        G2,
+        g2_inv,
+        np.radians([2.9, 0.0, 0.0]),
+        LIMITS,
+        np.zeros(3),
+        SERVO_GAP,
+    )
     np.testing.assert_allclose(nu, w_push * 0.004, atol=1e-15)

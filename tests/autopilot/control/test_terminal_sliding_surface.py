@@ -15,15 +15,17 @@ A = np.array([5.0, 0.5, 1.0])
 
 def test_zero_errors_give_zero_surface():
     """GIVEN e2 = e2' = 0 WHEN S is evaluated THEN S = 0 exactly."""
-    np.testing.assert_array_equal(sliding_surface(np.zeros(3), np.zeros(3), A, 5.0, 3.0),
-                                  np.zeros(3))
+    np.testing.assert_array_equal(
+        sliding_surface(np.zeros(3), np.zeros(3), A, 5.0, 3.0), np.zeros(3)
+    )
 
 
 def test_surface_is_odd_in_the_errors():
     """GIVEN (e2, e2') and (-e2, -e2') WHEN S is evaluated THEN S changes sign only."""
     e2, de2 = np.array([0.1, -0.2, 0.3]), np.array([-0.7, 0.4, 2.0])
-    np.testing.assert_allclose(sliding_surface(-e2, -de2, A, 5.0, 3.0),
-                               -sliding_surface(e2, de2, A, 5.0, 3.0))
+    np.testing.assert_allclose(
+        sliding_surface(-e2, -de2, A, 5.0, 3.0), -sliding_surface(e2, de2, A, 5.0, 3.0)
+    )
 
 
 @given(x=st.floats(-1e6, 1e6, allow_nan=False), r=st.sampled_from([5 / 3, 1 / 3, 7 / 5]))

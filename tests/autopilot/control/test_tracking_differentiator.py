@@ -19,8 +19,9 @@ from autopilot.control import tracking_differentiator as ntd
 from autopilot.control.types import NtdGains
 
 
-@pytest.mark.parametrize(("gamma", "amp", "omega"), [(200.0, 0.5, 2 * math.pi),
-                                                     (300.0, 0.2, 10.0), (100.0, 0.3, 5.0)])
+@pytest.mark.parametrize(
+    ("gamma", "amp", "omega"), [(200.0, 0.5, 2 * math.pi), (300.0, 0.2, 10.0), (100.0, 0.3, 5.0)]
+)
 def test_tracks_sinusoid_within_gamma_bound(gamma, amp, omega):
     """GIVEN v0 = A sin(w t) with A w^2 < gamma WHEN the NTD runs at 250 Hz for 10 s
     THEN after 2 s |y1 - v0| <= delta + (A w)^2/(2 gamma) and

@@ -80,12 +80,12 @@ def _envelope(t: np.ndarray, m: Manoeuvre) -> tuple[np.ndarray, np.ndarray]:
     if m.onset_s is None:
         return np.ones_like(t), np.zeros_like(t)
     x = np.clip((t - m.onset_s) / m.ramp_s, 0.0, 1.0)
-    return (6 * x**5 - 15 * x**4 + 10 * x**3,
-            (30 * x**4 - 60 * x**3 + 30 * x**2) / m.ramp_s)
+    return (6 * x**5 - 15 * x**4 + 10 * x**3, (30 * x**4 - 60 * x**3 + 30 * x**2) / m.ramp_s)
 
 
-def _sine(t: np.ndarray, amp: float, period: float,
-          env: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+def _sine(
+    t: np.ndarray, amp: float, period: float, env: tuple[np.ndarray, np.ndarray]
+) -> tuple[np.ndarray, np.ndarray]:
     """``amp e(t) sin(w t)`` and its time derivative."""
     w = 2.0 * math.pi / period
     e, e_d = env
@@ -131,20 +131,35 @@ def truth_at(t_s: np.ndarray, m: Manoeuvre) -> Truth:
     theta = gam + alpha * np.cos(phi)
     theta_d = gam_d + alpha_d * np.cos(phi) - alpha * np.sin(phi) * phi_d
     sp, cp, st, ct = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
-    omega = np.stack([phi_d - psi_d * st, theta_d * cp + psi_d * ct * sp,
-                      -theta_d * sp + psi_d * ct * cp], axis=1)
+    omega = np.stack(
+        [phi_d - psi_d * st, theta_d * cp + psi_d * ct * sp, -theta_d * sp + psi_d * ct * cp],
+        axis=1,
+    )
     ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
     unit = np.stack([ca * cb, sb, sa * cb], axis=1)
-    d_unit = np.stack([-sa * cb * alpha_d - ca * sb * beta_d, cb * beta_d,
-                       ca * cb * alpha_d - sa * sb * beta_d], axis=1)
+    d_unit = np.stack(
+        [-sa * cb * alpha_d - ca * sb * beta_d, cb * beta_d, ca * cb * alpha_d - sa * sb * beta_d],
+        axis=1,
+    )
     v_r = v[:, None] * unit
     v_r_d = v_d[:, None] * unit + v[:, None] * d_unit
     rot = Rotation.from_euler("ZYX", np.stack([psi, theta, phi], axis=1))
     g_b = rot.inv().apply(np.array([0.0, 0.0, G_M_S2]))
     force = np.cross(omega, v_r) + v_r_d - g_b
     vel = rot.apply(v_r) + np.asarray(m.wind_ned_m_s)
-    return Truth(t_s, np.stack([phi, theta, psi], axis=1), rot, omega, force, vel,
-                 np.zeros_like(vel), v_r, alpha, beta, v)
+    return Truth(
+        t_s,
+        np.stack([phi, theta, psi], axis=1),
+        rot,
+        omega,
+        force,
+        vel,
+        np.zeros_like(vel),
+        v_r,
+        alpha,
+        beta,
+        v,
+    )
 
 
 def flight(duration_s: float, m: Manoeuvre = Manoeuvre()) -> Truth:
@@ -155,9 +170,19 @@ def flight(duration_s: float, m: Manoeuvre = Manoeuvre()) -> Truth:
     pos = cumulative_simpson(fine.velocity_ned_m_s, x=fine_t, axis=0, initial=0.0)
     pos = pos + np.array([0.0, 0.0, -m.altitude0_m])
     k = slice(None, None, SUBSTEPS)
-    return Truth(fine_t[k], fine.euler_rad[k], fine.rotation[k], fine.omega_b_rad_s[k],
-                 fine.force_b_m_s2[k], fine.velocity_ned_m_s[k], pos[k], fine.v_r_b_m_s[k],
-                 fine.alpha_rad[k], fine.beta_rad[k], fine.airspeed_m_s[k])
+    return Truth(
+        fine_t[k],
+        fine.euler_rad[k],
+        fine.rotation[k],
+        fine.omega_b_rad_s[k],
+        fine.force_b_m_s2[k],
+        fine.velocity_ned_m_s[k],
+        pos[k],
+        fine.v_r_b_m_s[k],
+        fine.alpha_rad[k],
+        fine.beta_rad[k],
+        fine.airspeed_m_s[k],
+    )
 
 
 # ---------------------------------------------------------------- sensors
@@ -186,7 +211,8 @@ class SensorNoise:
     gps_position_m: tuple[float, float, float] = (0.5, 0.5, 1.0)
     gps_velocity_m_s: tuple[float, float, float] = (0.05, 0.05, 0.1)
     gyro_bias_rad_s: tuple[float, float, float] = tuple(
-        math.radians(v) for v in (0.02, -0.015, 0.01))
+        math.radians(v) for v in (0.02, -0.015, 0.01)
+    )
     accel_bias_m_s2: tuple[float, float, float] = (0.01, -0.008, 0.012)
     mag_bias_gauss: tuple[float, float, float] = (0.003, -0.003, 0.002)
     temperature_k: float = 0.2
@@ -195,8 +221,21 @@ class SensorNoise:
     @staticmethod
     def zero() -> SensorNoise:
         """Ideal sensors: no noise, no bias, no vane lag."""
-        return SensorNoise(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, (0.0,) * 3, (0.0,) * 3, (0.0,) * 3,
-                           (0.0,) * 3, (0.0,) * 3, 0.0, 0.0)
+        return SensorNoise(
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            (0.0,) * 3,
+            (0.0,) * 3,
+            (0.0,) * 3,
+            (0.0,) * 3,
+            (0.0,) * 3,
+            0.0,
+            0.0,
+        )
 
 
 @dataclass(frozen=True)
@@ -208,20 +247,25 @@ class FrameOptions:
     extra: dict = field(default_factory=dict)
 
 
-def make_frames(truth: Truth, noise: SensorNoise, seed: int,
-                options: FrameOptions = FrameOptions()) -> list[SensorFrame]:
+def make_frames(
+    truth: Truth, noise: SensorNoise, seed: int, options: FrameOptions = FrameOptions()
+) -> list[SensorFrame]:
     """Sensor frames from the truth: IMU every step, air data at 50 Hz, GPS at 10 Hz."""
     rng = np.random.default_rng(seed)
     n = truth.t_s.size
-    gyro = (truth.omega_b_rad_s + np.asarray(noise.gyro_bias_rad_s)
-            + noise.gyro_rad_s * rng.standard_normal((n, 3)))
-    accel = (truth.force_b_m_s2 + np.asarray(noise.accel_bias_m_s2)
-             + noise.accel_m_s2 * rng.standard_normal((n, 3)))
-    field_b = (truth.rotation.inv().apply(EARTH_FIELD_NED_GAUSS)
-               + np.asarray(noise.mag_bias_gauss))
+    gyro = (
+        truth.omega_b_rad_s
+        + np.asarray(noise.gyro_bias_rad_s)
+        + noise.gyro_rad_s * rng.standard_normal((n, 3))
+    )
+    accel = (
+        truth.force_b_m_s2
+        + np.asarray(noise.accel_bias_m_s2)
+        + noise.accel_m_s2 * rng.standard_normal((n, 3))
+    )
+    field_b = truth.rotation.inv().apply(EARTH_FIELD_NED_GAUSS) + np.asarray(noise.mag_bias_gauss)
     p_s, temp = isa(-truth.position_ned_m[:, 2])
-    vanes = _lagged(np.stack([truth.alpha_rad, truth.beta_rad], axis=1),
-                    noise.vane_time_constant_s)
+    vanes = _lagged(np.stack([truth.alpha_rad, truth.beta_rad], axis=1), noise.vane_time_constant_s)
     frames = []
     for k in range(options.skip_first, n):
         t_us = k * IMU_PERIOD_US
@@ -232,22 +276,33 @@ def make_frames(truth: Truth, noise: SensorNoise, seed: int,
             q_c = impact_pressure(truth.airspeed_m_s[k], p_s[k], temp[k])
             air = dict(
                 mag=MagSample(t_us, field_b[k] + noise.mag_gauss * z[0:3]),
-                baro=BaroSample(t_us, float(p_s[k] + noise.baro_pa * z[3]),
-                                float(temp[k] + noise.temperature_k * z[7])),
+                baro=BaroSample(
+                    t_us,
+                    float(p_s[k] + noise.baro_pa * z[3]),
+                    float(temp[k] + noise.temperature_k * z[7]),
+                ),
                 pitot=PitotSample(t_us, q_c + noise.pitot_pa * z[4]),
-                vanes=VaneSample(t_us, float(vanes[k, 0] + noise.vane_rad * z[5]),
-                                 float(vanes[k, 1] + noise.vane_rad * z[6])))
+                vanes=VaneSample(
+                    t_us,
+                    float(vanes[k, 0] + noise.vane_rad * z[5]),
+                    float(vanes[k, 1] + noise.vane_rad * z[6]),
+                ),
+            )
         gps = None
         t_s = k * IMU_PERIOD_US * 1e-6
         outage = options.gps_outage_s
-        if (k % GPS_EVERY == 0 and k >= GPS_LATENCY_STEPS
-                and not (outage and outage[0] <= t_s < outage[1])):
+        if (
+            k % GPS_EVERY == 0
+            and k >= GPS_LATENCY_STEPS
+            and not (outage and outage[0] <= t_s < outage[1])
+        ):
             j = k - GPS_LATENCY_STEPS
             z = rng.standard_normal(6)
-            gps = GpsSample(j * IMU_PERIOD_US,
-                            truth.position_ned_m[j] + np.asarray(noise.gps_position_m) * z[0:3],
-                            truth.velocity_ned_m_s[j]
-                            + np.asarray(noise.gps_velocity_m_s) * z[3:6])
+            gps = GpsSample(
+                j * IMU_PERIOD_US,
+                truth.position_ned_m[j] + np.asarray(noise.gps_position_m) * z[0:3],
+                truth.velocity_ned_m_s[j] + np.asarray(noise.gps_velocity_m_s) * z[3:6],
+            )
         frames.append(SensorFrame(t_us, imu, gps=gps, **air))
     return frames
 
@@ -278,8 +333,9 @@ def wrap(angle: np.ndarray | float) -> np.ndarray | float:
 def random_nominal(rng: np.random.Generator) -> np.ndarray:
     """A flight-like nominal state: any attitude, 200 m/s mostly along body x, some wind."""
     x = np.zeros(N_NOMINAL)
-    rot = Rotation.from_euler("ZYX", [rng.uniform(-3, 3), rng.uniform(-0.5, 0.5),
-                                      rng.uniform(-1.0, 1.0)])
+    rot = Rotation.from_euler(
+        "ZYX", [rng.uniform(-3, 3), rng.uniform(-0.5, 0.5), rng.uniform(-1.0, 1.0)]
+    )
     x[NOM_Q] = rot.as_quat(scalar_first=True)
     wind = rng.normal(0.0, 8.0, 3)
     v_r_b = 200.0 * np.array([math.cos(0.1), 0.02, math.sin(0.1)]) + rng.normal(0, 5, 3)
@@ -294,17 +350,23 @@ def random_nominal(rng: np.random.Generator) -> np.ndarray:
 
 
 # ---------------------------------------------------------------- running the filter
-def known_start(truth: Truth, attitude_offset_rad: float = 0.0,
-                velocity_offset_m_s: float = 0.0) -> KnownState:
+def known_start(
+    truth: Truth, attitude_offset_rad: float = 0.0, velocity_offset_m_s: float = 0.0
+) -> KnownState:
     """The truth at t = 0, optionally offset, with sigmas that cover the offset."""
-    rot = truth.rotation[0] * Rotation.from_rotvec([attitude_offset_rad, -attitude_offset_rad,
-                                                    attitude_offset_rad])
+    rot = truth.rotation[0] * Rotation.from_rotvec(
+        [attitude_offset_rad, -attitude_offset_rad, attitude_offset_rad]
+    )
     return KnownState(
-        time_us=0, attitude_q=rot.as_quat(scalar_first=True),
+        time_us=0,
+        attitude_q=rot.as_quat(scalar_first=True),
         velocity_ned_m_s=truth.velocity_ned_m_s[0] + velocity_offset_m_s,
         position_ned_m=truth.position_ned_m[0].copy(),
         wind_ned_m_s=np.array(Manoeuvre().wind_ned_m_s),
-        attitude_sigma_rad=math.radians(0.5), velocity_sigma_m_s=1.0, position_sigma_m=1.0)
+        attitude_sigma_rad=math.radians(0.5),
+        velocity_sigma_m_s=1.0,
+        position_sigma_m=1.0,
+    )
 
 
 @dataclass(frozen=True)
@@ -324,8 +386,7 @@ class Run:
     final_state: object
 
 
-def run_filter(truth: Truth, frames: list[SensorFrame], state, params, first_index: int = 0
-               ) -> Run:
+def run_filter(truth: Truth, frames: list[SensorFrame], state, params, first_index: int = 0) -> Run:
     """Step the EKF through the frames (frame i is truth sample first_index + i)."""
     from autopilot.estimation.ekf import step
 
@@ -349,7 +410,7 @@ def run_filter(truth: Truth, frames: list[SensorFrame], state, params, first_ind
         err = np.concatenate([att[i], vel[i]])
         nees[i] = err @ np.linalg.solve(state.covariance[:6, :6], err)
         qn[i] = abs(float(np.linalg.norm(q)) - 1.0)
-    t = truth.t_s[first_index:first_index + n]
+    t = truth.t_s[first_index : first_index + n]
     return Run(t, att, eul, air, rates, vel, nees, qn, estimates, diagnostics, state)
 
 

@@ -50,8 +50,7 @@ def truth():
 @pytest.fixture(scope="module")
 def noisy_run(truth, ekf_params):
     frames = make_frames(truth, SensorNoise(), seed=1)
-    start = state_from_known(known_start(truth, math.radians(0.3), 0.5), ekf_params,
-                             frames[0].imu)
+    start = state_from_known(known_start(truth, math.radians(0.3), 0.5), ekf_params, frames[0].imu)
     return run_filter(truth, frames[1:], start, ekf_params, first_index=1)
 
 
@@ -64,8 +63,9 @@ def zero_noise_run(truth, params, attitude_offset_rad, velocity_offset_m_s):
     """Ideal sensors (no noise, no vane lag) and a filter told the vanes have no lag."""
     params = dataclasses.replace(params, vane_time_constant_s=0.0)
     frames = make_frames(truth, SensorNoise.zero(), seed=1)
-    start = state_from_known(known_start(truth, attitude_offset_rad, velocity_offset_m_s),
-                             params, frames[0].imu)
+    start = state_from_known(
+        known_start(truth, attitude_offset_rad, velocity_offset_m_s), params, frames[0].imu
+    )
     return run_filter(truth, frames[1:], start, params, first_index=1)
 
 
@@ -95,8 +95,13 @@ def test_zero_noise_innovations_tend_to_zero(zero_noise_truth, ekf_params):
     run = zero_noise_run(zero_noise_truth, ekf_params, math.radians(0.3), 0.5)
     last = np.nanmax(np.abs([d.innovations for d in run.diagnostics[-1250:]]), axis=0)
     first = np.nanmax(np.abs([d.innovations for d in run.diagnostics[:250]]), axis=0)
-    bounds = {Source.GPS: 5e-3, Source.BARO: 5e-3, Source.MAG: 1e-5, Source.PITOT: 1e-2,
-              Source.VANES: 1e-5}
+    bounds = {
+        Source.GPS: 5e-3,
+        Source.BARO: 5e-3,
+        Source.MAG: 1e-5,
+        Source.PITOT: 1e-2,
+        Source.VANES: 1e-5,
+    }
     for source, bound in bounds.items():
         part = INNOV_SLICE[source]
         assert last[part].max() < bound, source.name
@@ -138,8 +143,13 @@ def test_every_sample_is_fused_and_the_quaternion_stays_unit(noisy_run):
     unbiased innovations, each source is rejected at about the gate's 0.1 % rate (at most
     3x + 2), its mean NIS is near its dimension, and |q| = 1."""
     counts = noisy_run.final_state.rejections
-    for n, samples in ((counts.gps, 600), (counts.baro, 3000), (counts.mag, 3000),
-                       (counts.pitot, 3000), (counts.vanes, 3000)):
+    for n, samples in (
+        (counts.gps, 600),
+        (counts.baro, 3000),
+        (counts.mag, 3000),
+        (counts.pitot, 3000),
+        (counts.vanes, 3000),
+    ):
         assert n <= 3 * 0.001 * samples + 2
     after = noisy_run.t_s >= CONVERGED_S
     nis = np.array([d.nis for d in noisy_run.diagnostics])[after]
@@ -147,21 +157,28 @@ def test_every_sample_is_fused_and_the_quaternion_stays_unit(noisy_run):
         dim = INNOV_SLICE[source].stop - INNOV_SLICE[source].start
         assert 0.5 * dim < np.nanmean(nis[:, source]) < 1.5 * dim, source.name
     assert np.nanmax(noisy_run.quat_norm_error) < 1e-14
-    gps = [d.innovation(Source.GPS)[:3] for d in noisy_run.diagnostics
-           if d.status_of(Source.GPS) == FusionStatus.ACCEPTED]
+    gps = [
+        d.innovation(Source.GPS)[:3]
+        for d in noisy_run.diagnostics
+        if d.status_of(Source.GPS) == FusionStatus.ACCEPTED
+    ]
     assert np.abs(np.mean(gps, axis=0)).max() < 0.1  # m: no lag bias (v * 0.1 s = 20 m)
 
 
 def test_gps_outage_keeps_the_attitude(truth, ekf_params):
     """GIVEN a 10 s GPS outage in the manoeuvres (20 s to 30 s) WHEN filtered THEN the
     attitude error stays below 0.5 deg, and the first fix after it is fused, not rejected."""
-    frames = make_frames(truth, SensorNoise(), seed=2, options=FrameOptions(
-        gps_outage_s=(20.0, 30.0)))
+    frames = make_frames(
+        truth, SensorNoise(), seed=2, options=FrameOptions(gps_outage_s=(20.0, 30.0))
+    )
     start = state_from_known(known_start(truth), ekf_params, frames[0].imu)
     run = run_filter(truth, frames[1:], start, ekf_params, first_index=1)
     after = run.t_s >= CONVERGED_S
     assert np.degrees(np.abs(run.attitude_error_rad[after]).max()) <= 0.5
     assert np.degrees(np.abs(run.euler_error_rad[after]).max()) <= 0.5
-    first_fix = next(d for t, d in zip(run.t_s, run.diagnostics, strict=True)
-                     if t >= 30.0 and d.status_of(Source.GPS) != FusionStatus.ABSENT)
+    first_fix = next(
+        d
+        for t, d in zip(run.t_s, run.diagnostics, strict=True)
+        if t >= 30.0 and d.status_of(Source.GPS) != FusionStatus.ABSENT
+    )
     assert first_fix.status_of(Source.GPS) == FusionStatus.ACCEPTED

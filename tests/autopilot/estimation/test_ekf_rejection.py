@@ -28,32 +28,49 @@ def _corrupt(frame, case):
     """The frame with one sample corrupted, and the source that must reject it."""
     t = frame.time_us
     if case == "vane_spike_20deg":
-        return dataclasses.replace(frame, vanes=dataclasses.replace(
-            frame.vanes, alpha_rad=frame.vanes.alpha_rad + math.radians(20.0))), Source.VANES
+        return dataclasses.replace(
+            frame,
+            vanes=dataclasses.replace(
+                frame.vanes, alpha_rad=frame.vanes.alpha_rad + math.radians(20.0)
+            ),
+        ), Source.VANES
     if case == "vane_nan":
-        return dataclasses.replace(frame, vanes=dataclasses.replace(
-            frame.vanes, beta_rad=math.nan)), Source.VANES
+        return dataclasses.replace(
+            frame, vanes=dataclasses.replace(frame.vanes, beta_rad=math.nan)
+        ), Source.VANES
     if case == "mag_nan":
-        return dataclasses.replace(frame, mag=MagSample(
-            t, _nan_vector(frame.mag.field_b_gauss, 1))), Source.MAG
+        return dataclasses.replace(
+            frame, mag=MagSample(t, _nan_vector(frame.mag.field_b_gauss, 1))
+        ), Source.MAG
     if case == "mag_inf":
-        return dataclasses.replace(frame, mag=MagSample(
-            t, _nan_vector(frame.mag.field_b_gauss, 2, math.inf))), Source.MAG
+        return dataclasses.replace(
+            frame, mag=MagSample(t, _nan_vector(frame.mag.field_b_gauss, 2, math.inf))
+        ), Source.MAG
     if case == "baro_nan":
-        return dataclasses.replace(frame, baro=BaroSample(
-            t, math.nan, frame.baro.temperature_k)), Source.BARO
+        return dataclasses.replace(
+            frame, baro=BaroSample(t, math.nan, frame.baro.temperature_k)
+        ), Source.BARO
     if case == "pitot_nan":
         return dataclasses.replace(frame, pitot=PitotSample(t, math.nan)), Source.PITOT
     if case == "gps_nan":
-        return dataclasses.replace(frame, gps=dataclasses.replace(
-            frame.gps, velocity_ned_m_s=_nan_vector(frame.gps.velocity_ned_m_s))), Source.GPS
+        return dataclasses.replace(
+            frame,
+            gps=dataclasses.replace(
+                frame.gps, velocity_ned_m_s=_nan_vector(frame.gps.velocity_ned_m_s)
+            ),
+        ), Source.GPS
     if case == "gps_jump_100m":
-        return dataclasses.replace(frame, gps=dataclasses.replace(
-            frame.gps, position_ned_m=frame.gps.position_ned_m + 100.0)), Source.GPS
+        return dataclasses.replace(
+            frame,
+            gps=dataclasses.replace(frame.gps, position_ned_m=frame.gps.position_ned_m + 100.0),
+        ), Source.GPS
     if case == "gps_stale_1s":
-        return dataclasses.replace(frame, gps=GpsSample(
-            frame.gps.time_us - 1_000_000, frame.gps.position_ned_m,
-            frame.gps.velocity_ned_m_s)), Source.GPS
+        return dataclasses.replace(
+            frame,
+            gps=GpsSample(
+                frame.gps.time_us - 1_000_000, frame.gps.position_ned_m, frame.gps.velocity_ned_m_s
+            ),
+        ), Source.GPS
     raise ValueError(case)
 
 
@@ -81,8 +98,17 @@ def _angles(est):
     return np.array([est.alpha_rad, est.beta_rad, est.phi_rad, est.theta_rad, est.psi_rad])
 
 
-CASES = ["vane_spike_20deg", "vane_nan", "mag_nan", "mag_inf", "baro_nan", "pitot_nan",
-         "gps_nan", "gps_jump_100m", "gps_stale_1s"]
+CASES = [
+    "vane_spike_20deg",
+    "vane_nan",
+    "mag_nan",
+    "mag_inf",
+    "baro_nan",
+    "pitot_nan",
+    "gps_nan",
+    "gps_jump_100m",
+    "gps_stale_1s",
+]
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -96,8 +122,7 @@ def test_bad_sample_is_rejected_counted_and_not_fused(converged, ekf_params, cas
     assert diag.status_of(source) == EXPECTED_STATUS.get(case, FusionStatus.REJECTED_NONFINITE)
     assert diag.rejected(source)
     before, after = state.rejections.as_tuple(), new_state.rejections.as_tuple()
-    assert [a - b for a, b in zip(after, before, strict=True)] == [
-        int(s == source) for s in Source]
+    assert [a - b for a, b in zip(after, before, strict=True)] == [int(s == source) for s in Source]
     without = dataclasses.replace(bad, **{source.name.lower(): None})
     ref_state, ref_estimate, _ = step(state, without, ekf_params)
     np.testing.assert_array_equal(new_state.nominal, ref_state.nominal)
@@ -125,9 +150,12 @@ def test_nan_imu_sample_is_rejected_and_the_last_one_held(converged, ekf_params)
     and within 0.05 deg of the normal frame's."""
     state, _, frames = converged
     frame = frames[SPIKE_FRAME]
-    bad = dataclasses.replace(frame, imu=ImuSample(
-        frame.time_us, frame.imu.specific_force_b_m_s2,
-        _nan_vector(frame.imu.omega_b_rad_s, 0)))
+    bad = dataclasses.replace(
+        frame,
+        imu=ImuSample(
+            frame.time_us, frame.imu.specific_force_b_m_s2, _nan_vector(frame.imu.omega_b_rad_s, 0)
+        ),
+    )
     new_state, estimate, diag = step(state, bad, ekf_params)
     _, normal, _ = step(state, frame, ekf_params)
     assert diag.status_of(Source.IMU) == FusionStatus.REJECTED_NONFINITE

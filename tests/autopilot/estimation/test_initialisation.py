@@ -78,10 +78,11 @@ def test_start_gathers_samples_across_frames(ekf_params):
     truth = flight(0.1, Manoeuvre(onset_s=100.0))
     frames = make_frames(truth, SensorNoise(), seed=7)
     full = frames[0]
-    split = [SensorFrame(full.time_us, full.imu, mag=full.mag),
-             SensorFrame(frames[1].time_us, frames[1].imu, baro=full.baro),
-             SensorFrame(frames[2].time_us, frames[2].imu, pitot=full.pitot,
-                         vanes=full.vanes)]
+    split = [
+        SensorFrame(full.time_us, full.imu, mag=full.mag),
+        SensorFrame(frames[1].time_us, frames[1].imu, baro=full.baro),
+        SensorFrame(frames[2].time_us, frames[2].imu, pitot=full.pitot, vanes=full.vanes),
+    ]
     state = uninitialised_state(ekf_params)
     started = []
     for frame in split:
@@ -89,8 +90,9 @@ def test_start_gathers_samples_across_frames(ekf_params):
         started.append(state.initialised)
     assert started == [False, False, True]
     assert state.time_us == split[2].time_us and estimate.healthy
-    euler_error = np.array([estimate.phi_rad, estimate.theta_rad,
-                            estimate.psi_rad]) - truth.euler_rad[2]
+    euler_error = (
+        np.array([estimate.phi_rad, estimate.theta_rad, estimate.psi_rad]) - truth.euler_rad[2]
+    )
     assert np.all(np.abs(euler_error) < np.radians([0.5, 0.5, 2.0]))
     assert merge_pending(None, split[0]) is split[0]
 

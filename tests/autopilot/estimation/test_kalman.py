@@ -79,8 +79,7 @@ def test_update_rejects_above_the_gate():
     P = spd(rng, N_ERROR, 1e-4)
     _, H = vane_model(random_nominal(rng))
     x = np.zeros(N_ERROR)
-    x_new, P_new, nis, accepted = update(x, P, np.array([0.3, 0.0]), np.full(2, 3e-6), H,
-                                         13.8)
+    x_new, P_new, nis, accepted = update(x, P, np.array([0.3, 0.0]), np.full(2, 3e-6), H, 13.8)
     assert not accepted and nis > 13.8
     np.testing.assert_array_equal(x_new, x)
     np.testing.assert_array_equal(P_new, P)
@@ -91,8 +90,9 @@ def test_predict_with_the_error_transition_equals_filterpy(seed):
     """GIVEN the sparse error-state F of a random flight state and a diagonal Q WHEN
     predicted THEN P equals filterpy.kalman.predict's to 1e-10 relative."""
     rng = np.random.default_rng(seed)
-    F = error_transition(np.linalg.qr(rng.normal(size=(3, 3)))[0], rng.normal(0, 1, 3),
-                         rng.normal(0, 10, 3), 0.004)
+    F = error_transition(
+        np.linalg.qr(rng.normal(size=(3, 3)))[0], rng.normal(0, 1, 3), rng.normal(0, 10, 3), 0.004
+    )
     P, Q = spd(rng, N_ERROR), np.diag(rng.uniform(1e-9, 1e-6, N_ERROR))
     x = rng.normal(size=N_ERROR)
     ours = predict(x, P, F, Q)

@@ -53,8 +53,14 @@ def boxplus(x: np.ndarray, dx: np.ndarray) -> np.ndarray:
     out = x.copy()
     rot = Rotation.from_quat(x[NOM_Q], scalar_first=True) * Rotation.from_rotvec(dx[ERR_TH])
     out[NOM_Q] = rot.as_quat(scalar_first=True)
-    for nom, err in ((NOM_V, ERR_V), (NOM_P, ERR_P), (NOM_BG, ERR_BG), (NOM_BA, ERR_BA),
-                     (NOM_WIND, ERR_WIND), (NOM_BM, ERR_BM)):
+    for nom, err in (
+        (NOM_V, ERR_V),
+        (NOM_P, ERR_P),
+        (NOM_BG, ERR_BG),
+        (NOM_BA, ERR_BA),
+        (NOM_WIND, ERR_WIND),
+        (NOM_BM, ERR_BM),
+    ):
         out[nom] += dx[err]
     out[NOM_BH] += dx[ERR_BH]
     return out
@@ -66,8 +72,14 @@ def boxminus(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     ra = Rotation.from_quat(a[NOM_Q], scalar_first=True)
     rb = Rotation.from_quat(b[NOM_Q], scalar_first=True)
     dx[ERR_TH] = (rb.inv() * ra).as_rotvec()
-    for nom, err in ((NOM_V, ERR_V), (NOM_P, ERR_P), (NOM_BG, ERR_BG), (NOM_BA, ERR_BA),
-                     (NOM_WIND, ERR_WIND), (NOM_BM, ERR_BM)):
+    for nom, err in (
+        (NOM_V, ERR_V),
+        (NOM_P, ERR_P),
+        (NOM_BG, ERR_BG),
+        (NOM_BA, ERR_BA),
+        (NOM_WIND, ERR_WIND),
+        (NOM_BM, ERR_BM),
+    ):
         dx[err] = a[nom] - b[nom]
     dx[ERR_BH] = a[NOM_BH] - b[NOM_BH]
     return dx
@@ -113,8 +125,9 @@ def test_measurement_values_match_their_definitions():
     vanes, _ = vane_model(x)
     assert vanes[0] == pytest.approx(math.atan2(w, u), abs=1e-14)
     assert vanes[1] == pytest.approx(math.asin(v / math.sqrt(u * u + v * v + w * w)), abs=1e-14)
-    np.testing.assert_allclose(mag_model(x, FIELD)[0], rot.inv().apply(FIELD) + x[NOM_BM],
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        mag_model(x, FIELD)[0], rot.inv().apply(FIELD) + x[NOM_BM], atol=1e-15
+    )
     assert baro_model(x)[0][0] == pytest.approx(-x[NOM_P][2] + x[NOM_BH], abs=1e-9)
 
 
@@ -139,8 +152,9 @@ def test_error_transition_matches_finite_differences(seed):
     dt = 0.004
 
     def propagated(state):
-        out, *_ = propagate_nominal(state, omega_m - state[NOM_BG], force_m - state[NOM_BA],
-                                    dt, 9.80665)
+        out, *_ = propagate_nominal(
+            state, omega_m - state[NOM_BG], force_m - state[NOM_BA], dt, 9.80665
+        )
         return out
 
     base = propagated(x)
@@ -148,8 +162,9 @@ def test_error_transition_matches_finite_differences(seed):
     for i in range(N_ERROR):
         d = np.zeros(N_ERROR)
         d[i] = EPS
-        numeric[:, i] = (boxminus(propagated(boxplus(x, d)), base)
-                         - boxminus(propagated(boxplus(x, -d)), base)) / (2 * EPS)
+        numeric[:, i] = (
+            boxminus(propagated(boxplus(x, d)), base) - boxminus(propagated(boxplus(x, -d)), base)
+        ) / (2 * EPS)
     _, r_mid, _, _ = propagate_nominal(x, omega_m - x[NOM_BG], force_m - x[NOM_BA], dt, 9.80665)
     F = error_transition(r_mid, omega_m - x[NOM_BG], force_m - x[NOM_BA], dt)
     second_order = 2.0 * dt**2 * max(1.0, float(np.linalg.norm(force_m)))
@@ -201,7 +216,9 @@ def test_air_angle_rates_match_the_trajectory():
         x[NOM_WIND] = Manoeuvre().wind_ned_m_s
         rates = air_angle_rates(x, truth.omega_b_rad_s[k], truth.force_b_m_s2[k], 9.80665)
         dt = t[k + 1] - t[k - 1]
-        assert rates[0] == pytest.approx((truth.alpha_rad[k + 1] - truth.alpha_rad[k - 1]) / dt,
-                                         abs=1e-4)
-        assert rates[1] == pytest.approx((truth.beta_rad[k + 1] - truth.beta_rad[k - 1]) / dt,
-                                         abs=1e-4)
+        assert rates[0] == pytest.approx(
+            (truth.alpha_rad[k + 1] - truth.alpha_rad[k - 1]) / dt, abs=1e-4
+        )
+        assert rates[1] == pytest.approx(
+            (truth.beta_rad[k + 1] - truth.beta_rad[k - 1]) / dt, abs=1e-4
+        )

@@ -78,10 +78,18 @@ def test_observer_gain_set_in_flight_moves_neither_estimate_nor_surfaces(turn, n
     unshifted_state = dataclasses.replace(turn.state, controller_gains=law.gains)
     _, unshifted = flight_step(unshifted_state, frame, turn.target, law)
     x_now, x_last = _x(kept.estimate, name), _x(turn.last.estimate, name)
-    np.testing.assert_allclose(unshifted.diagnostics[m_out] - kept.diagnostics[m_out],
-                               dc * _cubic(x_now), rtol=0, atol=1e-12)
-    np.testing.assert_allclose(shifted.diagnostics[m_out] - kept.diagnostics[m_out],
-                               dc * (_cubic(x_now) - _cubic(x_last)), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        unshifted.diagnostics[m_out] - kept.diagnostics[m_out],
+        dc * _cubic(x_now),
+        rtol=0,
+        atol=1e-12,
+    )
+    np.testing.assert_allclose(
+        shifted.diagnostics[m_out] - kept.diagnostics[m_out],
+        dc * (_cubic(x_now) - _cubic(x_last)),
+        rtol=0,
+        atol=1e-12,
+    )
     if name == "NDO_L1":  # the roll-rate virtual command the reviewer saw jump by 62 deg/s
         jump = unshifted.diagnostics[ct.OUT_X2C_BAR] - kept.diagnostics[ct.OUT_X2C_BAR]
         assert abs(math.degrees(jump[0])) > 50.0
@@ -105,10 +113,11 @@ def test_a_set_that_is_no_observer_gain_leaves_the_controller_state(turn):
 
 
 # ---------------------------------------------------------------- 2: surface limits
-@pytest.mark.parametrize(("name", "axis", "deg", "command_deg"),
-                         [("LIM_AIL_DEG", 1, 15.0, 21.0), ("LIM_ELEV_DEG", 0, 30.0, 28.0)])
-def test_surface_limit_moves_the_onboard_actuator_model_too(tsmc_law, name, axis, deg,
-                                                            command_deg):
+@pytest.mark.parametrize(
+    ("name", "axis", "deg", "command_deg"),
+    [("LIM_AIL_DEG", 1, 15.0, 21.0), ("LIM_ELEV_DEG", 0, 30.0, 28.0)],
+)
+def test_surface_limit_moves_the_onboard_actuator_model_too(tsmc_law, name, axis, deg, command_deg):
     """GIVEN the shipped limits (elevator 25, aileron 21.5, rudder 30 deg)
     WHEN one surface's LIM_* is set (aileron lowered to 15, elevator raised to 30 deg)
     and the onboard actuator model is driven for 2 s by a command inside the old limit
@@ -164,10 +173,16 @@ def test_ntd_refusal_is_at_the_analytic_threshold(tsmc_law):
 
 
 # ---------------------------------------------------------------- 4: the paper's conditions
-@pytest.mark.parametrize(("name", "bound", "above"),
-                         [("CTL_K1_AOA", 1.0, 1.0 + 1e-6), ("CTL_K1_ROLL", 1.0, 1.5),
-                          ("CTL_K2_P", 0.0, 1e-6), ("CTL_K2_R", 0.0, 0.5),
-                          ("TSMC_K3_Q", 0.0, 1e-6)])
+@pytest.mark.parametrize(
+    ("name", "bound", "above"),
+    [
+        ("CTL_K1_AOA", 1.0, 1.0 + 1e-6),
+        ("CTL_K1_ROLL", 1.0, 1.5),
+        ("CTL_K2_P", 0.0, 1e-6),
+        ("CTL_K2_R", 0.0, 0.5),
+        ("TSMC_K3_Q", 0.0, 1e-6),
+    ],
+)
 def test_paper_conditions_are_strict(tsmc_law, name, bound, above):
     """GIVEN the paper's conditions k1 > 1, k2 > 0, k3 > 0
     WHEN a gain is set to its bound and to just above it

@@ -62,16 +62,19 @@ def test_resuming_after_a_hold_reengages_bumplessly(turn, ap_config, cause, monk
     assert d[ct.OUT_VALID] == 1.0 and new.held_steps == 0
     inp = controller_input(out.estimate, turn.target, held.surfaces_rad, held.throttle_frac)
     terms = evaluate_onboard_model(ct.ControllerInput(*inp), ap_config.onboard_model)
-    x2 = inp[ct.IN_P:ct.IN_R + 1]
-    np.testing.assert_allclose(d[ct.OUT_M1], -(terms.f1_rad_s + terms.g1 @ x2),
-                               rtol=0, atol=1e-9)
+    x2 = inp[ct.IN_P : ct.IN_R + 1]
+    np.testing.assert_allclose(d[ct.OUT_M1], -(terms.f1_rad_s + terms.g1 @ x2), rtol=0, atol=1e-9)
     np.testing.assert_allclose(
-        d[ct.OUT_M2], -(terms.f2_rad_s2 + terms.g2_rad_s2_per_rad @ held.surfaces_rad),
-        rtol=0, atol=1e-9)
+        d[ct.OUT_M2],
+        -(terms.f2_rad_s2 + terms.g2_rad_s2_per_rad @ held.surfaces_rad),
+        rtol=0,
+        atol=1e-9,
+    )
     dt, tau = turn.law.dt_s, turn.law.gains[ct.GN_E2DOT_TAU]
     assert tau == 0.002 and turn.law.gains[ct.GN_E2DOT_SOURCE] == ct.E2DOT_MEASURED
-    np.testing.assert_allclose(d[ct.OUT_E2DOT], (1 - math.exp(-dt / tau)) * d[ct.OUT_E2] / dt,
-                               rtol=1e-12, atol=0)
+    np.testing.assert_allclose(
+        d[ct.OUT_E2DOT], (1 - math.exp(-dt / tau)) * d[ct.OUT_E2] / dt, rtol=1e-12, atol=0
+    )
     assert np.abs(np.degrees(d[ct.OUT_CMD] - held.surfaces_rad)).max() < 1.0
 
 
@@ -88,7 +91,8 @@ def test_a_hold_of_one_step_flies_on_with_the_kept_state(turn, cause, monkeypatc
     law = turn.law
     inp = controller_input(out.estimate, turn.target, held.surfaces_rad, held.throttle_frac)
     expected_state, expected = attitude_controller.tsmc_step_kernel(
-        turn.state.controller, inp, law.dt_s, law.gains, law.model, law.morelli)
+        turn.state.controller, inp, law.dt_s, law.gains, law.model, law.morelli
+    )
     np.testing.assert_array_equal(out.diagnostics, expected)
     np.testing.assert_array_equal(new.controller, expected_state)
     assert new.held_steps == 0
@@ -102,10 +106,10 @@ def test_a_flight_without_holds_is_the_kernel_chain(engaged):
     for k in range(engaged.k, engaged.k + 150):
         prev = state
         state, out = flight_step(prev, engaged.frames[k], engaged.target, law)
-        inp = controller_input(out.estimate, engaged.target, prev.surfaces_rad,
-                               prev.throttle_frac)
+        inp = controller_input(out.estimate, engaged.target, prev.surfaces_rad, prev.throttle_frac)
         expected_state, expected = attitude_controller.tsmc_step_kernel(
-            prev.controller, inp, law.dt_s, law.gains, law.model, law.morelli)
+            prev.controller, inp, law.dt_s, law.gains, law.model, law.morelli
+        )
         np.testing.assert_array_equal(out.diagnostics, expected)
         np.testing.assert_array_equal(state.controller, expected_state)
         assert state.held_steps == 0 and state.controller_gains is law.gains

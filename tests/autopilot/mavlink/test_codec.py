@@ -60,17 +60,24 @@ def plant_frame(rng, time_us=T_US, without=()):
         baro=plant.BaroSample(time_us, 61640.2 + rng.normal(0, 5), 262.15 + rng.normal(0, 1)),
         pitot=plant.PitotSample(time_us, 24000.0 + rng.normal(0, 50)),
         vanes=plant.VaneSample(time_us, rng.normal(0, 0.1), rng.normal(0, 0.05)),
-        gps=plant.GpsSample(time_us - 120_000, rng.uniform(-5000, 5000, 3) - [0, 0, 4000],
-                            rng.normal(0, 100, 3)),
+        gps=plant.GpsSample(
+            time_us - 120_000, rng.uniform(-5000, 5000, 3) - [0, 0, 4000], rng.normal(0, 100, 3)
+        ),
     )
-    return plant.SensorFrame(**{name: getattr(frame, name) for name in
-                                ("time_us", "imu", "mag", "baro", "pitot", "vanes", "gps")
-                                if name not in without})
+    return plant.SensorFrame(
+        **{
+            name: getattr(frame, name)
+            for name in ("time_us", "imu", "mag", "baro", "pitot", "vanes", "gps")
+            if name not in without
+        }
+    )
 
 
 def received(frame, mav):
-    return {m.get_type(): plant_to_autopilot(m, mav)
-            for m in plant_codec.encode_sensor_frame(frame, PLANT_ORIGIN)}
+    return {
+        m.get_type(): plant_to_autopilot(m, mav)
+        for m in plant_codec.encode_sensor_frame(frame, PLANT_ORIGIN)
+    }
 
 
 # ---------------------------------------------------------------- plant -> autopilot
@@ -80,26 +87,28 @@ def test_a_plant_frame_reassembles_in_the_dialect_within_wire_precision(mav):
     for _ in range(20):
         sent = plant_frame(rng)
         msgs = received(sent, mav)
-        got = codec.assemble_frame(msgs["HIL_SENSOR"], aoa_ssa=msgs["AOA_SSA"],
-                                   hil_gps=msgs["HIL_GPS"], home=HOME)
+        got = codec.assemble_frame(
+            msgs["HIL_SENSOR"], aoa_ssa=msgs["AOA_SSA"], hil_gps=msgs["HIL_GPS"], home=HOME
+        )
         assert got.time_us == got.imu.time_us == got.mag.time_us == sent.time_us
-        np.testing.assert_allclose(got.imu.specific_force_b_m_s2,
-                                   sent.imu.specific_force_b_m_s2, rtol=1e-6)
+        np.testing.assert_allclose(
+            got.imu.specific_force_b_m_s2, sent.imu.specific_force_b_m_s2, rtol=1e-6
+        )
         np.testing.assert_allclose(got.imu.omega_b_rad_s, sent.imu.omega_b_rad_s, rtol=1e-6)
         np.testing.assert_allclose(got.mag.field_b_gauss, sent.mag.field_b_gauss, rtol=1e-6)
-        assert got.baro.static_pressure_pa == pytest.approx(sent.baro.static_pressure_pa,
-                                                            rel=1e-6)
+        assert got.baro.static_pressure_pa == pytest.approx(sent.baro.static_pressure_pa, rel=1e-6)
         assert got.baro.temperature_k == pytest.approx(sent.baro.temperature_k, abs=1e-4)
         assert got.pitot.differential_pressure_pa == pytest.approx(
-            sent.pitot.differential_pressure_pa, rel=1e-6)
+            sent.pitot.differential_pressure_pa, rel=1e-6
+        )
         assert got.vanes.time_us == sent.vanes.time_us
         assert got.vanes.alpha_rad == pytest.approx(sent.vanes.alpha_rad, rel=1e-6, abs=1e-9)
         assert got.vanes.beta_rad == pytest.approx(sent.vanes.beta_rad, rel=1e-6, abs=1e-9)
         assert got.gps.time_us == sent.gps.time_us < got.time_us  # the fix is late
-        np.testing.assert_allclose(got.gps.position_ned_m, sent.gps.position_ned_m,
-                                   atol=LAT_LSB_M)
-        np.testing.assert_allclose(got.gps.velocity_ned_m_s, sent.gps.velocity_ned_m_s,
-                                   atol=0.005 + 1e-9)
+        np.testing.assert_allclose(got.gps.position_ned_m, sent.gps.position_ned_m, atol=LAT_LSB_M)
+        np.testing.assert_allclose(
+            got.gps.velocity_ned_m_s, sent.gps.velocity_ned_m_s, atol=0.005 + 1e-9
+        )
 
 
 @pytest.mark.parametrize("drop", [("mag",), ("baro",), ("pitot",), ("mag", "baro", "pitot")])
@@ -113,9 +122,22 @@ def test_sensors_without_their_bits_decode_as_none(mav, drop):
 
 def test_baro_without_the_temperature_bit_has_nan_temperature(mav):
     msg = mav.MAVLink_hil_sensor_message(
-        time_usec=5, xacc=0, yacc=0, zacc=0, xgyro=0, ygyro=0, zgyro=0, xmag=0, ymag=0, zmag=0,
-        abs_pressure=1013.25, diff_pressure=0, pressure_alt=0, temperature=15.0,
-        fields_updated=0x3F | mav.HIL_SENSOR_UPDATED_ABS_PRESSURE | mav.HIL_SENSOR_UPDATED_XMAG)
+        time_usec=5,
+        xacc=0,
+        yacc=0,
+        zacc=0,
+        xgyro=0,
+        ygyro=0,
+        zgyro=0,
+        xmag=0,
+        ymag=0,
+        zmag=0,
+        abs_pressure=1013.25,
+        diff_pressure=0,
+        pressure_alt=0,
+        temperature=15.0,
+        fields_updated=0x3F | mav.HIL_SENSOR_UPDATED_ABS_PRESSURE | mav.HIL_SENSOR_UPDATED_XMAG,
+    )
     imu, mag, baro, pitot = codec.decode_hil_sensor(msg)
     assert (mag, pitot) == (None, None)  # one mag bit of three is not a mag sample
     assert baro.static_pressure_pa == pytest.approx(101325.0)
@@ -123,8 +145,7 @@ def test_baro_without_the_temperature_bit_has_nan_temperature(mav):
 
 
 def test_a_frame_of_imu_only_assembles_with_nothing_else(mav):
-    sent = plant_frame(np.random.default_rng(13),
-                       without=("mag", "baro", "pitot", "vanes", "gps"))
+    sent = plant_frame(np.random.default_rng(13), without=("mag", "baro", "pitot", "vanes", "gps"))
     msgs = received(sent, mav)
     assert list(msgs) == ["HIL_SENSOR"]
     got = codec.assemble_frame(msgs["HIL_SENSOR"])
@@ -146,8 +167,20 @@ def test_longitude_differences_wrap_across_the_antimeridian():
 
 def test_gps_without_home_is_its_own_origin_and_without_3d_fix_is_none(mav):
     msg = mav.MAVLink_hil_gps_message(
-        time_usec=7, fix_type=3, lat=473977000, lon=85456000, alt=4_000_000, eph=80, epv=120,
-        vel=100, vn=100, ve=0, vd=-50, cog=0, satellites_visible=12)
+        time_usec=7,
+        fix_type=3,
+        lat=473977000,
+        lon=85456000,
+        alt=4_000_000,
+        eph=80,
+        epv=120,
+        vel=100,
+        vn=100,
+        ve=0,
+        vd=-50,
+        cog=0,
+        satellites_visible=12,
+    )
     fix = codec.decode_hil_gps(msg, None)
     np.testing.assert_allclose(fix.position_ned_m, [0.0, 0.0, -4000.0])
     np.testing.assert_allclose(fix.velocity_ned_m_s, [1.0, 0.0, -0.5])
@@ -160,17 +193,32 @@ def test_aoa_ssa_time_comes_from_the_message_unless_given(mav):
     msg = mav.MAVLink_aoa_ssa_message(time_usec=123, AOA=10.0, SSA=-2.0)
     vane = codec.decode_aoa_ssa(msg)
     assert (vane.time_us, vane.alpha_rad, vane.beta_rad) == (
-        123, pytest.approx(math.radians(10.0)), pytest.approx(math.radians(-2.0)))
+        123,
+        pytest.approx(math.radians(10.0)),
+        pytest.approx(math.radians(-2.0)),
+    )
     assert codec.decode_aoa_ssa(msg, time_us=456).time_us == 456
 
 
 def test_plant_truth_decodes_in_the_dialect(mav):
     """GIVEN the plant's HIL_STATE_QUATERNION WHEN decoded THEN SI values within the LSBs."""
     q = np.array([0.9, 0.1, -0.2, 0.3]) / np.linalg.norm([0.9, 0.1, -0.2, 0.3])
-    pos, vel, f_b = np.array([1234.5, -678.9, -4000.0]), np.array([199.0, -3.0, 1.5]), np.array(
-        [0.3, 0.5, -9.7])
-    msg = plant_codec.encode_truth(T_US, q, np.array([0.1, -0.2, 0.3]), pos, vel, 200.0, f_b,
-                                   PLANT_ORIGIN, indicated_airspeed_m_s=161.2)
+    pos, vel, f_b = (
+        np.array([1234.5, -678.9, -4000.0]),
+        np.array([199.0, -3.0, 1.5]),
+        np.array([0.3, 0.5, -9.7]),
+    )
+    msg = plant_codec.encode_truth(
+        T_US,
+        q,
+        np.array([0.1, -0.2, 0.3]),
+        pos,
+        vel,
+        200.0,
+        f_b,
+        PLANT_ORIGIN,
+        indicated_airspeed_m_s=161.2,
+    )
     truth = codec.decode_truth(plant_to_autopilot(msg, mav), HOME)
     assert truth.time_us == T_US
     np.testing.assert_allclose(truth.quaternion_bn, q, rtol=1e-6)
@@ -201,9 +249,13 @@ def test_actuator_positions_without_throttle_give_nan_throttle(mav):
 def test_surface_command_reaches_the_plant_normalised_by_the_limits(mav):
     """GIVEN a command at fractions of the limits WHEN sent THEN those fractions, and the plant
     decodes the same radians."""
-    cmd = SurfaceCommand(time_us=T_US, elevator_rad=-0.5 * LIMITS_RAD[0],
-                         aileron_rad=0.25 * LIMITS_RAD[1], rudder_rad=LIMITS_RAD[2],
-                         throttle_frac=0.62)
+    cmd = SurfaceCommand(
+        time_us=T_US,
+        elevator_rad=-0.5 * LIMITS_RAD[0],
+        aileron_rad=0.25 * LIMITS_RAD[1],
+        rudder_rad=LIMITS_RAD[2],
+        throttle_frac=0.62,
+    )
     msg = codec.encode_surface_command(cmd, LIMITS_RAD)
     assert msg.mode & mav.MAV_MODE_FLAG_HIL_ENABLED and msg.flags == 0
     parsed = autopilot_to(msg, stock, mav)
@@ -217,8 +269,9 @@ def test_surface_command_reaches_the_plant_normalised_by_the_limits(mav):
 
 
 def test_a_nan_command_is_carried_faithfully_and_refused_by_the_plant(mav):
-    cmd = SurfaceCommand(time_us=1, elevator_rad=math.nan, aileron_rad=0.0, rudder_rad=0.0,
-                         throttle_frac=0.5)
+    cmd = SurfaceCommand(
+        time_us=1, elevator_rad=math.nan, aileron_rad=0.0, rudder_rad=0.0, throttle_frac=0.5
+    )
     parsed = autopilot_to(codec.encode_surface_command(cmd, LIMITS_RAD), stock, mav)
     _, got = plant_codec.decode_actuator_controls(parsed, LIMITS_RAD)
     with pytest.raises(plant.InvalidCommandError, match="elevator"):
@@ -226,17 +279,28 @@ def test_a_nan_command_is_carried_faithfully_and_refused_by_the_plant(mav):
 
 
 def test_bad_limits_are_refused():
-    cmd = SurfaceCommand(time_us=1, elevator_rad=0.0, aileron_rad=0.0, rudder_rad=0.0,
-                         throttle_frac=0.5)
+    cmd = SurfaceCommand(
+        time_us=1, elevator_rad=0.0, aileron_rad=0.0, rudder_rad=0.0, throttle_frac=0.5
+    )
     with pytest.raises(ValueError):
         codec.encode_surface_command(cmd, [0.4, -0.1, 0.5])
 
 
 # ---------------------------------------------------------------- autopilot -> GCS
 def estimate(**changes):
-    values = dict(time_us=T_US, alpha_rad=0.05, beta_rad=0.0, phi_rad=0.0, theta_rad=0.05,
-                  psi_rad=3.5, omega_b_rad_s=np.array([0.01, -0.02, 0.03]), airspeed_m_s=200.0,
-                  altitude_m=4000.0, qbar_pa=16412.0, variance=np.zeros(11))
+    values = dict(
+        time_us=T_US,
+        alpha_rad=0.05,
+        beta_rad=0.0,
+        phi_rad=0.0,
+        theta_rad=0.05,
+        psi_rad=3.5,
+        omega_b_rad_s=np.array([0.01, -0.02, 0.03]),
+        airspeed_m_s=200.0,
+        altitude_m=4000.0,
+        qbar_pa=16412.0,
+        variance=np.zeros(11),
+    )
     values.update(changes)
     return StateEstimate(**values)
 
@@ -246,8 +310,9 @@ def test_attitude_carries_euler_angles_and_rates_with_yaw_wrapped(mav):
     assert msg.time_boot_ms == 4000
     assert (msg.roll, msg.pitch) == (0.0, pytest.approx(0.05))
     assert msg.yaw == pytest.approx(3.5 - 2 * math.pi, rel=1e-6)
-    np.testing.assert_allclose([msg.rollspeed, msg.pitchspeed, msg.yawspeed],
-                               [0.01, -0.02, 0.03], rtol=1e-6)
+    np.testing.assert_allclose(
+        [msg.rollspeed, msg.pitchspeed, msg.yawspeed], [0.01, -0.02, 0.03], rtol=1e-6
+    )
 
 
 def test_vfr_hud_in_level_flight(mav):
@@ -271,18 +336,36 @@ def test_climb_rate_of_a_climb_at_gamma():
 def test_aoa_ssa_telemetry_is_in_degrees(mav):
     msg = autopilot_to(codec.encode_aoa_ssa(T_US, estimate(beta_rad=-0.01)), mav, mav)
     assert (msg.time_usec, msg.AOA, msg.SSA) == (
-        T_US, pytest.approx(math.degrees(0.05)), pytest.approx(math.degrees(-0.01)))
+        T_US,
+        pytest.approx(math.degrees(0.05)),
+        pytest.approx(math.degrees(-0.01)),
+    )
 
 
 def test_controller_status_round_trips_through_the_dialect(mav):
     """GIVEN plain arrays WHEN sent as F16_CONTROLLER_STATUS THEN they come back (float32)."""
     rng = np.random.default_rng(14)
-    arrays = {name: rng.normal(0, 1, 3) for name in (
-        "target_rad", "y_c_rad", "e1_rad", "s", "m1_hat", "m2_hat", "u1_rad", "u2_rad",
-        "surface_cmd_rad")}
+    arrays = {
+        name: rng.normal(0, 1, 3)
+        for name in (
+            "target_rad",
+            "y_c_rad",
+            "e1_rad",
+            "s",
+            "m1_hat",
+            "m2_hat",
+            "u1_rad",
+            "u2_rad",
+            "surface_cmd_rad",
+        )
+    }
     msg = codec.encode_controller_status(
-        time_us=T_US, controller=mav.F16_CONTROLLER_BASELINE, mode=mav.F16_FLIGHT_MODE_HOLD,
-        rejected_samples=70000, **arrays)
+        time_us=T_US,
+        controller=mav.F16_CONTROLLER_BASELINE,
+        mode=mav.F16_FLIGHT_MODE_HOLD,
+        rejected_samples=70000,
+        **arrays,
+    )
     msg = autopilot_to(msg, mav, mav)
     assert msg.get_msgId() == 52500
     got = codec.decode_controller_status(msg)
@@ -294,17 +377,31 @@ def test_controller_status_round_trips_through_the_dialect(mav):
 
 
 def test_controller_status_refuses_arrays_of_the_wrong_length():
-    arrays = dict.fromkeys(("target_rad", "y_c_rad", "e1_rad", "s", "m1_hat", "m2_hat",
-                            "u1_rad", "u2_rad", "surface_cmd_rad"), (0.0, 0.0, 0.0))
+    arrays = dict.fromkeys(
+        (
+            "target_rad",
+            "y_c_rad",
+            "e1_rad",
+            "s",
+            "m1_hat",
+            "m2_hat",
+            "u1_rad",
+            "u2_rad",
+            "surface_cmd_rad",
+        ),
+        (0.0, 0.0, 0.0),
+    )
     arrays["s"] = (0.0, 0.0)
     with pytest.raises(ValueError, match="s needs 3"):
-        codec.encode_controller_status(time_us=0, controller=0, mode=0, rejected_samples=0,
-                                       **arrays)
+        codec.encode_controller_status(
+            time_us=0, controller=0, mode=0, rejected_samples=0, **arrays
+        )
 
 
 def test_heartbeat_says_fixed_wing_armed_mode_and_failsafe(mav):
-    msg = autopilot_to(codec.encode_heartbeat(armed=True, mode=mav.F16_FLIGHT_MODE_HOLD,
-                                              critical=True), mav, mav)
+    msg = autopilot_to(
+        codec.encode_heartbeat(armed=True, mode=mav.F16_FLIGHT_MODE_HOLD, critical=True), mav, mav
+    )
     assert (msg.type, msg.autopilot) == (mav.MAV_TYPE_FIXED_WING, mav.MAV_AUTOPILOT_GENERIC)
     assert msg.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED
     assert msg.base_mode & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
@@ -314,12 +411,22 @@ def test_heartbeat_says_fixed_wing_armed_mode_and_failsafe(mav):
     assert idle.system_status == mav.MAV_STATE_STANDBY
 
 
-@pytest.mark.parametrize(("fresh", "estimate_ok", "healthy"), [
-    (True, True, True), (False, True, False), (True, False, False)])
+@pytest.mark.parametrize(
+    ("fresh", "estimate_ok", "healthy"),
+    [(True, True, True), (False, True, False), (True, False, False)],
+)
 def test_sys_status_health_is_what_a_ground_station_reads(mav, fresh, estimate_ok, healthy):
-    msg = autopilot_to(codec.encode_sys_status(
-        sensors_fresh=fresh, estimate_healthy=estimate_ok, controller_engaged=True,
-        rejections=70000, malformed=3), mav, mav)
+    msg = autopilot_to(
+        codec.encode_sys_status(
+            sensors_fresh=fresh,
+            estimate_healthy=estimate_ok,
+            controller_engaged=True,
+            rejections=70000,
+            malformed=3,
+        ),
+        mav,
+        mav,
+    )
     enabled = msg.onboard_control_sensors_enabled
     assert ((enabled & msg.onboard_control_sensors_health) == enabled) is healthy
     assert enabled & mav.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
@@ -328,9 +435,19 @@ def test_sys_status_health_is_what_a_ground_station_reads(mav, fresh, estimate_o
 
 def test_sys_status_carries_loop_load_and_overruns(mav):
     # GIVEN a step taking 23.4 % of its period and 70 000 overruns WHEN sent
-    msg = autopilot_to(codec.encode_sys_status(
-        sensors_fresh=True, estimate_healthy=True, controller_engaged=True, rejections=0,
-        malformed=0, load_frac=0.234, overruns=70000), mav, mav)
+    msg = autopilot_to(
+        codec.encode_sys_status(
+            sensors_fresh=True,
+            estimate_healthy=True,
+            controller_engaged=True,
+            rejections=0,
+            malformed=0,
+            load_frac=0.234,
+            overruns=70000,
+        ),
+        mav,
+        mav,
+    )
     # THEN load is in 0.1 % and the overrun count saturates at the field's range
     assert (msg.load, msg.errors_count2) == (234, 65535)
 
@@ -356,29 +473,33 @@ def test_attitude_target_decodes_from_either_command(mav, stock_command):
 
 
 def test_user_1_from_a_stock_ground_station_decodes_to_the_target(mav):
-    msg = stock.MAVLink_command_long_message(1, 1, stock.MAV_CMD_USER_1, 0, 2.659, -1.0, 0.0,
-                                             0, 0, 0, 0)
+    msg = stock.MAVLink_command_long_message(
+        1, 1, stock.MAV_CMD_USER_1, 0, 2.659, -1.0, 0.0, 0, 0, 0, 0
+    )
     frame = bytes(msg.pack(stock.MAVLink(None, 255, 190)))
     rx = mav.MAVLink(None)
     (parsed,) = rx.parse_buffer(frame)
     got = codec.decode_attitude_target(parsed)
-    assert got == AttitudeTarget(pytest.approx(math.radians(2.659)),
-                                 pytest.approx(math.radians(-1.0)), 0.0)
+    assert got == AttitudeTarget(
+        pytest.approx(math.radians(2.659)), pytest.approx(math.radians(-1.0)), 0.0
+    )
 
 
 def test_other_commands_and_messages_are_not_targets(mav):
     other = mav.MAVLink_command_long_message(1, 1, mav.MAV_CMD_USER_2, 0, 1, 2, 3, 0, 0, 0, 0)
     assert codec.decode_attitude_target(other) is None
-    heartbeat = mav.MAVLink_heartbeat_message(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0,
-                                              0, 3)
+    heartbeat = mav.MAVLink_heartbeat_message(
+        mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3
+    )
     assert codec.decode_attitude_target(heartbeat) is None
 
 
 def test_target_command_carries_its_effective_time(mav):
     """GIVEN a target for t = 10 s WHEN decoded THEN the target and 10 000 000 us."""
     target = AttitudeTarget(math.radians(-2.0), 0.0, 0.0)
-    msg = autopilot_to(codec.encode_attitude_target(target, 1, 1, effective_us=10_000_000),
-                       mav, mav)
+    msg = autopilot_to(
+        codec.encode_attitude_target(target, 1, 1, effective_us=10_000_000), mav, mav
+    )
     got, effective_us = codec.decode_target_command(msg)
     assert effective_us == 10_000_000
     assert got.alpha_rad == pytest.approx(target.alpha_rad, rel=1e-6)
@@ -388,8 +509,9 @@ def test_target_command_carries_its_effective_time(mav):
 
 
 def test_commands_addressing_and_arming(mav):
-    arm = mav.MAVLink_command_long_message(1, 1, codec.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1,
-                                           0, 0, 0, 0, 0, 0)
+    arm = mav.MAVLink_command_long_message(
+        1, 1, codec.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0
+    )
     assert codec.command_id(arm) == 400 and codec.arm_requested(arm)
     assert codec.addressed_to(arm, 1) and not codec.addressed_to(arm, 2)
     arm.param1 = 0.0
@@ -409,8 +531,9 @@ def test_command_ack_round_trips(mav):
 
 
 def test_statustext_is_ascii_and_cut_at_50_characters(mav):
-    msg = autopilot_to(codec.encode_statustext(4, "target refused: |phi| 95 deg ° " + "x" * 40),
-                       mav, mav)
+    msg = autopilot_to(
+        codec.encode_statustext(4, "target refused: |phi| 95 deg ° " + "x" * 40), mav, mav
+    )
     assert msg.severity == 4
     assert len(msg.text) == 50 and msg.text.startswith("target refused: |phi| 95 deg ? ")
 
@@ -418,7 +541,11 @@ def test_statustext_is_ascii_and_cut_at_50_characters(mav):
 def test_parameter_protocol_round_trips(mav):
     msg = autopilot_to(codec.encode_param_value("TSMC_K1_ALPHA", 10.0, 3, 40), mav, mav)
     assert (msg.param_id, msg.param_value, msg.param_index, msg.param_count) == (
-        "TSMC_K1_ALPHA", 10.0, 3, 40)
+        "TSMC_K1_ALPHA",
+        10.0,
+        3,
+        40,
+    )
     assert msg.param_type == mav.MAV_PARAM_TYPE_REAL32
     read = mav.MAVLink_param_request_read_message(1, 1, b"TSMC_K1_ALPHA", -1)
     assert codec.decode_param_request_read(autopilot_to(read, mav, mav)) == ("TSMC_K1_ALPHA", -1)

@@ -32,13 +32,34 @@ def test_dialect_has_the_new_message_command_and_enums(mav):
     assert mav.MAV_CMD_F16_ATTITUDE_TARGET == 52100
     assert mav.enums["MAV_CMD"][52100].name == "MAV_CMD_F16_ATTITUDE_TARGET"
     assert [mav.enums["MAV_CMD"][52100].label[i] for i in (1, 2, 3, 4)] == [
-        "Alpha", "Beta", "Phi", "Effective time"]
+        "Alpha",
+        "Beta",
+        "Phi",
+        "Effective time",
+    ]
     assert (mav.F16_CONTROLLER_TSMC, mav.F16_CONTROLLER_BASELINE) == (0, 1)
-    assert (mav.F16_FLIGHT_MODE_NORMAL, mav.F16_FLIGHT_MODE_HOLD, mav.F16_FLIGHT_MODE_WINGS_LEVEL,
-            mav.F16_FLIGHT_MODE_TRUTH_FEEDBACK) == (0, 1, 2, 3)
+    assert (
+        mav.F16_FLIGHT_MODE_NORMAL,
+        mav.F16_FLIGHT_MODE_HOLD,
+        mav.F16_FLIGHT_MODE_WINGS_LEVEL,
+        mav.F16_FLIGHT_MODE_TRUTH_FEEDBACK,
+    ) == (0, 1, 2, 3)
     fields = mav.MAVLink_f16_controller_status_message.fieldnames
-    assert fields == ["time_usec", "controller", "mode", "target", "y_c", "e1", "s", "m1_hat",
-                      "m2_hat", "u1", "u2", "surface_cmd", "rejected_samples"]
+    assert fields == [
+        "time_usec",
+        "controller",
+        "mode",
+        "target",
+        "y_c",
+        "e1",
+        "s",
+        "m1_hat",
+        "m2_hat",
+        "u1",
+        "u2",
+        "surface_cmd",
+        "rejected_samples",
+    ]
 
 
 def test_new_ids_collide_with_nothing_stock():
@@ -51,14 +72,28 @@ def test_every_stock_message_is_identical_in_the_dialect(mav):
     for msg_id, cls in stock.mavlink_map.items():
         ours = mav.mavlink_map[msg_id]
         assert (ours.msgname, ours.fieldnames, ours.crc_extra) == (
-            cls.msgname, cls.fieldnames, cls.crc_extra)
+            cls.msgname,
+            cls.fieldnames,
+            cls.crc_extra,
+        )
 
 
 def test_the_new_message_packs_as_mavlink2_and_is_unknown_to_a_stock_parser(mav):
     msg = mav.MAVLink_f16_controller_status_message(
-        time_usec=1, controller=0, mode=0, target=[0.1, 0, 0], y_c=[0] * 3, e1=[0] * 3,
-        s=[0] * 3, m1_hat=[0] * 3, m2_hat=[0] * 3, u1=[0] * 3, u2=[0] * 3,
-        surface_cmd=[0] * 3, rejected_samples=7)
+        time_usec=1,
+        controller=0,
+        mode=0,
+        target=[0.1, 0, 0],
+        y_c=[0] * 3,
+        e1=[0] * 3,
+        s=[0] * 3,
+        m1_hat=[0] * 3,
+        m2_hat=[0] * 3,
+        u1=[0] * 3,
+        u2=[0] * 3,
+        surface_cmd=[0] * 3,
+        rejected_samples=7,
+    )
     frame = bytes(msg.pack(mav.MAVLink(None, 1, 1)))
     assert frame[0] == 0xFD
     assert int.from_bytes(frame[7:10], "little") == 52500
@@ -118,13 +153,22 @@ def test_default_cache_is_per_user(monkeypatch, tmp_path):
 
 def test_two_processes_generating_at_once_both_get_a_complete_module(tmp_path):
     """GIVEN an empty cache WHEN two processes load together THEN both import the dialect."""
-    code = ("import sys; from pathlib import Path; from autopilot.mavlink import dialect; "
-            "p = dialect.cached_dialect_path([Path(sys.argv[1])]); "
-            "print(dialect.import_dialect(p).MAVLINK_MSG_ID_F16_CONTROLLER_STATUS)")
+    code = (
+        "import sys; from pathlib import Path; from autopilot.mavlink import dialect; "
+        "p = dialect.cached_dialect_path([Path(sys.argv[1])]); "
+        "print(dialect.import_dialect(p).MAVLINK_MSG_ID_F16_CONTROLLER_STATUS)"
+    )
     env = {**os.environ, "PYTHONPATH": str(REPO)}
-    procs = [subprocess.Popen([sys.executable, "-c", code, str(tmp_path / "c")], env=env,
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-             for _ in range(2)]
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", code, str(tmp_path / "c")],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for _ in range(2)
+    ]
     outs = [p.communicate(timeout=120) for p in procs]
     assert [p.returncode for p in procs] == [0, 0], outs
     assert [o[0].strip() for o in outs] == ["52500", "52500"]
@@ -144,8 +188,9 @@ def test_mavgen_errors_are_reported(tmp_path):
     bad.write_text(dialect.DIALECT_XML.read_text().replace('id="52500"', 'id="11020"'))
     (tmp_path / "out").mkdir()
     with pytest.raises(dialect.DialectError, match="mavgen failed"):
-        dialect.generate_dialect(bad, dialect.stock_definitions_dir(),
-                                 tmp_path / "out" / "f16_tsmc.py")
+        dialect.generate_dialect(
+            bad, dialect.stock_definitions_dir(), tmp_path / "out" / "f16_tsmc.py"
+        )
 
 
 def test_the_xml_ships_with_the_package():

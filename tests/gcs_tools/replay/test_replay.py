@@ -26,9 +26,14 @@ RUN = REPO_ROOT / "tests" / "data" / "regression_run"
 
 def _describe(result):
     d = result.divergence
-    return "no divergence" if d is None else (
-        f"first divergence at t = {d.time_us * 1e-6:.3f} s on {d.channel}: "
-        f"recorded {d.recorded!r}, replayed {d.replayed!r}")
+    return (
+        "no divergence"
+        if d is None
+        else (
+            f"first divergence at t = {d.time_us * 1e-6:.3f} s on {d.channel}: "
+            f"recorded {d.recorded!r}, replayed {d.replayed!r}"
+        )
+    )
 
 
 def test_recorded_flight_replays_bit_for_bit():
@@ -109,8 +114,9 @@ def test_a_run_recorded_before_a_new_config_key_names_it(tmp_path, capsys):
 def test_what_if_replay_is_marked_open_loop(tmp_path, capsys):
     # GIVEN the recorded run WHEN replayed with a different k2
     out = tmp_path / "diff.json"
-    code = gcs_main(["replay", str(RUN), "--set", "control.tsmc.k2=[6.0, 6.0, 6.0]",
-                     "--json", str(out)])
+    code = gcs_main(
+        ["replay", str(RUN), "--set", "control.tsmc.k2=[6.0, 6.0, 6.0]", "--json", str(out)]
+    )
     report = json.loads(out.read_text())
     # THEN the report says it is open loop and the commands changed
     assert code == 0

@@ -18,9 +18,11 @@ from gcs_tools.report.figures import (
 
 @pytest.fixture(scope="module")
 def runs(series_factory):
-    return [LabelledRun(series_factory(), "TSMC", "nominal"),
-            LabelledRun(series_factory(phase=0.3), "TSMC (1)", "tsmc"),
-            LabelledRun(series_factory(phase=0.7), "backstepping (2)", "baseline")]
+    return [
+        LabelledRun(series_factory(), "TSMC", "nominal"),
+        LabelledRun(series_factory(phase=0.3), "TSMC (1)", "tsmc"),
+        LabelledRun(series_factory(phase=0.7), "backstepping (2)", "baseline"),
+    ]
 
 
 def _lines(fig):
@@ -48,9 +50,11 @@ def test_response_figures_plot_target_command_and_response_in_degrees(runs, i, n
     nominal = runs[0].series
     lines = _lines(paper_figures(runs)[f"fig{i + 1}_{name}"])
     assert set(lines) == {TARGET_LABEL, FILTERED_LABEL, "TSMC"}
-    for label, rad in ((TARGET_LABEL, nominal.target_rad[:, i]),
-                       (FILTERED_LABEL, nominal.y_c_rad[:, i]),
-                       ("TSMC", nominal.truth[:, i])):
+    for label, rad in (
+        (TARGET_LABEL, nominal.target_rad[:, i]),
+        (FILTERED_LABEL, nominal.y_c_rad[:, i]),
+        ("TSMC", nominal.truth[:, i]),
+    ):
         np.testing.assert_array_equal(lines[label].get_xdata(), nominal.time_s)
         np.testing.assert_allclose(lines[label].get_ydata(), np.degrees(rad), rtol=1e-12)
 
@@ -61,8 +65,9 @@ def test_error_figures_overlay_both_controllers_e1_in_degrees(runs, i, name):
     assert list(lines) == ["TSMC (1)", "backstepping (2)"]
     for run in runs[1:]:
         np.testing.assert_array_equal(lines[run.label].get_xdata(), run.series.time_s)
-        np.testing.assert_allclose(lines[run.label].get_ydata(),
-                                   np.degrees(run.series.e1_rad[:, i]), rtol=1e-12)
+        np.testing.assert_allclose(
+            lines[run.label].get_ydata(), np.degrees(run.series.e1_rad[:, i]), rtol=1e-12
+        )
 
 
 @pytest.mark.parametrize("i, name", [(0, "elevator"), (1, "aileron"), (2, "rudder")])
@@ -70,8 +75,9 @@ def test_surface_figures_overlay_both_controllers_in_degrees(runs, i, name):
     lines = _lines(paper_figures(runs)[f"fig{i + 7}_{name}"])
     assert list(lines) == ["TSMC (1)", "backstepping (2)"]
     for run in runs[1:]:
-        np.testing.assert_allclose(lines[run.label].get_ydata(),
-                                   np.degrees(run.series.surface_rad[:, i]), rtol=1e-12)
+        np.testing.assert_allclose(
+            lines[run.label].get_ydata(), np.degrees(run.series.surface_rad[:, i]), rtol=1e-12
+        )
 
 
 def test_without_a_nominal_run_figs_1_to_3_are_skipped_and_named(runs):

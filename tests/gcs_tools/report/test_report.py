@@ -11,16 +11,34 @@ from gcs_tools.report.figures import FIGURE_KEYS
 from gcs_tools.report.report import run_role, write_report
 
 
-@pytest.mark.parametrize("info, role", [
-    ({"controller": "tsmc", "uncertainty": {"coefficient_scaling": False,
-                                            "moment_disturbance": False}}, "nominal"),
-    ({"controller": "tsmc", "uncertainty": {"coefficient_scaling": True,
-                                            "moment_disturbance": False}}, "tsmc"),
-    ({"controller": "baseline", "uncertainty": {"coefficient_scaling": True,
-                                                "moment_disturbance": True}}, "baseline"),
-    ({"controller": "backstepping", "uncertainty": True}, "baseline"),
-    ({"controller": "baseline", "uncertainty": False}, "baseline_nominal"),
-])
+@pytest.mark.parametrize(
+    "info, role",
+    [
+        (
+            {
+                "controller": "tsmc",
+                "uncertainty": {"coefficient_scaling": False, "moment_disturbance": False},
+            },
+            "nominal",
+        ),
+        (
+            {
+                "controller": "tsmc",
+                "uncertainty": {"coefficient_scaling": True, "moment_disturbance": False},
+            },
+            "tsmc",
+        ),
+        (
+            {
+                "controller": "baseline",
+                "uncertainty": {"coefficient_scaling": True, "moment_disturbance": True},
+            },
+            "baseline",
+        ),
+        ({"controller": "backstepping", "uncertainty": True}, "baseline"),
+        ({"controller": "baseline", "uncertainty": False}, "baseline_nominal"),
+    ],
+)
 def test_role_from_run_json(info, role):
     assert run_role(info) == role
 
@@ -33,9 +51,15 @@ def test_unknown_controller_is_an_error():
 def _run_folder(root, name, controller, uncertain):
     folder = root / name
     folder.mkdir()
-    (folder / "run.json").write_text(json.dumps({
-        "controller": controller, "scenario": "paper",
-        "uncertainty": {"coefficient_scaling": uncertain, "moment_disturbance": uncertain}}))
+    (folder / "run.json").write_text(
+        json.dumps(
+            {
+                "controller": controller,
+                "scenario": "paper",
+                "uncertainty": {"coefficient_scaling": uncertain, "moment_disturbance": uncertain},
+            }
+        )
+    )
     return folder
 
 
@@ -54,9 +78,11 @@ def fake_series(series_factory, monkeypatch):
 
 def test_write_report_writes_figures_tables_and_recordings(tmp_path, fake_series):
     # GIVEN the three run folders of the paper (logs replaced by synthetic series)
-    dirs = [_run_folder(tmp_path, "nom", "tsmc", False),
-            _run_folder(tmp_path, "tsmc", "tsmc", True),
-            _run_folder(tmp_path, "base", "baseline", True)]
+    dirs = [
+        _run_folder(tmp_path, "nom", "tsmc", False),
+        _run_folder(tmp_path, "tsmc", "tsmc", True),
+        _run_folder(tmp_path, "base", "baseline", True),
+    ]
     # WHEN the report is written
     result = write_report(dirs, tmp_path / "report")
     # THEN every figure, both tables and one recording per run exist

@@ -16,10 +16,15 @@ RATES = ("p", "q", "r")
 SURFACES = ("elevator", "aileron", "rudder")
 EXPECTED_SCALARS = (
     [f"/state/{n}" for n in (*AXES, "theta", "psi", *RATES, "airspeed", "altitude")]
-    + [f"/command/target/{a}" for a in AXES] + [f"/command/y_c/{a}" for a in AXES]
-    + [f"/error/e1/{a}" for a in AXES] + [f"/controller/s/{r}" for r in RATES]
-    + [f"/controller/m1_hat/{a}" for a in AXES] + [f"/controller/m2_hat/{r}" for r in RATES]
-    + [f"/surface/command/{s}" for s in SURFACES] + [f"/surface/actual/{s}" for s in SURFACES])
+    + [f"/command/target/{a}" for a in AXES]
+    + [f"/command/y_c/{a}" for a in AXES]
+    + [f"/error/e1/{a}" for a in AXES]
+    + [f"/controller/s/{r}" for r in RATES]
+    + [f"/controller/m1_hat/{a}" for a in AXES]
+    + [f"/controller/m2_hat/{r}" for r in RATES]
+    + [f"/surface/command/{s}" for s in SURFACES]
+    + [f"/surface/actual/{s}" for s in SURFACES]
+)
 
 
 def _read(path):
@@ -69,17 +74,20 @@ def test_scalars_hold_the_series_in_display_units(recording):
     scalars = "Scalars:scalars"
     np.testing.assert_allclose(data["/state/alpha"][scalars], np.degrees(series.truth[:, 0]))
     np.testing.assert_allclose(data["/state/altitude"][scalars], series.truth[:, 9])
-    np.testing.assert_allclose(data["/command/y_c/phi"][scalars],
-                               np.degrees(series.y_c_rad[:, 2]))
+    np.testing.assert_allclose(data["/command/y_c/phi"][scalars], np.degrees(series.y_c_rad[:, 2]))
     np.testing.assert_allclose(data["/error/e1/beta"][scalars], np.degrees(series.e1_rad[:, 1]))
-    np.testing.assert_allclose(data["/controller/s/p"][scalars],
-                               np.degrees(series.status["s"][:, 0]))
-    np.testing.assert_allclose(data["/controller/m2_hat/p"][scalars],
-                               np.degrees(series.status["m2_hat"][:, 0]))
-    np.testing.assert_allclose(data["/surface/command/elevator"][scalars],
-                               np.degrees(series.command_rad[:, 0]))
-    np.testing.assert_allclose(data["/surface/actual/rudder"][scalars],
-                               np.degrees(series.surface_rad[:, 2]))
+    np.testing.assert_allclose(
+        data["/controller/s/p"][scalars], np.degrees(series.status["s"][:, 0])
+    )
+    np.testing.assert_allclose(
+        data["/controller/m2_hat/p"][scalars], np.degrees(series.status["m2_hat"][:, 0])
+    )
+    np.testing.assert_allclose(
+        data["/surface/command/elevator"][scalars], np.degrees(series.command_rad[:, 0])
+    )
+    np.testing.assert_allclose(
+        data["/surface/actual/rudder"][scalars], np.degrees(series.surface_rad[:, 2])
+    )
 
 
 def test_aircraft_pose_is_the_placeholder_position_and_euler_quaternion(recording):

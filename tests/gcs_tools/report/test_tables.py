@@ -30,13 +30,13 @@ def _step_case():
     target = np.zeros((1000, 3))
     target[100:600, 0] = math.radians(10.0)
     e1 = np.zeros((1000, 3))
-    e1[100:250, 0] = math.radians(1.0)     # outside the 0.2 deg band (2 % of 10 deg)
-    e1[250:300, 0] = math.radians(0.15)    # inside
-    e1[300, 0] = math.radians(0.3)         # the last time alpha leaves the band
-    e1[600:, 0] = math.radians(0.19)       # step 2: inside its 0.2 deg band throughout
-    e1[100:120, 1] = math.radians(0.05)    # beta (no step): floor band 0.1 deg, inside
-    e1[999, 1] = math.radians(0.15)        # ... but outside at the run's last sample
-    e1[100:400, 2] = math.radians(0.5)     # phi (no step): leaves 0.1 deg up to t = 3.99
+    e1[100:250, 0] = math.radians(1.0)  # outside the 0.2 deg band (2 % of 10 deg)
+    e1[250:300, 0] = math.radians(0.15)  # inside
+    e1[300, 0] = math.radians(0.3)  # the last time alpha leaves the band
+    e1[600:, 0] = math.radians(0.19)  # step 2: inside its 0.2 deg band throughout
+    e1[100:120, 1] = math.radians(0.05)  # beta (no step): floor band 0.1 deg, inside
+    e1[999, 1] = math.radians(0.15)  # ... but outside at the run's last sample
+    e1[100:400, 2] = math.radians(0.5)  # phi (no step): leaves 0.1 deg up to t = 3.99
     return t, target, e1
 
 
@@ -69,12 +69,12 @@ def test_saturation_time_counts_samples_at_99_percent_of_the_limit():
     # GIVEN surfaces at, just above and just below 99 % of their limits
     t = np.arange(1000) * DT
     surf = np.zeros((1000, 3))
-    surf[100:150, 0] = math.radians(25.0)      # 50 samples at the limit
-    surf[200:230, 0] = math.radians(24.8)      # 99.2 %: counts
-    surf[300:400, 0] = math.radians(24.7)      # 98.8 %: does not
-    surf[500:510, 1] = math.radians(-21.5)     # the negative limit counts too
-    surf[990:, 1] = math.radians(21.4)         # 99.5 %, to the last sample
-    surf[:, 2] = math.radians(29.6)            # 98.7 %: never
+    surf[100:150, 0] = math.radians(25.0)  # 50 samples at the limit
+    surf[200:230, 0] = math.radians(24.8)  # 99.2 %: counts
+    surf[300:400, 0] = math.radians(24.7)  # 98.8 %: does not
+    surf[500:510, 1] = math.radians(-21.5)  # the negative limit counts too
+    surf[990:, 1] = math.radians(21.4)  # 99.5 %, to the last sample
+    surf[:, 2] = math.radians(29.6)  # 98.7 %: never
     # WHEN THEN: (50 + 30) * 10 ms, (10 + 10) * 10 ms, 0
     sat = saturation_times(t, surf)
     assert sat["elevator"] == pytest.approx(0.8, abs=1e-9)
@@ -94,8 +94,12 @@ def _parse_markdown(text):
 
 def test_markdown_numbers_are_the_json_numbers(series_factory, tmp_path):
     # GIVEN two synthetic runs WHEN the table is written
-    table = metrics_table([(series_factory(), "run-a", "tsmc"),
-                           (series_factory(phase=0.5, e1_amp_rad=0.01), "run-b", "baseline")])
+    table = metrics_table(
+        [
+            (series_factory(), "run-a", "tsmc"),
+            (series_factory(phase=0.5, e1_amp_rad=0.01), "run-b", "baseline"),
+        ]
+    )
     json_path, md_path = write_table(table, tmp_path)
     data = json.loads(json_path.read_text())
     rows = _parse_markdown(md_path.read_text())
@@ -121,8 +125,9 @@ def test_markdown_numbers_are_the_json_numbers(series_factory, tmp_path):
 
 def test_table_reuses_the_run_metrics(series_factory):
     s = series_factory()
-    base = tracking_metrics(s.time_s, s.e1_rad, s.command_rad, s.surface_rad, s.truth[:, 8],
-                            diverged=False)
+    base = tracking_metrics(
+        s.time_s, s.e1_rad, s.command_rad, s.surface_rad, s.truth[:, 8], diverged=False
+    )
     (run,) = metrics_table([(s, "run-a", "tsmc")])["runs"]
     for axis in ("alpha", "beta", "phi"):
         assert run["axes"][axis]["e1_rms_deg"] == base["e1_rms_deg"][axis]

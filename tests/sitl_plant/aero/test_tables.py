@@ -17,36 +17,51 @@ def t():
 def lookup(t, name, alpha_deg, other_deg):
     table = getattr(t, name)
     if name in ("cx", "cm"):
-        return interp2(table, t.alpha0_rad, t.dalpha_rad, t.el0_rad, t.del_rad,
-                       D(alpha_deg), D(other_deg))
+        return interp2(
+            table, t.alpha0_rad, t.dalpha_rad, t.el0_rad, t.del_rad, D(alpha_deg), D(other_deg)
+        )
     if name in ("cl", "cn"):
-        return interp2(table, t.alpha0_rad, t.dalpha_rad, t.absbeta0_rad, t.dabsbeta_rad,
-                       D(alpha_deg), D(other_deg))
-    return interp2(table, t.alpha0_rad, t.dalpha_rad, t.beta0_rad, t.dbeta_rad,
-                   D(alpha_deg), D(other_deg))
+        return interp2(
+            table,
+            t.alpha0_rad,
+            t.dalpha_rad,
+            t.absbeta0_rad,
+            t.dabsbeta_rad,
+            D(alpha_deg),
+            D(other_deg),
+        )
+    return interp2(
+        table, t.alpha0_rad, t.dalpha_rad, t.beta0_rad, t.dbeta_rad, D(alpha_deg), D(other_deg)
+    )
 
 
-@pytest.mark.parametrize(("name", "alpha_deg", "other_deg", "expected"), [
-    ("cx", 7.3, -3.0, 0.008425),
-    ("cx", 47.0, 25.0, 0.033150),  # extrapolated in both axes
-    ("cm", -12.0, 10.0, -0.164067),  # extrapolated in alpha
-    ("cl", 28.6479, 11.4592, -0.024116),
-    ("cn", 12.0, 33.0, 0.099680),  # extrapolated in |beta|
-    ("dlda", 17.0, -25.0, -0.061700),
-    ("dndr", 44.0, 35.0, -0.012900),  # extrapolated
-])
-def test_two_dimensional_lookups_match_published_spot_values(t, name, alpha_deg, other_deg,
-                                                             expected):
+@pytest.mark.parametrize(
+    ("name", "alpha_deg", "other_deg", "expected"),
+    [
+        ("cx", 7.3, -3.0, 0.008425),
+        ("cx", 47.0, 25.0, 0.033150),  # extrapolated in both axes
+        ("cm", -12.0, 10.0, -0.164067),  # extrapolated in alpha
+        ("cl", 28.6479, 11.4592, -0.024116),
+        ("cn", 12.0, 33.0, 0.099680),  # extrapolated in |beta|
+        ("dlda", 17.0, -25.0, -0.061700),
+        ("dndr", 44.0, 35.0, -0.012900),  # extrapolated
+    ],
+)
+def test_two_dimensional_lookups_match_published_spot_values(
+    t, name, alpha_deg, other_deg, expected
+):
     """GIVEN the book tables WHEN looked up (in rad) THEN the spot value holds to 1e-6."""
     assert lookup(t, name, alpha_deg, other_deg) == pytest.approx(expected, abs=1e-6)
 
 
-@pytest.mark.parametrize(("alpha_deg", "expected"), [(-12.0, 0.9816), (2.5, -0.258),
-                                                     (47.0, -2.2214)])
+@pytest.mark.parametrize(
+    ("alpha_deg", "expected"), [(-12.0, 0.9816), (2.5, -0.258), (47.0, -2.2214)]
+)
 def test_cz_table_interpolates_and_extrapolates(t, alpha_deg, expected):
     """GIVEN CZ(alpha) WHEN queried inside and beyond both ends THEN it extrapolates linearly."""
     assert interp1(t.cz, t.alpha0_rad, t.dalpha_rad, D(alpha_deg)) == pytest.approx(
-        expected, abs=1e-6)
+        expected, abs=1e-6
+    )
 
 
 def test_grid_points_return_the_table_entries(t):

@@ -16,8 +16,23 @@ from sitl_plant.units import FT_TO_M, LBM_TO_KG, SLUG_TO_KG
 BOOK_STATE = (500.0, 0.5, -0.2, -1.0, 1.0, -1.0, 0.7, -0.8, 0.9, 1000.0, 900.0, 10000.0, 90.0)
 SURFACES_DEG = (20.0, -15.0, -20.0)
 THROTTLE = 0.9
-PUBLISHED = np.array([-75.23724, -0.8813491, -0.4759990, 2.505734, 0.3250820, 2.145926,
-                      12.62679, 0.9649671, 0.5809759, 342.4439, -266.7707, 248.1241, -58.68999])
+PUBLISHED = np.array(
+    [
+        -75.23724,
+        -0.8813491,
+        -0.4759990,
+        2.505734,
+        0.3250820,
+        2.145926,
+        12.62679,
+        0.9649671,
+        0.5809759,
+        342.4439,
+        -266.7707,
+        248.1241,
+        -58.68999,
+    ]
+)
 BOOK_G_M_S2 = 32.17 * FT_TO_M
 CHECK_MASS_KG = SLUG_TO_KG / 1.57e-3
 
@@ -25,9 +40,18 @@ CHECK_MASS_KG = SLUG_TO_KG / 1.57e-3
 def condition_from_book(x13, surfaces_deg):
     """The book's state (ft, rad, percent) as a FlightCondition (SI)."""
     vt, alpha, beta, phi, theta, psi, p, q, r, pn, pe, h, power = x13
-    return FlightCondition(vt * FT_TO_M, alpha, beta, phi, theta, psi, (p, q, r),
-                           (pn * FT_TO_M, pe * FT_TO_M, -h * FT_TO_M), power,
-                           tuple(math.radians(s) for s in surfaces_deg))
+    return FlightCondition(
+        vt * FT_TO_M,
+        alpha,
+        beta,
+        phi,
+        theta,
+        psi,
+        (p, q, r),
+        (pn * FT_TO_M, pe * FT_TO_M, -h * FT_TO_M),
+        power,
+        tuple(math.radians(s) for s in surfaces_deg),
+    )
 
 
 def book_derivative(x, xd):
@@ -37,19 +61,31 @@ def book_derivative(x, xd):
     of the Euler angles along it, so the kinematics are checked independently of any
     Euler-rate formula.
     """
-    u, v, w = x[sl.U:sl.W + 1]
-    ud, vd, wd = xd[sl.U:sl.W + 1]
+    u, v, w = x[sl.U : sl.W + 1]
+    ud, vd, wd = xd[sl.U : sl.W + 1]
     vt = math.sqrt(u * u + v * v + w * w)
     vt_dot = (u * ud + v * vd + w * wd) / vt
     alpha_dot = (u * wd - w * ud) / (u * u + w * w)
     beta_dot = (vt * vd - v * vt_dot) * math.cos(math.asin(v / vt)) / (u * u + w * w)
     h = 1e-6
-    q, qd = x[sl.QW:sl.QZ + 1], xd[sl.QW:sl.QZ + 1]
-    euler_dot = (np.array(euler_from_quaternion(*(q + h * qd)))
-                 - np.array(euler_from_quaternion(*(q - h * qd)))) / (2 * h)
-    return np.array([vt_dot / FT_TO_M, alpha_dot, beta_dot, *euler_dot, *xd[sl.P:sl.R + 1],
-                     xd[sl.NORTH] / FT_TO_M, xd[sl.EAST] / FT_TO_M, -xd[sl.DOWN] / FT_TO_M,
-                     xd[sl.POWER]])
+    q, qd = x[sl.QW : sl.QZ + 1], xd[sl.QW : sl.QZ + 1]
+    euler_dot = (
+        np.array(euler_from_quaternion(*(q + h * qd)))
+        - np.array(euler_from_quaternion(*(q - h * qd)))
+    ) / (2 * h)
+    return np.array(
+        [
+            vt_dot / FT_TO_M,
+            alpha_dot,
+            beta_dot,
+            *euler_dot,
+            *xd[sl.P : sl.R + 1],
+            xd[sl.NORTH] / FT_TO_M,
+            xd[sl.EAST] / FT_TO_M,
+            -xd[sl.DOWN] / FT_TO_M,
+            xd[sl.POWER],
+        ]
+    )
 
 
 def book_rel_error(config):
@@ -62,8 +98,13 @@ def book_rel_error(config):
 
 def check_config(plant_config, mass_kg, coefficients):
     return dataclasses.replace(
-        plant_config, loadings={"check": Loading(mass_kg, 0.4)}, loading_name="check",
-        gravity_m_s2=BOOK_G_M_S2, inertia_coefficients=coefficients, atmosphere="stevens_lewis")
+        plant_config,
+        loadings={"check": Loading(mass_kg, 0.4)},
+        loading_name="check",
+        gravity_m_s2=BOOK_G_M_S2,
+        inertia_coefficients=coefficients,
+        atmosphere="stevens_lewis",
+    )
 
 
 def test_rounded_inertia_coefficients_reproduce_every_published_derivative(plant_config):
@@ -82,6 +123,8 @@ def test_exact_inertia_matches_every_published_derivative_to_5e_4(plant_config, 
 
 def test_shipped_config_matches_within_5e_4_with_book_gravity(plant_config):
     """GIVEN the shipped inertia (its coefficient setting as shipped) THEN within 5e-4."""
-    config = dataclasses.replace(check_config(plant_config, CHECK_MASS_KG, "exact"),
-                                 inertia_coefficients=plant_config.inertia_coefficients)
+    config = dataclasses.replace(
+        check_config(plant_config, CHECK_MASS_KG, "exact"),
+        inertia_coefficients=plant_config.inertia_coefficients,
+    )
     assert book_rel_error(config).max() < 5e-4

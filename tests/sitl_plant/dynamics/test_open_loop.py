@@ -40,12 +40,12 @@ def test_trim_holds_for_ten_seconds_open_loop(trimmed, standard_model):
 
 
 @pytest.mark.parametrize(("step_deg", "sign"), [(+1.0, -1.0), (-1.0, +1.0)])
-def test_elevator_step_gives_the_expected_pitch_rate_sign(trimmed, standard_model, step_deg,
-                                                          sign):
+def test_elevator_step_gives_the_expected_pitch_rate_sign(trimmed, standard_model, step_deg, sign):
     """GIVEN trim WHEN the elevator steps trailing-edge down (+) THEN the nose pitches down."""
     c = trimmed.command
-    cmd = ActuatorCommand(c.elevator_rad + math.radians(step_deg), c.aileron_rad,
-                          c.rudder_rad, c.throttle_frac)
+    cmd = ActuatorCommand(
+        c.elevator_rad + math.radians(step_deg), c.aileron_rad, c.rudder_rad, c.throttle_frac
+    )
     state = fly(trimmed.state(), cmd, standard_model, 0.5)
     q = state.omega_b_rad_s[1]
     assert sign * q > math.radians(0.5)
@@ -71,10 +71,11 @@ def test_gyroscopic_term_couples_pitch_and_yaw_with_the_right_sign(trimmed, make
     without_h = make_plant_model(engine_momentum_kg_m2_s=0.0)
     x = trimmed.state().x.copy()
     omega = np.array([0.0, 0.2, 0.1])
-    x[sl.P:sl.R + 1] = omega
+    x[sl.P : sl.R + 1] = omega
     state = PlantState(0, x)
-    delta = (derivative(state, trimmed.command, with_h)
-             - derivative(state, trimmed.command, without_h))[sl.P:sl.R + 1]
+    delta = (
+        derivative(state, trimmed.command, with_h) - derivative(state, trimmed.command, without_h)
+    )[sl.P : sl.R + 1]
     h_vec = np.array([with_h.params.engine_momentum_kg_m2_s, 0.0, 0.0])
     inertia = inertia_matrix_kg_m2(12874.8472, 75673.6230, 85552.1125, 1331.41323)
     expected = np.linalg.solve(inertia, -np.cross(omega, h_vec))
@@ -84,11 +85,11 @@ def test_gyroscopic_term_couples_pitch_and_yaw_with_the_right_sign(trimmed, make
     assert only_q[2] > 0 and only_r[1] < 0
 
 
-@pytest.mark.parametrize("field", ["elevator_rad", "aileron_rad", "rudder_rad",
-                                   "throttle_frac"])
+@pytest.mark.parametrize("field", ["elevator_rad", "aileron_rad", "rudder_rad", "throttle_frac"])
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
 def test_non_finite_input_is_rejected_by_name_and_never_enters_the_state(
-        trimmed, standard_model, field, bad):
+    trimmed, standard_model, field, bad
+):
     state = trimmed.state()
     before = state.x.copy()
     cmd = dataclasses.replace(trimmed.command, **{field: bad})

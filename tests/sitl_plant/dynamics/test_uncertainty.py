@@ -17,8 +17,9 @@ COEFF_ONLY = Uncertainty(True, 0.5, 0.5 * math.pi, False, (5000.0, 12000.0, 1500
 
 def aero_only(model, x, t_s, throttle):
     """Forces and moments with the thrust removed from X."""
-    fm = np.array(forces_and_moments(x, throttle, t_s, model.params, model.tables,
-                                     model.engine)[:6])
+    fm = np.array(
+        forces_and_moments(x, throttle, t_s, model.params, model.tables, model.engine)[:6]
+    )
     from sitl_plant.dynamics.rigid_body import air_data
 
     mach = air_data(x, model.params)[4]
@@ -36,8 +37,7 @@ def state_and_throttle(standard_model):
 
 
 @pytest.mark.parametrize("t_s", [0.5, 1.0, 2.0, 3.0, 7.3])
-def test_every_coefficient_follows_one_plus_half_sine(make_plant_model, state_and_throttle,
-                                                      t_s):
+def test_every_coefficient_follows_one_plus_half_sine(make_plant_model, state_and_throttle, t_s):
     """GIVEN coefficient scaling on WHEN evaluated at t THEN every force and moment is
     (1 + 0.5 sin(0.5 pi t)) times the nominal one."""
     x, thr = state_and_throttle
@@ -55,5 +55,6 @@ def test_moment_disturbance_is_the_papers_d_of_t(make_plant_model, state_and_thr
     both = aero_only(make_plant_model(uncertainty=ON), x, t_s, thr)
     coeff = aero_only(make_plant_model(uncertainty=COEFF_ONLY), x, t_s, thr)
     np.testing.assert_allclose(both[:3], coeff[:3], rtol=1e-14)
-    np.testing.assert_allclose(both[3:] - coeff[3:],
-                               np.array([0.5, 1.2, 1.5]) * 1e4 * math.sin(t_s), atol=1e-6)
+    np.testing.assert_allclose(
+        both[3:] - coeff[3:], np.array([0.5, 1.2, 1.5]) * 1e4 * math.sin(t_s), atol=1e-6
+    )

@@ -7,14 +7,17 @@ from sitl_plant.engine.thrust import power_rate_pct_s, throttle_gearing_pct, thr
 from sitl_plant.units import FT_TO_M, LBF_TO_N
 
 
-@pytest.mark.parametrize(("power", "h_ft", "mach", "expected_lbf"), [
-    (0.0, 0.0, 0.0, 1060.0),
-    (50.0, 0.0, 0.0, 12680.0),
-    (100.0, 0.0, 0.0, 20000.0),
-    (30.0, 13123.36, 0.6167, 5139.630),
-    (75.0, 25000.0, 0.85, 10400.875),
-    (50.0, 55000.0, 1.1, 1712.500),  # extrapolated in altitude and Mach
-])
+@pytest.mark.parametrize(
+    ("power", "h_ft", "mach", "expected_lbf"),
+    [
+        (0.0, 0.0, 0.0, 1060.0),
+        (50.0, 0.0, 0.0, 12680.0),
+        (100.0, 0.0, 0.0, 20000.0),
+        (30.0, 13123.36, 0.6167, 5139.630),
+        (75.0, 25000.0, 0.85, 10400.875),
+        (50.0, 55000.0, 1.1, 1712.500),  # extrapolated in altitude and Mach
+    ],
+)
 def test_thrust_matches_spot_values(power, h_ft, mach, expected_lbf):
     """GIVEN power, altitude, Mach WHEN thrust is computed in SI THEN it is the book's lbf."""
     engine = load_engine_tables()
@@ -22,10 +25,17 @@ def test_thrust_matches_spot_values(power, h_ft, mach, expected_lbf):
     assert got_lbf == pytest.approx(expected_lbf, abs=2e-3)
 
 
-@pytest.mark.parametrize(("power", "commanded", "expected"), [
-    (20.0, 10.0, -10.0), (20.0, 45.0, 25.0), (20.0, 80.0, 18.4), (60.0, 90.0, 150.0),
-    (60.0, 30.0, -100.0), (45.0, 60.0, 15.0),
-])
+@pytest.mark.parametrize(
+    ("power", "commanded", "expected"),
+    [
+        (20.0, 10.0, -10.0),
+        (20.0, 45.0, 25.0),
+        (20.0, 80.0, 18.4),
+        (60.0, 90.0, 150.0),
+        (60.0, 30.0, -100.0),
+        (45.0, 60.0, 15.0),
+    ],
+)
 def test_power_lag_matches_spot_values(power, commanded, expected):
     """GIVEN actual and commanded power WHEN PDOT is evaluated THEN it is the book's rate."""
     assert power_rate_pct_s(power, commanded) == pytest.approx(expected, abs=1e-9)

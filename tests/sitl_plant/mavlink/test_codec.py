@@ -49,8 +49,9 @@ def full_frame(rng, time_us=T_US):
         baro=BaroSample(time_us, 61640.2 + rng.normal(0, 5), 262.15 + rng.normal(0, 1)),
         pitot=PitotSample(time_us, 24000.0 + rng.normal(0, 50)),
         vanes=VaneSample(time_us, math.radians(2.659), math.radians(-0.3)),
-        gps=GpsSample(time_us - 120_000, np.array([1234.5, -678.9, -4000.25]),
-                      np.array([199.5, 3.25, -1.5])),
+        gps=GpsSample(
+            time_us - 120_000, np.array([1234.5, -678.9, -4000.25]), np.array([199.5, 3.25, -1.5])
+        ),
     )
 
 
@@ -68,18 +69,22 @@ def test_every_message_of_a_frame_is_a_mavlink2_frame_and_hil_sensor_comes_last(
         assert frame[0] == 0xFD
 
 
-@pytest.mark.parametrize(("present", "bits"), [
-    ((), 0x003F),
-    (("mag",), 0x01FF),
-    (("baro",), 0x003F | 512 | 2048 | 4096),
-    (("pitot",), 0x003F | 1024),
-    (("mag", "baro", "pitot"), 0x1FFF),
-])
+@pytest.mark.parametrize(
+    ("present", "bits"),
+    [
+        ((), 0x003F),
+        (("mag",), 0x01FF),
+        (("baro",), 0x003F | 512 | 2048 | 4096),
+        (("pitot",), 0x003F | 1024),
+        (("mag", "baro", "pitot"), 0x1FFF),
+    ],
+)
 def test_fields_updated_has_exactly_the_bits_of_the_sensors_present(present, bits):
     """GIVEN a frame with some sensors WHEN encoded THEN fields_updated flags exactly those."""
     full = full_frame(np.random.default_rng(2))
-    frame = SensorFrame(time_us=full.time_us, imu=full.imu,
-                        **{name: getattr(full, name) for name in present})
+    frame = SensorFrame(
+        time_us=full.time_us, imu=full.imu, **{name: getattr(full, name) for name in present}
+    )
     _, msg = wire(by_type(codec.encode_sensor_frame(frame, ORIGIN))["HIL_SENSOR"])
     assert msg.fields_updated == bits
     assert msg.id == 0
@@ -92,24 +97,35 @@ def test_hil_sensor_round_trips_within_float32():
         frame = full_frame(rng)
         _, msg = wire(by_type(codec.encode_sensor_frame(frame, ORIGIN))["HIL_SENSOR"])
         assert msg.time_usec == frame.time_us
-        np.testing.assert_allclose([msg.xacc, msg.yacc, msg.zacc],
-                                   frame.imu.specific_force_b_m_s2, rtol=1e-6)
-        np.testing.assert_allclose([msg.xgyro, msg.ygyro, msg.zgyro], frame.imu.omega_b_rad_s,
-                                   rtol=1e-6)
-        np.testing.assert_allclose([msg.xmag, msg.ymag, msg.zmag], frame.mag.field_b_gauss,
-                                   rtol=1e-6)
+        np.testing.assert_allclose(
+            [msg.xacc, msg.yacc, msg.zacc], frame.imu.specific_force_b_m_s2, rtol=1e-6
+        )
+        np.testing.assert_allclose(
+            [msg.xgyro, msg.ygyro, msg.zgyro], frame.imu.omega_b_rad_s, rtol=1e-6
+        )
+        np.testing.assert_allclose(
+            [msg.xmag, msg.ymag, msg.zmag], frame.mag.field_b_gauss, rtol=1e-6
+        )
         assert msg.abs_pressure * 100.0 == pytest.approx(frame.baro.static_pressure_pa, rel=1e-6)
         assert msg.temperature + 273.15 == pytest.approx(frame.baro.temperature_k, abs=1e-4)
-        assert msg.diff_pressure * 100.0 == pytest.approx(frame.pitot.differential_pressure_pa,
-                                                          rel=1e-6)
+        assert msg.diff_pressure * 100.0 == pytest.approx(
+            frame.pitot.differential_pressure_pa, rel=1e-6
+        )
         assert msg.pressure_alt == pytest.approx(
-            codec.pressure_altitude_m(frame.baro.static_pressure_pa), abs=1e-3)
+            codec.pressure_altitude_m(frame.baro.static_pressure_pa), abs=1e-3
+        )
 
 
-@pytest.mark.parametrize(("p_pa", "h_m"), [
-    (101325.0, 0.0), (61640.2, 4000.0), (54019.9, 5000.0), (22632.1, 11000.0),
-    (12044.6, 15000.0),
-])
+@pytest.mark.parametrize(
+    ("p_pa", "h_m"),
+    [
+        (101325.0, 0.0),
+        (61640.2, 4000.0),
+        (54019.9, 5000.0),
+        (22632.1, 11000.0),
+        (12044.6, 15000.0),
+    ],
+)
 def test_pressure_altitude_matches_the_isa_table(p_pa, h_m):
     """GIVEN ISA 1976 pressures (geopotential heights) WHEN inverted THEN the table's heights."""
     assert codec.pressure_altitude_m(p_pa) == pytest.approx(h_m, abs=1.0)
@@ -139,9 +155,13 @@ def test_sensors_absent_from_the_frame_send_no_message():
 # ---------------------------------------------------------------- HIL_GPS
 def gps_msg(position_ned_m, velocity_ned_m_s=(0.0, 0.0, 0.0), origin=ORIGIN, fix_time=T_US):
     imu = ImuSample(T_US, np.zeros(3), np.zeros(3))
-    frame = SensorFrame(time_us=T_US + 100_000, imu=imu,
-                        gps=GpsSample(fix_time, np.array(position_ned_m, dtype=float),
-                                      np.array(velocity_ned_m_s, dtype=float)))
+    frame = SensorFrame(
+        time_us=T_US + 100_000,
+        imu=imu,
+        gps=GpsSample(
+            fix_time, np.array(position_ned_m, dtype=float), np.array(velocity_ned_m_s, dtype=float)
+        ),
+    )
     return wire(by_type(codec.encode_sensor_frame(frame, origin))["HIL_GPS"])[1]
 
 
@@ -179,10 +199,16 @@ def test_hil_gps_fields_units_and_fix_time():
     assert (msg.eph, msg.epv) == (80, 120)
 
 
-@pytest.mark.parametrize(("v_ned", "cog"), [
-    ((10.0, 0.0, 0.0), 0), ((0.0, 10.0, 0.0), 9000), ((-10.0, 0.0, 0.0), 18000),
-    ((0.0, -10.0, 0.0), 27000), ((0.0, 0.0, 5.0), 65535),
-])
+@pytest.mark.parametrize(
+    ("v_ned", "cog"),
+    [
+        ((10.0, 0.0, 0.0), 0),
+        ((0.0, 10.0, 0.0), 9000),
+        ((-10.0, 0.0, 0.0), 18000),
+        ((0.0, -10.0, 0.0), 27000),
+        ((0.0, 0.0, 5.0), 65535),
+    ],
+)
 def test_course_over_ground_in_centidegrees_unknown_when_not_moving(v_ned, cog):
     assert gps_msg([0.0, 0.0, 0.0], v_ned).cog == cog
 
@@ -202,8 +228,11 @@ def test_gps_position_round_trips_within_the_1e7_degree_quantisation():
         ned = rng.uniform(-20_000, 20_000, 3)
         msg = gps_msg(ned)
         north = math.radians(msg.lat * 1e-7 - ORIGIN.lat_deg) * meridian
-        east = (math.radians(msg.lon * 1e-7 - ORIGIN.lon_deg) * prime
-                * math.cos(math.radians(ORIGIN.lat_deg)))
+        east = (
+            math.radians(msg.lon * 1e-7 - ORIGIN.lon_deg)
+            * prime
+            * math.cos(math.radians(ORIGIN.lat_deg))
+        )
         assert abs(north - ned[0]) <= 0.5e-7 * math.radians(1) * meridian * 1.0001
         assert abs(east - ned[1]) <= 0.5e-7 * math.radians(1) * prime * 1.0001
         assert abs(msg.alt * 1e-3 + ned[2]) <= 0.5e-3
@@ -214,16 +243,24 @@ def test_truth_carries_quaternion_rates_position_speeds_and_specific_force():
     """GIVEN a true state WHEN encoded and packed THEN every field in its wire unit."""
     q = np.array([0.9, 0.1, -0.2, 0.3])
     q /= np.linalg.norm(q)
-    msg = codec.encode_truth(T_US, q, np.array([0.1, -0.2, 0.3]), np.array([1000.0, 0.0, -4000.0]),
-                             np.array([199.0, -3.0, 1.5]), 200.0,
-                             np.array([0.0, 0.5, -9.80665]), GeoOrigin(0.0, 0.0),
-                             indicated_airspeed_m_s=160.0)
+    msg = codec.encode_truth(
+        T_US,
+        q,
+        np.array([0.1, -0.2, 0.3]),
+        np.array([1000.0, 0.0, -4000.0]),
+        np.array([199.0, -3.0, 1.5]),
+        200.0,
+        np.array([0.0, 0.5, -9.80665]),
+        GeoOrigin(0.0, 0.0),
+        indicated_airspeed_m_s=160.0,
+    )
     frame, msg = wire(msg)
     assert frame[0] == 0xFD
     assert msg.time_usec == T_US
     np.testing.assert_allclose(msg.attitude_quaternion, q, rtol=1e-6)
-    np.testing.assert_allclose([msg.rollspeed, msg.pitchspeed, msg.yawspeed], [0.1, -0.2, 0.3],
-                               rtol=1e-6)
+    np.testing.assert_allclose(
+        [msg.rollspeed, msg.pitchspeed, msg.yawspeed], [0.1, -0.2, 0.3], rtol=1e-6
+    )
     assert (msg.lat, msg.lon, msg.alt) == (90437, 0, 4_000_000)
     assert (msg.vx, msg.vy, msg.vz) == (19900, -300, 150)
     assert (msg.ind_airspeed, msg.true_airspeed) == (16000, 20000)
@@ -233,11 +270,20 @@ def test_truth_carries_quaternion_rates_position_speeds_and_specific_force():
 def test_truth_from_a_sensor_truth_reports_equivalent_airspeed():
     """GIVEN a SensorTruth at 4000 m WHEN encoded THEN ind_airspeed = V sqrt(rho / rho0)."""
     truth = SensorTruth(
-        time_us=T_US, quaternion_bn=np.array([1.0, 0, 0, 0]), omega_b_rad_s=np.zeros(3),
-        omega_dot_b_rad_s2=np.zeros(3), specific_force_b_m_s2=np.array([0.0, 0.0, -9.80665]),
-        position_ned_m=np.array([0.0, 0.0, -4000.0]), velocity_ned_m_s=np.array([200.0, 0, 0]),
-        static_pressure_pa=61640.2, temperature_k=262.15, mach=0.616, airspeed_m_s=200.0,
-        alpha_rad=0.04, beta_rad=0.0)
+        time_us=T_US,
+        quaternion_bn=np.array([1.0, 0, 0, 0]),
+        omega_b_rad_s=np.zeros(3),
+        omega_dot_b_rad_s2=np.zeros(3),
+        specific_force_b_m_s2=np.array([0.0, 0.0, -9.80665]),
+        position_ned_m=np.array([0.0, 0.0, -4000.0]),
+        velocity_ned_m_s=np.array([200.0, 0, 0]),
+        static_pressure_pa=61640.2,
+        temperature_k=262.15,
+        mach=0.616,
+        airspeed_m_s=200.0,
+        alpha_rad=0.04,
+        beta_rad=0.0,
+    )
     _, msg = wire(codec.encode_truth(truth, ORIGIN))
     rho = 61640.2 / (287.05287 * 262.15)
     assert msg.true_airspeed == 20000
@@ -251,8 +297,16 @@ def test_truth_takes_one_of_its_two_call_forms():
 
 
 def test_truth_indicated_airspeed_defaults_to_true_airspeed():
-    msg = codec.encode_truth(0, np.array([1.0, 0, 0, 0]), np.zeros(3), np.zeros(3), np.zeros(3),
-                             123.45, np.zeros(3), ORIGIN)
+    msg = codec.encode_truth(
+        0,
+        np.array([1.0, 0, 0, 0]),
+        np.zeros(3),
+        np.zeros(3),
+        np.zeros(3),
+        123.45,
+        np.zeros(3),
+        ORIGIN,
+    )
     assert msg.ind_airspeed == msg.true_airspeed == 12345
 
 
@@ -283,7 +337,8 @@ def test_plant_heartbeat_is_a_generic_non_autopilot_component():
 def controls_msg(controls, time_us=T_US):
     values = list(controls) + [0.0] * (16 - len(controls))
     return stock.MAVLink_hil_actuator_controls_message(
-        time_usec=time_us, controls=values, mode=stock.MAV_MODE_FLAG_HIL_ENABLED, flags=0)
+        time_usec=time_us, controls=values, mode=stock.MAV_MODE_FLAG_HIL_ENABLED, flags=0
+    )
 
 
 def test_actuator_controls_decode_to_radians_by_the_plant_limits():
@@ -325,8 +380,9 @@ def test_geo_origin_is_validated():
 def test_nan_samples_still_pack_float_fields_nan_and_integer_fields_zero():
     """GIVEN NaN samples WHEN encoded and packed THEN no error; NaN floats, 0 in integer fields."""
     nan3 = np.full(3, math.nan)
-    frame = SensorFrame(time_us=T_US, imu=ImuSample(T_US, nan3, nan3),
-                        gps=GpsSample(T_US, nan3, nan3))
+    frame = SensorFrame(
+        time_us=T_US, imu=ImuSample(T_US, nan3, nan3), gps=GpsSample(T_US, nan3, nan3)
+    )
     msgs = by_type(wire(m)[1] for m in codec.encode_sensor_frame(frame, ORIGIN))
     assert math.isnan(msgs["HIL_SENSOR"].xacc)
     gps = msgs["HIL_GPS"]

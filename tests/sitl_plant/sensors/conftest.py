@@ -30,17 +30,34 @@ def shipped_params(sensor_config) -> SensorParams:
 def silence(params: SensorParams) -> SensorParams:
     """The same suite with every noise, bias and bias walk set to zero."""
     r = dataclasses.replace
-    return r(params,
-             imu=r(params.imu, gyro_noise_density_rad_s_sqrt_hz=0.0, gyro_bias_sigma_rad_s=0.0,
-                   gyro_bias_walk_rad_s_sqrt_s=0.0, accel_noise_density_m_s2_sqrt_hz=0.0,
-                   accel_bias_sigma_m_s2=0.0, accel_bias_walk_m_s2_sqrt_s=0.0),
-             mag=r(params.mag, noise_sigma_gauss=0.0, bias_sigma_gauss=0.0),
-             baro=r(params.baro, pressure_noise_sigma_pa=0.0, pressure_bias_sigma_pa=0.0,
-                    temperature_noise_sigma_k=0.0),
-             pitot=r(params.pitot, noise_sigma_pa=0.0, bias_sigma_pa=0.0),
-             vanes=r(params.vanes, noise_sigma_rad=0.0, bias_sigma_rad=0.0),
-             gps=r(params.gps, position_horizontal_sigma_m=0.0, position_vertical_sigma_m=0.0,
-                   velocity_horizontal_sigma_m_s=0.0, velocity_vertical_sigma_m_s=0.0))
+    return r(
+        params,
+        imu=r(
+            params.imu,
+            gyro_noise_density_rad_s_sqrt_hz=0.0,
+            gyro_bias_sigma_rad_s=0.0,
+            gyro_bias_walk_rad_s_sqrt_s=0.0,
+            accel_noise_density_m_s2_sqrt_hz=0.0,
+            accel_bias_sigma_m_s2=0.0,
+            accel_bias_walk_m_s2_sqrt_s=0.0,
+        ),
+        mag=r(params.mag, noise_sigma_gauss=0.0, bias_sigma_gauss=0.0),
+        baro=r(
+            params.baro,
+            pressure_noise_sigma_pa=0.0,
+            pressure_bias_sigma_pa=0.0,
+            temperature_noise_sigma_k=0.0,
+        ),
+        pitot=r(params.pitot, noise_sigma_pa=0.0, bias_sigma_pa=0.0),
+        vanes=r(params.vanes, noise_sigma_rad=0.0, bias_sigma_rad=0.0),
+        gps=r(
+            params.gps,
+            position_horizontal_sigma_m=0.0,
+            position_vertical_sigma_m=0.0,
+            velocity_horizontal_sigma_m_s=0.0,
+            velocity_vertical_sigma_m_s=0.0,
+        ),
+    )
 
 
 @pytest.fixture(scope="session")
@@ -51,18 +68,28 @@ def quiet_params(shipped_params) -> SensorParams:
 def make_truth(time_us: int = 0, **changes) -> SensorTruth:
     """A cruise-like truth (4000 m, Mach 0.6, banked and pitching), fields replaceable."""
     half_yaw, half_pitch = np.radians(30.0) / 2, np.radians(3.0) / 2
-    quaternion = np.array([np.cos(half_yaw) * np.cos(half_pitch),
-                           -np.sin(half_yaw) * np.sin(half_pitch),
-                           np.cos(half_yaw) * np.sin(half_pitch),
-                           np.sin(half_yaw) * np.cos(half_pitch)])
+    quaternion = np.array(
+        [
+            np.cos(half_yaw) * np.cos(half_pitch),
+            -np.sin(half_yaw) * np.sin(half_pitch),
+            np.cos(half_yaw) * np.sin(half_pitch),
+            np.sin(half_yaw) * np.cos(half_pitch),
+        ]
+    )
     values = dict(
-        time_us=time_us, quaternion_bn=quaternion,
+        time_us=time_us,
+        quaternion_bn=quaternion,
         omega_b_rad_s=np.array([0.05, -0.02, 0.01]),
         omega_dot_b_rad_s2=np.array([0.3, 0.1, -0.2]),
         specific_force_b_m_s2=np.array([0.8, 0.1, -9.9]),
         position_ned_m=np.array([1200.0, -300.0, -4000.0]),
         velocity_ned_m_s=np.array([173.0, 100.0, -2.0]),
-        static_pressure_pa=61640.2, temperature_k=262.15, mach=0.6, airspeed_m_s=194.8,
-        alpha_rad=0.046, beta_rad=-0.003)
+        static_pressure_pa=61640.2,
+        temperature_k=262.15,
+        mach=0.6,
+        airspeed_m_s=194.8,
+        alpha_rad=0.046,
+        beta_rad=-0.003,
+    )
     values.update(changes)
     return SensorTruth(**values)

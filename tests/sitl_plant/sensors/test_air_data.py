@@ -52,8 +52,9 @@ def test_quiet_pitot_reads_the_impact_pressure_exactly(quiet_params):
     truth = make_truth(time_us=60_000)
     sample = sample_pitot(truth, 0.0, quiet_params.pitot, np.ones(PITOT_DRAWS))
     assert sample.time_us == 60_000
-    assert sample.differential_pressure_pa == impact_pressure_pa(truth.static_pressure_pa,
-                                                                 truth.mach)
+    assert sample.differential_pressure_pa == impact_pressure_pa(
+        truth.static_pressure_pa, truth.mach
+    )
 
 
 def test_vane_lag_gain_is_exact_discretisation():
@@ -66,12 +67,12 @@ def test_vane_lag_gain_is_exact_discretisation():
 def run_vanes(params, alphas_rad, beta_rad=0.0, alpha0_rad=0.0):
     """Vane samples (time_us, alpha, beta) over frames of the given true alphas."""
     rng = np.random.default_rng(0)
-    state = initial_sensor_state(make_truth(alpha_rad=alpha0_rad, beta_rad=beta_rad),
-                                 params, rng)
+    state = initial_sensor_state(make_truth(alpha_rad=alpha0_rad, beta_rad=beta_rad), params, rng)
     samples = []
     for k, alpha in enumerate(alphas_rad):
-        state, frame = sample_sensors(state, make_truth(k * FRAME_US, alpha_rad=alpha,
-                                                        beta_rad=beta_rad), params, rng)
+        state, frame = sample_sensors(
+            state, make_truth(k * FRAME_US, alpha_rad=alpha, beta_rad=beta_rad), params, rng
+        )
         if frame.vanes is not None:
             samples.append((frame.vanes.time_us, frame.vanes.alpha_rad, frame.vanes.beta_rad))
     return samples
@@ -101,7 +102,8 @@ def test_vanes_at_rest_read_the_truth_exactly(quiet_params):
 
 def test_vanes_without_lag_follow_the_previous_frame(quiet_params):
     # GIVEN tau = 0: the lag output is the angle held from the frame before
-    params = dataclasses.replace(quiet_params, vanes=dataclasses.replace(quiet_params.vanes,
-                                                                         time_constant_s=0.0))
+    params = dataclasses.replace(
+        quiet_params, vanes=dataclasses.replace(quiet_params.vanes, time_constant_s=0.0)
+    )
     samples = run_vanes(params, [0.2] * 10)
     assert samples[1][1] == 0.2

@@ -21,10 +21,12 @@ def test_quiet_fix_reads_position_and_velocity_exactly(quiet_params):
 
 def test_fix_noise_uses_horizontal_and_vertical_sigmas(shipped_params):
     fix = take_gps_fix(make_truth(), shipped_params.gps, np.ones(GPS_DRAWS))
-    np.testing.assert_allclose(fix.position_ned_m - make_truth().position_ned_m,
-                               [0.5, 0.5, 1.0], rtol=1e-12)
-    np.testing.assert_allclose(fix.velocity_ned_m_s - make_truth().velocity_ned_m_s,
-                               [0.05, 0.05, 0.1], rtol=1e-9)
+    np.testing.assert_allclose(
+        fix.position_ned_m - make_truth().position_ned_m, [0.5, 0.5, 1.0], rtol=1e-12
+    )
+    np.testing.assert_allclose(
+        fix.velocity_ned_m_s - make_truth().velocity_ned_m_s, [0.05, 0.05, 0.1], rtol=1e-9
+    )
 
 
 def test_delivery_waits_for_the_latency_and_keeps_the_order():
@@ -60,8 +62,9 @@ def test_suite_delivers_each_fix_one_latency_late_with_the_truth_of_its_time(qui
 
 
 def test_zero_latency_delivers_in_the_frame_the_fix_is_taken(quiet_params):
-    params = dataclasses.replace(quiet_params, gps=dataclasses.replace(quiet_params.gps,
-                                                                       latency_us=0))
+    params = dataclasses.replace(
+        quiet_params, gps=dataclasses.replace(quiet_params.gps, latency_us=0)
+    )
     rng = np.random.default_rng(1)
     state = initial_sensor_state(make_truth(0), params, rng)
     state, frame = sample_sensors(state, make_truth(0), params, rng)

@@ -19,8 +19,9 @@ def test_zero_error_imu_reads_the_truth_exactly(quiet_params):
     # GIVEN an IMU at the c.g. with no noise and no bias
     truth = make_truth(time_us=123_000)
     # WHEN it is read
-    sample, gyro_bias, accel_bias = sample_imu(truth, ZERO3, ZERO3, quiet_params.imu,
-                                               np.ones(IMU_DRAWS))
+    sample, gyro_bias, accel_bias = sample_imu(
+        truth, ZERO3, ZERO3, quiet_params.imu, np.ones(IMU_DRAWS)
+    )
     # THEN it reports the true rate and specific force, bit for bit, at the truth's time
     assert sample.time_us == 123_000
     np.testing.assert_array_equal(sample.omega_b_rad_s, truth.omega_b_rad_s)
@@ -46,10 +47,13 @@ def test_lever_arm_matches_the_vector_formula_in_general():
     omega, omega_dot = np.array([0.3, -0.7, 1.1]), np.array([2.0, -1.5, 0.4])
     lever_arm, a_cg = np.array([4.2, -0.3, 0.8]), np.array([1.0, 2.0, -9.0])
     # THEN the written-out formula equals numpy's cross products
-    expected = a_cg + np.cross(omega_dot, lever_arm) + np.cross(omega,
-                                                                 np.cross(omega, lever_arm))
-    np.testing.assert_allclose(specific_force_at_imu_b_m_s2(a_cg, omega, omega_dot, lever_arm),
-                               expected, rtol=0, atol=1e-14)
+    expected = a_cg + np.cross(omega_dot, lever_arm) + np.cross(omega, np.cross(omega, lever_arm))
+    np.testing.assert_allclose(
+        specific_force_at_imu_b_m_s2(a_cg, omega, omega_dot, lever_arm),
+        expected,
+        rtol=0,
+        atol=1e-14,
+    )
 
 
 def test_imu_with_lever_arm_reports_the_offset_specific_force(quiet_params):
@@ -60,8 +64,9 @@ def test_imu_with_lever_arm_reports_the_offset_specific_force(quiet_params):
     # WHEN it is read
     sample, _, _ = sample_imu(truth, ZERO3, ZERO3, imu, np.zeros(IMU_DRAWS))
     # THEN the accelerometers see the lever-arm terms and the gyros do not
-    expected = specific_force_at_imu_b_m_s2(truth.specific_force_b_m_s2, truth.omega_b_rad_s,
-                                            truth.omega_dot_b_rad_s2, lever_arm)
+    expected = specific_force_at_imu_b_m_s2(
+        truth.specific_force_b_m_s2, truth.omega_b_rad_s, truth.omega_dot_b_rad_s2, lever_arm
+    )
     np.testing.assert_array_equal(sample.specific_force_b_m_s2, expected)
     np.testing.assert_array_equal(sample.omega_b_rad_s, truth.omega_b_rad_s)
 
@@ -69,21 +74,27 @@ def test_imu_with_lever_arm_reports_the_offset_specific_force(quiet_params):
 def test_biases_add_to_the_reading(quiet_params):
     gyro_bias, accel_bias = np.array([1e-3, -2e-3, 3e-3]), np.array([0.01, 0.02, -0.03])
     truth = make_truth()
-    sample, _, _ = sample_imu(truth, gyro_bias, accel_bias, quiet_params.imu,
-                              np.zeros(IMU_DRAWS))
+    sample, _, _ = sample_imu(truth, gyro_bias, accel_bias, quiet_params.imu, np.zeros(IMU_DRAWS))
     np.testing.assert_array_equal(sample.omega_b_rad_s, truth.omega_b_rad_s + gyro_bias)
-    np.testing.assert_array_equal(sample.specific_force_b_m_s2,
-                                  truth.specific_force_b_m_s2 + accel_bias)
+    np.testing.assert_array_equal(
+        sample.specific_force_b_m_s2, truth.specific_force_b_m_s2 + accel_bias
+    )
 
 
 def test_quantised_imu_reports_multiples_of_the_lsb(quiet_params):
-    imu = dataclasses.replace(quiet_params.imu, gyro_resolution_rad_s=1e-3,
-                              accel_resolution_m_s2=0.01)
+    imu = dataclasses.replace(
+        quiet_params.imu, gyro_resolution_rad_s=1e-3, accel_resolution_m_s2=0.01
+    )
     sample, _, _ = sample_imu(make_truth(), ZERO3, ZERO3, imu, np.zeros(IMU_DRAWS))
     np.testing.assert_allclose(sample.omega_b_rad_s, [0.05, -0.02, 0.01], atol=1e-15)
     np.testing.assert_allclose(sample.specific_force_b_m_s2, [0.8, 0.1, -9.9], atol=1e-15)
-    sample, _, _ = sample_imu(make_truth(omega_b_rad_s=np.array([0.0504, 0.0, 0.0])),
-                              ZERO3, ZERO3, imu, np.zeros(IMU_DRAWS))
+    sample, _, _ = sample_imu(
+        make_truth(omega_b_rad_s=np.array([0.0504, 0.0, 0.0])),
+        ZERO3,
+        ZERO3,
+        imu,
+        np.zeros(IMU_DRAWS),
+    )
     assert sample.omega_b_rad_s[0] == pytest.approx(0.050, abs=1e-15)
 
 
@@ -91,8 +102,11 @@ def test_suite_walks_the_imu_biases_with_the_configured_intensity(quiet_params):
     # GIVEN a suite whose only IMU error is the bias walk (shipped intensities x 1e4,
     # so the walk dominates rounding)
     walk_gyro, walk_accel = 2.4e-4, 4.9e-2
-    imu = dataclasses.replace(quiet_params.imu, gyro_bias_walk_rad_s_sqrt_s=walk_gyro,
-                              accel_bias_walk_m_s2_sqrt_s=walk_accel)
+    imu = dataclasses.replace(
+        quiet_params.imu,
+        gyro_bias_walk_rad_s_sqrt_s=walk_gyro,
+        accel_bias_walk_m_s2_sqrt_s=walk_accel,
+    )
     params = dataclasses.replace(quiet_params, imu=imu)
     rng = np.random.default_rng(3)
     truth = make_truth()
@@ -101,9 +115,14 @@ def test_suite_walks_the_imu_biases_with_the_configured_intensity(quiet_params):
     errors = []
     for k in range(20_000):
         state, frame = sample_sensors(state, make_truth(k * FRAME_US), params, rng)
-        errors.append(np.concatenate([frame.imu.omega_b_rad_s - truth.omega_b_rad_s,
-                                      frame.imu.specific_force_b_m_s2
-                                      - truth.specific_force_b_m_s2]))
+        errors.append(
+            np.concatenate(
+                [
+                    frame.imu.omega_b_rad_s - truth.omega_b_rad_s,
+                    frame.imu.specific_force_b_m_s2 - truth.specific_force_b_m_s2,
+                ]
+            )
+        )
     steps = np.diff(np.array(errors), axis=0)
     # THEN the frame-to-frame bias steps have variance sigma_walk^2 dt (chi-square band over
     # the 19 999 steps of each axis)

@@ -38,19 +38,33 @@ def test_yaw_90_deg_east_hand_computed(quiet_params):
 def test_rotation_is_the_transpose_of_body_to_ned():
     # GIVEN a general attitude (roll 20, pitch -10, yaw 130 deg, 3-2-1)
     phi, theta, psi = np.radians([20.0, -10.0, 130.0])
-    cph, sph, cth, sth, cps, sps = (np.cos(phi / 2), np.sin(phi / 2), np.cos(theta / 2),
-                                    np.sin(theta / 2), np.cos(psi / 2), np.sin(psi / 2))
-    q = np.array([cph * cth * cps + sph * sth * sps, sph * cth * cps - cph * sth * sps,
-                  cph * sth * cps + sph * cth * sps, cph * cth * sps - sph * sth * cps])
+    cph, sph, cth, sth, cps, sps = (
+        np.cos(phi / 2),
+        np.sin(phi / 2),
+        np.cos(theta / 2),
+        np.sin(theta / 2),
+        np.cos(psi / 2),
+        np.sin(psi / 2),
+    )
+    q = np.array(
+        [
+            cph * cth * cps + sph * sth * sps,
+            sph * cth * cps - cph * sth * sps,
+            cph * sth * cps + sph * cth * sps,
+            cph * cth * sps - sph * sth * cps,
+        ]
+    )
     # AND the body->NED matrix built from Euler angles, independently of the quaternion
     rx = np.array([[1, 0, 0], [0, np.cos(phi), -np.sin(phi)], [0, np.sin(phi), np.cos(phi)]])
-    ry = np.array([[np.cos(theta), 0, np.sin(theta)], [0, 1, 0],
-                   [-np.sin(theta), 0, np.cos(theta)]])
+    ry = np.array(
+        [[np.cos(theta), 0, np.sin(theta)], [0, 1, 0], [-np.sin(theta), 0, np.cos(theta)]]
+    )
     rz = np.array([[np.cos(psi), -np.sin(psi), 0], [np.sin(psi), np.cos(psi), 0], [0, 0, 1]])
     r_bn = rz @ ry @ rx
     # THEN the field in body axes is R^T field_ned
-    np.testing.assert_allclose(rotate_ned_to_body(q, FIELD_NED), r_bn.T @ FIELD_NED,
-                               rtol=0, atol=1e-15)
+    np.testing.assert_allclose(
+        rotate_ned_to_body(q, FIELD_NED), r_bn.T @ FIELD_NED, rtol=0, atol=1e-15
+    )
 
 
 def test_bias_adds_to_the_reading(quiet_params):

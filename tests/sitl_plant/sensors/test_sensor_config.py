@@ -24,8 +24,14 @@ def test_shipped_config_loads_in_si(sensor_config):
     p = sensor_config.params
     # THEN the seed, periods and converted units are as the file states
     assert sensor_config.seed == 1
-    assert (p.imu.period_us, p.mag.period_us, p.baro.period_us, p.pitot.period_us,
-            p.vanes.period_us, p.gps.period_us) == (4000, 20_000, 20_000, 20_000, 20_000, 100_000)
+    assert (
+        p.imu.period_us,
+        p.mag.period_us,
+        p.baro.period_us,
+        p.pitot.period_us,
+        p.vanes.period_us,
+        p.gps.period_us,
+    ) == (4000, 20_000, 20_000, 20_000, 20_000, 100_000)
     assert p.gps.latency_us == 100_000
     assert p.imu.gyro_bias_sigma_rad_s == pytest.approx(math.radians(3.0) / 3600, rel=1e-15)
     assert p.imu.gyro_noise_density_rad_s_sqrt_hz == pytest.approx(math.radians(0.12) / 60)
@@ -46,8 +52,11 @@ def test_default_path_is_the_shipped_file(monkeypatch):
 def test_unknown_key_is_named_with_the_file():
     data = shipped()
     data["imu"]["gyro"]["bias_wlak_deg_h_sqrt_h"] = 0.1
-    with pytest.raises(ConfigError, match=r"sensors\.toml: unknown key "
-                                          r"'imu\.gyro\.bias_wlak_deg_h_sqrt_h'"):
+    with pytest.raises(
+        ConfigError,
+        match=r"sensors\.toml: unknown key "
+        r"'imu\.gyro\.bias_wlak_deg_h_sqrt_h'",
+    ):
         parse_sensor_config(data, SOURCE)
 
 
@@ -61,20 +70,26 @@ def test_missing_key_is_named_with_the_file():
 def test_negative_sigma_is_named_with_the_file():
     data = shipped()
     data["baro"]["pressure_noise_sigma_pa"] = -2.0
-    with pytest.raises(ConfigError, match=r"sensors\.toml: key 'baro\.pressure_noise_sigma_pa'"
-                                          r": -2\.0 outside"):
+    with pytest.raises(
+        ConfigError,
+        match=r"sensors\.toml: key 'baro\.pressure_noise_sigma_pa'"
+        r": -2\.0 outside",
+    ):
         parse_sensor_config(data, SOURCE)
 
 
-@pytest.mark.parametrize(("section", "key", "value", "why"), [
-    ("mag", "rate_hz", 60.0, "not a whole number of microseconds"),
-    ("mag", "rate_hz", 40.0, "not a multiple of the IMU period 4000 us"),
-    ("gps", "rate_hz", 0.0, "outside"),
-    ("vanes", "noise_sigma_deg", "0.1", "expected float"),
-    ("mag", "earth_field_ned_gauss", [0.2, 0.4], "expected 3 numbers"),
-    ("imu", "lever_arm_b_m", [0.0, 0.0, 100.0], "outside"),
-    ("imu.gyro", "turn_on_bias_sigma_deg_h", True, "expected float"),
-])
+@pytest.mark.parametrize(
+    ("section", "key", "value", "why"),
+    [
+        ("mag", "rate_hz", 60.0, "not a whole number of microseconds"),
+        ("mag", "rate_hz", 40.0, "not a multiple of the IMU period 4000 us"),
+        ("gps", "rate_hz", 0.0, "outside"),
+        ("vanes", "noise_sigma_deg", "0.1", "expected float"),
+        ("mag", "earth_field_ned_gauss", [0.2, 0.4], "expected 3 numbers"),
+        ("imu", "lever_arm_b_m", [0.0, 0.0, 100.0], "outside"),
+        ("imu.gyro", "turn_on_bias_sigma_deg_h", True, "expected float"),
+    ],
+)
 def test_bad_values_are_named(section, key, value, why):
     data = shipped()
     table = data
@@ -98,8 +113,9 @@ def test_an_override_applies_and_an_unknown_override_is_named(tmp_path):
     path = tmp_path / "sensors.toml"
     shutil.copy(CONFIGS / "sensors.toml", path)
     # WHEN it is loaded with overrides
-    config = load_sensor_config(path, {"gps.latency_s": 0.2, "imu.gyro.resolution_deg_s": 0.01,
-                                       "seed": 7})
+    config = load_sensor_config(
+        path, {"gps.latency_s": 0.2, "imu.gyro.resolution_deg_s": 0.01, "seed": 7}
+    )
     # THEN they replace the file's values, converted like the file's
     assert config.seed == 7
     assert config.params.gps.latency_us == 200_000

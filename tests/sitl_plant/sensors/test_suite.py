@@ -60,28 +60,45 @@ def measure_all(params):
     """Errors (measured - true) of every channel over N frames, all sensors at 250 Hz."""
     r = dataclasses.replace
     every_frame = {"period_us": FRAME_US}
-    params = r(params, imu=r(params.imu, gyro_bias_sigma_rad_s=0.0, accel_bias_sigma_m_s2=0.0,
-                             gyro_bias_walk_rad_s_sqrt_s=0.0, accel_bias_walk_m_s2_sqrt_s=0.0),
-               mag=r(params.mag, bias_sigma_gauss=0.0, **every_frame),
-               baro=r(params.baro, pressure_bias_sigma_pa=0.0, **every_frame),
-               pitot=r(params.pitot, bias_sigma_pa=0.0, **every_frame),
-               vanes=r(params.vanes, bias_sigma_rad=0.0, **every_frame),
-               gps=r(params.gps, latency_us=0, **every_frame))
+    params = r(
+        params,
+        imu=r(
+            params.imu,
+            gyro_bias_sigma_rad_s=0.0,
+            accel_bias_sigma_m_s2=0.0,
+            gyro_bias_walk_rad_s_sqrt_s=0.0,
+            accel_bias_walk_m_s2_sqrt_s=0.0,
+        ),
+        mag=r(params.mag, bias_sigma_gauss=0.0, **every_frame),
+        baro=r(params.baro, pressure_bias_sigma_pa=0.0, **every_frame),
+        pitot=r(params.pitot, bias_sigma_pa=0.0, **every_frame),
+        vanes=r(params.vanes, bias_sigma_rad=0.0, **every_frame),
+        gps=r(params.gps, latency_us=0, **every_frame),
+    )
     truth = make_truth()
     quiet_frame = run(silence(params), 1)[1][0]
     _, frames = run(params, N, seed=42)
     rows = []
     for f in frames:
-        rows.append(np.concatenate([
-            f.imu.omega_b_rad_s - truth.omega_b_rad_s,
-            f.imu.specific_force_b_m_s2 - truth.specific_force_b_m_s2,
-            f.mag.field_b_gauss - quiet_frame.mag.field_b_gauss,
-            [f.baro.static_pressure_pa - truth.static_pressure_pa,
-             f.baro.temperature_k - truth.temperature_k,
-             f.pitot.differential_pressure_pa - quiet_frame.pitot.differential_pressure_pa,
-             f.vanes.alpha_rad - truth.alpha_rad, f.vanes.beta_rad - truth.beta_rad],
-            f.gps.position_ned_m - truth.position_ned_m,
-            f.gps.velocity_ned_m_s - truth.velocity_ned_m_s]))
+        rows.append(
+            np.concatenate(
+                [
+                    f.imu.omega_b_rad_s - truth.omega_b_rad_s,
+                    f.imu.specific_force_b_m_s2 - truth.specific_force_b_m_s2,
+                    f.mag.field_b_gauss - quiet_frame.mag.field_b_gauss,
+                    [
+                        f.baro.static_pressure_pa - truth.static_pressure_pa,
+                        f.baro.temperature_k - truth.temperature_k,
+                        f.pitot.differential_pressure_pa
+                        - quiet_frame.pitot.differential_pressure_pa,
+                        f.vanes.alpha_rad - truth.alpha_rad,
+                        f.vanes.beta_rad - truth.beta_rad,
+                    ],
+                    f.gps.position_ned_m - truth.position_ned_m,
+                    f.gps.velocity_ned_m_s - truth.velocity_ned_m_s,
+                ]
+            )
+        )
     return np.array(rows)
 
 
@@ -93,8 +110,13 @@ def test_noise_of_every_channel_matches_the_config(shipped_params):
     gyro = math.radians(0.12) / 60.0 / math.sqrt(dt_s)  # 0.12 deg/sqrt(h) ARW
     accel = 0.04 / 60.0 / math.sqrt(dt_s)  # 0.04 m/s/sqrt(h) VRW
     vane = math.radians(0.1)
-    expected = np.array([gyro] * 3 + [accel] * 3 + [0.002] * 3 + [2.0, 0.2, 5.0, vane, vane]
-                        + [0.5, 0.5, 1.0, 0.05, 0.05, 0.1])
+    expected = np.array(
+        [gyro] * 3
+        + [accel] * 3
+        + [0.002] * 3
+        + [2.0, 0.2, 5.0, vane, vane]
+        + [0.5, 0.5, 1.0, 0.05, 0.05, 0.1]
+    )
     # THEN each channel's std is within 3 % and its mean within 4 sigma/sqrt(N)
     std = np.std(errors, axis=0, ddof=1)
     np.testing.assert_allclose(std, expected, rtol=0.03)
@@ -113,8 +135,7 @@ def test_turn_on_biases_have_the_configured_sigmas(shipped_params):
     gyro = np.array([s.gyro_bias_b_rad_s for s in states])
     baro = np.array([s.baro_bias_pa for s in states])
     # THEN the biases spread as configured (3 deg/h per gyro axis, 20 Pa static)
-    np.testing.assert_allclose(np.std(gyro, axis=0, ddof=1), math.radians(3.0) / 3600,
-                               rtol=0.03)
+    np.testing.assert_allclose(np.std(gyro, axis=0, ddof=1), math.radians(3.0) / 3600, rtol=0.03)
     assert np.std(baro, ddof=1) == pytest.approx(20.0, rel=0.03)
     # AND the vanes start at the true angles, every sensor due now
     assert states[0].vane_lag_alpha_rad == truth.alpha_rad
@@ -148,8 +169,14 @@ def test_same_seed_gives_bit_identical_frames_and_another_seed_does_not(shipped_
 def test_a_period_off_the_imu_grid_is_rejected(shipped_params):
     mag = dataclasses.replace(shipped_params.mag, period_us=6000)
     with pytest.raises(ValueError, match="mag period 6000 us is not a multiple"):
-        SensorParams(shipped_params.imu, mag, shipped_params.baro, shipped_params.pitot,
-                     shipped_params.vanes, shipped_params.gps)
+        SensorParams(
+            shipped_params.imu,
+            mag,
+            shipped_params.baro,
+            shipped_params.pitot,
+            shipped_params.vanes,
+            shipped_params.gps,
+        )
 
 
 def test_negative_sigma_is_rejected_by_the_params_record(shipped_params):

@@ -43,8 +43,11 @@ def test_nesc_check_case_11_where_conventions_match(make_plant_model):
     geared throttle, so the power levels are compared.
     """
     model = make_plant_model(
-        loadings={"nesc": Loading(20500.0 * LBM_TO_KG, 0.25)}, loading_name="nesc",
-        atmosphere="isa1976", gravity_m_s2=32.174 * FT_TO_M)
+        loadings={"nesc": Loading(20500.0 * LBM_TO_KG, 0.25)},
+        loading_name="nesc",
+        atmosphere="isa1976",
+        gravity_m_s2=32.174 * FT_TO_M,
+    )
     r = trim(TrimRequest(565.685 * FT_TO_M, 10013.0 * FT_TO_M), model)
     assert math.degrees(r.condition.alpha_rad) == pytest.approx(2.6538, abs=0.01)
     assert math.degrees(r.condition.theta_rad) == pytest.approx(2.6538, abs=0.01)
@@ -62,8 +65,7 @@ def test_coordinated_turn_is_held_when_flown(standard_model):
     c = r.condition
     assert abs(c.beta_rad) < math.radians(0.1)
     # beta is small but not zero, so the check on phi is loose by the beta terms only.
-    assert math.tan(c.phi_rad) == pytest.approx(rate * 200.0 / g / math.cos(c.alpha_rad),
-                                                rel=1e-3)
+    assert math.tan(c.phi_rad) == pytest.approx(rate * 200.0 / g / math.cos(c.alpha_rad), rel=1e-3)
     end = step(r.state(), r.command, standard_model, 5000)
     y = compute_outputs(end, r.command, standard_model)
     assert y.psi_rad == pytest.approx(5.0 * rate, abs=math.radians(0.2))
@@ -91,8 +93,9 @@ def test_no_trim_at_40_m_s_says_how_close_it_got(standard_model):
 
 def test_turn_and_pull_up_together_is_refused(standard_model):
     with pytest.raises(ValueError, match="not both"):
-        trim(TrimRequest(200.0, 4000.0, turn_rate_rad_s=0.1, pull_up_rate_rad_s=0.1),
-             standard_model)
+        trim(
+            TrimRequest(200.0, 4000.0, turn_rate_rad_s=0.1, pull_up_rate_rad_s=0.1), standard_model
+        )
 
 
 def test_trim_alpha_grows_with_mass_and_forward_cg(make_plant_model, plant_config):

@@ -1,0 +1,58 @@
+"""Compare two folders of paper-metric JSON files to the last digit, ignoring wall time.
+
+    python tests/data/paper_metrics/compare.py tests/data/paper_metrics/before DIR
+
+``record.sh DIR`` writes such a folder from the current code. Exit 0 if every number
+outside the wall-clock keys is identical, 1 otherwise (each difference printed).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+WALL_KEYS = {"wall_s", "realtime_factor", "wall_per_sim"}
+
+
+def _strip(value):
+    if isinstance(value, dict):
+        return {k: _strip(v) for k, v in value.items() if k not in WALL_KEYS}
+    if isinstance(value, list):
+        return [_strip(v) for v in value]
+    return value
+
+
+def _differences(a, b, path=""):
+    if isinstance(a, dict) and isinstance(b, dict):
+        for key in sorted(set(a) | set(b)):
+            yield from _differences(a.get(key), b.get(key), f"{path}.{key}")
+    elif isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            yield from _differences(x, y, f"{path}[{i}]")
+    elif a != b:
+        yield f"{path}: {a!r} != {b!r}"
+
+
+def main(before: str, after: str) -> int:
+    bad = 0
+    for file in sorted(Path(before).glob("*.json")):
+        other = Path(after) / file.name
+        if not other.exists():
+            print(f"{other}: missing")
+            bad += 1
+            continue
+        diffs = list(
+            _differences(
+                _strip(json.loads(file.read_text())), _strip(json.loads(other.read_text()))
+            )
+        )
+        for d in diffs:
+            print(f"{file.name}{d}")
+        bad += len(diffs)
+        print(f"{file.name}: {'identical' if not diffs else f'{len(diffs)} differences'}")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(*sys.argv[1:3]))
