@@ -52,12 +52,12 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 _OURS_STARTUP = """
 import json, time
 t0 = time.perf_counter()
-import sitl_plant.config, sitl_plant.model, sitl_plant.trim.solver
+import sitl_plant.config, sitl_plant.simulation.model, sitl_plant.trim.solver
 t1 = time.perf_counter()
 from sitl_plant.config import build_model, load_plant_config
 from sitl_plant.dynamics.integrate import advance_packed
 from sitl_plant.messages import ActuatorCommand
-from sitl_plant.model import FlightCondition, state_from_condition, step
+from sitl_plant.simulation.model import FlightCondition, state_from_condition, step
 model = build_model(load_plant_config())
 t2 = time.perf_counter()
 state = state_from_condition(FlightCondition(
@@ -147,7 +147,7 @@ class OursPlant:
 
     def run_per_step(self, n_steps: int) -> None:
         """One Python ``step`` call per integration step."""
-        from sitl_plant.model import step
+        from sitl_plant.simulation.model import step
 
         state, command, model = self.state, self.command, self.model
         for _ in range(n_steps):
@@ -157,7 +157,7 @@ class OursPlant:
     def run_per_control_period(self, n_steps: int) -> None:
         """One ``step`` call per 250 Hz control period (4 integration steps), as the
         closed loop and the SITL plant call it."""
-        from sitl_plant.model import step
+        from sitl_plant.simulation.model import step
 
         state, command, model = self.state, self.command, self.model
         for _ in range(n_steps // STEPS_PER_CONTROL):

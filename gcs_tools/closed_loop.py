@@ -25,7 +25,7 @@ from sitl_plant.config import PlantConfig, build_model
 from sitl_plant.dynamics import outputs as po
 from sitl_plant.dynamics import state_layout as sl
 from sitl_plant.dynamics.integrate import advance_packed
-from sitl_plant.model import PlantModel
+from sitl_plant.simulation.model import PlantModel
 from sitl_plant.trim.solver import TrimRequest, TrimResult, trim
 
 CONTROLLERS = ("tsmc", "backstepping")

@@ -30,8 +30,8 @@ from gcs_tools.commands import schedule_targets_deg
 from gcs_tools.scenario import Scenario
 from sitl_plant.dynamics.quaternion import euler_from_quaternion
 from sitl_plant.mavlink import codec as plant_codec
-from sitl_plant.runtime.plant_step import advance_frame, initial_frame
 from sitl_plant.sensors.suite import SensorParams
+from sitl_plant.simulation.frame import advance_frame, initial_frame
 
 #: Columns of ``EstimatedLog.estimate``, matching the first eight of ``LOG_TRUTH``.
 ESTIMATE_COLUMNS = ("alpha", "beta", "phi", "theta", "psi", "p", "q", "r")

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 from sitl_plant.aero.tables import DAMPING_VARIANTS, load_aero_tables, load_engine_tables
 from sitl_plant.atmosphere.adc import ATMOSPHERE_MODELS
 from sitl_plant.dynamics.params import PlantParams, inertia_coefficients
-from sitl_plant.model import PlantModel
+from sitl_plant.simulation.model import PlantModel
 from sitl_plant.units import SLUG_FT2_TO_KG_M2
 
 if TYPE_CHECKING:

@@ -7,7 +7,16 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 CORE_DIRS = {
-    "sitl_plant": ["aero", "atmosphere", "engine", "actuators", "dynamics", "sensors", "trim"],
+    "sitl_plant": [
+        "aero",
+        "atmosphere",
+        "engine",
+        "actuators",
+        "dynamics",
+        "sensors",
+        "trim",
+        "simulation",
+    ],
     "autopilot": ["estimation", "control", "flight"],
 }
 BANNED = {

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import json
 from importlib import resources
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
@@ -81,10 +81,11 @@ def _uniform_axis(breakpoints: list[float], scale: float, name: str) -> tuple[fl
     return float(values[0]), float(steps[0])
 
 
-def load_raw_tables() -> dict:
+def load_raw_tables() -> dict[str, Any]:
     """Read the packaged Stevens & Lewis data file as parsed JSON."""
     text = resources.files("sitl_plant.data").joinpath("f16_stevens_lewis.json").read_text()
-    return json.loads(text)
+    raw: dict[str, Any] = json.loads(text)
+    return raw
 
 
 def load_aero_tables(damping_variant: str = "book") -> AeroTables:
@@ -204,7 +205,7 @@ def interp1(data: FloatArray, x0: float, dx: float, x: float) -> float:
         Interpolated (or extrapolated) value.
     """
     i, f = segment(x, x0, dx, data.shape[0])
-    return data[i] + f * (data[i + 1] - data[i])
+    return data[i] + f * (data[i + 1] - data[i])  # type: ignore[no-any-return]  # ndarray elements are untyped
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -235,7 +236,7 @@ def interp2(
 @numba.njit(cache=True, error_model="numpy")
 def blend1(data: FloatArray, i: int, f: float) -> float:
     """Linear blend of ``data[i]`` and ``data[i + 1]`` at fraction ``f`` (from :func:`segment`)."""
-    return data[i] + f * (data[i + 1] - data[i])
+    return data[i] + f * (data[i + 1] - data[i])  # type: ignore[no-any-return]  # ndarray elements are untyped
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -243,4 +244,4 @@ def blend2(data: FloatArray, i: int, fx: float, j: int, fy: float) -> float:
     """Bilinear blend of the cell at (i, j) at fractions (fx, fy) (from :func:`segment`)."""
     lo = data[i, j] + fy * (data[i, j + 1] - data[i, j])
     hi = data[i + 1, j] + fy * (data[i + 1, j + 1] - data[i + 1, j])
-    return lo + fx * (hi - lo)
+    return lo + fx * (hi - lo)  # type: ignore[no-any-return]  # ndarray elements are untyped

@@ -8,6 +8,8 @@ the single description of what the kernels read; this module only flattens them.
 
 from __future__ import annotations
 
+from typing import cast
+
 import numba
 import numpy as np
 import numpy.typing as npt
@@ -41,7 +43,7 @@ def pack_params(params: PlantParams) -> FloatArray:
 
 def pack_tables(tables: AeroTables) -> FloatArray:
     """Flatten :class:`AeroTables` (scalars first, then each table in C order)."""
-    arrays = tables[_N_AERO_SCALARS:]
+    arrays = cast(tuple[FloatArray, ...], tables[_N_AERO_SCALARS:])
     for arr, shape in zip(arrays, _AERO_SHAPES, strict=True):
         if arr.shape != shape:
             raise ValueError(f"aero table of shape {arr.shape}, expected {shape}")
@@ -52,13 +54,14 @@ def pack_tables(tables: AeroTables) -> FloatArray:
 
 def pack_engine(engine: EngineTables) -> FloatArray:
     """Flatten :class:`EngineTables` (scalars first, then idle, mil, max)."""
-    for arr in engine[_N_ENGINE_SCALARS:]:
+    tables = cast(tuple[FloatArray, ...], engine[_N_ENGINE_SCALARS:])
+    for arr in tables:
         if arr.shape != _ENGINE_SHAPE:
             raise ValueError(f"thrust table of shape {arr.shape}, expected {_ENGINE_SHAPE}")
     return np.concatenate(
         [
             np.array(engine[:_N_ENGINE_SCALARS], dtype=np.float64),
-            *(a.ravel() for a in engine[_N_ENGINE_SCALARS:]),
+            *(a.ravel() for a in tables),
         ]
     )
 

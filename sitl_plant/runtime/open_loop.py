@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import TextIO
 
 from sitl_plant.messages import ActuatorCommand
-from sitl_plant.model import PlantModel, compute_outputs, step
+from sitl_plant.simulation.model import PlantModel, compute_outputs, step
 from sitl_plant.trim.solver import TrimResult
 
 _COLUMNS = (

@@ -1,7 +1,7 @@
 """The plant process: the F-16 behind a MAVLink 2 endpoint, in lockstep or in real time.
 
-Per frame it reads as the physics (``plant_step.advance_frame``: servos, forces, rigid
-body, sensors) between a decode and an encode. Lockstep: the plant is the clock; it sends
+Per frame it reads as the physics (``sitl_plant.simulation.frame.advance_frame``: servos,
+forces, rigid body, sensors) between a decode and an encode. Lockstep: the plant is the clock; it sends
 the frame for ``t`` and advances only when ``HIL_ACTUATOR_CONTROLS`` for ``t`` arrives,
 resending the frame on a short timeout; a watchdog ends a stalled run naming the peer and
 the ``time_usec`` it waited for. Real time: one frame per period on absolute deadlines,
@@ -21,10 +21,10 @@ import numpy as np
 from sitl_plant.mavlink import codec
 from sitl_plant.mavlink.endpoint import LOOPBACK, MavlinkEndpoint
 from sitl_plant.messages import ActuatorCommand, InvalidCommandError, SensorFrame, SensorTruth
-from sitl_plant.model import PlantModel
 from sitl_plant.runtime.clock import WallClock
-from sitl_plant.runtime.plant_step import PlantFrame, advance_frame, initial_frame
 from sitl_plant.sensors.suite import SensorParams
+from sitl_plant.simulation.frame import PlantFrame, advance_frame, initial_frame
+from sitl_plant.simulation.model import PlantModel
 
 
 class StallError(RuntimeError):

@@ -110,8 +110,8 @@ def impact_pressure_pa(static_pressure_pa: float, mach: float) -> float:
     """
     m2 = mach * mach
     if m2 <= 1.0:
-        return static_pressure_pa * ((1.0 + 0.2 * m2) ** 3.5 - 1.0)
-    return static_pressure_pa * ((1.2 * m2) ** 3.5 * (6.0 / (7.0 * m2 - 1.0)) ** 2.5 - 1.0)
+        return static_pressure_pa * ((1.0 + 0.2 * m2) ** 3.5 - 1.0)  # type: ignore[no-any-return]  # numpy scalar arithmetic is untyped
+    return static_pressure_pa * ((1.2 * m2) ** 3.5 * (6.0 / (7.0 * m2 - 1.0)) ** 2.5 - 1.0)  # type: ignore[no-any-return]  # numpy scalar arithmetic is untyped
 
 
 def sample_barometer(

@@ -24,7 +24,7 @@ from sitl_plant.dynamics import state_layout as sl
 from sitl_plant.dynamics.rigid_body import air_data, state_derivative
 from sitl_plant.engine.thrust import throttle_gearing_pct, thrust_n
 from sitl_plant.messages import ActuatorCommand, PlantState
-from sitl_plant.model import FlightCondition, PlantModel, state_from_condition
+from sitl_plant.simulation.model import FlightCondition, PlantModel, state_from_condition
 
 #: Below this residual norm a trim is accepted.
 TRIM_TOLERANCE = 1e-7

@@ -151,7 +151,7 @@ def test_wait_for_times_out_naming_what_and_where_and_keeps_heartbeating(
     vehicle, dialect, monkeypatch
 ):
     # GIVEN a vehicle that never answers and a fast heartbeat period
-    monkeypatch.setattr(link_module, "HEARTBEAT_PERIOD_S", 0.05)
+    monkeypatch.setattr(link_module.transport, "HEARTBEAT_PERIOD_S", 0.05)
     with GcsLink(vehicle.address, dialect) as link:
         # WHEN the link waits for an ack
         t0 = time.monotonic()

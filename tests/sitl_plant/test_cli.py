@@ -75,7 +75,7 @@ def test_fly_writes_a_run_folder(tmp_path):
     out = tmp_path / "run"
     proc = subprocess.run(
         [sys.executable, "-m", "sitl_plant", "fly", "--duration-s", "2", "--out", str(out)],
-        cwd=REPO_ROOT,
+        cwd=tmp_path,
         capture_output=True,
         text=True,
         timeout=120,

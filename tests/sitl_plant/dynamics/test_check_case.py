@@ -10,7 +10,7 @@ from sitl_plant.config import Loading, build_model
 from sitl_plant.dynamics import state_layout as sl
 from sitl_plant.dynamics.quaternion import euler_from_quaternion
 from sitl_plant.messages import ActuatorCommand
-from sitl_plant.model import FlightCondition, derivative, state_from_condition
+from sitl_plant.simulation.model import FlightCondition, derivative, state_from_condition
 from sitl_plant.units import FT_TO_M, LBM_TO_KG, SLUG_TO_KG
 
 BOOK_STATE = (500.0, 0.5, -0.2, -1.0, 1.0, -1.0, 0.7, -0.8, 0.9, 1000.0, 900.0, 10000.0, 90.0)

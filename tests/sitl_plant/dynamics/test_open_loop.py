@@ -9,7 +9,7 @@ import pytest
 from sitl_plant.dynamics import state_layout as sl
 from sitl_plant.dynamics.params import inertia_matrix_kg_m2
 from sitl_plant.messages import ActuatorCommand, InvalidCommandError, PlantState
-from sitl_plant.model import compute_outputs, derivative, step
+from sitl_plant.simulation.model import compute_outputs, derivative, step
 from sitl_plant.trim.solver import TrimRequest, trim
 
 

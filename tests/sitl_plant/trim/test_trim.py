@@ -7,7 +7,7 @@ import pytest
 
 from sitl_plant.config import Loading
 from sitl_plant.engine.thrust import throttle_gearing_pct
-from sitl_plant.model import compute_outputs, step
+from sitl_plant.simulation.model import compute_outputs, step
 from sitl_plant.trim.solver import TrimError, TrimRequest, trim
 from sitl_plant.units import FT_TO_M, LBM_TO_KG
 

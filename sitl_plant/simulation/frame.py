@@ -1,7 +1,7 @@
 """One sensor-frame period of the plant, read top to bottom as the physics.
 
 The command from the flight computer is held over the period (zero-order hold): the
-servos, forces and rigid body advance by RK4 in :func:`sitl_plant.model.step`; then the
+servos, forces and rigid body advance by RK4 in :func:`sitl_plant.simulation.model.step`; then the
 sensors sample the new state. Both the plant process and the in-process closed loop call
 :func:`advance_frame`, so the two fly the same physics and draw the same noise.
 """
@@ -15,13 +15,13 @@ import numpy as np
 from sitl_plant.dynamics import outputs as out
 from sitl_plant.dynamics import state_layout as sl
 from sitl_plant.messages import ActuatorCommand, PlantState, SensorFrame, SensorTruth
-from sitl_plant.model import PlantModel, step
 from sitl_plant.sensors.suite import (
     SensorParams,
     SensorSuiteState,
     initial_sensor_state,
     sample_sensors,
 )
+from sitl_plant.simulation.model import PlantModel, step
 from sitl_plant.trim.solver import TrimResult
 
 

@@ -1,51 +1,32 @@
-"""The ground station's MAVLink 2 link to the flight computer: one UDP socket, one dialect.
-
-This is the only module of ``gcs_tools`` that touches pymavlink and sockets. Everything
-else talks to the vehicle through :class:`GcsLink` and gets plain dataclasses back
-(:class:`Ack`, :class:`ParamValue`, :class:`StatusText`, :class:`Telemetry`), so MAVLink
-field names, enum numbers and unit scalings stay in this file.
-
-The flight computer listens on UDP 127.0.0.1:14550 and answers whoever sent to it, so the
-link binds an ephemeral local port and sends to that address. While it waits for a message
-it keeps a GCS heartbeat going at 1 Hz (the vehicle's failsafe treats a silent ground
-station as lost). Messages that arrive while waiting for something else are kept in a
-bounded backlog, and every received message is also handed to an optional ``on_message``
-callback at the moment it arrives, so a monitor never misses a STATUSTEXT.
-
-Recording: with ``log_path`` every frame sent and received is appended to a ``.tlog``
-(8-byte big-endian timestamp in microseconds, then the raw frame). The ground station
-stamps its log with the wall clock (``time.time()``), as stock ground stations do; the
-vehicle's own logs carry simulated time.
-"""
+"""The transport: one UDP socket to the vehicle, heartbeats, a bounded backlog, the .tlog."""
 
 from __future__ import annotations
 
-import math
 import select
 import socket
 import struct
-import sys
 import time
 from collections import deque
-from collections.abc import Callable, Iterable
-from dataclasses import dataclass, replace
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+from gcs_tools.link.messages import (
+    VEHICLE_COMPONENT_ID,
+    VEHICLE_SYSTEM_ID,
+    Message,
+    load_vehicle_dialect,
+)
+
 LOOPBACK = "127.0.0.1"
 DEFAULT_ADDRESS = (LOOPBACK, 14550)  #: where the flight computer serves ground stations
-VEHICLE_SYSTEM_ID = 1  #: the flight computer's MAVLink system id
-VEHICLE_COMPONENT_ID = 1  #: MAV_COMP_ID_AUTOPILOT1
 HEARTBEAT_PERIOD_S = 1.0  #: GCS heartbeat period while waiting, s
 BACKLOG_SIZE = 4096  #: messages kept for later ``wait_for``/``poll`` calls
 PARAM_NAME_MAX = 16  #: MAVLink param_id length, characters
 
 _MAX_DATAGRAM = 65535
 _STAMP = struct.Struct(">Q")
-_FLOAT32 = struct.Struct("<f")
-
-Message = Any  #: a pymavlink message object of the link's dialect
 
 
 class LinkTimeout(TimeoutError):  # noqa: N818 - a timeout, not a program error
@@ -75,237 +56,6 @@ class LinkTimeout(TimeoutError):  # noqa: N818 - a timeout, not a program error
         super().__init__(f"no {what} from {address[0]}:{address[1]}{tries}")
 
 
-@dataclass(frozen=True, slots=True)
-class Ack:
-    """A decoded ``COMMAND_ACK``."""
-
-    command: int  #: command id acknowledged
-    result: int  #: MAV_RESULT value
-    command_name: str  #: e.g. "MAV_CMD_F16_ATTITUDE_TARGET"
-    result_name: str  #: e.g. "ACCEPTED", "DENIED"
-
-    @property
-    def accepted(self) -> bool:
-        """True for ``MAV_RESULT_ACCEPTED``."""
-        return self.result_name == "ACCEPTED"
-
-
-@dataclass(frozen=True, slots=True)
-class ParamValue:
-    """A decoded ``PARAM_VALUE``."""
-
-    name: str  #: parameter name, e.g. "CTL_K1_AOA"
-    value: float  #: value (sent as REAL32)
-    index: int  #: index in the vehicle's table (65535 if the vehicle gave none)
-    count: int  #: number of parameters the vehicle has
-
-
-@dataclass(frozen=True, slots=True)
-class StatusText:
-    """A decoded ``STATUSTEXT``."""
-
-    severity: int  #: MAV_SEVERITY value, 0 (emergency) .. 7 (debug)
-    severity_name: str  #: e.g. "WARNING"
-    text: str  #: the text, at most 50 characters
-
-
-@dataclass(frozen=True, slots=True)
-class Telemetry:
-    """The newest telemetry of the vehicle, in degrees for display; ``None`` until heard."""
-
-    sim_time_s: float | None = None  #: simulated time of the newest controller status, s
-    alpha_deg: float | None = None  #: angle of attack (AOA_SSA), deg
-    beta_deg: float | None = None  #: sideslip (AOA_SSA), deg
-    phi_deg: float | None = None  #: roll angle (ATTITUDE), deg
-    theta_deg: float | None = None  #: pitch angle (ATTITUDE), deg
-    psi_deg: float | None = None  #: heading angle (ATTITUDE), deg
-    airspeed_m_s: float | None = None  #: airspeed (VFR_HUD), m/s
-    altitude_m: float | None = None  #: altitude (VFR_HUD), m
-    climb_m_s: float | None = None  #: climb rate (VFR_HUD), m/s
-    throttle_pct: float | None = None  #: throttle (VFR_HUD), %
-    tracked_deg: tuple[float, float, float] | None = None  #: controller's (alpha, beta, phi), deg
-    target_deg: tuple[float, float, float] | None = None  #: target (alpha, beta, phi), deg
-    y_c_deg: tuple[float, float, float] | None = None  #: command-filter output, deg
-    e1_deg: tuple[float, float, float] | None = None  #: outer tracking error, deg
-    surface_deg: tuple[float, float, float] | None = None  #: elevator, aileron, rudder cmd, deg
-    controller: str | None = None  #: control law, e.g. "TSMC"
-    mode: str | None = None  #: flight mode, e.g. "NORMAL", "HOLD", "WINGS_LEVEL"
-    armed: bool | None = None  #: HEARTBEAT armed flag
-    sensors_healthy: bool | None = None  #: SYS_STATUS: every enabled sensor healthy
-    rejected_samples: int | None = None  #: sensor samples the estimator refused
-
-    @property
-    def alpha_now_deg(self) -> float | None:
-        """The current angle of attack: the vane's, else the controller's, deg."""
-        if self.alpha_deg is not None:
-            return self.alpha_deg
-        return self.tracked_deg[0] if self.tracked_deg is not None else None
-
-
-def load_vehicle_dialect() -> ModuleType:
-    """The vehicle's generated MAVLink 2 dialect (stock ardupilotmega plus the F-16 messages).
-
-    Returns
-    -------
-    ModuleType
-        The pymavlink module returned by ``autopilot.mavlink.dialect.load_dialect()``.
-    """
-    from autopilot.mavlink.dialect import load_dialect
-
-    return load_dialect()
-
-
-# ---------------------------------------------------------------------------- decoding
-def _enum_name(msg: Message, enum: str, value: int, prefix: str) -> str:
-    """Name of ``value`` in the dialect ``msg`` came from, without ``prefix``."""
-    module = sys.modules.get(type(msg).__module__)
-    entries = getattr(module, "enums", {}).get(enum, {})
-    entry = entries.get(int(value))
-    if entry is None or entry.name.endswith("_ENUM_END"):
-        return str(int(value))
-    return entry.name.removeprefix(prefix)
-
-
-def _text(value: str | bytes) -> str:
-    if isinstance(value, bytes):
-        value = value.decode("utf-8", errors="replace")
-    return value.split("\x00", 1)[0]
-
-
-def message_type(msg: Message) -> str:
-    """The message's type name, e.g. ``"COMMAND_ACK"``."""
-    return str(msg.get_type())
-
-
-def decode_ack(msg: Message) -> Ack:
-    """Decode a ``COMMAND_ACK``.
-
-    Parameters
-    ----------
-    msg : Message
-        A ``COMMAND_ACK`` message.
-
-    Returns
-    -------
-    Ack
-        Command id and result, with their names.
-    """
-    return Ack(
-        int(msg.command),
-        int(msg.result),
-        _enum_name(msg, "MAV_CMD", msg.command, ""),
-        _enum_name(msg, "MAV_RESULT", msg.result, "MAV_RESULT_"),
-    )
-
-
-def decode_param_value(msg: Message) -> ParamValue:
-    """Decode a ``PARAM_VALUE``.
-
-    Parameters
-    ----------
-    msg : Message
-        A ``PARAM_VALUE`` message.
-
-    Returns
-    -------
-    ParamValue
-        Name, value, index and count.
-    """
-    return ParamValue(
-        _text(msg.param_id), float(msg.param_value), int(msg.param_index), int(msg.param_count)
-    )
-
-
-def decode_statustext(msg: Message) -> StatusText:
-    """Decode a ``STATUSTEXT``.
-
-    Parameters
-    ----------
-    msg : Message
-        A ``STATUSTEXT`` message.
-
-    Returns
-    -------
-    StatusText
-        Severity and text.
-    """
-    return StatusText(
-        int(msg.severity),
-        _enum_name(msg, "MAV_SEVERITY", msg.severity, "MAV_SEVERITY_"),
-        _text(msg.text),
-    )
-
-
-def _degrees3(values: Iterable[float]) -> tuple[float, float, float]:
-    a, b, c = (math.degrees(float(v)) for v in values)
-    return a, b, c
-
-
-def update_telemetry(snapshot: Telemetry, msg: Message) -> Telemetry:
-    """The snapshot with what ``msg`` says folded in (other message types change nothing).
-
-    Parameters
-    ----------
-    snapshot : Telemetry
-        The telemetry so far.
-    msg : Message
-        Any received message; ATTITUDE, AOA_SSA, VFR_HUD, F16_CONTROLLER_STATUS, SYS_STATUS
-        and HEARTBEAT are used.
-
-    Returns
-    -------
-    Telemetry
-        The updated snapshot (a new object).
-    """
-    kind = message_type(msg)
-    if kind == "ATTITUDE":
-        return replace(
-            snapshot,
-            phi_deg=math.degrees(msg.roll),
-            theta_deg=math.degrees(msg.pitch),
-            psi_deg=math.degrees(msg.yaw),
-        )
-    if kind == "AOA_SSA":  # the stock message carries degrees
-        return replace(snapshot, alpha_deg=float(msg.AOA), beta_deg=float(msg.SSA))
-    if kind == "VFR_HUD":
-        return replace(
-            snapshot,
-            airspeed_m_s=float(msg.airspeed),
-            altitude_m=float(msg.alt),
-            climb_m_s=float(msg.climb),
-            throttle_pct=float(msg.throttle),
-        )
-    if kind == "F16_CONTROLLER_STATUS":
-        y_c, e1 = _degrees3(msg.y_c), _degrees3(msg.e1)
-        return replace(
-            snapshot,
-            sim_time_s=msg.time_usec * 1e-6,
-            target_deg=_degrees3(msg.target),
-            y_c_deg=y_c,
-            e1_deg=e1,
-            tracked_deg=(y_c[0] + e1[0], y_c[1] + e1[1], y_c[2] + e1[2]),
-            surface_deg=_degrees3(msg.surface_cmd),
-            controller=_enum_name(msg, "F16_CONTROLLER", msg.controller, "F16_CONTROLLER_"),
-            mode=_enum_name(msg, "F16_FLIGHT_MODE", msg.mode, "F16_FLIGHT_MODE_"),
-            rejected_samples=int(msg.rejected_samples),
-        )
-    if kind == "SYS_STATUS":
-        enabled = int(msg.onboard_control_sensors_enabled)
-        healthy = (enabled & int(msg.onboard_control_sensors_health)) == enabled
-        return replace(snapshot, sensors_healthy=healthy)
-    if kind == "HEARTBEAT" and msg.get_srcComponent() == VEHICLE_COMPONENT_ID:
-        armed = bool(int(msg.base_mode) & 128)  # MAV_MODE_FLAG_SAFETY_ARMED
-        mode = _enum_name(msg, "F16_FLIGHT_MODE", msg.custom_mode, "F16_FLIGHT_MODE_")
-        return replace(snapshot, armed=armed, mode=mode)
-    return snapshot
-
-
-def float32(value: float) -> float:
-    """``value`` rounded to the REAL32 the parameter protocol carries."""
-    return float(_FLOAT32.unpack(_FLOAT32.pack(value))[0])
-
-
-# ---------------------------------------------------------------------------- the link
 class GcsLink:
     """A ground station's UDP MAVLink 2 link to one vehicle (a shell object: owns a socket).
 
@@ -709,10 +459,3 @@ def _param_id(name: str) -> bytes:
     if len(raw) > PARAM_NAME_MAX:
         raise ValueError(f"parameter name {name!r} is longer than {PARAM_NAME_MAX} characters")
     return raw
-
-
-def is_from_vehicle(msg: Message) -> bool:
-    """True if ``msg`` comes from the flight computer (system 1, component 1)."""
-    return (
-        msg.get_srcSystem() == VEHICLE_SYSTEM_ID and msg.get_srcComponent() == VEHICLE_COMPONENT_ID
-    )
