@@ -97,6 +97,15 @@ def cmd_replay(args: argparse.Namespace) -> int:
         print(rep.summary(), file=sys.stderr)
         for note in rep.notes:
             print(f"  {note}", file=sys.stderr)
+    damaged = [rep for rep in result.reports if rep.damaged]
+    if damaged and not args.allow_damage:
+        names = ", ".join(str(rep.path) for rep in damaged)
+        print(
+            f"replay refused: damaged log records in {names} (skipped and counted above); "
+            "--allow-damage compares what could be read",
+            file=sys.stderr,
+        )
+        return 1
     if overrides:
         report = {"run": str(run_dir), "overrides": overrides, **command_diff(result)}
         text = json.dumps(report, indent=1)
@@ -127,7 +136,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     for run_dir in args.run_dirs:
         check_run_folder(Path(run_dir), "report its run folders")
     out = Path(args.out) if args.out else Path(args.run_dirs[0]) / "report"
-    result = write_report([Path(p) for p in args.run_dirs], out)
+    result = write_report([Path(p) for p in args.run_dirs], out, allow_damage=args.allow_damage)
     print(result.summary())
     return 0
 
@@ -148,10 +157,20 @@ def add_subcommands(sub: argparse._SubParsersAction) -> None:
         help="change an autopilot config key (open-loop what-if)",
     )
     rep.add_argument("--json", help="with --set: also write the diff report here")
+    rep.add_argument(
+        "--allow-damage",
+        action="store_true",
+        help="go on past damaged log records (skipped and counted) instead of exit 1",
+    )
     rep.set_defaults(run=cmd_replay)
     rpt = sub.add_parser(
         "report", help="paper-style figures, metrics table and Rerun recordings of run folders"
     )
     rpt.add_argument("run_dirs", nargs="+", help="run folders")
     rpt.add_argument("--out", help="output folder (default: RUN_DIR/report)")
+    rpt.add_argument(
+        "--allow-damage",
+        action="store_true",
+        help="report from damaged logs (records skipped and counted) instead of refusing",
+    )
     rpt.set_defaults(run=cmd_report)

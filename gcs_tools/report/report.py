@@ -118,7 +118,13 @@ def _notes(runs: Sequence[ReportRun]) -> tuple[str, ...]:
     return ()
 
 
-def write_report(run_dirs: Sequence[Path | str], out_dir: Path | str) -> ReportResult:
+class LogDamageError(ValueError):
+    """A run folder's log has damaged records and the caller did not allow it."""
+
+
+def write_report(
+    run_dirs: Sequence[Path | str], out_dir: Path | str, allow_damage: bool = False
+) -> ReportResult:
     """Write figures, the metrics table and one Rerun recording per run folder.
 
     Parameters
@@ -127,6 +133,9 @@ def write_report(run_dirs: Sequence[Path | str], out_dir: Path | str) -> ReportR
         SITL run folders (each with ``run.json``, ``plant_link.tlog`` and ``flight.tlog``).
     out_dir : Path or str
         Report folder (created if missing); see the module docstring for its layout.
+    allow_damage : bool
+        Report from logs with damaged records (skipped and counted by the reader) instead
+        of raising :class:`LogDamageError`.
 
     Returns
     -------
@@ -139,11 +148,20 @@ def write_report(run_dirs: Sequence[Path | str], out_dir: Path | str) -> ReportR
         If a run folder lacks ``run.json`` or a log.
     ValueError
         If a ``run.json`` names an unknown controller or the logs share no control step.
+    LogDamageError
+        If a log has damaged records and ``allow_damage`` is False (nothing is written).
     """
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     runs = _describe([Path(d) for d in run_dirs])
     series = {run.name: load_flight_series(run.run_dir) for run in runs}
+    damaged = [rep for s in series.values() for rep in s.reports if rep.damaged]
+    if damaged and not allow_damage:
+        raise LogDamageError(
+            "damaged log records in "
+            + "; ".join(f"{rep.path} ({rep.summary()})" for rep in damaged)
+            + " (--allow-damage reports from what could be read)"
+        )
+    out.mkdir(parents=True, exist_ok=True)
     labelled = [figures.LabelledRun(series[r.name], r.label, r.role) for r in runs]
     figs = figures.paper_figures(labelled)
     pngs = figures.save_figures(figs, out / "figures")
