@@ -4,6 +4,11 @@ Each child prints one line ``<NAME> READY udp:HOST:PORT`` on standard output onc
 socket is bound (port 0 gives an ephemeral port, so parallel runs never collide); the
 launcher waits for that line, not for a fixed time. Standard error goes to a file in the
 run folder so a failure can be shown afterwards.
+
+Children die with the launcher, whatever ends it: each runs in its own session (a Ctrl-C at
+the terminal reaches the launcher only, which then stops them in order and keeps their
+reports), and on Linux the kernel sends it SIGTERM when the launcher dies, even by SIGKILL
+(``PR_SET_PDEATHSIG``).
 """
 
 from __future__ import annotations
@@ -14,8 +19,28 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+
+_PR_SET_PDEATHSIG = 1  #: prctl option, linux/prctl.h
+
+
+def _die_with_parent() -> Callable[[], None] | None:
+    """A ``preexec_fn`` asking the kernel to SIGTERM the child when its parent dies (Linux)."""
+    if not sys.platform.startswith("linux"):
+        return None
+    import ctypes
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    parent = os.getpid()
+
+    def arm() -> None:
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+        if os.getppid() != parent:  # the launcher died between fork and prctl
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    return arm
 
 
 class ChildError(RuntimeError):
@@ -73,7 +98,12 @@ def start_child(name: str, args: list[str], run_dir: Path, ready_timeout_s: floa
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     with stderr_path.open("wb") as err:
         proc = subprocess.Popen(
-            [sys.executable, *args], stdout=subprocess.PIPE, stderr=err, env=env
+            [sys.executable, *args],
+            stdout=subprocess.PIPE,
+            stderr=err,
+            env=env,
+            start_new_session=True,
+            preexec_fn=_die_with_parent(),  # only prctl: no lock is taken in the child
         )
     child = Child(name, proc, stderr_path)
     deadline = time.monotonic() + ready_timeout_s

@@ -6,6 +6,7 @@ import argparse
 import dataclasses
 import json
 import math
+import signal
 import sys
 import time
 from pathlib import Path
@@ -253,6 +254,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
         name = f"{scenario.name}-{controller}-unc-{unc}-{stamp}"
         out = Path(args.out) if args.out else Path("runs") / name
         plan = [(out, controller, scenario)]
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise ValueError(
+            f"--out {out}: exists and is not empty (a run folder is never overwritten)"
+        )
     # Every config of every run is checked before a folder is made or a process started.
     options = [_plan_one(args, sc, ctl, run_dir) for run_dir, ctl, sc in plan]
     results = {}
@@ -371,11 +376,19 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``f16-sitl``."""
     args = build_parser().parse_args(argv)
+    # SIGTERM ends a run like Ctrl-C: children stopped, their reports and logs kept.
+    previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         return int(args.func(args))
     except (ScenarioError, PlantConfigError, AutopilotConfigError, TrimError, ValueError) as exc:
         print(f"f16-sitl: {exc}", file=sys.stderr)
         return 2
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
 
 
 if __name__ == "__main__":
