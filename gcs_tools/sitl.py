@@ -19,6 +19,7 @@ from autopilot.config import load_autopilot_config, parse_overrides
 from gcs_tools.closed_loop import CONTROLLERS, LoopLog, fly, prepare
 from gcs_tools.estimated_loop import fly_estimated
 from gcs_tools.link import LinkTimeout
+from gcs_tools.link_faults import LinkFaults, LinkFaultsError, parse_link_faults
 from gcs_tools.metrics import estimation_metrics, tracking_metrics
 from gcs_tools.processes import ChildError
 from gcs_tools.replay.flight_series import FlightSeries, load_flight_series
@@ -194,6 +195,8 @@ def _plan_one(
         sensor_config=Path(sensors.source),
         autopilot_config=Path(args.autopilot_config or ap_default_config_path("autopilot.toml")),
         autopilot_sets=tuple(args.set),
+        link_faults=args.link_faults,
+        gcs_link_faults=args.gcs_link_faults,
     )
     load_autopilot_config(opt.autopilot_config, autopilot_overrides(opt))
     trimmed = trim(
@@ -288,6 +291,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 1 if diverged else 0
 
 
+def _link_faults_argument(text: str) -> LinkFaults:
+    try:
+        return parse_link_faults(text)
+    except LinkFaultsError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``f16-sitl`` argument parser."""
     parser = argparse.ArgumentParser(prog="f16-sitl", description=__doc__)
@@ -368,6 +378,19 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--plant-config", help="plant config (configs/plant.toml)")
     run.add_argument("--sensor-config", help="sensor config (configs/sensors.toml)")
     run.add_argument("--autopilot-config", help="autopilot config (configs/autopilot.toml)")
+    run.add_argument(
+        "--link-faults",
+        type=_link_faults_argument,
+        metavar="SPEC",
+        help="inject faults on the plant link: drop=P,dup=P,delay_ms=LO-HI,reorder=P,"
+        "blackout=DURATION_S@START_S,seed=N (recorded in run.json)",
+    )
+    run.add_argument(
+        "--gcs-link-faults",
+        type=_link_faults_argument,
+        metavar="SPEC",
+        help="the same on the ground-station link",
+    )
     run.add_argument("--quiet", action="store_true", help="no progress line")
     run.set_defaults(func=_cmd_run)
     return parser

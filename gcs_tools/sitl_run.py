@@ -22,6 +22,7 @@ from typing import TextIO
 from autopilot.config import parse_overrides
 from gcs_tools import commands
 from gcs_tools.link import GcsLink, LinkTimeout
+from gcs_tools.link_faults import LinkFaults
 from gcs_tools.processes import Child, ChildError, start_child, stop_children
 from gcs_tools.scenario import Scenario
 
@@ -40,6 +41,8 @@ class SitlOptions:
     sensor_config: Path  #: sensor config file
     autopilot_config: Path  #: autopilot config file
     autopilot_sets: tuple[str, ...] = ()  #: extra KEY=VALUE overrides for the autopilot
+    link_faults: LinkFaults | None = None  #: faults injected on the plant link (a proxy)
+    gcs_link_faults: LinkFaults | None = None  #: faults on the ground-station link
 
 
 def _plant_args(opt: SitlOptions) -> list[str]:
@@ -82,6 +85,22 @@ def autopilot_overrides(opt: SitlOptions) -> dict[str, object]:
         "onboard_model.loading": opt.scenario.autopilot_loading,
         **parse_overrides(opt.autopilot_sets),
     }
+
+
+def _proxy_args(name: str, server: Child, faults: LinkFaults, out_dir: Path) -> list[str]:
+    assert server.address is not None
+    return [
+        "-m",
+        "gcs_tools.link_faults",
+        "--server",
+        f"{server.address[0]}:{server.address[1]}",
+        "--spec",
+        faults.to_spec(),
+        "--name",
+        name.upper(),
+        "--report",
+        str(out_dir / f"{name}.json"),
+    ]
 
 
 def _autopilot_args(opt: SitlOptions, plant: Child) -> list[str]:
@@ -144,6 +163,8 @@ def _write_provenance(opt: SitlOptions) -> None:
                 "seed": opt.seed,
                 "trim_alpha_rad": opt.trim_alpha_rad,
                 "autopilot_overrides": autopilot_overrides(opt),
+                "link_faults": opt.link_faults.to_spec() if opt.link_faults else None,
+                "gcs_link_faults": opt.gcs_link_faults.to_spec() if opt.gcs_link_faults else None,
             },
             indent=1,
         )
@@ -203,10 +224,20 @@ def run_sitl(opt: SitlOptions, progress: TextIO | None = sys.stderr) -> float:
     try:
         plant = start_child("plant", _plant_args(opt), opt.out_dir)
         children.append(plant)
-        autopilot = start_child("autopilot", _autopilot_args(opt, plant), opt.out_dir)
+        plant_side = plant
+        if opt.link_faults is not None:
+            args = _proxy_args("plant_link_faults", plant, opt.link_faults, opt.out_dir)
+            plant_side = start_child("plant_link_faults", args, opt.out_dir)
+            children.append(plant_side)
+        autopilot = start_child("autopilot", _autopilot_args(opt, plant_side), opt.out_dir)
         children.append(autopilot)
-        assert autopilot.address is not None
-        with GcsLink(autopilot.address, log_path=opt.out_dir / "gcs.tlog") as link:
+        gcs_side = autopilot
+        if opt.gcs_link_faults is not None:
+            args = _proxy_args("gcs_link_faults", autopilot, opt.gcs_link_faults, opt.out_dir)
+            gcs_side = start_child("gcs_link_faults", args, opt.out_dir)
+            children.append(gcs_side)
+        assert gcs_side.address is not None
+        with GcsLink(gcs_side.address, log_path=opt.out_dir / "gcs.tlog") as link:
             _fly(link, opt, plant, autopilot, progress)
     finally:
         stop_children(children)

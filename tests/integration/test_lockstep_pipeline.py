@@ -15,13 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from sitl_helpers import RUN_TIMEOUT_S
+from sitl_runs import FRAME_US, SHORT_S, SHORT_SCENARIO, actuator_payloads, f16_sitl, sitl_run
 
 from autopilot.config import load_autopilot_config
-from autopilot.mavlink.dialect import load_dialect
 from gcs_tools.closed_loop import prepare
 from gcs_tools.estimated_loop import fly_estimated
 from gcs_tools.replay.flight_series import load_flight_series
-from gcs_tools.replay.log_reader import ReadReport, read_tlog
 from gcs_tools.scenario import load_scenario
 from sitl_plant.config import load_plant_config, load_sensor_config
 
@@ -29,83 +28,6 @@ pytestmark = pytest.mark.integration
 
 AXES = ("alpha", "beta", "phi")
 RMS_TOLERANCE = 0.10  # relative agreement of e1 RMS per axis, SITL vs offline
-SHORT_S = 3.0  # the short scenario's length, s
-FRAME_US = 4000  # 250 Hz
-
-# The format of configs/scenarios/paper.toml: 3 s, a step at 1 s.
-SHORT_SCENARIO = f"""\
-name = "short-step"
-duration_s = {SHORT_S}
-
-[trim]
-airspeed_m_s = 200.0
-altitude_m = 4000.0
-plant_loading = "paper"
-autopilot_loading = "paper"
-
-[uncertainty]
-coefficient_scaling = true
-moment_disturbance = true
-
-[[segment]]
-start_s = 0.0
-alpha_deg = "trim"
-beta_deg = 0.0
-phi_deg = 0.0
-
-[[segment]]
-start_s = 1.0
-alpha_deg = 6.0
-beta_deg = 0.0
-phi_deg = 20.0
-"""
-
-
-def _tail(path: Path, lines: int = 30) -> str:
-    try:
-        return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
-    except OSError:
-        return "(none)"
-
-
-def f16_sitl(*args: str | Path) -> subprocess.CompletedProcess:
-    """Run ``f16-sitl ARGS``; fail with its stderr (and a run folder's children's) if it fails."""
-    argv = [sys.executable, "-m", "gcs_tools.sitl", *map(str, args)]
-    proc = subprocess.run(argv, capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
-    if proc.returncode != 0:
-        out = Path(str(args[args.index("--out") + 1])) if "--out" in args else None
-        children = (
-            ""
-            if out is None
-            else (
-                f"\n--- plant stderr\n{_tail(out / 'plant.stderr.log')}"
-                f"\n--- autopilot stderr\n{_tail(out / 'autopilot.stderr.log')}"
-            )
-        )
-        pytest.fail(f"{' '.join(argv)} exited {proc.returncode}\n{proc.stderr[-3000:]}{children}")
-    return proc
-
-
-def sitl_run(out: Path, scenario: str | Path, seed: int, *extra: str) -> dict:
-    """A lockstep ``f16-sitl run`` into ``out``; its metrics JSON."""
-    f16_sitl("run", "--scenario", scenario, "--seed", str(seed), "--out", out, "--quiet", *extra)
-    return json.loads((out / "metrics.json").read_text())
-
-
-def actuator_payloads(run_dir: Path) -> dict[int, bytes]:
-    """HIL_ACTUATOR_CONTROLS payloads the flight computer sent, by the time_usec answered.
-
-    A lockstep resend answers the same frame again from the cache: it must be the same
-    payload, and it is kept once.
-    """
-    report = ReadReport(run_dir / "plant_link.tlog")
-    out: dict[int, bytes] = {}
-    for _, msg in read_tlog(report.path, load_dialect(), report):
-        if msg.get_type() == "HIL_ACTUATOR_CONTROLS":
-            t, payload = int(msg.time_usec), bytes(msg.get_payload())
-            assert out.setdefault(t, payload) == payload, f"two answers for time_usec {t}"
-    assert report.truncated_at is None and report.bad_frames == 0, report.summary()
-    return out
 
 
 def _first_difference(a: np.ndarray, b: np.ndarray) -> str:
