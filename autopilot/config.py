@@ -40,8 +40,8 @@ from autopilot.control.types import (
 from autopilot.data import load_morelli_coefficients
 from autopilot.errors import ConfigError, FieldError, Interval, show_value
 from autopilot.estimation.types import EkfParams
+from autopilot.flight.failsafe import FailsafeTimes
 from autopilot.flight.step import FlightLaw
-from autopilot.runtime.failsafe import FailsafeTimes
 
 __all__ = ["AutopilotConfig", "ConfigError", "default_config_path", "load_autopilot_config"]
 

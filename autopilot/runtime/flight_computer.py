@@ -1,9 +1,12 @@
 """The flight-computer process: plant link in, surfaces out, ground station on the side.
 
 Per sensor frame it reads as the flight code: ``codec.decode_*`` assembles the frame,
-:func:`autopilot.flight.step.flight_step` estimates and controls, ``codec.encode_*`` sends
-the answer. Everything else here is the ground-station protocol (commands, parameters,
-telemetry), the failsafes and the logs.
+:func:`autopilot.flight.step.fly_frame` estimates and controls, ``codec.encode_*`` sends
+the answer. The decisions are the pure functions of ``autopilot.flight`` (which frame to
+fly, :mod:`~autopilot.flight.lockstep`; the answer to a ground station,
+:mod:`~autopilot.flight.gcs_commands`; the failsafes, :mod:`~autopilot.flight.failsafe`),
+shared with log replay; this shell measures the link ages, sends what they return, and
+writes the logs.
 
 Lockstep: the plant is the clock; a frame whose ``time_usec`` was already answered is
 answered again from the cache, never stepped twice. Real time: the plant ticks at the
@@ -24,6 +27,16 @@ from typing import Any
 
 import numpy as np
 
+from autopilot.flight.failsafe import (
+    FailsafeState,
+    FailsafeTimes,
+    FlightMode,
+    failsafe_target,
+    update_failsafe,
+)
+from autopilot.flight.gcs_commands import CommandedState, handle_gcs_request
+from autopilot.flight.gcs_messages import GcsReply, Severity, StatusText
+from autopilot.flight.lockstep import FrameAction, frame_action
 from autopilot.flight.step import (
     FlightLaw,
     FlightOutput,
@@ -47,12 +60,6 @@ from autopilot.messages import (
 )
 from autopilot.runtime import gcs_protocol
 from autopilot.runtime.clock import LoopTiming
-from autopilot.runtime.failsafe import (
-    FailsafeState,
-    FailsafeTimes,
-    FlightMode,
-    update_failsafe,
-)
 from autopilot.runtime.tlog import TlogWriter
 
 
@@ -95,7 +102,9 @@ class FlightComputer:
         settings: LinkSettings,
         surface_limits_rad: np.ndarray,
     ) -> None:
-        self.law, self.state, self.settings = law, initial, settings
+        self.state, self.settings = initial, settings
+        #: what the ground station has set (arming, targets, gains)
+        self.commanded = CommandedState(not settings.wait_arm, TargetSchedule(), law)
         self.limits_rad = np.asarray(surface_limits_rad, dtype=float)
         dialect = codec.load_dialect()
         self.plant = MavlinkEndpoint(
@@ -109,19 +118,17 @@ class FlightComputer:
         self.gcs = MavlinkEndpoint(
             dialect, settings.gcs_bind, None, settings.system_id, settings.component_id
         )
-        self.protocol = gcs_protocol.GcsProtocol(self)
         log_dir = settings.log_dir
         self.plant_log = TlogWriter(log_dir / "plant_link.tlog") if log_dir else None
         self.gcs_log = TlogWriter(log_dir / "gcs_link.tlog") if log_dir else None
         # The onboard record: the estimate and the controller status of every step.
         self.flight_log = TlogWriter(log_dir / "flight.tlog") if log_dir else None
-        self.schedule = TargetSchedule()
         self.trim_alpha_rad: float | None = None  #: alpha at engagement (wings-level target)
-        self.armed = not settings.wait_arm
         self.failsafe = FailsafeState()
         self.sim_time_us = 0  #: time of the newest frame seen
         self.stepped_us: int | None = None  #: time of the newest frame flown
-        self.last: tuple[int, Any, FlightOutput | None] | None = None  # (time, msg, output)
+        self.answer: Any = None  #: the HIL_ACTUATOR_CONTROLS sent for ``stepped_us``
+        self.last_out: FlightOutput | None = None  #: the step of ``stepped_us``
         self.assembler = FrameAssembler(self.limits_rad)
         self.stats = _Stats()
         self.recent_step_us: deque[float] = deque(maxlen=250)  #: the last second's steps
@@ -137,14 +144,13 @@ class FlightComputer:
     def _on_plant(self, msg: Any) -> None:
         if msg.get_type() == "HIL_SENSOR":
             time_us = int(msg.time_usec)
-            if self.last is not None and time_us == self.last[0]:
-                self.stats.repeats += 1  # a resend: answer from the cache, never step twice
+            action = frame_action(time_us, self.stepped_us)
+            if action != FrameAction.FLY:
                 self.assembler.drop_pending()
-                self._send_plant(self.last[1], time_us)
+                if action == FrameAction.RESEND:
+                    self.stats.repeats += 1
+                    self._send_plant(self.answer, time_us)
                 return
-            if self.last is not None and time_us < self.last[0]:
-                self.assembler.drop_pending()
-                return  # an old frame overtaken by a newer one
         frame = self.assembler.add(msg)
         if frame is not None:
             self._on_sensor_frame(frame)
@@ -158,20 +164,19 @@ class FlightComputer:
             self.timing.record(abs((now - self.last_frame_wall) * 1e6 - self.timing.period_us))
         self.last_frame_wall = now
         self.sim_time_us = time_us
-        if not self.armed:
+        if not self.commanded.armed:
             return
         wall0 = time.perf_counter()
-        override = None
-        if self.failsafe.mode == FlightMode.WINGS_LEVEL and self.trim_alpha_rad is not None:
-            override = AttitudeTarget(self.trim_alpha_rad, 0.0, 0.0)
-        self.state, self.schedule, out = fly_frame(
+        override = failsafe_target(self.failsafe.mode, self.trim_alpha_rad)
+        self.state, schedule, out = fly_frame(
             self.state,
-            self.schedule,
+            self.commanded.schedule,
             frame,
-            self.law,
+            self.commanded.law,
             (self.assembler.positions_rad, self.assembler.throttle_frac),
             override,
         )
+        self.commanded = dataclasses.replace(self.commanded, schedule=schedule)
         if self.trim_alpha_rad is None and self.state.controller is not None:
             self.trim_alpha_rad = out.estimate.alpha_rad
         reply = codec.encode_surface_command(out.command, self.limits_rad)
@@ -180,11 +185,10 @@ class FlightComputer:
         if len(self.stats.wall_per_frame_us) < 1_000_000:  # about an hour at 250 Hz
             self.stats.wall_per_frame_us.append(step_us)
         self.stats.frames += 1
-        self.last = (time_us, reply, out)
-        self.stepped_us = time_us
+        self.answer, self.last_out, self.stepped_us = reply, out, time_us
         self._send_plant(reply, time_us)
         if self.flight_log is not None:
-            self.flight_log.write(time_us, self.protocol.flight_record(out))
+            self.flight_log.write(time_us, gcs_protocol.flight_record(out, *self._status()))
 
     @property
     def command_stamp_us(self) -> int:
@@ -215,13 +219,34 @@ class FlightComputer:
             self.last_gcs_wall = time.monotonic()
             if self.gcs_log is not None:
                 self.gcs_log.write(self.command_stamp_us, [msg.get_msgbuf()])
-            self.protocol.handle(msg)
+            self._on_gcs(msg)
+
+    def _on_gcs(self, msg: Any) -> None:
+        request = codec.decode_gcs_request(msg, self.settings.system_id)
+        if request is None:
+            return
+        self.commanded, replies = handle_gcs_request(
+            self.commanded, request, self.command_stamp_us, self.settings.envelope_rad
+        )
+        self._reply(replies)
+
+    def _reply(self, replies: list[GcsReply]) -> None:
+        for reply in replies:
+            self.send_gcs(codec.encode_gcs_reply(reply))
 
     def send_gcs(self, msg: Any) -> None:
         """Send one message to the ground stations (and log it)."""
         frame = self.gcs.send(msg)
         if self.gcs_log is not None:
             self.gcs_log.write(self.command_stamp_us, [frame])
+
+    def _status(self) -> tuple[str, FlightMode, int]:
+        """Controller, failsafe mode and rejected samples, for the controller status."""
+        return self.commanded.law.controller, self.failsafe.mode, self._rejections()
+
+    def _rejections(self) -> int:
+        """Samples the estimator has rejected, all sources."""
+        return sum(self.state.estimator.rejections.as_tuple())
 
     def _housekeeping(self) -> None:
         now = time.monotonic()
@@ -230,18 +255,40 @@ class FlightComputer:
         self.failsafe, notes = update_failsafe(
             self.failsafe, sensor_age, gcs_age, self.settings.failsafe
         )
-        for severity, text in notes:
-            self.protocol.statustext(severity, text)
-        if now >= self._next_telemetry and self.last is not None and self.last[2] is not None:
+        self._reply(list(notes))
+        if now >= self._next_telemetry and self.last_out is not None:
             self._next_telemetry = now + 1.0 / self.settings.telemetry_hz
-            self.protocol.telemetry(self.last[2])
+            for msg in gcs_protocol.telemetry_messages(self.last_out, *self._status()):
+                self.send_gcs(msg)
         if now >= self._next_second:
             self._next_second = now + 1.0
-            self.protocol.heartbeat()
+            self._heartbeat()
             self._seconds += 1
             if self._seconds % 10 == 0:
                 self._announce_timing()
             self.plant.send(codec.encode_heartbeat())
+
+    def _heartbeat(self) -> None:
+        """HEARTBEAT (fixed wing, generic) and SYS_STATUS with the sensor health bits."""
+        mode = self.failsafe.mode
+        self.send_gcs(
+            codec.encode_heartbeat(
+                armed=self.commanded.armed, mode=int(mode), critical=mode != FlightMode.NORMAL
+            )
+        )
+        est = self.last_out.estimate if self.last_out is not None else None
+        self.send_gcs(
+            codec.encode_sys_status(
+                sensors_fresh=self.failsafe.sensor_mode == FlightMode.NORMAL
+                and self.stepped_us is not None,
+                estimate_healthy=bool(est is not None and est.healthy),
+                controller_engaged=self.state.controller is not None,
+                rejections=self._rejections(),
+                malformed=self.plant.counters.malformed + self.gcs.counters.malformed,
+                load_frac=self.load_frac(),
+                overruns=self.timing.overruns,
+            )
+        )
 
     def run(self) -> dict[str, Any]:
         """Serve until stopped (KeyboardInterrupt/SIGTERM) or ``max_runtime_s``; return stats."""
@@ -271,7 +318,8 @@ class FlightComputer:
         if not self.settings.realtime or self.timing.ticks == 0:
             return
         t = self.timing.summary()
-        self.protocol.statustext(6, f"loop p99 {t['p99_us']:.0f}us overruns {t['overruns']}")
+        text = f"loop p99 {t['p99_us']:.0f}us overruns {t['overruns']}"
+        self._reply([StatusText(Severity.INFO, text)])
 
     def report(self) -> dict[str, Any]:
         """Counters and timing of the run, for the run folder."""

@@ -3,9 +3,12 @@
 The recorded plant-link traffic gives the sensor frames in the order the flight computer
 received them; the recorded ground-station traffic gives the targets, arming and gain
 changes, each applied before the first frame at or after its stamp (the flight computer
-stamps them so). Every frame goes through the same frame assembler, actuator follow-up and
-:func:`autopilot.flight.step.flight_step` as in flight, and the commands it computes are
-compared with the recorded ``HIL_ACTUATOR_CONTROLS`` bit for bit (float32 on the wire).
+stamps them so). The decisions are the flight computer's own: which frame to fly
+(:func:`autopilot.flight.lockstep.frame_action`), what a ground-station request changes
+(:func:`autopilot.flight.gcs_commands.handle_gcs_request`). Every frame goes through the
+same frame assembler and :func:`autopilot.flight.step.fly_frame` as in flight, and the
+commands it computes are compared with the recorded ``HIL_ACTUATOR_CONTROLS`` bit for bit
+(float32 on the wire).
 
 With a changed config (``overrides``) the replay is open loop: the aircraft is the recorded
 one and cannot respond, so only the commands and the controller's internals change.
@@ -15,7 +18,7 @@ from __future__ import annotations
 
 import json
 import struct
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -23,9 +26,10 @@ import numpy as np
 
 from autopilot.config import flight_law, load_autopilot_config
 from autopilot.control import types as ct
-from autopilot.flight.parameters import ParamError, set_param
+from autopilot.flight.gcs_commands import CommandedState, handle_gcs_request
+from autopilot.flight.lockstep import FrameAction, frame_action
 from autopilot.flight.step import FlightLaw, fly_frame, initial_flight_state
-from autopilot.flight.targets import TargetSchedule, refusal, schedule_target
+from autopilot.flight.targets import TargetSchedule
 from autopilot.mavlink import codec
 from autopilot.mavlink.assembler import FrameAssembler
 from gcs_tools.replay.log_reader import ReadReport, read_tlog
@@ -86,27 +90,19 @@ class _Vehicle:
         estimator_params: Any,
         envelope_rad: tuple[float, float, float],
     ) -> None:
-        self.law, self.envelope_rad = law, envelope_rad
+        self.envelope_rad = envelope_rad
         self.state = initial_flight_state(estimator_params)
-        self.schedule = TargetSchedule()
+        self.commanded = CommandedState(False, TargetSchedule(), law)
         self.assembler = FrameAssembler(limits)
-        self.armed = False
         self.stepped_us: int | None = None
 
     def ground(self, stamp_us: int, msg: Any) -> None:
-        kind = msg.get_type()
-        if kind == "COMMAND_LONG" and codec.addressed_to(msg, SYSTEM_ID):
-            if codec.command_id(msg) == codec.MAV_CMD_COMPONENT_ARM_DISARM:
-                self.armed = codec.arm_requested(msg)
-                return
-            decoded = codec.decode_target_command(msg)
-            if decoded is not None and refusal(decoded[0], self.envelope_rad) is None:
-                self.schedule = schedule_target(self.schedule, decoded[0], decoded[1], stamp_us)
-        elif kind == "PARAM_SET" and codec.addressed_to(msg, SYSTEM_ID):
-            try:
-                self.law = set_param(self.law, *codec.decode_param_set(msg))
-            except ParamError:
-                pass
+        """Apply one recorded ground-station message (the replies are not needed)."""
+        request = codec.decode_gcs_request(msg, SYSTEM_ID)
+        if request is not None:
+            self.commanded, _ = handle_gcs_request(
+                self.commanded, request, stamp_us, self.envelope_rad
+            )
 
 
 def _ground_messages(path: Path, report: ReadReport) -> list[tuple[int, Any]]:
@@ -159,11 +155,11 @@ def replay_run(run_dir: Path | str, overrides: dict[str, Any] | None = None) -> 
             while g < len(ground) and ground[g][0] <= t:
                 vehicle.ground(*ground[g])
                 g += 1
-            if vehicle.stepped_us is not None and t <= vehicle.stepped_us:
+            if frame_action(t, vehicle.stepped_us) != FrameAction.FLY:
                 vehicle.assembler.drop_pending()
                 continue  # a resend, answered from the cache in flight
         frame = vehicle.assembler.add(msg)
-        if frame is None or not vehicle.armed:
+        if frame is None or not vehicle.commanded.armed:
             continue
         pending[frame.time_us] = _fly(vehicle, frame, result, limits)
     for t, controls in pending.items():
@@ -178,10 +174,11 @@ def replay_run(run_dir: Path | str, overrides: dict[str, Any] | None = None) -> 
 def _fly(
     vehicle: _Vehicle, frame: Any, result: ReplayResult, limits: np.ndarray
 ) -> tuple[float, ...]:
-    a = vehicle.assembler
-    vehicle.state, vehicle.schedule, out = fly_frame(
-        vehicle.state, vehicle.schedule, frame, vehicle.law, (a.positions_rad, a.throttle_frac)
+    a, commanded = vehicle.assembler, vehicle.commanded
+    vehicle.state, schedule, out = fly_frame(
+        vehicle.state, commanded.schedule, frame, commanded.law, (a.positions_rad, a.throttle_frac)
     )
+    vehicle.commanded = replace(commanded, schedule=schedule)
     vehicle.stepped_us = frame.time_us
     msg = codec.encode_surface_command(out.command, limits)
     controls = tuple(_f32(float(c)) for c in msg.controls[:4])

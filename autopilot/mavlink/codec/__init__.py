@@ -15,6 +15,8 @@ One module per link, all names available from here (``from autopilot.mavlink imp
 - :mod:`~autopilot.mavlink.codec.commands`: the attitude target (``COMMAND_LONG`` with
   ``MAV_CMD_F16_ATTITUDE_TARGET`` or ``MAV_CMD_USER_1``), arming, ``COMMAND_ACK``,
   ``STATUSTEXT`` and the parameter protocol.
+- :mod:`~autopilot.mavlink.codec.gcs_requests`: those messages as the request and reply
+  records of the flight computer's decisions (:mod:`autopilot.flight.gcs_messages`).
 - :mod:`~autopilot.mavlink.codec.wire`: units, constants, geodesy (:class:`GeoOrigin`).
 """
 
@@ -31,6 +33,7 @@ from autopilot.mavlink.codec.commands import (
     encode_param_value,
     encode_statustext,
 )
+from autopilot.mavlink.codec.gcs_requests import decode_gcs_request, encode_gcs_reply
 from autopilot.mavlink.codec.plant_link import (
     TruthSample,
     assemble_frame,
@@ -86,6 +89,7 @@ __all__ = [
     "decode_aoa_ssa",
     "decode_attitude_target",
     "decode_controller_status",
+    "decode_gcs_request",
     "decode_hil_gps",
     "decode_hil_sensor",
     "decode_param_request_read",
@@ -98,6 +102,7 @@ __all__ = [
     "encode_attitude_target",
     "encode_command_ack",
     "encode_controller_status",
+    "encode_gcs_reply",
     "encode_heartbeat",
     "encode_param_value",
     "encode_statustext",

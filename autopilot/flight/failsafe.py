@@ -9,6 +9,9 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from enum import IntEnum
 
+from autopilot.flight.gcs_messages import Severity, StatusText
+from autopilot.messages import AttitudeTarget
+
 
 class FlightMode(IntEnum):
     """Modes reported in ``F16_CONTROLLER_STATUS.mode`` (same values as the dialect)."""
@@ -41,15 +44,32 @@ class FailsafeState:
         return max(self.sensor_mode, self.gcs_mode)
 
 
-def _level(age_s: float | None, hold_s: float, wings_s: float) -> FlightMode:
+def link_mode(age_s: float | None, hold_s: float, wings_level_s: float) -> FlightMode:
+    """The mode one link's silence calls for.
+
+    Parameters
+    ----------
+    age_s : float or None
+        Seconds since the link was last heard; ``None`` before the first message.
+    hold_s : float
+        Silence from which the flight computer holds, s.
+    wings_level_s : float
+        Silence from which it flies wings level, s (above ``hold_s``).
+
+    Returns
+    -------
+    FlightMode
+        NORMAL below ``hold_s`` (and before the first message), HOLD from ``hold_s``,
+        WINGS_LEVEL from ``wings_level_s`` on.
+    """
     if age_s is None or age_s < hold_s:
         return FlightMode.NORMAL
-    return FlightMode.WINGS_LEVEL if age_s >= wings_s else FlightMode.HOLD
+    return FlightMode.WINGS_LEVEL if age_s >= wings_level_s else FlightMode.HOLD
 
 
 def update_failsafe(
     state: FailsafeState, sensor_age_s: float | None, gcs_age_s: float | None, times: FailsafeTimes
-) -> tuple[FailsafeState, list[tuple[int, str]]]:
+) -> tuple[FailsafeState, list[StatusText]]:
     """Decide the modes from the link ages; return the announcements of any change.
 
     Parameters
@@ -66,24 +86,45 @@ def update_failsafe(
     Returns
     -------
     tuple
-        New state and a list of ``(MAV_SEVERITY, text)`` for STATUSTEXT.
+        New state and the STATUSTEXTs announcing each change, sensor link first.
     """
-    sensor = _level(sensor_age_s, times.sensor_hold_s, times.sensor_wings_level_s)
-    gcs = _level(gcs_age_s, times.gcs_hold_s, times.gcs_wings_level_s)
-    notes: list[tuple[int, str]] = []
-    critical, notice = 2, 5
+    sensor = link_mode(sensor_age_s, times.sensor_hold_s, times.sensor_wings_level_s)
+    gcs = link_mode(gcs_age_s, times.gcs_hold_s, times.gcs_wings_level_s)
+    notes: list[StatusText] = []
+    critical, notice = Severity.CRITICAL, Severity.NOTICE
     if sensor != state.sensor_mode:
         if sensor == FlightMode.HOLD:
-            notes.append((critical, f"sensor frames stale {sensor_age_s:.1f} s: holding"))
+            notes.append(StatusText(critical, f"sensor frames stale {sensor_age_s:.1f} s: holding"))
         elif sensor == FlightMode.WINGS_LEVEL:
-            notes.append((critical, "sensor frames lost: wings level at trim alpha"))
+            notes.append(StatusText(critical, "sensor frames lost: wings level at trim alpha"))
         else:
-            notes.append((notice, "sensor frames back"))
+            notes.append(StatusText(notice, "sensor frames back"))
     if gcs != state.gcs_mode:
         if gcs == FlightMode.HOLD:
-            notes.append((critical, f"GCS silent {gcs_age_s:.1f} s: holding last target"))
+            notes.append(StatusText(critical, f"GCS silent {gcs_age_s:.1f} s: holding last target"))
         elif gcs == FlightMode.WINGS_LEVEL:
-            notes.append((critical, "GCS lost: wings level at trim alpha"))
+            notes.append(StatusText(critical, "GCS lost: wings level at trim alpha"))
         else:
-            notes.append((notice, "GCS link back"))
+            notes.append(StatusText(notice, "GCS link back"))
     return replace(state, sensor_mode=sensor, gcs_mode=gcs), notes
+
+
+def failsafe_target(mode: FlightMode, trim_alpha_rad: float | None) -> AttitudeTarget | None:
+    """The target a failsafe imposes in place of the ground station's, if any.
+
+    Parameters
+    ----------
+    mode : FlightMode
+        The failsafes' decision (:attr:`FailsafeState.mode`).
+    trim_alpha_rad : float or None
+        Angle of attack at engagement, rad; None before the controller engaged.
+
+    Returns
+    -------
+    AttitudeTarget or None
+        Wings level at the trim angle of attack in WINGS_LEVEL once engaged; otherwise
+        None (fly the schedule: in HOLD that is the last target, which is held).
+    """
+    if mode == FlightMode.WINGS_LEVEL and trim_alpha_rad is not None:
+        return AttitudeTarget(trim_alpha_rad, 0.0, 0.0)
+    return None

@@ -1,0 +1,94 @@
+"""Ground-station messages as the flight computer's decisions see them, and back.
+
+:func:`decode_gcs_request` turns one message into the request record of
+:mod:`autopilot.flight.gcs_messages`; :func:`encode_gcs_reply` turns a reply record into
+its message, with the severity and result numbers of the generated dialect.
+"""
+
+from __future__ import annotations
+
+from autopilot.flight.gcs_messages import (
+    ArmCommand,
+    CommandAck,
+    GcsReply,
+    GcsRequest,
+    OtherCommand,
+    ParamListRequest,
+    ParamReadRequest,
+    ParamSetRequest,
+    ParamValue,
+    StatusText,
+    TargetCommand,
+)
+from autopilot.mavlink.codec.commands import (
+    addressed_to,
+    arm_requested,
+    command_id,
+    decode_param_request_read,
+    decode_param_set,
+    decode_target_command,
+    encode_command_ack,
+    encode_param_value,
+    encode_statustext,
+)
+from autopilot.mavlink.codec.wire import MAV_CMD_COMPONENT_ARM_DISARM, MavlinkMessage, dialect
+
+_REQUESTS = ("COMMAND_LONG", "PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET")
+
+
+def decode_gcs_request(msg: MavlinkMessage, system_id: int) -> GcsRequest | None:
+    """The request a ground-station message makes of ``system_id``, if any.
+
+    Parameters
+    ----------
+    msg : MAVLink_message
+        Any message from a ground station.
+    system_id : int
+        Our system id (a request for another system is not ours; 0 is broadcast).
+
+    Returns
+    -------
+    GcsRequest or None
+        ``COMMAND_LONG`` as :class:`ArmCommand`, :class:`TargetCommand` (params 1-3 deg
+        in rad, param 4 s in us) or :class:`OtherCommand`; the parameter protocol's
+        requests; None for any other message or one addressed to another system.
+    """
+    kind = msg.get_type()
+    if kind not in _REQUESTS or not addressed_to(msg, system_id):
+        return None
+    if kind == "COMMAND_LONG":
+        command = command_id(msg)
+        if command == MAV_CMD_COMPONENT_ARM_DISARM:
+            return ArmCommand(command, arm_requested(msg))
+        decoded = decode_target_command(msg)
+        if decoded is None:
+            return OtherCommand(command)
+        return TargetCommand(command, decoded[0], decoded[1])
+    if kind == "PARAM_REQUEST_LIST":
+        return ParamListRequest()
+    if kind == "PARAM_REQUEST_READ":
+        return ParamReadRequest(*decode_param_request_read(msg))
+    return ParamSetRequest(*decode_param_set(msg))
+
+
+def encode_gcs_reply(reply: GcsReply) -> MavlinkMessage:
+    """The message of one reply to a ground station.
+
+    Parameters
+    ----------
+    reply : GcsReply
+        A :class:`CommandAck`, :class:`StatusText` or :class:`ParamValue`.
+
+    Returns
+    -------
+    MAVLink_message
+        ``COMMAND_ACK``, ``STATUSTEXT`` (cut at 50 characters) or ``PARAM_VALUE``;
+        ``MAV_RESULT`` and ``MAV_SEVERITY`` values are the dialect's.
+    """
+    if isinstance(reply, CommandAck):
+        return encode_command_ack(reply.command, getattr(dialect(), reply.result.value))
+    if isinstance(reply, StatusText):
+        return encode_statustext(getattr(dialect(), reply.severity.value), reply.text)
+    if isinstance(reply, ParamValue):
+        return encode_param_value(reply.name, reply.value, reply.index, reply.count)
+    raise TypeError(f"not a ground-station reply: {reply!r}")
