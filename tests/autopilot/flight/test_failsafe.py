@@ -1,0 +1,105 @@
+"""The failsafe decision: each threshold of each link, the announcements, the target."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from autopilot.flight.failsafe import (
+    FailsafeState,
+    FailsafeTimes,
+    FlightMode,
+    failsafe_target,
+    link_mode,
+    update_failsafe,
+)
+from autopilot.flight.gcs_messages import Severity, StatusText
+from autopilot.messages import AttitudeTarget
+
+#: the shipped thresholds (configs/autopilot.toml [failsafe]): four different numbers
+TIMES = FailsafeTimes(sensor_hold_s=0.5, sensor_wings_level_s=2.0, gcs_hold_s=5.0,
+                      gcs_wings_level_s=15.0)  # fmt: skip
+NORMAL, HOLD, WINGS_LEVEL = FlightMode.NORMAL, FlightMode.HOLD, FlightMode.WINGS_LEVEL
+
+
+def _below(threshold_s: float) -> float:
+    return math.nextafter(threshold_s, 0.0)
+
+
+# (threshold, mode just below it, mode at it)
+SENSOR_STAGES = [(0.5, NORMAL, HOLD), (2.0, HOLD, WINGS_LEVEL)]
+GCS_STAGES = [(5.0, NORMAL, HOLD), (15.0, HOLD, WINGS_LEVEL)]
+
+
+@pytest.mark.parametrize(("threshold_s", "below", "at"), SENSOR_STAGES, ids=["hold", "wings"])
+def test_sensor_frame_age_switches_mode_exactly_at_its_own_thresholds(threshold_s, below, at):
+    # GIVEN a ground station heard just now
+    # WHEN the last sensor frame is just younger than a sensor threshold, then exactly as old
+    just_below, _ = update_failsafe(FailsafeState(), _below(threshold_s), 0.0, TIMES)
+    at_it, _ = update_failsafe(FailsafeState(), threshold_s, 0.0, TIMES)
+    # THEN the sensor decision is the milder mode below and the stricter one at it
+    assert (just_below.sensor_mode, at_it.sensor_mode) == (below, at)
+    assert (just_below.gcs_mode, at_it.gcs_mode) == (NORMAL, NORMAL)
+    assert at_it.mode == at
+
+
+@pytest.mark.parametrize(("threshold_s", "below", "at"), GCS_STAGES, ids=["hold", "wings"])
+def test_gcs_silence_switches_mode_exactly_at_its_own_thresholds(threshold_s, below, at):
+    # GIVEN fresh sensor frames
+    # WHEN the ground station is silent just under a GCS threshold, then exactly as long
+    just_below, _ = update_failsafe(FailsafeState(), 0.0, _below(threshold_s), TIMES)
+    at_it, _ = update_failsafe(FailsafeState(), 0.0, threshold_s, TIMES)
+    # THEN the GCS decision is the milder mode below and the stricter one at it
+    assert (just_below.gcs_mode, at_it.gcs_mode) == (below, at)
+    assert (just_below.sensor_mode, at_it.sensor_mode) == (NORMAL, NORMAL)
+    assert at_it.mode == at
+
+
+def test_no_message_yet_is_no_failsafe():
+    # GIVEN neither link heard yet (ages None) THEN both decisions are NORMAL
+    state, notes = update_failsafe(FailsafeState(), None, None, TIMES)
+    assert state == FailsafeState(NORMAL, NORMAL) and notes == []
+    assert link_mode(None, 0.5, 2.0) == NORMAL
+
+
+def test_the_mode_is_the_stricter_of_the_two_links():
+    assert FailsafeState(HOLD, WINGS_LEVEL).mode == WINGS_LEVEL
+    assert FailsafeState(WINGS_LEVEL, NORMAL).mode == WINGS_LEVEL
+    assert FailsafeState(NORMAL, HOLD).mode == HOLD
+
+
+def test_each_change_is_announced_once_sensor_link_first():
+    # GIVEN both links healthy
+    state = FailsafeState()
+    # WHEN frames are 0.75 s old and the GCS 6.25 s silent
+    state, notes = update_failsafe(state, 0.75, 6.25, TIMES)
+    # THEN both holds are announced critically, with the age to 0.1 s
+    assert notes == [
+        StatusText(Severity.CRITICAL, "sensor frames stale 0.8 s: holding"),
+        StatusText(Severity.CRITICAL, "GCS silent 6.2 s: holding last target"),
+    ]
+    # WHEN nothing changes THEN nothing is announced
+    assert update_failsafe(state, 1.0, 7.0, TIMES) == (state, [])
+    # WHEN both pass their wings-level thresholds
+    state, notes = update_failsafe(state, 2.0, 15.0, TIMES)
+    assert notes == [
+        StatusText(Severity.CRITICAL, "sensor frames lost: wings level at trim alpha"),
+        StatusText(Severity.CRITICAL, "GCS lost: wings level at trim alpha"),
+    ]
+    # WHEN both come back THEN that is a notice each
+    state, notes = update_failsafe(state, 0.0, 0.0, TIMES)
+    assert state == FailsafeState()
+    assert notes == [
+        StatusText(Severity.NOTICE, "sensor frames back"),
+        StatusText(Severity.NOTICE, "GCS link back"),
+    ]
+
+
+def test_only_wings_level_imposes_a_target_and_only_once_engaged():
+    # GIVEN a trim alpha of 0.05 rad at engagement
+    assert failsafe_target(WINGS_LEVEL, 0.05) == AttitudeTarget(0.05, 0.0, 0.0)
+    # THEN hold and normal fly the schedule, and before engagement nothing is imposed
+    assert failsafe_target(HOLD, 0.05) is None
+    assert failsafe_target(NORMAL, 0.05) is None
+    assert failsafe_target(WINGS_LEVEL, None) is None
