@@ -51,7 +51,24 @@ def telemetry_messages(
 def status_message(
     out: FlightOutput, controller: str, mode: FlightMode, rejected_samples: int
 ) -> Any:
-    """The dialect's controller-status message for one step (arguments as above)."""
+    """The dialect's controller-status message for one step.
+
+    Parameters
+    ----------
+    out : FlightOutput
+        The step.
+    controller : str
+        The law's controller ("tsmc" or "baseline").
+    mode : FlightMode
+        The failsafes' mode.
+    rejected_samples : int
+        Samples the estimator has rejected so far, all sources.
+
+    Returns
+    -------
+    MAVLink_f16_controller_status_message
+        The rejected-sample count saturated at 65535.
+    """
     d = out.diagnostics
     target = out.target
     tgt = (target.alpha_rad, target.beta_rad, target.phi_rad)
@@ -75,7 +92,24 @@ def status_message(
 def flight_record(
     out: FlightOutput, controller: str, mode: FlightMode, rejected_samples: int
 ) -> list[bytes]:
-    """One step for the onboard log (not sent): estimate and controller status."""
+    """One step for the onboard log (not sent): estimate and controller status.
+
+    Parameters
+    ----------
+    out : FlightOutput
+        The step.
+    controller : str
+        The law's controller ("tsmc" or "baseline").
+    mode : FlightMode
+        The failsafes' mode.
+    rejected_samples : int
+        Samples the estimator has rejected so far, all sources.
+
+    Returns
+    -------
+    list of bytes
+        ATTITUDE, AOA_SSA and the controller status, packed for the log.
+    """
     est = out.estimate
     return [
         codec.pack_for_log(codec.encode_attitude(est.time_us // 1000, est)),
