@@ -1,11 +1,11 @@
 """The plant process: the F-16 behind a MAVLink 2 endpoint, in lockstep or in real time.
 
 Per frame it reads as the physics (``sitl_plant.simulation.frame.advance_frame``: servos,
-forces, rigid body, sensors) between a decode and an encode. Lockstep: the plant is the clock; it sends
-the frame for ``t`` and advances only when ``HIL_ACTUATOR_CONTROLS`` for ``t`` arrives,
-resending the frame on a short timeout; a watchdog ends a stalled run naming the peer and
-the ``time_usec`` it waited for. Real time: one frame per period on absolute deadlines,
-flown with the newest command.
+forces, rigid body, sensors) between a decode and an encode. Lockstep: the plant is the
+clock; it sends the frame for ``t`` and advances only when ``HIL_ACTUATOR_CONTROLS`` for
+``t`` arrives, resending the frame on a short timeout; a watchdog ends a stalled run naming
+the peer and the ``time_usec`` it waited for. Real time: one frame per period on absolute
+deadlines, flown with the newest command.
 """
 
 from __future__ import annotations
