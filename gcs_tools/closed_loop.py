@@ -1,53 +1,68 @@
-"""The in-process closed loop: the plant core and the flight computer's cores in one process.
+"""The in-process closed loop on truth feedback: the plant core and the flight computer's.
 
-Each control period (250 Hz by default) reads as the flight code does: the plant's outputs
-(truth feedback) and the onboard actuator model's deflections form the controller input;
-the controller's surface command is held (zero-order hold) while the plant integrates its
-1 kHz steps and the onboard actuator model follows the same command. No MAVLink, sensors or
-estimator: this is the fast design loop that the SITL pair is checked against.
+Each control period (250 Hz by default) is one frame of the flight computer's own
+:func:`autopilot.flight.step.fly_frame` (the process and log replay call it too, with its
+engagement, hold and re-engagement), with the plant's true outputs in place of sensors and
+the EKF (:class:`autopilot.estimation.truth.TruthFeedback`). The surface command is held
+(zero-order hold) while the plant integrates its 1 kHz steps. No MAVLink, sensors or
+filter: this is the fast design loop that the SITL pair is checked against.
+:mod:`gcs_tools.estimated_loop` flies the same skeleton (:func:`fly_frames`) on sensors
+and the EKF through the MAVLink codecs.
+
+The loop keeps simulated time as ``k * dt`` in seconds, as it always has; the plant
+process counts integer microseconds (``time_us * 1e-6``). The two may differ in the last
+bit, which the time-varying uncertainties would carry into the flight, so this loop
+advances the plant with that time (:func:`advance_plant`) rather than with
+:func:`sitl_plant.model.step`.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from autopilot.config import AutopilotConfig
-from autopilot.control import attitude_controller, baseline_backstepping
+from autopilot.config import AutopilotConfig, flight_law
 from autopilot.control import types as ct
-from autopilot.control.actuator_model import ActuatorModelParams, actuator_kernel
+from autopilot.control.actuator_model import ActuatorModelParams
+from autopilot.estimation.truth import TruthFeedback
+from autopilot.flight.step import (
+    CONTROLLERS,
+    FlightLaw,
+    FlightOutput,
+    FlightState,
+    fly_frame,
+    initial_flight_state,
+)
+from autopilot.flight.targets import TargetSchedule
+from autopilot.messages import AttitudeTarget, StateEstimate
 from gcs_tools.scenario import Scenario
 from sitl_plant.config import PlantConfig, build_model
-from sitl_plant.dynamics import outputs as po
-from sitl_plant.dynamics import state_layout as sl
 from sitl_plant.dynamics.integrate import advance_packed
-from sitl_plant.model import PlantModel
+from sitl_plant.messages import ActuatorCommand, PlantOutputs, PlantState
+from sitl_plant.model import PlantModel, compute_outputs
 from sitl_plant.trim.solver import TrimRequest, TrimResult, trim
 
-CONTROLLERS = ("tsmc", "backstepping")
+__all__ = [
+    "CONTROLLERS",
+    "LOG_TRUTH",
+    "LoopLog",
+    "LoopSetup",
+    "advance_plant",
+    "fly",
+    "fly_frames",
+    "prepare",
+    "truth_estimate",
+    "truth_law",
+    "truth_schedule",
+]
 
 #: Columns of the per-step log (all SI and rad).
 LOG_TRUTH = ("alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "airspeed", "altitude")
-_TRUTH_IDX = np.array(
-    [
-        po.OUT_ALPHA,
-        po.OUT_BETA,
-        po.OUT_PHI,
-        po.OUT_THETA,
-        po.OUT_PSI,
-        po.OUT_P,
-        po.OUT_Q,
-        po.OUT_R,
-        po.OUT_AIRSPEED,
-        po.OUT_ALTITUDE,
-    ]
-)
-#: Plant outputs read by the controller, in the order of its inputs IN_ALPHA..IN_R.
-_ATTITUDE_IDX = _TRUTH_IDX[:8]
 
 
 @dataclass(frozen=True, slots=True)
@@ -55,7 +70,7 @@ class LoopSetup:
     """Everything one closed-loop run needs, resolved from the configs and the scenario."""
 
     scenario: Scenario  #: targets and start condition
-    controller: str  #: "tsmc" or "backstepping"
+    controller: str  #: "tsmc" or "baseline"
     plant: PlantModel  #: the plant model (loading and uncertainty of the scenario)
     autopilot: AutopilotConfig  #: flight-computer config (onboard loading of the scenario)
     trim: TrimResult  #: the trim the run starts from
@@ -96,7 +111,7 @@ def prepare(
     scenario : Scenario
         The scenario (its loadings must exist in both configs).
     controller : str
-        "tsmc" or "backstepping".
+        "tsmc" or "baseline".
     plant_config : PlantConfig
         Plant config (loading and uncertainty are taken from the scenario).
     autopilot_config : AutopilotConfig
@@ -141,42 +156,167 @@ def prepare(
     return LoopSetup(scenario, controller, plant, autopilot_config, trimmed, rate_limits)
 
 
-def _controller_kernels(setup: LoopSetup) -> tuple[Callable, Callable, np.ndarray]:
-    if setup.controller == "tsmc":
-        return (
-            attitude_controller.tsmc_step_kernel,
-            attitude_controller.initial_state_kernel,
-            setup.autopilot.tsmc.packed,
+class LoopRecorder:
+    """The per-step rows of a run, filled as it flies; :meth:`log` cuts them to a LoopLog."""
+
+    def __init__(self, n: int) -> None:
+        self.truth = np.full((n, len(LOG_TRUTH)), np.nan)
+        self.target = np.full((n, 3), np.nan)
+        self.command = np.full((n, 3), np.nan)
+        self.surface = np.full((n, 3), np.nan)
+        self.diagnostics = np.full((n, ct.N_OUTPUT), np.nan)
+
+    def add(
+        self,
+        k: int,
+        truth: tuple[float, ...],
+        surfaces_rad: np.ndarray,
+        command_rad: tuple[float, float, float],
+        out: FlightOutput,
+    ) -> None:
+        """Record step ``k``: the truth row (LOG_TRUTH), the plant's surfaces, the command."""
+        target = out.target
+        self.truth[k] = truth
+        self.target[k] = (target.alpha_rad, target.beta_rad, target.phi_rad)
+        self.command[k] = command_rad
+        self.surface[k] = surfaces_rad
+        self.diagnostics[k] = out.diagnostics
+
+    def log(self, m: int, dt_s: float, diverged: bool, wall_s: float) -> LoopLog:
+        """The first ``m`` rows as a :class:`LoopLog` (step ``k`` at ``k * dt_s``)."""
+        return LoopLog(
+            np.arange(m) * dt_s,
+            self.truth[:m],
+            self.target[:m],
+            self.diagnostics[:m, ct.OUT_YC],
+            self.command[:m],
+            self.surface[:m],
+            self.diagnostics[:m],
+            diverged,
+            wall_s,
         )
-    return (
-        baseline_backstepping.baseline_step_kernel,
-        baseline_backstepping.initial_state_kernel,
-        setup.autopilot.baseline.packed,
+
+
+def fly_frames(
+    n: int,
+    dt_s: float,
+    frame: Callable[[int], bool],
+    recorder: LoopRecorder,
+    progress: Callable[[float], None] | None = None,
+) -> LoopLog:
+    """The loop skeleton of both in-process loops: ``n`` frames, or until one diverges.
+
+    Parameters
+    ----------
+    n : int
+        Frames to fly.
+    dt_s : float
+        Frame period, s.
+    frame : callable
+        ``frame(k)`` flies frame ``k`` (recording it into ``recorder``) and returns True
+        if the plant then left the envelope or went non-finite (the loop stops there).
+    recorder : LoopRecorder
+        Where ``frame`` records.
+    progress : callable, optional
+        Called with the simulated time about once per simulated second.
+
+    Returns
+    -------
+    LoopLog
+        The frames flown, the last one included.
+    """
+    every = int(round(1.0 / dt_s))
+    diverged, k = False, 0
+    wall0 = time.perf_counter()
+    for k in range(n):
+        if frame(k):
+            diverged = True
+            break
+        if progress is not None and k % every == 0:
+            progress(k * dt_s)
+    return recorder.log(k + 1, dt_s, diverged, time.perf_counter() - wall0)
+
+
+def truth_law(setup: LoopSetup) -> FlightLaw:
+    """The setup's flight law with truth feedback in place of the EKF."""
+    law = flight_law(setup.autopilot, setup.controller)
+    return dataclasses.replace(law, estimator=TruthFeedback())
+
+
+def truth_schedule(scenario: Scenario, trim_x1: tuple[float, ...], dt_s: float) -> TargetSchedule:
+    """The scenario's targets as a schedule of frame times, exact in float64.
+
+    A segment is in force from the first frame ``k`` with ``start_s <= k * dt_s`` (the
+    first segment from the start); a target the scenario leaves out is the trim value.
+    """
+    targets = []
+    for seg in scenario.segments:
+        values = (seg.alpha_rad, seg.beta_rad, seg.phi_rad)
+        target = AttitudeTarget(
+            *(float(trim_x1[i]) if v is None else float(v) for i, v in enumerate(values))
+        )
+        k = max(int(math.floor(seg.start_s / dt_s)) - 1, 0)
+        while k * dt_s < seg.start_s:
+            k += 1
+        targets.append((k * int(round(dt_s * 1e6)), target))
+    return TargetSchedule(targets[0][1], tuple(targets[1:]))
+
+
+def truth_estimate(outputs: PlantOutputs) -> StateEstimate:
+    """The plant's true outputs as the estimate truth feedback flies on (zero variance)."""
+    return StateEstimate(
+        time_us=outputs.time_us,
+        alpha_rad=outputs.alpha_rad,
+        beta_rad=outputs.beta_rad,
+        phi_rad=outputs.phi_rad,
+        theta_rad=outputs.theta_rad,
+        psi_rad=outputs.psi_rad,
+        omega_b_rad_s=np.array([outputs.p_rad_s, outputs.q_rad_s, outputs.r_rad_s]),
+        airspeed_m_s=outputs.airspeed_m_s,
+        altitude_m=outputs.altitude_m,
+        qbar_pa=outputs.qbar_pa,
+        variance=np.zeros(11),
     )
 
 
-def _fill_truth_input(inp: np.ndarray, y: np.ndarray) -> None:
-    """Write the plant's outputs (truth feedback) into the controller input vector."""
-    inp[ct.IN_ALPHA : ct.IN_R + 1] = y[_ATTITUDE_IDX]
-    inp[ct.IN_AIRSPEED], inp[ct.IN_QBAR] = y[po.OUT_AIRSPEED], y[po.OUT_QBAR]
+def advance_plant(
+    state: PlantState, command: ActuatorCommand, t_s: float, n_steps: int, model: PlantModel
+) -> PlantState:
+    """:func:`sitl_plant.model.step` with the loop's time ``t_s`` in seconds (module doc)."""
+    x, inside = advance_packed(
+        state.x,
+        command.validated_array(),
+        t_s,
+        model.step_us * 1e-6,
+        n_steps,
+        *model.packed,
+    )
+    return PlantState(
+        state.time_us + n_steps * model.step_us, x, state.envelope_exceeded or not inside
+    )
 
 
-def _warm_up(setup: LoopSetup, inp: np.ndarray, x: np.ndarray, u: np.ndarray) -> None:
-    """Load (or, on a fresh install, compile) every kernel the loop calls, outside its timing."""
-    plant, ap = setup.plant, setup.autopilot
-    step_kernel, init_kernel, gains = _controller_kernels(setup)
-    model_vec, coef = ap.onboard_model.packed, ap.onboard_model.morelli_coefficients
-    y = po.compute_outputs(x, u[3], 0.0, plant.params, plant.tables, plant.engine)
-    probe = inp.copy()
-    _fill_truth_input(probe, y)
-    probe[ct.IN_SURFACE] = x[sl.ELEVATOR : sl.RUDDER + 1]
-    step_kernel(init_kernel(probe, gains, model_vec, coef), probe, 0.004, gains, model_vec, coef)
-    actuator_kernel(probe[ct.IN_SURFACE], probe[ct.IN_SURFACE], 0.004, ap.actuator_model.packed)
-    advance_packed(x, u, 0.0, plant.step_us * 1e-6, 1, *plant.packed)
+def _truth_row(y: PlantOutputs) -> tuple[float, ...]:
+    return (
+        y.alpha_rad,
+        y.beta_rad,
+        y.phi_rad,
+        y.theta_rad,
+        y.psi_rad,
+        y.p_rad_s,
+        y.q_rad_s,
+        y.r_rad_s,
+        y.airspeed_m_s,
+        y.altitude_m,
+    )
 
 
-def fly(setup: LoopSetup, progress: Callable[[float], None] | None = None) -> LoopLog:
-    """Fly the scenario in process and record every control step.
+def fly(
+    setup: LoopSetup,
+    progress: Callable[[float], None] | None = None,
+    estimate: Callable[[int, StateEstimate], StateEstimate] | None = None,
+) -> LoopLog:
+    """Fly the scenario in process on truth feedback and record every control step.
 
     Parameters
     ----------
@@ -184,70 +324,59 @@ def fly(setup: LoopSetup, progress: Callable[[float], None] | None = None) -> Lo
         From :func:`prepare`.
     progress : callable, optional
         Called with the simulated time about once per simulated second.
+    estimate : callable, optional
+        ``estimate(k, truth)`` replaces the true state handed to the flight computer at
+        frame ``k`` (a test's fault injection); default: the truth itself.
 
     Returns
     -------
     LoopLog
         The run's records.
     """
-    plant, ap = setup.plant, setup.autopilot
-    step_kernel, init_kernel, gains = _controller_kernels(setup)
-    model_vec, coef = ap.onboard_model.packed, ap.onboard_model.morelli_coefficients
-    act_params = ap.actuator_model.packed
-    control_us = int(round(1e6 / ap.control_rate_hz))
-    if control_us % plant.step_us:
+    plant, law = setup.plant, truth_law(setup)
+    period_us = int(round(law.dt_s * 1e6))
+    if period_us % plant.step_us:
         raise ValueError(
-            f"control period {control_us} us is not a multiple of the plant step {plant.step_us} us"
+            f"control period {period_us} us is not a multiple of the plant step {plant.step_us} us"
         )
-    n_sub, dt_c = control_us // plant.step_us, control_us * 1e-6
-    n = int(round(setup.scenario.duration_s * 1e6 / control_us))
-    params, tables, engine = plant.packed
-    c = setup.trim.command
-    u = np.array([c.elevator_rad, c.aileron_rad, c.rudder_rad, c.throttle_frac])
-    x = setup.trim.state().x
+    n_sub = period_us // plant.step_us
+    n = int(round(setup.scenario.duration_s * 1e6 / period_us))
     trim_x1 = (
         setup.trim.condition.alpha_rad,
         setup.trim.condition.beta_rad,
         setup.trim.condition.phi_rad,
     )
-    modelled = x[sl.ELEVATOR : sl.RUDDER + 1].copy()
-    inp = np.zeros(ct.N_INPUT)
-    inp[ct.IN_THROTTLE] = c.throttle_frac
-    log_t, log_truth, log_tgt = np.zeros(n), np.zeros((n, 10)), np.zeros((n, 3))
-    log_cmd, log_surf, log_out = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, ct.N_OUTPUT))
-    state_vec = None
-    diverged, k = False, 0
-    _warm_up(setup, inp, x, u)
-    wall0 = time.perf_counter()
-    for k in range(n):
-        t_s = k * dt_c
-        y = po.compute_outputs(x, u[3], t_s, plant.params, plant.tables, plant.engine)
-        _fill_truth_input(inp, y)
-        inp[ct.IN_TARGET] = setup.scenario.targets_rad(t_s, trim_x1)
-        inp[ct.IN_SURFACE] = modelled
-        if state_vec is None:
-            state_vec = init_kernel(inp, gains, model_vec, coef)
-        state_vec, out = step_kernel(state_vec, inp, dt_c, gains, model_vec, coef)
-        u[0:3] = out[ct.OUT_CMD]
-        log_t[k], log_tgt[k], log_out[k] = t_s, inp[ct.IN_TARGET], out
-        log_truth[k] = y[_TRUTH_IDX]
-        log_cmd[k], log_surf[k] = u[0:3], x[sl.ELEVATOR : sl.RUDDER + 1]
-        modelled = actuator_kernel(modelled, u[0:3], dt_c, act_params)
-        x, inside = advance_packed(x, u, t_s, plant.step_us * 1e-6, n_sub, params, tables, engine)
-        if not inside or not np.isfinite(x).all():
-            diverged = True
-            break
-        if progress is not None and k % int(1.0 / dt_c) == 0:
-            progress(t_s)
-    m = k + 1
-    return LoopLog(
-        log_t[:m],
-        log_truth[:m],
-        log_tgt[:m],
-        log_out[:m, ct.OUT_YC],
-        log_cmd[:m],
-        log_surf[:m],
-        log_out[:m],
-        diverged,
-        time.perf_counter() - wall0,
-    )
+    schedule = truth_schedule(setup.scenario, trim_x1, law.dt_s)
+    recorder = LoopRecorder(n)
+    aircraft, command = setup.trim.state(), setup.trim.command
+    state = initial_flight_state(law.estimator)
+
+    def one_frame(k: int) -> bool:
+        nonlocal aircraft, command, state, schedule
+        y = compute_outputs(aircraft, command, plant)
+        frame = truth_estimate(y) if estimate is None else estimate(k, truth_estimate(y))
+        reported = (aircraft.surfaces_rad, command.throttle_frac)
+        state, schedule, out = fly_frame(state, schedule, frame, law, reported)
+        c = out.command
+        command = ActuatorCommand(c.elevator_rad, c.aileron_rad, c.rudder_rad, c.throttle_frac)
+        surfaces = (c.elevator_rad, c.aileron_rad, c.rudder_rad)
+        recorder.add(k, _truth_row(y), aircraft.surfaces_rad, surfaces, out)
+        aircraft = advance_plant(aircraft, command, k * law.dt_s, n_sub, plant)
+        return aircraft.envelope_exceeded or not np.isfinite(aircraft.x).all()
+
+    _warm_up(setup, law, state, schedule)
+    return fly_frames(n, law.dt_s, one_frame, recorder, progress)
+
+
+def _warm_up(
+    setup: LoopSetup, law: FlightLaw, state: FlightState, schedule: TargetSchedule
+) -> None:
+    """Load (or, on a fresh install, compile) every kernel the loop calls, outside its timing.
+
+    Everything called is pure: the results are dropped and the run starts from the same
+    state.
+    """
+    aircraft, command = setup.trim.state(), setup.trim.command
+    frame = truth_estimate(compute_outputs(aircraft, command, setup.plant))
+    fly_frame(state, schedule, frame, law, (aircraft.surfaces_rad, command.throttle_frac))
+    advance_plant(aircraft, command, 0.0, 1, setup.plant)

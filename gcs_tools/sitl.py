@@ -30,9 +30,21 @@ from sitl_plant.dynamics.envelope import ALPHA_MAX_RAD, ALPHA_MIN_RAD, BETA_MAX_
 from sitl_plant.sensor_config import seed_argument
 from sitl_plant.trim.solver import TrimError, TrimRequest, trim
 
-#: ``--controller`` names of the backstepping baseline (``run`` and ``f16-autopilot`` say
-#: "baseline", gcs_tools.closed_loop "backstepping").
-BASELINE_NAMES = ("backstepping", "baseline")
+#: The old name of the baseline, still accepted by ``--controller`` with a notice.
+BASELINE_ALIAS = "backstepping"
+#: What ``--controller`` accepts: the controllers, and the alias.
+CONTROLLER_CHOICES = (*CONTROLLERS, BASELINE_ALIAS)
+CONTROLLER_HELP = (
+    "tsmc (the paper) or baseline (NDO backstepping); backstepping is an alias of baseline"
+)
+
+
+def controller_name(name: str) -> str:
+    """The controller a ``--controller`` value names; the alias, with a notice on stderr."""
+    if name == BASELINE_ALIAS:
+        print(f"f16-sitl: --controller {BASELINE_ALIAS} is an alias of baseline", file=sys.stderr)
+        return "baseline"
+    return name
 
 
 def run_metrics(log: LoopLog) -> dict[str, object]:
@@ -68,7 +80,7 @@ def _cmd_offline(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     if args.uncertainty is not None:
         scenario = scenario.with_uncertainty(args.uncertainty == "on")
-    controller = "backstepping" if args.controller in BASELINE_NAMES else args.controller
+    controller = controller_name(args.controller)
     autopilot = load_autopilot_config(
         args.autopilot_config,
         overrides={
@@ -243,7 +255,7 @@ def envelope_exit_s(series: FlightSeries) -> float | None:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     scenario = _resolve_scenario(args)
-    controller = "baseline" if args.controller in BASELINE_NAMES else args.controller
+    controller = controller_name(args.controller)
     stamp = time.strftime("%Y%m%d-%H%M%S")
     if args.compare:
         out = Path(args.out) if args.out else Path("runs") / f"{scenario.name}-compare-{stamp}"
@@ -295,9 +307,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     off.add_argument(
         "--controller",
-        choices=(*CONTROLLERS, "baseline"),
+        choices=CONTROLLER_CHOICES,
         default="tsmc",
-        help="tsmc, or the backstepping baseline (backstepping or baseline)",
+        help=CONTROLLER_HELP,
     )
     off.add_argument(
         "--uncertainty",
@@ -337,7 +349,9 @@ def build_parser() -> argparse.ArgumentParser:
         default="paper",
         help="scenario name in configs/scenarios/ or a .toml path (paper)",
     )
-    run.add_argument("--controller", choices=("tsmc", "backstepping", "baseline"), default="tsmc")
+    run.add_argument(
+        "--controller", choices=CONTROLLER_CHOICES, default="tsmc", help=CONTROLLER_HELP
+    )
     run.add_argument(
         "--uncertainty",
         choices=("on", "off"),

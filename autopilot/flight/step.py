@@ -18,7 +18,7 @@ import numpy as np
 from autopilot.control import attitude_controller, baseline_backstepping
 from autopilot.control import types as ct
 from autopilot.control.actuator_model import actuator_kernel
-from autopilot.estimation import ekf
+from autopilot.estimation import ekf, truth
 from autopilot.estimation.initialisation import uninitialised_state
 from autopilot.flight.parameters import retune_state
 from autopilot.flight.targets import TargetSchedule, target_at
@@ -38,7 +38,9 @@ class FlightLaw:
     morelli: FloatArray  #: (19, 10) Morelli 1998 coefficients of the onboard model
     actuator: FloatArray  #: packed onboard actuator model (bandwidth, limits)
     dt_s: float  #: control step, s
-    estimator: ekf.EkfParams  #: EKF noise, gates and constants
+    #: EKF noise, gates and constants; or TruthFeedback: each frame is the true state
+    #: (a StateEstimate), passed to the controller without a filter (the design loop)
+    estimator: ekf.EkfParams | truth.TruthFeedback
 
     def kernels(self) -> tuple[Callable, Callable]:
         """The controller's (step, initial_state) kernels."""
@@ -56,7 +58,7 @@ class FlightLaw:
 class FlightState:
     """The flight computer's memory between control steps."""
 
-    estimator: ekf.EkfState  #: EKF state
+    estimator: ekf.EkfState | None  #: EKF state (None on truth feedback)
     controller: FloatArray | None  #: controller state vector; None until engaged
     surfaces_rad: FloatArray  #: (3,) onboard actuator model's deflections, rad
     throttle_frac: float  #: throttle held by the attitude loop, 0..1
@@ -98,7 +100,10 @@ def controller_input(
 
 
 def flight_step(
-    state: FlightState, frame: SensorFrame, target: AttitudeTarget | None, law: FlightLaw
+    state: FlightState,
+    frame: SensorFrame | StateEstimate,
+    target: AttitudeTarget | None,
+    law: FlightLaw,
 ) -> tuple[FlightState, FlightOutput]:
     """Estimate, control and command for one sensor frame.
 
@@ -106,8 +111,9 @@ def flight_step(
     ----------
     state : FlightState
         Memory from the previous step.
-    frame : SensorFrame
-        The samples of this frame.
+    frame : SensorFrame or StateEstimate
+        The samples of this frame; on truth feedback (``law.estimator`` is a
+        :class:`~autopilot.estimation.truth.TruthFeedback`) the true state instead.
     target : AttitudeTarget or None
         The attitude target y_d in force (the shell applies failsafes by choosing it);
         None holds the estimated angle of attack with wings level and no sideslip.
@@ -129,7 +135,10 @@ def flight_step(
     """
     if state.controller is not None and state.controller_gains is not law.gains:
         state = retune_state(state, law)
-    est_state, estimate, est_diag = ekf.step(state.estimator, frame, law.estimator)
+    if isinstance(law.estimator, truth.TruthFeedback):
+        est_state, estimate, est_diag = truth.step(state.estimator, frame, law.estimator)
+    else:
+        est_state, estimate, est_diag = ekf.step(state.estimator, frame, law.estimator)
     if target is None:
         alpha = estimate.alpha_rad if estimate.healthy else 0.0
         target = AttitudeTarget(float(alpha), 0.0, 0.0)
@@ -183,19 +192,21 @@ def follow_actuators(
     return FlightState(state.estimator, None, np.array(positions_rad, dtype=float), throttle)
 
 
-def initial_flight_state(estimator: ekf.EkfParams) -> FlightState:
+def initial_flight_state(estimator: ekf.EkfParams | truth.TruthFeedback) -> FlightState:
     """Before the first frame: EKF waiting to start, surfaces neutral, throttle 0.
 
     :func:`follow_actuators` replaces surfaces and throttle with the actuators' reported
     ones until the controller engages.
     """
+    if isinstance(estimator, truth.TruthFeedback):
+        return FlightState(None, None, np.zeros(3), 0.0)
     return FlightState(uninitialised_state(estimator), None, np.zeros(3), 0.0)
 
 
 def fly_frame(
     state: FlightState,
     schedule: TargetSchedule,
-    frame: SensorFrame,
+    frame: SensorFrame | StateEstimate,
     law: FlightLaw,
     reported: tuple[FloatArray | None, float | None],
     override: AttitudeTarget | None = None,
@@ -211,8 +222,8 @@ def fly_frame(
         Memory from the previous frame.
     schedule : TargetSchedule
         Targets in force and waiting.
-    frame : SensorFrame
-        This frame's samples.
+    frame : SensorFrame or StateEstimate
+        This frame's samples (the true state on truth feedback).
     law : FlightLaw
         Controller, gains and onboard models.
     reported : tuple

@@ -1,0 +1,66 @@
+"""Truth feedback: the flight state handed to the controller as it is, without a filter.
+
+The design loop (``gcs_tools.closed_loop``) flies the flight computer's own per-frame
+function on the plant's exact outputs instead of sensors and the EKF. Its "frame" is
+then a :class:`~autopilot.messages.StateEstimate` that already holds the true state, and
+this estimator passes it on unchanged, judging only its health: a value that is not
+finite makes the estimate unhealthy, so the controller holds and later re-engages
+exactly as it does when the EKF's estimate is unhealthy.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from autopilot.estimation.types import EkfDiagnostics, EkfState, empty_diagnostics
+from autopilot.messages import StateEstimate
+
+
+@dataclass(frozen=True, slots=True)
+class TruthFeedback:
+    """The estimator choice "truth": each frame is the true state; nothing is filtered."""
+
+
+def is_finite(estimate: StateEstimate) -> bool:
+    """Whether every value the controller reads from ``estimate`` is finite."""
+    isfinite = math.isfinite
+    return bool(
+        isfinite(estimate.alpha_rad)
+        and isfinite(estimate.beta_rad)
+        and isfinite(estimate.phi_rad)
+        and isfinite(estimate.theta_rad)
+        and isfinite(estimate.psi_rad)
+        and isfinite(estimate.airspeed_m_s)
+        and isfinite(estimate.qbar_pa)
+        and np.isfinite(estimate.omega_b_rad_s).all()
+    )
+
+
+def step(
+    state: EkfState | None, frame: StateEstimate, params: TruthFeedback
+) -> tuple[EkfState | None, StateEstimate, EkfDiagnostics]:
+    """Pass the true state on as the estimate (the counterpart of ``ekf.step``).
+
+    Parameters
+    ----------
+    state : EkfState or None
+        The estimator's memory; truth feedback has none and returns it unchanged.
+    frame : StateEstimate
+        The true state at this frame (SI, rad).
+    params : TruthFeedback
+        The estimator choice (no parameters).
+
+    Returns
+    -------
+    state, estimate, diagnostics : tuple
+        ``state`` unchanged; ``frame``, marked unhealthy if a value the controller reads
+        is not finite; diagnostics with every aiding source absent.
+    """
+    estimate = frame
+    if frame.healthy and not is_finite(frame):
+        estimate = dataclasses.replace(frame, healthy=False)
+    return state, estimate, empty_diagnostics()
