@@ -11,7 +11,6 @@ So this loop and a lockstep run of the two processes fly the same numbers.
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -19,17 +18,17 @@ from typing import Any
 import numpy as np
 
 from autopilot.config import flight_law
-from autopilot.control import types as ct
 from autopilot.flight.step import FlightState, fly_frame, initial_flight_state
 from autopilot.flight.targets import TargetSchedule, schedule_target
 from autopilot.mavlink import codec as fc_codec
 from autopilot.mavlink.assembler import FrameAssembler
 from autopilot.messages import AttitudeTarget
-from gcs_tools.closed_loop import LoopLog, LoopSetup
+from gcs_tools.closed_loop import LoopLog, LoopRecorder, LoopSetup, fly_frames
 from gcs_tools.commands import schedule_targets_deg
 from gcs_tools.scenario import Scenario
 from sitl_plant.dynamics.quaternion import euler_from_quaternion
 from sitl_plant.mavlink import codec as plant_codec
+from sitl_plant.messages import SensorTruth
 from sitl_plant.runtime.plant_step import advance_frame, initial_frame
 from sitl_plant.sensors.suite import SensorParams
 
@@ -119,20 +118,11 @@ def fly_estimated(
     assembler = FrameAssembler(limits)
     state = initial_flight_state(law.estimator)
     schedule = wire_schedule(setup.scenario, setup.trim.condition.alpha_rad)
-    rec = {
-        k: np.full((n, w), np.nan)
-        for k, w in (
-            ("truth", 10),
-            ("target", 3),
-            ("cmd", 3),
-            ("surf", 3),
-            ("out", ct.N_OUTPUT),
-            ("est", 8),
-        )
-    }
-    diverged, k = False, 0
-    wall0 = time.perf_counter()
-    for k in range(n):
+    recorder = LoopRecorder(n)
+    estimate = np.full((n, len(ESTIMATE_COLUMNS)), np.nan)
+
+    def one_frame(k: int) -> bool:
+        nonlocal frame, samples, truth, command, state, schedule
         for msg in plant_codec.encode_frame_messages(
             samples,
             truth,
@@ -142,48 +132,36 @@ def fly_estimated(
             plant_codec.GeoOrigin(0.0, 0.0),
         ):
             sensor_frame = assembler.add(down.carry(msg))
-        t_s = frame.aircraft.time_s
-        state, schedule, out = fly_frame(
-            state, schedule, sensor_frame, law, (assembler.positions_rad, assembler.throttle_frac)
-        )
+        reported = (assembler.positions_rad, assembler.throttle_frac)
+        state, schedule, out = fly_frame(state, schedule, sensor_frame, law, reported)
         _, command = plant_codec.decode_actuator_controls(
             up.carry(fc_codec.encode_surface_command(out.command, limits)), limits
         )
-        _record(rec, k, truth, frame.aircraft.surfaces_rad, out.target, command, out)
+        flown = (command.elevator_rad, command.aileron_rad, command.rudder_rad)
+        recorder.add(k, _truth_row(truth), frame.aircraft.surfaces_rad, flown, out)
+        e = out.estimate
+        if e.healthy:
+            estimate[k] = (
+                e.alpha_rad,
+                e.beta_rad,
+                e.phi_rad,
+                e.theta_rad,
+                e.psi_rad,
+                *e.omega_b_rad_s,
+            )
         frame, samples, truth = advance_frame(frame, command, n_steps, plant, sensor_params, rng)
-        if frame.aircraft.envelope_exceeded or not np.isfinite(frame.aircraft.x).all():
-            diverged = True
-            break
-        if progress is not None and k % int(round(1.0 / law.dt_s)) == 0:
-            progress(t_s)
-    m = k + 1
-    t = np.arange(m) * law.dt_s
-    loop = LoopLog(
-        t,
-        rec["truth"][:m],
-        rec["target"][:m],
-        rec["out"][:m, ct.OUT_YC],
-        rec["cmd"][:m],
-        rec["surf"][:m],
-        rec["out"][:m],
-        diverged,
-        time.perf_counter() - wall0,
-    )
-    return EstimatedLog(loop, rec["est"][:m], dict(_rejections(state)))
+        return frame.aircraft.envelope_exceeded or not np.isfinite(frame.aircraft.x).all()
+
+    loop = fly_frames(n, law.dt_s, one_frame, recorder, progress)
+    m = loop.time_s.size
+    return EstimatedLog(loop, estimate[:m], dict(_rejections(state)))
 
 
-def _record(
-    rec: dict[str, np.ndarray],
-    k: int,
-    truth: Any,
-    surfaces: np.ndarray,
-    target: AttitudeTarget,
-    command: Any,
-    out: Any,
-) -> None:
+def _truth_row(truth: SensorTruth) -> tuple[float, ...]:
+    """The LOG_TRUTH row of a sensor truth (Euler angles from its quaternion)."""
     q = truth.quaternion_bn
     phi, theta, psi = euler_from_quaternion(q[0], q[1], q[2], q[3])
-    rec["truth"][k] = (
+    return (
         truth.alpha_rad,
         truth.beta_rad,
         phi,
@@ -193,20 +171,6 @@ def _record(
         truth.airspeed_m_s,
         -truth.position_ned_m[2],
     )
-    rec["target"][k] = (target.alpha_rad, target.beta_rad, target.phi_rad)
-    rec["cmd"][k] = (command.elevator_rad, command.aileron_rad, command.rudder_rad)
-    rec["surf"][k] = surfaces
-    rec["out"][k] = out.diagnostics
-    e = out.estimate
-    if e.healthy:
-        rec["est"][k] = (
-            e.alpha_rad,
-            e.beta_rad,
-            e.phi_rad,
-            e.theta_rad,
-            e.psi_rad,
-            *e.omega_b_rad_s,
-        )
 
 
 def _rejections(state: FlightState) -> dict[str, int]:
