@@ -3,8 +3,7 @@
 Each module is a pure core; the random numbers come from a ``numpy.random.Generator``
 passed in by the caller, so a seeded run is repeatable bit for bit.
 
-- :mod:`~sitl_plant.sensors.noise`: white noise, bias random walk and Gauss-Markov steps,
-  quantisation.
+- :mod:`~sitl_plant.sensors.noise`: white-noise sigma, bias random-walk step, quantisation.
 - :mod:`~sitl_plant.sensors.imu`: gyro and accelerometer triads (bias, noise, lever arm).
 - :mod:`~sitl_plant.sensors.magnetometer`: a constant earth field seen in body axes.
 - :mod:`~sitl_plant.sensors.air_data`: barometer, pitot (impact pressure) and alpha/beta

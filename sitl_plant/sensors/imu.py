@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sitl_plant.messages import FloatArray, ImuSample, SensorTruth
-from sitl_plant.sensors.noise import quantise, random_walk_step
+from sitl_plant.sensors.noise import quantise, random_walk_step, white_noise_sigma
 
 #: Normal draws one IMU frame takes: gyro noise (3), accel noise (3), gyro walk (3),
 #: accel walk (3), in that order.
@@ -69,12 +69,12 @@ class ImuParams:
     @property
     def gyro_sigma_rad_s(self) -> float:
         """Per-sample white-noise sigma of each gyro, rad/s."""
-        return self.gyro_noise_density_rad_s_sqrt_hz / math.sqrt(self.period_s)
+        return white_noise_sigma(self.gyro_noise_density_rad_s_sqrt_hz, self.period_s)
 
     @property
     def accel_sigma_m_s2(self) -> float:
         """Per-sample white-noise sigma of each accelerometer, m/s^2."""
-        return self.accel_noise_density_m_s2_sqrt_hz / math.sqrt(self.period_s)
+        return white_noise_sigma(self.accel_noise_density_m_s2_sqrt_hz, self.period_s)
 
 
 def specific_force_at_imu_b_m_s2(

@@ -1,4 +1,4 @@
-"""Noise helpers: white-noise statistics, random-walk growth, Gauss-Markov, quantisation.
+"""Noise helpers: white-noise sigma, random-walk growth, quantisation.
 
 Sampling bounds used here (N independent Gaussian samples of std sigma):
 - sample mean: standard error sigma/sqrt(N); 4 standard errors is a 6e-5 two-sided tail.
@@ -16,8 +16,6 @@ import pytest
 from scipy.stats import chi2
 
 from sitl_plant.sensors.noise import (
-    draw_white_noise,
-    gauss_markov_step,
     quantise,
     random_walk_step,
     white_noise_sigma,
@@ -29,17 +27,6 @@ N = 20_000
 def chi2_band(m):
     """Bounds on (estimated variance / true variance) from m zero-mean samples."""
     return chi2.ppf(1e-6, m) / m, chi2.ppf(1.0 - 1e-6, m) / m
-
-
-def test_white_noise_has_the_requested_sigma_and_zero_mean():
-    # GIVEN a seeded generator and sigma = 0.7
-    rng = np.random.default_rng(11)
-    # WHEN 20 000 samples are drawn
-    samples = draw_white_noise(rng, 0.7, N)
-    # THEN their std is within 3 % and their mean within 4 sigma/sqrt(N)
-    assert samples.shape == (N,)
-    assert np.std(samples, ddof=1) == pytest.approx(0.7, rel=0.03)
-    assert abs(np.mean(samples)) < 4 * 0.7 / math.sqrt(N)
 
 
 def test_noise_density_gives_sigma_over_root_dt():
@@ -67,21 +54,6 @@ def test_random_walk_step_is_exact_arithmetic():
     # THEN the step adds 0.5 * 0.2 * 2 = 0.2
     assert random_walk_step(1.0, 0.5, 0.04, 2.0) == pytest.approx(1.2, abs=1e-15)
     assert random_walk_step(1.0, 0.0, 0.04, 2.0) == 1.0
-
-
-def test_gauss_markov_stays_stationary_and_decays_with_tau():
-    # GIVEN 20 000 biases drawn from the stationary distribution (sigma 3, tau 0.5 s)
-    rng = np.random.default_rng(8)
-    sigma, tau_s, dt_s = 3.0, 0.5, 0.01
-    bias = sigma * rng.standard_normal(N)
-    # WHEN they step for 1 s
-    for _ in range(100):
-        bias = gauss_markov_step(bias, sigma, tau_s, dt_s, rng.standard_normal(N))
-    # THEN the variance is still sigma^2, within the chi-square band
-    low, high = chi2_band(N)
-    assert low < np.mean(bias**2) / sigma**2 < high
-    # AND without noise, a bias decays by exp(-dt/tau) per step
-    assert gauss_markov_step(1.0, sigma, tau_s, dt_s, 0.0) == pytest.approx(math.exp(-0.02))
 
 
 def test_quantise_rounds_to_the_nearest_lsb_and_zero_resolution_is_identity():
