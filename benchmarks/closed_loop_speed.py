@@ -37,7 +37,7 @@ def setups(uncertainty: bool):
         overrides={"onboard_model.loading": scenario.autopilot_loading}
     )
     plant = load_plant_config()
-    return {c: prepare(scenario, c, plant, autopilot) for c in ("tsmc", "backstepping")}
+    return {c: prepare(scenario, c, plant, autopilot) for c in ("tsmc", "baseline")}
 
 
 def time_scenario(setup, repeats: int) -> tuple[float, object]:

@@ -9,20 +9,16 @@ it carries, each gated by a chi-square test on its NIS (``fusion.py``). Models a
 Jacobians are in ``models.py``, the covariance algebra in ``kalman.py``, start-up in
 ``initialisation.py``.
 
-Filter machinery, decided by measurement (``benchmarks/ekf_step.py``): on this 22-state
-filter filterpy's functional ``filterpy.kalman.predict`` costs 6-9 us per call and
-``filterpy.kalman.update`` 17-28 us (numpy dispatch on small matrices; ranges over runs).
-Calling ``predict`` from the step would still leave an IMU-only frame near 30 us, but
-every fifth frame brings four aiding samples, 70-110 us of ``update`` calls: over the
-50 us a step may take with its updates. A plain ``ExtendedKalmanFilter`` with numpy models
-doing the same work takes a median of 110-120 us per IMU step and 400-490 us with the four
-updates. The covariance algebra is therefore numba kernels (``kalman.py``) computing
+Filter machinery, decided by measurement (``benchmarks/ekf_step.py`` times each choice on
+the machine at hand): filterpy's functional ``predict`` and ``update``, and a plain
+``ExtendedKalmanFilter`` with numpy models, pay numpy's dispatch on these small matrices
+at every call, and a frame with its four aiding samples then runs over the 50 us a step
+may take. The covariance algebra is therefore numba kernels (``kalman.py``) computing
 filterpy's formulas, and the tests hold them to ``filterpy.kalman.predict`` and
 ``filterpy.kalman.update`` on random inputs to 1e-10 relative: filterpy is the reference
 and the benchmark's comparison, not called at run time. One compiled call per frame does
 the prediction, every update and the output (``_frame_kernel``); ``step`` is its typed
-wrapper. Measured: median 20 us per IMU step (30 us with the four 50 Hz samples, 36 us
-with GPS as well; p99 60 us).
+wrapper.
 
 References
 ----------
@@ -55,18 +51,7 @@ from autopilot.estimation.layout import (
     EST_QBAR,
     EST_RATES,
     EST_THETA,
-    MZ_ACCEL,
-    MZ_BARO_P,
-    MZ_BARO_T,
-    MZ_GPS_AGE,
-    MZ_GPS_P,
-    MZ_GPS_V,
-    MZ_GYRO,
-    MZ_MAG,
-    MZ_PITOT,
-    MZ_VANES,
     N_EST,
-    N_MEAS,
     N_SOURCES,
     ST_REJECTED_GATE,
     ST_REJECTED_NONFINITE,
@@ -75,6 +60,7 @@ from autopilot.estimation.layout import (
     Source,
 )
 from autopilot.estimation.output import compute_estimate
+from autopilot.estimation.packing import pack_frame
 from autopilot.estimation.types import (
     EkfDiagnostics,
     EkfParams,
@@ -150,43 +136,6 @@ def _frame_kernel(
     for i in range(N_EST):
         healthy = healthy and np.isfinite(est[i]) and var[i] >= 0.0
     return x, P, imu, history, air, aligned, innov, nis, status, est, var, rejected, healthy
-
-
-def pack_frame(frame: SensorFrame) -> tuple[FloatArray, FloatArray]:
-    """Return the frame as the kernel's flat measurement vector and presence flags.
-
-    Parameters
-    ----------
-    frame : SensorFrame
-        One sensor frame.
-
-    Returns
-    -------
-    meas, present : numpy.ndarray
-        (N_MEAS,) layout ``MZ_*`` (NaN where absent); (N_SOURCES,) 1.0 where present.
-    """
-    meas = np.full(N_MEAS, np.nan)
-    present = np.zeros(N_SOURCES)
-    meas[MZ_GYRO] = frame.imu.omega_b_rad_s
-    meas[MZ_ACCEL] = frame.imu.specific_force_b_m_s2
-    if frame.mag is not None:
-        meas[MZ_MAG] = frame.mag.field_b_gauss
-        present[Source.MAG] = 1.0
-    if frame.baro is not None:
-        meas[MZ_BARO_P], meas[MZ_BARO_T] = (frame.baro.static_pressure_pa, frame.baro.temperature_k)
-        present[Source.BARO] = 1.0
-    if frame.pitot is not None:
-        meas[MZ_PITOT] = frame.pitot.differential_pressure_pa
-        present[Source.PITOT] = 1.0
-    if frame.vanes is not None:
-        meas[MZ_VANES] = (frame.vanes.alpha_rad, frame.vanes.beta_rad)
-        present[Source.VANES] = 1.0
-    if frame.gps is not None:
-        meas[MZ_GPS_P] = frame.gps.position_ned_m
-        meas[MZ_GPS_V] = frame.gps.velocity_ned_m_s
-        meas[MZ_GPS_AGE] = (frame.imu.time_us - frame.gps.time_us) * 1e-6
-        present[Source.GPS] = 1.0
-    return meas, present
 
 
 def _to_estimate(time_us: int, est: FloatArray, var: FloatArray, healthy: bool) -> StateEstimate:

@@ -42,16 +42,7 @@ from autopilot.estimation.layout import (
     HIST_DP,
     HIST_DV,
     HIST_TIME,
-    MZ_ACCEL,
-    MZ_BARO_P,
-    MZ_BARO_T,
-    MZ_GPS_AGE,
-    MZ_GPS_P,
-    MZ_GPS_V,
-    MZ_GYRO,
-    MZ_MAG,
-    MZ_PITOT,
-    MZ_VANES,
+    INNOV_START,
     N_INNOV,
     N_SOURCES,
     NOM_BA,
@@ -60,21 +51,6 @@ from autopilot.estimation.layout import (
     NOM_P,
     NOM_V,
     NOM_WIND,
-    PR_BARO_BIAS_SIGMA_M,
-    PR_BARO_PA,
-    PR_BARO_T_SIGMA,
-    PR_FIELD,
-    PR_GATE,
-    PR_GPS_POS_H,
-    PR_GPS_POS_V,
-    PR_GPS_VEL_H,
-    PR_GPS_VEL_V,
-    PR_GRAVITY,
-    PR_MAG,
-    PR_PITOT_PA,
-    PR_POS_RESET_SIGMA_M,
-    PR_VANE,
-    PR_VANE_TAU,
     SRC_BARO,
     SRC_GPS,
     SRC_IMU,
@@ -100,12 +76,12 @@ from autopilot.estimation.models import (
     propagate_nominal,
     vane_model,
 )
+from autopilot.estimation.packing import FrameSamples, KernelParams, unpack_frame, unpack_params
 from autopilot.estimation.types import IntArray
 from autopilot.messages import FloatArray
 
 _AIR_PRESSURE_RANGE_PA = (1.0e3, 1.2e5)  #: static pressures kept as air data
 _AIR_TEMPERATURE_RANGE_K = (150.0, 350.0)  #: temperatures kept as air data
-_INNOV_START = (0, 6, 7, 10, 11)  #: first innovation index of each aiding source
 
 
 @numba.njit(cache=True)
@@ -145,13 +121,13 @@ def _predict(
     history: FloatArray,
     time_us: float,
     dt_s: float,
-    params: FloatArray,
+    params: KernelParams,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Strapdown + covariance prediction; returns (x, P, history)."""
     mean = 0.5 * (last_imu + imu)
     omega = mean[0:3] - x[NOM_BG]
     force = mean[3:6] - x[NOM_BA]
-    x_new, r_mid, dp, dv = propagate_nominal(x, omega, force, dt_s, params[PR_GRAVITY])
+    x_new, r_mid, dp, dv = propagate_nominal(x, omega, force, dt_s, params.gravity_m_s2)
     F = error_transition(r_mid, omega, force, dt_s)
     _, P_new = predict(np.zeros(P.shape[0]), P, F, process_noise(params, dt_s))
     return x_new, P_new, _shift_history(history, time_us, dp, dv)
@@ -209,7 +185,7 @@ def delayed_increments(
 
 @numba.njit(cache=True)
 def _reset_position(
-    x: FloatArray, P: FloatArray, position_ned_m: FloatArray, params: FloatArray
+    x: FloatArray, P: FloatArray, position_ned_m: FloatArray, params: KernelParams
 ) -> tuple[FloatArray, FloatArray]:
     """Set the position to a fix; keep the baro reading consistent through its bias."""
     x = x.copy()
@@ -220,8 +196,8 @@ def _reset_position(
         P[k, :] = 0.0
         P[:, k] = 0.0
     for k in range(3):
-        P[ERR_P.start + k, ERR_P.start + k] = params[PR_POS_RESET_SIGMA_M] ** 2
-    P[ERR_BH, ERR_BH] = params[PR_BARO_BIAS_SIGMA_M] ** 2
+        P[ERR_P.start + k, ERR_P.start + k] = params.position_reset_sigma_m**2
+    P[ERR_BH, ERR_BH] = params.baro_bias_reset_sigma_m**2
     return x, P
 
 
@@ -233,7 +209,7 @@ def _fuse_gps(
     age_s: float,
     history: FloatArray,
     aligned: bool,
-    params: FloatArray,
+    params: KernelParams,
 ) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
     """GPS position and velocity at the fix time; returns (x, P, innovation, nis, status)."""
     dp, dv, ok = delayed_increments(history, history[0, HIST_TIME] - max(age_s, 0.0) * 1e6)
@@ -245,50 +221,53 @@ def _fuse_gps(
     if not aligned:
         x, P = _reset_position(x, P, z[0:3] + dp, params)
         return x, P, z - h, np.nan, ST_RESET
-    ph, pv = params[PR_GPS_POS_H] ** 2, params[PR_GPS_POS_V] ** 2
-    vh, vv = params[PR_GPS_VEL_H] ** 2, params[PR_GPS_VEL_V] ** 2
+    ph = params.gps_position_horizontal_sigma_m**2
+    pv = params.gps_position_vertical_sigma_m**2
+    vh = params.gps_velocity_horizontal_sigma_m_s**2
+    vv = params.gps_velocity_vertical_sigma_m_s**2
     r_diag = np.array([ph, ph, pv, vh, vh, vv])
-    return _fuse(x, P, z, h, H, r_diag, params[PR_GATE.start + 6])
+    return _fuse(x, P, z, h, H, r_diag, params.gate_nis[6])
 
 
 @numba.njit(cache=True)
 def _fuse_baro(
-    x: FloatArray, P: FloatArray, pressure_pa: float, params: FloatArray
+    x: FloatArray, P: FloatArray, pressure_pa: float, params: KernelParams
 ) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
     """Baro altitude from the ISA troposphere; returns (x, P, innovation, nis, status)."""
     altitude_m, dh_dp = baro_altitude_m(pressure_pa)
     h, H = baro_model(x)
-    r_diag = np.array([(params[PR_BARO_PA] * dh_dp) ** 2])
-    return _fuse(x, P, np.array([altitude_m]), h, H, r_diag, params[PR_GATE.start + 1])
+    r_diag = np.array([(params.baro_pressure_sigma_pa * dh_dp) ** 2])
+    return _fuse(x, P, np.array([altitude_m]), h, H, r_diag, params.gate_nis[1])
 
 
 @numba.njit(cache=True)
 def _fuse_pitot(
-    x: FloatArray, P: FloatArray, q_c_pa: float, air: FloatArray, params: FloatArray
+    x: FloatArray, P: FloatArray, q_c_pa: float, air: FloatArray, params: KernelParams
 ) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
     """Pitot q_c predicted with the last baro sample; its noise widens R."""
     p_s, t_k = _air_for_pitot(x, air)
     h, H = pitot_model(x, p_s, t_k)
     rel = x[NOM_V] - x[NOM_WIND]
     airspeed = np.sqrt(rel @ rel)
-    r = params[PR_PITOT_PA] ** 2 + impact_pressure_air_data_variance(
-        airspeed, p_s, t_k, params[PR_BARO_PA], params[PR_BARO_T_SIGMA]
+    r = params.pitot_sigma_pa**2 + impact_pressure_air_data_variance(
+        airspeed, p_s, t_k, params.baro_pressure_sigma_pa, params.baro_temperature_sigma_k
     )
-    return _fuse(x, P, np.array([q_c_pa]), h, H, np.array([r]), params[PR_GATE.start + 1])
+    return _fuse(x, P, np.array([q_c_pa]), h, H, np.array([r]), params.gate_nis[1])
 
 
 @numba.njit(cache=True)
 def _fuse_vanes(
-    x: FloatArray, P: FloatArray, z: FloatArray, imu_corrected: FloatArray, params: FloatArray
+    x: FloatArray, P: FloatArray, z: FloatArray, imu_corrected: FloatArray, params: KernelParams
 ) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
     """Vanes compared with the lagged angles ``alpha - tau alpha'`` (first-order lag)."""
     h, H = vane_model(x)
-    tau = params[PR_VANE_TAU]
+    tau = params.vane_time_constant_s
     if tau > 0.0:
         h = h - tau * air_angle_rates(
-            x, imu_corrected[0:3].copy(), imu_corrected[3:6].copy(), params[PR_GRAVITY]
+            x, imu_corrected[0:3].copy(), imu_corrected[3:6].copy(), params.gravity_m_s2
         )
-    return _fuse(x, P, z, h, H, np.full(2, params[PR_VANE] ** 2), params[PR_GATE.start + 2])
+    r_diag = np.full(2, params.vane_sigma_rad**2)
+    return _fuse(x, P, z, h, H, r_diag, params.gate_nis[2])
 
 
 @numba.njit(cache=True)
@@ -313,13 +292,13 @@ def _kept_air(air: FloatArray, pressure_pa: float, temperature_k: float) -> Floa
 def _aiding(
     x: FloatArray,
     P: FloatArray,
-    meas: FloatArray,
+    meas: FrameSamples,
     present: FloatArray,
     history: FloatArray,
     air: FloatArray,
     aligned: bool,
     imu: FloatArray,
-    params: FloatArray,
+    params: KernelParams,
 ) -> tuple[FloatArray, FloatArray, FloatArray, bool, FloatArray, FloatArray, IntArray]:
     """Fuse every aiding source present; returns (x, P, air, aligned, innov, nis, status)."""
     innov = np.full(N_INNOV, np.nan)
@@ -329,26 +308,24 @@ def _aiding(
         if present[src] == 0.0:
             continue
         if src == SRC_GPS:
-            z = meas[MZ_GPS_P.start : MZ_GPS_V.stop].copy()
-            x, P, y, n, st = _fuse_gps(x, P, z, meas[MZ_GPS_AGE], history, aligned, params)
+            z = np.concatenate((meas.gps_position_ned_m, meas.gps_velocity_ned_m_s))
+            x, P, y, n, st = _fuse_gps(x, P, z, meas.gps_age_s, history, aligned, params)
             aligned = aligned or st == ST_RESET
         elif src == SRC_BARO:
-            air = _kept_air(air, meas[MZ_BARO_P], meas[MZ_BARO_T])
-            x, P, y, n, st = _fuse_baro(x, P, meas[MZ_BARO_P], params)
+            air = _kept_air(air, meas.baro_pressure_pa, meas.baro_temperature_k)
+            x, P, y, n, st = _fuse_baro(x, P, meas.baro_pressure_pa, params)
         elif src == SRC_MAG:
-            h, H = mag_model(x, params[PR_FIELD].copy())
-            r_diag = np.full(3, params[PR_MAG] ** 2)
-            x, P, y, n, st = _fuse(
-                x, P, meas[MZ_MAG].copy(), h, H, r_diag, params[PR_GATE.start + 3]
-            )
+            h, H = mag_model(x, params.earth_field_ned_gauss)
+            r_diag = np.full(3, params.mag_sigma_gauss**2)
+            x, P, y, n, st = _fuse(x, P, meas.mag_b_gauss, h, H, r_diag, params.gate_nis[3])
         elif src == SRC_PITOT:
-            x, P, y, n, st = _fuse_pitot(x, P, meas[MZ_PITOT], air, params)
+            x, P, y, n, st = _fuse_pitot(x, P, meas.pitot_pa, air, params)
         else:
             corrected = imu.copy()
             corrected[0:3] -= x[NOM_BG]
             corrected[3:6] -= x[NOM_BA]
-            x, P, y, n, st = _fuse_vanes(x, P, meas[MZ_VANES].copy(), corrected, params)
-        start = _INNOV_START[src]
+            x, P, y, n, st = _fuse_vanes(x, P, meas.vanes_rad, corrected, params)
+        start = INNOV_START[src]
         innov[start : start + y.size] = y
         nis[src], status[src] = n, st
     return x, P, air, aligned, innov, nis, status
@@ -379,6 +356,9 @@ def fuse_frame(
     IntArray,
 ]:
     """Run one frame: predict with the IMU, then fuse the aiding sources present.
+
+    The compiled entry: the flat ``meas`` and ``params`` are rebuilt here into their
+    records (:mod:`autopilot.estimation.packing`), which every kernel below reads by name.
 
     Parameters
     ----------
@@ -411,14 +391,15 @@ def fuse_frame(
         ``(x, P, last_imu, history, air, aligned, innovations, nis, status)``; status per
         source as ``FusionStatus`` codes (the IMU's included).
     """
-    imu = meas[MZ_GYRO.start : MZ_ACCEL.stop].copy()
+    samples, p = unpack_frame(meas), unpack_params(params)
+    imu = np.concatenate((samples.gyro_rad_s, samples.accel_m_s2))
     imu_ok = _all_finite(imu)
     if not imu_ok:
         imu = last_imu.copy()
     prev = last_imu if _all_finite(last_imu) else imu
-    x, P, history = _predict(x, P, prev, imu, history, time_us, dt_s, params)
+    x, P, history = _predict(x, P, prev, imu, history, time_us, dt_s, p)
     x, P, air, aligned, innov, nis, status = _aiding(
-        x, P, meas, present, history, air, aligned, imu, params
+        x, P, samples, present, history, air, aligned, imu, p
     )
     status[SRC_IMU] = ST_ACCEPTED if imu_ok else ST_REJECTED_NONFINITE
     return x, P, imu, history, air, aligned, innov, nis, status

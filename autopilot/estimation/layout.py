@@ -1,7 +1,12 @@
-"""Flat-array layouts of the EKF kernels: the only definition of every index.
+"""Flat-array layouts of the EKF: the one definition of every index.
 
-The typed dataclasses in ``types.py`` are the named view of these vectors; nothing else
-indexes them by number.
+Two kinds live here. The state vectors the filter's algebra works on (nominal ``NOM_*``,
+error ``ERR_*``, which also index the covariance and the Jacobians; estimate ``EST_*``;
+GPS-delay history ``HIST_*``) are read through these named slices. The packed
+parameters ``PR_*`` and sensor frame ``MZ_*`` exist only to cross into compiled code:
+:mod:`autopilot.estimation.packing` packs and unpacks them, and the kernels read the
+records (``KernelParams``, ``FrameSamples``) by name. The typed dataclasses in
+``types.py`` are the named view at the boundary.
 
 Nominal state (``N_NOMINAL`` = 23): attitude quaternion body->NED ``[w, x, y, z]``,
 velocity NED (m/s), position NED (m), gyro bias (rad/s, FRD), accelerometer bias
@@ -85,8 +90,9 @@ class Source(enum.IntEnum):
 
 
 N_SOURCES = 6
-SOURCE_DIM = (6, 1, 3, 1, 2, 0)  #: measurement dimension by source
+#: Innovations of each source (its measurement dimension) in the diagnostics, by source
 INNOV_SLICE = (slice(0, 6), slice(6, 7), slice(7, 10), slice(10, 11), slice(11, 13), slice(13, 13))
+INNOV_START = tuple(s.start for s in INNOV_SLICE)  #: first innovation index, by source
 N_INNOV = 13
 
 

@@ -37,15 +37,8 @@ from autopilot.estimation.layout import (
     NOM_Q,
     NOM_V,
     NOM_WIND,
-    PR_ACCEL_NOISE,
-    PR_ACCEL_WALK,
-    PR_BARO_WALK,
-    PR_GYRO_NOISE,
-    PR_GYRO_WALK,
-    PR_MAG_WALK,
-    PR_WIND_WALK_H,
-    PR_WIND_WALK_V,
 )
+from autopilot.estimation.packing import KernelParams
 from autopilot.estimation.quaternion import (
     quat_from_rotation_vector,
     quat_multiply,
@@ -149,7 +142,7 @@ def error_transition(
 
 
 @numba.njit(cache=True)
-def process_noise(params: FloatArray, dt_s: float) -> FloatArray:
+def process_noise(params: KernelParams, dt_s: float) -> FloatArray:
     """Return the discrete process noise ``Q`` (N_ERROR, N_ERROR) of one step, diagonal.
 
     White noise of density ``N`` integrates to variance ``N^2 dt``; a random walk of
@@ -157,8 +150,8 @@ def process_noise(params: FloatArray, dt_s: float) -> FloatArray:
 
     Parameters
     ----------
-    params : numpy.ndarray
-        (N_PARAMS,) ``EkfParams.packed``.
+    params : KernelParams
+        The filter's noise densities and random walks.
     dt_s : float
         Step, s.
 
@@ -175,17 +168,18 @@ def process_noise(params: FloatArray, dt_s: float) -> FloatArray:
     sigma2 = (
         np.array(
             [
-                params[PR_GYRO_NOISE],
-                params[PR_ACCEL_NOISE],
-                params[PR_GYRO_WALK],
-                params[PR_ACCEL_WALK],
+                params.gyro_noise_density,
+                params.accel_noise_density,
+                params.gyro_bias_walk,
+                params.accel_bias_walk,
             ]
         )
         ** 2
         * dt_s
     )
-    wind_h, wind_v = params[PR_WIND_WALK_H] ** 2 * dt_s, params[PR_WIND_WALK_V] ** 2 * dt_s
-    mag = params[PR_MAG_WALK] ** 2 * dt_s
+    wind_h = params.wind_walk_horizontal**2 * dt_s
+    wind_v = params.wind_walk_vertical**2 * dt_s
+    mag = params.mag_bias_walk**2 * dt_s
     for i in range(3):
         Q[ERR_BM.start + i, ERR_BM.start + i] = mag
         Q[ERR_TH.start + i, ERR_TH.start + i] = sigma2[0]
@@ -193,7 +187,7 @@ def process_noise(params: FloatArray, dt_s: float) -> FloatArray:
         Q[ERR_BG.start + i, ERR_BG.start + i] = sigma2[2]
         Q[ERR_BA.start + i, ERR_BA.start + i] = sigma2[3]
         Q[ERR_WIND.start + i, ERR_WIND.start + i] = wind_h if i < 2 else wind_v
-    Q[ERR_BH, ERR_BH] = params[PR_BARO_WALK] ** 2 * dt_s
+    Q[ERR_BH, ERR_BH] = params.baro_bias_walk**2 * dt_s
     return Q
 
 

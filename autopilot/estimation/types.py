@@ -1,5 +1,8 @@
 """Typed state, parameters and diagnostics of the EKF (named views of ``layout.py``).
 
+``EkfParams.packed`` is the flat copy of its :class:`~autopilot.estimation.packing.KernelParams`
+that the compiled entry takes.
+
 ``step(state, frame, params) -> (state, estimate, diagnostics)`` takes and returns these
 frozen dataclasses. The arrays in a state are new in every step and the filter never
 writes to the ones it is given; callers must not write to them either.
@@ -14,37 +17,8 @@ import numpy.typing as npt
 from scipy.stats import chi2
 
 from autopilot.errors import FieldError, Interval, check_range
-from autopilot.estimation.layout import (
-    INNOV_SLICE,
-    N_INNOV,
-    N_PARAMS,
-    N_SOURCES,
-    PR_ACCEL_NOISE,
-    PR_ACCEL_WALK,
-    PR_BARO_BIAS_SIGMA_M,
-    PR_BARO_PA,
-    PR_BARO_T_SIGMA,
-    PR_BARO_WALK,
-    PR_FIELD,
-    PR_GATE,
-    PR_GPS_POS_H,
-    PR_GPS_POS_V,
-    PR_GPS_VEL_H,
-    PR_GPS_VEL_V,
-    PR_GRAVITY,
-    PR_GYRO_NOISE,
-    PR_GYRO_WALK,
-    PR_MAG,
-    PR_MAG_WALK,
-    PR_PITOT_PA,
-    PR_POS_RESET_SIGMA_M,
-    PR_VANE,
-    PR_VANE_TAU,
-    PR_WIND_WALK_H,
-    PR_WIND_WALK_V,
-    FusionStatus,
-    Source,
-)
+from autopilot.estimation.layout import INNOV_SLICE, N_INNOV, N_SOURCES, FusionStatus, Source
+from autopilot.estimation.packing import KernelParams, pack_params
 from autopilot.messages import FloatArray, SensorFrame
 
 IntArray = npt.NDArray[np.int64]
@@ -132,7 +106,8 @@ class EkfParams:
     steady_specific_force_error_m_s2: float  #: sensor start needs | |f| - g | below, m/s^2, > 0
     steady_rate_rad_s: float  #: sensor start needs |omega| below this, rad/s, > 0
     gates_nis: FloatArray = field(init=False, repr=False, compare=False)  #: (7,) by dimension
-    packed: FloatArray = field(init=False, repr=False, compare=False)  #: (N_PARAMS,)
+    #: (N_PARAMS,) the kernels' KernelParams, flat (autopilot.estimation.packing)
+    packed: FloatArray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         check_range(
@@ -167,32 +142,33 @@ class EkfParams:
         object.__setattr__(self, "packed", self._pack(gates))
 
     def _pack(self, gates: FloatArray) -> FloatArray:
-        packed = np.zeros(N_PARAMS)
-        packed[PR_GRAVITY] = self.gravity_m_s2
-        packed[PR_FIELD] = self.earth_field_ned_gauss
-        packed[PR_GYRO_NOISE] = self.gyro_noise_density_rad_s_rt_hz
-        packed[PR_ACCEL_NOISE] = self.accel_noise_density_m_s2_rt_hz
-        packed[PR_GYRO_WALK] = self.gyro_bias_walk_rad_s_rt_s
-        packed[PR_ACCEL_WALK] = self.accel_bias_walk_m_s2_rt_s
-        packed[PR_WIND_WALK_H] = self.wind_walk_horizontal_m_s_rt_s
-        packed[PR_WIND_WALK_V] = self.wind_walk_vertical_m_s_rt_s
-        packed[PR_BARO_WALK] = self.baro_bias_walk_m_rt_s
-        packed[PR_MAG_WALK] = self.mag_bias_walk_gauss_rt_s
-        packed[PR_BARO_T_SIGMA] = self.baro_temperature_sigma_k
-        packed[PR_VANE_TAU] = self.vane_time_constant_s
-        packed[PR_GPS_POS_H] = self.gps_position_horizontal_sigma_m
-        packed[PR_GPS_POS_V] = self.gps_position_vertical_sigma_m
-        packed[PR_GPS_VEL_H] = self.gps_velocity_horizontal_sigma_m_s
-        packed[PR_GPS_VEL_V] = self.gps_velocity_vertical_sigma_m_s
-        packed[PR_BARO_PA] = self.baro_pressure_sigma_pa
-        packed[PR_MAG] = self.mag_sigma_gauss
-        packed[PR_PITOT_PA] = self.pitot_sigma_pa
-        packed[PR_VANE] = self.vane_sigma_rad
-        packed[PR_GATE] = gates
-        packed[PR_POS_RESET_SIGMA_M] = self.gps_position_horizontal_sigma_m
-        packed[PR_BARO_BIAS_SIGMA_M] = self.initial_baro_bias_sigma_m
-        packed.setflags(write=False)
-        return packed
+        return pack_params(
+            KernelParams(
+                gravity_m_s2=self.gravity_m_s2,
+                earth_field_ned_gauss=self.earth_field_ned_gauss,
+                gyro_noise_density=self.gyro_noise_density_rad_s_rt_hz,
+                accel_noise_density=self.accel_noise_density_m_s2_rt_hz,
+                gyro_bias_walk=self.gyro_bias_walk_rad_s_rt_s,
+                accel_bias_walk=self.accel_bias_walk_m_s2_rt_s,
+                wind_walk_horizontal=self.wind_walk_horizontal_m_s_rt_s,
+                wind_walk_vertical=self.wind_walk_vertical_m_s_rt_s,
+                baro_bias_walk=self.baro_bias_walk_m_rt_s,
+                gps_position_horizontal_sigma_m=self.gps_position_horizontal_sigma_m,
+                gps_position_vertical_sigma_m=self.gps_position_vertical_sigma_m,
+                gps_velocity_horizontal_sigma_m_s=self.gps_velocity_horizontal_sigma_m_s,
+                gps_velocity_vertical_sigma_m_s=self.gps_velocity_vertical_sigma_m_s,
+                baro_pressure_sigma_pa=self.baro_pressure_sigma_pa,
+                mag_sigma_gauss=self.mag_sigma_gauss,
+                pitot_sigma_pa=self.pitot_sigma_pa,
+                vane_sigma_rad=self.vane_sigma_rad,
+                gate_nis=gates,
+                position_reset_sigma_m=self.gps_position_horizontal_sigma_m,
+                baro_bias_reset_sigma_m=self.initial_baro_bias_sigma_m,
+                mag_bias_walk=self.mag_bias_walk_gauss_rt_s,
+                baro_temperature_sigma_k=self.baro_temperature_sigma_k,
+                vane_time_constant_s=self.vane_time_constant_s,
+            )
+        )
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,4 +1,8 @@
-"""Derived outputs of the plant state: flow angles, Euler angles, air data, load factors."""
+"""Derived outputs of the plant state: flow angles, Euler angles, air data, load factors.
+
+The packed ``OUT_*`` vector is for the plant package's own kernels; outside it, read
+:class:`sitl_plant.messages.PlantOutputs` from :func:`sitl_plant.model.compute_outputs`.
+"""
 
 from __future__ import annotations
 

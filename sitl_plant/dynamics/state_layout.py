@@ -1,8 +1,10 @@
 """Layout of the plant's packed state vector (the integrator's working array).
 
-The vector never crosses a module boundary bare: :class:`sitl_plant.messages.PlantState`
-wraps it and names every part. Frames: quaternion body->NED ``[w, x, y, z]``; velocity
-and rates in body FRD; position NED from the start point.
+Only the plant package indexes it (the kernels in ``sitl_plant.dynamics``, the trim, the
+model's face and the frame step); everywhere else, the in-process loops of ``gcs_tools``
+included, it travels inside :class:`sitl_plant.messages.PlantState`, which names every
+part. Frames: quaternion body->NED ``[w, x, y, z]``; velocity and rates in body FRD;
+position NED from the start point.
 """
 
 QW, QX, QY, QZ = 0, 1, 2, 3  #: attitude quaternion body->NED, [w, x, y, z]

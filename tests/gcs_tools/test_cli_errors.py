@@ -145,7 +145,7 @@ def test_run_without_seed_records_the_sensor_configs_seed(tmp_path, capsys, monk
 
 
 # ---------------------------------------------------------- 4: offline takes "baseline"
-def test_offline_accepts_baseline_for_the_backstepping_baseline(capsys):
+def test_offline_accepts_baseline_and_names_it_so(capsys):
     # WHEN offline is asked for the baseline by the name run and f16-autopilot use
     code = sitl_main(
         [
@@ -157,10 +157,10 @@ def test_offline_accepts_baseline_for_the_backstepping_baseline(capsys):
             str(REPO_ROOT / "tests" / "data" / "regression_scenario.toml"),
         ]
     )
-    # THEN it flies the backstepping baseline
+    # THEN it flies the baseline, under that name
     out = capsys.readouterr()
     assert code == 0, out.err
-    assert json.loads(out.out)["controller"] == "backstepping"
+    assert json.loads(out.out)["controller"] == "baseline"
 
 
 # ------------------------------------------------------ 5: a diverged run says so and when
@@ -170,7 +170,7 @@ def test_offline_diverged_run_names_the_run_and_the_time(capsys):
         [
             "offline",
             "--controller",
-            "backstepping",
+            "baseline",
             "--uncertainty",
             "on",
             "--set",
@@ -185,7 +185,7 @@ def test_offline_diverged_run_names_the_run_and_the_time(capsys):
     assert metrics["sim_s"] < 20.0  # the loop stopped where it left the envelope
     line = _one_line(out.err)
     assert line == (
-        f"f16-sitl: offline paper (backstepping, uncertainty on) left the flight "
+        f"f16-sitl: offline paper (baseline, uncertainty on) left the flight "
         f"envelope at t = {metrics['sim_s']:.1f} s (diverged)"
     )
 

@@ -4,14 +4,19 @@ Thresholds are the project's stated goals for the paper scenario (Morelli onboar
 the plant's real actuator limits); they come from the requirement, not from a run.
 """
 
+import dataclasses
 import functools
 import json
+import math
 
+import numpy as np
 import pytest
 
 from autopilot.config import load_autopilot_config
+from autopilot.control import types as ct
 from autopilot.control.types import GN_RATE_GAP
-from gcs_tools.closed_loop import fly, prepare
+from autopilot.flight.targets import target_at
+from gcs_tools.closed_loop import fly, prepare, truth_schedule
 from gcs_tools.metrics import AXES
 from gcs_tools.scenario import load_scenario
 from gcs_tools.sitl import main as sitl_main
@@ -40,7 +45,7 @@ def flown(controller: str, uncertainty: bool, rate_limits: bool = True) -> dict:
 
 
 def test_every_run_completes_inside_the_envelope():
-    for controller in ("tsmc", "backstepping"):
+    for controller in ("tsmc", "baseline"):
         for uncertainty in (False, True):
             m = flown(controller, uncertainty)
             assert not m["diverged"], (controller, uncertainty)
@@ -69,7 +74,7 @@ def test_tsmc_with_uncertainty_meets_the_rms_and_final_bounds():
 def test_tsmc_beats_the_baseline_under_uncertainty_with_identical_shared_gains():
     """GIVEN both controllers on the same uncertain run THEN the TSMC has the lower RMS e1 on
     every axis and the lower control activity (integral of |du/dt|) on every surface."""
-    tsmc, base = flown("tsmc", True), flown("backstepping", True)
+    tsmc, base = flown("tsmc", True), flown("baseline", True)
     for axis in AXES:
         assert tsmc["e1_rms_deg"][axis] < base["e1_rms_deg"][axis], axis
     for surface in ("elevator", "aileron", "rudder"):
@@ -102,7 +107,7 @@ def test_without_rate_limits_both_controllers_track_and_the_tsmc_settles_closer(
     within 1 deg RMS on every axis and the TSMC's final error is the smaller on every axis.
     (Without rate limits the baseline has the lower RMS; that is reported, not hidden.)"""
     tsmc = flown("tsmc", True, rate_limits=False)
-    base = flown("backstepping", True, rate_limits=False)
+    base = flown("baseline", True, rate_limits=False)
     for axis in AXES:
         assert tsmc["e1_rms_deg"][axis] < 1.0 and base["e1_rms_deg"][axis] < 1.0, axis
         assert tsmc["e1_final_deg"][axis] < base["e1_final_deg"][axis], axis
@@ -123,7 +128,7 @@ def test_offline_command_writes_the_metrics_json(tmp_path, capsys):
             "--scenario",
             str(CONFIGS / "scenarios" / "paper.toml"),
             "--controller",
-            "backstepping",
+            "baseline",
             "--uncertainty",
             "off",
             "--quiet",
@@ -171,3 +176,100 @@ def test_offline_set_overrides_an_autopilot_key_and_names_a_bad_one(tmp_path, ca
     assert rms["beta"] > 1.5 * flown("tsmc", True)["e1_rms_deg"]["beta"]
     assert sitl_main([*argv, "--set", "control.tsmc.no_such_gain=1"]) == 2
     assert "control.tsmc.no_such_gain" in capsys.readouterr().err
+
+
+@functools.cache
+def _short_setup(seconds: float = 9.0):
+    """The nominal paper scenario cut to ``seconds`` (alpha 10 deg, phi 50 deg from 1 s)."""
+    scenario = load_scenario(str(CONFIGS / "scenarios" / "paper.toml")).with_uncertainty(False)
+    scenario = dataclasses.replace(scenario, duration_s=seconds)
+    autopilot = load_autopilot_config(
+        CONFIGS / "autopilot.toml", overrides={"onboard_model.loading": scenario.autopilot_loading}
+    )
+    return prepare(scenario, "tsmc", load_plant_config(CONFIGS / "plant.toml"), autopilot)
+
+
+def _blind(first: int, frames: int):
+    """A truth estimate whose alpha is NaN for ``frames`` frames from ``first`` on."""
+
+    def estimate(k, truth):
+        if first <= k < first + frames:
+            return dataclasses.replace(truth, alpha_rad=math.nan)
+        return truth
+
+    return estimate
+
+
+def test_truth_loop_holds_then_re_engages_bumplessly_after_a_non_finite_estimate():
+    """flight_step's contract on the truth loop: an unhealthy estimate holds the surfaces
+    and freezes the controller; after a hold of more than one frame it re-engages from
+    the current input, as at first engagement, with no jump in the command."""
+    # GIVEN the nominal manoeuvre, settled at alpha 10 deg / phi 50 deg by t = 8 s
+    setup = _short_setup()
+    ref = fly(setup)
+    k0, held = 2000, 5
+    # WHEN the truth estimate is non-finite for five frames from t = 8 s
+    log = fly(setup, estimate=_blind(k0, held))
+    # THEN before the fault the flight is the unfaulted one, bit for bit
+    np.testing.assert_array_equal(log.command_rad[:k0], ref.command_rad[:k0])
+    # AND during the fault the controller is held (output invalid) and the command is the
+    # onboard actuator model's deflection at the fault, constant
+    valid = log.diagnostics[:, ct.OUT_VALID]
+    assert (valid[k0 : k0 + held] == 0.0).all()
+    hold = log.command_rad[k0]
+    assert not np.allclose(hold, ref.command_rad[k0], rtol=0, atol=1e-6)  # not the law's
+    np.testing.assert_array_equal(log.command_rad[k0 : k0 + held], np.tile(hold, (held, 1)))
+    # AND at the first healthy frame it re-engages: the filtered command restarts at the
+    # current state (e1 = 0 but for one NTD step), as at first engagement
+    k1 = k0 + held
+    assert valid[k1] == 1.0
+    assert np.abs(log.e1_rad[k1]).max() < 1e-6
+    # AND the command moves no more than the law moves it in one step of the unfaulted
+    # flight over the 0.4 s before the fault (bumpless)
+    jump = np.abs(log.command_rad[k1] - hold)
+    usual = np.abs(np.diff(ref.command_rad[k0 - 100 : k0], axis=0)).max(axis=0)
+    assert (jump <= usual).all(), (np.degrees(jump), np.degrees(usual))
+    # AND the flight goes on to the end inside the envelope and settles (0.02 deg)
+    assert not log.diverged and log.time_s.size == ref.time_s.size
+    assert np.degrees(np.abs(log.e1_rad[-1])).max() < 0.02
+
+
+def test_truth_loop_flies_on_with_its_state_after_a_one_frame_hold():
+    # GIVEN the same flight WHEN the truth estimate is non-finite for a single frame
+    setup = _short_setup()
+    log = fly(setup, estimate=_blind(2000, 1))
+    # THEN that frame is held, and the next one steps the kept state: the tracking error
+    # carries on from before (no restart of the filtered command at the state)
+    assert log.diagnostics[2000, ct.OUT_VALID] == 0.0
+    assert log.diagnostics[2001, ct.OUT_VALID] == 1.0
+    # (the settled flight's e1 there is about 0.002 deg = 3.5e-5 rad, a restart's < 1e-6)
+    assert np.abs(log.e1_rad[2001]).max() > 1e-5
+
+
+def test_truth_schedule_gives_the_scenario_target_at_every_frame():
+    # GIVEN the paper scenario and its trim, frames every 4 ms
+    setup = _short_setup(20.0)
+    trim_x1 = (setup.trim.condition.alpha_rad, 0.0, 0.0)
+    schedule = truth_schedule(setup.scenario, trim_x1, 0.004)
+    # THEN at every frame the schedule's target is the scenario's at t = k * dt, exactly
+    for k in range(5000):
+        current = target_at(schedule, k * 4000).current
+        got = (current.alpha_rad, current.beta_rad, current.phi_rad)
+        assert got == tuple(setup.scenario.targets_rad(k * 0.004, trim_x1)), k
+
+
+def test_offline_takes_backstepping_as_an_alias_of_baseline(tmp_path, capsys):
+    # GIVEN the old controller name on the command line
+    out = tmp_path / "m.json"
+    argv = ["offline", "--uncertainty", "off", "--quiet", "--json", str(out), "--controller"]
+    # WHEN the offline loop flies it
+    assert sitl_main([*argv, "backstepping"]) == 0
+    # THEN it says on stderr that the name is an alias, and flies (and names) the baseline
+    assert "--controller backstepping is an alias of baseline" in capsys.readouterr().err
+    alias = json.loads(out.read_text())
+    assert alias["controller"] == "baseline"
+    assert sitl_main([*argv, "baseline"]) == 0
+    assert capsys.readouterr().err == ""
+    assert {k: v for k, v in alias.items() if k != "wall_s"} == {
+        k: v for k, v in json.loads(out.read_text()).items() if k != "wall_s"
+    }
