@@ -51,6 +51,7 @@ __all__ = [
     "CONTROLLERS",
     "LOG_TRUTH",
     "LoopLog",
+    "LoopRecorder",
     "LoopSetup",
     "advance_plant",
     "fly",
