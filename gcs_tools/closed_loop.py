@@ -283,7 +283,7 @@ def truth_estimate(outputs: PlantOutputs) -> StateEstimate:
 def advance_plant(
     state: PlantState, command: ActuatorCommand, t_s: float, n_steps: int, model: PlantModel
 ) -> PlantState:
-    """:func:`sitl_plant.simulation.model.step` with the loop's time ``t_s`` in seconds (module doc)."""
+    """:func:`sitl_plant.simulation.model.step` with the loop's time ``t_s``, s (module doc)."""
     x, inside = advance_packed(
         state.x,
         command.validated_array(),
