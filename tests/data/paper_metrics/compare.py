@@ -13,6 +13,9 @@ import sys
 from pathlib import Path
 
 WALL_KEYS = {"wall_s", "realtime_factor", "wall_per_sim"}
+#: Labels renamed on purpose since the "before" files were recorded: the baseline controller
+#: was "backstepping" in the offline metrics and is "baseline" everywhere now.
+RENAMED = {"backstepping": "baseline"}
 
 
 def _strip(value):
@@ -20,7 +23,7 @@ def _strip(value):
         return {k: _strip(v) for k, v in value.items() if k not in WALL_KEYS}
     if isinstance(value, list):
         return [_strip(v) for v in value]
-    return value
+    return RENAMED.get(value, value) if isinstance(value, str) else value
 
 
 def _differences(a, b, path=""):
