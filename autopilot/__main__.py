@@ -10,10 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from autopilot.config import ConfigError, flight_law, load_autopilot_config, parse_overrides
+from autopilot.config import flight_law, load_autopilot_config
 from autopilot.control import types as ct
 from autopilot.flight.step import initial_flight_state
 from autopilot.runtime.flight_computer import FlightComputer, LinkSettings, warm_up_kernels
+from simlink.config import ConfigError, parse_overrides
 
 
 def _host_port(text: str) -> tuple[str, int]:

@@ -12,11 +12,8 @@ module.
 from __future__ import annotations
 
 import contextlib
-import copy
 import dataclasses
 import math
-import sys
-import tomllib
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,12 +35,20 @@ from autopilot.control.types import (
     check_loading,
 )
 from autopilot.data import load_morelli_coefficients
-from autopilot.errors import ConfigError, FieldError, Interval, show_value
+from autopilot.errors import FieldError, Interval
 from autopilot.estimation.types import EkfParams
 from autopilot.flight.step import FlightLaw
 from autopilot.runtime.failsafe import FailsafeTimes
+from simlink.config import (
+    ConfigError,
+    Table,
+    apply_overrides,
+    default_config_path,
+    load_toml,
+    show_value,
+)
 
-__all__ = ["AutopilotConfig", "ConfigError", "default_config_path", "load_autopilot_config"]
+__all__ = ["AutopilotConfig", "flight_law", "load_autopilot_config"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -88,58 +93,21 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
-class _Section:
-    """Strict view of one TOML table: every key must be taken, no key may be left."""
+class _Section(Table):
+    """The strict table reader, with the autopilot's range records (:class:`Interval`).
 
-    def __init__(self, data: Any, name: str, file: str) -> None:
-        if not isinstance(data, dict):
-            raise ConfigError(f"{file}: [{name}] must be a table")
-        self._data, self._name, self._file = data, name, file
-        self._taken: set[str] = set()
-
-    def _key(self, key: str) -> str:
-        return f"{self._name}.{key}" if self._name else key
-
-    def take(self, key: str) -> Any:
-        if key not in self._data:
-            raise ConfigError(f"{self._file}: missing key '{self._key(key)}'")
-        self._taken.add(key)
-        return self._data[key]
-
-    def number(self, key: str) -> float:
-        value = self.take(key)
-        if not _is_number(value):
-            raise self.error(key, f"must be a number, got {show_value(value)}")
-        return float(value)
-
-    def integer(self, key: str) -> int:
-        value = self.take(key)
-        if not isinstance(value, int) or isinstance(value, bool):
-            raise self.error(key, f"must be an integer, got {show_value(value)}")
-        return value
+    Its dataclasses check their own ranges and raise ``FieldError`` naming the field;
+    :meth:`naming` re-raises that naming the key, in the key's units.
+    """
 
     def vector3(self, key: str) -> np.ndarray:
-        value = self.take(key)
-        if not isinstance(value, list) or len(value) != 3 or not all(map(_is_number, value)):
-            raise self.error(key, f"must be a list of 3 numbers, got {show_value(value)}")
-        return np.array(value, dtype=np.float64)
-
-    def sub(self, key: str) -> _Section:
-        return _Section(self.take(key), self._key(key), self._file)
-
-    def finish(self) -> None:
-        unknown = sorted(set(self._data) - self._taken)
-        if unknown:
-            raise ConfigError(f"{self._file}: unknown key '{self._key(unknown[0])}'")
-
-    def error(self, key: str, why: str) -> ConfigError:
-        return ConfigError(f"{self._file}: '{self._key(key)}' {why}")
+        return np.array(self.vector(key, 3), dtype=np.float64)
 
     def check(self, key: str, value: float, allowed: Interval, note: str = "") -> None:
         """Raise naming ``key`` unless ``value`` (in the file's units) is in ``allowed``."""
         if not allowed.contains(value):
             why = f"{allowed.text()}{f' ({note})' if note else ''}"
-            raise self.error(key, f"{why}, got {show_value(self._data.get(key, value))}")
+            raise self.error(key, f"{why}, got {show_value(self.data.get(key, value))}")
 
     @contextlib.contextmanager
     def naming(self, keys: Mapping[Any, Any] | None = None) -> Iterator[None]:
@@ -163,16 +131,16 @@ class _Section:
         if ref is None:
             ref = keys.get(exc.field, exc.field)
         sec, key = ref if isinstance(ref, tuple) else (self, ref)
-        if key not in sec._data:  # not from this file (e.g. the Morelli table)
-            return ConfigError(f"{self._file}: [{self._name}] {exc}")
-        raw = sec._data[key]
+        if key not in sec.data:  # not from this file (e.g. the Morelli table)
+            return ConfigError(f"{self.file}: [{self.name}] {exc}")
+        raw = sec.data[key]
         if element and exc.index is not None and isinstance(raw, list):
             raw = raw[exc.index] if exc.index < len(raw) else None
         scale, unit = _file_units(key)
         return ConfigError(
-            f"{self._file}: "
+            f"{self.file}: "
             + exc.describe(
-                f"'{sec._key(key)}'",
+                f"'{sec.dotted(key)}'",
                 element=element,
                 scale=scale,
                 unit=unit,
@@ -185,7 +153,7 @@ def _onboard_model(sec: _Section) -> OnboardModelParams:
     loading_name = sec.take("loading")
     loadings = sec.sub("loadings")
     chosen = None
-    for name in list(loadings._data):
+    for name in loadings.keys():
         entry = loadings.sub(name)
         values = (entry.number("mass_kg"), entry.number("xcg_frac_mac"))
         entry.finish()
@@ -366,63 +334,6 @@ def _estimator(sec: _Section) -> EkfParams:
     return params
 
 
-def default_config_path(name: str = "autopilot.toml") -> Path:
-    """Find a shipped config: ``./configs``, the source checkout, then the installed copy.
-
-    Parameters
-    ----------
-    name : str
-        File name inside ``configs/``.
-
-    Returns
-    -------
-    Path
-        The first existing candidate (the ``./configs`` one if none exists).
-    """
-    candidates = [
-        Path.cwd() / "configs" / name,
-        Path(__file__).resolve().parent.parent / "configs" / name,
-        Path(sys.prefix) / "share" / "f16-tsmc-sitl" / "configs" / name,
-    ]
-    return next((c for c in candidates if c.is_file()), candidates[0])
-
-
-def apply_overrides(data: dict[str, Any], overrides: dict[str, Any], file: str) -> dict[str, Any]:
-    """A copy of parsed TOML with dotted keys replaced (``{"a.b.c": 1}``).
-
-    Parameters
-    ----------
-    data : dict
-        Parsed TOML.
-    overrides : dict
-        Dotted key -> new value. The key must already exist in the file.
-    file : str
-        The file's name, for errors.
-
-    Returns
-    -------
-    dict
-        The updated copy (``data`` is not changed).
-
-    Raises
-    ------
-    ConfigError
-        If an override names a key the file does not have.
-    """
-    result = copy.deepcopy(data)
-    for dotted, value in overrides.items():
-        *parents, leaf = dotted.split(".")
-        table = result
-        for part in parents:
-            table = table.get(part) if isinstance(table, dict) else None
-            if not isinstance(table, dict):
-                raise ConfigError(f"{file}: override '{dotted}': no table '{part}'")
-        if leaf not in table:
-            raise ConfigError(f"{file}: override '{dotted}': no such key")
-        table[leaf] = value
-    return result
-
-
 def load_autopilot_config(
     path: Path | str | None = None, overrides: dict[str, Any] | None = None
 ) -> AutopilotConfig:
@@ -445,12 +356,8 @@ def load_autopilot_config(
     ConfigError
         On a missing, unknown, mistyped or out-of-range key (message names file and key).
     """
-    file = Path(path) if path is not None else default_config_path()
-    try:
-        with file.open("rb") as handle:
-            data = tomllib.load(handle)
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise ConfigError(f"{file}: {exc}") from exc
+    file = Path(path) if path is not None else default_config_path("autopilot.toml")
+    data = load_toml(file)
     if overrides:
         data = apply_overrides(data, overrides, str(file))
     try:
@@ -505,7 +412,7 @@ def _failsafe(sec: _Section) -> FailsafeTimes:
             f"{link}_wings_level_s",
             values[f"{link}_wings_level_s"],
             Interval(hold, 600.0, unit="s"),
-            note=f"above '{sec._key(f'{link}_hold_s')}'",
+            note=f"above '{sec.dotted(f'{link}_hold_s')}'",
         )
     return FailsafeTimes(**values)
 
@@ -547,23 +454,3 @@ def flight_law(config: AutopilotConfig, controller: str | None = None) -> Flight
         config.control_step_s,
         config.estimator,
     )
-
-
-def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
-    """``KEY=VALUE`` command-line pairs into overrides (a value is read as TOML, else text).
-
-    Raises
-    ------
-    ConfigError
-        If an item has no ``=`` or no key.
-    """
-    out: dict[str, Any] = {}
-    for item in items:
-        key, sep, text = item.partition("=")
-        if not sep or not key.strip():
-            raise ConfigError(f"--set {item!r}: expected dotted.key=value")
-        try:
-            out[key.strip()] = tomllib.loads(f"v = {text.strip()}")["v"]
-        except tomllib.TOMLDecodeError:
-            out[key.strip()] = text.strip()
-    return out

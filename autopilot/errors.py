@@ -1,7 +1,7 @@
-"""Exception types shared by the autopilot's cores and shells, and the range checks.
+"""The range checks of the autopilot's parameter records, and the error naming a field.
 
-A ``FieldError`` names a dataclass field; the config loader re-raises it naming the file
-and the dotted key.
+A ``FieldError`` (a :class:`simlink.config.ConfigError`) names a dataclass field; the
+config loader re-raises it naming the file and the dotted key.
 """
 
 from __future__ import annotations
@@ -12,24 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-
-class ConfigError(ValueError):
-    """A configuration value is missing, unknown or out of its documented range.
-
-    The message names the file (when known) and the offending key.
-    """
-
-
-def show_value(value: object) -> str:
-    """A value as an error message shows it: numbers exactly (40.0 as 40), else repr."""
-    if isinstance(value, bool | np.bool_ | str):
-        return repr(value)
-    if isinstance(value, int | np.integer):
-        return str(int(value))
-    if isinstance(value, float | np.floating):
-        text = repr(float(value))
-        return text[:-2] if text.endswith(".0") else text
-    return repr(value)
+from simlink.config import ConfigError, show_value
 
 
 def _bound(value: float, scale: float, up: bool) -> str:

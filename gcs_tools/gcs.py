@@ -46,7 +46,8 @@ from gcs_tools.link import (
     update_telemetry,
 )
 from gcs_tools.replay.cli import add_subcommands
-from gcs_tools.scenario import ScenarioError, load_scenario
+from gcs_tools.scenario import load_scenario
+from simlink.config import ConfigError
 
 STATUSTEXT_WAIT_S = 1.0  #: how long to wait for the reason after a refusal, s
 POLL_S = 0.1  #: receive wait of the display loops, s
@@ -371,7 +372,7 @@ def main(argv: list[str] | None = None) -> int:
     except (commands.CommandRefusedError, commands.UnknownParameterError) as exc:
         print(f"f16-gcs: refused: {exc}", file=sys.stderr)
         return 1
-    except ScenarioError as exc:
+    except ConfigError as exc:
         print(f"f16-gcs: {exc}", file=sys.stderr)
         return 1
     except (FileNotFoundError, ValueError) as exc:

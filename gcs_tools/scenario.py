@@ -1,22 +1,20 @@
 """Scenario files (``configs/scenarios/*.toml``): the trim to start from and the target schedule.
 
 Targets are alpha, beta, phi in degrees in the file and radians past the loader. A value
-of ``"trim"`` holds the trimmed value of that angle.
+of ``"trim"`` holds the trimmed value of that angle. Errors are the one line of every config
+file, ``<file>: '<dotted.key>' <why>`` (:class:`simlink.config.ConfigError`).
 """
 
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-
-class ScenarioError(ValueError):
-    """A scenario file is missing a key, has an unknown one, or a bad value."""
+from simlink.config import Table, default_config_path, load_toml, show_value
 
 
 @dataclass(frozen=True, slots=True)
@@ -69,90 +67,99 @@ class Scenario:
         )
 
 
-def _take(table: dict[str, Any], key: str, kind: type, where: str) -> Any:
-    if key not in table:
-        raise ScenarioError(f"{where}: missing key '{key}'")
-    value = table[key]
-    if kind is float and isinstance(value, int) and not isinstance(value, bool):
-        value = float(value)
-    if not isinstance(value, kind) or (kind is not bool and isinstance(value, bool)):
-        raise ScenarioError(f"{where}: key '{key}': expected {kind.__name__}, got {value!r}")
-    return value
-
-
-def _no_extra(table: dict[str, Any], known: set[str], where: str) -> None:
-    extra = sorted(set(table) - known)
-    if extra:
-        raise ScenarioError(f"{where}: unknown key '{extra[0]}'")
-
-
-def _angle(seg: dict[str, Any], key: str, where: str) -> float | None:
-    value = seg.get(key)
+def _angle(seg: Table, key: str) -> float | None:
+    value = seg.take(key)
     if value == "trim":
         return None
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ScenarioError(f"{where}: key '{key}': expected degrees or \"trim\", got {value!r}")
+        raise seg.error(key, f'must be a finite angle in deg or "trim", got {show_value(value)}')
     return math.radians(value)
 
 
-def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
-    """Validate parsed TOML into a :class:`Scenario` (errors name the file and key)."""
-    _no_extra(data, {"name", "duration_s", "trim", "uncertainty", "segment"}, source)
-    trim = _take(data, "trim", dict, source)
-    unc = _take(data, "uncertainty", dict, source)
-    _no_extra(
-        trim,
-        {"airspeed_m_s", "altitude_m", "plant_loading", "autopilot_loading"},
-        f"{source} [trim]",
-    )
-    _no_extra(unc, {"coefficient_scaling", "moment_disturbance"}, f"{source} [uncertainty]")
-    segments = []
-    for k, seg in enumerate(_take(data, "segment", list, source)):
-        where = f"{source} [[segment]] #{k + 1}"
-        _no_extra(seg, {"start_s", "alpha_deg", "beta_deg", "phi_deg"}, where)
-        for key in ("alpha_deg", "beta_deg", "phi_deg"):
-            if key not in seg:
-                raise ScenarioError(f"{where}: missing key '{key}'")
+def _segments(top: Table) -> tuple[Segment, ...]:
+    segments: list[Segment] = []
+    for seg in top.tables("segment"):
+        start_s = seg.number("start_s", 0.0)
+        if not segments and start_s != 0.0:
+            raise seg.error("start_s", f"must be 0 s (the schedule starts at 0), got {start_s}")
+        if segments and not start_s > segments[-1].start_s:
+            raise seg.error(
+                "start_s",
+                f"must be > {show_value(segments[-1].start_s)} s (the previous segment's "
+                f"start: starts increase), got {show_value(start_s)}",
+            )
         segments.append(
             Segment(
-                _take(seg, "start_s", float, where),
-                _angle(seg, "alpha_deg", where),
-                _angle(seg, "beta_deg", where),
-                _angle(seg, "phi_deg", where),
+                start_s, _angle(seg, "alpha_deg"), _angle(seg, "beta_deg"), _angle(seg, "phi_deg")
             )
         )
-    if not segments or segments[0].start_s != 0.0:
-        raise ScenarioError(f"{source}: the first [[segment]] must start at start_s = 0")
-    if any(b.start_s <= a.start_s for a, b in zip(segments, segments[1:], strict=False)):
-        raise ScenarioError(f"{source}: [[segment]] start_s must increase")
-    duration = _take(data, "duration_s", float, source)
-    if not duration > 0.0:
-        raise ScenarioError(f"{source}: key 'duration_s' must be > 0")
-    return Scenario(
+        seg.finish()
+    return tuple(segments)
+
+
+def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
+    """Validate parsed TOML into a :class:`Scenario`.
+
+    Parameters
+    ----------
+    data : dict
+        Parsed TOML.
+    source : str
+        Where it came from (named in errors).
+
+    Returns
+    -------
+    Scenario
+        The validated scenario, angles in rad.
+
+    Raises
+    ------
+    ConfigError
+        On a missing, unknown, mistyped or out-of-range key, one line
+        ``<file>: '<dotted.key>' <why>``; segments are named ``segment[i]`` from 0.
+    """
+    top = Table(data, source)
+    name = top.text("name")
+    duration_s = top.number("duration_s")
+    if not (duration_s > 0.0 and math.isfinite(duration_s)):
+        raise top.error("duration_s", f"must be > 0 s, got {show_value(duration_s)}")
+    trim, unc = top.sub("trim"), top.sub("uncertainty")
+    scenario = Scenario(
         source,
-        _take(data, "name", str, source),
-        duration,
-        _take(trim, "airspeed_m_s", float, f"{source} [trim]"),
-        _take(trim, "altitude_m", float, f"{source} [trim]"),
-        _take(trim, "plant_loading", str, f"{source} [trim]"),
-        _take(trim, "autopilot_loading", str, f"{source} [trim]"),
-        _take(unc, "coefficient_scaling", bool, f"{source} [uncertainty]"),
-        _take(unc, "moment_disturbance", bool, f"{source} [uncertainty]"),
-        tuple(segments),
+        name,
+        duration_s,
+        trim.number("airspeed_m_s", 50.0, 400.0),
+        trim.number("altitude_m", 0.0, 15000.0),
+        trim.text("plant_loading"),
+        trim.text("autopilot_loading"),
+        unc.boolean("coefficient_scaling"),
+        unc.boolean("moment_disturbance"),
+        _segments(top),
     )
+    for table in (trim, unc, top):
+        table.finish()
+    return scenario
 
 
 def load_scenario(name_or_path: str) -> Scenario:
-    """Load a scenario by name (``configs/scenarios/NAME.toml``) or by path."""
+    """Load a scenario by name (``configs/scenarios/NAME.toml``) or by path.
+
+    Parameters
+    ----------
+    name_or_path : str
+        A shipped scenario's name (``"paper"``) or a ``.toml`` file.
+
+    Returns
+    -------
+    Scenario
+        The validated scenario.
+
+    Raises
+    ------
+    ConfigError
+        If the file is absent or not TOML, or a key is missing, unknown or bad.
+    """
     path = Path(name_or_path)
     if path.suffix != ".toml":
-        from sitl_plant.config import default_config_path
-
         path = default_config_path(f"scenarios/{name_or_path}.toml")
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ScenarioError(f"{path}: no such scenario file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
-    return parse_scenario(data, str(path))
+    return parse_scenario(load_toml(path), str(path))

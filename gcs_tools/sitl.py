@@ -12,9 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from autopilot.config import ConfigError as AutopilotConfigError
-from autopilot.config import default_config_path as ap_default_config_path
-from autopilot.config import load_autopilot_config, parse_overrides
+from autopilot.config import load_autopilot_config
 from gcs_tools.closed_loop import CONTROLLERS, LoopLog, fly, prepare
 from gcs_tools.estimated_loop import fly_estimated
 from gcs_tools.link import LinkTimeout
@@ -22,12 +20,12 @@ from gcs_tools.metrics import estimation_metrics, tracking_metrics
 from gcs_tools.processes import ChildError
 from gcs_tools.replay.flight_series import FlightSeries, load_flight_series
 from gcs_tools.report import write_report
-from gcs_tools.scenario import Scenario, ScenarioError, load_scenario
+from gcs_tools.scenario import Scenario, load_scenario
 from gcs_tools.sitl_run import SitlOptions, autopilot_overrides, run_sitl
-from sitl_plant.config import ConfigError as PlantConfigError
-from sitl_plant.config import build_model, load_plant_config, load_sensor_config
+from simlink.config import ConfigError, default_config_path, parse_overrides
+from sitl_plant.config import build_model, load_plant_config
 from sitl_plant.dynamics.envelope import ALPHA_MAX_RAD, ALPHA_MIN_RAD, BETA_MAX_RAD
-from sitl_plant.sensor_config import seed_argument
+from sitl_plant.sensor_config import load_sensor_config, seed_argument
 from sitl_plant.trim.solver import TrimError, TrimRequest, trim
 
 #: ``--controller`` names of the backstepping baseline (``run`` and ``f16-autopilot`` say
@@ -191,7 +189,7 @@ def _plan_one(
         trim_alpha_rad=math.nan,
         plant_config=Path(plant_config.source),
         sensor_config=Path(sensors.source),
-        autopilot_config=Path(args.autopilot_config or ap_default_config_path("autopilot.toml")),
+        autopilot_config=Path(args.autopilot_config or default_config_path("autopilot.toml")),
         autopilot_sets=tuple(args.set),
     )
     load_autopilot_config(opt.autopilot_config, autopilot_overrides(opt))
@@ -373,7 +371,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except (ScenarioError, PlantConfigError, AutopilotConfigError, TrimError, ValueError) as exc:
+    except (ConfigError, TrimError, ValueError) as exc:
         print(f"f16-sitl: {exc}", file=sys.stderr)
         return 2
 

@@ -19,11 +19,11 @@ from importlib import metadata
 from pathlib import Path
 from typing import TextIO
 
-from autopilot.config import parse_overrides
 from gcs_tools import commands
 from gcs_tools.link import GcsLink, LinkTimeout
 from gcs_tools.processes import Child, ChildError, start_child, stop_children
 from gcs_tools.scenario import Scenario
+from simlink.config import parse_overrides
 
 
 @dataclass(frozen=True, slots=True)

@@ -9,18 +9,11 @@ import math
 import sys
 from pathlib import Path
 
-from sitl_plant.config import (
-    ConfigError,
-    Loading,
-    PlantConfig,
-    build_model,
-    load_plant_config,
-    load_sensor_config,
-    parse_overrides,
-)
+from simlink.config import ConfigError, parse_overrides
+from sitl_plant.config import Loading, PlantConfig, build_model, load_plant_config
 from sitl_plant.runtime.open_loop import fly_open_loop
 from sitl_plant.runtime.server import ServerSettings, StallError, build_server
-from sitl_plant.sensor_config import seed_argument
+from sitl_plant.sensor_config import load_sensor_config, seed_argument
 from sitl_plant.trim.solver import TrimError, TrimRequest, TrimResult, trim
 
 

@@ -1,22 +1,29 @@
 """Load ``configs/sensors.toml`` into the sensor suite's frozen parameter records.
 
-Unknown, missing, mistyped and out-of-range keys are errors that name the file and the
-dotted key. The file's datasheet units (deg/sqrt(h), deg/h, mg, deg, Hz, s) are converted
-here, once, into the SI records of :mod:`sitl_plant.sensors`.
+Unknown, missing, mistyped and out-of-range keys are errors, one line
+``<file>: '<dotted.key>' <why, with the unit>`` (:mod:`simlink.config`). The file's
+datasheet units (deg/sqrt(h), deg/h, mg, deg, Hz, s) are converted here, once, into the SI
+records of :mod:`sitl_plant.sensors`.
 """
 
 from __future__ import annotations
 
 import argparse
-import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from sitl_plant.config import ConfigError, _Table, apply_overrides, default_config_path
+from simlink.config import (
+    ConfigError,
+    Table,
+    apply_overrides,
+    default_config_path,
+    load_toml,
+    show_value,
+)
+from simlink.wire import STANDARD_GRAVITY_M_S2
 from sitl_plant.messages import FloatArray
 from sitl_plant.sensors.air_data import BaroParams, PitotParams, VaneParams
 from sitl_plant.sensors.gps import GpsParams
@@ -27,7 +34,7 @@ from sitl_plant.units import DEG_TO_RAD
 
 _SQRT_H_PER_SQRT_S = 60.0  # sqrt(3600 s / 1 h)
 _S_PER_H = 3600.0
-_MG_TO_M_S2 = 9.80665e-3  # 1 mg in m/s^2 (standard gravity)
+_MG_TO_M_S2 = STANDARD_GRAVITY_M_S2 * 1e-3  # 1 mg in m/s^2
 _MAX_SEED = 2**63 - 1
 
 
@@ -59,34 +66,30 @@ class SensorConfig:
         return self.params.imu.period_us
 
 
-def _vector3(table: _Table, key: str, low: float, high: float) -> FloatArray:
-    value = table.take(key, list)
-    if len(value) != 3 or not all(
-        isinstance(v, int | float) and not isinstance(v, bool) for v in value
-    ):
-        raise table.error(key, f"expected 3 numbers, got {value!r}")
-    if not all(low <= v <= high and math.isfinite(v) for v in value):
-        raise table.error(key, f"{value} outside [{low}, {high}]")
-    return np.array(value, dtype=np.float64)
+def _vector3(table: Table, key: str, low: float, high: float) -> FloatArray:
+    return np.array(table.vector(key, 3, low, high), dtype=np.float64)
 
 
-def _period_us(table: _Table, frame_us: int | None = None) -> int:
+def _period_us(table: Table, frame_us: int | None = None) -> int:
     """The sample period of a ``rate_hz`` key, checked against the frame period."""
     rate_hz = table.number("rate_hz", 0.1, 10000.0)
     period = 1e6 / rate_hz
     if abs(period - round(period)) > 1e-6:
         raise table.error(
-            "rate_hz", f"1e6/{rate_hz} = {period} us is not a whole number of microseconds"
+            "rate_hz",
+            f"must give a period of a whole number of microseconds, got {show_value(rate_hz)}"
+            f" Hz (period 1e6/{show_value(rate_hz)} = {period} us)",
         )
     if frame_us is not None and round(period) % frame_us:
         raise table.error(
             "rate_hz",
-            f"period {round(period)} us is not a multiple of the IMU period {frame_us} us",
+            f"must give a period that is a multiple of the IMU period {frame_us} us, got "
+            f"{show_value(rate_hz)} Hz (period {round(period)} us)",
         )
     return round(period)
 
 
-def _imu(t: _Table) -> ImuParams:
+def _imu(t: Table) -> ImuParams:
     gyro, accel = t.sub("gyro"), t.sub("accel")
     params = ImuParams(
         period_us=_period_us(t),
@@ -111,54 +114,54 @@ def _imu(t: _Table) -> ImuParams:
         accel_resolution_m_s2=accel.number("resolution_m_s2", 0.0, 1.0),
     )
     for table in (gyro, accel, t):
-        table.done()
+        table.finish()
     return params
 
 
-def _mag(t: _Table, frame_us: int) -> MagParams:
+def _mag(t: Table, frame_us: int) -> MagParams:
     params = MagParams(
         _period_us(t, frame_us),
         _vector3(t, "earth_field_ned_gauss", -1.0, 1.0),
         t.number("noise_sigma_gauss", 0.0, 0.1),
         t.number("turn_on_bias_sigma_gauss", 0.0, 0.5),
     )
-    t.done()
+    t.finish()
     return params
 
 
-def _baro(t: _Table, frame_us: int) -> BaroParams:
+def _baro(t: Table, frame_us: int) -> BaroParams:
     params = BaroParams(
         _period_us(t, frame_us),
         t.number("pressure_noise_sigma_pa", 0.0, 1000.0),
         t.number("pressure_bias_sigma_pa", 0.0, 5000.0),
         t.number("temperature_noise_sigma_k", 0.0, 10.0),
     )
-    t.done()
+    t.finish()
     return params
 
 
-def _pitot(t: _Table, frame_us: int) -> PitotParams:
+def _pitot(t: Table, frame_us: int) -> PitotParams:
     params = PitotParams(
         _period_us(t, frame_us),
         t.number("noise_sigma_pa", 0.0, 1000.0),
         t.number("bias_sigma_pa", 0.0, 1000.0),
     )
-    t.done()
+    t.finish()
     return params
 
 
-def _vanes(t: _Table, frame_us: int) -> VaneParams:
+def _vanes(t: Table, frame_us: int) -> VaneParams:
     params = VaneParams(
         _period_us(t, frame_us),
         t.number("time_constant_s", 0.0, 1.0),
         t.number("noise_sigma_deg", 0.0, 5.0) * DEG_TO_RAD,
         t.number("bias_sigma_deg", 0.0, 10.0) * DEG_TO_RAD,
     )
-    t.done()
+    t.finish()
     return params
 
 
-def _gps(t: _Table, frame_us: int) -> GpsParams:
+def _gps(t: Table, frame_us: int) -> GpsParams:
     params = GpsParams(
         _period_us(t, frame_us),
         round(t.number("latency_s", 0.0, 2.0) * 1e6),
@@ -167,7 +170,7 @@ def _gps(t: _Table, frame_us: int) -> GpsParams:
         t.number("velocity_horizontal_sigma_m_s", 0.0, 10.0),
         t.number("velocity_vertical_sigma_m_s", 0.0, 10.0),
     )
-    t.done()
+    t.finish()
     return params
 
 
@@ -192,10 +195,8 @@ def parse_sensor_config(data: dict[str, Any], source: str) -> SensorConfig:
         On a missing, unknown, mistyped or out-of-range key (the message names file and
         dotted key).
     """
-    top = _Table(data, Path(source))
-    seed = top.take("seed", int)
-    if not 0 <= seed <= _MAX_SEED:
-        raise top.error("seed", f"{seed} outside [0, {_MAX_SEED}]")
+    top = Table(data, source)
+    seed = top.integer("seed", 0, _MAX_SEED)
     imu = _imu(top.sub("imu"))
     frame_us = imu.period_us
     try:
@@ -211,7 +212,7 @@ def parse_sensor_config(data: dict[str, Any], source: str) -> SensorConfig:
         if isinstance(exc, ConfigError):
             raise
         raise ConfigError(f"{source}: {exc}") from None
-    top.done()
+    top.finish()
     return SensorConfig(source, seed, params)
 
 
@@ -240,12 +241,7 @@ def load_sensor_config(
         key is missing, unknown, mistyped or out of range.
     """
     file = Path(path) if path is not None else default_config_path("sensors.toml")
-    try:
-        data = tomllib.loads(file.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"{file}: no such config file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{file}: not valid TOML: {exc}") from None
+    data = load_toml(file)
     if overrides:
         data = apply_overrides(data, overrides, str(file))
     return parse_sensor_config(data, str(file))

@@ -34,7 +34,6 @@ from autopilot.flight.step import (
 from autopilot.flight.targets import TargetSchedule
 from autopilot.mavlink import codec
 from autopilot.mavlink.assembler import FrameAssembler
-from autopilot.mavlink.endpoint import LOOPBACK, MavlinkEndpoint
 from autopilot.messages import (
     AttitudeTarget,
     BaroSample,
@@ -46,7 +45,6 @@ from autopilot.messages import (
     VaneSample,
 )
 from autopilot.runtime import gcs_protocol
-from autopilot.runtime.clock import LoopTiming
 from autopilot.runtime.failsafe import (
     FailsafeState,
     FailsafeTimes,
@@ -54,6 +52,8 @@ from autopilot.runtime.failsafe import (
     update_failsafe,
 )
 from autopilot.runtime.tlog import TlogWriter
+from simlink.endpoint import LOOPBACK, MavlinkEndpoint
+from simlink.timing import LoopTiming
 
 
 @dataclass(frozen=True, slots=True)

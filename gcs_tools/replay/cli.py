@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from autopilot.config import parse_overrides
 from gcs_tools.replay.replay import CHANNELS, ReplayResult, replay_run
+from simlink.config import parse_overrides
 
 OPEN_LOOP_NOTE = (
     "OPEN LOOP: the aircraft is the recorded one and cannot respond to the "

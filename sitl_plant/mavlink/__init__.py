@@ -1,1 +1,4 @@
-"""MAVLink shell of the plant: the codec (stock ardupilotmega dialect) and the endpoint."""
+"""MAVLink shell of the plant: its codec, in the stock ardupilotmega dialect.
+
+The endpoint it sends through is the shared :class:`simlink.endpoint.MavlinkEndpoint`.
+"""

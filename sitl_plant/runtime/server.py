@@ -18,8 +18,8 @@ from typing import Any, TextIO
 
 import numpy as np
 
+from simlink.endpoint import LOOPBACK, MavlinkEndpoint
 from sitl_plant.mavlink import codec
-from sitl_plant.mavlink.endpoint import LOOPBACK, MavlinkEndpoint
 from sitl_plant.messages import ActuatorCommand, InvalidCommandError, SensorFrame, SensorTruth
 from sitl_plant.model import PlantModel
 from sitl_plant.runtime.clock import WallClock

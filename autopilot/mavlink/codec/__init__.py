@@ -15,7 +15,8 @@ One module per link, all names available from here (``from autopilot.mavlink imp
 - :mod:`~autopilot.mavlink.codec.commands`: the attitude target (``COMMAND_LONG`` with
   ``MAV_CMD_F16_ATTITUDE_TARGET`` or ``MAV_CMD_USER_1``), arming, ``COMMAND_ACK``,
   ``STATUSTEXT`` and the parameter protocol.
-- :mod:`~autopilot.mavlink.codec.wire`: units, constants, geodesy (:class:`GeoOrigin`).
+- :mod:`~autopilot.mavlink.codec.wire`: dialect, protocol values, geodesy; the conventions
+  both sides share (units, channels, :class:`GeoOrigin`) are :mod:`simlink.wire`'s.
 """
 
 from autopilot.mavlink.codec.commands import (
@@ -61,11 +62,13 @@ from autopilot.mavlink.codec.wire import (
     MAV_RESULT_FAILED,
     MAV_RESULT_TEMPORARILY_REJECTED,
     MAV_RESULT_UNSUPPORTED,
-    GeoOrigin,
-    earth_radii_m,
     lat_lon_to_ned_m,
 )
 from autopilot.mavlink.dialect import load_dialect
+from simlink.wire import (
+    GeoOrigin,
+    earth_radii_m,
+)
 
 __all__ = [
     "MAV_CMD_COMPONENT_ARM_DISARM",

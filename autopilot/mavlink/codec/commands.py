@@ -12,9 +12,11 @@ from autopilot.mavlink.codec.wire import (
     STATUSTEXT_MAX_CHARS,
     MavlinkMessage,
     dialect,
-    expect_message,
 )
 from autopilot.messages import AttitudeTarget
+from simlink.wire import (
+    expect_message,
+)
 
 
 def _is_target_command(msg: MavlinkMessage) -> bool:

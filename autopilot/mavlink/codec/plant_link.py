@@ -2,7 +2,7 @@
 
 Frames: the HIL messages are body FRD and earth NED already, no axis flips. GPS positions come
 in as latitude/longitude and leave as NED metres about a home
-:class:`~autopilot.mavlink.codec.wire.GeoOrigin`; down = -altitude MSL. Surfaces travel
+:class:`~simlink.wire.GeoOrigin`; down = -altitude MSL. Surfaces travel
 normalised by their position limits, so both sides must be given the same limits (the
 plant's 25, 21.5 and 30 deg).
 """
@@ -14,18 +14,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from autopilot.mavlink.codec.wire import (
-    CELSIUS_ZERO_K,
-    GPS_FIX_3D,
     N_CONTROLS,
-    N_SURFACES,
-    PA_PER_HPA,
-    STANDARD_GRAVITY_M_S2,
-    THROTTLE_CHANNEL,
-    GeoOrigin,
     MavlinkMessage,
     as_vector,
     dialect,
-    expect_message,
     geo_position,
     surface_limits,
 )
@@ -39,6 +31,16 @@ from autopilot.messages import (
     SensorFrame,
     SurfaceCommand,
     VaneSample,
+)
+from simlink.wire import (
+    CELSIUS_ZERO_K,
+    GPS_FIX_3D,
+    N_SURFACES,
+    PA_PER_HPA,
+    STANDARD_GRAVITY_M_S2,
+    THROTTLE_CHANNEL,
+    GeoOrigin,
+    expect_message,
 )
 
 

@@ -10,14 +10,16 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from autopilot.mavlink.codec.wire import (
-    SEA_LEVEL_DENSITY_KG_M3,
     MavlinkMessage,
     as_vector,
-    clip_int,
     dialect,
-    expect_message,
 )
 from autopilot.messages import FloatArray, StateEstimate
+from simlink.wire import (
+    SEA_LEVEL_DENSITY_KG_M3,
+    clip_int,
+    expect_message,
+)
 
 
 def encode_attitude(time_boot_ms: int, estimate: StateEstimate) -> MavlinkMessage:

@@ -1,5 +1,7 @@
-"""Wire conventions shared by the autopilot's codec modules: units, limits, geodesy, helpers.
+"""What the autopilot's codec modules share: its dialect, protocol values, geodesy helpers.
 
+The conventions the plant's codec must agree with (WGS-84, standard gravity, the hPa and
+degC scalings, the channels, :class:`~simlink.wire.GeoOrigin`) are :mod:`simlink.wire`'s.
 Everything here is pure. ``dialect()`` is the vehicle's generated pymavlink module
 (:func:`autopilot.mavlink.dialect.load_dialect`, memoised).
 """
@@ -8,7 +10,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from types import ModuleType
 from typing import Any
 
@@ -16,17 +17,9 @@ import numpy as np
 
 from autopilot.mavlink.dialect import load_dialect
 from autopilot.messages import FloatArray
+from simlink.wire import N_SURFACES, GeoOrigin, earth_radii_m
 
-WGS84_A_M = 6378137.0  #: WGS-84 semi-major axis, m
-WGS84_E2 = 6.69437999014e-3  #: WGS-84 first eccentricity squared
-STANDARD_GRAVITY_M_S2 = 9.80665  #: 1 g, m/s^2 (the "G" of mG)
-SEA_LEVEL_DENSITY_KG_M3 = 1.225  #: ISA sea-level density, for equivalent airspeed
-CELSIUS_ZERO_K = 273.15  #: 0 degC, K
-PA_PER_HPA = 100.0
-N_SURFACES = 3  #: elevator, aileron, rudder
 N_CONTROLS = 16  #: length of HIL_ACTUATOR_CONTROLS.controls
-THROTTLE_CHANNEL = 3  #: controls[3] / actuator[3] = throttle, 0..1
-GPS_FIX_3D = 3
 
 #: MAVLink message and field types are the dialect module's; annotated loosely here.
 MavlinkMessage = Any
@@ -54,39 +47,6 @@ def dialect() -> ModuleType:
     return load_dialect()
 
 
-@dataclass(frozen=True, slots=True)
-class GeoOrigin:
-    """Geodetic position of the autopilot's home (the origin of its local NED frame)."""
-
-    lat_deg: float  #: latitude, deg, (-90, 90)
-    lon_deg: float  #: longitude, deg, [-180, 180]
-
-    def __post_init__(self) -> None:
-        if not (math.isfinite(self.lat_deg) and -90.0 < self.lat_deg < 90.0):
-            raise ValueError(f"home latitude {self.lat_deg} deg must be in (-90, 90)")
-        if not (math.isfinite(self.lon_deg) and -180.0 <= self.lon_deg <= 180.0):
-            raise ValueError(f"home longitude {self.lon_deg} deg must be in [-180, 180]")
-
-
-def earth_radii_m(lat_deg: float) -> tuple[float, float]:
-    """WGS-84 radii of curvature at a latitude.
-
-    Parameters
-    ----------
-    lat_deg : float
-        Geodetic latitude, deg.
-
-    Returns
-    -------
-    tuple of float
-        (meridian radius M, prime-vertical radius N), m; 1 rad of latitude is M metres
-        north, 1 rad of longitude is N cos(lat) metres east.
-    """
-    s = math.sin(math.radians(lat_deg))
-    w = 1.0 - WGS84_E2 * s * s
-    return WGS84_A_M * (1.0 - WGS84_E2) / w**1.5, WGS84_A_M / math.sqrt(w)
-
-
 def lat_lon_to_ned_m(lat_deg: float, lon_deg: float, home: GeoOrigin) -> tuple[float, float]:
     """Flat-earth north and east offsets of a position from ``home``.
 
@@ -108,26 +68,6 @@ def lat_lon_to_ned_m(lat_deg: float, lon_deg: float, home: GeoOrigin) -> tuple[f
         math.radians(lat_deg - home.lat_deg) * meridian_m,
         math.radians(dlon_deg) * prime_vertical_m * math.cos(math.radians(home.lat_deg)),
     )
-
-
-def clip_int(value: float, low: int, high: int) -> int:
-    """Nearest integer, saturated to [low, high]; NaN gives 0.
-
-    Parameters
-    ----------
-    value : float
-        Any number.
-    low, high : int
-        The integer field's range.
-
-    Returns
-    -------
-    int
-        The value to put in the field.
-    """
-    if math.isnan(value):
-        return 0
-    return int(min(max(round(value), low), high))
 
 
 def as_vector(values: Sequence[float]) -> FloatArray:
@@ -170,25 +110,6 @@ def surface_limits(limits_rad: Sequence[float] | FloatArray) -> FloatArray:
             f"need 3 positive surface limits (elevator, aileron, rudder), got {tuple(limits_rad)}"
         )
     return limits
-
-
-def expect_message(msg: MavlinkMessage, msg_id: int) -> None:
-    """Refuse a message of the wrong type (a programming error, not bad data).
-
-    Parameters
-    ----------
-    msg : MAVLink_message
-        The message.
-    msg_id : int
-        The id it must have.
-
-    Raises
-    ------
-    TypeError
-        If it has another id.
-    """
-    if msg.get_msgId() != msg_id:
-        raise TypeError(f"expected MAVLink message id {msg_id}, got {msg.get_type()}")
 
 
 def geo_position(lat_e7: int, lon_e7: int, alt_mm: int, home: GeoOrigin | None) -> FloatArray:

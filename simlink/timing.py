@@ -1,6 +1,7 @@
-"""Loop timing of the flight computer's real-time runs (the plant's sensor frames pace it).
+"""Timing record of a fixed-rate loop: how late each iteration started, and the overruns.
 
-Cores never read a clock; they get ``time_us`` or ``dt_s``.
+Both processes keep one in their real-time runs (the plant's wall-clock loop, the flight
+computer's control loop) and report it. It reads no clock: the loop measures and records.
 """
 
 from __future__ import annotations

@@ -1,0 +1,15 @@
+"""What both processes need to speak MAVLink to each other, written once.
+
+The flight computer (``autopilot``) and the plant (``sitl_plant``) never import each other;
+what both must do the same way lives here, and nothing else:
+
+- :mod:`simlink.endpoint`: the UDP MAVLink 2 endpoint (transport only).
+- :mod:`simlink.timing`: the timing record of a fixed-rate loop.
+- :mod:`simlink.wire`: the wire conventions both codecs must agree on (WGS-84, standard
+  gravity, hPa and degC scalings, the throttle channel, the geodetic origin).
+- :mod:`simlink.config`: the strict TOML reader of every config and scenario file, its
+  overrides and its one :class:`~simlink.config.ConfigError`.
+
+It imports none of ``autopilot``, ``sitl_plant`` and ``gcs_tools``, and holds no physics
+and no control law (each side keeps its own model, so that the two cross-check).
+"""
