@@ -361,7 +361,7 @@ def load_autopilot_config(
     if overrides:
         data = apply_overrides(data, overrides, str(file))
     try:
-        root = _Section(data, "", str(file))
+        root = _Section(data, file)
         controller = root.take("controller")
         if controller not in ("tsmc", "baseline"):
             raise root.error(

@@ -140,7 +140,7 @@ class Table:
         self.file = str(file)
         self.name = name
         if not isinstance(data, dict):
-            raise ConfigError(f"{self.file}: '{name}' must be a table, got {show_value(data)}")
+            raise ConfigError(f"{self.file}: '{name}' must be a table, got {data!r}")
         self.data: dict[str, Any] = data
         self._taken: set[str] = set()
 
@@ -180,7 +180,7 @@ class Table:
         """
         value = self.take(key)
         if not _is_number(value):
-            raise self.error(key, f"must be a number, got {show_value(value)}")
+            raise self.error(key, f"must be a number, got {value!r}")
         self._check(key, value, low, high, unit)
         return float(value)
 
@@ -190,7 +190,7 @@ class Table:
         """An integer (not a float, even 4.0) in ``[low, high]`` (a missing end is no bound)."""
         value = self.take(key)
         if not isinstance(value, int) or isinstance(value, bool):
-            raise self.error(key, f"must be an integer, got {show_value(value)}")
+            raise self.error(key, f"must be an integer, got {value!r}")
         self._check(key, value, low, high, unit)
         return value
 
@@ -198,14 +198,14 @@ class Table:
         """``true`` or ``false``."""
         value = self.take(key)
         if not isinstance(value, bool):
-            raise self.error(key, f"must be true or false, got {show_value(value)}")
+            raise self.error(key, f"must be true or false, got {value!r}")
         return value
 
     def text(self, key: str) -> str:
         """A string."""
         value = self.take(key)
         if not isinstance(value, str):
-            raise self.error(key, f"must be a string, got {show_value(value)}")
+            raise self.error(key, f"must be a string, got {value!r}")
         return value
 
     def choice(self, key: str, options: Sequence[str]) -> str:
@@ -213,7 +213,7 @@ class Table:
         value = self.take(key)
         if value not in options or not isinstance(value, str):
             words = " or ".join(repr(o) for o in options)
-            raise self.error(key, f"must be {words}, got {show_value(value)}")
+            raise self.error(key, f"must be {words}, got {value!r}")
         return value
 
     def vector(
@@ -243,7 +243,7 @@ class Table:
         value = self.take(key)
         if not isinstance(value, list) or len(value) != size or not all(map(_is_number, value)):
             words = f"a list of {size} numbers" + (f" ({what})" if what else "")
-            raise self.error(key, f"must be {words}, got {show_value(value)}")
+            raise self.error(key, f"must be {words}, got {value!r}")
         for i, v in enumerate(value):
             self._check(key, v, low, high, unit, f"element {i} ")
         return tuple(float(v) for v in value)
@@ -256,7 +256,7 @@ class Table:
         """The array of tables ``key`` (``[[key]]``), each named ``key[i]``."""
         value = self.take(key)
         if not isinstance(value, list) or not value:
-            raise self.error(key, f"must be one or more [[{key}]] tables, got {show_value(value)}")
+            raise self.error(key, f"must be one or more [[{key}]] tables, got {value!r}")
         return [type(self)(v, self.file, f"{self.dotted(key)}[{i}]") for i, v in enumerate(value)]
 
     def finish(self) -> None:

@@ -3,8 +3,7 @@ after `pip install .` from share/f16-tsmc-sitl/configs (pyproject's data-files).
 
 import pytest
 
-from autopilot.config import default_config_path as autopilot_config_path
-from sitl_plant.config import default_config_path as plant_config_path
+from simlink.config import default_config_path
 
 
 @pytest.mark.parametrize(
@@ -12,7 +11,6 @@ from sitl_plant.config import default_config_path as plant_config_path
 )
 def test_shipped_configs_are_found_outside_the_repository_root(tmp_path, monkeypatch, name):
     monkeypatch.chdir(tmp_path)  # no ./configs here
-    for find in (autopilot_config_path, plant_config_path):
-        path = find(name)
-        assert path.is_file(), path
-        assert tmp_path not in path.parents
+    path = default_config_path(name)
+    assert path.is_file(), path
+    assert tmp_path not in path.parents

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from autopilot.config import ConfigError, load_autopilot_config
+from autopilot.config import load_autopilot_config
+from simlink.config import ConfigError
 
 AUTOPILOT_TOML = Path(__file__).resolve().parents[2] / "configs" / "autopilot.toml"
 

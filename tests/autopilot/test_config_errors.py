@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from autopilot import config as config_module
-from autopilot.config import ConfigError, load_autopilot_config
+from autopilot.config import load_autopilot_config
 from autopilot.control.actuator_model import ActuatorModelParams
 from autopilot.control.types import (
     BaselineGains,
@@ -27,6 +27,7 @@ from autopilot.control.types import (
     SurfaceLimits,
 )
 from autopilot.estimation.types import EkfParams
+from simlink.config import ConfigError
 
 AUTOPILOT_TOML = Path(__file__).resolve().parents[2] / "configs" / "autopilot.toml"
 
@@ -118,6 +119,61 @@ def test_out_of_range_value_names_the_file_and_the_dotted_key(key, value, fragme
     assert fragment in message, message
     if "_deg" in key:  # a degree key's range is in degrees
         assert " deg" in message, message
+
+
+def _file_error(tmp_path, edit) -> tuple[Path, str]:
+    """The error of a copy of the shipped file with one text edit."""
+    path = tmp_path / "autopilot.toml"
+    path.write_text(edit(AUTOPILOT_TOML.read_text()))
+    with pytest.raises(ConfigError) as exc:
+        load_autopilot_config(path)
+    return path, str(exc.value)
+
+
+def test_a_missing_key_is_named_exactly(tmp_path):
+    # GIVEN the shipped file without [control.ntd] gamma
+    path, message = _file_error(
+        tmp_path,
+        lambda text: "\n".join(
+            line for line in text.splitlines() if not line.startswith("gamma =")
+        ),
+    )
+    # THEN one line: the file, the dotted key, "is missing"
+    assert message == f"{path}: 'control.ntd.gamma' is missing"
+
+
+def test_an_unknown_key_is_named_exactly_with_the_keys_the_table_takes(tmp_path):
+    # GIVEN the shipped file with a misspelt key in [control.ndo]
+    path, message = _file_error(
+        tmp_path, lambda text: text.replace("[control.ndo]\n", "[control.ndo]\nouter_gain = 1\n")
+    )
+    # THEN the file, the dotted key, and what the table takes
+    assert message == (
+        f"{path}: 'control.ndo.outer_gain' is not a known key (the table takes: "
+        "inner_gain_1_s, outer_gain_1_s)"
+    )
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "why"),
+    [
+        ("control_rate_hz", "fast", "must be a number, got 'fast'"),
+        ("control.ntd.substeps", 4.5, "must be an integer, got 4.5"),
+        ("control.tsmc.k2", "abc", "must be a list of 3 numbers, got 'abc'"),
+        ("control.limits.elevator_deg", True, "must be a number, got True"),
+    ],
+)
+def test_a_wrong_type_is_named_exactly(key, value, why):
+    assert _error({key: value}) == f"{AUTOPILOT_TOML}: '{key}' {why}"
+
+
+def test_an_out_of_range_value_is_named_exactly():
+    assert _error({"control.ntd.gamma": -5}) == (
+        f"{AUTOPILOT_TOML}: 'control.ntd.gamma' must be in (0, 10000], got -5"
+    )
+    assert _error({"envelope.phi_max_deg": 181}) == (
+        f"{AUTOPILOT_TOML}: 'envelope.phi_max_deg' must be in (0, 180] deg, got 181"
+    )
 
 
 def test_every_estimator_sigma_and_walk_names_its_key():

@@ -19,7 +19,7 @@ from gcs_tools.gcs import main as gcs_main
 from gcs_tools.replay.flight_series import FlightSeries
 from gcs_tools.sitl import main as sitl_main
 from sitl_plant.__main__ import main as plant_main
-from sitl_plant.config import load_sensor_config
+from sitl_plant.sensor_config import load_sensor_config
 
 from ..conftest import REPO_ROOT
 

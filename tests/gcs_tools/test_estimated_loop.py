@@ -17,7 +17,8 @@ from gcs_tools.metrics import AXES, estimation_metrics
 from gcs_tools.scenario import load_scenario
 from gcs_tools.sitl import main as sitl_main
 from gcs_tools.sitl import run_metrics
-from sitl_plant.config import load_plant_config, load_sensor_config
+from sitl_plant.config import load_plant_config
+from sitl_plant.sensor_config import load_sensor_config
 
 from ..conftest import CONFIGS  # noqa: TID252
 

@@ -5,7 +5,8 @@ import tomllib
 
 import pytest
 
-from gcs_tools.scenario import ScenarioError, load_scenario, parse_scenario
+from gcs_tools.scenario import load_scenario, parse_scenario
+from simlink.config import ConfigError
 
 from ..conftest import CONFIGS  # noqa: TID252
 
@@ -31,14 +32,64 @@ def test_paper_schedule_is_the_papers():
 @pytest.mark.parametrize(
     ("mutate", "message"),
     [
-        (lambda d: d.pop("duration_s"), "missing key 'duration_s'"),
-        (lambda d: d["trim"].update(speed=1), r"\[trim\]: unknown key 'speed'"),
-        (lambda d: d["segment"][1].update(alpha_deg="up"), r"#2: key 'alpha_deg'"),
-        (lambda d: d["segment"][0].update(start_s=0.5), "must start at start_s = 0"),
+        # missing
+        (lambda d: d.pop("duration_s"), "'duration_s' is missing"),
+        (lambda d: d["segment"][2].pop("phi_deg"), "'segment[2].phi_deg' is missing"),
+        # unknown
+        (
+            lambda d: d["trim"].update(speed=1),
+            "'trim.speed' is not a known key (the table takes: airspeed_m_s, altitude_m, "
+            "autopilot_loading, plant_loading)",
+        ),
+        (
+            lambda d: d["segment"][0].update(theta_deg=1.0),
+            "'segment[0].theta_deg' is not a known key (the table takes: alpha_deg, beta_deg, "
+            "phi_deg, start_s)",
+        ),
+        # wrong type
+        (
+            lambda d: d["segment"][1].update(alpha_deg="up"),
+            "'segment[1].alpha_deg' must be a finite angle in deg or \"trim\", got 'up'",
+        ),
+        (lambda d: d.update(name=3), "'name' must be a string, got 3"),
+        (
+            lambda d: d["uncertainty"].update(moment_disturbance="yes"),
+            "'uncertainty.moment_disturbance' must be true or false, got 'yes'",
+        ),
+        (
+            lambda d: d.update(segment=[]),
+            "'segment' must be one or more [[segment]] tables, got []",
+        ),
+        # out of range
+        (lambda d: d.update(duration_s=0), "'duration_s' must be > 0 s, got 0"),
+        (
+            lambda d: d["trim"].update(airspeed_m_s=20),
+            "'trim.airspeed_m_s' must be in [50, 400] m/s, got 20",
+        ),
+        (
+            lambda d: d["trim"].update(altitude_m=-5.0),
+            "'trim.altitude_m' must be in [0, 15000] m, got -5",
+        ),
+        (
+            lambda d: d["segment"][0].update(start_s=0.5),
+            "'segment[0].start_s' must be 0 s (the schedule starts at 0), got 0.5",
+        ),
+        (
+            lambda d: d["segment"][2].update(start_s=1.0),
+            "'segment[2].start_s' must be > 1 s (the previous segment's start: starts "
+            "increase), got 1",
+        ),
     ],
 )
 def test_bad_scenarios_are_named(mutate, message):
     data = tomllib.loads(PAPER.read_text())
     mutate(data)
-    with pytest.raises(ScenarioError, match=message):
+    with pytest.raises(ConfigError) as exc:
         parse_scenario(data, "paper.toml")
+    assert str(exc.value) == f"paper.toml: {message}"
+
+
+def test_an_absent_scenario_is_named(tmp_path):
+    with pytest.raises(ConfigError) as exc:
+        load_scenario(str(tmp_path / "none.toml"))
+    assert str(exc.value) == f"{tmp_path / 'none.toml'}: no such config file"

@@ -23,7 +23,8 @@ from gcs_tools.estimated_loop import fly_estimated
 from gcs_tools.replay.flight_series import load_flight_series
 from gcs_tools.replay.log_reader import ReadReport, read_tlog
 from gcs_tools.scenario import load_scenario
-from sitl_plant.config import load_plant_config, load_sensor_config
+from sitl_plant.config import load_plant_config
+from sitl_plant.sensor_config import load_sensor_config
 
 pytestmark = pytest.mark.integration
 

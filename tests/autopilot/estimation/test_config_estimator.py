@@ -8,8 +8,9 @@ from pathlib import Path
 import pytest
 from scipy.stats import chi2
 
-from autopilot.config import ConfigError, load_autopilot_config
+from autopilot.config import load_autopilot_config
 from autopilot.estimation.types import EkfParams
+from simlink.config import ConfigError
 
 AUTOPILOT_TOML = Path(__file__).resolve().parents[3] / "configs" / "autopilot.toml"
 

@@ -208,17 +208,22 @@ def test_plant_truth_decodes_in_the_dialect(mav):
         np.array([199.0, -3.0, 1.5]),
         np.array([0.3, 0.5, -9.7]),
     )
-    msg = plant_codec.encode_truth(
-        T_US,
-        q,
-        np.array([0.1, -0.2, 0.3]),
-        pos,
-        vel,
-        200.0,
-        f_b,
-        PLANT_ORIGIN,
-        indicated_airspeed_m_s=161.2,
+    true_state = plant.SensorTruth(
+        time_us=T_US,
+        quaternion_bn=q,
+        omega_b_rad_s=np.array([0.1, -0.2, 0.3]),
+        omega_dot_b_rad_s2=np.zeros(3),
+        specific_force_b_m_s2=f_b,
+        position_ned_m=pos,
+        velocity_ned_m_s=vel,
+        static_pressure_pa=61640.2,
+        temperature_k=262.15,
+        mach=0.616,
+        airspeed_m_s=200.0,
+        alpha_rad=0.0,
+        beta_rad=0.0,
     )
+    msg = plant_codec.encode_truth(true_state, PLANT_ORIGIN, indicated_airspeed_m_s=161.2)
     truth = codec.decode_truth(plant_to_autopilot(msg, mav), HOME)
     assert truth.time_us == T_US
     np.testing.assert_allclose(truth.quaternion_bn, q, rtol=1e-6)

@@ -239,21 +239,40 @@ def test_gps_position_round_trips_within_the_1e7_degree_quantisation():
 
 
 # ---------------------------------------------------------------- HIL_STATE_QUATERNION
+def _truth(**values):
+    """A SensorTruth at rest at the origin, ISA sea level, with ``values`` replaced."""
+    base = dict(
+        time_us=0,
+        quaternion_bn=np.array([1.0, 0, 0, 0]),
+        omega_b_rad_s=np.zeros(3),
+        omega_dot_b_rad_s2=np.zeros(3),
+        specific_force_b_m_s2=np.zeros(3),
+        position_ned_m=np.zeros(3),
+        velocity_ned_m_s=np.zeros(3),
+        static_pressure_pa=101325.0,
+        temperature_k=288.15,
+        mach=0.0,
+        airspeed_m_s=0.0,
+        alpha_rad=0.0,
+        beta_rad=0.0,
+    )
+    return SensorTruth(**{**base, **values})
+
+
 def test_truth_carries_quaternion_rates_position_speeds_and_specific_force():
     """GIVEN a true state WHEN encoded and packed THEN every field in its wire unit."""
     q = np.array([0.9, 0.1, -0.2, 0.3])
     q /= np.linalg.norm(q)
-    msg = codec.encode_truth(
-        T_US,
-        q,
-        np.array([0.1, -0.2, 0.3]),
-        np.array([1000.0, 0.0, -4000.0]),
-        np.array([199.0, -3.0, 1.5]),
-        200.0,
-        np.array([0.0, 0.5, -9.80665]),
-        GeoOrigin(0.0, 0.0),
-        indicated_airspeed_m_s=160.0,
+    truth = _truth(
+        time_us=T_US,
+        quaternion_bn=q,
+        omega_b_rad_s=np.array([0.1, -0.2, 0.3]),
+        position_ned_m=np.array([1000.0, 0.0, -4000.0]),
+        velocity_ned_m_s=np.array([199.0, -3.0, 1.5]),
+        airspeed_m_s=200.0,
+        specific_force_b_m_s2=np.array([0.0, 0.5, -9.80665]),
     )
+    msg = codec.encode_truth(truth, GeoOrigin(0.0, 0.0), indicated_airspeed_m_s=160.0)
     frame, msg = wire(msg)
     assert frame[0] == 0xFD
     assert msg.time_usec == T_US
@@ -269,11 +288,8 @@ def test_truth_carries_quaternion_rates_position_speeds_and_specific_force():
 
 def test_truth_from_a_sensor_truth_reports_equivalent_airspeed():
     """GIVEN a SensorTruth at 4000 m WHEN encoded THEN ind_airspeed = V sqrt(rho / rho0)."""
-    truth = SensorTruth(
+    truth = _truth(
         time_us=T_US,
-        quaternion_bn=np.array([1.0, 0, 0, 0]),
-        omega_b_rad_s=np.zeros(3),
-        omega_dot_b_rad_s2=np.zeros(3),
         specific_force_b_m_s2=np.array([0.0, 0.0, -9.80665]),
         position_ned_m=np.array([0.0, 0.0, -4000.0]),
         velocity_ned_m_s=np.array([200.0, 0, 0]),
@@ -282,7 +298,6 @@ def test_truth_from_a_sensor_truth_reports_equivalent_airspeed():
         mach=0.616,
         airspeed_m_s=200.0,
         alpha_rad=0.04,
-        beta_rad=0.0,
     )
     _, msg = wire(codec.encode_truth(truth, ORIGIN))
     rho = 61640.2 / (287.05287 * 262.15)
@@ -291,23 +306,15 @@ def test_truth_from_a_sensor_truth_reports_equivalent_airspeed():
     assert (msg.alt, msg.zacc) == (4_000_000, -1000)
 
 
-def test_truth_takes_one_of_its_two_call_forms():
-    with pytest.raises(TypeError):
-        codec.encode_truth(0, ORIGIN)
-
-
-def test_truth_indicated_airspeed_defaults_to_true_airspeed():
-    msg = codec.encode_truth(
-        0,
-        np.array([1.0, 0, 0, 0]),
-        np.zeros(3),
-        np.zeros(3),
-        np.zeros(3),
-        123.45,
-        np.zeros(3),
-        ORIGIN,
-    )
+def test_truth_at_isa_sea_level_has_equal_indicated_and_true_airspeed():
+    """GIVEN ISA sea level (101325 Pa, 288.15 K: rho = 1.225 kg/m^3) THEN EAS = TAS."""
+    msg = codec.encode_truth(_truth(airspeed_m_s=123.45), ORIGIN)
     assert msg.ind_airspeed == msg.true_airspeed == 12345
+
+
+def test_truth_takes_only_a_sensor_truth():
+    with pytest.raises(TypeError):
+        codec.encode_truth(0, np.array([1.0, 0, 0, 0]), ORIGIN)
 
 
 # ---------------------------------------------------------------- surfaces

@@ -7,7 +7,7 @@ import tomllib
 import numpy as np
 import pytest
 
-from sitl_plant.config import ConfigError
+from simlink.config import ConfigError
 from sitl_plant.sensor_config import load_sensor_config, parse_sensor_config
 
 from ...conftest import CONFIGS  # noqa: TID252
@@ -49,45 +49,62 @@ def test_default_path_is_the_shipped_file(monkeypatch):
     assert load_sensor_config().source.endswith("sensors.toml")
 
 
+def _error(data):
+    with pytest.raises(ConfigError) as exc:
+        parse_sensor_config(data, SOURCE)
+    return str(exc.value)
+
+
 def test_unknown_key_is_named_with_the_file():
     data = shipped()
     data["imu"]["gyro"]["bias_wlak_deg_h_sqrt_h"] = 0.1
-    with pytest.raises(
-        ConfigError,
-        match=r"sensors\.toml: unknown key "
-        r"'imu\.gyro\.bias_wlak_deg_h_sqrt_h'",
-    ):
-        parse_sensor_config(data, SOURCE)
+    assert _error(data) == (
+        f"{SOURCE}: 'imu.gyro.bias_wlak_deg_h_sqrt_h' is not a known key (the table takes: "
+        "angle_random_walk_deg_sqrt_h, bias_walk_deg_h_sqrt_h, resolution_deg_s, "
+        "turn_on_bias_sigma_deg_h)"
+    )
 
 
 def test_missing_key_is_named_with_the_file():
     data = shipped()
     del data["gps"]["latency_s"]
-    with pytest.raises(ConfigError, match=r"sensors\.toml: missing key 'gps\.latency_s'"):
-        parse_sensor_config(data, SOURCE)
+    assert _error(data) == f"{SOURCE}: 'gps.latency_s' is missing"
 
 
 def test_negative_sigma_is_named_with_the_file():
     data = shipped()
     data["baro"]["pressure_noise_sigma_pa"] = -2.0
-    with pytest.raises(
-        ConfigError,
-        match=r"sensors\.toml: key 'baro\.pressure_noise_sigma_pa'"
-        r": -2\.0 outside",
-    ):
-        parse_sensor_config(data, SOURCE)
+    assert (
+        _error(data) == f"{SOURCE}: 'baro.pressure_noise_sigma_pa' must be in [0, 1000] Pa, got -2"
+    )
 
 
 @pytest.mark.parametrize(
     ("section", "key", "value", "why"),
     [
-        ("mag", "rate_hz", 60.0, "not a whole number of microseconds"),
-        ("mag", "rate_hz", 40.0, "not a multiple of the IMU period 4000 us"),
-        ("gps", "rate_hz", 0.0, "outside"),
-        ("vanes", "noise_sigma_deg", "0.1", "expected float"),
-        ("mag", "earth_field_ned_gauss", [0.2, 0.4], "expected 3 numbers"),
-        ("imu", "lever_arm_b_m", [0.0, 0.0, 100.0], "outside"),
-        ("imu.gyro", "turn_on_bias_sigma_deg_h", True, "expected float"),
+        (
+            "mag",
+            "rate_hz",
+            60.0,
+            "must give a period of a whole number of microseconds, got 60 Hz "
+            "(period 1e6/60 = 16666.666666666668 us)",
+        ),
+        (
+            "mag",
+            "rate_hz",
+            40.0,
+            "must give a period that is a multiple of the IMU period 4000 us, got 40 Hz "
+            "(period 25000 us)",
+        ),
+        ("gps", "rate_hz", 0.0, "must be in [0.1, 10000] Hz, got 0"),
+        ("gps", "latency_s", 3, "must be in [0, 2] s, got 3"),
+        ("vanes", "noise_sigma_deg", "0.1", "must be a number, got '0.1'"),
+        ("vanes", "noise_sigma_deg", 6, "must be in [0, 5] deg, got 6"),
+        ("mag", "earth_field_ned_gauss", [0.2, 0.4], "must be a list of 3 numbers, got [0.2, 0.4]"),
+        ("imu", "lever_arm_b_m", [0.0, 0.0, 100.0], "element 2 must be in [-20, 20] m, got 100"),
+        ("imu.gyro", "turn_on_bias_sigma_deg_h", True, "must be a number, got True"),
+        ("imu.gyro", "angle_random_walk_deg_sqrt_h", 11, "must be in [0, 10] deg/sqrt(h), got 11"),
+        ("imu.accel", "turn_on_bias_sigma_mg", 2000, "must be in [0, 1000] mg, got 2000"),
     ],
 )
 def test_bad_values_are_named(section, key, value, why):
@@ -96,16 +113,17 @@ def test_bad_values_are_named(section, key, value, why):
     for part in section.split("."):
         table = table[part]
     table[key] = value
-    with pytest.raises(ConfigError, match=rf"'{section}\.{key}'.*{why}"):
-        parse_sensor_config(data, SOURCE)
+    assert _error(data) == f"{SOURCE}: '{section}.{key}' {why}"
 
 
 def test_seed_must_be_a_non_negative_integer():
-    for bad, why in ((-1, "outside"), (1.5, "expected int")):
+    for bad, why in (
+        (-1, "must be in [0, 9223372036854775807], got -1"),
+        (1.5, "must be an integer, got 1.5"),
+    ):
         data = shipped()
         data["seed"] = bad
-        with pytest.raises(ConfigError, match=rf"'seed'.*{why}"):
-            parse_sensor_config(data, SOURCE)
+        assert _error(data) == f"{SOURCE}: 'seed' {why}"
 
 
 def test_an_override_applies_and_an_unknown_override_is_named(tmp_path):
@@ -120,8 +138,11 @@ def test_an_override_applies_and_an_unknown_override_is_named(tmp_path):
     assert config.seed == 7
     assert config.params.gps.latency_us == 200_000
     assert config.params.imu.gyro_resolution_rad_s == pytest.approx(math.radians(0.01))
-    with pytest.raises(ConfigError, match=r"sensors\.toml: override 'gps\.latency': no such"):
+    with pytest.raises(ConfigError) as exc:
         load_sensor_config(path, {"gps.latency": 0.2})
+    assert str(exc.value) == (
+        f"{path}: 'gps.latency' is not a key of the file (an override replaces one)"
+    )
 
 
 def test_missing_file_and_bad_toml_are_named(tmp_path):
@@ -133,13 +154,11 @@ def test_missing_file_and_bad_toml_are_named(tmp_path):
         load_sensor_config(bad)
 
 
-def test_the_plant_config_module_loads_the_sensor_config_too(tmp_path):
-    # GIVEN the loader reached through sitl_plant.config, as the plant's command line does
-    from sitl_plant import config
-
+def test_an_override_of_the_frame_rate_sets_the_frame_period(tmp_path):
+    # GIVEN a copy of the shipped file, the IMU at 500 Hz by override
     path = tmp_path / "sensors.toml"
     shutil.copy(CONFIGS / "sensors.toml", path)
-    # THEN it gives the same config, with the frame period of the IMU
-    loaded = config.load_sensor_config(path, {"imu.rate_hz": 500.0})
+    loaded = load_sensor_config(path, {"imu.rate_hz": 500.0})
+    # THEN the frame period is the IMU's, 1e6 / 500 = 2000 us
     assert loaded.frame_period_us == 2000
     assert loaded.params.imu.period_us == 2000
