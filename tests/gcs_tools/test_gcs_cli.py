@@ -378,8 +378,9 @@ def test_scenario_on_a_flying_vehicle_takes_its_alpha_and_time(
 
 
 def test_scenario_bad_file_exits_1(tmp_path, capsys):
-    assert main(["scenario", str(tmp_path / "missing.toml")]) == 1
-    assert "no such scenario file" in capsys.readouterr().err
+    missing = tmp_path / "missing.toml"
+    assert main(["scenario", str(missing)]) == 1
+    assert capsys.readouterr().err == f"f16-gcs: {missing}: no such config file\n"
 
 
 def test_scenario_without_vehicle_exits_2(silent_port, scenario_file, capsys):
