@@ -66,7 +66,7 @@ def load_vehicle_dialect() -> ModuleType:
     return load_dialect()
 
 
-def _enum_name(msg: Message, enum: str, value: int, prefix: str) -> str:
+def enum_name(msg: Message, enum: str, value: int, prefix: str) -> str:
     """Name of ``value`` in the dialect ``msg`` came from, without ``prefix``."""
     module = sys.modules.get(type(msg).__module__)
     entries = getattr(module, "enums", {}).get(enum, {})
@@ -103,8 +103,8 @@ def decode_ack(msg: Message) -> Ack:
     return Ack(
         int(msg.command),
         int(msg.result),
-        _enum_name(msg, "MAV_CMD", msg.command, ""),
-        _enum_name(msg, "MAV_RESULT", msg.result, "MAV_RESULT_"),
+        enum_name(msg, "MAV_CMD", msg.command, ""),
+        enum_name(msg, "MAV_RESULT", msg.result, "MAV_RESULT_"),
     )
 
 
@@ -141,7 +141,7 @@ def decode_statustext(msg: Message) -> StatusText:
     """
     return StatusText(
         int(msg.severity),
-        _enum_name(msg, "MAV_SEVERITY", msg.severity, "MAV_SEVERITY_"),
+        enum_name(msg, "MAV_SEVERITY", msg.severity, "MAV_SEVERITY_"),
         _text(msg.text),
     )
 

@@ -6,7 +6,7 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass, replace
 
-from gcs_tools.link.messages import VEHICLE_COMPONENT_ID, Message, _enum_name, message_type
+from gcs_tools.link.messages import VEHICLE_COMPONENT_ID, Message, enum_name, message_type
 
 
 @dataclass(frozen=True, slots=True)
@@ -91,8 +91,8 @@ def update_telemetry(snapshot: Telemetry, msg: Message) -> Telemetry:
             e1_deg=e1,
             tracked_deg=(y_c[0] + e1[0], y_c[1] + e1[1], y_c[2] + e1[2]),
             surface_deg=_degrees3(msg.surface_cmd),
-            controller=_enum_name(msg, "F16_CONTROLLER", msg.controller, "F16_CONTROLLER_"),
-            mode=_enum_name(msg, "F16_FLIGHT_MODE", msg.mode, "F16_FLIGHT_MODE_"),
+            controller=enum_name(msg, "F16_CONTROLLER", msg.controller, "F16_CONTROLLER_"),
+            mode=enum_name(msg, "F16_FLIGHT_MODE", msg.mode, "F16_FLIGHT_MODE_"),
             rejected_samples=int(msg.rejected_samples),
         )
     if kind == "SYS_STATUS":
@@ -101,6 +101,6 @@ def update_telemetry(snapshot: Telemetry, msg: Message) -> Telemetry:
         return replace(snapshot, sensors_healthy=healthy)
     if kind == "HEARTBEAT" and msg.get_srcComponent() == VEHICLE_COMPONENT_ID:
         armed = bool(int(msg.base_mode) & 128)  # MAV_MODE_FLAG_SAFETY_ARMED
-        mode = _enum_name(msg, "F16_FLIGHT_MODE", msg.custom_mode, "F16_FLIGHT_MODE_")
+        mode = enum_name(msg, "F16_FLIGHT_MODE", msg.custom_mode, "F16_FLIGHT_MODE_")
         return replace(snapshot, armed=armed, mode=mode)
     return snapshot
