@@ -14,7 +14,8 @@ Sending
 Receiving
     :class:`SignatureVerifier` checks whole datagrams *before* they are parsed
     (:meth:`SignatureVerifier.filter_datagram`) and passes on only the frames it accepts;
-    the parsing ``MAVLink`` object is given no key. It is not done inside pymavlink's parser
+    the parsing ``MAVLink`` object is given no key (so its messages say ``get_signed()``
+    False: the verifier, not the parser, vouched for them). It is not done inside pymavlink's parser
     because pymavlink 2.4.50's ``MAVLink.check_signature`` records a frame's timestamp
     *before* it compares the signature: one forged frame with a far-future timestamp and any
     signature makes every later genuine frame of that stream "old", locking the real sender
