@@ -9,6 +9,8 @@ what both must do the same way lives here, and nothing else:
   gravity, hPa and degC scalings, the throttle channel, the geodetic origin).
 - :mod:`simlink.config`: the strict TOML reader of every config and scenario file, its
   overrides and its one :class:`~simlink.config.ConfigError`.
+- :mod:`simlink.signing`: MAVLink 2 message signing (keys, signing outgoing frames,
+  verifying incoming datagrams before they are parsed).
 
 It imports none of ``autopilot``, ``sitl_plant`` and ``gcs_tools``, and holds no physics
 and no control law (each side keeps its own model, so that the two cross-check).
