@@ -291,6 +291,103 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 1 if diverged else 0
 
 
+def _campaign_sample(args: argparse.Namespace) -> dict[str, object]:
+    """The sample of ``--from-campaign DIR --row N`` (both or neither must be given)."""
+    from gcs_tools.campaign.cli import load_row
+
+    if args.row is None:
+        raise ValueError("--from-campaign needs --row N")
+    return json.loads(str(load_row(args.from_campaign, args.row)["sample_json"]))
+
+
+def _cmd_offline_entry(args: argparse.Namespace) -> int:
+    if args.from_campaign is None:
+        if args.row is not None:
+            raise ValueError("--row needs --from-campaign DIR")
+        return _cmd_offline(args)
+    from gcs_tools.campaign.flight import fly_sample
+
+    metrics = fly_sample(_campaign_sample(args))
+    text = json.dumps(metrics, indent=1)
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(text + "\n")
+    print(text)
+    if metrics["diverged"]:
+        _diverged(f"campaign {args.from_campaign} row {args.row}", float(metrics["sim_s"]))
+        return 1
+    return 0
+
+
+def _cmd_run_entry(args: argparse.Namespace) -> int:
+    if args.from_campaign is None:
+        if args.row is not None:
+            raise ValueError("--row needs --from-campaign DIR")
+        return _cmd_run(args)
+    import tempfile
+
+    from gcs_tools.campaign.flight import sitl_inputs
+
+    sample = _campaign_sample(args)
+    if sample.get("rate_limits") is False:
+        raise ValueError("this row flew without rate limits, which the SITL pair cannot")
+    out = Path(args.out) if args.out else Path(args.from_campaign) / "reflights" / f"row-{args.row}"
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise ValueError(
+            f"--out {out}: exists and is not empty (a run folder is never overwritten)"
+        )
+    with tempfile.TemporaryDirectory(prefix="f16-campaign-row-") as tmp:
+        inputs = sitl_inputs(sample, Path(tmp))
+        row_args = argparse.Namespace(**vars(args))
+        row_args.plant_config = str(inputs["plant_config"])
+        row_args.autopilot_config = sample.get("autopilot_config") or args.autopilot_config
+        row_args.sensor_config = sample.get("sensor_config") or args.sensor_config
+        row_args.set = [*inputs["autopilot_sets"], *args.set]
+        row_args.seed = inputs["seed"] if args.seed is None else args.seed
+        opt = _plan_one(row_args, inputs["scenario"], inputs["controller"], out)
+        try:
+            metrics = _fly_one(row_args, opt)
+        except (ChildError, LinkTimeout) as exc:
+            print(f"f16-sitl run: {exc}", file=sys.stderr)
+            return 3
+        except KeyboardInterrupt:
+            print(f"f16-sitl run: interrupted; logs kept in {out}", file=sys.stderr)
+            return 130
+    text = json.dumps(metrics, indent=1)
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(text + "\n")
+    print(text)
+    if metrics["diverged"]:
+        left_s = envelope_exit_s(load_flight_series(out))
+        _diverged(str(out), float(metrics["sim_s"]) if left_s is None else left_s)
+        return 1
+    return 0
+
+
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    from gcs_tools.campaign.cli import run_campaign
+
+    summary = run_campaign(
+        args.spec,
+        out=args.out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        resume=args.resume,
+        batch=args.batch,
+        quiet=args.quiet,
+    )
+    print(json.dumps(summary, indent=1))
+    return 0
+
+
+def _from_campaign_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--from-campaign", metavar="DIR", help="fly a row of this campaign folder (with --row)"
+    )
+    parser.add_argument("--row", type=int, metavar="N", help="the row id to fly again")
+
+
 def _link_faults_argument(text: str) -> LinkFaults:
     try:
         return parse_link_faults(text)
@@ -341,7 +438,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="override an autopilot config key",
     )
     off.add_argument("--quiet", action="store_true", help="no progress line")
-    off.set_defaults(func=_cmd_offline)
+    _from_campaign_arguments(off)
+    off.set_defaults(func=_cmd_offline_entry)
     run = sub.add_parser(
         "run",
         help="fly a scenario with the plant and the flight computer "
@@ -392,7 +490,26 @@ def build_parser() -> argparse.ArgumentParser:
         help="the same on the ground-station link",
     )
     run.add_argument("--quiet", action="store_true", help="no progress line")
-    run.set_defaults(func=_cmd_run)
+    _from_campaign_arguments(run)
+    run.set_defaults(func=_cmd_run_entry)
+    camp = sub.add_parser(
+        "campaign",
+        help="fly a campaign (Monte Carlo, grid, worst-case search, tuning) on a Dask cluster",
+    )
+    camp.add_argument("spec", help="campaign spec (configs/campaigns/*.toml)")
+    camp.add_argument("--out", help="campaign folder (default: runs/campaign-<name>-<time>)")
+    camp.add_argument(
+        "--workers", type=int, help="workers of the embedded cluster (default: one per core)"
+    )
+    camp.add_argument(
+        "--scheduler", metavar="tcp://HOST:PORT", help="submit to an existing Dask scheduler"
+    )
+    camp.add_argument(
+        "--resume", action="store_true", help="complete the campaign in --out (finished rows kept)"
+    )
+    camp.add_argument("--batch", type=int, help="runs per task (default: automatic)")
+    camp.add_argument("--quiet", action="store_true", help="no progress line")
+    camp.set_defaults(func=_cmd_campaign)
     return parser
 
 

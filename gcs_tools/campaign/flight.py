@@ -1,0 +1,401 @@
+"""One campaign sample flown offline: the only module that calls the loops.
+
+A *sample* is a plain, JSON-serialisable dict (it is stored with its row, so any row can be
+flown again from the table alone)::
+
+    {"scenario": "paper", "controller": "tsmc", "feedback": "truth", "uncertainty": "on",
+     "plant_config": None, "autopilot_config": None, "sensor_config": None, "seed": None,
+     "params": {"plant.uncertainty.coefficient_amplitude": 0.3, ...}}
+
+:func:`fly_sample` does what ``f16-sitl offline`` does (load the scenario, switch its
+uncertainties, load the autopilot config with the scenario's onboard loading, prepare, fly
+on truth or on sensors and the EKF, the same metrics), with the sample's parameters mapped
+onto the existing mechanisms:
+
+``plant.<dotted key>[i]``
+    an override of ``configs/plant.toml`` (e.g. ``plant.uncertainty.coefficient_amplitude``,
+    ``plant.uncertainty.disturbance_amplitude_nm[1]``); ``[i]`` replaces one element of a
+    list; a number given for a list key sets every element.
+``autopilot.<dotted key>[i]``
+    an override of ``configs/autopilot.toml`` (any gain, e.g. ``autopilot.control.tsmc.k2``).
+``scenario.airspeed_m_s``, ``scenario.altitude_m``, ``scenario.duration_s``
+    the trim condition and length of the scenario.
+``maneuver.alpha_step_deg``, ``maneuver.phi_step_deg``
+    the manoeuvre: every numeric alpha (phi) target of the scenario scaled so that the
+    largest one is this value (the paper's: 10 deg and 50 deg).
+``mismatch.mass_ratio``, ``mismatch.xcg_offset_cbar``
+    the onboard model's loading relative to the plant's: onboard mass = ratio x plant mass,
+    onboard x_cg = plant x_cg + offset (an override of the onboard loading).
+``sensor.seed``
+    the sensor noise seed (EKF feedback).
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+import re
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from autopilot.config import default_config_path as ap_default_config_path
+from autopilot.config import load_autopilot_config
+from gcs_tools.closed_loop import fly, prepare
+from gcs_tools.estimated_loop import fly_estimated
+from gcs_tools.metrics import estimation_metrics
+from gcs_tools.scenario import Scenario, Segment, load_scenario
+from gcs_tools.sitl import run_metrics
+from sitl_plant.config import default_config_path as plant_default_config_path
+from sitl_plant.config import load_plant_config, load_sensor_config
+
+#: Parameter names that are not config keys, with their units.
+NAMED_PARAMETERS = {
+    "scenario.airspeed_m_s": "m/s",
+    "scenario.altitude_m": "m",
+    "scenario.duration_s": "s",
+    "maneuver.alpha_step_deg": "deg",
+    "maneuver.phi_step_deg": "deg",
+    "mismatch.mass_ratio": "-",
+    "mismatch.xcg_offset_cbar": "cbar",
+    "sensor.seed": "-",
+}
+#: Prefixes of config-key parameters.
+CONFIG_PREFIXES = ("plant.", "autopilot.")
+_INDEXED = re.compile(r"^(?P<key>[A-Za-z0-9_.]+)\[(?P<index>[0-9]+)\]$")
+
+#: Scalar metric columns of a row, in order (``_cmd_offline``'s metrics, flattened).
+TRACKING_COLUMNS = (
+    *(f"e1_rms_deg.{a}" for a in ("alpha", "beta", "phi")),
+    *(f"e1_peak_deg.{a}" for a in ("alpha", "beta", "phi")),
+    *(f"e1_final_deg.{a}" for a in ("alpha", "beta", "phi")),
+    *(f"iadu_deg.{s}" for s in ("elevator", "aileron", "rudder")),
+    *(f"max_surface_deg.{s}" for s in ("elevator", "aileron", "rudder")),
+    "min_airspeed_m_s",
+    "sim_s",
+)
+ESTIMATION_COLUMNS = (
+    *(f"estimation_rms_deg.{a}" for a in ("alpha", "beta", "phi", "theta", "psi")),
+    *(f"estimation_rms_rate_deg_s.{a}" for a in ("p", "q", "r")),
+)
+METRIC_COLUMNS = (*TRACKING_COLUMNS, *ESTIMATION_COLUMNS)
+
+
+def parameter_units(name: str) -> str | None:
+    """The units a parameter must be declared with, or None when any text is accepted."""
+    if name in NAMED_PARAMETERS:
+        return NAMED_PARAMETERS[name]
+    key = _INDEXED.sub(r"\g<key>", name)
+    for suffix, units in (
+        ("_rad_s", "rad/s"),
+        ("_m_s", "m/s"),
+        ("_nm", "N m"),
+        ("_deg", "deg"),
+        ("_kg", "kg"),
+        ("_hz", "Hz"),
+        ("_s", "s"),
+    ):
+        if key.endswith(suffix):
+            return units
+    return None
+
+
+def known_parameter(name: str) -> bool:
+    """Whether ``name`` is a parameter this module can map onto a run."""
+    return name in NAMED_PARAMETERS or (
+        name.startswith(CONFIG_PREFIXES) and len(name.split(".", 1)[1]) > 0
+    )
+
+
+def _raw_config(path: str | None, which: str) -> dict[str, Any]:
+    file = (
+        Path(path)
+        if path
+        else (plant_default_config_path("plant.toml") if which == "plant" else ap_default_config_path())
+    )
+    return tomllib.loads(file.read_text())
+
+
+def _lookup(data: dict[str, Any], dotted: str) -> Any:
+    value: Any = data
+    for part in dotted.split("."):
+        value = value.get(part) if isinstance(value, dict) else None
+    return value
+
+
+def _config_overrides(
+    params: dict[str, Any], prefix: str, path: str | None
+) -> dict[str, Any]:
+    """The dotted-key overrides of one config file from the sample's ``prefix`` parameters."""
+    out: dict[str, Any] = {}
+    raw: dict[str, Any] | None = None
+    for name, value in params.items():
+        if not name.startswith(prefix):
+            continue
+        key = name[len(prefix) :]
+        match = _INDEXED.match(key)
+        if raw is None:
+            raw = _raw_config(path, prefix[:-1])
+        if match:
+            key, index = match["key"], int(match["index"])
+            current = out.get(key, copy.deepcopy(_lookup(raw, key)))
+            if not isinstance(current, list) or index >= len(current):
+                raise ValueError(f"'{name}': {key} is not a list with element {index}")
+            current[index] = value
+            out[key] = current
+        else:
+            base = _lookup(raw, key)
+            out[key] = [value] * len(base) if isinstance(base, list) else value
+    return out
+
+
+def _scaled(segments: tuple[Segment, ...], field: str, peak_rad: float) -> tuple[Segment, ...]:
+    values = [getattr(s, field) for s in segments if getattr(s, field) is not None]
+    largest = max((abs(v) for v in values), default=0.0)
+    if largest == 0.0:
+        raise ValueError(f"the scenario has no non-zero {field[:-4]} target to scale")
+    factor = peak_rad / largest
+    return tuple(
+        s
+        if getattr(s, field) is None
+        else dataclasses.replace(s, **{field: getattr(s, field) * factor})
+        for s in segments
+    )
+
+
+def resolve(sample: dict[str, Any]) -> tuple[Scenario, dict[str, Any], dict[str, Any], int | None]:
+    """The scenario, plant overrides, autopilot overrides and sensor seed of a sample.
+
+    Parameters
+    ----------
+    sample : dict
+        A campaign sample (see the module docstring).
+
+    Returns
+    -------
+    tuple
+        ``(scenario, plant_overrides, autopilot_overrides, seed)``.
+    """
+    params: dict[str, Any] = sample.get("params", {})
+    unknown = sorted(p for p in params if not known_parameter(p))
+    if unknown:
+        raise ValueError(f"'{unknown[0]}': not a campaign parameter")
+    scenario = load_scenario(sample["scenario"])
+    if sample.get("uncertainty", "scenario") != "scenario":
+        scenario = scenario.with_uncertainty(sample["uncertainty"] == "on")
+    changes: dict[str, Any] = {}
+    for field in ("airspeed_m_s", "altitude_m", "duration_s"):
+        if f"scenario.{field}" in params:
+            changes[field] = float(params[f"scenario.{field}"])
+    segments = scenario.segments
+    if "maneuver.alpha_step_deg" in params:
+        segments = _scaled(segments, "alpha_rad", math.radians(params["maneuver.alpha_step_deg"]))
+    if "maneuver.phi_step_deg" in params:
+        segments = _scaled(segments, "phi_rad", math.radians(params["maneuver.phi_step_deg"]))
+    if changes or segments is not scenario.segments:
+        scenario = dataclasses.replace(scenario, segments=segments, **changes)
+    plant = _config_overrides(params, "plant.", sample.get("plant_config"))
+    autopilot = _config_overrides(params, "autopilot.", sample.get("autopilot_config"))
+    if "mismatch.mass_ratio" in params or "mismatch.xcg_offset_cbar" in params:
+        loading = load_plant_config(sample.get("plant_config"), plant or None).loadings[
+            scenario.plant_loading
+        ]
+        where = f"onboard_model.loadings.{scenario.autopilot_loading}"
+        if "mismatch.mass_ratio" in params:
+            autopilot[f"{where}.mass_kg"] = loading.mass_kg * float(params["mismatch.mass_ratio"])
+        if "mismatch.xcg_offset_cbar" in params:
+            autopilot[f"{where}.xcg_frac_mac"] = loading.xcg_frac_cbar + float(
+                params["mismatch.xcg_offset_cbar"]
+            )
+    seed = sample.get("seed")
+    if "sensor.seed" in params:
+        seed = int(params["sensor.seed"])
+    return scenario, plant, autopilot, seed
+
+
+def check_sample(sample: dict[str, Any]) -> None:
+    """Load every config of a sample without flying it (raises what a run would raise)."""
+    scenario, plant, autopilot, _ = resolve(sample)
+    load_plant_config(sample.get("plant_config"), plant or None)
+    load_autopilot_config(
+        sample.get("autopilot_config"),
+        overrides={"onboard_model.loading": scenario.autopilot_loading, **autopilot},
+    )
+    if sample["feedback"] == "ekf":
+        load_sensor_config(sample.get("sensor_config"))
+
+
+def fly_sample(sample: dict[str, Any]) -> dict[str, Any]:
+    """Fly one sample as ``f16-sitl offline`` would; its metrics JSON (same keys).
+
+    Parameters
+    ----------
+    sample : dict
+        A campaign sample (see the module docstring).
+
+    Returns
+    -------
+    dict
+        The metrics of ``f16-sitl offline --json``.
+    """
+    scenario, plant_overrides, autopilot_overrides, seed = resolve(sample)
+    controller = "backstepping" if sample["controller"] == "baseline" else sample["controller"]
+    autopilot = load_autopilot_config(
+        sample.get("autopilot_config"),
+        overrides={"onboard_model.loading": scenario.autopilot_loading, **autopilot_overrides},
+    )
+    rate_limits = bool(sample.get("rate_limits", True))
+    setup = prepare(
+        scenario,
+        controller,
+        load_plant_config(sample.get("plant_config"), plant_overrides or None),
+        autopilot,
+        rate_limits=rate_limits,
+    )
+    extra: dict[str, object] = {}
+    if sample["feedback"] == "ekf":
+        sensors = load_sensor_config(sample.get("sensor_config"))
+        seed = sensors.seed if seed is None else seed
+        est = fly_estimated(setup, sensors.params, seed)
+        log = est.loop
+        extra = {
+            "seed": seed,
+            **estimation_metrics(log.time_s, log.truth, est.estimate),
+            "estimator_rejections": est.rejections,
+        }
+    else:
+        log = fly(setup)
+    unc = scenario.coefficient_scaling or scenario.moment_disturbance
+    return {
+        "scenario": scenario.name,
+        "controller": controller,
+        "uncertainty": unc,
+        "rate_limits": rate_limits,
+        "feedback": "ekf" if sample["feedback"] == "ekf" else "truth",
+        **run_metrics(log),
+        **extra,
+    }
+
+
+def flat_metrics(metrics: dict[str, Any]) -> dict[str, float | None]:
+    """The scalar metric columns of a metrics dict (:data:`METRIC_COLUMNS`, None if absent)."""
+    out: dict[str, float | None] = {}
+    for column in METRIC_COLUMNS:
+        value: Any = metrics
+        for part in column.split("."):
+            value = value.get(part) if isinstance(value, dict) else None
+        out[column] = None if value is None else float(value)
+    return out
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | float):
+        return repr(value) if not isinstance(value, float) or math.isfinite(value) else (
+            "inf" if value > 0 else "-inf" if value < 0 else "nan"
+        )
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {value!r} as TOML")
+
+
+def dump_toml(data: dict[str, Any]) -> str:
+    """TOML text of nested tables of numbers, strings, booleans and lists of them."""
+    lines: list[str] = []
+
+    def table(d: dict[str, Any], path: str) -> None:
+        scalars = {k: v for k, v in d.items() if not isinstance(v, dict) and not _tables(v)}
+        if path and scalars:
+            lines.append(f"[{path}]")
+        lines.extend(f"{k} = {_toml_value(v)}" for k, v in scalars.items())
+        for k, v in d.items():
+            if isinstance(v, dict):
+                table(v, f"{path}.{k}" if path else k)
+            elif _tables(v):
+                for item in v:
+                    lines.append(f"[[{path + '.' if path else ''}{k}]]")
+                    lines.extend(f"{ik} = {_toml_value(iv)}" for ik, iv in item.items())
+
+    table(data, "")
+    return "\n".join(lines) + "\n"
+
+
+def _tables(value: Any) -> bool:
+    return isinstance(value, list) and bool(value) and all(isinstance(v, dict) for v in value)
+
+
+def sitl_inputs(sample: dict[str, Any], folder: Path) -> dict[str, Any]:
+    """The inputs of a SITL run of a sample, its derived files written into ``folder``.
+
+    The scenario (trim condition, manoeuvre) and the plant config (with the sample's plant
+    overrides) are written as TOML files, since the plant process reads files; the
+    autopilot overrides become ``KEY=VALUE`` items (``--set``).
+
+    Parameters
+    ----------
+    sample : dict
+        A campaign sample.
+    folder : pathlib.Path
+        Where the derived files go.
+
+    Returns
+    -------
+    dict
+        ``scenario`` (a Scenario whose source is the written file), ``controller``
+        ("tsmc" or "baseline"), ``plant_config`` (path), ``autopilot_sets`` (tuple of
+        ``KEY=VALUE``), ``seed`` (or None).
+    """
+    from sitl_plant.config import apply_overrides
+
+    scenario, plant_overrides, autopilot_overrides, seed = resolve(sample)
+    folder.mkdir(parents=True, exist_ok=True)
+    raw = _raw_config(sample.get("plant_config"), "plant")
+    plant_path = folder / "plant.toml"
+    plant_path.write_text(dump_toml(apply_overrides(raw, plant_overrides, str(plant_path))))
+    load_plant_config(plant_path)  # what the plant process will read, checked here
+
+    def deg(v: float | None) -> Any:
+        return "trim" if v is None else math.degrees(v)
+
+    scenario_path = folder / "scenario.toml"
+    scenario_path.write_text(
+        dump_toml(
+            {
+                "name": scenario.name,
+                "duration_s": scenario.duration_s,
+                "trim": {
+                    "airspeed_m_s": scenario.airspeed_m_s,
+                    "altitude_m": scenario.altitude_m,
+                    "plant_loading": scenario.plant_loading,
+                    "autopilot_loading": scenario.autopilot_loading,
+                },
+                "uncertainty": {
+                    "coefficient_scaling": scenario.coefficient_scaling,
+                    "moment_disturbance": scenario.moment_disturbance,
+                },
+                "segment": [
+                    {
+                        "start_s": s.start_s,
+                        "alpha_deg": deg(s.alpha_rad),
+                        "beta_deg": deg(s.beta_rad),
+                        "phi_deg": deg(s.phi_rad),
+                    }
+                    for s in scenario.segments
+                ],
+            }
+        )
+    )
+    written = dataclasses.replace(scenario, source=str(scenario_path))
+    controller = "baseline" if sample["controller"] in ("backstepping", "baseline") else "tsmc"
+    sets = tuple(f"{k}={_toml_value(v)}" for k, v in autopilot_overrides.items())
+    return {
+        "scenario": written,
+        "controller": controller,
+        "plant_config": plant_path,
+        "autopilot_sets": sets,
+        "seed": seed,
+    }
