@@ -25,6 +25,7 @@ it kept, a scenario it could not fly) or the input is wrong; 2 the vehicle did n
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 import math
 import sys
 import time
@@ -349,6 +350,23 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _campaign_folder(run_dirs: list[str]) -> bool:
+    from gcs_tools.campaign.cli import is_campaign
+
+    return len(run_dirs) == 1 and is_campaign(Path(run_dirs[0]))
+
+
+def _cmd_campaign_report(args: argparse.Namespace) -> int:
+    """The report of a campaign folder (pass rates, maps, worst cases, search)."""
+    from gcs_tools.campaign.report import write_campaign_report
+
+    folder = Path(args.run_dirs[0])
+    out = Path(args.out) if args.out else folder / "report"
+    summary = write_campaign_report(folder, out)
+    print(f"campaign report: {out / 'summary.md'} ({summary['rows']} runs)")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``f16-gcs``.
 
@@ -363,6 +381,8 @@ def main(argv: list[str] | None = None) -> int:
         0 done, 1 refused or bad input, 2 no answer from the vehicle.
     """
     args = _parser().parse_args(argv)
+    if args.subcommand == "report" and _campaign_folder(args.run_dirs):
+        args.run = _cmd_campaign_report
     try:
         return int(args.run(args))
     except LinkTimeout as exc:

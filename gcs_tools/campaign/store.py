@@ -10,6 +10,7 @@ row id, to ``results.parquet``.
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -63,7 +64,7 @@ def read_rows(folder: Path) -> dict[int, dict[str, Any]]:
         files.append(folder / RESULTS)
     files += sorted((folder / PARTS).glob("part-*.parquet")) if (folder / PARTS).is_dir() else []
     rows: dict[int, dict[str, Any]] = {}
-    for file in files:
+    for file in files:  # a part is written to .tmp and renamed: a .parquet is whole
         for record in pq.read_table(file).to_pylist():
             rows.setdefault(int(record["row"]), record)
     return rows
@@ -72,12 +73,15 @@ def read_rows(folder: Path) -> dict[int, dict[str, Any]]:
 class ResultStore:
     """Rows of one campaign folder: the finished ones, and a writer of new ones."""
 
-    def __init__(self, folder: Path, parameters: Sequence[str], flush_every: int = 16) -> None:
+    def __init__(
+        self, folder: Path, parameters: Sequence[str], flush_every: int = 16, flush_s: float = 2.0
+    ) -> None:
         self.folder, self.schema = folder, schema(parameters)
         (folder / PARTS).mkdir(parents=True, exist_ok=True)
         self.rows = read_rows(folder)
         self._pending: list[dict[str, Any]] = []
-        self._flush_every = flush_every
+        self._flush_every, self._flush_s = flush_every, flush_s
+        self._flushed = time.monotonic()
         existing = sorted((folder / PARTS).glob("part-*.parquet"))
         self._next_part = int(existing[-1].stem.split("-")[1]) + 1 if existing else 0
 
@@ -95,7 +99,8 @@ class ResultStore:
             self.rows[row] = record
             self._pending.append(record)
             added += 1
-        if len(self._pending) >= self._flush_every:
+        late = time.monotonic() - self._flushed >= self._flush_s
+        if len(self._pending) >= self._flush_every or (self._pending and late):
             self.flush()
         return added
 
@@ -110,6 +115,7 @@ class ResultStore:
         os.replace(tmp, final)
         self._next_part += 1
         self._pending = []
+        self._flushed = time.monotonic()
 
     def finish(self) -> Path:
         """Write every row, sorted by row id, to ``results.parquet``; its path."""

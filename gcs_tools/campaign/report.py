@@ -1,0 +1,266 @@
+"""``f16-gcs report CAMPAIGN_DIR``: pass rates, envelope maps, sensitivities, worst cases.
+
+Writes ``CAMPAIGN_DIR/report/``: ``summary.md``, ``summary.json`` and PNG figures.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gcs_tools.campaign.store import PARAM_PREFIX, read_rows
+
+Z95 = 1.959963984540054  #: two-sided 95 % normal quantile
+RMS = ("e1_rms_deg.alpha", "e1_rms_deg.beta", "e1_rms_deg.phi")
+
+
+def wilson_interval(passed: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """The Wilson score interval of a pass rate ``passed / n`` (0, 1 if ``n`` is 0)."""
+    if n == 0:
+        return 0.0, 1.0
+    p = passed / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def _pass_rates(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    out = {}
+    for key in sorted({(r["phase"], r["controller"]) for r in rows}):
+        group = [r for r in rows if (r["phase"], r["controller"]) == key]
+        k = sum(bool(r["passed"]) for r in group)
+        low, high = wilson_interval(k, len(group))
+        out[f"{key[0]}/{key[1]}"] = {
+            "runs": len(group),
+            "passed": k,
+            "rate": k / len(group),
+            "wilson95": [low, high],
+            "diverged": sum(bool(r["diverged"]) for r in group),
+            "errors": sum(r["status"] == "error" for r in group),
+        }
+    return out
+
+
+def _plt() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _envelope_map(rows: list[dict[str, Any]], out: Path) -> str | None:
+    xs, ys = PARAM_PREFIX + "scenario.airspeed_m_s", PARAM_PREFIX + "scenario.altitude_m"
+    if not rows or rows[0].get(xs) is None or rows[0].get(ys) is None:
+        return None
+    plt = _plt()
+    controllers = sorted({r["controller"] for r in rows})
+    fig, axes = plt.subplots(1, len(controllers), figsize=(5 * len(controllers), 4), squeeze=False)
+    for ax, c in zip(axes[0], controllers, strict=True):
+        group = [r for r in rows if r["controller"] == c]
+        x = np.array([r[xs] for r in group])
+        y = np.array([r[ys] for r in group]) / 1000.0
+        rms = np.array([r["e1_rms_deg.alpha"] or np.nan for r in group])
+        ok = np.array([bool(r["passed"]) for r in group])
+        sc = ax.scatter(x[ok], y[ok], c=rms[ok], cmap="viridis", marker="o", s=60)
+        ax.scatter(x[~ok], y[~ok], c="red", marker="x", s=60, label="fail/diverged")
+        if ok.any():
+            fig.colorbar(sc, ax=ax, label="alpha RMS, deg")
+        ax.set(title=c, xlabel="airspeed, m/s", ylabel="altitude, km")
+        ax.legend(loc="upper left", fontsize=7)
+    fig.tight_layout()
+    name = "envelope.png"
+    fig.savefig(out / name, dpi=110)
+    plt.close(fig)
+    return name
+
+
+def _sensitivity(rows: list[dict[str, Any]], params: list[str], out: Path) -> str | None:
+    if not params or not rows:
+        return None
+    plt = _plt()
+    fig, axes = plt.subplots(
+        len(RMS), len(params), figsize=(3.2 * len(params), 2.6 * len(RMS)), squeeze=False
+    )
+    for c in sorted({r["controller"] for r in rows}):
+        group = [r for r in rows if r["controller"] == c]
+        for i, metric in enumerate(RMS):
+            for j, p in enumerate(params):
+                x = [r[PARAM_PREFIX + p] for r in group]
+                y = [r[metric] if r[metric] is not None else np.nan for r in group]
+                axes[i][j].plot(x, y, ".", label=c, alpha=0.6)
+                axes[i][j].set(xlabel=p if i == len(RMS) - 1 else "", ylabel=metric if j == 0 else "")
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    name = "sensitivity.png"
+    fig.savefig(out / name, dpi=90)
+    plt.close(fig)
+    return name
+
+
+def _paired(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for phase in sorted({r["phase"] for r in rows}):
+        by = {}
+        for r in rows:
+            if r["phase"] == phase:
+                by[(r["controller"], r["sample_index"])] = r
+        common = sorted(
+            i for c, i in by if c == "tsmc" and ("backstepping", i) in by
+        )
+        if not common:
+            continue
+        entry: dict[str, Any] = {"pairs": len(common)}
+        for metric in RMS:
+            d = np.array(
+                [
+                    (by[("tsmc", i)][metric] or np.nan) - (by[("backstepping", i)][metric] or np.nan)
+                    for i in common
+                ]
+            )
+            d = d[np.isfinite(d)]
+            entry[metric] = (
+                {
+                    "mean_tsmc_minus_baseline": float(d.mean()),
+                    "std": float(d.std(ddof=1)) if len(d) > 1 else 0.0,
+                    "tsmc_better_fraction": float((d < 0).mean()),
+                    "pairs_both_finite": int(len(d)),
+                }
+                if len(d)
+                else None
+            )
+        out[phase] = entry
+    return out
+
+
+def _convergence(meta: dict[str, Any], out: Path) -> str | None:
+    summary = meta.get("summary", {})
+    series = []
+    if summary.get("kind") == "search":
+        series = [("worst-case search", summary.get("convergence", []))]
+    elif summary.get("kind") == "tuning":
+        series = [
+            (f"tuning {c}", v.get("convergence", []))
+            for c, v in summary.get("controllers", {}).items()
+        ]
+    if not any(s for _, s in series):
+        return None
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    for label, hist in series:
+        ax.plot([h["generation"] for h in hist], [h["best"] for h in hist], "o-", label=label)
+    ax.set(xlabel="generation", ylabel="best objective")
+    ax.legend()
+    fig.tight_layout()
+    name = "convergence.png"
+    fig.savefig(out / name, dpi=110)
+    plt.close(fig)
+    return name
+
+
+def write_campaign_report(folder: Path, out: Path | None = None, worst_n: int = 10) -> dict[str, Any]:
+    """Write the report of a campaign folder; its JSON summary."""
+    out = out or folder / "report"
+    out.mkdir(parents=True, exist_ok=True)
+    meta = json.loads((folder / "campaign.json").read_text())
+    rows = [r for _, r in sorted(read_rows(folder).items())]
+    params = sorted(
+        {k[len(PARAM_PREFIX) :] for r in rows for k, v in r.items() if k.startswith(PARAM_PREFIX) and v is not None}
+    )
+    varying = [p for p in params if len({r.get(PARAM_PREFIX + p) for r in rows}) > 1]
+    key = "objective" if any(r["objective"] is not None for r in rows) else "e1_rms_deg.alpha"
+
+    def badness(r: dict[str, Any]) -> float:
+        if r["status"] in ("error", "diverged"):
+            return math.inf
+        return float(r[key]) if r[key] is not None else math.inf
+
+    worst = sorted(rows, key=badness, reverse=True)[:worst_n]
+    figures = {
+        "envelope": _envelope_map(rows, out),
+        "sensitivity": _sensitivity(rows, varying, out),
+        "convergence": _convergence(meta, out),
+    }
+    summary = {
+        "campaign": meta.get("name"),
+        "kind": meta.get("kind"),
+        "version": meta.get("version"),
+        "rows": len(rows),
+        "pass_rates": _pass_rates(rows),
+        "worst_by": key,
+        "worst": [
+            {
+                "row": r["row"],
+                "controller": r["controller"],
+                "phase": r["phase"],
+                "status": r["status"],
+                key: r[key],
+                "params": {p: r.get(PARAM_PREFIX + p) for p in varying},
+                "refly": f"f16-sitl offline --from-campaign {folder} --row {r['row']}",
+            }
+            for r in worst
+        ],
+        "paired": _paired(rows),
+        "search": meta.get("summary"),
+        "figures": {k: v for k, v in figures.items() if v},
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    (out / "summary.md").write_text(_markdown(summary))
+    return summary
+
+
+def _markdown(s: dict[str, Any]) -> str:
+    lines = [f"# Campaign {s['campaign']} ({s['kind']}, {s['rows']} runs, {s['version']})", ""]
+    lines += ["## Pass rate", "", "| phase/controller | runs | passed | rate | 95 % Wilson | diverged | errors |"]
+    lines += ["|---|---|---|---|---|---|---|"]
+    for k, v in s["pass_rates"].items():
+        lo, hi = v["wilson95"]
+        lines.append(
+            f"| {k} | {v['runs']} | {v['passed']} | {v['rate']:.3f} | {lo:.3f}–{hi:.3f} "
+            f"| {v['diverged']} | {v['errors']} |"
+        )
+    lines += ["", f"## Worst cases (by {s['worst_by']})", "", "| row | controller | status | value | re-fly |"]
+    lines += ["|---|---|---|---|---|"]
+    for w in s["worst"]:
+        lines.append(
+            f"| {w['row']} | {w['controller']} | {w['status']} | {w[s['worst_by']]} | `{w['refly']}` |"
+        )
+    if s["paired"]:
+        lines += ["", "## TSMC minus baseline on the same samples (RMS, deg)", ""]
+        for phase, entry in s["paired"].items():
+            lines.append(f"- {phase} ({entry['pairs']} pairs):")
+            for metric in RMS:
+                e = entry.get(metric)
+                if e:
+                    lines.append(
+                        f"  - {metric}: mean {e['mean_tsmc_minus_baseline']:+.3f} ± {e['std']:.3f} "
+                        f"(TSMC better in {100 * e['tsmc_better_fraction']:.0f} %)"
+                    )
+    search = s.get("search") or {}
+    if search.get("kind") == "search" and "monte_carlo" in search:
+        mc = search["monte_carlo"]
+        lines += [
+            "",
+            "## Search against Monte Carlo (same number of runs)",
+            "",
+            f"- search worst objective {search['worst']['objective']:.4g} (row {search['worst']['row']}), "
+            f"Monte Carlo worst {mc['worst']['objective']:.4g} (row {mc['worst']['row']}) over "
+            f"{mc['runs']} runs: the search {'finds' if mc['search_finds_worse'] else 'does not find'} "
+            "a worse case.",
+        ]
+    if search.get("kind") == "tuning":
+        lines += ["", "## Fair tuning", ""]
+        for c, v in search["controllers"].items():
+            lines.append(
+                f"- {c}: gains {v['gains']} ({v['runs']} training runs); held-out mean cost "
+                f"shared {v['test_shared']['mean_cost']:.4g} -> tuned {v['test_tuned']['mean_cost']:.4g}, "
+                f"pass rate {v['test_shared']['pass_rate']:.3f} -> {v['test_tuned']['pass_rate']:.3f}"
+            )
+    lines += ["", "## Figures", ""]
+    lines += [f"![{k}]({v})" for k, v in s["figures"].items()]
+    return "\n".join(lines) + "\n"
