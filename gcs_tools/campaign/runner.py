@@ -122,7 +122,7 @@ def build_row(
 ) -> dict[str, Any]:
     """The table row of one run: its sample, metrics, status and objective."""
     metrics = raw["metrics"]
-    flat = flight.flat_metrics(metrics) if metrics is not None else {}
+    flat = flight.flat_metrics(metrics if metrics is not None else {})
     diverged = bool(metrics["diverged"]) if metrics is not None else False
     error = raw["error"]
     broken = spec.passing.check(flat) if metrics is not None and not diverged else []

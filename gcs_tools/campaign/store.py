@@ -74,7 +74,7 @@ class ResultStore:
     """Rows of one campaign folder: the finished ones, and a writer of new ones."""
 
     def __init__(
-        self, folder: Path, parameters: Sequence[str], flush_every: int = 16, flush_s: float = 2.0
+        self, folder: Path, parameters: Sequence[str], flush_every: int = 16, flush_s: float = 1.0
     ) -> None:
         self.folder, self.schema = folder, schema(parameters)
         (folder / PARTS).mkdir(parents=True, exist_ok=True)
