@@ -25,10 +25,10 @@ it kept, a scenario it could not fly) or the input is wrong; 2 the vehicle did n
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 import math
 import sys
 import time
+from pathlib import Path
 from typing import TextIO
 
 from gcs_tools import commands

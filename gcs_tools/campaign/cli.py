@@ -13,7 +13,13 @@ import time
 from pathlib import Path
 from typing import Any
 
-from gcs_tools.campaign.runner import Engine, Progress, open_client, software_version, warm_up_samples
+from gcs_tools.campaign.runner import (
+    Engine,
+    Progress,
+    open_client,
+    software_version,
+    warm_up_samples,
+)
 from gcs_tools.campaign.search import RUNNERS
 from gcs_tools.campaign.spec import CampaignSpec, load_spec
 from gcs_tools.campaign.store import ResultStore, read_rows
@@ -95,10 +101,14 @@ def run_campaign(
         The summary.
     """
     spec = load_spec(spec_path)
-    folder = Path(out) if out else Path("runs") / f"campaign-{spec.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    folder = (
+        Path(out)
+        if out
+        else Path("runs") / f"campaign-{spec.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    )
     _prepare_folder(spec, folder, resume)
-    from gcs_tools.campaign.sampling import base_sample
     from gcs_tools.campaign.flight import check_sample
+    from gcs_tools.campaign.sampling import base_sample
 
     for c in spec.controllers:  # a bad key fails here, before any worker starts
         check_sample(base_sample(spec, c))

@@ -112,7 +112,11 @@ def _raw_config(path: str | None, which: str) -> dict[str, Any]:
     file = (
         Path(path)
         if path
-        else (plant_default_config_path("plant.toml") if which == "plant" else ap_default_config_path())
+        else (
+            plant_default_config_path("plant.toml")
+            if which == "plant"
+            else ap_default_config_path()
+        )
     )
     return tomllib.loads(file.read_text())
 
@@ -124,9 +128,7 @@ def _lookup(data: dict[str, Any], dotted: str) -> Any:
     return value
 
 
-def _config_overrides(
-    params: dict[str, Any], prefix: str, path: str | None
-) -> dict[str, Any]:
+def _config_overrides(params: dict[str, Any], prefix: str, path: str | None) -> dict[str, Any]:
     """The dotted-key overrides of one config file from the sample's ``prefix`` parameters."""
     out: dict[str, Any] = {}
     raw: dict[str, Any] | None = None
@@ -293,8 +295,10 @@ def _toml_value(value: Any) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, int | float):
-        return repr(value) if not isinstance(value, float) or math.isfinite(value) else (
-            "inf" if value > 0 else "-inf" if value < 0 else "nan"
+        return (
+            repr(value)
+            if not isinstance(value, float) or math.isfinite(value)
+            else ("inf" if value > 0 else "-inf" if value < 0 else "nan")
         )
     if isinstance(value, str):
         return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'

@@ -94,7 +94,9 @@ def _sensitivity(rows: list[dict[str, Any]], params: list[str], out: Path) -> st
                 x = [r[PARAM_PREFIX + p] for r in group]
                 y = [r[metric] if r[metric] is not None else np.nan for r in group]
                 axes[i][j].plot(x, y, ".", label=c, alpha=0.6)
-                axes[i][j].set(xlabel=p if i == len(RMS) - 1 else "", ylabel=metric if j == 0 else "")
+                axes[i][j].set(
+                    xlabel=p if i == len(RMS) - 1 else "", ylabel=metric if j == 0 else ""
+                )
     axes[0][0].legend(fontsize=7)
     fig.tight_layout()
     name = "sensitivity.png"
@@ -105,21 +107,20 @@ def _sensitivity(rows: list[dict[str, Any]], params: list[str], out: Path) -> st
 
 def _paired(rows: list[dict[str, Any]]) -> dict[str, Any]:
     out: dict[str, Any] = {}
-    for phase in sorted({r["phase"] for r in rows}):
+    for phase in sorted({r["phase"] for r in rows} - {"train"}):  # train: many candidates
         by = {}
         for r in rows:
             if r["phase"] == phase:
                 by[(r["controller"], r["sample_index"])] = r
-        common = sorted(
-            i for c, i in by if c == "tsmc" and ("backstepping", i) in by
-        )
+        common = sorted(i for c, i in by if c == "tsmc" and ("backstepping", i) in by)
         if not common:
             continue
         entry: dict[str, Any] = {"pairs": len(common)}
         for metric in RMS:
             d = np.array(
                 [
-                    (by[("tsmc", i)][metric] or np.nan) - (by[("backstepping", i)][metric] or np.nan)
+                    (by[("tsmc", i)][metric] or np.nan)
+                    - (by[("backstepping", i)][metric] or np.nan)
                     for i in common
                 ]
             )
@@ -163,14 +164,21 @@ def _convergence(meta: dict[str, Any], out: Path) -> str | None:
     return name
 
 
-def write_campaign_report(folder: Path, out: Path | None = None, worst_n: int = 10) -> dict[str, Any]:
+def write_campaign_report(
+    folder: Path, out: Path | None = None, worst_n: int = 10
+) -> dict[str, Any]:
     """Write the report of a campaign folder; its JSON summary."""
     out = out or folder / "report"
     out.mkdir(parents=True, exist_ok=True)
     meta = json.loads((folder / "campaign.json").read_text())
     rows = [r for _, r in sorted(read_rows(folder).items())]
     params = sorted(
-        {k[len(PARAM_PREFIX) :] for r in rows for k, v in r.items() if k.startswith(PARAM_PREFIX) and v is not None}
+        {
+            k[len(PARAM_PREFIX) :]
+            for r in rows
+            for k, v in r.items()
+            if k.startswith(PARAM_PREFIX) and v is not None
+        }
     )
     varying = [p for p in params if len({r.get(PARAM_PREFIX + p) for r in rows}) > 1]
     key = "objective" if any(r["objective"] is not None for r in rows) else "e1_rms_deg.alpha"
@@ -216,7 +224,11 @@ def write_campaign_report(folder: Path, out: Path | None = None, worst_n: int = 
 
 def _markdown(s: dict[str, Any]) -> str:
     lines = [f"# Campaign {s['campaign']} ({s['kind']}, {s['rows']} runs, {s['version']})", ""]
-    lines += ["## Pass rate", "", "| phase/controller | runs | passed | rate | 95 % Wilson | diverged | errors |"]
+    lines += [
+        "## Pass rate",
+        "",
+        "| phase/controller | runs | passed | rate | 95 % Wilson | diverged | errors |",
+    ]
     lines += ["|---|---|---|---|---|---|---|"]
     for k, v in s["pass_rates"].items():
         lo, hi = v["wilson95"]
@@ -224,11 +236,17 @@ def _markdown(s: dict[str, Any]) -> str:
             f"| {k} | {v['runs']} | {v['passed']} | {v['rate']:.3f} | {lo:.3f}–{hi:.3f} "
             f"| {v['diverged']} | {v['errors']} |"
         )
-    lines += ["", f"## Worst cases (by {s['worst_by']})", "", "| row | controller | status | value | re-fly |"]
+    lines += [
+        "",
+        f"## Worst cases (by {s['worst_by']})",
+        "",
+        "| row | controller | status | value | re-fly |",
+    ]
     lines += ["|---|---|---|---|---|"]
     for w in s["worst"]:
         lines.append(
-            f"| {w['row']} | {w['controller']} | {w['status']} | {w[s['worst_by']]} | `{w['refly']}` |"
+            f"| {w['row']} | {w['controller']} | {w['status']} | {w[s['worst_by']]} "
+            f"| `{w['refly']}` |"
         )
     if s["paired"]:
         lines += ["", "## TSMC minus baseline on the same samples (RMS, deg)", ""]
@@ -248,9 +266,11 @@ def _markdown(s: dict[str, Any]) -> str:
             "",
             "## Search against Monte Carlo (same number of runs)",
             "",
-            f"- search worst objective {search['worst']['objective']:.4g} (row {search['worst']['row']}), "
+            f"- search worst objective {search['worst']['objective']:.4g} "
+            f"(row {search['worst']['row']}), "
             f"Monte Carlo worst {mc['worst']['objective']:.4g} (row {mc['worst']['row']}) over "
-            f"{mc['runs']} runs: the search {'finds' if mc['search_finds_worse'] else 'does not find'} "
+            f"{mc['runs']} runs: the search "
+            f"{'finds' if mc['search_finds_worse'] else 'does not find'} "
             "a worse case.",
         ]
     if search.get("kind") == "tuning":
@@ -258,8 +278,9 @@ def _markdown(s: dict[str, Any]) -> str:
         for c, v in search["controllers"].items():
             lines.append(
                 f"- {c}: gains {v['gains']} ({v['runs']} training runs); held-out mean cost "
-                f"shared {v['test_shared']['mean_cost']:.4g} -> tuned {v['test_tuned']['mean_cost']:.4g}, "
-                f"pass rate {v['test_shared']['pass_rate']:.3f} -> {v['test_tuned']['pass_rate']:.3f}"
+                f"shared {v['test_shared']['mean_cost']:.4g} -> "
+                f"tuned {v['test_tuned']['mean_cost']:.4g}, pass rate "
+                f"{v['test_shared']['pass_rate']:.3f} -> {v['test_tuned']['pass_rate']:.3f}"
             )
     lines += ["", "## Figures", ""]
     lines += [f"![{k}]({v})" for k, v in s["figures"].items()]

@@ -66,7 +66,9 @@ def grid(dims: Sequence[Dimension]) -> list[dict[str, Any]]:
     for dim in dims:
         values = np.linspace(dim.low, dim.high, dim.levels or 1)
         axes.append([int(round(v)) if dim.integer else float(v) for v in values])
-    return [dict(zip((d.name for d in dims), combo, strict=True)) for combo in itertools.product(*axes)]
+    return [
+        dict(zip((d.name for d in dims), combo, strict=True)) for combo in itertools.product(*axes)
+    ]
 
 
 def draw(dims: Sequence[Dimension], method: str, n: int, seed: int) -> list[dict[str, Any]]:
@@ -116,5 +118,7 @@ def plan_samples(spec: CampaignSpec) -> list[dict[str, Any]]:
     runs = []
     for i, v in enumerate(values):
         for j, controller in enumerate(spec.controllers):
-            runs.append(make_sample(spec, controller, v, i * len(spec.controllers) + j, i, "sample"))
+            runs.append(
+                make_sample(spec, controller, v, i * len(spec.controllers) + j, i, "sample")
+            )
     return runs

@@ -39,9 +39,7 @@ class _RowCounter:
 
 
 def _values(dims: Iterable[Dimension], x: np.ndarray) -> dict[str, Any]:
-    return {
-        d.name: int(round(v)) if d.integer else float(v) for d, v in zip(dims, x, strict=True)
-    }
+    return {d.name: int(round(v)) if d.integer else float(v) for d, v in zip(dims, x, strict=True)}
 
 
 def _evolve(
@@ -149,7 +147,10 @@ def run_tuning(engine: Engine, spec: CampaignSpec) -> dict[str, Any]:
         spent = [0]
 
         def costs(
-            population: list[np.ndarray], gains: list[Any] = gains, controller: str = controller
+            population: list[np.ndarray],
+            gains: list[Any] = gains,
+            controller: str = controller,
+            spent: list[int] = spent,
         ) -> list[float]:
             samples = []
             for x in population:

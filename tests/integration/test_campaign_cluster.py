@@ -144,8 +144,11 @@ def _check_table(out: Path, n_rows: int = N_ROWS) -> list[dict]:
     table = pq.read_table(out / "results.parquet").to_pylist()
     assert [r["row"] for r in table] == list(range(n_rows))  # every row, exactly once
     assert all(r["status"] in ("pass", "fail") for r in table), [r["error"] for r in table]
-    parts = [r["row"] for p in sorted((out / "parts").glob("*.parquet")) for r in
-             pq.read_table(p).to_pylist()]
+    parts = [
+        r["row"]
+        for p in sorted((out / "parts").glob("*.parquet"))
+        for r in pq.read_table(p).to_pylist()
+    ]
     assert sorted(parts) == list(range(n_rows))  # written once, none counted twice
     return table
 
@@ -174,9 +177,7 @@ def test_a_killed_worker_loses_no_row_and_counts_none_twice(cluster, tmp_path):
     from distributed import Client
 
     with Client(address, timeout=60) as client:
-        victim = next(
-            a for a, w in client.scheduler_info()["workers"].items() if w["name"] == "w0"
-        )
+        victim = next(a for a, w in client.scheduler_info()["workers"].items() if w["name"] == "w0")
         _wait("a run on w0", lambda: bool(client.processing().get(victim)))
         procs[1].send_signal(signal.SIGKILL)
     _, err = campaign.communicate(timeout=600)
@@ -189,8 +190,16 @@ def test_a_killed_worker_loses_no_row_and_counts_none_twice(cluster, tmp_path):
     # AND f16-sitl offline --from-campaign prints the same metrics
     reflown = tmp_path / "row5.json"
     subprocess.run(
-        [str(BIN / "f16-sitl"), "offline", "--from-campaign", str(out), "--row", "5",
-         "--json", str(reflown)],
+        [
+            str(BIN / "f16-sitl"),
+            "offline",
+            "--from-campaign",
+            str(out),
+            "--row",
+            "5",
+            "--json",
+            str(reflown),
+        ],
         check=True,
         capture_output=True,
     )
@@ -205,7 +214,9 @@ def test_resume_after_kill_9_completes_the_table(cluster, tmp_path):
     spec, out = tmp_path / "cluster.toml", tmp_path / "campaign"
     spec.write_text(SPEC.replace("n = 8", "n = 16"))
     first = subprocess.Popen(
-        _campaign(spec, out, address), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        _campaign(spec, out, address),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
         start_new_session=True,
     )
     _wait("the first part file", lambda: any((out / "parts").glob("part-*.parquet")))

@@ -1,0 +1,98 @@
+"""Campaign throughput: paper-scenario runs per hour on an embedded Dask cluster.
+
+Truth and EKF feedback, 1 and 2 workers, the scaling ratio and the Dask overhead (the
+share of worker time not spent flying), in one run, each goal printed beside its figure::
+
+    python benchmarks/campaign_throughput.py [--truth-runs 40] [--ekf-runs 8] [--duration-s 20]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from distributed import as_completed
+
+from gcs_tools.campaign.runner import batch_size, fly_batch, open_client
+
+GOAL_TRUTH_2W = 40_000.0  #: truth runs per hour with 2 workers
+GOAL_SCALING = 1.8  #: 1 -> 2 workers
+GOAL_OVERHEAD = 0.05  #: Dask share of the work
+
+
+def _sample(feedback: str, controller: str, row: int, duration_s: float) -> dict:
+    return {
+        "scenario": "paper",
+        "controller": controller,
+        "feedback": feedback,
+        "uncertainty": "on",
+        "plant_config": None,
+        "autopilot_config": None,
+        "sensor_config": None,
+        "seed": None,
+        "rate_limits": True,
+        "params": {"scenario.duration_s": duration_s},
+        "row": row,
+        "sample_index": row,
+        "phase": "bench",
+        "candidate": None,
+    }
+
+
+def measure(feedback: str, workers: int, runs: int, duration_s: float) -> dict[str, float]:
+    """Runs per hour and overhead of ``runs`` runs on ``workers`` warm workers."""
+    samples = [
+        _sample(feedback, ("tsmc", "backstepping")[i % 2], i, duration_s) for i in range(runs)
+    ]
+    warm = [_sample(feedback, c, -1, 0.1) for c in ("tsmc", "backstepping")]
+    with open_client(workers, None, warm) as client:
+        size = batch_size(runs, workers)
+        batches = [samples[i : i + size] for i in range(0, runs, size)]
+        t0 = time.perf_counter()
+        futures = [client.submit(fly_batch, b, pure=False) for b in batches]
+        flown = 0.0
+        for future in as_completed(futures):
+            flown += sum(r["task_s"] for r in future.result())
+        wall = time.perf_counter() - t0
+    return {
+        "runs_per_hour": runs / wall * 3600.0,
+        "overhead": 1.0 - flown / (wall * workers),
+        "wall_s": wall,
+        "batch": size,
+    }
+
+
+def main() -> None:
+    """Measure and print."""
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--truth-runs", type=int, default=40)
+    parser.add_argument("--ekf-runs", type=int, default=8)
+    parser.add_argument("--duration-s", type=float, default=20.0)
+    args = parser.parse_args()
+    results = {}
+    for feedback, runs in (("truth", args.truth_runs), ("ekf", args.ekf_runs)):
+        for workers in (1, 2):
+            r = measure(feedback, workers, runs, args.duration_s)
+            results[feedback, workers] = r
+            print(
+                f"{feedback:5s} {workers} worker(s): {r['runs_per_hour']:9.0f} runs/h "
+                f"({runs} runs in {r['wall_s']:.1f} s, batch {r['batch']}), "
+                f"Dask overhead {100 * r['overhead']:.1f} %",
+                flush=True,
+            )
+    print(f"paper scenario, {args.duration_s:g} s simulated per run")
+    for feedback in ("truth", "ekf"):
+        one, two = results[feedback, 1], results[feedback, 2]
+        ratio = two["runs_per_hour"] / one["runs_per_hour"]
+        overhead = max(one["overhead"], two["overhead"])
+        goal = f" (goal >= {GOAL_TRUTH_2W:.0f})" if feedback == "truth" else " (no goal)"
+        print(f"{feedback}: 2 workers {two['runs_per_hour']:.0f} runs/h{goal}")
+        print(f"{feedback}: scaling 1 -> 2 workers {ratio:.2f}x (goal >= {GOAL_SCALING})")
+        print(
+            f"{feedback}: Dask overhead {100 * overhead:.1f} % "
+            f"(goal <= {100 * GOAL_OVERHEAD:.0f} %)"
+        )
+
+
+if __name__ == "__main__":
+    main()
