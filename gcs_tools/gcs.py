@@ -28,6 +28,7 @@ import argparse
 import math
 import sys
 import time
+from pathlib import Path
 from typing import TextIO
 
 from gcs_tools import commands
@@ -350,6 +351,23 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _campaign_folder(run_dirs: list[str]) -> bool:
+    from gcs_tools.campaign.cli import is_campaign
+
+    return len(run_dirs) == 1 and is_campaign(Path(run_dirs[0]))
+
+
+def _cmd_campaign_report(args: argparse.Namespace) -> int:
+    """The report of a campaign folder (pass rates, maps, worst cases, search)."""
+    from gcs_tools.campaign.report import write_campaign_report
+
+    folder = Path(args.run_dirs[0])
+    out = Path(args.out) if args.out else folder / "report"
+    summary = write_campaign_report(folder, out)
+    print(f"campaign report: {out / 'summary.md'} ({summary['rows']} runs)")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``f16-gcs``.
 
@@ -364,6 +382,8 @@ def main(argv: list[str] | None = None) -> int:
         0 done, 1 refused or bad input, 2 no answer from the vehicle.
     """
     args = _parser().parse_args(argv)
+    if args.subcommand == "report" and _campaign_folder(args.run_dirs):
+        args.run = _cmd_campaign_report
     try:
         return int(args.run(args))
     except LinkTimeout as exc:
