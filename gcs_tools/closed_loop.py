@@ -40,6 +40,7 @@ from autopilot.flight.step import (
 )
 from autopilot.flight.targets import TargetSchedule
 from autopilot.messages import AttitudeTarget, StateEstimate
+from gcs_tools.metrics import tracking_metrics
 from gcs_tools.scenario import Scenario
 from sitl_plant.config import PlantConfig, build_model
 from sitl_plant.dynamics.integrate import advance_packed
@@ -48,6 +49,7 @@ from sitl_plant.simulation.model import PlantModel, compute_outputs
 from sitl_plant.trim.solver import TrimRequest, TrimResult, trim
 
 __all__ = [
+    "run_metrics",
     "CONTROLLERS",
     "LOG_TRUTH",
     "LoopLog",
@@ -381,3 +383,12 @@ def _warm_up(
     frame = truth_estimate(compute_outputs(aircraft, command, setup.plant))
     fly_frame(state, schedule, frame, law, (aircraft.surfaces_rad, command.throttle_frac))
     advance_plant(aircraft, command, 0.0, 1, setup.plant)
+
+
+def run_metrics(log: LoopLog) -> dict[str, object]:
+    """The metrics JSON of a closed-loop log, with the wall time."""
+    metrics = tracking_metrics(
+        log.time_s, log.e1_rad, log.command_rad, log.surface_rad, log.truth[:, 8], log.diverged
+    )
+    metrics["wall_s"] = log.wall_s
+    return metrics

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from autopilot.config import load_autopilot_config
-from gcs_tools.closed_loop import CONTROLLERS, LoopLog, fly, prepare
+from gcs_tools.closed_loop import CONTROLLERS, fly, prepare, run_metrics
 from gcs_tools.estimated_loop import fly_estimated
 from gcs_tools.link import LinkTimeout
 from gcs_tools.link_faults import LinkFaults, LinkFaultsError, parse_link_faults
@@ -45,15 +45,6 @@ def controller_name(name: str) -> str:
         print(f"f16-sitl: --controller {BASELINE_ALIAS} is an alias of baseline", file=sys.stderr)
         return "baseline"
     return name
-
-
-def run_metrics(log: LoopLog) -> dict[str, object]:
-    """The metrics JSON of a closed-loop log, with the wall time."""
-    metrics = tracking_metrics(
-        log.time_s, log.e1_rad, log.command_rad, log.surface_rad, log.truth[:, 8], log.diverged
-    )
-    metrics["wall_s"] = log.wall_s
-    return metrics
 
 
 def _progress(duration_s: float):

@@ -42,13 +42,13 @@ from typing import Any
 
 from autopilot.config import default_config_path as ap_default_config_path
 from autopilot.config import load_autopilot_config
-from gcs_tools.closed_loop import fly, prepare
+from gcs_tools.closed_loop import fly, prepare, run_metrics
 from gcs_tools.estimated_loop import fly_estimated
 from gcs_tools.metrics import estimation_metrics
 from gcs_tools.scenario import Scenario, Segment, load_scenario
-from gcs_tools.sitl import run_metrics
 from sitl_plant.config import default_config_path as plant_default_config_path
-from sitl_plant.config import load_plant_config, load_sensor_config
+from sitl_plant.config import load_plant_config
+from sitl_plant.sensor_config import load_sensor_config
 
 #: Parameter names that are not config keys, with their units.
 NAMED_PARAMETERS = {

@@ -11,12 +11,11 @@ import numpy as np
 import pytest
 
 from autopilot.config import load_autopilot_config
-from gcs_tools.closed_loop import fly, prepare
+from gcs_tools.closed_loop import fly, prepare, run_metrics
 from gcs_tools.estimated_loop import fly_estimated
 from gcs_tools.metrics import AXES, estimation_metrics
 from gcs_tools.scenario import load_scenario
 from gcs_tools.sitl import main as sitl_main
-from gcs_tools.sitl import run_metrics
 from sitl_plant.config import load_plant_config
 from sitl_plant.sensor_config import load_sensor_config
 
