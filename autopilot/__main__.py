@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from autopilot.config import ConfigError, flight_law, load_autopilot_config, parse_overrides
-from autopilot.control import types as ct
+from autopilot.control import layout as ct
 from autopilot.flight.step import initial_flight_state
 from autopilot.runtime.flight_computer import FlightComputer, LinkSettings, warm_up_kernels
 

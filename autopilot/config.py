@@ -26,7 +26,7 @@ import numpy as np
 
 from autopilot.control.actuator_model import ActuatorModelParams
 from autopilot.control.tracking_differentiator import substep_ratio
-from autopilot.control.types import (
+from autopilot.control.gains import (
     SURFACE_AXES,
     BaselineGains,
     CommandFilterGains,

@@ -18,7 +18,7 @@ import numpy as np
 
 from autopilot.config import AutopilotConfig
 from autopilot.control import attitude_controller, baseline_backstepping
-from autopilot.control import types as ct
+from autopilot.control import layout as ct
 from autopilot.control.actuator_model import ActuatorModelParams, actuator_kernel
 from gcs_tools.scenario import Scenario
 from sitl_plant.config import PlantConfig, build_model
@@ -72,7 +72,7 @@ class LoopLog:
     y_c_rad: np.ndarray  #: (n, 3) filtered command y_c
     command_rad: np.ndarray  #: (n, 3) surface commands (elevator, aileron, rudder)
     surface_rad: np.ndarray  #: (n, 3) actual plant surfaces
-    diagnostics: np.ndarray  #: (n, N_OUTPUT) controller output vectors (layout ct.OUT_*)
+    diagnostics: np.ndarray  #: (n, N_OUTPUT) controller output vectors (layout.ControlOutput)
     diverged: bool  #: the run left the envelope or went non-finite
     wall_s: float  #: wall time of the loop, s
 
@@ -228,7 +228,7 @@ def fly(setup: LoopSetup, progress: Callable[[float], None] | None = None) -> Lo
         if state_vec is None:
             state_vec = init_kernel(inp, gains, model_vec, coef)
         state_vec, out = step_kernel(state_vec, inp, dt_c, gains, model_vec, coef)
-        u[0:3] = out[ct.OUT_CMD]
+        u[0:3] = ct.output_view(out).command
         log_t[k], log_tgt[k], log_out[k] = t_s, inp[ct.IN_TARGET], out
         log_truth[k] = y[_TRUTH_IDX]
         log_cmd[k], log_surf[k] = u[0:3], x[sl.ELEVATOR : sl.RUDDER + 1]
@@ -244,7 +244,7 @@ def fly(setup: LoopSetup, progress: Callable[[float], None] | None = None) -> Lo
         log_t[:m],
         log_truth[:m],
         log_tgt[:m],
-        log_out[:m, ct.OUT_YC],
+        ct.output_view(log_out[:m]).y_c,
         log_cmd[:m],
         log_surf[:m],
         log_out[:m],

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from autopilot.config import flight_law
-from autopilot.control import types as ct
+from autopilot.control import layout as ct
 from autopilot.flight.step import FlightState, fly_frame, initial_flight_state
 from autopilot.flight.targets import TargetSchedule, schedule_target
 from autopilot.mavlink import codec as fc_codec
@@ -162,7 +162,7 @@ def fly_estimated(
         t,
         rec["truth"][:m],
         rec["target"][:m],
-        rec["out"][:m, ct.OUT_YC],
+        ct.output_view(rec["out"][:m]).y_c,
         rec["cmd"][:m],
         rec["surf"][:m],
         rec["out"][:m],

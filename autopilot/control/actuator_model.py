@@ -23,15 +23,9 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from autopilot.control.types import (
-    SURFACE_AXES,
-    FieldError,
-    FloatArray,
-    Interval,
-    SurfaceLimits,
-    check_elements,
-    check_range,
-)
+from autopilot.control.gains import SURFACE_AXES, SurfaceLimits
+from autopilot.control.layout import FloatArray
+from autopilot.errors import FieldError, Interval, check_elements, check_range
 
 
 @dataclass(frozen=True, slots=True)
@@ -121,32 +115,3 @@ def actuator_kernel(
         c = min(max(cmd[i], -lim), lim)
         out[i] = min(max(_lag_one(delta[i], c, dt_s, packed[0], packed[4 + i]), -lim), lim)
     return out
-
-
-def step(
-    deflection_rad: FloatArray, command_rad: FloatArray, dt_s: float, params: ActuatorModelParams
-) -> FloatArray:
-    """Advance the onboard actuator model by ``dt_s``.
-
-    Parameters
-    ----------
-    deflection_rad : numpy.ndarray
-        (3,) modelled actual deflections [elevator, aileron, rudder], rad.
-    command_rad : numpy.ndarray
-        (3,) surface commands held over the step, rad.
-    dt_s : float
-        Step, s.
-    params : ActuatorModelParams
-        Lag, position and rate limits.
-
-    Returns
-    -------
-    numpy.ndarray
-        (3,) new modelled deflections, rad.
-    """
-    return actuator_kernel(
-        np.asarray(deflection_rad, dtype=np.float64),
-        np.asarray(command_rad, dtype=np.float64),
-        dt_s,
-        params.packed,
-    )

@@ -25,27 +25,11 @@ systems", IEEE/ASME Trans. Mechatronics 9(4), 2004.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numba
 import numpy as np
 
-from autopilot.control.types import FloatArray
-
-
-@dataclass(frozen=True, slots=True)
-class NdoState:
-    """Observer internal state ``z`` ((3,), unit of the channel's rate x')."""
-
-    z: FloatArray  #: (3,) internal state
-
-
-@dataclass(frozen=True, slots=True)
-class NdoOutput:
-    """Disturbance estimate at the start of the step."""
-
-    m_hat: FloatArray  #: (3,) estimate of M, unit of x'
-    gain_1_s: FloatArray  #: (3,) L(x) used in the step, 1/s
+from autopilot.control.layout import ST_Z1, ST_Z2, FloatArray
 
 
 @numba.njit(cache=True)
@@ -89,52 +73,51 @@ def ndo_kernel(
     return z_new, m_hat, gain
 
 
-def initial_state(x: FloatArray, c: float, m_hat0: FloatArray | None = None) -> NdoState:
-    """Return the state whose estimate at ``x`` is ``m_hat0`` (default 0).
+#: The one signature :func:`retune_observers` is compiled for, eagerly at import: a call
+#: from Python with any other types is refused instead of compiling in flight.
+RETUNE_SIGNATURE = "float64[::1](float64[::1], float64[::1], float64[::1], float64, float64, float64, float64)"
+
+
+@numba.njit(RETUNE_SIGNATURE, cache=True)
+def retune_observers(
+    controller: FloatArray,
+    x1: FloatArray,
+    x2: FloatArray,
+    c1_old: float,
+    c1_new: float,
+    c2_old: float,
+    c2_new: float,
+) -> FloatArray:
+    """The controller state for flying on with new observer gain scales (bumpless).
+
+    Each observer reads ``M_hat = z + p(x)`` with ``p = c (x + x^3/3)``, so a new gain
+    scale ``c`` would move the estimate at once by ``(c_new - c_old)(x + x^3/3)``. Shifting
+    ``z`` by ``p_old(x) - p_new(x)`` keeps ``M_hat`` where it was at the state ``x`` of the
+    last control input; from there the observer converges at its new rate. An observer
+    whose scale is unchanged, or whose ``x`` is not finite (no input to hold the estimate
+    at), is left as it is.
 
     Parameters
     ----------
-    x : numpy.ndarray
-        (3,) channel state at start.
-    c : float
-        Gain scale, 1/s.
-    m_hat0 : numpy.ndarray, optional
-        (3,) initial estimate, unit of x'.
+    controller : numpy.ndarray
+        Controller state vector (``layout.ControlState``), not modified.
+    x1, x2 : numpy.ndarray
+        (3,) the last input's [alpha, beta, phi] (rad) and [p, q, r] (rad/s).
+    c1_old, c1_new, c2_old, c2_new : float
+        Outer and inner gain scales before and after, 1/s.
 
     Returns
     -------
-    NdoState
-        ``z = m_hat0 - p(x)``.
+    numpy.ndarray
+        The new controller state vector (a copy).
     """
-    p, _ = observer_shape(np.asarray(x, dtype=np.float64), c)
-    m0 = np.zeros(3) if m_hat0 is None else np.asarray(m_hat0, dtype=np.float64)
-    return NdoState(m0 - p)
-
-
-def step(
-    state: NdoState, x: FloatArray, known_rate: FloatArray, dt_s: float, c: float
-) -> tuple[NdoState, NdoOutput]:
-    """Advance one observer by ``dt_s``.
-
-    Parameters
-    ----------
-    state : NdoState
-        Current internal state.
-    x : numpy.ndarray
-        (3,) channel state.
-    known_rate : numpy.ndarray
-        (3,) known part of x' (model prediction with the ACTUAL input).
-    dt_s : float
-        Step, s.
-    c : float
-        Gain scale, 1/s (2 for the outer loop, 5 for the inner loop in the paper).
-
-    Returns
-    -------
-    tuple
-        New state and the estimate read at the start of the step.
-    """
-    z_new, m_hat, gain = ndo_kernel(
-        state.z, np.asarray(x, dtype=np.float64), np.asarray(known_rate, dtype=np.float64), dt_s, c
-    )
-    return NdoState(z_new), NdoOutput(m_hat, gain)
+    new = controller.copy()
+    if c1_old != c1_new and np.isfinite(x1).all():
+        p_old, _ = observer_shape(x1, c1_old)
+        p_new, _ = observer_shape(x1, c1_new)
+        new[ST_Z1] = controller[ST_Z1] + (p_old - p_new)
+    if c2_old != c2_new and np.isfinite(x2).all():
+        p_old, _ = observer_shape(x2, c2_old)
+        p_new, _ = observer_shape(x2, c2_new)
+        new[ST_Z2] = controller[ST_Z2] + (p_old - p_new)
+    return new

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from autopilot.control.types import FloatArray
+from autopilot.control.layout import FloatArray
 
 
 @numba.njit(cache=True)

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from autopilot.control.types import FloatArray
+from autopilot.control.layout import FloatArray
 
 #: Moment reference of the Morelli fit, fraction of c-bar.
 MORELLI_XCG_REF: float = 0.35

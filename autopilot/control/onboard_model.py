@@ -29,59 +29,25 @@ M1 and absorbed by the outer observer.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numba
 import numpy as np
 
+from autopilot.control.layout import (
+    ControlInput,
+    FloatArray,
+    OnboardModel,
+    input_record,
+    model_record,
+)
 from autopilot.control.linalg3 import matmul3, matvec3
 from autopilot.control.morelli import compute_coefficients
-from autopilot.control.types import (
-    IN_AIRSPEED,
-    IN_ALPHA,
-    IN_BETA,
-    IN_P,
-    IN_PHI,
-    IN_Q,
-    IN_QBAR,
-    IN_R,
-    IN_SURFACE,
-    IN_THETA,
-    IN_THROTTLE,
-    MD_B,
-    MD_CBAR,
-    MD_G,
-    MD_HENG,
-    MD_IXX,
-    MD_IXZ,
-    MD_IYY,
-    MD_IZZ,
-    MD_MASS,
-    MD_S,
-    MD_THRUST_PER_THROTTLE,
-    MD_XCG,
-    ControllerInput,
-    FloatArray,
-    OnboardModelParams,
-)
-
-
-@dataclass(frozen=True, slots=True)
-class OnboardModelTerms:
-    """The terms of eq. (1) at one flight condition."""
-
-    f1_rad_s: FloatArray  #: (3,) drift of [alpha, beta, phi], rad/s
-    g1: FloatArray  #: (3, 3) kinematic matrix, dimensionless (rad/s per rad/s)
-    f2_rad_s2: FloatArray  #: (3,) drift of [p, q, r], rad/s^2
-    g2_rad_s2_per_rad: FloatArray  #: (3, 3) control matrix, columns [de, da, dr]
-    f3_rad_s: FloatArray  #: (2,) [theta', psi'], rad/s
-    surface_force_term_rad_s: FloatArray  #: (3,) h(x1) u, part of M1, rad/s
 
 
 @numba.njit(cache=True)
-def inverse_inertia(model: FloatArray) -> FloatArray:
+def inverse_inertia(m: OnboardModel) -> FloatArray:
     """Return ``J^-1`` for ``J = [[Ixx, 0, -Ixz], [0, Iyy, 0], [-Ixz, 0, Izz]]``, 1/(kg m^2)."""
-    ixx, iyy, izz, ixz = model[MD_IXX], model[MD_IYY], model[MD_IZZ], model[MD_IXZ]
+    ixx, iyy, izz, ixz = m.ixx_kg_m2, m.iyy_kg_m2, m.izz_kg_m2, m.ixz_kg_m2
     gam = ixx * izz - ixz * ixz
     jinv = np.zeros((3, 3))
     jinv[0, 0], jinv[0, 2] = izz / gam, ixz / gam
@@ -103,10 +69,10 @@ def compute_kinematic_matrix(alpha: float, beta: float, phi: float, theta: float
 
 
 @numba.njit(cache=True)
-def _wind_angle_rates(inp: FloatArray, acc_b: FloatArray) -> tuple[float, float]:
+def _wind_angle_rates(i: ControlInput, acc_b: FloatArray) -> tuple[float, float]:
     """Return alpha', beta' (rad/s) produced by a body specific-force-plus-gravity acc_b."""
-    v = inp[IN_AIRSPEED]
-    alpha, beta = inp[IN_ALPHA], inp[IN_BETA]
+    v = i.airspeed
+    alpha, beta = i.x1[0], i.x1[1]
     ub = v * math.cos(alpha) * math.cos(beta)
     vb = v * math.sin(beta)
     wb = v * math.sin(alpha) * math.cos(beta)
@@ -119,17 +85,17 @@ def _wind_angle_rates(inp: FloatArray, acc_b: FloatArray) -> tuple[float, float]
 
 @numba.njit(cache=True)
 def compute_model_terms(
-    inp: FloatArray, model: FloatArray, coef: FloatArray
+    i: ControlInput, m: OnboardModel, coef: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """Evaluate f1, g1, f2, g2, f3 and h(x1) u of eq. (1).
 
     Parameters
     ----------
-    inp : numpy.ndarray
-        (N_INPUT,) controller input vector, layout ``IN_*`` of ``types.py`` (angles rad,
-        rates rad/s, airspeed m/s, q-bar Pa, throttle 0..1, ACTUAL surfaces rad).
-    model : numpy.ndarray
-        (N_MODEL,) ``OnboardModelParams.packed`` (SI).
+    i : ControlInput
+        Controller input (angles rad, rates rad/s, airspeed m/s, q-bar Pa, throttle 0..1,
+        ACTUAL surfaces rad).
+    m : OnboardModel
+        Mass properties, geometry and engine estimate (SI).
     coef : numpy.ndarray
         (19, 10) Morelli coefficient matrix.
 
@@ -142,17 +108,18 @@ def compute_model_terms(
     ----------
     Paper eq. (1); Stevens & Lewis force, moment and kinematic equations (model.md §4).
     """
-    alpha, beta, phi, theta = inp[IN_ALPHA], inp[IN_BETA], inp[IN_PHI], inp[IN_THETA]
-    p, q, r = inp[IN_P], inp[IN_Q], inp[IN_R]
-    v, qbar = inp[IN_AIRSPEED], inp[IN_QBAR]
-    span, chord, area = model[MD_B], model[MD_CBAR], model[MD_S]
-    mass = model[MD_MASS]
+    alpha, beta, phi, theta = i.x1[0], i.x1[1], i.x1[2], i.theta
+    p, q, r = i.x2[0], i.x2[1], i.x2[2]
+    v, qbar = i.airspeed, i.qbar
+    span, chord, area = m.span_m, m.chord_m, m.wing_area_m2
+    mass = m.mass_kg
     angles = np.array([alpha, beta])
     rates_hat = np.array([p * span / (2.0 * v), q * chord / (2.0 * v), r * span / (2.0 * v)])
-    surf = inp[IN_SURFACE].copy()
-    cfu, dcdu = compute_coefficients(coef, angles, surf, rates_hat, model[MD_XCG], chord / span)
-    cf0, _ = compute_coefficients(coef, angles, np.zeros(3), rates_hat, model[MD_XCG], chord / span)
-    g = model[MD_G]
+    surf = i.surfaces.copy()
+    xcg = m.xcg_frac_mac
+    cfu, dcdu = compute_coefficients(coef, angles, surf, rates_hat, xcg, chord / span)
+    cf0, _ = compute_coefficients(coef, angles, np.zeros(3), rates_hat, xcg, chord / span)
+    g = m.gravity_m_s2
     grav_b = np.array(
         [
             -g * math.sin(theta),
@@ -162,11 +129,11 @@ def compute_model_terms(
     )
     qs_m = qbar * area / mass
     acc0 = qs_m * cf0[0:3] + grav_b
-    acc0[0] += model[MD_THRUST_PER_THROTTLE] * inp[IN_THROTTLE] / mass
+    acc0[0] += m.thrust_per_throttle_n * i.throttle / mass
     f1 = np.zeros(3)
-    f1[0], f1[1] = _wind_angle_rates(inp, acc0)
+    f1[0], f1[1] = _wind_angle_rates(i, acc0)
     h1u = np.zeros(3)
-    h1u[0], h1u[1] = _wind_angle_rates(inp, qs_m * (cfu[0:3] - cf0[0:3]))
+    h1u[0], h1u[1] = _wind_angle_rates(i, qs_m * (cfu[0:3] - cf0[0:3]))
     g1 = compute_kinematic_matrix(alpha, beta, phi, theta)
     f3 = np.array(
         [
@@ -180,31 +147,21 @@ def compute_model_terms(
     for i in range(3):
         for j in range(3):
             dmdu[i, j] = scale[i] * dcdu[3 + i, j]
-    jinv = inverse_inertia(model)
-    ixx, iyy, izz, ixz = model[MD_IXX], model[MD_IYY], model[MD_IZZ], model[MD_IXZ]
-    hw = np.array([ixx * p - ixz * r + model[MD_HENG], iyy * q, izz * r - ixz * p])
+    jinv = inverse_inertia(m)
+    ixx, iyy, izz, ixz = m.ixx_kg_m2, m.iyy_kg_m2, m.izz_kg_m2, m.ixz_kg_m2
+    hw = np.array([ixx * p - ixz * r + m.engine_momentum_kg_m2_s, iyy * q, izz * r - ixz * p])
     gyro = np.array([q * hw[2] - r * hw[1], r * hw[0] - p * hw[2], p * hw[1] - q * hw[0]])
     g2 = matmul3(jinv, dmdu)
     f2 = matvec3(jinv, moment - gyro) - matvec3(g2, surf)
     return f1, g1, f2, g2, f3, h1u
 
 
-def evaluate_onboard_model(inp: ControllerInput, model: OnboardModelParams) -> OnboardModelTerms:
-    """Evaluate the eq. (1) terms at the condition of ``inp`` (convenience wrapper).
+@numba.njit(cache=True)
+def model_terms_kernel(
+    inp: FloatArray, model: FloatArray, coef: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """:func:`compute_model_terms` on flat vectors, for callers outside the kernels.
 
-    Parameters
-    ----------
-    inp : ControllerInput
-        Estimate and ACTUAL surface deflections (the target fields are not used).
-    model : OnboardModelParams
-        Onboard mass properties, geometry, engine estimate and Morelli coefficients.
-
-    Returns
-    -------
-    OnboardModelTerms
-        f1, g1, f2, g2, f3 and the surface force term h(x1) u.
+    ``inp`` is ``layout.pack_input``'s vector, ``model`` ``OnboardModelParams.packed``.
     """
-    f1, g1, f2, g2, f3, h1u = compute_model_terms(
-        inp.to_array(), model.packed, model.morelli_coefficients
-    )
-    return OnboardModelTerms(f1, g1, f2, g2, f3, h1u)
+    return compute_model_terms(input_record(inp), model_record(model), coef)

@@ -20,95 +20,72 @@ from autopilot.control.command_filter import command_filter_kernel
 from autopilot.control.disturbance_observer import ndo_kernel, observer_shape
 from autopilot.control.linalg3 import invert3, matvec3
 from autopilot.control.tracking_differentiator import ntd_kernel
-from autopilot.control.types import (
-    GN_CF_WN,
-    GN_CF_ZETA,
-    GN_K1,
-    GN_L1,
-    GN_L2,
-    GN_NTD_DAMPING,
-    GN_NTD_DELTA,
-    GN_NTD_GAMMA,
-    GN_NTD_SUBSTEPS,
-    IN_P,
-    IN_R,
-    IN_SURFACE,
-    IN_TARGET,
-    OUT_E1,
-    OUT_M1,
-    OUT_X2C,
-    OUT_X2C_BAR,
-    OUT_X2C_DOT,
-    OUT_YC,
-    OUT_YC_DOT,
-    ST_NTD_Y1,
-    ST_NTD_Y2,
-    ST_YC,
-    ST_YC_DOT,
-    ST_Z1,
-    ST_Z2,
+from autopilot.control.layout import (
+    ControlGains,
+    ControlInput,
+    ControlOutput,
+    ControlState,
     FloatArray,
+    state_record,
 )
 
 
 @numba.njit(cache=True)
 def outer_loop_kernel(
-    state: FloatArray,
-    inp: FloatArray,
+    st: ControlState,
+    i: ControlInput,
     dt_s: float,
-    gains: FloatArray,
+    g: ControlGains,
     f1: FloatArray,
     g1: FloatArray,
-    new_state: FloatArray,
-    out: FloatArray,
+    new: ControlState,
+    o: ControlOutput,
 ) -> None:
-    """Run the outer loop; write its state into ``new_state`` and signals into ``out``.
+    """Run the outer loop; write its state into ``new`` and its signals into ``o``.
 
     Parameters
     ----------
-    state : numpy.ndarray
-        Controller state vector (layout ``ST_*``), read only.
-    inp : numpy.ndarray
-        (N_INPUT,) input vector (layout ``IN_*``).
+    st : ControlState
+        Controller state, read only.
+    i : ControlInput
+        Controller input.
     dt_s : float
         Control step, s.
-    gains : numpy.ndarray
-        (N_GAINS,) packed gains (layout ``GN_*``).
+    g : ControlGains
+        Gains.
     f1, g1 : numpy.ndarray
         (3,) rad/s and (3, 3): onboard-model terms at this step.
-    new_state, out : numpy.ndarray
-        Written: ``ST_YC .. ST_Z1`` of the new state and ``OUT_YC .. OUT_X2C_DOT``.
+    new, o : ControlState, ControlOutput
+        Written: ``y_c .. z1`` of the new state and ``y_c .. x2c_dot`` of the output.
     """
-    x1 = inp[0:3]
-    x2 = inp[IN_P : IN_R + 1]
-    y_c, yc_dot, _ = command_filter_kernel(
-        state[ST_YC], state[ST_YC_DOT], inp[IN_TARGET], dt_s, gains[GN_CF_WN], gains[GN_CF_ZETA]
-    )
+    x1 = i.x1
+    x2 = i.x2
+    y_c, yc_dot = command_filter_kernel(st.y_c, st.y_c_dot, i.target, dt_s, g.cf_wn, g.cf_zeta)
     e1 = x1 - y_c
-    z1_new, m1_hat, _ = ndo_kernel(state[ST_Z1], x1, f1 + matvec3(g1, x2), dt_s, gains[GN_L1])
-    x2c_bar = -matvec3(invert3(g1), gains[GN_K1] * e1 + f1 + m1_hat - yc_dot)
+    z1_new, m1_hat, _ = ndo_kernel(st.z1, x1, f1 + matvec3(g1, x2), dt_s, g.l1)
+    x2c_bar = -matvec3(invert3(g1), g.k1 * e1 + f1 + m1_hat - yc_dot)
     y1, y2 = ntd_kernel(
-        state[ST_NTD_Y1],
-        state[ST_NTD_Y2],
+        st.x2c,
+        st.x2c_dot,
         x2c_bar,
         dt_s,
-        gains[GN_NTD_GAMMA],
-        gains[GN_NTD_DELTA],
-        int(gains[GN_NTD_SUBSTEPS]),
-        gains[GN_NTD_DAMPING],
+        g.ntd_gamma,
+        g.ntd_delta,
+        g.ntd_substeps,
+        g.ntd_damping,
     )
-    new_state[ST_YC], new_state[ST_YC_DOT] = y_c, yc_dot
-    new_state[ST_NTD_Y1], new_state[ST_NTD_Y2] = y1, y2
-    new_state[ST_Z1] = z1_new
-    out[OUT_YC], out[OUT_YC_DOT], out[OUT_E1] = y_c, yc_dot, e1
-    out[OUT_M1], out[OUT_X2C_BAR] = m1_hat, x2c_bar
-    out[OUT_X2C], out[OUT_X2C_DOT] = y1, y2
+    new.y_c[:], new.y_c_dot[:] = y_c, yc_dot
+    new.x2c[:], new.x2c_dot[:] = y1, y2
+    new.z1[:] = z1_new
+    o.y_c[:], o.y_c_dot[:], o.e1[:] = y_c, yc_dot, e1
+    o.m1_hat[:], o.x2c_bar[:] = m1_hat, x2c_bar
+    o.x2c[:], o.x2c_dot[:] = y1, y2
 
 
 @numba.njit(cache=True)
 def initial_common_state(
-    inp: FloatArray,
-    gains: FloatArray,
+    i: ControlInput,
+    g: ControlGains,
     f1: FloatArray,
     g1: FloatArray,
     f2: FloatArray,
@@ -125,27 +102,28 @@ def initial_common_state(
 
     Parameters
     ----------
-    inp : numpy.ndarray
-        (N_INPUT,) input vector at engagement.
-    gains : numpy.ndarray
-        (N_GAINS,) packed gains.
+    i : ControlInput
+        Controller input at engagement.
+    g : ControlGains
+        Gains.
     f1, g1, f2, g2 : numpy.ndarray
-        Onboard-model terms at ``inp``.
+        Onboard-model terms at ``i``.
     n_state : int
         Length of the state vector (N_STATE_TSMC or N_STATE_BASELINE).
 
     Returns
     -------
     numpy.ndarray
-        (n_state,) state vector, layout ``ST_*``.
+        (n_state,) state vector, layout of :class:`~autopilot.control.layout.ControlState`.
     """
     state = np.zeros(n_state)
-    x1 = inp[0:3].copy()
-    x2 = inp[IN_P : IN_R + 1].copy()
-    state[ST_YC] = x1
-    state[ST_NTD_Y1] = x2
-    p1, _ = observer_shape(x1, gains[GN_L1])
-    p2, _ = observer_shape(x2, gains[GN_L2])
-    state[ST_Z1] = -(f1 + matvec3(g1, x2)) - p1
-    state[ST_Z2] = -(f2 + matvec3(g2, inp[IN_SURFACE].copy())) - p2
+    st = state_record(state)
+    x1 = i.x1.copy()
+    x2 = i.x2.copy()
+    st.y_c[:] = x1
+    st.x2c[:] = x2
+    p1, _ = observer_shape(x1, g.l1)
+    p2, _ = observer_shape(x2, g.l2)
+    st.z1[:] = -(f1 + matvec3(g1, x2)) - p1
+    st.z2[:] = -(f2 + matvec3(g2, i.surfaces.copy())) - p2
     return state

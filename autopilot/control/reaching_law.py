@@ -31,7 +31,7 @@ import numpy as np
 
 from autopilot.control.linalg3 import matvec3
 from autopilot.control.terminal_sliding_surface import signed_power
-from autopilot.control.types import FloatArray
+from autopilot.control.layout import FloatArray
 
 
 @numba.njit(cache=True)

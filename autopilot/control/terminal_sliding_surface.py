@@ -19,7 +19,7 @@ import math
 import numba
 import numpy as np
 
-from autopilot.control.types import FloatArray
+from autopilot.control.layout import FloatArray
 
 
 @numba.njit(cache=True)

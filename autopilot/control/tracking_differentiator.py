@@ -35,20 +35,11 @@ Paper eq. (2)-(3); J. Han, "From PID to active disturbance rejection control", I
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numba
 import numpy as np
 
-from autopilot.control.types import FloatArray, NtdGains
-
-
-@dataclass(frozen=True, slots=True)
-class NtdState:
-    """Differentiator state ((3,) arrays, unit of the tracked signal ``v0``)."""
-
-    y1: FloatArray  #: tracking signal, unit of v0
-    y2: FloatArray  #: derivative signal, unit of v0 per s
+from autopilot.control.layout import FloatArray
 
 
 def substep_ratio(gamma: float, delta: float, substeps: int, dt_s: float) -> float:
@@ -119,35 +110,3 @@ def ntd_kernel(
             )
             a[i] += h * b[i]
     return a, b
-
-
-def step(state: NtdState, v0: FloatArray, dt_s: float, gains: NtdGains) -> NtdState:
-    """Advance the tracking differentiator by ``dt_s``.
-
-    Parameters
-    ----------
-    state : NtdState
-        Current state.
-    v0 : numpy.ndarray
-        (3,) input signal, held over the step.
-    dt_s : float
-        Step, s.
-    gains : NtdGains
-        gamma, delta and the number of sub-steps.
-
-    Returns
-    -------
-    NtdState
-        New state; ``y1`` tracks ``v0`` and ``y2`` is its derivative estimate.
-    """
-    y1, y2 = ntd_kernel(
-        state.y1,
-        state.y2,
-        np.asarray(v0, dtype=np.float64),
-        dt_s,
-        gains.gamma,
-        gains.delta,
-        gains.substeps,
-        gains.damping_ratio,
-    )
-    return NtdState(y1, y2)

@@ -10,21 +10,21 @@ surface command; the onboard actuator model follows that command. The process sh
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from autopilot.control import attitude_controller, baseline_backstepping
-from autopilot.control import types as ct
+from autopilot.control import attitude_controller, baseline_backstepping, layout
 from autopilot.control.actuator_model import actuator_kernel
+from autopilot.control.disturbance_observer import retune_observers
 from autopilot.estimation import ekf
 from autopilot.estimation.initialisation import uninitialised_state
-from autopilot.flight.parameters import retune_state
 from autopilot.flight.targets import TargetSchedule, target_at
 from autopilot.messages import AttitudeTarget, SensorFrame, StateEstimate, SurfaceCommand
 
-FloatArray = ct.FloatArray
+FloatArray = layout.FloatArray
 CONTROLLERS = ("tsmc", "baseline")
 
 
@@ -74,27 +74,70 @@ class FlightOutput:
     command: SurfaceCommand  #: surface and throttle command for this frame (finite)
     target: AttitudeTarget  #: the target flown (the hold target if none was given)
     estimate: StateEstimate  #: the EKF's estimate the controller flew on
-    diagnostics: FloatArray  #: (N_OUTPUT,) controller outputs, layout ``types.OUT_*``
+    #: (N_OUTPUT,) controller outputs; read them by name with ``layout.output_view``
+    diagnostics: FloatArray
     estimator: ekf.EkfDiagnostics  #: innovations and rejections of this frame
 
 
 def controller_input(
     estimate: StateEstimate, target: AttitudeTarget, surfaces_rad: FloatArray, throttle_frac: float
 ) -> FloatArray:
-    """The controller's input vector (layout ``types.IN_*``) from an estimate and a target."""
-    inp = np.empty(ct.N_INPUT)
-    inp[ct.IN_ALPHA], inp[ct.IN_BETA], inp[ct.IN_PHI] = (
-        estimate.alpha_rad,
-        estimate.beta_rad,
-        estimate.phi_rad,
+    """The controller's input vector (``layout.ControlInput``) from an estimate and a target."""
+    return layout.pack_input(
+        (estimate.alpha_rad, estimate.beta_rad, estimate.phi_rad),
+        estimate.theta_rad,
+        estimate.psi_rad,
+        estimate.omega_b_rad_s,
+        estimate.airspeed_m_s,
+        estimate.qbar_pa,
+        throttle_frac,
+        (target.alpha_rad, target.beta_rad, target.phi_rad),
+        surfaces_rad,
     )
-    inp[ct.IN_THETA], inp[ct.IN_PSI] = estimate.theta_rad, estimate.psi_rad
-    inp[ct.IN_P : ct.IN_R + 1] = estimate.omega_b_rad_s
-    inp[ct.IN_AIRSPEED], inp[ct.IN_QBAR] = estimate.airspeed_m_s, estimate.qbar_pa
-    inp[ct.IN_THROTTLE] = throttle_frac
-    inp[ct.IN_TARGET] = (target.alpha_rad, target.beta_rad, target.phi_rad)
-    inp[ct.IN_SURFACE] = surfaces_rad
-    return inp
+
+
+def retune_state(state: FlightState, law: FlightLaw) -> FlightState:
+    """The flight state for flying on with ``law`` after its gains changed (pure).
+
+    A change of an observer's gain scale shifts that observer's state so that its
+    disturbance estimate stays where it was at the last control input
+    (:func:`autopilot.control.disturbance_observer.retune_observers`); that input's
+    x1 = [alpha, beta, phi] and x2 = [p, q, r] are the estimate of the EKF state it was
+    made from.
+
+    Parameters
+    ----------
+    state : FlightState
+        The state after the last step; ``controller_gains`` are the gains it was flown
+        with (None: unknown, nothing is shifted).
+    law : FlightLaw
+        The law about to fly, with the new gains.
+
+    Returns
+    -------
+    FlightState
+        ``state`` itself if the controller is not engaged; else with the observers
+        shifted (where a gain scale changed and the last input is finite) and
+        ``controller_gains`` set to ``law.gains``.
+    """
+    if state.controller is None:
+        return state
+    if state.controller_gains is None:
+        return dataclasses.replace(state, controller_gains=law.gains)
+    old, new = layout.gains_view(state.controller_gains), layout.gains_view(law.gains)
+    if old.l1 == new.l1 and old.l2 == new.l2:
+        return dataclasses.replace(state, controller_gains=law.gains)
+    last = ekf.estimate_of(state.estimator, law.estimator)
+    controller = retune_observers(
+        np.array(state.controller, dtype=np.float64),
+        np.array([last.alpha_rad, last.beta_rad, last.phi_rad], dtype=np.float64),
+        np.array(last.omega_b_rad_s, dtype=np.float64),
+        float(old.l1),
+        float(new.l1),
+        float(old.l2),
+        float(new.l2),
+    )
+    return dataclasses.replace(state, controller=controller, controller_gains=law.gains)
 
 
 def flight_step(
@@ -124,8 +167,7 @@ def flight_step(
         and the controller's state is not advanced; after such a hold of more than one
         step the controller re-engages bumplessly from the current input, as at first
         engagement, instead of flying on with its stale state. Gains that changed since
-        the last step (a parameter set) are applied with
-        :func:`autopilot.flight.parameters.retune_state` first.
+        the last step (a parameter set) are applied with :func:`retune_state` first.
     """
     if state.controller is not None and state.controller_gains is not law.gains:
         state = retune_state(state, law)
@@ -137,16 +179,18 @@ def flight_step(
     inp = controller_input(estimate, target, state.surfaces_rad, state.throttle_frac)
     controller = state.controller
     if not estimate.healthy:
-        out = np.full(ct.N_OUTPUT, np.nan)
-        out[ct.OUT_CMD], out[ct.OUT_VALID] = state.surfaces_rad, 0.0
+        out = np.full(layout.N_OUTPUT, np.nan)
+        held_out = layout.output_view(out)
+        held_out.command[:], held_out.valid[:] = state.surfaces_rad, 0.0
     else:
         if controller is None or state.held_steps > 1:
             # First engagement, or back from a hold longer than one step: the observers,
             # the NTD and e2_prev would resume from a gap of unknown size.
             controller = init_kernel(inp, law.gains, law.model, law.morelli)
         controller, out = step_kernel(controller, inp, law.dt_s, law.gains, law.model, law.morelli)
-    held = 0 if controller is None or out[ct.OUT_VALID] > 0.5 else state.held_steps + 1
-    cmd_rad = out[ct.OUT_CMD]
+    result = layout.output_view(out)
+    held = 0 if controller is None or result.valid[0] > 0.5 else state.held_steps + 1
+    cmd_rad = result.command
     if not (np.isfinite(cmd_rad).all() and np.isfinite(state.throttle_frac)):
         cmd_rad = state.surfaces_rad  # never a NaN on a surface: hold
     surfaces = actuator_kernel(state.surfaces_rad, cmd_rad, law.dt_s, law.actuator)

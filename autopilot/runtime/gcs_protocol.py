@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from autopilot.control import types as ct
+from autopilot.control.layout import output_view
 from autopilot.flight.parameters import PARAMS, ParamError, param_index, param_value, set_param
 from autopilot.flight.targets import refusal, schedule_target
 from autopilot.mavlink import codec
@@ -133,7 +133,7 @@ class GcsProtocol:
     def status_message(self, out: FlightOutput) -> Any:
         """The dialect's controller-status message for one step."""
         fc = self.fc
-        d = out.diagnostics
+        d = output_view(out.diagnostics)
         target = out.target
         tgt = (target.alpha_rad, target.beta_rad, target.phi_rad)
         return codec.encode_controller_status(
@@ -141,14 +141,14 @@ class GcsProtocol:
             controller=CONTROLLER_IDS[fc.law.controller],
             mode=int(fc.failsafe.mode),
             target_rad=tgt,
-            y_c_rad=d[ct.OUT_YC],
-            e1_rad=d[ct.OUT_E1],
-            s=d[ct.OUT_S],
-            m1_hat=d[ct.OUT_M1],
-            m2_hat=d[ct.OUT_M2],
-            u1_rad=d[ct.OUT_U1],
-            u2_rad=d[ct.OUT_U2],
-            surface_cmd_rad=d[ct.OUT_CMD],
+            y_c_rad=d.y_c,
+            e1_rad=d.e1,
+            s=d.s,
+            m1_hat=d.m1_hat,
+            m2_hat=d.m2_hat,
+            u1_rad=d.u1,
+            u2_rad=d.u2,
+            surface_cmd_rad=d.command,
             rejected_samples=min(sum(rejection_counts(fc)), 65535),
         )
 

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from autopilot.config import flight_law, load_autopilot_config
-from autopilot.control import types as ct
+from autopilot.control import layout as ct
 from autopilot.flight.parameters import ParamError, set_param
 from autopilot.flight.step import FlightLaw, fly_frame, initial_flight_state
 from autopilot.flight.targets import TargetSchedule, refusal, schedule_target

@@ -64,7 +64,7 @@ def test_ntd_the_sub_step_cannot_resolve_is_refused():
 def test_rate_anti_windup_gap_comes_from_the_actuator_model(ap_config):
     """GIVEN the shipped config THEN the TSMC's rate gap is margin * rate / bandwidth per
     surface (60, 80, 120 deg/s over 20.2 rad/s)."""
-    from autopilot.control.types import GN_RATE_GAP
+    from autopilot.control.layout import GN_RATE_GAP
 
     expected = ap_config.tsmc.rate_anti_windup_margin * np.radians([60.0, 80.0, 120.0]) / 20.2
     np.testing.assert_allclose(ap_config.tsmc.packed[GN_RATE_GAP], expected, rtol=1e-12)

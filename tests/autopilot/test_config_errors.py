@@ -18,7 +18,7 @@ import pytest
 from autopilot import config as config_module
 from autopilot.config import ConfigError, load_autopilot_config
 from autopilot.control.actuator_model import ActuatorModelParams
-from autopilot.control.types import (
+from autopilot.control.gains import (
     BaselineGains,
     CommandFilterGains,
     FieldError,

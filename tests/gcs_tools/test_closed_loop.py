@@ -10,7 +10,7 @@ import json
 import pytest
 
 from autopilot.config import load_autopilot_config
-from autopilot.control.types import GN_RATE_GAP
+from autopilot.control.layout import GN_RATE_GAP
 from gcs_tools.closed_loop import fly, prepare
 from gcs_tools.metrics import AXES
 from gcs_tools.scenario import load_scenario
