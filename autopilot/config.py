@@ -25,7 +25,6 @@ from typing import Any
 import numpy as np
 
 from autopilot.control.actuator_model import ActuatorModelParams
-from autopilot.control.tracking_differentiator import substep_ratio
 from autopilot.control.gains import (
     SURFACE_AXES,
     BaselineGains,
@@ -37,6 +36,7 @@ from autopilot.control.gains import (
     TsmcGains,
     check_loading,
 )
+from autopilot.control.tracking_differentiator import substep_ratio
 from autopilot.data import load_morelli_coefficients
 from autopilot.errors import ConfigError, FieldError, Interval, show_value
 from autopilot.estimation.types import EkfParams

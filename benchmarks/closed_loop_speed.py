@@ -22,7 +22,7 @@ import numpy as np
 
 from autopilot.config import load_autopilot_config
 from autopilot.control import attitude_controller, baseline_backstepping
-from autopilot.control import types as ct
+from autopilot.control import layout as ct
 from gcs_tools.closed_loop import fly, prepare
 from gcs_tools.scenario import load_scenario
 from sitl_plant.config import load_plant_config

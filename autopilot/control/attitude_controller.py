@@ -26,16 +26,6 @@ import numba
 import numpy as np
 
 from autopilot.control.disturbance_observer import ndo_kernel
-from autopilot.control.linalg3 import invert3, matvec3
-from autopilot.control.onboard_model import compute_model_terms
-from autopilot.control.outer_loop import initial_common_state, outer_loop_kernel
-from autopilot.control.reaching_law import (
-    equivalent_control,
-    integrate_with_anti_windup,
-    reaching_integrand,
-    saturate_command,
-)
-from autopilot.control.terminal_sliding_surface import sliding_surface
 from autopilot.control.layout import (
     E2DOT_MEASURED,
     N_OUTPUT,
@@ -49,6 +39,16 @@ from autopilot.control.layout import (
     output_record,
     state_record,
 )
+from autopilot.control.linalg3 import invert3, matvec3
+from autopilot.control.onboard_model import compute_model_terms
+from autopilot.control.outer_loop import initial_common_state, outer_loop_kernel
+from autopilot.control.reaching_law import (
+    equivalent_control,
+    integrate_with_anti_windup,
+    reaching_integrand,
+    saturate_command,
+)
+from autopilot.control.terminal_sliding_surface import sliding_surface
 
 
 @numba.njit(cache=True)

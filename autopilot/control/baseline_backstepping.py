@@ -22,10 +22,6 @@ import numpy as np
 
 from autopilot.control.attitude_controller import finalize_step
 from autopilot.control.disturbance_observer import ndo_kernel
-from autopilot.control.linalg3 import invert3, matvec3
-from autopilot.control.onboard_model import compute_model_terms
-from autopilot.control.outer_loop import initial_common_state, outer_loop_kernel
-from autopilot.control.reaching_law import saturate_command
 from autopilot.control.layout import (
     N_OUTPUT,
     N_STATE_BASELINE,
@@ -36,6 +32,10 @@ from autopilot.control.layout import (
     output_record,
     state_record,
 )
+from autopilot.control.linalg3 import invert3, matvec3
+from autopilot.control.onboard_model import compute_model_terms
+from autopilot.control.outer_loop import initial_common_state, outer_loop_kernel
+from autopilot.control.reaching_law import saturate_command
 
 
 @numba.njit(cache=True)

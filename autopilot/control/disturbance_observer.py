@@ -75,7 +75,9 @@ def ndo_kernel(
 
 #: The one signature :func:`retune_observers` is compiled for, eagerly at import: a call
 #: from Python with any other types is refused instead of compiling in flight.
-RETUNE_SIGNATURE = "float64[::1](float64[::1], float64[::1], float64[::1], float64, float64, float64, float64)"
+RETUNE_SIGNATURE = (
+    "float64[::1](float64[::1], float64[::1], float64[::1], float64, float64, float64, float64)"
+)
 
 
 @numba.njit(RETUNE_SIGNATURE, cache=True)

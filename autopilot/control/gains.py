@@ -32,7 +32,6 @@ from autopilot.errors import (
     check_range,
 )
 
-
 X1_AXES = ("alpha", "beta", "phi")  #: element names of a gain on x1 (k1)
 X2_AXES = ("p", "q", "r")  #: element names of a gain on x2 (k2, k3, a)
 SURFACE_AXES = ("elevator", "aileron", "rudder")  #: element names of a per-surface value
@@ -111,9 +110,7 @@ class OnboardModelParams:
                 "must have shape (19, 10)",
                 got=f"shape {np.shape(self.morelli_coefficients)}",
             )
-        model = OnboardModel(
-            *(float(getattr(self, name)) for name in OnboardModel._fields)
-        )
+        model = OnboardModel(*(float(getattr(self, name)) for name in OnboardModel._fields))
         object.__setattr__(self, "packed", pack_model(model))
         object.__setattr__(
             self,
@@ -174,7 +171,6 @@ class NdoGains:
             note="paper: L1 > I/4",
         )
         check_range("inner_gain_1_s", self.inner_gain_1_s, NDO_INNER_RANGE)
-
 
 
 @dataclass(frozen=True, slots=True)

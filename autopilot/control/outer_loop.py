@@ -18,8 +18,6 @@ import numpy as np
 
 from autopilot.control.command_filter import command_filter_kernel
 from autopilot.control.disturbance_observer import ndo_kernel, observer_shape
-from autopilot.control.linalg3 import invert3, matvec3
-from autopilot.control.tracking_differentiator import ntd_kernel
 from autopilot.control.layout import (
     ControlGains,
     ControlInput,
@@ -28,6 +26,8 @@ from autopilot.control.layout import (
     FloatArray,
     state_record,
 )
+from autopilot.control.linalg3 import invert3, matvec3
+from autopilot.control.tracking_differentiator import ntd_kernel
 
 
 @numba.njit(cache=True)

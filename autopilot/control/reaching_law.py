@@ -29,9 +29,9 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from autopilot.control.layout import FloatArray
 from autopilot.control.linalg3 import matvec3
 from autopilot.control.terminal_sliding_surface import signed_power
-from autopilot.control.layout import FloatArray
 
 
 @numba.njit(cache=True)

@@ -4,8 +4,8 @@ The list is fixed at start (its order and count never change after a ground stat
 read it). Each entry names the packed gain it sets, its unit (angles are exchanged in
 degrees, as people type them, and converted here once) and its range, which is the
 config loader's (``autopilot.control.gains`` states each once); a ``PARAM_SET`` outside
-the range is refused and the current value is sent back unchanged. Beyond the ranges, a set is refused if it breaks a condition that involves other values: the NTD's
-sub-step must resolve its boundary layer (``h sqrt(gamma/delta) < 1``), and the TSMC-only
+the range is refused and the current value is sent back unchanged. Beyond the ranges, a
+set is refused if it breaks a condition that involves other values: the NTD's sub-step must resolve its boundary layer (``h sqrt(gamma/delta) < 1``), and the TSMC-only
 gains cannot be set while the baseline flies (they are listed, and read 0, all the same,
 so the list does not depend on the controller).
 
@@ -40,7 +40,9 @@ class Param:
     index: int  #: index into the packed gains (``layout.GN_*``)
     unit: str  #: unit of the exchanged value
     allowed: Interval  #: the config's range of the SI value (``autopilot.control.gains``)
-    key: str  #: the config key (in ``configs/autopilot.toml``) the value starts from
+    #: the config key the value starts from (``configs/autopilot.toml``); ``[i]`` names
+    #: element i of a vector, ``{law}`` the flying controller's section
+    key: str
     to_si: float = 1.0  #: exchanged value times this is the packed SI value
     tsmc_only: bool = False  #: True: has no effect on the baseline (sets refused there)
 
@@ -49,8 +51,8 @@ class Param:
         return math.isfinite(value) and self.allowed.contains(value * self.to_si)
 
     def range_text(self) -> str:
-        """The range in the exchanged unit, as the config loader words it."""
-        return self.allowed.text(1.0 / self.to_si, self.unit)
+        """The range in the exchanged unit, e.g. ``in (0, 34.37] deg`` or ``> 1 1/s``."""
+        return self.allowed.text(1.0 / self.to_si, self.unit).removeprefix("must be ")
 
 
 def _axes(
@@ -60,11 +62,10 @@ def _axes(
     unit: str,
     allowed: Interval,
     key: str,
-    to_si: float = 1.0,
     tsmc_only: bool = False,
 ) -> list[Param]:
     return [
-        Param(f"{prefix}_{s}", base.start + i, unit, allowed, key, to_si, tsmc_only)
+        Param(f"{prefix}_{s}", base.start + i, unit, allowed, f"{key}[{i}]", 1.0, tsmc_only)
         for i, s in enumerate(suffixes)
     ]
 
@@ -100,9 +101,18 @@ PARAMS: tuple[Param, ...] = (
         cg.CF_WN_RANGE,
         "control.command_filter.natural_frequency_rad_s",
     ),
-    Param("CF_ZETA", layout.GN_CF_ZETA, "", cg.CF_ZETA_RANGE, "control.command_filter.damping_ratio"),
+    Param(
+        "CF_ZETA", layout.GN_CF_ZETA, "", cg.CF_ZETA_RANGE, "control.command_filter.damping_ratio"
+    ),
     *[
-        Param(f"LIM_{s}", layout.GN_LIMIT.start + i, "deg", cg.SURFACE_LIMIT_RANGE_RAD, f"control.limits.{axis}_deg", _DEG)
+        Param(
+            f"LIM_{s}",
+            layout.GN_LIMIT.start + i,
+            "deg",
+            cg.SURFACE_LIMIT_RANGE_RAD,
+            f"control.limits.{axis}_deg",
+            _DEG,
+        )
         for i, (s, axis) in enumerate(zip(_LIMITS, cg.SURFACE_AXES, strict=True))
     ],
 )
@@ -169,7 +179,7 @@ def set_param(law: FlightLaw, name: str, value: float) -> FlightLaw:
     """
     p = PARAMS[param_index(name)]
     if not p.in_range(value):
-        raise ParamError(f"{name} = {value} refused: {p.range_text()}")
+        raise ParamError(f"{name} = {value:g} refused: {p.range_text()}")
     if p.tsmc_only and law.controller != "tsmc":
         raise ParamError(f"{name} refused: TSMC only, {law.controller} flies")
     gains = np.array(law.gains)

@@ -159,7 +159,7 @@ def test_param_set_of_a_gain_reads_back_and_an_out_of_range_value_is_refused(lin
         assert commands.get_param(link, "CTL_K2_Q").value == float32(6.0)
         # WHEN an out-of-range value is asked for
         link.take("STATUSTEXT")
-        refused = commands.set_param(link, "CTL_K2_Q", 1000.0)
+        refused = commands.set_param(link, "CTL_K2_Q", -1.0)  # k2 > 0
         # THEN the value is unchanged and a STATUSTEXT says why
         assert refused.value == float32(6.0)
         assert commands.get_param(link, "CTL_K2_Q").value == float32(6.0)

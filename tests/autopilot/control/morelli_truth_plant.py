@@ -16,8 +16,9 @@ import numpy as np
 from scipy.optimize import fsolve
 
 from autopilot.control import actuator_model
+from autopilot.control.gains import OnboardModelParams
+from autopilot.control.layout import pack_input
 from autopilot.control.morelli import compute_coefficients
-from autopilot.control.types import ControllerInput, OnboardModelParams
 
 RHO_4000M_KG_M3 = 0.8194
 
@@ -84,23 +85,20 @@ def trim_level(m: OnboardModelParams, vt_m_s: float) -> Trim:
     return Trim(float(a), float(de), float(t * 1e4))
 
 
-def observe(x, surf, target_rad, throttle, vt_dummy=None) -> ControllerInput:
+def observe(x, surf, target_rad, throttle) -> np.ndarray:
+    """The controller's input vector (``layout.pack_input``) of the truth state ``x``."""
     u, v, w, phi, theta, psi, p, q, r = x
     vt = math.sqrt(u * u + v * v + w * w)
-    return ControllerInput(
-        math.atan2(w, u),
-        math.asin(v / vt),
-        phi,
+    return pack_input(
+        (math.atan2(w, u), math.asin(v / vt), phi),
         theta,
         psi,
-        p,
-        q,
-        r,
+        (p, q, r),
         vt,
         0.5 * RHO_4000M_KG_M3 * vt * vt,
         throttle,
-        *target_rad,
-        *surf,
+        target_rad,
+        surf,
     )
 
 
@@ -140,7 +138,7 @@ def simulate(
     n = int(round(t_end_s / dt_ctrl))
     for k in range(n):
         t = k * dt_ctrl
-        inp = observe(x, surf, schedule(t), throttle).to_array()
+        inp = observe(x, surf, schedule(t), throttle)
         state, out = step_fn(state, inp, dt_ctrl, gains.packed, m.packed, m.morelli_coefficients)
         cmd = out[0:3].copy()
         for j in range(substeps):
@@ -150,7 +148,7 @@ def simulate(
             k3 = derivative(x + 0.5 * h * k2, surf, trim.thrust_n, m, tj + h / 2, uncertain)
             k4 = derivative(x + h * k3, surf, trim.thrust_n, m, tj + h, uncertain)
             x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            surf = actuator_model.step(surf, cmd, h, act)
+            surf = actuator_model.actuator_kernel(surf, cmd, h, act.packed)
         log_t.append(t + dt_ctrl)
         vtn = np.linalg.norm(x[0:3])
         log_x1.append([math.atan2(x[2], x[0]), math.asin(x[1] / vtn), x[3]])

@@ -16,7 +16,7 @@ def test_small_step_is_exact_first_order_lag(ap_config):
     d = np.zeros(3)
     cmd = np.radians([1.0, 1.0, 1.0])
     for _ in range(25):
-        d = actuator_model.step(d, cmd, 0.004, p)
+        d = actuator_model.actuator_kernel(d, cmd, 0.004, p.packed)
     np.testing.assert_allclose(d, cmd * (1 - math.exp(-20.2 * 0.1)), rtol=1e-12)
 
 
@@ -26,8 +26,8 @@ def test_large_step_is_rate_limited_and_clipped(ap_config):
     p = ap_config.actuator_model
     d = np.zeros(3)
     for _ in range(25):
-        d = actuator_model.step(d, np.radians([40.0, 40.0, 40.0]), 0.004, p)
+        d = actuator_model.actuator_kernel(d, np.radians([40.0, 40.0, 40.0]), 0.004, p.packed)
     np.testing.assert_allclose(np.degrees(d), [6.0, 8.0, 12.0], rtol=1e-9)
     for _ in range(500):
-        d = actuator_model.step(d, np.radians([40.0, 40.0, 40.0]), 0.004, p)
+        d = actuator_model.actuator_kernel(d, np.radians([40.0, 40.0, 40.0]), 0.004, p.packed)
     np.testing.assert_allclose(np.degrees(d), [25.0, 21.5, 30.0], atol=1e-6)

@@ -18,12 +18,12 @@ def test_constant_disturbance_error_decays_like_exp_minus_lt(c):
     x = np.array([0.1, -0.3, 0.5])
     known = np.array([0.2, -1.0, 0.05])
     m_true = -known
-    state = ndo.initial_state(x, c)
+    z = -c * (x + x**3 / 3)  # M_hat = z + p(x) = 0
     dt, n = 0.004, 100
     for _ in range(n):
-        state, out = ndo.step(state, x, known, dt, c)
-    _, out = ndo.step(state, x, known, dt, c)
-    ratio = (m_true - out.m_hat) / m_true
+        z, _, _ = ndo.ndo_kernel(z, x, known, dt, c)
+    _, m_hat, _ = ndo.ndo_kernel(z, x, known, dt, c)
+    ratio = (m_true - m_hat) / m_true
     np.testing.assert_allclose(ratio, np.exp(-c * (1 + x**2) * n * dt), rtol=1e-9)
 
 
@@ -32,14 +32,14 @@ def test_tracks_disturbance_on_moving_state():
     THEN after the transient the error is within the first-order lag bound
     A w / sqrt(L^2 + w^2) with L >= 5 (a first-order observer of bandwidth L)."""
     c, dt = 5.0, 0.001
-    state = ndo.initial_state(np.zeros(3), c)
+    z = np.zeros(3)
     worst = 0.0
     for k in range(4000):
         t = k * dt
         x = np.full(3, 0.3 * math.sin(t))
-        state, out = ndo.step(state, x, np.zeros(3), dt, c)
+        z, m_hat, _ = ndo.ndo_kernel(z, x, np.zeros(3), dt, c)
         if t > 2.0:
-            worst = max(worst, np.abs(out.m_hat - 0.3 * math.cos(t)).max())
+            worst = max(worst, np.abs(m_hat - 0.3 * math.cos(t)).max())
     assert worst <= 0.3 * 1.0 / math.sqrt(5.0**2 + 1.0) * 1.01
 
 
@@ -63,12 +63,12 @@ def test_tracks_large_disturbance_where_the_cubic_term_matters():
     stays within sup|M'| / min L = 1.5 / 5 (error dynamics e' = M' - L(t) e, valid only
     if dp/dx = L) plus one step of lag, sup|M'| dt."""
     c, dt, amp = 5.0, 0.001, 1.5
-    state = ndo.initial_state(np.zeros(3), c)
+    z = np.zeros(3)
     worst = 0.0
     for k in range(8000):
         t = k * dt
         x = np.full(3, amp * math.sin(t))
-        state, out = ndo.step(state, x, np.zeros(3), dt, c)
+        z, m_hat, _ = ndo.ndo_kernel(z, x, np.zeros(3), dt, c)
         if t > 2.0:
-            worst = max(worst, np.abs(out.m_hat - amp * math.cos(t)).max())
+            worst = max(worst, np.abs(m_hat - amp * math.cos(t)).max())
     assert worst <= amp / c + amp * dt

@@ -7,9 +7,11 @@ from dataclasses import replace
 
 import numpy as np
 from morelli_truth_plant import trim_level
+from scipy.spatial.transform import Rotation
 
+from autopilot.control.layout import pack_input
 from autopilot.control.morelli import CM, CZ, compute_coefficients
-from autopilot.control.onboard_model import evaluate_onboard_model
+from autopilot.control.onboard_model import model_terms_kernel
 
 
 def _coef(model, alpha_deg, surf_rad=(0.0, 0.0, 0.0), beta_deg=0.0, xcg=0.35):
@@ -66,41 +68,65 @@ def test_analytic_control_derivatives_match_finite_differences(onboard_model):
         np.testing.assert_allclose(d[:, j], fd, atol=1e-6)
 
 
+def _terms(model, inp):
+    """f1, g1, f2, g2, f3, h1u of the onboard model at a ``ControlInput`` record."""
+    return model_terms_kernel(pack_input(*inp), model.packed, model.morelli_coefficients)
+
+
 def test_g2_is_jacobian_of_angular_acceleration(onboard_model, cruise_input):
     """GIVEN a flight condition WHEN g2 is compared with finite differences of
     f2 + g2 u (the modelled angular acceleration) in u THEN they agree, and
     f2 + g2 u reproduces J^-1 (M - w x (J w + h)) at the actual deflection."""
-    terms = evaluate_onboard_model(cruise_input, onboard_model)
-    u0 = np.array([cruise_input.elevator_rad, cruise_input.aileron_rad, cruise_input.rudder_rad])
+    g2 = _terms(onboard_model, cruise_input)[3]
+    u0 = cruise_input.surfaces
 
     def accel(u):
-        inp = replace(cruise_input, elevator_rad=u[0], aileron_rad=u[1], rudder_rad=u[2])
-        t = evaluate_onboard_model(inp, onboard_model)
-        return t.f2_rad_s2 + t.g2_rad_s2_per_rad @ u
+        _, _, f2_u, g2_u, _, _ = _terms(onboard_model, cruise_input._replace(surfaces=u))
+        return f2_u + g2_u @ u
 
     h = 1e-6
     for j in range(3):
         e = np.zeros(3)
         e[j] = h
         fd = (accel(u0 + e) - accel(u0 - e)) / (2 * h)
-        np.testing.assert_allclose(terms.g2_rad_s2_per_rad[:, j], fd, rtol=1e-6, atol=1e-6)
+        np.testing.assert_allclose(g2[:, j], fd, rtol=1e-6, atol=1e-6)
 
 
-def test_g1_reproduces_kinematic_rates(onboard_model, cruise_input):
-    """GIVEN a condition WHEN g1 [p, q, r] is formed THEN its phi row equals the Euler
-    kinematics p + tan(theta)(q sin(phi) + r cos(phi)) (model.md §4)."""
-    terms = evaluate_onboard_model(cruise_input, onboard_model)
+def _wind_angles(v_b: np.ndarray) -> np.ndarray:
+    """alpha, beta (rad) of a body-frame air velocity."""
+    return np.array([math.atan2(v_b[2], v_b[0]), math.asin(v_b[1] / np.linalg.norm(v_b))])
+
+
+def test_g1_is_the_rotational_rate_of_alpha_beta_phi(onboard_model, cruise_input):
+    """GIVEN alpha 4, beta 2, phi 10, theta 5 deg WHEN the body turns at a unit rate
+    about each body axis in turn (no force: the air velocity is fixed in space, the
+    attitude is rotated by the body rate) THEN each column of g1 equals the central
+    difference (h = 1e-6 s) of [alpha, beta, phi]: alpha and beta from the air velocity
+    seen in the rotated body axes, phi from the rotated attitude (scipy's Euler
+    angles), to 1e-8. A flipped sign or a swapped element of g1 cannot pass."""
     i = cruise_input
-    w = np.array([i.p_rad_s, i.q_rad_s, i.r_rad_s])
-    phi_dot = i.p_rad_s + math.tan(i.theta_rad) * (
-        i.q_rad_s * math.sin(i.phi_rad) + i.r_rad_s * math.cos(i.phi_rad)
+    g1 = _terms(onboard_model, i)[1]
+    alpha, beta, phi = i.x1
+    v_b = i.airspeed * np.array(
+        [math.cos(alpha) * math.cos(beta), math.sin(beta), math.sin(alpha) * math.cos(beta)]
     )
-    assert math.isclose((terms.g1 @ w)[2], phi_dot, rel_tol=1e-12)
-    assert terms.f1_rad_s[2] == 0.0
+    attitude = Rotation.from_euler("ZYX", [i.psi, i.theta, phi])  # body to NED
+    h = 1e-6
+
+    def angles(t_s: float, axis: int) -> np.ndarray:
+        turn = Rotation.from_rotvec(np.eye(3)[axis] * t_s)  # body at t relative to body at 0
+        roll = (attitude * turn).as_euler("ZYX")[2]
+        return np.array([*_wind_angles(turn.inv().apply(v_b)), roll])
+
+    for axis in range(3):
+        fd = (angles(h, axis) - angles(-h, axis)) / (2 * h)
+        np.testing.assert_allclose(g1[:, axis], fd, rtol=0, atol=1e-8)
 
 
 def test_control_signs_follow_conventions(onboard_model, cruise_input):
     """GIVEN the sign conventions of model.md WHEN g2 is evaluated THEN +elevator gives
-    nose-down pitch acceleration, +aileron negative roll, +rudder negative yaw."""
-    g2 = evaluate_onboard_model(cruise_input, onboard_model).g2_rad_s2_per_rad
+    nose-down pitch acceleration, +aileron negative roll, +rudder negative yaw; and f1's
+    phi component is 0 (phi has no drift of its own in eq. (1))."""
+    f1, _, _, g2, _, _ = _terms(onboard_model, cruise_input)
     assert g2[1, 0] < 0 and g2[0, 1] < 0 and g2[2, 2] < 0
+    assert f1[2] == 0.0

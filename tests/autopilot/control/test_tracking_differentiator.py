@@ -16,7 +16,6 @@ import numpy as np
 import pytest
 
 from autopilot.control import tracking_differentiator as ntd
-from autopilot.control.types import NtdGains
 
 
 @pytest.mark.parametrize(
@@ -27,40 +26,39 @@ def test_tracks_sinusoid_within_gamma_bound(gamma, amp, omega):
     THEN after 2 s |y1 - v0| <= delta + (A w)^2/(2 gamma) and
     |y2 - v0'| <= delta w + A^2 w^3/gamma."""
     assert amp * omega**2 < gamma
-    gains = NtdGains(gamma=gamma, delta=0.01, substeps=4)
-    state = ntd.NtdState(np.zeros(3), np.full(3, amp * omega))
+    y1, y2 = np.zeros(3), np.full(3, amp * omega)
     dt = 0.004
     err, derr = 0.0, 0.0
     for k in range(1, 2501):
         t = k * dt
-        state = ntd.step(state, np.full(3, amp * math.sin(omega * t)), dt, gains)
+        y1, y2 = ntd.ntd_kernel(
+            y1, y2, np.full(3, amp * math.sin(omega * t)), dt, gamma, 0.01, 4, 0.0
+        )
         if t > 2.0:
-            err = max(err, np.abs(state.y1 - amp * math.sin(omega * t)).max())
-            derr = max(derr, np.abs(state.y2 - amp * omega * math.cos(omega * t)).max())
+            err = max(err, np.abs(y1 - amp * math.sin(omega * t)).max())
+            derr = max(derr, np.abs(y2 - amp * omega * math.cos(omega * t)).max())
     assert err <= 0.01 + (amp * omega) ** 2 / (2 * gamma)
     assert derr <= 0.01 * omega + amp**2 * omega**3 / gamma
 
 
 def test_constant_input_converges_without_divergence():
     """GIVEN a step of the input WHEN run 2 s THEN y1 settles at v0 (the stable sign)."""
-    gains = NtdGains(gamma=200.0, delta=0.01, substeps=4)
-    state = ntd.NtdState(np.zeros(3), np.zeros(3))
+    y1, y2 = np.zeros(3), np.zeros(3)
     for _ in range(500):
-        state = ntd.step(state, np.array([1.0, -0.5, 0.2]), 0.004, gains)
-    np.testing.assert_allclose(state.y1, [1.0, -0.5, 0.2], atol=0.01)
-    assert np.all(np.abs(state.y2) < 0.5)
+        y1, y2 = ntd.ntd_kernel(y1, y2, np.array([1.0, -0.5, 0.2]), 0.004, 200.0, 0.01, 4, 0.0)
+    np.testing.assert_allclose(y1, [1.0, -0.5, 0.2], atol=0.01)
+    assert np.all(np.abs(y2) < 0.5)
 
 
 def _ringing_envelope(zeta: float, t0_s: float, t1_s: float) -> float:
     """Peak |y1 - v0| over [t0, t1] after a 1e-4 step held at 250 Hz (gamma 200, delta
     0.01): deep inside the boundary layer, where the quadratic term is negligible."""
-    gains = NtdGains(gamma=200.0, delta=0.01, substeps=4, damping_ratio=zeta)
-    state = ntd.NtdState(np.zeros(1), np.zeros(1))
+    y1, y2 = np.zeros(1), np.zeros(1)
     peak = 0.0
     for k in range(1, int(round(t1_s / 0.004)) + 1):
-        state = ntd.step(state, np.full(1, 1e-4), 0.004, gains)
+        y1, y2 = ntd.ntd_kernel(y1, y2, np.full(1, 1e-4), 0.004, 200.0, 0.01, 4, zeta)
         if k * 0.004 >= t0_s:
-            peak = max(peak, abs(state.y1[0] - 1e-4))
+            peak = max(peak, abs(y1[0] - 1e-4))
     return peak
 
 

@@ -8,19 +8,22 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.control import types as ct
+from autopilot.config import load_autopilot_config
 from autopilot.control.actuator_model import actuator_kernel
+from autopilot.control.disturbance_observer import retune_observers
+from autopilot.control.layout import gains_view, output_view, state_view
+from autopilot.errors import ConfigError
 from autopilot.flight.parameters import (
     PARAMS,
     ParamError,
     param_index,
     param_value,
-    retune_state,
     set_param,
 )
-from autopilot.flight.step import flight_step
+from autopilot.flight.step import flight_step, retune_state
 
-OBSERVERS = {"NDO_L1": (ct.GN_L1, ct.ST_Z1, ct.OUT_M1), "NDO_L2": (ct.GN_L2, ct.ST_Z2, ct.OUT_M2)}
+#: observer -> (its gain scale, its state z, its estimate M_hat) as record field names
+OBSERVERS = {"NDO_L1": ("l1", "z1", "m1_hat"), "NDO_L2": ("l2", "z2", "m2_hat")}
 
 
 def _cubic(x: np.ndarray) -> np.ndarray:
@@ -45,18 +48,20 @@ def test_observer_gain_change_keeps_the_disturbance_estimate(turn, name, value):
     untouched."""
     gain, z, _ = OBSERVERS[name]
     law = set_param(turn.law, name, value)
-    c_old, c_new = float(turn.law.gains[gain]), float(law.gains[gain])
+    c_old = float(getattr(gains_view(turn.law.gains), gain))
+    c_new = float(getattr(gains_view(law.gains), gain))
     assert (c_old, c_new) == ((2.0 if name == "NDO_L1" else 5.0), value)
     x = _x(turn.last.estimate, name)
     before = turn.state.controller.copy()
     after = retune_state(turn.state, law)
     np.testing.assert_array_equal(turn.state.controller, before)  # pure: input untouched
-    m_before = before[z] + c_old * _cubic(x)
-    m_after = after.controller[z] + c_new * _cubic(x)
+    z_before, z_after = state_view(before), state_view(after.controller)
+    m_before = getattr(z_before, z) + c_old * _cubic(x)
+    m_after = getattr(z_after, z) + c_new * _cubic(x)
     assert np.abs(m_after - m_before).max() <= 1e-12
     assert np.abs(m_after - m_before).max() < 1e-9 * np.abs((c_new - c_old) * _cubic(x)).max()
-    other = ct.ST_Z2 if z == ct.ST_Z1 else ct.ST_Z1
-    np.testing.assert_array_equal(after.controller[other], before[other])
+    other = "z2" if z == "z1" else "z1"
+    np.testing.assert_array_equal(getattr(z_after, other), getattr(z_before, other))
     assert after.controller_gains is law.gains
 
 
@@ -78,25 +83,28 @@ def test_observer_gain_set_in_flight_moves_neither_estimate_nor_surfaces(turn, n
     unshifted_state = dataclasses.replace(turn.state, controller_gains=law.gains)
     _, unshifted = flight_step(unshifted_state, frame, turn.target, law)
     x_now, x_last = _x(kept.estimate, name), _x(turn.last.estimate, name)
+    kept_d, shifted_d, unshifted_d = (
+        output_view(o.diagnostics) for o in (kept, shifted, unshifted)
+    )
     np.testing.assert_allclose(
-        unshifted.diagnostics[m_out] - kept.diagnostics[m_out],
+        getattr(unshifted_d, m_out) - getattr(kept_d, m_out),
         dc * _cubic(x_now),
         rtol=0,
         atol=1e-12,
     )
     np.testing.assert_allclose(
-        shifted.diagnostics[m_out] - kept.diagnostics[m_out],
+        getattr(shifted_d, m_out) - getattr(kept_d, m_out),
         dc * (_cubic(x_now) - _cubic(x_last)),
         rtol=0,
         atol=1e-12,
     )
     if name == "NDO_L1":  # the roll-rate virtual command the reviewer saw jump by 62 deg/s
-        jump = unshifted.diagnostics[ct.OUT_X2C_BAR] - kept.diagnostics[ct.OUT_X2C_BAR]
+        jump = unshifted_d.x2c_bar - kept_d.x2c_bar
         assert abs(math.degrees(jump[0])) > 50.0
-        still = shifted.diagnostics[ct.OUT_X2C_BAR] - kept.diagnostics[ct.OUT_X2C_BAR]
+        still = shifted_d.x2c_bar - kept_d.x2c_bar
         assert np.abs(np.degrees(still)).max() < 0.1
-    step_unshifted = np.abs(unshifted.diagnostics[ct.OUT_CMD] - kept.diagnostics[ct.OUT_CMD])
-    step_shifted = np.abs(shifted.diagnostics[ct.OUT_CMD] - kept.diagnostics[ct.OUT_CMD])
+    step_unshifted = np.abs(unshifted_d.command - kept_d.command)
+    step_shifted = np.abs(shifted_d.command - kept_d.command)
     assert math.degrees(step_unshifted.max()) > 1.0
     assert step_shifted.max() < 0.1 * step_unshifted.max()
 
@@ -126,7 +134,7 @@ def test_surface_limit_moves_the_onboard_actuator_model_too(tsmc_law, name, axis
     the modelled surface settles at min(command, new limit), and the lag corner and the
     rate limits (20.2 rad/s; 60, 80, 120 deg/s) are unchanged."""
     law = set_param(tsmc_law, name, deg)
-    assert law.gains[ct.GN_LIMIT][axis] == math.radians(deg)
+    assert gains_view(law.gains).limits[axis] == math.radians(deg)
     np.testing.assert_array_equal(law.actuator[1:4][axis], math.radians(deg))
     others = [i for i in range(3) if i != axis]
     np.testing.assert_array_equal(law.actuator[1:4][others], tsmc_law.actuator[1:4][others])
@@ -145,11 +153,11 @@ def test_ntd_gains_the_substep_cannot_resolve_are_refused(tsmc_law):
     WHEN NTD_GAMMA = 1e4 is set (h sqrt(gamma/delta) = 3.16, a limit cycle)
     THEN it is refused with the ratio in the reason and the law is unchanged; gamma 900
     (h sqrt(gamma/delta) = 0.95) is accepted."""
-    assert tsmc_law.dt_s == 0.004 and tsmc_law.gains[ct.GN_NTD_SUBSTEPS] == 4
+    assert tsmc_law.dt_s == 0.004 and gains_view(tsmc_law.gains).ntd_substeps == 4
     law = set_param(tsmc_law, "NTD_DELTA", 1e-3)
     with pytest.raises(ParamError, match=r"NTD_GAMMA = 10000 refused: h sqrt\(g/d\) = 3.16"):
         set_param(law, "NTD_GAMMA", 1e4)
-    assert set_param(law, "NTD_GAMMA", 900.0).gains[ct.GN_NTD_GAMMA] == 900.0
+    assert gains_view(set_param(law, "NTD_GAMMA", 900.0).gains).ntd_gamma == 900.0
 
 
 def test_ntd_refusal_is_at_the_analytic_threshold(tsmc_law):
@@ -160,16 +168,16 @@ def test_ntd_refusal_is_at_the_analytic_threshold(tsmc_law):
     is accepted (gamma 1023, delta 200 * 2^-20 * (1 + 2^-20))."""
     h = 2.0**-10
     law = set_param(dataclasses.replace(tsmc_law, dt_s=1.0 / 256.0), "NTD_DELTA", 2.0**-10)
-    assert law.dt_s / law.gains[ct.GN_NTD_SUBSTEPS] == h
-    assert law.gains[ct.GN_NTD_GAMMA] == 200.0
+    assert law.dt_s / gains_view(law.gains).ntd_substeps == h
+    assert gains_view(law.gains).ntd_gamma == 200.0
     with pytest.raises(ParamError, match="refused"):
         set_param(law, "NTD_GAMMA", 2.0**-10 / h**2)
-    assert set_param(law, "NTD_GAMMA", 1023.0).gains[ct.GN_NTD_GAMMA] == 1023.0
+    assert gains_view(set_param(law, "NTD_GAMMA", 1023.0).gains).ntd_gamma == 1023.0
     delta_limit = 200.0 * h**2
     with pytest.raises(ParamError, match="refused"):
         set_param(law, "NTD_DELTA", delta_limit)
     inside = delta_limit * (1.0 + 2.0**-20)
-    assert set_param(law, "NTD_DELTA", inside).gains[ct.GN_NTD_DELTA] == inside
+    assert gains_view(set_param(law, "NTD_DELTA", inside).gains).ntd_delta == inside
 
 
 # ---------------------------------------------------------------- 4: the paper's conditions
@@ -187,18 +195,84 @@ def test_paper_conditions_are_strict(tsmc_law, name, bound, above):
     """GIVEN the paper's conditions k1 > 1, k2 > 0, k3 > 0
     WHEN a gain is set to its bound and to just above it
     THEN the bound is refused (the reason shows the open range) and above is accepted."""
-    with pytest.raises(ParamError, match=rf"{name} = .* refused: range \({bound:g}, "):
+    with pytest.raises(ParamError, match=rf"{name} = {bound:g} refused: > {bound:g} "):
         set_param(tsmc_law, name, bound)
     law = set_param(tsmc_law, name, above)
     assert param_value(law, param_index(name)) == above
 
 
 def test_upper_bounds_stay_inclusive(tsmc_law):
-    """GIVEN CTL_K2 in (0, 100] WHEN set to 100 and to 100.001 THEN 100 is accepted and
-    100.001 refused."""
-    assert param_value(set_param(tsmc_law, "CTL_K2_Q", 100.0), param_index("CTL_K2_Q")) == 100
+    """GIVEN NTD_DELTA in (0, 1] and LIM_* in (0, 0.6 rad] WHEN set to the bound and just
+    beyond THEN the bound is accepted and beyond refused."""
+    assert param_value(set_param(tsmc_law, "NTD_DELTA", 1.0), param_index("NTD_DELTA")) == 1.0
     with pytest.raises(ParamError):
-        set_param(tsmc_law, "CTL_K2_Q", 100.001)
+        set_param(tsmc_law, "NTD_DELTA", 1.0 + 1e-12)
+    deg = math.degrees(0.6) * (1 - 1e-12)
+    assert param_value(set_param(tsmc_law, "LIM_AIL_DEG", deg), param_index("LIM_AIL_DEG")) == (
+        pytest.approx(deg, rel=1e-15)
+    )
+    with pytest.raises(ParamError, match=r"LIM_AIL_DEG = 34.4 refused: in \(0, 34.37\] deg"):
+        set_param(tsmc_law, "LIM_AIL_DEG", 34.4)
+
+
+#: Per parameter: (a value just outside the config's range, what the config file holds
+#: there), in exchanged units. The values come from the documented ranges of
+#: configs/autopilot.toml, not from the code: k1 > 1, k2 > 0, k3 > 0, a > 0,
+#: NTD gamma (0, 1e4], delta (0, 1], L1 > 0.25, L2 > 0, wn (0, 50], zeta (0, 1),
+#: limits (0, 0.6 rad] (34.377 deg).
+JUST_OUTSIDE = {
+    "CTL_K1": (1.0,),
+    "CTL_K2": (0.0,),
+    "TSMC_K3": (0.0,),
+    "TSMC_A": (0.0,),
+    "NTD_GAMMA": (0.0, 1e4 * (1 + 1e-9)),
+    "NTD_DELTA": (0.0, 1.0 + 1e-9),
+    "NDO_L1": (0.25,),
+    "NDO_L2": (0.0,),
+    "CF_WN": (0.0, 50.0 * (1 + 1e-9)),
+    "CF_ZETA": (0.0, 1.0),
+    "LIM": (0.0, math.degrees(0.6) * (1 + 1e-9)),
+}
+
+
+def _config_with(key: str, value: float):
+    """Load the shipped config with one key (``name[i]``: one vector element) replaced."""
+    if key.endswith("]"):
+        key, element = key[:-1].split("[")
+        base = load_autopilot_config()
+        section, name = key.rsplit(".", 1)
+        vector = list(getattr(getattr(base, section.split(".")[1]), name))
+        vector[int(element)] = value
+        return load_autopilot_config(overrides={key: vector})
+    return load_autopilot_config(overrides={key: value})
+
+
+@pytest.mark.parametrize("param", PARAMS, ids=lambda p: p.name)
+def test_every_parameter_refuses_what_the_config_refuses(tsmc_law, param):
+    """GIVEN a parameter of the table and its config key WHEN a value just outside the
+    config's documented range is set by PARAM_SET and written into the config THEN both
+    refuse it, and the shipped value (inside) is what the parameter reads at start."""
+    group = next(k for k in JUST_OUTSIDE if param.name == k or param.name.startswith(k + "_"))
+    key = param.key.format(law="tsmc")
+    for value in JUST_OUTSIDE[group]:
+        with pytest.raises(ParamError, match="refused"):
+            set_param(tsmc_law, param.name, value)
+        with pytest.raises(ConfigError, match=key.split("[")[0].rsplit(".", 1)[1]):
+            _config_with(key, value)
+    assert param.in_range(param_value(tsmc_law, param_index(param.name)))
+
+
+def test_retune_is_compiled_once_and_called_with_its_types(turn):
+    """GIVEN the observer retune kernel, compiled eagerly for one signature at import
+    WHEN a gain set in flight retunes the engaged controller THEN no new signature was
+    compiled (the loop never stalls on a compilation), and the kernel refuses to compile
+    for other argument types instead of compiling silently."""
+    assert len(retune_observers.signatures) == 1
+    law = set_param(turn.law, "NDO_L1", 3.0)
+    retune_state(turn.state, law)
+    assert len(retune_observers.signatures) == 1
+    with pytest.raises(TypeError):
+        retune_observers(np.zeros(27, dtype=np.float32), np.zeros(3), np.zeros(3), 1, 2, 3, 4)
 
 
 @pytest.mark.parametrize("name", ["TSMC_K3_P", "TSMC_K3_R", "TSMC_A_Q"])

@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.control import attitude_controller
-from autopilot.control import types as ct
-from autopilot.control.onboard_model import evaluate_onboard_model
+from autopilot.control import attitude_controller, layout
+from autopilot.control.layout import gains_view, input_view, output_view
+from autopilot.control.onboard_model import model_terms_kernel
 from autopilot.estimation import ekf
 from autopilot.flight.step import controller_input, flight_step
 
@@ -38,7 +38,7 @@ def _hold(turn, n: int, cause: str, monkeypatch):
             state = dataclasses.replace(state, throttle_frac=math.nan)
         held = state.surfaces_rad
         state, out = flight_step(state, turn.frames[turn.k + j], turn.target, turn.law)
-        assert out.diagnostics[ct.OUT_VALID] == 0.0
+        assert output_view(out.diagnostics).valid[0] == 0.0
         cmd = out.command
         np.testing.assert_array_equal([cmd.elevator_rad, cmd.aileron_rad, cmd.rudder_rad], held)
     monkeypatch.undo()
@@ -58,24 +58,19 @@ def test_resuming_after_a_hold_reengages_bumplessly(turn, ap_config, cause, monk
     held = _hold(turn, 50, cause, monkeypatch)
     assert held.held_steps == 50
     new, out = flight_step(held, turn.frames[turn.k + 50], turn.target, turn.law)
-    d = out.diagnostics
-    assert d[ct.OUT_VALID] == 1.0 and new.held_steps == 0
+    d = output_view(out.diagnostics)
+    assert d.valid[0] == 1.0 and new.held_steps == 0
     inp = controller_input(out.estimate, turn.target, held.surfaces_rad, held.throttle_frac)
-    terms = evaluate_onboard_model(ct.ControllerInput(*inp), ap_config.onboard_model)
-    x2 = inp[ct.IN_P : ct.IN_R + 1]
-    np.testing.assert_allclose(d[ct.OUT_M1], -(terms.f1_rad_s + terms.g1 @ x2), rtol=0, atol=1e-9)
-    np.testing.assert_allclose(
-        d[ct.OUT_M2],
-        -(terms.f2_rad_s2 + terms.g2_rad_s2_per_rad @ held.surfaces_rad),
-        rtol=0,
-        atol=1e-9,
-    )
-    dt, tau = turn.law.dt_s, turn.law.gains[ct.GN_E2DOT_TAU]
-    assert tau == 0.002 and turn.law.gains[ct.GN_E2DOT_SOURCE] == ct.E2DOT_MEASURED
-    np.testing.assert_allclose(
-        d[ct.OUT_E2DOT], (1 - math.exp(-dt / tau)) * d[ct.OUT_E2] / dt, rtol=1e-12, atol=0
-    )
-    assert np.abs(np.degrees(d[ct.OUT_CMD] - held.surfaces_rad)).max() < 1.0
+    model = ap_config.onboard_model
+    f1, g1, f2, g2, _, _ = model_terms_kernel(inp, model.packed, model.morelli_coefficients)
+    x2 = input_view(inp).x2
+    np.testing.assert_allclose(d.m1_hat, -(f1 + g1 @ x2), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(d.m2_hat, -(f2 + g2 @ held.surfaces_rad), rtol=0, atol=1e-9)
+    gains = gains_view(turn.law.gains)
+    dt, tau = turn.law.dt_s, gains.e2dot_tau
+    assert tau == 0.002 and gains.e2dot_source == layout.E2DOT_MEASURED
+    np.testing.assert_allclose(d.e2_dot, (1 - math.exp(-dt / tau)) * d.e2 / dt, rtol=1e-12, atol=0)
+    assert np.abs(np.degrees(d.command - held.surfaces_rad)).max() < 1.0
 
 
 @pytest.mark.parametrize("cause", HOLD_CAUSES)
