@@ -5,9 +5,10 @@ read it). Each entry names the packed gain it sets, its unit (angles are exchang
 degrees, as people type them, and converted here once) and its range, which is the
 config loader's (``autopilot.control.gains`` states each once); a ``PARAM_SET`` outside
 the range is refused and the current value is sent back unchanged. Beyond the ranges, a
-set is refused if it breaks a condition that involves other values: the NTD's sub-step must resolve its boundary layer (``h sqrt(gamma/delta) < 1``), and the TSMC-only
-gains cannot be set while the baseline flies (they are listed, and read 0, all the same,
-so the list does not depend on the controller).
+set is refused if it breaks a condition that involves other values: the NTD's sub-step
+must resolve its boundary layer (``h sqrt(gamma/delta) < 1``), and the TSMC-only gains
+cannot be set while the baseline flies (they are listed, and read 0, all the same, so the
+list does not depend on the controller).
 
 A set takes effect at the next step. A surface limit (``LIM_*``) moves the controller's
 clip and anti-windup limit and the onboard actuator model's position limit together. A
