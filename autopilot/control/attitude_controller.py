@@ -31,6 +31,8 @@ from autopilot.control.layout import (
     N_OUTPUT,
     N_STATE_TSMC,
     ControlGains,
+    ControlInput,
+    ControlOutput,
     ControlState,
     FloatArray,
     gains_record,
@@ -51,7 +53,7 @@ from autopilot.control.reaching_law import (
 from autopilot.control.terminal_sliding_surface import sliding_surface
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _e2_dot(
     st: ControlState,
     g: ControlGains,
@@ -70,17 +72,19 @@ def _e2_dot(
     return predicted
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def finalize_step(
-    state: FloatArray, inp: FloatArray, new_state: FloatArray, out: FloatArray
+    state: FloatArray, i: ControlInput, new_state: FloatArray, out: FloatArray, o: ControlOutput
 ) -> FloatArray:
-    """Hold the actual deflections and the old state if anything is not finite."""
+    """Hold the actual deflections and the old state if anything is not finite.
+
+    ``o`` is the record of ``out``.
+    """
     ok = np.all(np.isfinite(new_state)) and np.all(np.isfinite(out))
-    o = output_record(out)
     o.valid[0] = 1.0 if ok else 0.0
     if ok:
         return new_state
-    o.command[:] = input_record(inp).surfaces
+    o.command[:] = i.surfaces
     return state.copy()
 
 
@@ -146,7 +150,7 @@ def tsmc_step_kernel(
     o.command[:] = saturate_command(u_unsat, limits)
     o.e2[:], o.e2_dot[:], o.s[:] = e2, e2_dot, s
     o.m2_hat[:], o.u1[:], o.u2[:] = m2_hat, u1, u2
-    return finalize_step(state, inp, new_state, out), out
+    return finalize_step(state, i, new_state, out, o), out
 
 
 @numba.njit(cache=True)

@@ -85,7 +85,7 @@ def baseline_step_kernel(
     o.command[:] = saturate_command(u, g.limits)
     o.e2[:], o.e2_dot[:] = e2, known2 + m2_hat - o.x2c_dot
     o.m2_hat[:], o.u1[:] = m2_hat, u
-    return finalize_step(state, inp, new_state, out), out
+    return finalize_step(state, i, new_state, out, o), out
 
 
 @numba.njit(cache=True)

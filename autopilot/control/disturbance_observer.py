@@ -29,7 +29,7 @@ import math
 import numba
 import numpy as np
 
-from autopilot.control.layout import ST_Z1, ST_Z2, FloatArray
+from autopilot.control.layout import FloatArray, state_record
 
 
 @numba.njit(cache=True)
@@ -114,12 +114,13 @@ def retune_observers(
         The new controller state vector (a copy).
     """
     new = controller.copy()
+    old, shifted = state_record(controller), state_record(new)
     if c1_old != c1_new and np.isfinite(x1).all():
         p_old, _ = observer_shape(x1, c1_old)
         p_new, _ = observer_shape(x1, c1_new)
-        new[ST_Z1] = controller[ST_Z1] + (p_old - p_new)
+        shifted.z1[:] = old.z1 + (p_old - p_new)
     if c2_old != c2_new and np.isfinite(x2).all():
         p_old, _ = observer_shape(x2, c2_old)
         p_new, _ = observer_shape(x2, c2_new)
-        new[ST_Z2] = controller[ST_Z2] + (p_old - p_new)
+        shifted.z2[:] = old.z2 + (p_old - p_new)
     return new

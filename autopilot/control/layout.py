@@ -7,8 +7,9 @@ controller's memory), :class:`ControlGains`, :class:`OnboardModel` and
 pays microseconds to unbox them, so the per-step entry points take flat float64 vectors
 and rebuild the records inside compiled code with the ``*_record`` functions below, where
 that costs nothing (the array fields are views: writing one writes the vector). The
-``IN_*``, ``ST_*``, ``GN_*``, ``MD_*`` and ``OUT_*`` constants are the layouts; only this
-module's packing and ``*_record`` functions index with them.
+``IN_*``, ``ST_*``, ``GN_*`` and ``OUT_*`` constants, and the field order of
+:class:`OnboardModel`, are the layouts, defined here only; the kernels never index with
+them, they read the records.
 
 Every ``*_record`` function is compiled for the kernels and also plain Python
 (``*_record.py_func``, exported as ``*_view``) for readers outside them, for example
@@ -220,7 +221,7 @@ def pack_model(m: OnboardModel) -> FloatArray:
 
 
 # ---------------------------------------------------------------- records of flat vectors
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def input_record(inp: FloatArray) -> ControlInput:
     """The :class:`ControlInput` of a flat input vector (array fields are views)."""
     return ControlInput(
@@ -236,7 +237,7 @@ def input_record(inp: FloatArray) -> ControlInput:
     )
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def state_record(state: FloatArray) -> ControlState:
     """The :class:`ControlState` of a flat state vector (views; TSMC fields empty if short)."""
     return ControlState(
@@ -252,7 +253,7 @@ def state_record(state: FloatArray) -> ControlState:
     )
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def gains_record(gains: FloatArray) -> ControlGains:
     """The :class:`ControlGains` of a flat gains vector (array fields are views)."""
     return ControlGains(
@@ -277,7 +278,7 @@ def gains_record(gains: FloatArray) -> ControlGains:
     )
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def model_record(model: FloatArray) -> OnboardModel:
     """The :class:`OnboardModel` of a flat model vector."""
     return OnboardModel(
@@ -296,7 +297,7 @@ def model_record(model: FloatArray) -> OnboardModel:
     )
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def output_record(out: FloatArray) -> ControlOutput:
     """The :class:`ControlOutput` of a flat output vector, or of a stack (n, N_OUTPUT)."""
     return ControlOutput(

@@ -44,7 +44,7 @@ from autopilot.control.linalg3 import matmul3, matvec3
 from autopilot.control.morelli import compute_coefficients
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def inverse_inertia(m: OnboardModel) -> FloatArray:
     """Return ``J^-1`` for ``J = [[Ixx, 0, -Ixz], [0, Iyy, 0], [-Ixz, 0, Izz]]``, 1/(kg m^2)."""
     ixx, iyy, izz, ixz = m.ixx_kg_m2, m.iyy_kg_m2, m.izz_kg_m2, m.ixz_kg_m2
@@ -68,7 +68,7 @@ def compute_kinematic_matrix(alpha: float, beta: float, phi: float, theta: float
     return g1
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _wind_angle_rates(i: ControlInput, acc_b: FloatArray) -> tuple[float, float]:
     """Return alpha', beta' (rad/s) produced by a body specific-force-plus-gravity acc_b."""
     v = i.airspeed
@@ -83,7 +83,7 @@ def _wind_angle_rates(i: ControlInput, acc_b: FloatArray) -> tuple[float, float]
     return alpha_dot, beta_dot
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def compute_model_terms(
     i: ControlInput, m: OnboardModel, coef: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:

@@ -30,7 +30,7 @@ from autopilot.control.linalg3 import invert3, matvec3
 from autopilot.control.tracking_differentiator import ntd_kernel
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def outer_loop_kernel(
     st: ControlState,
     i: ControlInput,
