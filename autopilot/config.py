@@ -22,8 +22,7 @@ from typing import Any
 import numpy as np
 
 from autopilot.control.actuator_model import ActuatorModelParams
-from autopilot.control.tracking_differentiator import substep_ratio
-from autopilot.control.types import (
+from autopilot.control.gains import (
     SURFACE_AXES,
     BaselineGains,
     CommandFilterGains,
@@ -34,6 +33,7 @@ from autopilot.control.types import (
     TsmcGains,
     check_loading,
 )
+from autopilot.control.tracking_differentiator import substep_ratio
 from autopilot.data import load_morelli_coefficients
 from autopilot.errors import FieldError, Interval
 from autopilot.estimation.types import EkfParams

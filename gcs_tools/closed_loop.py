@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from autopilot.config import AutopilotConfig, flight_law
-from autopilot.control import types as ct
+from autopilot.control import layout as ct
 from autopilot.control.actuator_model import ActuatorModelParams
 from autopilot.estimation.truth import TruthFeedback
 from autopilot.flight.step import (
@@ -90,7 +90,7 @@ class LoopLog:
     y_c_rad: np.ndarray  #: (n, 3) filtered command y_c
     command_rad: np.ndarray  #: (n, 3) surface commands (elevator, aileron, rudder)
     surface_rad: np.ndarray  #: (n, 3) actual plant surfaces
-    diagnostics: np.ndarray  #: (n, N_OUTPUT) controller output vectors (layout ct.OUT_*)
+    diagnostics: np.ndarray  #: (n, N_OUTPUT) controller output vectors (layout.ControlOutput)
     diverged: bool  #: the run left the envelope or went non-finite
     wall_s: float  #: wall time of the loop, s
 
@@ -191,7 +191,7 @@ class LoopRecorder:
             np.arange(m) * dt_s,
             self.truth[:m],
             self.target[:m],
-            self.diagnostics[:m, ct.OUT_YC],
+            ct.output_view(self.diagnostics[:m]).y_c,
             self.command[:m],
             self.surface[:m],
             self.diagnostics[:m],

@@ -269,23 +269,6 @@ def test_the_import_graph_sees_relative_and_lazy_imports():
     assert "autopilot.mavlink.codec.wire" in graph["autopilot.mavlink.codec.plant_link"]
 
 
-#: Cycles still being removed elsewhere in the tree; a new one must not join them.
-KNOWN_CYCLES = {
-    ("autopilot.flight.parameters", "autopilot.flight.step"),
-    ("autopilot.runtime.flight_computer", "autopilot.runtime.gcs_protocol"),
-}
-
-
-def test_no_new_import_cycle():
-    found = set(_cycles(_import_graph()))
-    assert found <= KNOWN_CYCLES, f"new import cycles: {sorted(found - KNOWN_CYCLES)}"
-
-
-@pytest.mark.xfail(
-    strict=False,
-    reason="cycles being removed: autopilot.flight.parameters <-> autopilot.flight.step, "
-    "autopilot.runtime.flight_computer <-> autopilot.runtime.gcs_protocol",
-)
 def test_the_import_graph_of_the_four_packages_has_no_cycle():
     cycles = _cycles(_import_graph())
     assert not cycles, "import cycles: " + "; ".join(" <-> ".join(c) for c in cycles)

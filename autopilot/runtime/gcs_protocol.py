@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from autopilot.control import types as ct
+from autopilot.control.layout import output_view
 from autopilot.flight.failsafe import FlightMode
 from autopilot.flight.step import FlightOutput
 from autopilot.mavlink import codec
@@ -69,7 +69,7 @@ def status_message(
     MAVLink_f16_controller_status_message
         The rejected-sample count saturated at 65535.
     """
-    d = out.diagnostics
+    d = output_view(out.diagnostics)
     target = out.target
     tgt = (target.alpha_rad, target.beta_rad, target.phi_rad)
     return codec.encode_controller_status(
@@ -77,14 +77,14 @@ def status_message(
         controller=CONTROLLER_IDS[controller],
         mode=int(mode),
         target_rad=tgt,
-        y_c_rad=d[ct.OUT_YC],
-        e1_rad=d[ct.OUT_E1],
-        s=d[ct.OUT_S],
-        m1_hat=d[ct.OUT_M1],
-        m2_hat=d[ct.OUT_M2],
-        u1_rad=d[ct.OUT_U1],
-        u2_rad=d[ct.OUT_U2],
-        surface_cmd_rad=d[ct.OUT_CMD],
+        y_c_rad=d.y_c,
+        e1_rad=d.e1,
+        s=d.s,
+        m1_hat=d.m1_hat,
+        m2_hat=d.m2_hat,
+        u1_rad=d.u1,
+        u2_rad=d.u2,
+        surface_cmd_rad=d.command,
         rejected_samples=min(rejected_samples, 65535),
     )
 

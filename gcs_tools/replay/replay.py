@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from autopilot.config import flight_law, load_autopilot_config
-from autopilot.control import types as ct
+from autopilot.control import layout as ct
 from autopilot.flight.gcs_commands import CommandedState, handle_gcs_request
 from autopilot.flight.lockstep import FrameAction, frame_action
 from autopilot.flight.step import FlightLaw, fly_frame, initial_flight_state

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from autopilot.config import load_autopilot_config
-from autopilot.control import types as ct
-from autopilot.control.types import GN_RATE_GAP
+from autopilot.control import layout as ct
+from autopilot.control.layout import GN_RATE_GAP
 from autopilot.flight.targets import target_at
 from gcs_tools.closed_loop import fly, prepare, truth_schedule
 from gcs_tools.metrics import AXES
