@@ -9,6 +9,8 @@ what both must do the same way lives here, and nothing else:
   gravity, hPa and degC scalings, the throttle channel, the geodetic origin).
 - :mod:`simlink.config`: the strict TOML reader of every config and scenario file, its
   overrides and its one :class:`~simlink.config.ConfigError`.
+- :mod:`simlink.samples`: the SI content of a plant-link sensor frame (the sample types
+  the plant produces and the flight computer decodes).
 - :mod:`simlink.signing`: MAVLink 2 message signing (keys, signing outgoing frames,
   verifying incoming datagrams before they are parsed).
 
