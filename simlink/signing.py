@@ -93,7 +93,8 @@ class SigningCounters:
     @property
     def refused(self) -> int:
         """Frames refused for any reason."""
-        return sum(getattr(self, f.name) for f in fields(self)) - self.accepted
+        counts: list[int] = [getattr(self, f.name) for f in fields(self)]
+        return sum(counts) - self.accepted
 
 
 def generate_key() -> bytes:

@@ -171,15 +171,18 @@ class ControlOutput(NamedTuple):
 
 
 # ---------------------------------------------------------------- packing (Python side)
+Vector3 = FloatArray | tuple[float, float, float]  #: a (3,) array or three floats
+
+
 def pack_input(
-    x1: FloatArray,
+    x1: Vector3,
     theta: float,
     psi: float,
     x2: FloatArray,
     airspeed: float,
     qbar: float,
     throttle: float,
-    target: FloatArray,
+    target: Vector3,
     surfaces: FloatArray,
 ) -> FloatArray:
     """The flat input vector (N_INPUT,) of a :class:`ControlInput`'s fields, in order.

@@ -38,7 +38,7 @@ def invert3(m: FloatArray) -> FloatArray:
     inv[2, 1] = m[0, 1] * m[2, 0] - m[0, 0] * m[2, 1]
     inv[2, 2] = m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]
     det = m[0, 0] * inv[0, 0] + m[0, 1] * inv[1, 0] + m[0, 2] * inv[2, 0]
-    return inv / det
+    return inv / det  # type: ignore[no-any-return]  # ndarray arithmetic is untyped
 
 
 @numba.njit(cache=True)

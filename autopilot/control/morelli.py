@@ -36,7 +36,7 @@ def _poly(c: FloatArray, row: int, order: int, x: float) -> float:
     acc = c[row, order]
     for i in range(order - 1, -1, -1):
         acc = acc * x + c[row, i]
-    return acc
+    return acc  # type: ignore[no-any-return]  # ndarray elements are untyped
 
 
 @numba.njit(cache=True)

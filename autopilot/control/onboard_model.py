@@ -144,9 +144,9 @@ def compute_model_terms(
     scale = np.array([qbar * area * span, qbar * area * chord, qbar * area * span])
     moment = scale * cfu[3:6]
     dmdu = np.empty((3, 3))
-    for i in range(3):
+    for axis in range(3):
         for j in range(3):
-            dmdu[i, j] = scale[i] * dcdu[3 + i, j]
+            dmdu[axis, j] = scale[axis] * dcdu[3 + axis, j]
     jinv = inverse_inertia(m)
     ixx, iyy, izz, ixz = m.ixx_kg_m2, m.iyy_kg_m2, m.izz_kg_m2, m.ixz_kg_m2
     hw = np.array([ixx * p - ixz * r + m.engine_momentum_kg_m2_s, iyy * q, izz * r - ixz * p])

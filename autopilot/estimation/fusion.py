@@ -248,7 +248,7 @@ def _fuse_pitot(
     p_s, t_k = _air_for_pitot(x, air)
     h, H = pitot_model(x, p_s, t_k)
     rel = x[NOM_V] - x[NOM_WIND]
-    airspeed = np.sqrt(rel @ rel)
+    airspeed = float(np.sqrt(rel @ rel))
     r = params.pitot_sigma_pa**2 + impact_pressure_air_data_variance(
         airspeed, p_s, t_k, params.baro_pressure_sigma_pa, params.baro_temperature_sigma_k
     )

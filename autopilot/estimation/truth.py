@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from autopilot.estimation.types import EkfDiagnostics, EkfState, empty_diagnostics
+from autopilot.estimation.types import EkfDiagnostics, empty_diagnostics
 from autopilot.messages import StateEstimate
 
 
@@ -41,14 +41,12 @@ def is_finite(estimate: StateEstimate) -> bool:
 
 
 def step(
-    state: EkfState | None, frame: StateEstimate, params: TruthFeedback
-) -> tuple[EkfState | None, StateEstimate, EkfDiagnostics]:
+    frame: StateEstimate, params: TruthFeedback
+) -> tuple[StateEstimate, StateEstimate, EkfDiagnostics]:
     """Pass the true state on as the estimate (the counterpart of ``ekf.step``).
 
     Parameters
     ----------
-    state : EkfState or None
-        The estimator's memory; truth feedback has none and returns it unchanged.
     frame : StateEstimate
         The true state at this frame (SI, rad).
     params : TruthFeedback
@@ -57,10 +55,11 @@ def step(
     Returns
     -------
     state, estimate, diagnostics : tuple
-        ``state`` unchanged; ``frame``, marked unhealthy if a value the controller reads
-        is not finite; diagnostics with every aiding source absent.
+        The estimate as the estimator's memory (truth feedback remembers only the last
+        state flown, for a parameter change), ``frame`` marked unhealthy if a value the
+        controller reads is not finite, and diagnostics with every aiding source absent.
     """
     estimate = frame
     if frame.healthy and not is_finite(frame):
         estimate = dataclasses.replace(frame, healthy=False)
-    return state, estimate, empty_diagnostics()
+    return estimate, estimate, empty_diagnostics()

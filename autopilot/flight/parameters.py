@@ -29,8 +29,9 @@ from autopilot.control import gains as cg
 from autopilot.control import layout
 from autopilot.control.actuator_model import ActuatorModelParams
 from autopilot.control.tracking_differentiator import substep_ratio
-from autopilot.errors import ConfigError, Interval
+from autopilot.errors import Interval
 from autopilot.flight.step import FlightLaw
+from simlink.config import ConfigError
 
 
 @dataclass(frozen=True, slots=True)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -42,7 +43,7 @@ class FlightLaw:
     #: (a StateEstimate), passed to the controller without a filter (the design loop)
     estimator: ekf.EkfParams | truth.TruthFeedback
 
-    def kernels(self) -> tuple[Callable, Callable]:
+    def kernels(self) -> tuple[Callable[..., Any], Callable[..., Any]]:
         """The controller's (step, initial_state) kernels."""
         if self.controller == "tsmc":
             return attitude_controller.tsmc_step_kernel, attitude_controller.initial_state_kernel
@@ -58,7 +59,8 @@ class FlightLaw:
 class FlightState:
     """The flight computer's memory between control steps."""
 
-    estimator: ekf.EkfState | None  #: EKF state (None on truth feedback)
+    #: EKF state; on truth feedback the last true state flown (None before the first)
+    estimator: ekf.EkfState | StateEstimate | None
     controller: FloatArray | None  #: controller state vector; None until engaged
     surfaces_rad: FloatArray  #: (3,) onboard actuator model's deflections, rad
     throttle_frac: float  #: throttle held by the attitude loop, 0..1
@@ -129,7 +131,12 @@ def retune_state(state: FlightState, law: FlightLaw) -> FlightState:
     old, new = layout.gains_view(state.controller_gains), layout.gains_view(law.gains)
     if old.l1 == new.l1 and old.l2 == new.l2:
         return dataclasses.replace(state, controller_gains=law.gains)
-    last = ekf.estimate_of(state.estimator, law.estimator)
+    if isinstance(state.estimator, StateEstimate):
+        last = state.estimator  # truth feedback: the true state of the last frame
+    elif isinstance(state.estimator, ekf.EkfState) and isinstance(law.estimator, ekf.EkfParams):
+        last = ekf.estimate_of(state.estimator, law.estimator)
+    else:
+        return dataclasses.replace(state, controller_gains=law.gains)
     controller = retune_observers(
         np.array(state.controller, dtype=np.float64),
         np.array([last.alpha_rad, last.beta_rad, last.phi_rad], dtype=np.float64),
@@ -177,9 +184,14 @@ def flight_step(
     """
     if state.controller is not None and state.controller_gains is not law.gains:
         state = retune_state(state, law)
+    est_state: ekf.EkfState | StateEstimate | None
     if isinstance(law.estimator, truth.TruthFeedback):
-        est_state, estimate, est_diag = truth.step(state.estimator, frame, law.estimator)
+        if not isinstance(frame, StateEstimate):
+            raise TypeError("truth feedback flies StateEstimate frames")
+        est_state, estimate, est_diag = truth.step(frame, law.estimator)
     else:
+        if not isinstance(frame, SensorFrame) or not isinstance(state.estimator, ekf.EkfState):
+            raise TypeError("the EKF flies SensorFrame frames from an EkfState")
         est_state, estimate, est_diag = ekf.step(state.estimator, frame, law.estimator)
     if target is None:
         alpha = estimate.alpha_rad if estimate.healthy else 0.0

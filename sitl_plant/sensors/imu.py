@@ -110,7 +110,7 @@ def specific_force_at_imu_b_m_s2(
     pd, qd, rd = omega_dot_b_rad_s2.tolist()
     x, y, z = lever_arm_b_m.tolist()
     wr_x, wr_y, wr_z = q * z - r * y, r * x - p * z, p * y - q * x
-    return specific_force_cg_b_m_s2 + np.array(
+    return specific_force_cg_b_m_s2 + np.array(  # type: ignore[no-any-return]  # ndarray sum
         (
             qd * z - rd * y + q * wr_z - r * wr_y,
             rd * x - pd * z + r * wr_x - p * wr_z,

@@ -29,13 +29,13 @@ def _state(**changes) -> StateEstimate:
 
 
 def test_a_finite_true_state_is_passed_on_unchanged():
-    # GIVEN a finite true state and an estimator memory
-    frame, memory = _state(), object()
+    # GIVEN a finite true state
+    frame = _state()
     # WHEN truth feedback steps
-    state, estimate, diag = truth.step(memory, frame, truth.TruthFeedback())
-    # THEN the estimate is that very record, healthy, and the memory is untouched
+    state, estimate, diag = truth.step(frame, truth.TruthFeedback())
+    # THEN the estimate is that very record, healthy, and it is what truth remembers
     assert estimate is frame and estimate.healthy
-    assert state is memory
+    assert state is frame
     # AND no aiding source was fused (every innovation NaN, status absent)
     assert diag.innovations.shape == (N_INNOV,) and np.isnan(diag.innovations).all()
     assert (diag.status == 0).all() and diag.status.shape == (N_SOURCES,)
@@ -58,7 +58,7 @@ def test_any_non_finite_value_the_controller_reads_makes_the_estimate_unhealthy(
     # GIVEN a true state with one value the controller reads not finite
     frame = _state(**change)
     # WHEN truth feedback steps
-    _, estimate, _ = truth.step(None, frame, truth.TruthFeedback())
+    _, estimate, _ = truth.step(frame, truth.TruthFeedback())
     # THEN the estimate is unhealthy and otherwise the same record
     assert not estimate.healthy
     assert dataclasses.replace(estimate, healthy=True) == dataclasses.replace(frame)
@@ -66,6 +66,6 @@ def test_any_non_finite_value_the_controller_reads_makes_the_estimate_unhealthy(
 
 def test_altitude_is_not_read_by_the_controller_so_does_not_judge_health():
     # GIVEN a non-finite altitude (the controller input has no altitude)
-    _, estimate, _ = truth.step(None, _state(altitude_m=math.nan), truth.TruthFeedback())
+    _, estimate, _ = truth.step(_state(altitude_m=math.nan), truth.TruthFeedback())
     # THEN the estimate stays healthy
     assert estimate.healthy
