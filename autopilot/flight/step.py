@@ -285,7 +285,9 @@ def fly_frame(
     reported : tuple
         The actuators' reported (surfaces rad (3,), throttle) or Nones, for engagement.
     override : AttitudeTarget, optional
-        A failsafe target that replaces the schedule (wings level).
+        A failsafe target flown instead of the schedule's (wings level) for this frame.
+        The schedule is kept and goes on advancing underneath, so when the failsafe ends
+        the uploaded mission resumes at the target it has reached by then.
 
     Returns
     -------
@@ -295,9 +297,8 @@ def fly_frame(
     """
     state = follow_actuators(state, *reported)
     schedule = target_at(schedule, frame.time_us)
-    if override is not None:
-        schedule = TargetSchedule(override, ())
-    state, out = flight_step(state, frame, schedule.current, law)
-    if schedule.current is None and out.estimate.healthy:
+    flown = schedule.current if override is None else override
+    state, out = flight_step(state, frame, flown, law)
+    if override is None and schedule.current is None and out.estimate.healthy:
         schedule = TargetSchedule(out.target, schedule.pending)
     return state, schedule, out

@@ -108,3 +108,33 @@ def test_a_flight_without_holds_is_the_kernel_chain(engaged):
         np.testing.assert_array_equal(out.diagnostics, expected)
         np.testing.assert_array_equal(state.controller, expected_state)
         assert state.held_steps == 0 and state.controller_gains is law.gains
+
+
+def test_a_failsafe_override_keeps_the_mission_and_it_resumes_after(turn):
+    """GIVEN the engaged TSMC with an uploaded mission: target A in force and B due at a
+    frame inside a failsafe
+    WHEN wings level overrides the target for some frames and then ends
+    THEN the override is flown while it lasts, the schedule is kept and advances
+    underneath (B comes into force on time), and the first frame after the failsafe flies
+    B: the mission is never discarded."""
+    from autopilot.flight.step import fly_frame
+    from autopilot.flight.targets import TargetSchedule
+    from autopilot.messages import AttitudeTarget
+
+    a = AttitudeTarget(math.radians(4.0), 0.0, math.radians(20.0))
+    b = AttitudeTarget(math.radians(6.0), 0.0, math.radians(-10.0))
+    wings = AttitudeTarget(math.radians(2.6), 0.0, 0.0)
+    frames = turn.frames[turn.k : turn.k + 30]
+    b_due_us = frames[10].time_us
+    schedule = TargetSchedule(a, ((b_due_us, b),))
+    state, reported = turn.state, (None, None)
+    flown = []
+    for j, frame in enumerate(frames):
+        override = wings if 5 <= j < 20 else None
+        state, schedule, out = fly_frame(state, schedule, frame, turn.law, reported, override)
+        flown.append(out.target)
+        assert schedule.current == (a if j < 10 else b)
+    assert flown[:5] == [a] * 5
+    assert flown[5:20] == [wings] * 15
+    assert flown[20:] == [b] * 10
+    assert schedule.pending == ()
