@@ -41,10 +41,8 @@ def _sample(feedback: str, controller: str, row: int, duration_s: float) -> dict
 
 def measure(feedback: str, workers: int, runs: int, duration_s: float) -> dict[str, float]:
     """Runs per hour and overhead of ``runs`` runs on ``workers`` warm workers."""
-    samples = [
-        _sample(feedback, ("tsmc", "backstepping")[i % 2], i, duration_s) for i in range(runs)
-    ]
-    warm = [_sample(feedback, c, -1, 0.1) for c in ("tsmc", "backstepping")]
+    samples = [_sample(feedback, ("tsmc", "baseline")[i % 2], i, duration_s) for i in range(runs)]
+    warm = [_sample(feedback, c, -1, 0.1) for c in ("tsmc", "baseline")]
     with open_client(workers, None, warm) as client:
         size = batch_size(runs, workers)
         batches = [samples[i : i + size] for i in range(0, runs, size)]

@@ -242,7 +242,7 @@ def fly_sample(sample: dict[str, Any]) -> dict[str, Any]:
         The metrics of ``f16-sitl offline --json``.
     """
     scenario, plant_overrides, autopilot_overrides, seed = resolve(sample)
-    controller = "backstepping" if sample["controller"] == "baseline" else sample["controller"]
+    controller = "baseline" if sample["controller"] == "backstepping" else sample["controller"]
     autopilot = load_autopilot_config(
         sample.get("autopilot_config"),
         overrides={"onboard_model.loading": scenario.autopilot_loading, **autopilot_overrides},

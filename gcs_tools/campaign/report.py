@@ -112,15 +112,14 @@ def _paired(rows: list[dict[str, Any]]) -> dict[str, Any]:
         for r in rows:
             if r["phase"] == phase:
                 by[(r["controller"], r["sample_index"])] = r
-        common = sorted(i for c, i in by if c == "tsmc" and ("backstepping", i) in by)
+        common = sorted(i for c, i in by if c == "tsmc" and ("baseline", i) in by)
         if not common:
             continue
         entry: dict[str, Any] = {"pairs": len(common)}
         for metric in RMS:
             d = np.array(
                 [
-                    (by[("tsmc", i)][metric] or np.nan)
-                    - (by[("backstepping", i)][metric] or np.nan)
+                    (by[("tsmc", i)][metric] or np.nan) - (by[("baseline", i)][metric] or np.nan)
                     for i in common
                 ]
             )

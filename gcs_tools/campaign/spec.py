@@ -22,7 +22,7 @@ from gcs_tools.campaign import flight
 KINDS = ("sample", "search", "tuning")
 METHODS = ("grid", "lhs", "sobol", "monte_carlo")
 FEEDBACKS = ("truth", "ekf")
-CONTROLLER_NAMES = ("tsmc", "baseline", "backstepping")
+CONTROLLER_NAMES = ("tsmc", "baseline", "backstepping")  #: "backstepping": alias of "baseline"
 PASS_VECTORS = ("e1_rms_deg", "e1_peak_deg", "e1_final_deg")
 
 
@@ -47,7 +47,7 @@ class Base:
     """What every run of the campaign flies."""
 
     scenario: str  #: scenario name or path
-    controllers: tuple[str, ...]  #: "tsmc" and/or "backstepping"
+    controllers: tuple[str, ...]  #: "tsmc" and/or "baseline"
     feedback: str  #: "truth" or "ekf"
     uncertainty: str  #: "on", "off" or "scenario"
     seed: int | None = None  #: sensor seed (EKF), default the sensor config's
@@ -299,7 +299,7 @@ def _objective(t: _Table) -> Objective:
 
 def _controller(t: _Table, key: str) -> str:
     name = t.choice(key, CONTROLLER_NAMES)
-    return "backstepping" if name == "baseline" else name
+    return "baseline" if name == "backstepping" else name
 
 
 def parse_spec(data: dict[str, Any], source: str, text: str = "") -> CampaignSpec:
@@ -311,7 +311,7 @@ def parse_spec(data: dict[str, Any], source: str, text: str = "") -> CampaignSpe
     controllers = b.take("controllers", list)
     if not controllers or not all(c in CONTROLLER_NAMES for c in controllers):
         raise b.error("controllers", f"must list some of {', '.join(CONTROLLER_NAMES)}")
-    names = tuple("backstepping" if c == "baseline" else c for c in controllers)
+    names = tuple("baseline" if c == "backstepping" else c for c in controllers)
     if len(set(names)) != len(names):
         raise b.error("controllers", "names a controller twice")
     base = Base(

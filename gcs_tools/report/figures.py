@@ -27,7 +27,7 @@ from gcs_tools.replay.flight_series import FlightSeries
 ROLE_NOMINAL, ROLE_TSMC, ROLE_BASELINE = "nominal", "tsmc", "baseline"
 ROLES = (ROLE_NOMINAL, ROLE_TSMC, ROLE_BASELINE)
 #: Curve labels a report gives each role unless the caller names the run otherwise.
-DEFAULT_LABELS = {ROLE_NOMINAL: "TSMC", ROLE_TSMC: "TSMC (1)", ROLE_BASELINE: "backstepping (2)"}
+DEFAULT_LABELS = {ROLE_NOMINAL: "TSMC", ROLE_TSMC: "TSMC (1)", ROLE_BASELINE: "baseline (2)"}
 TARGET_LABEL = "target $y_d$"  #: Figs. 1-3: the scenario's target
 FILTERED_LABEL = "filtered command $y_c$"  #: Figs. 1-3: the command filter's output
 

@@ -21,7 +21,7 @@ def runs(series_factory):
     return [
         LabelledRun(series_factory(), "TSMC", "nominal"),
         LabelledRun(series_factory(phase=0.3), "TSMC (1)", "tsmc"),
-        LabelledRun(series_factory(phase=0.7), "backstepping (2)", "baseline"),
+        LabelledRun(series_factory(phase=0.7), "baseline (2)", "baseline"),
     ]
 
 
@@ -62,7 +62,7 @@ def test_response_figures_plot_target_command_and_response_in_degrees(runs, i, n
 @pytest.mark.parametrize("i, name", [(0, "alpha"), (1, "beta"), (2, "phi")])
 def test_error_figures_overlay_both_controllers_e1_in_degrees(runs, i, name):
     lines = _lines(paper_figures(runs)[f"fig{i + 4}_{name}"])
-    assert list(lines) == ["TSMC (1)", "backstepping (2)"]
+    assert list(lines) == ["TSMC (1)", "baseline (2)"]
     for run in runs[1:]:
         np.testing.assert_array_equal(lines[run.label].get_xdata(), run.series.time_s)
         np.testing.assert_allclose(
@@ -73,7 +73,7 @@ def test_error_figures_overlay_both_controllers_e1_in_degrees(runs, i, name):
 @pytest.mark.parametrize("i, name", [(0, "elevator"), (1, "aileron"), (2, "rudder")])
 def test_surface_figures_overlay_both_controllers_in_degrees(runs, i, name):
     lines = _lines(paper_figures(runs)[f"fig{i + 7}_{name}"])
-    assert list(lines) == ["TSMC (1)", "backstepping (2)"]
+    assert list(lines) == ["TSMC (1)", "baseline (2)"]
     for run in runs[1:]:
         np.testing.assert_allclose(
             lines[run.label].get_ydata(), np.degrees(run.series.surface_rad[:, i]), rtol=1e-12

@@ -87,7 +87,7 @@ def test_write_report_writes_figures_tables_and_recordings(tmp_path, fake_series
     result = write_report(dirs, tmp_path / "report")
     # THEN every figure, both tables and one recording per run exist
     assert [r.role for r in result.runs] == ["nominal", "tsmc", "baseline"]
-    assert [r.label for r in result.runs] == ["TSMC", "TSMC (1)", "backstepping (2)"]
+    assert [r.label for r in result.runs] == ["TSMC", "TSMC (1)", "baseline (2)"]
     assert list(result.figures) == list(FIGURE_KEYS)
     assert all(p.exists() and p.suffix == ".png" for p in result.figures.values())
     assert result.skipped_figures == {} and result.notes == ()
