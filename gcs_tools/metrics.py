@@ -48,8 +48,16 @@ def tracking_metrics(
     dict
         ``e1_rms_deg``, ``e1_peak_deg``, ``e1_final_deg`` (per axis), ``iadu_deg``
         (integral of |du/dt| of the commands) and ``max_surface_deg`` (per surface),
-        ``min_airspeed_m_s``, ``sim_s``, ``diverged``.
+        ``min_airspeed_m_s``, ``sim_s``, ``diverged``. The tracking errors are taken
+        from the first step with a finite e1 on (before it the controller is not engaged
+        and y_c does not exist, as in the first frames of a real-time run); a non-finite
+        e1 after it is a divergence.
     """
+    tracked = np.flatnonzero(np.isfinite(e1_rad).all(axis=1))
+    start = int(tracked[0]) if len(tracked) else 0
+    sim_s = float(time_s[-1] - time_s[0] + (time_s[1] - time_s[0])) if len(time_s) > 1 else 0.0
+    time_s, e1_rad = time_s[start:], e1_rad[start:]
+    command_rad, surface_rad = command_rad[start:], surface_rad[start:]
     e1 = np.degrees(np.abs(e1_rad))
     final = time_s >= time_s[-1] - FINAL_WINDOW_S + 1e-9
     return {
@@ -59,9 +67,7 @@ def tracking_metrics(
         "iadu_deg": _per(SURFACES, np.degrees(np.abs(np.diff(command_rad, axis=0)).sum(axis=0))),
         "max_surface_deg": _per(SURFACES, np.degrees(np.abs(surface_rad).max(axis=0))),
         "min_airspeed_m_s": float(airspeed_m_s.min()),
-        "sim_s": float(time_s[-1] - time_s[0] + (time_s[1] - time_s[0]))
-        if len(time_s) > 1
-        else 0.0,
+        "sim_s": sim_s,
         "diverged": bool(diverged) or not math.isfinite(float(e1.sum())),
     }
 
