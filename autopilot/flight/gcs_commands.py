@@ -4,11 +4,15 @@
 request; the process shell sends the replies it returns, and log replay rebuilds the
 commanded state of a flight with it (and drops the replies).
 
-Every command is acknowledged: arming (with a STATUSTEXT saying which), an attitude
-target (``DENIED`` with a STATUSTEXT saying why if it is outside the envelope or not
-finite), ``UNSUPPORTED`` for anything else. Parameter requests are answered with
-``PARAM_VALUE``; a refused ``PARAM_SET`` gets a STATUSTEXT and, if the parameter exists,
-its unchanged value.
+Every command is acknowledged, as MAVLink defines it: ``MAV_CMD_COMPONENT_ARM_DISARM``
+arms on param 1 = 1 and disarms on param 1 = 0 (with a STATUSTEXT saying which) and is
+``DENIED`` for any other value (NaN, 2, -1, inf); an attitude target is ``DENIED`` with a
+STATUSTEXT saying why if it is outside the envelope or not finite, if its effective time
+(param 4, s) is NaN, infinite or negative (0 is "now"), or if :data:`MAX_PENDING_TARGETS`
+targets are already waiting; ``UNSUPPORTED`` for anything else. Parameter requests are
+answered with ``PARAM_VALUE``; a refused ``PARAM_SET`` (no such parameter, a value out of
+its range, or a ``param_type`` other than the parameter's) gets a STATUSTEXT and, if the
+parameter exists, its unchanged value. A refused request never changes the state.
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from autopilot.flight.gcs_messages import (
+    PARAM_TYPE_REAL32,
     ArmCommand,
     CommandAck,
     CommandResult,
@@ -32,7 +37,16 @@ from autopilot.flight.gcs_messages import (
 )
 from autopilot.flight.parameters import PARAMS, ParamError, param_index, param_value, set_param
 from autopilot.flight.step import FlightLaw
-from autopilot.flight.targets import TargetSchedule, refusal, schedule_target
+from autopilot.flight.targets import (
+    MAX_PENDING_TARGETS,
+    TargetSchedule,
+    refusal,
+    schedule_full,
+    schedule_target,
+)
+
+#: ``MAV_PARAM_TYPE`` of every parameter (all are float32)
+PARAM_TYPE = PARAM_TYPE_REAL32
 
 
 @dataclass(frozen=True, slots=True)
@@ -70,18 +84,11 @@ def handle_gcs_request(
         The new state and the replies, in the order they are sent.
     """
     if isinstance(request, ArmCommand):
-        text = "armed" if request.arm else "disarmed"
-        return replace(state, armed=request.arm), [
-            CommandAck(request.command, CommandResult.ACCEPTED),
-            StatusText(Severity.INFO, text),
-        ]
+        return _arm(state, request)
     if isinstance(request, TargetCommand):
-        why = refusal(request.target, envelope_rad)
+        why = _target_refusal(state.schedule, request, now_us, envelope_rad)
         if why is not None:
-            return state, [
-                CommandAck(request.command, CommandResult.DENIED),
-                StatusText(Severity.WARNING, f"target refused: {why}"),
-            ]
+            return state, _denied(request.command, why)
         schedule = schedule_target(state.schedule, request.target, request.effective_us, now_us)
         return replace(state, schedule=schedule), [
             CommandAck(request.command, CommandResult.ACCEPTED)
@@ -95,6 +102,38 @@ def handle_gcs_request(
     if isinstance(request, ParamSetRequest):
         return _param_set(state, request)
     raise TypeError(f"not a ground-station request: {request!r}")
+
+
+def _denied(command: int, why: str) -> list[GcsReply]:
+    return [CommandAck(command, CommandResult.DENIED), StatusText(Severity.WARNING, why)]
+
+
+def _arm(state: CommandedState, request: ArmCommand) -> tuple[CommandedState, list[GcsReply]]:
+    # MAVLink: param 1 is 1 to arm, 0 to disarm; nothing else means either.
+    if request.param1 == 1.0 or request.param1 == 0.0:
+        arm = request.param1 == 1.0
+        return replace(state, armed=arm), [
+            CommandAck(request.command, CommandResult.ACCEPTED),
+            StatusText(Severity.INFO, "armed" if arm else "disarmed"),
+        ]
+    return state, _denied(request.command, f"arm refused: param1 {request.param1} not 1 or 0")
+
+
+def _target_refusal(
+    schedule: TargetSchedule,
+    request: TargetCommand,
+    now_us: int,
+    envelope_rad: tuple[float, float, float],
+) -> str | None:
+    """Why a target command is refused (a STATUSTEXT), or None."""
+    why = refusal(request.target, envelope_rad)
+    if why is not None:
+        return f"target refused: {why}"
+    if request.bad_effective_s is not None:
+        return f"target refused: time {request.bad_effective_s} s"
+    if schedule_full(schedule, request.effective_us, now_us):
+        return f"target list full ({MAX_PENDING_TARGETS} pending)"
+    return None
 
 
 def _param_value(law: FlightLaw, index: int) -> ParamValue:
@@ -113,6 +152,14 @@ def _param_set(
     state: CommandedState, request: ParamSetRequest
 ) -> tuple[CommandedState, list[GcsReply]]:
     replies: list[GcsReply] = []
+    if request.param_type != PARAM_TYPE:
+        try:
+            index = param_index(request.name)
+        except ParamError as exc:
+            return state, [StatusText(Severity.WARNING, str(exc)[:50])]
+        sent = request.param_type.removeprefix("MAV_PARAM_TYPE_")
+        text = f"{request.name} is {PARAM_TYPE.removeprefix('MAV_PARAM_TYPE_')}, not {sent}"
+        return state, [StatusText(Severity.WARNING, text[:50]), _param_value(state.law, index)]
     try:
         state = replace(state, law=set_param(state.law, request.name, request.value))
     except ParamError as exc:

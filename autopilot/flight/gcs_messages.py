@@ -24,6 +24,10 @@ class Severity(Enum):
     INFO = "MAV_SEVERITY_INFO"  #: arming, loop timing
 
 
+#: ``MAV_PARAM_TYPE`` entry of every parameter (all are float32); the name is the dialect's
+PARAM_TYPE_REAL32 = "MAV_PARAM_TYPE_REAL32"
+
+
 class CommandResult(Enum):
     """A ``COMMAND_ACK`` result; the value names the dialect's ``MAV_RESULT`` entry."""
 
@@ -38,7 +42,7 @@ class ArmCommand:
     """``MAV_CMD_COMPONENT_ARM_DISARM``."""
 
     command: int  #: the MAV_CMD value, echoed in the acknowledgement
-    arm: bool  #: True to arm, False to disarm
+    param1: float  #: as sent: 1 arms, 0 disarms, anything else (NaN, 2, -1, inf) is refused
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,7 +51,9 @@ class TargetCommand:
 
     command: int  #: the MAV_CMD value, echoed in the acknowledgement
     target: AttitudeTarget  #: as sent, unchecked (may be NaN or out of the envelope)
-    effective_us: int | None  #: simulated time it takes effect, us; None: now
+    effective_us: int | None  #: simulated time it takes effect, us; None: now (param 4 = 0)
+    #: param 4 when it is no time (NaN, infinite or negative, s): the target is refused
+    bad_effective_s: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -76,6 +82,9 @@ class ParamSetRequest:
 
     name: str  #: parameter id
     value: float  #: new value, in the parameter's unit (float32 on the wire)
+    #: the type it was sent as: the dialect's ``MAV_PARAM_TYPE`` entry name (e.g.
+    #: :data:`PARAM_TYPE_REAL32`), or the number as text if the dialect has no such entry
+    param_type: str
 
 
 GcsRequest: TypeAlias = (

@@ -8,10 +8,16 @@ replay share them.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
 from autopilot.messages import AttitudeTarget
+
+#: Most targets that may wait for their time at once. A scenario uploads a few dozen; the
+#: bound keeps a flood of far-future targets from growing the list (and each insertion)
+#: without end: past it a target for later is refused ("target list full").
+MAX_PENDING_TARGETS = 1024
 
 
 @dataclass(frozen=True, slots=True)
@@ -55,12 +61,55 @@ def schedule_target(
 ) -> TargetSchedule:
     """Add an accepted target: in force now, or at ``effective_us`` if that is later.
 
-    A target for now also cancels the targets that were waiting.
+    A target for now also cancels the targets that were waiting. A target for later is
+    inserted after those waiting for the same or an earlier time (so targets for the same
+    time take effect in the order they came, the last one staying in force), in
+    O(log n) comparisons; :func:`schedule_full` says when the caller should refuse it.
+
+    Parameters
+    ----------
+    sched : TargetSchedule
+        The schedule before.
+    target : AttitudeTarget
+        An accepted target (see :func:`refusal`).
+    effective_us : int or None
+        Simulated time it takes effect, us; None: now.
+    now_us : int
+        Simulated time now, us.
+
+    Returns
+    -------
+    TargetSchedule
+        The schedule after.
     """
     if effective_us is None or effective_us <= now_us:
         return TargetSchedule(target, ())
-    pending = tuple(sorted((*sched.pending, (int(effective_us), target)), key=lambda p: p[0]))
+    time_us = int(effective_us)
+    at = bisect.bisect_right(sched.pending, time_us, key=lambda p: p[0])
+    pending = (*sched.pending[:at], (time_us, target), *sched.pending[at:])
     return TargetSchedule(sched.current, pending)
+
+
+def schedule_full(sched: TargetSchedule, effective_us: int | None, now_us: int) -> bool:
+    """Whether a target for ``effective_us`` would be one pending target too many.
+
+    Parameters
+    ----------
+    sched : TargetSchedule
+        The schedule now.
+    effective_us : int or None
+        Simulated time the target would take effect, us; None: now.
+    now_us : int
+        Simulated time now, us.
+
+    Returns
+    -------
+    bool
+        True if the target would wait (it is for later) and :data:`MAX_PENDING_TARGETS`
+        already do. A target for now (which clears the list) is never refused.
+    """
+    later = effective_us is not None and effective_us > now_us
+    return later and len(sched.pending) >= MAX_PENDING_TARGETS
 
 
 def target_at(sched: TargetSchedule, time_us: int) -> TargetSchedule:

@@ -22,7 +22,9 @@ One module per link, all names available from here (``from autopilot.mavlink imp
 
 from autopilot.mavlink.codec.commands import (
     addressed_to,
+    arm_param,
     arm_requested,
+    bad_effective_time_s,
     command_id,
     decode_attitude_target,
     decode_param_request_read,
@@ -32,6 +34,7 @@ from autopilot.mavlink.codec.commands import (
     encode_command_ack,
     encode_param_value,
     encode_statustext,
+    param_type_name,
 )
 from autopilot.mavlink.codec.gcs_requests import decode_gcs_request, encode_gcs_reply
 from autopilot.mavlink.codec.plant_link import (
@@ -81,8 +84,10 @@ __all__ = [
     "GeoOrigin",
     "TruthSample",
     "addressed_to",
+    "arm_param",
     "arm_requested",
     "assemble_frame",
+    "bad_effective_time_s",
     "climb_rate_m_s",
     "command_id",
     "decode_actuator_positions",
@@ -112,5 +117,6 @@ __all__ = [
     "home_from_hil_gps",
     "lat_lon_to_ned_m",
     "load_dialect",
+    "param_type_name",
     "pack_for_log",
 ]

@@ -61,8 +61,9 @@ def decode_target_command(msg: MavlinkMessage) -> tuple[AttitudeTarget, int | No
     -------
     tuple of (AttitudeTarget, int or None) or None
         The target as :func:`decode_attitude_target`, and param 4 (simulated time, s) in us;
-        ``None`` for "now" (param 4 zero, negative or not finite). ``None`` if ``msg`` is
-        not a target command.
+        ``None`` for "now" (param 4 zero) and for a param 4 that is no time (negative or
+        not finite: :func:`bad_effective_time_s` gives it, and the command is refused).
+        ``None`` if ``msg`` is not a target command.
     """
     target = decode_attitude_target(msg)
     if target is None:
@@ -72,6 +73,24 @@ def decode_target_command(msg: MavlinkMessage) -> tuple[AttitudeTarget, int | No
         round(effective_s * 1e6) if math.isfinite(effective_s) and effective_s > 0 else None
     )
     return target, effective_us
+
+
+def bad_effective_time_s(msg: MavlinkMessage) -> float | None:
+    """Param 4 of a target command if it is no effective time (NaN, infinite, negative).
+
+    Parameters
+    ----------
+    msg : MAVLink_command_long_message
+        A target command.
+
+    Returns
+    -------
+    float or None
+        Param 4, s, when it is NaN, infinite or negative; None for a time (0 is "now").
+    """
+    expect_message(msg, dialect().MAVLINK_MSG_ID_COMMAND_LONG)
+    effective_s = float(msg.param4)
+    return None if math.isfinite(effective_s) and effective_s >= 0.0 else effective_s
 
 
 def encode_attitude_target(
@@ -152,6 +171,24 @@ def command_id(msg: MavlinkMessage) -> int:
     """
     expect_message(msg, dialect().MAVLINK_MSG_ID_COMMAND_LONG)
     return int(msg.command)
+
+
+def arm_param(msg: MavlinkMessage) -> float:
+    """Param 1 of a ``MAV_CMD_COMPONENT_ARM_DISARM``, as sent (1 arms, 0 disarms).
+
+    Parameters
+    ----------
+    msg : MAVLink_command_long_message
+        The command.
+
+    Returns
+    -------
+    float
+        Param 1 (any float32, NaN and infinities included; the decision refuses all but
+        1 and 0).
+    """
+    expect_message(msg, dialect().MAVLINK_MSG_ID_COMMAND_LONG)
+    return float(msg.param1)
 
 
 def arm_requested(msg: MavlinkMessage) -> bool:
@@ -277,8 +314,28 @@ def decode_param_request_read(msg: MavlinkMessage) -> tuple[str, int]:
     return str(msg.param_id), int(msg.param_index)
 
 
-def decode_param_set(msg: MavlinkMessage) -> tuple[str, float]:
-    """The parameter and value of a ``PARAM_SET``.
+def param_type_name(param_type: int) -> str:
+    """The dialect's name of a ``MAV_PARAM_TYPE`` value.
+
+    Parameters
+    ----------
+    param_type : int
+        The wire value.
+
+    Returns
+    -------
+    str
+        The enum entry's name (``MAV_PARAM_TYPE_REAL32`` for 9); the number as text for a
+        value the enum does not define (``ENUM_END`` included).
+    """
+    entry = dialect().enums["MAV_PARAM_TYPE"].get(int(param_type))
+    if entry is None or entry.name.endswith("_ENUM_END"):
+        return str(int(param_type))
+    return str(entry.name)
+
+
+def decode_param_set(msg: MavlinkMessage) -> tuple[str, float, str]:
+    """The parameter, value and type of a ``PARAM_SET``.
 
     Parameters
     ----------
@@ -287,8 +344,9 @@ def decode_param_set(msg: MavlinkMessage) -> tuple[str, float]:
 
     Returns
     -------
-    tuple of (str, float)
-        (``param_id``, ``param_value``); the value as the float32 it travelled as.
+    tuple of (str, float, str)
+        (``param_id``, ``param_value``, ``param_type`` named by :func:`param_type_name`);
+        the value as the float32 it travelled as.
     """
     expect_message(msg, dialect().MAVLINK_MSG_ID_PARAM_SET)
-    return str(msg.param_id), float(msg.param_value)
+    return str(msg.param_id), float(msg.param_value), param_type_name(msg.param_type)

@@ -22,7 +22,8 @@ from autopilot.flight.gcs_messages import (
 )
 from autopilot.mavlink.codec.commands import (
     addressed_to,
-    arm_requested,
+    arm_param,
+    bad_effective_time_s,
     command_id,
     decode_param_request_read,
     decode_param_set,
@@ -49,9 +50,11 @@ def decode_gcs_request(msg: MavlinkMessage, system_id: int) -> GcsRequest | None
     Returns
     -------
     GcsRequest or None
-        ``COMMAND_LONG`` as :class:`ArmCommand`, :class:`TargetCommand` (params 1-3 deg
-        in rad, param 4 s in us) or :class:`OtherCommand`; the parameter protocol's
-        requests; None for any other message or one addressed to another system.
+        ``COMMAND_LONG`` as :class:`ArmCommand` (param 1 as sent), :class:`TargetCommand`
+        (params 1-3 deg in rad, param 4 s in us, or as sent if it is NaN, infinite or
+        negative) or :class:`OtherCommand`; the parameter protocol's requests
+        (``PARAM_SET`` with its ``param_type`` named as the dialect names it); None for
+        any other message or one addressed to another system.
     """
     kind = msg.get_type()
     if kind not in _REQUESTS or not addressed_to(msg, system_id):
@@ -59,11 +62,11 @@ def decode_gcs_request(msg: MavlinkMessage, system_id: int) -> GcsRequest | None
     if kind == "COMMAND_LONG":
         command = command_id(msg)
         if command == MAV_CMD_COMPONENT_ARM_DISARM:
-            return ArmCommand(command, arm_requested(msg))
+            return ArmCommand(command, arm_param(msg))
         decoded = decode_target_command(msg)
         if decoded is None:
             return OtherCommand(command)
-        return TargetCommand(command, decoded[0], decoded[1])
+        return TargetCommand(command, decoded[0], decoded[1], bad_effective_time_s(msg))
     if kind == "PARAM_REQUEST_LIST":
         return ParamListRequest()
     if kind == "PARAM_REQUEST_READ":

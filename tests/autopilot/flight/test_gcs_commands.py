@@ -8,6 +8,7 @@ import pytest
 
 from autopilot.flight.gcs_commands import CommandedState, handle_gcs_request
 from autopilot.flight.gcs_messages import (
+    PARAM_TYPE_REAL32,
     ArmCommand,
     CommandAck,
     CommandResult,
@@ -21,7 +22,7 @@ from autopilot.flight.gcs_messages import (
     TargetCommand,
 )
 from autopilot.flight.parameters import PARAMS, param_index, param_value, set_param
-from autopilot.flight.targets import TargetSchedule
+from autopilot.flight.targets import MAX_PENDING_TARGETS, TargetSchedule
 from autopilot.messages import AttitudeTarget
 
 ENVELOPE_RAD = (math.radians(25.0), math.radians(10.0), math.radians(80.0))
@@ -32,6 +33,7 @@ ARM, USER_1, F16_TARGET, REBOOT = (
     246,
 )  #: MAV_CMD values (common.xml, f16_tsmc.xml)
 NOW_US = 2_000_001
+REAL32 = PARAM_TYPE_REAL32
 
 
 @pytest.fixture
@@ -45,8 +47,8 @@ def _handle(state, request):
 
 @pytest.mark.parametrize(("arm", "text"), [(True, "armed"), (False, "disarmed")])
 def test_arming_is_acknowledged_and_announced(start, arm, text):
-    # WHEN a ground station arms or disarms
-    state, replies = _handle(start, ArmCommand(ARM, arm))
+    # WHEN a ground station arms (param 1 = 1) or disarms (param 1 = 0)
+    state, replies = _handle(start, ArmCommand(ARM, 1.0 if arm else 0.0))
     # THEN the state follows, the command is accepted and a STATUSTEXT says which
     assert state.armed is arm
     assert replies == [CommandAck(ARM, CommandResult.ACCEPTED), StatusText(Severity.INFO, text)]
@@ -125,7 +127,7 @@ def test_reading_a_parameter_that_does_not_exist_is_a_warning(start):
 
 
 def test_a_parameter_set_changes_the_law_and_answers_the_new_value(start):
-    state, replies = _handle(start, ParamSetRequest("CTL_K2_Q", 7.5))
+    state, replies = _handle(start, ParamSetRequest("CTL_K2_Q", 7.5, REAL32))
     i = param_index("CTL_K2_Q")
     assert param_value(state.law, i) == 7.5
     assert replies == [ParamValue("CTL_K2_Q", 7.5, i, len(PARAMS))]
@@ -138,7 +140,7 @@ def test_a_refused_set_keeps_the_law_and_answers_why_and_the_old_value(start):
     old = param_value(start.law, i)
     with pytest.raises(ValueError) as refused:
         set_param(start.law, "CTL_K2_Q", -1.0)
-    state, replies = _handle(start, ParamSetRequest("CTL_K2_Q", -1.0))
+    state, replies = _handle(start, ParamSetRequest("CTL_K2_Q", -1.0, REAL32))
     # THEN the law is unchanged; the reason (cut to 50 characters) then the old value
     assert state == start
     assert replies == [
@@ -149,7 +151,85 @@ def test_a_refused_set_keeps_the_law_and_answers_why_and_the_old_value(start):
 
 
 def test_setting_a_parameter_that_does_not_exist_is_only_a_warning(start):
-    state, replies = _handle(start, ParamSetRequest("NO_SUCH", 1.0))
+    state, replies = _handle(start, ParamSetRequest("NO_SUCH", 1.0, REAL32))
     assert state == start
     assert len(replies) == 1 and replies[0].severity == Severity.WARNING
     assert "NO_SUCH" in replies[0].text
+
+
+@pytest.mark.parametrize("armed", [False, True], ids=["disarmed", "armed"])
+@pytest.mark.parametrize(
+    ("param1", "shown"),
+    [(math.nan, "nan"), (2.0, "2.0"), (math.inf, "inf"), (-1.0, "-1.0"), (0.5, "0.5")],
+)
+def test_arm_disarm_with_param1_neither_1_nor_0_is_denied(start, armed, param1, shown):
+    # GIVEN a flight computer armed or not
+    before = CommandedState(armed, start.schedule, start.law)
+    # WHEN a ground station sends ARM_DISARM with param 1 that is neither 1 nor 0
+    state, replies = _handle(before, ArmCommand(ARM, param1))
+    # THEN MAV_RESULT_DENIED with a warning naming the value; arming is unchanged
+    assert state == before
+    assert replies == [
+        CommandAck(ARM, CommandResult.DENIED),
+        StatusText(Severity.WARNING, f"arm refused: param1 {shown} not 1 or 0"),
+    ]
+
+
+@pytest.mark.parametrize("param_type", ["MAV_PARAM_TYPE_UINT8", "MAV_PARAM_TYPE_INT32", "200"])
+def test_a_set_of_the_wrong_type_is_refused_naming_parameter_and_type(start, param_type):
+    # GIVEN k2 of the shipped config (every parameter is REAL32)
+    i = param_index("CTL_K2_Q")
+    old = param_value(start.law, i)
+    # WHEN a ground station sets it as another type
+    state, replies = _handle(start, ParamSetRequest("CTL_K2_Q", 7.5, param_type))
+    # THEN the law is unchanged; a warning names the parameter and both types, then the
+    # unchanged value goes back
+    sent = param_type.removeprefix("MAV_PARAM_TYPE_")
+    assert state == start
+    assert replies == [
+        StatusText(Severity.WARNING, f"CTL_K2_Q is REAL32, not {sent}"),
+        ParamValue("CTL_K2_Q", old, i, len(PARAMS)),
+    ]
+
+
+def test_a_set_of_the_wrong_type_for_no_parameter_is_only_a_warning(start):
+    state, replies = _handle(start, ParamSetRequest("NO_SUCH", 1.0, "MAV_PARAM_TYPE_UINT8"))
+    assert state == start
+    assert len(replies) == 1 and "NO_SUCH" in replies[0].text
+
+
+@pytest.mark.parametrize("param4_s", [math.nan, math.inf, -math.inf, -1.0, -1e-9])
+def test_a_target_whose_effective_time_is_no_time_is_denied(start, param4_s):
+    # GIVEN a ground station flying a target
+    flying = CommandedState(True, TargetSchedule(AttitudeTarget(0.05, 0.0, 0.0), ()), start.law)
+    # WHEN it sends a valid target whose param 4 (effective time) is NaN, inf or negative
+    target = AttitudeTarget(math.radians(5.0), 0.0, 0.0)
+    state, replies = _handle(flying, TargetCommand(USER_1, target, None, param4_s))
+    # THEN it is denied with a warning giving the time; the target in force stays
+    assert replies == [
+        CommandAck(USER_1, CommandResult.DENIED),
+        StatusText(Severity.WARNING, f"target refused: time {param4_s} s"),
+    ]
+    assert state == flying
+
+
+def test_the_target_list_is_bounded_and_a_full_list_still_takes_a_target_for_now(start):
+    # GIVEN MAX_PENDING_TARGETS targets waiting, one per second after now
+    target = AttitudeTarget(math.radians(5.0), 0.0, 0.0)
+    state = start
+    for k in range(MAX_PENDING_TARGETS):
+        state, replies = _handle(state, TargetCommand(USER_1, target, NOW_US + (k + 1) * 10**6))
+        assert replies == [CommandAck(USER_1, CommandResult.ACCEPTED)]
+    assert len(state.schedule.pending) == MAX_PENDING_TARGETS
+    # WHEN one more target for later comes
+    full, replies = _handle(state, TargetCommand(USER_1, target, NOW_US + 10**12))
+    # THEN it is denied, "target list full", and the list is unchanged
+    assert full == state
+    assert replies == [
+        CommandAck(USER_1, CommandResult.DENIED),
+        StatusText(Severity.WARNING, f"target list full ({MAX_PENDING_TARGETS} pending)"),
+    ]
+    # AND a target for now is still accepted (it clears the list)
+    now, replies = _handle(state, TargetCommand(USER_1, target, None))
+    assert replies == [CommandAck(USER_1, CommandResult.ACCEPTED)]
+    assert now.schedule == TargetSchedule(target, ())

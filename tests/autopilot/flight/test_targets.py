@@ -4,9 +4,17 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
-from autopilot.flight.targets import TargetSchedule, refusal, schedule_target, target_at
+from autopilot.flight.targets import (
+    MAX_PENDING_TARGETS,
+    TargetSchedule,
+    refusal,
+    schedule_full,
+    schedule_target,
+    target_at,
+)
 from autopilot.messages import AttitudeTarget
 
 ENVELOPE_DEG = (25.0, 10.0, 80.0)  #: |alpha|, |beta|, |phi| limits, deg (configs/autopilot.toml)
@@ -99,3 +107,32 @@ def test_time_tagged_targets_come_into_force_in_time_order_at_their_time():
     assert target_at(sched, 1_000_000) == TargetSchedule(A, ((10_000_000, B),))
     assert target_at(sched, 9_999_999).current == A
     assert target_at(sched, 10_000_000) == TargetSchedule(B, ())
+
+
+def _sorted_insert(pending, time_us, target):
+    """The schedule's order by definition: stable sort on the time, newest last."""
+    return tuple(sorted((*pending, (time_us, target)), key=lambda p: p[0]))
+
+
+def test_insertion_keeps_the_order_of_a_stable_sort_with_ties_in_arrival_order():
+    # GIVEN 400 targets for later, many at the same times, in a seeded random order
+    rng = np.random.default_rng(12)
+    times = rng.integers(1_001, 1_060, size=400)
+    sched, expected = TargetSchedule(), ()
+    # WHEN each is scheduled
+    for k, t in enumerate(times):
+        target = AttitudeTarget(k * 1e-4, 0.0, 0.0)  # tells equal-time targets apart
+        sched = schedule_target(sched, target, int(t), now_us=1_000)
+        expected = _sorted_insert(expected, int(t), target)
+    # THEN the list is what a stable sort gives: by time, equal times in arrival order
+    assert sched.pending == expected
+
+
+def test_schedule_full_only_for_a_target_for_later_past_the_bound():
+    target = AttitudeTarget(0.0, 0.0, 0.0)
+    pending = tuple((2_000 + k, target) for k in range(MAX_PENDING_TARGETS))
+    full = TargetSchedule(None, pending)
+    assert schedule_full(full, 5_000, now_us=1_000)
+    assert not schedule_full(full, None, now_us=1_000)  # now: clears the list
+    assert not schedule_full(full, 1_000, now_us=1_000)  # its time has come: now
+    assert not schedule_full(TargetSchedule(None, pending[:-1]), 5_000, now_us=1_000)

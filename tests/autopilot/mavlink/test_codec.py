@@ -550,7 +550,11 @@ def test_parameter_protocol_round_trips(mav):
     read = mav.MAVLink_param_request_read_message(1, 1, b"TSMC_K1_ALPHA", -1)
     assert codec.decode_param_request_read(autopilot_to(read, mav, mav)) == ("TSMC_K1_ALPHA", -1)
     put = mav.MAVLink_param_set_message(1, 1, b"TSMC_K2_PHI", 0.1, mav.MAV_PARAM_TYPE_REAL32)
-    name, value = codec.decode_param_set(autopilot_to(put, mav, mav))
-    assert (name, value) == ("TSMC_K2_PHI", pytest.approx(0.1, rel=1e-7))
+    name, value, kind = codec.decode_param_set(autopilot_to(put, mav, mav))
+    assert (name, value, kind) == (
+        "TSMC_K2_PHI",
+        pytest.approx(0.1, rel=1e-7),
+        "MAV_PARAM_TYPE_REAL32",
+    )
     with pytest.raises(ValueError):
         codec.encode_param_value("A_NAME_LONGER_THAN_16", 1.0, 0, 1)

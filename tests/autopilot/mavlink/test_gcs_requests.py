@@ -7,6 +7,7 @@ import math
 import pytest
 
 from autopilot.flight.gcs_messages import (
+    PARAM_TYPE_REAL32,
     ArmCommand,
     CommandAck,
     CommandResult,
@@ -39,9 +40,9 @@ def _command(d, command, *params, target_system=1):
 
 def test_commands_decode_to_their_requests(d):
     arm = _command(d, d.MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
-    assert codec.decode_gcs_request(arm, 1) == ArmCommand(400, True)
+    assert codec.decode_gcs_request(arm, 1) == ArmCommand(400, 1.0)
     disarm = _command(d, d.MAV_CMD_COMPONENT_ARM_DISARM, 0.0)
-    assert codec.decode_gcs_request(disarm, 1) == ArmCommand(400, False)
+    assert codec.decode_gcs_request(disarm, 1) == ArmCommand(400, 0.0)
     target = codec.decode_gcs_request(_command(d, d.MAV_CMD_USER_1, 90.0, 0.0, -180.0, 2.5), 1)
     assert target == TargetCommand(31010, AttitudeTarget(math.pi / 2, 0.0, -math.pi), 2_500_000)
     other = _command(d, d.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1.0)
@@ -55,7 +56,53 @@ def test_parameter_requests_decode_to_their_requests(d):
     read = d.MAVLink_param_request_read_message(1, 1, b"CTL_K2_Q", -1)
     assert codec.decode_gcs_request(read, 1) == ParamReadRequest("CTL_K2_Q", -1)
     set_ = d.MAVLink_param_set_message(0, 1, b"CTL_K2_Q", 7.5, d.MAV_PARAM_TYPE_REAL32)
-    assert codec.decode_gcs_request(set_, 1) == ParamSetRequest("CTL_K2_Q", 7.5)
+    assert codec.decode_gcs_request(set_, 1) == ParamSetRequest("CTL_K2_Q", 7.5, PARAM_TYPE_REAL32)
+
+
+@pytest.mark.parametrize("param1", [math.nan, 2.0, math.inf, -1.0])
+def test_arm_disarm_carries_param1_as_sent(d, param1):
+    # WHEN ARM_DISARM comes with a param 1 that is neither 1 nor 0
+    request = codec.decode_gcs_request(_command(d, d.MAV_CMD_COMPONENT_ARM_DISARM, param1), 1)
+    # THEN the request carries it unchanged (the decision refuses it), NaN included
+    assert isinstance(request, ArmCommand) and request.command == 400
+    assert request.param1 == param1 or (math.isnan(param1) and math.isnan(request.param1))
+
+
+@pytest.mark.parametrize("param4", [math.nan, math.inf, -math.inf, -2.5])
+def test_a_target_whose_param4_is_no_time_carries_it_for_refusal(d, param4):
+    msg = _command(d, d.MAV_CMD_USER_1, 5.0, 0.0, 0.0, param4)
+    request = codec.decode_gcs_request(msg, 1)
+    assert isinstance(request, TargetCommand) and request.effective_us is None
+    got = request.bad_effective_s
+    assert got == param4 or (math.isnan(param4) and math.isnan(got))
+
+
+def test_a_target_for_now_or_later_has_no_bad_time(d):
+    now = codec.decode_gcs_request(_command(d, d.MAV_CMD_USER_1, 5.0, 0.0, 0.0, 0.0), 1)
+    assert (now.effective_us, now.bad_effective_s) == (None, None)
+    later = codec.decode_gcs_request(_command(d, d.MAV_CMD_USER_1, 5.0, 0.0, 0.0, 2.5), 1)
+    assert (later.effective_us, later.bad_effective_s) == (2_500_000, None)
+
+
+@pytest.mark.parametrize(
+    ("param_type", "name"),
+    [
+        (9, "MAV_PARAM_TYPE_REAL32"),
+        (1, "MAV_PARAM_TYPE_UINT8"),
+        (6, "MAV_PARAM_TYPE_INT32"),
+        (200, "200"),
+        (0, "0"),
+    ],
+)
+def test_param_set_names_its_type_as_common_xml_does(d, param_type, name):
+    # GIVEN the MAV_PARAM_TYPE numbers of MAVLink's common.xml
+    msg = d.MAVLink_param_set_message(1, 1, b"CTL_K1_AOA", 1.5, param_type)
+    # WHEN decoded THEN the type is named as the dialect names it (unknown: the number)
+    assert codec.decode_gcs_request(msg, 1) == ParamSetRequest("CTL_K1_AOA", 1.5, name)
+
+
+def test_the_parameters_type_is_the_dialects_real32(d):
+    assert d.enums["MAV_PARAM_TYPE"][d.MAV_PARAM_TYPE_REAL32].name == PARAM_TYPE_REAL32
 
 
 def test_other_messages_and_other_systems_are_no_request(d):
