@@ -2,18 +2,31 @@
 
 The plant sends, per frame, ``AOA_SSA`` and ``HIL_GPS`` when those sensors sampled, the
 truth and the actuator positions, and ``HIL_SENSOR`` last; ``HIL_SENSOR`` completes the
-frame. The home of the local NED frame is the first GPS fix. The flight-computer process
-and the in-process closed loop both use this, so they see the same frames.
+frame. The home of the local NED frame is the first GPS fix. The flight-computer process,
+log replay and the in-process closed loop all use this, so they see the same frames.
+
+Nothing out of bounds gets through (:mod:`autopilot.mavlink.codec.field_bounds`): a
+refused message is counted by the field that refused it (:attr:`FrameAssembler.refused`)
+and changes nothing else. A refused ``AOA_SSA``, ``HIL_GPS`` or ``ACTUATOR_OUTPUT_STATUS``
+leaves the last good one in place; a refused ``HIL_SENSOR`` leaves the vanes and fix
+collected for the frame waiting for the real one (a forged frame slipped in between a
+frame's messages must not take them away), unless they were what made it refused.
 """
 
 from __future__ import annotations
 
+from collections import Counter
 from typing import Any
 
 import numpy as np
 
+from autopilot.flight.lockstep import FrameAction, frame_action
 from autopilot.mavlink import codec
+from autopilot.mavlink.codec.field_bounds import FieldRefusedError
 from autopilot.messages import SensorFrame
+
+#: the key :attr:`FrameAssembler.refused` counts implausible frame times under
+FRAME_TIME_FIELD = "HIL_SENSOR.time_usec"
 
 
 class FrameAssembler:
@@ -26,28 +39,85 @@ class FrameAssembler:
         self._gps: Any = None
         self.positions_rad: np.ndarray | None = None  #: last reported surface positions
         self.throttle_frac: float | None = None  #: last reported throttle
+        self.accepted_us: int | None = None  #: time of the newest frame accepted, us
+        self.refused: Counter[str] = Counter()  #: refused messages, by ``MESSAGE.field``
 
     def drop_pending(self) -> None:
         """Forget the vanes and fix collected for a frame that turned out to be a resend."""
         self._vanes = self._gps = None
 
     def add(self, msg: Any) -> SensorFrame | None:
-        """Take one plant-link message; return the completed frame on ``HIL_SENSOR``."""
+        """Take one plant-link message; return the completed frame on ``HIL_SENSOR``.
+
+        No lockstep decision is made here (see :meth:`complete`): every ``HIL_SENSOR``
+        whose fields are in bounds completes a frame; a refused one returns None.
+        """
         kind = msg.get_type()
         if kind == "HIL_SENSOR":
-            frame = codec.assemble_frame(
-                msg, aoa_ssa=self._vanes, hil_gps=self._gps, home=self.home
-            )
-            self._vanes = self._gps = None
+            frame = self._assemble(msg)
+            if frame is not None:
+                self.drop_pending()
             return frame
+        try:
+            self._take(kind, msg)
+        except FieldRefusedError as refused:
+            self.refused[refused.field] += 1
+        return None
+
+    def complete(self, msg: Any, answered_us: int | None) -> tuple[FrameAction, SensorFrame | None]:
+        """Take a ``HIL_SENSOR`` and decide on its frame, as the flight computer does.
+
+        Parameters
+        ----------
+        msg : MAVLink_hil_sensor_message
+            The message that completes a frame.
+        answered_us : int or None
+            ``time_usec`` of the newest frame flown, us; None before any.
+
+        Returns
+        -------
+        tuple of (FrameAction, SensorFrame or None)
+            REFUSE (counted; nothing changes) for a field out of bounds or a time
+            implausible against the newest accepted frame
+            (:func:`autopilot.flight.lockstep.frame_action`); else the frame's action,
+            with the frame for FLY (which makes it the newest accepted). The vanes and fix
+            collected are used up by every frame not refused.
+        """
+        frame = self._assemble(msg)
+        if frame is None:
+            return FrameAction.REFUSE, None
+        action = frame_action(frame.time_us, answered_us, self.accepted_us)
+        if action == FrameAction.REFUSE:
+            self.refused[FRAME_TIME_FIELD] += 1
+            return action, None
+        self.drop_pending()
+        if action != FrameAction.FLY:
+            return action, None
+        self.accepted_us = frame.time_us
+        return action, frame
+
+    def _assemble(self, msg: Any) -> SensorFrame | None:
+        try:
+            return codec.assemble_frame(msg, aoa_ssa=self._vanes, hil_gps=self._gps, home=self.home)
+        except FieldRefusedError as refused:
+            self.refused[refused.field] += 1
+            if refused.field.startswith("AOA_SSA."):
+                self._vanes = None
+            elif refused.field.startswith("HIL_GPS."):
+                self._gps = None
+            return None
+
+    def _take(self, kind: str, msg: Any) -> None:
+        """Keep one of a frame's other messages, each checked as it arrives."""
         if kind == "AOA_SSA":
+            codec.decode_aoa_ssa(msg)
             self._vanes = msg
         elif kind == "HIL_GPS":
-            if self.home is None:
-                self.home = codec.home_from_hil_gps(msg)
+            home = self.home if self.home is not None else codec.home_from_hil_gps(msg)
+            codec.decode_hil_gps(msg, home)
+            self.home = home
             self._gps = msg
         elif kind == "ACTUATOR_OUTPUT_STATUS":
             self.positions_rad, self.throttle_frac = codec.decode_actuator_positions(
                 msg, self.limits_rad
             )
-        return None

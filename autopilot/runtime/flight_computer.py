@@ -9,7 +9,9 @@ shared with log replay; this shell measures the link ages, sends what they retur
 writes the logs.
 
 Lockstep: the plant is the clock; a frame whose ``time_usec`` was already answered is
-answered again from the cache, never stepped twice. Real time: the plant ticks at the
+answered again from the cache, never stepped twice. A plant-link message with a field out
+of its physical bounds, or a frame far ahead of the last one accepted, is refused and
+counted by field (``refused_fields`` of the report). Real time: the plant ticks at the
 plant's rate on absolute deadlines; each frame is flown as it arrives (the lowest
 latency), and the arrival intervals are the loop's timing record.
 """
@@ -36,7 +38,7 @@ from autopilot.flight.failsafe import (
 )
 from autopilot.flight.gcs_commands import CommandedState, handle_gcs_request
 from autopilot.flight.gcs_messages import GcsReply, Severity, StatusText
-from autopilot.flight.lockstep import FrameAction, frame_action
+from autopilot.flight.lockstep import FrameAction
 from autopilot.flight.step import (
     FlightLaw,
     FlightOutput,
@@ -142,17 +144,15 @@ class FlightComputer:
 
     # ------------------------------------------------------------------ plant link
     def _on_plant(self, msg: Any) -> None:
-        if msg.get_type() == "HIL_SENSOR":
-            time_us = int(msg.time_usec)
-            action = frame_action(time_us, self.stepped_us)
-            if action != FrameAction.FLY:
-                self.assembler.drop_pending()
-                if action == FrameAction.RESEND:
-                    self.stats.repeats += 1
-                    self._send_plant(self.answer, time_us)
-                return
-        frame = self.assembler.add(msg)
-        if frame is not None:
+        if msg.get_type() != "HIL_SENSOR":
+            self.assembler.add(msg)
+            return
+        # Fields in bounds and a plausible time, or refused and counted (nothing changes).
+        action, frame = self.assembler.complete(msg, self.stepped_us)
+        if action == FrameAction.RESEND:
+            self.stats.repeats += 1
+            self._send_plant(self.answer, int(msg.time_usec))
+        elif frame is not None:
             self._on_sensor_frame(frame)
 
     def _on_sensor_frame(self, frame: SensorFrame) -> None:
@@ -335,6 +335,8 @@ class FlightComputer:
             "plant_link": _counters(self.plant.counters),
             "gcs_link": _counters(self.gcs.counters),
             "estimator_rejections": dataclasses.asdict(self.state.estimator.rejections),
+            # plant-link messages refused by the codec's bounds or as implausibly timed
+            "refused_fields": dict(sorted(self.assembler.refused.items())),
         }
         if self.settings.realtime:
             out["loop_timing"] = self.timing.summary()

@@ -27,7 +27,6 @@ import numpy as np
 from autopilot.config import flight_law, load_autopilot_config
 from autopilot.control import types as ct
 from autopilot.flight.gcs_commands import CommandedState, handle_gcs_request
-from autopilot.flight.lockstep import FrameAction, frame_action
 from autopilot.flight.step import FlightLaw, fly_frame, initial_flight_state
 from autopilot.flight.targets import TargetSchedule
 from autopilot.mavlink import codec
@@ -150,15 +149,15 @@ def replay_run(run_dir: Path | str, overrides: dict[str, Any] | None = None) -> 
         if kind == "HIL_ACTUATOR_CONTROLS":
             recorded.setdefault(int(msg.time_usec), tuple(msg.controls[:4]))
             continue
-        if kind == "HIL_SENSOR":
-            t = int(msg.time_usec)
-            while g < len(ground) and ground[g][0] <= t:
-                vehicle.ground(*ground[g])
-                g += 1
-            if frame_action(t, vehicle.stepped_us) != FrameAction.FLY:
-                vehicle.assembler.drop_pending()
-                continue  # a resend, answered from the cache in flight
-        frame = vehicle.assembler.add(msg)
+        if kind != "HIL_SENSOR":
+            vehicle.assembler.add(msg)
+            continue
+        t = int(msg.time_usec)
+        while g < len(ground) and ground[g][0] <= t:
+            vehicle.ground(*ground[g])
+            g += 1
+        # a resend (answered from the cache in flight), an old or a refused frame: not flown
+        _, frame = vehicle.assembler.complete(msg, vehicle.stepped_us)
         if frame is None or not vehicle.commanded.armed:
             continue
         pending[frame.time_us] = _fly(vehicle, frame, result, limits)

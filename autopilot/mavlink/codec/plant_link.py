@@ -5,6 +5,10 @@ in as latitude/longitude and leave as NED metres about a home
 :class:`~autopilot.mavlink.codec.wire.GeoOrigin`; down = -altitude MSL. Surfaces travel
 normalised by their position limits, so both sides must be given the same limits (the
 plant's 25, 21.5 and 30 deg).
+
+Every field read is bounded (:mod:`~autopilot.mavlink.codec.field_bounds`): a decoder
+raises :class:`~autopilot.mavlink.codec.field_bounds.FieldRefusedError`, naming the field,
+rather than return a physically impossible (or NaN, or infinite) value.
 """
 
 from __future__ import annotations
@@ -13,6 +17,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from autopilot.mavlink.codec.field_bounds import checked, checked_sample_time
 from autopilot.mavlink.codec.wire import (
     CELSIUS_ZERO_K,
     GPS_FIX_3D,
@@ -40,6 +45,8 @@ from autopilot.messages import (
     SurfaceCommand,
     VaneSample,
 )
+
+_SURFACE_NAMES = ("elevator", "aileron", "rudder")  #: actuator[0..2]
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,6 +80,12 @@ def decode_hil_sensor(
         ``mag`` needs all three mag bits, ``baro`` the absolute-pressure bit (its temperature
         is NaN unless the temperature bit is set too), ``pitot`` the differential-pressure
         bit; a sensor without its bits is ``None``. Pressures in Pa, temperature in K.
+
+    Raises
+    ------
+    FieldRefusedError
+        If a field it decodes is outside its bound (fields of sensors without their bits,
+        and ``pressure_alt``, are not read).
     """
     mav = dialect()
     expect_message(msg, mav.MAVLINK_MSG_ID_HIL_SENSOR)
@@ -80,33 +93,39 @@ def decode_hil_sensor(
     bits = int(msg.fields_updated)
     imu = ImuSample(
         time_us=time_us,
-        specific_force_b_m_s2=as_vector((msg.xacc, msg.yacc, msg.zacc)),
-        omega_b_rad_s=as_vector((msg.xgyro, msg.ygyro, msg.zgyro)),
+        specific_force_b_m_s2=_fields(msg, "HIL_SENSOR", ("xacc", "yacc", "zacc")),
+        omega_b_rad_s=_fields(msg, "HIL_SENSOR", ("xgyro", "ygyro", "zgyro")),
     )
     mag_bits = (
         mav.HIL_SENSOR_UPDATED_XMAG | mav.HIL_SENSOR_UPDATED_YMAG | mav.HIL_SENSOR_UPDATED_ZMAG
     )
     mag = None
     if bits & mag_bits == mag_bits:
-        mag = MagSample(time_us=time_us, field_b_gauss=as_vector((msg.xmag, msg.ymag, msg.zmag)))
+        mag = MagSample(
+            time_us=time_us, field_b_gauss=_fields(msg, "HIL_SENSOR", ("xmag", "ymag", "zmag"))
+        )
     baro = None
     if bits & mav.HIL_SENSOR_UPDATED_ABS_PRESSURE:
         temperature_k = (
-            float(msg.temperature) + CELSIUS_ZERO_K
+            checked("HIL_SENSOR.temperature", msg.temperature) + CELSIUS_ZERO_K
             if bits & mav.HIL_SENSOR_UPDATED_TEMPERATURE
             else math.nan
         )
         baro = BaroSample(
             time_us=time_us,
-            static_pressure_pa=float(msg.abs_pressure) * PA_PER_HPA,
+            static_pressure_pa=checked("HIL_SENSOR.abs_pressure", msg.abs_pressure) * PA_PER_HPA,
             temperature_k=temperature_k,
         )
     pitot = None
     if bits & mav.HIL_SENSOR_UPDATED_DIFF_PRESSURE:
-        pitot = PitotSample(
-            time_us=time_us, differential_pressure_pa=float(msg.diff_pressure) * PA_PER_HPA
-        )
+        diff_hpa = checked("HIL_SENSOR.diff_pressure", msg.diff_pressure)
+        pitot = PitotSample(time_us=time_us, differential_pressure_pa=diff_hpa * PA_PER_HPA)
     return imu, mag, baro, pitot
+
+
+def _fields(msg: MavlinkMessage, kind: str, names: Sequence[str]) -> FloatArray:
+    """The named fields of ``msg`` as a vector, each checked against its bound."""
+    return as_vector([checked(f"{kind}.{name}", getattr(msg, name)) for name in names])
 
 
 def decode_aoa_ssa(msg: MavlinkMessage, time_us: int | None = None) -> VaneSample:
@@ -124,12 +143,17 @@ def decode_aoa_ssa(msg: MavlinkMessage, time_us: int | None = None) -> VaneSampl
     -------
     VaneSample
         Angle of attack and sideslip, rad.
+
+    Raises
+    ------
+    FieldRefusedError
+        If AOA or SSA is outside its bound.
     """
     expect_message(msg, dialect().MAVLINK_MSG_ID_AOA_SSA)
     return VaneSample(
         time_us=int(msg.time_usec) if time_us is None else int(time_us),
-        alpha_rad=math.radians(msg.AOA),
-        beta_rad=math.radians(msg.SSA),
+        alpha_rad=math.radians(checked("AOA_SSA.AOA", msg.AOA)),
+        beta_rad=math.radians(checked("AOA_SSA.SSA", msg.SSA)),
     )
 
 
@@ -145,9 +169,15 @@ def home_from_hil_gps(msg: MavlinkMessage) -> GeoOrigin:
     -------
     GeoOrigin
         Its latitude and longitude, deg.
+
+    Raises
+    ------
+    FieldRefusedError
+        If the latitude or longitude is outside its bound.
     """
     expect_message(msg, dialect().MAVLINK_MSG_ID_HIL_GPS)
-    return GeoOrigin(lat_deg=msg.lat * 1e-7, lon_deg=msg.lon * 1e-7)
+    lat_e7, lon_e7 = checked("HIL_GPS.lat", msg.lat), checked("HIL_GPS.lon", msg.lon)
+    return GeoOrigin(lat_deg=lat_e7 * 1e-7, lon_deg=lon_e7 * 1e-7)
 
 
 def decode_hil_gps(msg: MavlinkMessage, home: GeoOrigin | None) -> GpsSample | None:
@@ -166,14 +196,22 @@ def decode_hil_gps(msg: MavlinkMessage, home: GeoOrigin | None) -> GpsSample | N
     GpsSample or None
         Position m NED (down = -altitude MSL) and velocity m/s NED, stamped with the fix time;
         ``None`` without a 3D fix (``fix_type`` < 3).
+
+    Raises
+    ------
+    FieldRefusedError
+        If a field of a 3D fix is outside its bound.
     """
     expect_message(msg, dialect().MAVLINK_MSG_ID_HIL_GPS)
     if msg.fix_type < GPS_FIX_3D:
         return None
+    lat, lon, alt = (int(msg.lat), int(msg.lon), int(msg.alt))
+    for name, value in (("lat", lat), ("lon", lon), ("alt", alt)):
+        checked(f"HIL_GPS.{name}", value)
     return GpsSample(
         time_us=int(msg.time_usec),
-        position_ned_m=geo_position(msg.lat, msg.lon, msg.alt, home),
-        velocity_ned_m_s=as_vector((msg.vn, msg.ve, msg.vd)) * 0.01,
+        position_ned_m=geo_position(lat, lon, alt, home),
+        velocity_ned_m_s=_fields(msg, "HIL_GPS", ("vn", "ve", "vd")) * 0.01,
     )
 
 
@@ -205,16 +243,22 @@ def assemble_frame(
     -------
     SensorFrame
         ``time_us`` = ``hil_sensor.time_usec``; absent sensors are ``None``.
+
+    Raises
+    ------
+    FieldRefusedError
+        If a field is outside its bound, or the vanes' or the fix's time is after the
+        frame's or more than ``MAX_SAMPLE_AGE_US`` before it.
     """
     imu, mag, baro, pitot = decode_hil_sensor(hil_sensor)
+    vanes = None if aoa_ssa is None else decode_aoa_ssa(aoa_ssa)
+    if vanes is not None:
+        checked_sample_time("AOA_SSA.time_usec", vanes.time_us, imu.time_us)
+    gps = None if hil_gps is None else decode_hil_gps(hil_gps, home)
+    if gps is not None:
+        checked_sample_time("HIL_GPS.time_usec", gps.time_us, imu.time_us)
     return SensorFrame(
-        time_us=imu.time_us,
-        imu=imu,
-        mag=mag,
-        baro=baro,
-        pitot=pitot,
-        vanes=None if aoa_ssa is None else decode_aoa_ssa(aoa_ssa),
-        gps=None if hil_gps is None else decode_hil_gps(hil_gps, home),
+        time_us=imu.time_us, imu=imu, mag=mag, baro=baro, pitot=pitot, vanes=vanes, gps=gps
     )
 
 
@@ -266,14 +310,25 @@ def decode_actuator_positions(
     -------
     tuple of (FloatArray, float)
         ((3,) elevator, aileron, rudder, rad; throttle 0..1, NaN if the plant sent none).
+
+    Raises
+    ------
+    FieldRefusedError
+        If a surface is beyond 1.5 times its limit or the throttle outside 0..1.
     """
     expect_message(msg, dialect().MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS)
     throttle = (
-        float(msg.actuator[THROTTLE_CHANNEL])
+        checked("ACTUATOR_OUTPUT_STATUS.throttle", msg.actuator[THROTTLE_CHANNEL])
         if int(msg.active) & (1 << THROTTLE_CHANNEL)
         else math.nan
     )
-    return as_vector(msg.actuator[:N_SURFACES]) * surface_limits(limits_rad), throttle
+    surfaces = as_vector(
+        [
+            checked(f"ACTUATOR_OUTPUT_STATUS.{name}", value)
+            for name, value in zip(_SURFACE_NAMES, msg.actuator[:N_SURFACES], strict=True)
+        ]
+    )
+    return surfaces * surface_limits(limits_rad), throttle
 
 
 def encode_surface_command(

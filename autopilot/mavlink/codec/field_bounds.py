@@ -1,0 +1,152 @@
+"""The physical bounds of every plant-link field the flight computer decodes.
+
+A value outside its bound cannot come from a working sensor on a flying F-16: it is a
+fault or a forgery. The codec refuses the message it is in (:class:`FieldRefusedError`, naming
+the field) before any number reaches a core; the frame assembler counts the refusals per
+field. NaN and infinities are outside every bound. Each bound is stated once, in
+:data:`FIELD_BOUNDS`, in the unit the field travels in, with why it is where it is; each
+is wide enough that no flight the plant can fly comes near it.
+
+Times are checked against each other, not against a table: a frame's ``time_usec``
+against the last frame accepted (:func:`autopilot.flight.lockstep.frame_action`), the
+vanes' and a GPS fix's against their frame's (:data:`MAX_SAMPLE_AGE_US`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True, slots=True)
+class FieldBound:
+    """The closed range a wire field must lie in."""
+
+    low: float  #: smallest accepted value, in ``unit``
+    high: float  #: largest accepted value, in ``unit``
+    unit: str  #: the field's wire unit
+    why: str  #: where the bound comes from
+
+
+_ACCEL = FieldBound(
+    -160.0, 160.0, "m/s^2", "16 g: the widest MEMS accelerometer range; the F-16 is built for 9 g"
+)
+_GYRO = FieldBound(
+    -35.0, 35.0, "rad/s", "2000 deg/s (34.9 rad/s): the widest common MEMS gyro range"
+)
+_MAG = FieldBound(-2.0, 2.0, "gauss", "the earth's field is below 0.7 gauss everywhere")
+_ANGLE = FieldBound(-180.0, 180.0, "deg", "an angle of attack or sideslip is within +-pi")
+_SURFACE = FieldBound(
+    -1.5, 1.5, "1 (deflection / limit)", "a surface stays within its limit; 1.5x for slack"
+)
+
+#: ``MESSAGE.field`` -> bound, for every field of the plant link the flight computer reads.
+FIELD_BOUNDS: dict[str, FieldBound] = {
+    "HIL_SENSOR.xacc": _ACCEL,
+    "HIL_SENSOR.yacc": _ACCEL,
+    "HIL_SENSOR.zacc": _ACCEL,
+    "HIL_SENSOR.xgyro": _GYRO,
+    "HIL_SENSOR.ygyro": _GYRO,
+    "HIL_SENSOR.zgyro": _GYRO,
+    "HIL_SENSOR.xmag": _MAG,
+    "HIL_SENSOR.ymag": _MAG,
+    "HIL_SENSOR.zmag": _MAG,
+    "HIL_SENSOR.abs_pressure": FieldBound(
+        0.0, 2000.0, "hPa", "0..2e5 Pa: vacuum to twice sea-level pressure"
+    ),
+    "HIL_SENSOR.diff_pressure": FieldBound(
+        0.0, 2000.0, "hPa", "0..2e5 Pa: twice the impact pressure at 800 kt at sea level"
+    ),
+    "HIL_SENSOR.temperature": FieldBound(
+        150.0 - 273.15, 400.0 - 273.15, "degC", "150..400 K: no air an aircraft flies in"
+    ),
+    "AOA_SSA.AOA": _ANGLE,
+    "AOA_SSA.SSA": _ANGLE,
+    "HIL_GPS.lat": FieldBound(
+        -899_999_999, 899_999_999, "1e-7 deg", "a latitude inside (-90, 90) deg (a home)"
+    ),
+    "HIL_GPS.lon": FieldBound(-1_800_000_000, 1_800_000_000, "1e-7 deg", "[-180, 180] deg"),
+    "HIL_GPS.alt": FieldBound(
+        -1_000_000, 100_000_000, "mm MSL", "-1..100 km: below the Dead Sea to the Karman line"
+    ),
+    "HIL_GPS.vn": FieldBound(-32768, 32767, "cm/s", "the int16 field; the plant saturates"),
+    "HIL_GPS.ve": FieldBound(-32768, 32767, "cm/s", "the int16 field; the plant saturates"),
+    "HIL_GPS.vd": FieldBound(-32768, 32767, "cm/s", "the int16 field; the plant saturates"),
+    "ACTUATOR_OUTPUT_STATUS.elevator": _SURFACE,
+    "ACTUATOR_OUTPUT_STATUS.aileron": _SURFACE,
+    "ACTUATOR_OUTPUT_STATUS.rudder": _SURFACE,
+    "ACTUATOR_OUTPUT_STATUS.throttle": FieldBound(0.0, 1.0, "1", "idle to full throttle"),
+}
+
+#: Oldest a frame's vane sample or GPS fix may be, us (the GPS latency is ~0.1 s); neither
+#: may be newer than its frame.
+MAX_SAMPLE_AGE_US = 10_000_000
+
+
+class FieldRefusedError(ValueError):
+    """A decoded field outside its bound (or a sample time implausible for its frame).
+
+    Parameters
+    ----------
+    field : str
+        ``MESSAGE.field``, e.g. ``"HIL_SENSOR.xacc"``.
+    value : float
+        The value as received.
+    """
+
+    def __init__(self, field: str, value: float) -> None:
+        super().__init__(f"{field} = {value!r} refused")
+        self.field = field  #: ``MESSAGE.field``
+        self.value = value  #: as received
+
+
+def checked(field: str, value: float) -> float:
+    """A wire value, if it lies in the bound of ``field``.
+
+    Parameters
+    ----------
+    field : str
+        ``MESSAGE.field``, a key of :data:`FIELD_BOUNDS`.
+    value : float
+        The value as received (float32 or integer field).
+
+    Returns
+    -------
+    float
+        ``value`` as a float.
+
+    Raises
+    ------
+    FieldRefusedError
+        If it is NaN, infinite or outside the bound.
+    """
+    bound = FIELD_BOUNDS[field]
+    v = float(value)
+    if not (math.isfinite(v) and bound.low <= v <= bound.high):
+        raise FieldRefusedError(field, v)
+    return v
+
+
+def checked_sample_time(field: str, sample_us: int, frame_us: int) -> int:
+    """A sample's time, if it is at most :data:`MAX_SAMPLE_AGE_US` before its frame's.
+
+    Parameters
+    ----------
+    field : str
+        ``MESSAGE.time_usec`` of the sample, for the refusal.
+    sample_us, frame_us : int
+        The sample's time and its frame's, us.
+
+    Returns
+    -------
+    int
+        ``sample_us``.
+
+    Raises
+    ------
+    FieldRefusedError
+        If the sample is newer than its frame or older by more than the bound.
+    """
+    if not frame_us - MAX_SAMPLE_AGE_US <= sample_us <= frame_us:
+        raise FieldRefusedError(field, sample_us)
+    return sample_us
