@@ -53,12 +53,12 @@ class FrameAssembler:
         whose fields are in bounds completes a frame; a refused one returns None.
         """
         kind = msg.get_type()
-        if kind == "HIL_SENSOR":
-            frame = self._assemble(msg)
-            if frame is not None:
-                self.drop_pending()
-            return frame
         try:
+            if kind == "HIL_SENSOR":
+                frame = self._assemble(codec.decode_hil_sensor(msg))
+                if frame is not None:
+                    self.drop_pending()
+                return frame
             self._take(kind, msg)
         except FieldRefusedError as refused:
             self.refused[refused.field] += 1
@@ -77,28 +77,38 @@ class FrameAssembler:
         Returns
         -------
         tuple of (FrameAction, SensorFrame or None)
-            REFUSE (counted; nothing changes) for a field out of bounds or a time
-            implausible against the newest accepted frame
-            (:func:`autopilot.flight.lockstep.frame_action`); else the frame's action,
-            with the frame for FLY (which makes it the newest accepted). The vanes and fix
-            collected are used up by every frame not refused.
+            The frame's action (:func:`autopilot.flight.lockstep.frame_action` against
+            the newest accepted frame), with the frame for FLY, which makes it the newest
+            accepted. REFUSE (counted by field) for a field out of bounds or an implausible
+            time, which leaves the vanes and fix collected for the real frame; for vanes
+            or a fix implausibly timed for the frame, which drops them. RESEND and DROP
+            use up the vanes and fix collected (they came with the resent frame).
         """
-        frame = self._assemble(msg)
-        if frame is None:
+        try:
+            samples = codec.decode_hil_sensor(msg)
+        except FieldRefusedError as refused:
+            self.refused[refused.field] += 1
             return FrameAction.REFUSE, None
-        action = frame_action(frame.time_us, answered_us, self.accepted_us)
+        time_us = samples[0].time_us
+        action = frame_action(time_us, answered_us, self.accepted_us)
         if action == FrameAction.REFUSE:
             self.refused[FRAME_TIME_FIELD] += 1
             return action, None
-        self.drop_pending()
         if action != FrameAction.FLY:
+            self.drop_pending()
             return action, None
-        self.accepted_us = frame.time_us
+        frame = self._assemble(samples)
+        if frame is None:
+            return FrameAction.REFUSE, None
+        self.drop_pending()
+        self.accepted_us = time_us
         return action, frame
 
-    def _assemble(self, msg: Any) -> SensorFrame | None:
+    def _assemble(self, samples: Any) -> SensorFrame | None:
         try:
-            return codec.assemble_frame(msg, aoa_ssa=self._vanes, hil_gps=self._gps, home=self.home)
+            return codec.complete_frame(
+                samples, aoa_ssa=self._vanes, hil_gps=self._gps, home=self.home
+            )
         except FieldRefusedError as refused:
             self.refused[refused.field] += 1
             if refused.field.startswith("AOA_SSA."):

@@ -40,6 +40,7 @@ from autopilot.mavlink.codec.gcs_requests import decode_gcs_request, encode_gcs_
 from autopilot.mavlink.codec.plant_link import (
     TruthSample,
     assemble_frame,
+    complete_frame,
     decode_actuator_positions,
     decode_aoa_ssa,
     decode_hil_gps,
@@ -90,6 +91,7 @@ __all__ = [
     "bad_effective_time_s",
     "climb_rate_m_s",
     "command_id",
+    "complete_frame",
     "decode_actuator_positions",
     "decode_aoa_ssa",
     "decode_attitude_target",

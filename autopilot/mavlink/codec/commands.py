@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 
+from autopilot.mavlink.codec.telemetry import wire_float
 from autopilot.mavlink.codec.wire import (
     PARAM_ID_MAX_CHARS,
     STATUSTEXT_MAX_CHARS,
@@ -119,7 +120,8 @@ def encode_attitude_target(
     -------
     MAVLink_command_long_message
         Params 1-3 = alpha, beta, phi in deg; param 4 = effective time in s (0: now);
-        params 5-7 zero; confirmation 0.
+        params 5-7 zero; confirmation 0 (float32 params saturate, see
+        :func:`~autopilot.mavlink.codec.telemetry.wire_float`).
     """
     mav = dialect()
     command = mav.MAV_CMD_USER_1 if stock_command else mav.MAV_CMD_F16_ATTITUDE_TARGET
@@ -128,10 +130,10 @@ def encode_attitude_target(
         target_component=int(target_component),
         command=command,
         confirmation=0,
-        param1=math.degrees(target.alpha_rad),
-        param2=math.degrees(target.beta_rad),
-        param3=math.degrees(target.phi_rad),
-        param4=0.0 if effective_us is None else effective_us * 1e-6,
+        param1=wire_float(math.degrees(target.alpha_rad)),
+        param2=wire_float(math.degrees(target.beta_rad)),
+        param3=wire_float(math.degrees(target.phi_rad)),
+        param4=0.0 if effective_us is None else wire_float(effective_us * 1e-6),
         param5=0.0,
         param6=0.0,
         param7=0.0,
@@ -290,7 +292,7 @@ def encode_param_value(name: str, value: float, index: int, count: int) -> Mavli
     mav = dialect()
     return mav.MAVLink_param_value_message(
         param_id=name.encode("ascii"),
-        param_value=float(value),
+        param_value=wire_float(value),
         param_type=mav.MAV_PARAM_TYPE_REAL32,
         param_count=int(count),
         param_index=int(index),

@@ -18,6 +18,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from autopilot.mavlink.codec.field_bounds import checked, checked_sample_time
+from autopilot.mavlink.codec.telemetry import wire_float, wire_time_us
 from autopilot.mavlink.codec.wire import (
     CELSIUS_ZERO_K,
     GPS_FIX_3D,
@@ -250,7 +251,42 @@ def assemble_frame(
         If a field is outside its bound, or the vanes' or the fix's time is after the
         frame's or more than ``MAX_SAMPLE_AGE_US`` before it.
     """
-    imu, mag, baro, pitot = decode_hil_sensor(hil_sensor)
+    return complete_frame(
+        decode_hil_sensor(hil_sensor), aoa_ssa=aoa_ssa, hil_gps=hil_gps, home=home
+    )
+
+
+def complete_frame(
+    samples: tuple[ImuSample, MagSample | None, BaroSample | None, PitotSample | None],
+    *,
+    aoa_ssa: MavlinkMessage | None = None,
+    hil_gps: MavlinkMessage | None = None,
+    home: GeoOrigin | None = None,
+) -> SensorFrame:
+    """:func:`assemble_frame` of a ``HIL_SENSOR`` already decoded.
+
+    Parameters
+    ----------
+    samples : tuple
+        (imu, mag, baro, pitot) of :func:`decode_hil_sensor`.
+    aoa_ssa : MAVLink_aoa_ssa_message, optional
+        The vanes of this frame.
+    hil_gps : MAVLink_hil_gps_message, optional
+        A fix that arrived with this frame.
+    home : GeoOrigin, optional
+        Home for the fix, see :func:`decode_hil_gps`.
+
+    Returns
+    -------
+    SensorFrame
+        As :func:`assemble_frame`.
+
+    Raises
+    ------
+    FieldRefusedError
+        As :func:`assemble_frame`, for the vanes and the fix.
+    """
+    imu, mag, baro, pitot = samples
     vanes = None if aoa_ssa is None else decode_aoa_ssa(aoa_ssa)
     if vanes is not None:
         checked_sample_time("AOA_SSA.time_usec", vanes.time_us, imu.time_us)
@@ -347,17 +383,19 @@ def encode_surface_command(
     Returns
     -------
     MAVLink_hil_actuator_controls_message
-        ``time_usec`` = ``cmd.time_us``; ``controls[0..2]`` = surface / limit (not clipped),
-        ``controls[3]`` = throttle, the other 12 zero; ``mode`` = HIL enabled, armed;
+        ``time_usec`` = ``cmd.time_us``; ``controls[0..2]`` = surface / limit (not clipped;
+        beyond float32's range saturated, see
+        :func:`~autopilot.mavlink.codec.telemetry.wire_float`), ``controls[3]`` = throttle,
+        the other 12 zero; ``mode`` = HIL enabled, armed;
         ``flags`` 0.
     """
     mav = dialect()
     surfaces = as_vector((cmd.elevator_rad, cmd.aileron_rad, cmd.rudder_rad)) / surface_limits(
         limits_rad
     )
-    controls = [float(v) for v in surfaces] + [float(cmd.throttle_frac)]
+    controls = [wire_float(v) for v in surfaces] + [wire_float(cmd.throttle_frac)]
     return mav.MAVLink_hil_actuator_controls_message(
-        time_usec=int(cmd.time_us),
+        time_usec=wire_time_us(cmd.time_us),
         controls=controls + [0.0] * (N_CONTROLS - len(controls)),
         mode=mav.MAV_MODE_FLAG_HIL_ENABLED | mav.MAV_MODE_FLAG_SAFETY_ARMED,
         flags=0,

@@ -1,6 +1,12 @@
 """Telemetry of the flight computer to the ground station: attitude, HUD, controller status.
 
 Also the heartbeat and system status, and packing a message for a telemetry log.
+
+The encoders are total: no value makes them raise, so no estimate or controller signal,
+however wild, can crash the process that sends or logs it. A float field (float32 on the
+wire) carries NaN and infinities as they are and saturates a finite value beyond float32's
+range at +-:data:`FLOAT32_MAX` (:func:`wire_float`); integer fields saturate at their
+type's limits (NaN gives 0).
 """
 
 from __future__ import annotations
@@ -19,6 +25,53 @@ from autopilot.mavlink.codec.wire import (
 )
 from autopilot.messages import FloatArray, StateEstimate
 
+FLOAT32_MAX = 3.4028234663852886e38  #: largest finite float32
+UINT64_MAX = 2**64 - 1  #: largest ``time_usec``
+
+
+def wire_float(value: float) -> float:
+    """A value a float32 field can carry: itself, or saturated at +-:data:`FLOAT32_MAX`.
+
+    Parameters
+    ----------
+    value : float
+        Any number.
+
+    Returns
+    -------
+    float
+        ``value`` if NaN, infinite or within float32's range (so every ordinary value
+        travels unchanged); else the float32 limit of its sign (``struct`` refuses to pack
+        a finite value beyond it).
+    """
+    v = float(value)
+    if math.isfinite(v) and abs(v) > FLOAT32_MAX:
+        return math.copysign(FLOAT32_MAX, v)
+    return v
+
+
+def wire_time_us(time_us: int) -> int:
+    """A time that a ``uint64`` ``time_usec`` field can carry (saturated to 0..2^64-1).
+
+    Parameters
+    ----------
+    time_us : int
+        Time, us.
+
+    Returns
+    -------
+    int
+        The value to put in the field.
+    """
+    return min(max(int(time_us), 0), UINT64_MAX)
+
+
+def _int_field(value: float, low: int, high: int) -> int:
+    """Nearest integer saturated to [low, high]; NaN gives 0, infinities saturate."""
+    if math.isinf(value):
+        return high if value > 0 else low
+    return clip_int(value, low, high)
+
 
 def encode_attitude(time_boot_ms: int, estimate: StateEstimate) -> MavlinkMessage:
     """The estimate's attitude as ``ATTITUDE``.
@@ -33,17 +86,19 @@ def encode_attitude(time_boot_ms: int, estimate: StateEstimate) -> MavlinkMessag
     Returns
     -------
     MAVLink_attitude_message
-        Roll, pitch, yaw rad (yaw wrapped to [-pi, pi]); body rates rad/s.
+        Roll, pitch, yaw rad (yaw wrapped to [-pi, pi]; NaN if not finite); body rates
+        rad/s.
     """
     omega = estimate.omega_b_rad_s
+    psi = float(estimate.psi_rad)
     return dialect().MAVLink_attitude_message(
         time_boot_ms=int(time_boot_ms) % 2**32,
-        roll=float(estimate.phi_rad),
-        pitch=float(estimate.theta_rad),
-        yaw=math.remainder(estimate.psi_rad, math.tau),
-        rollspeed=float(omega[0]),
-        pitchspeed=float(omega[1]),
-        yawspeed=float(omega[2]),
+        roll=wire_float(estimate.phi_rad),
+        pitch=wire_float(estimate.theta_rad),
+        yaw=math.remainder(psi, math.tau) if math.isfinite(psi) else math.nan,
+        rollspeed=wire_float(omega[0]),
+        pitchspeed=wire_float(omega[1]),
+        yawspeed=wire_float(omega[2]),
     )
 
 
@@ -58,13 +113,17 @@ def climb_rate_m_s(estimate: StateEstimate) -> float:
     Returns
     -------
     float
-        dh/dt = V (cos a cos b sin th - sin b sin ph cos th - sin a cos b cos ph cos th), m/s.
+        dh/dt = V (cos a cos b sin th - sin b sin ph cos th - sin a cos b cos ph cos th), m/s;
+        NaN if an angle is not finite.
 
     Notes
     -----
     The h-dot row of the flat-earth navigation equations, dh/dt = U sin th - V sin ph cos th
     - W cos ph cos th, with the body velocity (U, V, W) = V (cos a cos b, sin b, sin a cos b).
     """
+    angles = (estimate.alpha_rad, estimate.beta_rad, estimate.phi_rad, estimate.theta_rad)
+    if not all(math.isfinite(a) for a in angles):
+        return math.nan  # math.cos refuses infinities
     ca, sa = math.cos(estimate.alpha_rad), math.sin(estimate.alpha_rad)
     cb, sb = math.cos(estimate.beta_rad), math.sin(estimate.beta_rad)
     cph, sph = math.cos(estimate.phi_rad), math.sin(estimate.phi_rad)
@@ -93,12 +152,12 @@ def encode_vfr_hud(estimate: StateEstimate, throttle_frac: float) -> MavlinkMess
     climb = climb_rate_m_s(estimate)
     true_airspeed = estimate.airspeed_m_s
     return dialect().MAVLink_vfr_hud_message(
-        airspeed=math.sqrt(max(2.0 * estimate.qbar_pa / SEA_LEVEL_DENSITY_KG_M3, 0.0)),
-        groundspeed=math.sqrt(max(true_airspeed * true_airspeed - climb * climb, 0.0)),
-        heading=clip_int(math.degrees(estimate.psi_rad) % 360.0, 0, 359),
-        throttle=clip_int(100.0 * min(max(throttle_frac, 0.0), 1.0), 0, 100),
-        alt=float(estimate.altitude_m),
-        climb=climb,
+        airspeed=wire_float(math.sqrt(max(2.0 * estimate.qbar_pa / SEA_LEVEL_DENSITY_KG_M3, 0.0))),
+        groundspeed=wire_float(math.sqrt(max(true_airspeed * true_airspeed - climb * climb, 0.0))),
+        heading=_int_field(math.degrees(estimate.psi_rad) % 360.0, 0, 359),
+        throttle=_int_field(100.0 * min(max(throttle_frac, 0.0), 1.0), 0, 100),
+        alt=wire_float(estimate.altitude_m),
+        climb=wire_float(climb),
     )
 
 
@@ -118,9 +177,9 @@ def encode_aoa_ssa(time_us: int, estimate: StateEstimate) -> MavlinkMessage:
         AOA and SSA, deg.
     """
     return dialect().MAVLink_aoa_ssa_message(
-        time_usec=int(time_us),
-        AOA=math.degrees(estimate.alpha_rad),
-        SSA=math.degrees(estimate.beta_rad),
+        time_usec=wire_time_us(time_us),
+        AOA=wire_float(math.degrees(estimate.alpha_rad)),
+        SSA=wire_float(math.degrees(estimate.beta_rad)),
     )
 
 
@@ -207,12 +266,13 @@ def encode_controller_status(
     Returns
     -------
     MAVLink_f16_controller_status_message
-        Same units (float32); ``rejected_samples`` saturated to 0..65535.
+        Same units (float32, :func:`wire_float`: a value beyond float32's range saturates);
+        ``rejected_samples`` saturated to 0..65535.
 
     Raises
     ------
     ValueError
-        If an array does not have 3 values.
+        If an array does not have 3 values (a programming error; no value raises).
     """
     given = {
         "target_rad": target_rad,
@@ -225,15 +285,15 @@ def encode_controller_status(
         "u2_rad": u2_rad,
         "surface_cmd_rad": surface_cmd_rad,
     }
-    arrays = {wire: [float(v) for v in given[name]] for wire, name in _STATUS_ARRAYS}
+    arrays = {wire: [wire_float(v) for v in given[name]] for wire, name in _STATUS_ARRAYS}
     for wire, array in arrays.items():
         if len(array) != 3:
             raise ValueError(f"controller status {wire} needs 3 values, got {len(array)}")
     return dialect().MAVLink_f16_controller_status_message(
-        time_usec=int(time_us),
+        time_usec=wire_time_us(time_us),
         controller=int(controller),
         mode=int(mode),
-        rejected_samples=clip_int(rejected_samples, 0, 65535),
+        rejected_samples=_int_field(rejected_samples, 0, 65535),
         **arrays,
     )
 
@@ -367,14 +427,14 @@ def encode_sys_status(
         onboard_control_sensors_present=sensors | ahrs | control,
         onboard_control_sensors_enabled=enabled,
         onboard_control_sensors_health=health,
-        load=clip_int(round(load_frac * 1000.0), 0, 1000),
+        load=_int_field(load_frac * 1000.0, 0, 1000),
         voltage_battery=65535,
         current_battery=-1,
         battery_remaining=-1,
         drop_rate_comm=0,
-        errors_comm=clip_int(malformed, 0, 65535),
-        errors_count1=clip_int(rejections, 0, 65535),
-        errors_count2=clip_int(overruns, 0, 65535),
+        errors_comm=_int_field(malformed, 0, 65535),
+        errors_count1=_int_field(rejections, 0, 65535),
+        errors_count2=_int_field(overruns, 0, 65535),
         errors_count3=0,
         errors_count4=0,
     )

@@ -35,3 +35,42 @@ def test_a_lost_answer_is_answered_from_the_cache_and_the_frame_flown_once():
     # THEN every time is flown once, in order, and the two resends are answered from cache
     assert flown == [0, 4_000, 8_000, 12_000]
     assert resent == [8_000, 8_000]
+
+
+STEP_US = 10_000_000  #: 10 s, the largest plausible step past the newest accepted frame
+
+
+def test_the_first_frame_of_a_run_is_accepted_at_any_time():
+    assert frame_action(2**62, None) == FrameAction.FLY
+    assert frame_action(0, None, None) == FrameAction.FLY
+
+
+def test_a_frame_far_ahead_of_the_newest_accepted_one_is_refused():
+    # GIVEN frames flown up to 4 ms; WHEN one claims 2^62 us THEN it is refused
+    assert frame_action(2**62, 4_000) == FrameAction.REFUSE
+    # and the bound is 10 s, inclusive
+    assert frame_action(4_000 + STEP_US, 4_000) == FrameAction.FLY
+    assert frame_action(4_000 + STEP_US + 1, 4_000) == FrameAction.REFUSE
+    # a negative time is never a frame
+    assert frame_action(-1, None) == FrameAction.REFUSE
+
+
+def test_the_step_is_measured_from_the_newest_accepted_frame_not_the_newest_flown():
+    # GIVEN a flight computer disarmed for a minute: frames accepted up to 64 s, the last
+    # one flown at 4 s; WHEN the next frame comes THEN it flies (it is 4 ms after 64 s)
+    assert frame_action(64_004_000, 4_000_000, 64_000_000) == FrameAction.FLY
+    assert frame_action(64_000_000 + STEP_US + 1, 4_000_000, 64_000_000) == FrameAction.REFUSE
+
+
+def test_one_forged_far_future_frame_does_not_wedge_the_loop():
+    # GIVEN the plant's frames every 4 ms, and a forged frame at 2^62 among them
+    arrivals = [0, 4_000, 2**62, 8_000, 12_000]
+    flown, answered_us = [], None
+    # WHEN the flight computer decides on each arrival
+    for t in arrivals:
+        action = frame_action(t, answered_us, answered_us)
+        if action == FrameAction.FLY:
+            flown.append(t)
+            answered_us = t
+    # THEN every real frame is flown, the forged one is not
+    assert flown == [0, 4_000, 8_000, 12_000]

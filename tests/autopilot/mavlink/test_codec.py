@@ -558,3 +558,89 @@ def test_parameter_protocol_round_trips(mav):
     )
     with pytest.raises(ValueError):
         codec.encode_param_value("A_NAME_LONGER_THAN_16", 1.0, 0, 1)
+
+
+# ---------------------------------------------------------------- total encoders
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+EXTREMES = [1e20, -1e20, 1e300, -1e300, math.inf, -math.inf, math.nan, 3.5e38, -3.5e38]
+
+
+def _same(a, b):
+    return a == b or (math.isnan(a) and math.isnan(b))
+
+
+def _expected_f32(value):
+    """What a float32 field must carry: NaN and inf as they are, finite values saturated."""
+    if math.isfinite(value) and abs(value) > FLOAT32_MAX:
+        return math.copysign(FLOAT32_MAX, value)
+    return float(np.float32(value))
+
+
+@pytest.mark.parametrize("value", EXTREMES)
+def test_controller_status_packs_any_value_saturating_beyond_float32(mav, value):
+    # GIVEN every signal of the controller status at an extreme value (a runaway estimate)
+    arrays = {
+        name: [value, 0.5, value]
+        for name in (
+            "target_rad",
+            "y_c_rad",
+            "e1_rad",
+            "s",
+            "m1_hat",
+            "m2_hat",
+            "u1_rad",
+            "u2_rad",
+            "surface_cmd_rad",
+        )
+    }
+    # WHEN it is encoded and packed for the log (this raised OverflowError for 1e20 rad/s)
+    msg = codec.encode_controller_status(
+        time_us=2**70, controller=0, mode=0, rejected_samples=10**9, **arrays
+    )
+    frame = codec.pack_for_log(msg)
+    # THEN it packs, and reads back saturated at float32's limit (NaN, inf unchanged)
+    (back,) = mav.MAVLink(None).parse_buffer(frame)
+    status = codec.decode_controller_status(back)
+    assert _same(float(status.s[0]), _expected_f32(value)) and float(status.s[1]) == 0.5
+    assert status.time_us == 2**64 - 1 and status.rejected_samples == 65535
+
+
+@pytest.mark.parametrize("value", EXTREMES)
+def test_telemetry_of_an_extreme_estimate_packs(mav, value):
+    # GIVEN an estimate with every number at an extreme value
+    est = estimate(
+        alpha_rad=value,
+        beta_rad=value,
+        phi_rad=value,
+        theta_rad=value,
+        psi_rad=value,
+        omega_b_rad_s=np.array([value, value, value]),
+        airspeed_m_s=value,
+        altitude_m=value,
+        qbar_pa=value,
+    )
+    # WHEN ATTITUDE, VFR_HUD and AOA_SSA are encoded and packed THEN nothing raises
+    for msg in (
+        codec.encode_attitude(4000, est),
+        codec.encode_vfr_hud(est, value),
+        codec.encode_aoa_ssa(T_US, est),
+    ):
+        (back,) = mav.MAVLink(None).parse_buffer(codec.pack_for_log(msg))
+        assert back.get_type() == msg.get_type()
+    (att,) = mav.MAVLink(None).parse_buffer(codec.pack_for_log(codec.encode_attitude(4000, est)))
+    assert _same(att.roll, _expected_f32(value))
+
+
+@pytest.mark.parametrize("value", EXTREMES)
+def test_a_surface_command_of_any_value_packs(mav, value):
+    cmd = SurfaceCommand(T_US, value, value, value, value)
+    msg = codec.encode_surface_command(cmd, LIMITS_RAD)
+    (back,) = mav.MAVLink(None).parse_buffer(codec.pack_for_log(msg))
+    assert _same(back.controls[3], _expected_f32(value))
+
+
+def test_ordinary_values_travel_unchanged_through_the_total_encoders():
+    from autopilot.mavlink.codec.telemetry import wire_float
+
+    for v in (0.0, -0.0, 1.5, -1e-30, 3.4e38, -FLOAT32_MAX, 1e-45):
+        assert wire_float(v) == v
