@@ -63,8 +63,9 @@ def schedule_target(
 
     A target for now also cancels the targets that were waiting. A target for later is
     inserted after those waiting for the same or an earlier time (so targets for the same
-    time take effect in the order they came, the last one staying in force), in
-    O(log n) comparisons; :func:`schedule_full` says when the caller should refuse it.
+    time take effect in the order they came, the last one staying in force: the order a
+    stable sort by time gives), its place found by bisection; :func:`schedule_full` says
+    when the caller should refuse it instead.
 
     Parameters
     ----------

@@ -233,3 +233,18 @@ def test_the_target_list_is_bounded_and_a_full_list_still_takes_a_target_for_now
     now, replies = _handle(state, TargetCommand(USER_1, target, None))
     assert replies == [CommandAck(USER_1, CommandResult.ACCEPTED)]
     assert now.schedule == TargetSchedule(target, ())
+
+
+def test_a_flood_of_far_future_targets_is_held_to_the_bound(start):
+    # GIVEN 20 000 far-future targets, each earlier than the one before (each insertion
+    # at the front of the list, the worst case)
+    target = AttitudeTarget(math.radians(5.0), 0.0, 0.0)
+    state, denied = start, 0
+    # WHEN they all arrive
+    for k in range(20_000):
+        state, replies = _handle(state, TargetCommand(USER_1, target, 10**15 - k))
+        denied += replies[0] == CommandAck(USER_1, CommandResult.DENIED)
+    # THEN the first MAX_PENDING_TARGETS wait, in time order, and the rest are denied
+    pending = state.schedule.pending
+    assert len(pending) == MAX_PENDING_TARGETS and denied == 20_000 - MAX_PENDING_TARGETS
+    assert [t for t, _ in pending] == sorted(10**15 - k for k in range(MAX_PENDING_TARGETS))
