@@ -194,10 +194,17 @@ class FlightComputer:
     def command_stamp_us(self) -> int:
         """Stamp for ground-station traffic: it acts from the first frame at or after it.
 
-        One microsecond after the newest frame flown (0 before any), so a log replay
-        applies each command before exactly the frame the flight computer applied it to.
+        One microsecond after the newest frame flown, so a log replay applies each command
+        before exactly the frame the flight computer applied it to. Before any frame is
+        flown (not armed yet): 0 if no frame was seen; in lockstep the newest frame seen
+        (the plant resends it until it is answered, so it is the first one flown); in real
+        time one microsecond after it (that frame is gone, the next one is flown).
         """
-        return 0 if self.stepped_us is None else self.stepped_us + 1
+        if self.stepped_us is not None:
+            return self.stepped_us + 1
+        if self.last_frame_wall is None:
+            return 0
+        return self.sim_time_us + (1 if self.settings.realtime else 0)
 
     def _send_plant(self, msg: Any, time_us: int) -> None:
         frame = self.plant.send(msg)
