@@ -235,13 +235,43 @@ def interp2(
 
 @numba.njit(cache=True, error_model="numpy")
 def blend1(data: FloatArray, i: int, f: float) -> float:
-    """Linear blend of ``data[i]`` and ``data[i + 1]`` at fraction ``f`` (from :func:`segment`)."""
+    """Linear blend of ``data[i]`` and ``data[i + 1]`` at fraction ``f`` (from :func:`segment`).
+
+    Parameters
+    ----------
+    data : FloatArray
+        (n,) table values on a uniform grid, in the table's own unit.
+    i : int
+        Interval index, 0..n-2.
+    f : float
+        Fraction of the interval, dimensionless (outside [0, 1] extrapolates).
+
+    Returns
+    -------
+    float
+        ``data[i] + f (data[i + 1] - data[i])``, in the table's unit.
+    """
     return data[i] + f * (data[i + 1] - data[i])  # type: ignore[no-any-return]  # ndarray elements are untyped
 
 
 @numba.njit(cache=True, error_model="numpy")
 def blend2(data: FloatArray, i: int, fx: float, j: int, fy: float) -> float:
-    """Bilinear blend of the cell at (i, j) at fractions (fx, fy) (from :func:`segment`)."""
+    """Bilinear blend of the cell at (i, j) at fractions (fx, fy) (from :func:`segment`).
+
+    Parameters
+    ----------
+    data : FloatArray
+        (nx, ny) table values on a uniform grid, in the table's own unit.
+    i, j : int
+        Cell indices along the first (0..nx-2) and second (0..ny-2) axis.
+    fx, fy : float
+        Fractions of the cell along each axis, dimensionless (outside [0, 1] extrapolates).
+
+    Returns
+    -------
+    float
+        The blended value, in the table's unit.
+    """
     lo = data[i, j] + fy * (data[i, j + 1] - data[i, j])
     hi = data[i + 1, j] + fy * (data[i + 1, j + 1] - data[i + 1, j])
     return lo + fx * (hi - lo)  # type: ignore[no-any-return]  # ndarray elements are untyped

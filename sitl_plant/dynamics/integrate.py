@@ -95,8 +95,14 @@ def advance_packed(
 
     Parameters
     ----------
-    x, command, t0_s, dt_s, n_steps
-        As :func:`rk4_advance`.
+    x : FloatArray
+        (N_STATES,) packed state at ``t0_s`` (not modified).
+    command : FloatArray
+        (N_COMMANDS,) command held over all steps.
+    t0_s, dt_s : float
+        Start time and step length, s.
+    n_steps : int
+        Number of steps (>= 0).
     params, tables, engine : FloatArray
         Outputs of :mod:`sitl_plant.dynamics.packing` for the plant's records.
 

@@ -37,12 +37,39 @@ _ENGINE_SHAPE = (6, 6)
 
 
 def pack_params(params: PlantParams) -> FloatArray:
-    """Flatten :class:`PlantParams` (booleans and ints as floats), (32,)."""
+    """Flatten :class:`PlantParams` (booleans and ints as floats).
+
+    Parameters
+    ----------
+    params : PlantParams
+        The plant parameters, SI.
+
+    Returns
+    -------
+    FloatArray
+        (32,) the fields in declaration order, for :func:`unpack_params`.
+    """
     return np.array([float(v) for v in params], dtype=np.float64)
 
 
 def pack_tables(tables: AeroTables) -> FloatArray:
-    """Flatten :class:`AeroTables` (scalars first, then each table in C order)."""
+    """Flatten :class:`AeroTables` (scalars first, then each table in C order).
+
+    Parameters
+    ----------
+    tables : AeroTables
+        The aerodynamic tables, breakpoints in rad.
+
+    Returns
+    -------
+    FloatArray
+        (752,) the 8 grid scalars, then the 10 tables raveled, for :func:`unpack_tables`.
+
+    Raises
+    ------
+    ValueError
+        If a table does not have the book's shape.
+    """
     arrays = cast(tuple[FloatArray, ...], tables[_N_AERO_SCALARS:])
     for arr, shape in zip(arrays, _AERO_SHAPES, strict=True):
         if arr.shape != shape:
@@ -53,7 +80,24 @@ def pack_tables(tables: AeroTables) -> FloatArray:
 
 
 def pack_engine(engine: EngineTables) -> FloatArray:
-    """Flatten :class:`EngineTables` (scalars first, then idle, mil, max)."""
+    """Flatten :class:`EngineTables` (scalars first, then idle, mil, max).
+
+    Parameters
+    ----------
+    engine : EngineTables
+        The thrust tables, N.
+
+    Returns
+    -------
+    FloatArray
+        (112,) the 4 grid scalars, then the three (6, 6) tables raveled, for
+        :func:`unpack_engine`.
+
+    Raises
+    ------
+    ValueError
+        If a thrust table is not (6, 6).
+    """
     tables = cast(tuple[FloatArray, ...], engine[_N_ENGINE_SCALARS:])
     for arr in tables:
         if arr.shape != _ENGINE_SHAPE:
@@ -68,7 +112,18 @@ def pack_engine(engine: EngineTables) -> FloatArray:
 
 @numba.njit(cache=True, error_model="numpy")
 def unpack_params(a: FloatArray) -> PlantParams:
-    """Rebuild :class:`PlantParams` from :func:`pack_params` output (compiled)."""
+    """Rebuild :class:`PlantParams` from :func:`pack_params` output (compiled).
+
+    Parameters
+    ----------
+    a : FloatArray
+        (32,) output of :func:`pack_params`.
+
+    Returns
+    -------
+    PlantParams
+        The record, ints and booleans restored.
+    """
     return PlantParams(
         a[0],
         a[1],
@@ -107,7 +162,18 @@ def unpack_params(a: FloatArray) -> PlantParams:
 
 @numba.njit(cache=True, error_model="numpy")
 def unpack_tables(a: FloatArray) -> AeroTables:
-    """Rebuild :class:`AeroTables` from :func:`pack_tables` output (compiled, no copies)."""
+    """Rebuild :class:`AeroTables` from :func:`pack_tables` output (compiled, no copies).
+
+    Parameters
+    ----------
+    a : FloatArray
+        (752,) output of :func:`pack_tables`.
+
+    Returns
+    -------
+    AeroTables
+        The record; its tables are views into ``a``.
+    """
     o = _N_AERO_SCALARS
     cx = a[o : o + 60].reshape((12, 5))
     cz = a[o + 60 : o + 72]
@@ -144,7 +210,18 @@ def unpack_tables(a: FloatArray) -> AeroTables:
 
 @numba.njit(cache=True, error_model="numpy")
 def unpack_engine(a: FloatArray) -> EngineTables:
-    """Rebuild :class:`EngineTables` from :func:`pack_engine` output (compiled, no copies)."""
+    """Rebuild :class:`EngineTables` from :func:`pack_engine` output (compiled, no copies).
+
+    Parameters
+    ----------
+    a : FloatArray
+        (112,) output of :func:`pack_engine`.
+
+    Returns
+    -------
+    EngineTables
+        The record; its tables are views into ``a``.
+    """
     o = _N_ENGINE_SCALARS
     return EngineTables(
         a[0],

@@ -76,5 +76,18 @@ def inertia_coefficients(ixx: float, iyy: float, izz: float, ixz: float) -> tupl
 
 
 def inertia_matrix_kg_m2(ixx: float, iyy: float, izz: float, ixz: float) -> np.ndarray:
-    """The body inertia matrix in the book's sign convention, kg m^2, (3, 3)."""
+    """The body inertia matrix in the book's sign convention.
+
+    Parameters
+    ----------
+    ixx, iyy, izz : float
+        Principal moments of inertia about the body FRD x, y, z axes, kg m^2.
+    ixz : float
+        Product of inertia, kg m^2 (Stevens & Lewis sign: the matrix holds ``-ixz``).
+
+    Returns
+    -------
+    numpy.ndarray
+        (3, 3) inertia matrix in body FRD axes, kg m^2.
+    """
     return np.array([[ixx, 0.0, -ixz], [0.0, iyy, 0.0], [-ixz, 0.0, izz]])

@@ -36,7 +36,24 @@ class PlantModel:
     def create(
         cls, params: PlantParams, tables: AeroTables, engine: EngineTables, step_us: int
     ) -> PlantModel:
-        """Assemble a model and its packed copy for the per-step kernel."""
+        """Assemble a model and its packed copy for the per-step kernel.
+
+        Parameters
+        ----------
+        params : PlantParams
+            Mass, inertia, limits and switches, SI.
+        tables : AeroTables
+            Aerodynamic tables.
+        engine : EngineTables
+            Thrust tables.
+        step_us : int
+            Integration step, us (> 0).
+
+        Returns
+        -------
+        PlantModel
+            The model, with ``packed`` filled by :mod:`sitl_plant.dynamics.packing`.
+        """
         return cls(
             params,
             tables,
@@ -89,7 +106,27 @@ def step(
 
 
 def derivative(state: PlantState, command: ActuatorCommand, model: PlantModel) -> np.ndarray:
-    """The packed state derivative (layout :mod:`sitl_plant.dynamics.state_layout`)."""
+    """The packed state derivative (layout :mod:`sitl_plant.dynamics.state_layout`).
+
+    Parameters
+    ----------
+    state : PlantState
+        State at ``state.time_us``.
+    command : ActuatorCommand
+        Surface and throttle command in force.
+    model : PlantModel
+        Model parameters and tables.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N_STATES,) time derivative of ``state.x``, each entry in its state's unit per second.
+
+    Raises
+    ------
+    InvalidCommandError
+        If an input is NaN or infinite.
+    """
     return state_derivative(
         state.x, command.validated_array(), state.time_s, model.params, model.tables, model.engine
     )

@@ -56,7 +56,18 @@ class TrimResult:
     residual: float  #: norm of the trim residual vector (mixed SI units, see module doc)
 
     def state(self, time_us: int = 0) -> PlantState:
-        """The trimmed plant state."""
+        """The trimmed plant state.
+
+        Parameters
+        ----------
+        time_us : int
+            Simulated time to stamp the state with, us.
+
+        Returns
+        -------
+        PlantState
+            The trimmed condition packed into the plant's state layout.
+        """
         return state_from_condition(self.condition, time_us)
 
 
