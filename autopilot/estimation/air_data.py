@@ -49,7 +49,18 @@ def baro_altitude_m(static_pressure_pa: float) -> tuple[float, float]:
 
 @numba.njit(cache=True)
 def isa_pressure_temperature(altitude_m: float) -> tuple[float, float]:
-    """Return the ISA troposphere static pressure (Pa) and temperature (K) at an altitude (m)."""
+    """Return the ISA troposphere static pressure and temperature at an altitude.
+
+    Parameters
+    ----------
+    altitude_m : float
+        Geopotential altitude above mean sea level, m (troposphere, below 11 km).
+
+    Returns
+    -------
+    pressure_pa, temperature_k : float
+        Static pressure, Pa; air temperature ``T0 - L h``, K.
+    """
     temperature_k = ISA_T0_K - ISA_LAPSE_K_M * altitude_m
     pressure_pa = ISA_P0_PA * (temperature_k / ISA_T0_K) ** (1.0 / BARO_EXPONENT)
     return pressure_pa, temperature_k
@@ -167,5 +178,18 @@ def airspeed_from_impact_pressure(
 
 @numba.njit(cache=True)
 def air_density_kg_m3(static_pressure_pa: float, temperature_k: float) -> float:
-    """Return the air density ``p / (R T)``, kg/m^3."""
+    """Return the air density ``p / (R T)`` (ideal gas).
+
+    Parameters
+    ----------
+    static_pressure_pa : float
+        Static pressure, Pa.
+    temperature_k : float
+        Air temperature, K (> 0).
+
+    Returns
+    -------
+    float
+        Air density, kg/m^3.
+    """
     return static_pressure_pa / (R_AIR_J_KG_K * temperature_k)

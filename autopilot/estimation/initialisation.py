@@ -166,7 +166,20 @@ def missing_for_initialisation(frame: SensorFrame, params: EkfParams) -> tuple[s
 
 
 def merge_pending(pending: SensorFrame | None, frame: SensorFrame) -> SensorFrame:
-    """Return ``frame`` with its absent samples filled from ``pending`` (newest of each)."""
+    """Return ``frame`` with its absent samples filled from ``pending`` (newest of each).
+
+    Parameters
+    ----------
+    pending : SensorFrame or None
+        Newest sample of each kind collected while the filter waits to start, or None.
+    frame : SensorFrame
+        The frame just received; its samples win over the pending ones.
+
+    Returns
+    -------
+    SensorFrame
+        ``frame``'s time and IMU sample, each aiding sample from ``frame`` else ``pending``.
+    """
     if pending is None:
         return frame
     return SensorFrame(

@@ -251,7 +251,18 @@ def gps_model(
 
 @numba.njit(cache=True)
 def baro_model(x: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Predict the barometric altitude ``h_baro = -p_down + b_h`` (m) and its (1, N_ERROR) H."""
+    """Predict the barometric altitude ``h_baro = -p_down + b_h`` and its Jacobian.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        (N_NOMINAL,) nominal state (layout ``NOM_*``).
+
+    Returns
+    -------
+    h, H : numpy.ndarray
+        (1,) predicted baro altitude, m; (1, N_ERROR) Jacobian with respect to the error state.
+    """
     h = np.array([-x[NOM_P.start + 2] + x[NOM_BH]])
     H = np.zeros((1, N_ERROR))
     H[0, ERR_P.start + 2] = -1.0
@@ -261,9 +272,21 @@ def baro_model(x: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 @numba.njit(cache=True)
 def mag_model(x: FloatArray, field_ned_gauss: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Predict the magnetometer reading ``R^T m_ned + b_m`` (gauss, FRD), (3, N_ERROR) H.
+    """Predict the magnetometer reading ``R^T m_ned + b_m`` and its Jacobian.
 
     ``R(q Exp(dtheta))^T m = m_b + [m_b x] dtheta`` to first order.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        (N_NOMINAL,) nominal state (layout ``NOM_*``).
+    field_ned_gauss : numpy.ndarray
+        (3,) earth magnetic field, gauss, NED.
+
+    Returns
+    -------
+    h, H : numpy.ndarray
+        (3,) predicted field, gauss, body FRD; (3, N_ERROR) Jacobian.
     """
     earth_b = quat_to_rotation(x[NOM_Q]).T @ field_ned_gauss
     H = np.zeros((3, N_ERROR))
@@ -275,7 +298,18 @@ def mag_model(x: FloatArray, field_ned_gauss: FloatArray) -> tuple[FloatArray, F
 
 @numba.njit(cache=True)
 def air_velocity_jacobian(x: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Return ``v_r = R^T (v - wind)`` (m/s, FRD) and d v_r / d error (3, N_ERROR)."""
+    """Return the air-relative velocity ``v_r = R^T (v - wind)`` and its Jacobian.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        (N_NOMINAL,) nominal state (layout ``NOM_*``).
+
+    Returns
+    -------
+    v_r, J : numpy.ndarray
+        (3,) air-relative velocity, m/s, body FRD; (3, N_ERROR) ``d v_r / d error``.
+    """
     r = quat_to_rotation(x[NOM_Q])
     v_r = r.T @ (x[NOM_V] - x[NOM_WIND])
     J = np.zeros((3, N_ERROR))
@@ -287,10 +321,20 @@ def air_velocity_jacobian(x: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 @numba.njit(cache=True)
 def vane_model(x: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Predict the vanes ``[alpha, beta]`` (rad) and their (2, N_ERROR) Jacobian.
+    """Predict the vanes ``[alpha, beta]`` and their Jacobian.
 
     ``alpha = atan2(w_r, u_r)``, ``beta = asin(v_r / |v_r|)`` with
     ``[u_r, v_r, w_r] = R^T (v - wind)``.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        (N_NOMINAL,) nominal state (layout ``NOM_*``).
+
+    Returns
+    -------
+    h, H : numpy.ndarray
+        (2,) angle of attack and sideslip, rad; (2, N_ERROR) Jacobian.
     """
     v_r, J = air_velocity_jacobian(x)
     u, v, w = v_r[0], v_r[1], v_r[2]

@@ -38,7 +38,20 @@ from autopilot.messages import FloatArray
 
 @numba.njit(cache=True)
 def air_density(x: FloatArray, air: FloatArray) -> float:
-    """Return the density (kg/m^3) from the last baro sample, else the ISA at the altitude."""
+    """Return the density from the last baro sample, else the ISA at the altitude.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        (N_NOMINAL,) nominal state (its NED down position gives the ISA fallback).
+    air : numpy.ndarray
+        (2,) last static pressure (Pa) and temperature (K), NaN before the first.
+
+    Returns
+    -------
+    float
+        Air density, kg/m^3.
+    """
     if np.isfinite(air[0]):
         return air_density_kg_m3(air[0], air[1])
     p_pa, t_k = isa_pressure_temperature(-x[NOM_P.start + 2])

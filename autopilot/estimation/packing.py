@@ -101,7 +101,18 @@ class FrameSamples(NamedTuple):
 
 
 def pack_params(p: KernelParams) -> FloatArray:
-    """Flatten :class:`KernelParams` into the (N_PARAMS,) layout ``PR_*``, read-only."""
+    """Flatten :class:`KernelParams` into the layout ``PR_*``, read-only.
+
+    Parameters
+    ----------
+    p : KernelParams
+        What the kernels read of the filter parameters, SI.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N_PARAMS,) the fields at their ``PR_*`` indices; not writeable.
+    """
     packed = np.zeros(N_PARAMS)
     packed[PR_GRAVITY] = p.gravity_m_s2
     packed[PR_FIELD] = p.earth_field_ned_gauss
@@ -132,7 +143,18 @@ def pack_params(p: KernelParams) -> FloatArray:
 
 @numba.njit(cache=True)
 def unpack_params(a: FloatArray) -> KernelParams:
-    """Rebuild :class:`KernelParams` from :func:`pack_params` output (compiled)."""
+    """Rebuild :class:`KernelParams` from :func:`pack_params` output (compiled).
+
+    Parameters
+    ----------
+    a : numpy.ndarray
+        (N_PARAMS,) output of :func:`pack_params`.
+
+    Returns
+    -------
+    KernelParams
+        The record (its vector fields are copies).
+    """
     return KernelParams(
         a[PR_GRAVITY],
         a[PR_FIELD].copy(),
@@ -199,7 +221,18 @@ def pack_frame(frame: SensorFrame) -> tuple[FloatArray, FloatArray]:
 
 @numba.njit(cache=True)
 def unpack_frame(meas: FloatArray) -> FrameSamples:
-    """Rebuild :class:`FrameSamples` from :func:`pack_frame`'s vector (compiled)."""
+    """Rebuild :class:`FrameSamples` from :func:`pack_frame`'s vector (compiled).
+
+    Parameters
+    ----------
+    meas : numpy.ndarray
+        (N_MEAS,) measurement vector, layout ``MZ_*``, NaN where a sample is absent.
+
+    Returns
+    -------
+    FrameSamples
+        The samples by name (vector fields copied), NaN where absent.
+    """
     return FrameSamples(
         meas[MZ_GYRO].copy(),
         meas[MZ_ACCEL].copy(),

@@ -21,7 +21,18 @@ from autopilot.messages import FloatArray
 
 @numba.njit(cache=True)
 def skew(v: FloatArray) -> FloatArray:
-    """Return the cross-product matrix ``[v x]`` (``skew(a) @ b == cross(a, b)``), (3, 3)."""
+    """Return the cross-product matrix ``[v x]`` (``skew(a) @ b == cross(a, b)``).
+
+    Parameters
+    ----------
+    v : numpy.ndarray
+        (3,) vector, any unit and frame.
+
+    Returns
+    -------
+    numpy.ndarray
+        (3, 3) skew-symmetric matrix, same unit as ``v``.
+    """
     out = np.zeros((3, 3))
     out[0, 1], out[0, 2] = -v[2], v[1]
     out[1, 0], out[1, 2] = v[2], -v[0]
@@ -31,7 +42,18 @@ def skew(v: FloatArray) -> FloatArray:
 
 @numba.njit(cache=True)
 def quat_multiply(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Return the Hamilton product ``a (x) b`` of two (4,) quaternions ``[w, x, y, z]``."""
+    """Return the Hamilton product ``a (x) b`` of two quaternions.
+
+    Parameters
+    ----------
+    a, b : numpy.ndarray
+        (4,) quaternions ``[w, x, y, z]``.
+
+    Returns
+    -------
+    numpy.ndarray
+        (4,) the product ``a (x) b`` (rotation ``b`` first, then ``a``).
+    """
     out = np.empty(4)
     out[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
     out[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2]
@@ -71,7 +93,18 @@ def quat_from_rotation_vector(rotvec_rad: FloatArray) -> FloatArray:
 
 @numba.njit(cache=True)
 def quat_normalize(q: FloatArray) -> FloatArray:
-    """Return ``q`` scaled to unit norm with ``w >= 0`` (4,)."""
+    """Return ``q`` scaled to unit norm with ``w >= 0``.
+
+    Parameters
+    ----------
+    q : numpy.ndarray
+        (4,) non-zero quaternion ``[w, x, y, z]``.
+
+    Returns
+    -------
+    numpy.ndarray
+        (4,) unit quaternion of the same rotation, scalar part non-negative.
+    """
     norm = math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
     if q[0] < 0.0:
         norm = -norm
@@ -80,7 +113,18 @@ def quat_normalize(q: FloatArray) -> FloatArray:
 
 @numba.njit(cache=True)
 def quat_to_rotation(q: FloatArray) -> FloatArray:
-    """Return the (3, 3) body->NED rotation matrix of a unit quaternion (Sola eq. (115))."""
+    """Return the body->NED rotation matrix of a unit quaternion (Sola eq. (115)).
+
+    Parameters
+    ----------
+    q : numpy.ndarray
+        (4,) unit quaternion ``[w, x, y, z]``, body FRD to NED.
+
+    Returns
+    -------
+    numpy.ndarray
+        (3, 3) ``R`` with ``v_ned = R v_b``.
+    """
     w, x, y, z = q[0], q[1], q[2], q[3]
     out = np.empty((3, 3))
     out[0, 0] = 1.0 - 2.0 * (y * y + z * z)
@@ -97,9 +141,18 @@ def quat_to_rotation(q: FloatArray) -> FloatArray:
 
 @numba.njit(cache=True)
 def quat_to_euler(q: FloatArray) -> FloatArray:
-    """Return the ZYX Euler angles ``[phi, theta, psi]``, rad, of a unit quaternion (3,).
+    """Return the ZYX Euler angles of a unit quaternion.
 
-    ``theta`` is in [-pi/2, pi/2], ``phi`` and ``psi`` in (-pi, pi].
+    Parameters
+    ----------
+    q : numpy.ndarray
+        (4,) unit quaternion ``[w, x, y, z]``, body FRD to NED.
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,) ``[phi, theta, psi]``, rad: ``theta`` in [-pi/2, pi/2], ``phi`` and ``psi``
+        in (-pi, pi].
     """
     w, x, y, z = q[0], q[1], q[2], q[3]
     out = np.empty(3)
@@ -111,7 +164,18 @@ def quat_to_euler(q: FloatArray) -> FloatArray:
 
 @numba.njit(cache=True)
 def quat_from_euler(phi_rad: float, theta_rad: float, psi_rad: float) -> FloatArray:
-    """Return the body->NED unit quaternion (4,) of ZYX Euler angles (rad)."""
+    """Return the body->NED unit quaternion of ZYX Euler angles.
+
+    Parameters
+    ----------
+    phi_rad, theta_rad, psi_rad : float
+        Roll, pitch and yaw, rad.
+
+    Returns
+    -------
+    numpy.ndarray
+        (4,) unit quaternion ``[w, x, y, z]``, body FRD to NED.
+    """
     cr, sr = math.cos(0.5 * phi_rad), math.sin(0.5 * phi_rad)
     cp, sp = math.cos(0.5 * theta_rad), math.sin(0.5 * theta_rad)
     cy, sy = math.cos(0.5 * psi_rad), math.sin(0.5 * psi_rad)

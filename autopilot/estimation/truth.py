@@ -26,7 +26,18 @@ class TruthFeedback:
 
 
 def is_finite(estimate: StateEstimate) -> bool:
-    """Whether every value the controller reads from ``estimate`` is finite."""
+    """Whether every value the controller reads from ``estimate`` is finite.
+
+    Parameters
+    ----------
+    estimate : StateEstimate
+        The estimate to be handed to the controller.
+
+    Returns
+    -------
+    bool
+        True if the air angles, Euler angles, airspeed, qbar and body rates are all finite.
+    """
     isfinite = math.isfinite
     return bool(
         isfinite(estimate.alpha_rad)

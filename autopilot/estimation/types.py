@@ -187,7 +187,18 @@ class RejectionCounts:
         return (self.gps, self.baro, self.mag, self.pitot, self.vanes, self.imu)
 
     def count(self, source: Source) -> int:
-        """Return the count of one source."""
+        """Return the count of one source.
+
+        Parameters
+        ----------
+        source : Source
+            The sensor source.
+
+        Returns
+        -------
+        int
+            Samples of that source rejected so far.
+        """
         return self.as_tuple()[source]
 
 
@@ -217,19 +228,64 @@ class EkfDiagnostics:
     status: IntArray  #: (N_SOURCES,) ``FusionStatus`` per source
 
     def innovation(self, source: Source) -> FloatArray:
-        """Return the innovation of one source (its dimension; GPS: p then v NED)."""
+        """Return the innovation of one source.
+
+        Parameters
+        ----------
+        source : Source
+            The sensor source.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``z - h(x)`` of that source, in its measurement's SI unit (GPS: (6,) position m
+            then velocity m/s, NED); NaN if the source had no sample; empty for the IMU.
+        """
         return self.innovations[INNOV_SLICE[source]]
 
     def status_of(self, source: Source) -> FusionStatus:
-        """Return what happened to the source's sample in this frame."""
+        """Return what happened to the source's sample in this frame.
+
+        Parameters
+        ----------
+        source : Source
+            The sensor source.
+
+        Returns
+        -------
+        FusionStatus
+            Absent, accepted, reset, or the reason it was rejected.
+        """
         return FusionStatus(int(self.status[source]))
 
     def accepted(self, source: Source) -> bool:
-        """Return True if the source's sample was fused (or reset the position)."""
+        """Return True if the source's sample was fused (or reset the position).
+
+        Parameters
+        ----------
+        source : Source
+            The sensor source.
+
+        Returns
+        -------
+        bool
+            Whether the status is ``ACCEPTED`` or ``RESET``.
+        """
         return self.status_of(source) in (FusionStatus.ACCEPTED, FusionStatus.RESET)
 
     def rejected(self, source: Source) -> bool:
-        """Return True if the source had a sample in this frame and it was not fused."""
+        """Return True if the source had a sample in this frame and it was not fused.
+
+        Parameters
+        ----------
+        source : Source
+            The sensor source.
+
+        Returns
+        -------
+        bool
+            Whether the sample was rejected by the gate, as non-finite or as stale.
+        """
         return self.status_of(source) in (
             FusionStatus.REJECTED_GATE,
             FusionStatus.REJECTED_NONFINITE,
