@@ -78,7 +78,23 @@ def finalize_step(
 ) -> FloatArray:
     """Hold the actual deflections and the old state if anything is not finite.
 
-    ``o`` is the record of ``out``.
+    Parameters
+    ----------
+    state : numpy.ndarray
+        State vector the step started from (returned as a copy on failure).
+    i : ControlInput
+        The step's input record; its ``surfaces`` (rad) are the held command.
+    new_state : numpy.ndarray
+        State vector the step computed.
+    out : numpy.ndarray
+        (N_OUTPUT,) output vector the step computed.
+    o : ControlOutput
+        The record of ``out`` (views): ``valid`` is set, ``command`` overwritten on failure.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``new_state`` if it and ``out`` are all finite, else a copy of ``state``.
     """
     ok = np.all(np.isfinite(new_state)) and np.all(np.isfinite(out))
     o.valid[0] = 1.0 if ok else 0.0
@@ -157,11 +173,27 @@ def tsmc_step_kernel(
 def initial_state_kernel(
     inp: FloatArray, gains: FloatArray, model: FloatArray, coef: FloatArray
 ) -> FloatArray:
-    """Return the bumpless engagement state vector (N_STATE_TSMC,).
+    """Return the bumpless engagement state vector.
 
     Command filter and NTD at the current state at rest, observers at the steady-flight
     estimates ``M1_hat = -(f1 + g1 x2)`` and ``M2_hat = -(f2 + g2 u)``, reaching-law
     integral zero; the first command then equals ``u`` (see ``initial_common_state``).
+
+    Parameters
+    ----------
+    inp : numpy.ndarray
+        (N_INPUT,) input at engagement, record ``ControlInput``.
+    gains : numpy.ndarray
+        (N_GAINS,) ``TsmcGains.packed``.
+    model : numpy.ndarray
+        (N_MODEL,) ``OnboardModelParams.packed``.
+    coef : numpy.ndarray
+        (19, 10) ``OnboardModelParams.morelli_coefficients``.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N_STATE_TSMC,) engagement state, record ``ControlState``.
     """
     i, g = input_record(inp), gains_record(gains)
     f1, g1, f2, g2, _, _ = compute_model_terms(i, model_record(model), coef)

@@ -92,9 +92,25 @@ def baseline_step_kernel(
 def initial_state_kernel(
     inp: FloatArray, gains: FloatArray, model: FloatArray, coef: FloatArray
 ) -> FloatArray:
-    """Return the bumpless engagement state vector (N_STATE_BASELINE,).
+    """Return the bumpless engagement state vector.
 
     The same engagement rule as ``attitude_controller.initial_state_kernel``.
+
+    Parameters
+    ----------
+    inp : numpy.ndarray
+        (N_INPUT,) input at engagement, record ``ControlInput``.
+    gains : numpy.ndarray
+        (N_GAINS,) ``BaselineGains.packed``.
+    model : numpy.ndarray
+        (N_MODEL,) ``OnboardModelParams.packed``.
+    coef : numpy.ndarray
+        (19, 10) ``OnboardModelParams.morelli_coefficients``.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N_STATE_BASELINE,) engagement state, record ``ControlState``.
     """
     i, g = input_record(inp), gains_record(gains)
     f1, g1, f2, g2, _, _ = compute_model_terms(i, model_record(model), coef)

@@ -34,7 +34,20 @@ from autopilot.control.layout import FloatArray, state_record
 
 @numba.njit(cache=True)
 def observer_shape(x: FloatArray, c: float) -> tuple[FloatArray, FloatArray]:
-    """Return ``p(x) = c (x + x^3/3)`` and ``L(x) = dp/dx = c (1 + x^2)`` per axis."""
+    """Return ``p(x) = c (x + x^3/3)`` and ``L(x) = dp/dx = c (1 + x^2)`` per axis.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        (3,) channel state (x1 rad or x2 rad/s).
+    c : float
+        Gain scale, 1/s.
+
+    Returns
+    -------
+    p, gain : numpy.ndarray
+        (3,) ``p(x)`` (unit of x per second) and (3,) diagonal of ``L(x)``, 1/s.
+    """
     p = c * (x + x * x * x / 3.0)
     gain = c * (1.0 + x * x)
     return p, gain

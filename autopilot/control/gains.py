@@ -67,7 +67,20 @@ XCG_RANGE_FRAC_MAC = Interval(0.2, 0.45, high_closed=False)
 
 
 def check_loading(mass_kg: float, xcg_frac_mac: float) -> None:
-    """Raise ``FieldError`` unless a loading's mass and c.g. are in the model's range."""
+    """Raise ``FieldError`` unless a loading's mass and c.g. are in the model's range.
+
+    Parameters
+    ----------
+    mass_kg : float
+        Aircraft mass, kg; valid in [5000, 20000).
+    xcg_frac_mac : float
+        C.g. position, fraction of the mean aerodynamic chord; valid in [0.2, 0.45).
+
+    Raises
+    ------
+    FieldError
+        If either value is outside its range (the message names it and the range).
+    """
     check_range("mass_kg", mass_kg, MASS_RANGE_KG)
     check_range("xcg_frac_mac", xcg_frac_mac, XCG_RANGE_FRAC_MAC)
 

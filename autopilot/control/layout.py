@@ -185,9 +185,33 @@ def pack_input(
     target: Vector3,
     surfaces: FloatArray,
 ) -> FloatArray:
-    """The flat input vector (N_INPUT,) of a :class:`ControlInput`'s fields, in order.
+    """The flat input vector of a :class:`ControlInput`'s fields, in order.
 
     ``pack_input(*record)`` packs a record.
+
+    Parameters
+    ----------
+    x1 : Vector3
+        (3,) ``[alpha, beta, phi]``, rad.
+    theta, psi : float
+        Pitch and heading, rad.
+    x2 : FloatArray
+        (3,) body rates ``[p, q, r]``, rad/s, FRD.
+    airspeed : float
+        True airspeed, m/s (> 0).
+    qbar : float
+        Dynamic pressure, Pa.
+    throttle : float
+        Throttle, fraction 0..1.
+    target : Vector3
+        (3,) target ``[alpha, beta, phi]``, rad.
+    surfaces : FloatArray
+        (3,) actual ``[elevator, aileron, rudder]`` deflections, rad.
+
+    Returns
+    -------
+    FloatArray
+        (N_INPUT,) layout ``IN_*``.
     """
     inp = np.empty(N_INPUT)
     inp[IN_X1] = x1
@@ -201,7 +225,18 @@ def pack_input(
 
 
 def pack_gains(g: ControlGains) -> FloatArray:
-    """The flat gains vector (N_GAINS,) of a :class:`ControlGains`, read-only."""
+    """The flat gains vector of a :class:`ControlGains`, read-only.
+
+    Parameters
+    ----------
+    g : ControlGains
+        The gains record (units in its field comments).
+
+    Returns
+    -------
+    FloatArray
+        (N_GAINS,) layout ``GN_*``; not writeable.
+    """
     packed = np.zeros(N_GAINS)
     packed[GN_K1], packed[GN_K2], packed[GN_K3], packed[GN_A] = g.k1, g.k2, g.k3, g.a
     packed[GN_RHO1], packed[GN_RHO2] = g.rho1, g.rho2
@@ -217,7 +252,18 @@ def pack_gains(g: ControlGains) -> FloatArray:
 
 
 def pack_model(m: OnboardModel) -> FloatArray:
-    """The flat model vector (N_MODEL,) of an :class:`OnboardModel`, read-only."""
+    """The flat model vector of an :class:`OnboardModel`, read-only.
+
+    Parameters
+    ----------
+    m : OnboardModel
+        Mass properties, geometry and thrust estimate, SI.
+
+    Returns
+    -------
+    FloatArray
+        (N_MODEL,) the fields in declaration order; not writeable.
+    """
     packed = np.array(m, dtype=np.float64)
     packed.setflags(write=False)
     return packed
@@ -226,7 +272,18 @@ def pack_model(m: OnboardModel) -> FloatArray:
 # ---------------------------------------------------------------- records of flat vectors
 @numba.njit(cache=True, inline="always")
 def input_record(inp: FloatArray) -> ControlInput:
-    """The :class:`ControlInput` of a flat input vector (array fields are views)."""
+    """The :class:`ControlInput` of a flat input vector (array fields are views).
+
+    Parameters
+    ----------
+    inp : FloatArray
+        (N_INPUT,) layout ``IN_*``.
+
+    Returns
+    -------
+    ControlInput
+        The record, SI and rad.
+    """
     return ControlInput(
         inp[IN_X1],
         inp[IN_THETA],
@@ -242,7 +299,18 @@ def input_record(inp: FloatArray) -> ControlInput:
 
 @numba.njit(cache=True, inline="always")
 def state_record(state: FloatArray) -> ControlState:
-    """The :class:`ControlState` of a flat state vector (views; TSMC fields empty if short)."""
+    """The :class:`ControlState` of a flat state vector (views; TSMC fields empty if short).
+
+    Parameters
+    ----------
+    state : FloatArray
+        (N_STATE_TSMC,) or (N_STATE_BASELINE,) layout ``ST_*``.
+
+    Returns
+    -------
+    ControlState
+        The record; writing a field writes ``state``.
+    """
     return ControlState(
         state[ST_YC],
         state[ST_YC_DOT],
@@ -258,7 +326,18 @@ def state_record(state: FloatArray) -> ControlState:
 
 @numba.njit(cache=True, inline="always")
 def gains_record(gains: FloatArray) -> ControlGains:
-    """The :class:`ControlGains` of a flat gains vector (array fields are views)."""
+    """The :class:`ControlGains` of a flat gains vector (array fields are views).
+
+    Parameters
+    ----------
+    gains : FloatArray
+        (N_GAINS,) layout ``GN_*``.
+
+    Returns
+    -------
+    ControlGains
+        The record (integer fields converted back to int).
+    """
     return ControlGains(
         gains[GN_K1],
         gains[GN_K2],
@@ -283,7 +362,18 @@ def gains_record(gains: FloatArray) -> ControlGains:
 
 @numba.njit(cache=True, inline="always")
 def model_record(model: FloatArray) -> OnboardModel:
-    """The :class:`OnboardModel` of a flat model vector."""
+    """The :class:`OnboardModel` of a flat model vector.
+
+    Parameters
+    ----------
+    model : FloatArray
+        (N_MODEL,) fields of :class:`OnboardModel` in order.
+
+    Returns
+    -------
+    OnboardModel
+        The record, SI.
+    """
     return OnboardModel(
         model[0],
         model[1],
@@ -302,7 +392,18 @@ def model_record(model: FloatArray) -> OnboardModel:
 
 @numba.njit(cache=True, inline="always")
 def output_record(out: FloatArray) -> ControlOutput:
-    """The :class:`ControlOutput` of a flat output vector, or of a stack (n, N_OUTPUT)."""
+    """The :class:`ControlOutput` of a flat output vector, or of a stack (n, N_OUTPUT).
+
+    Parameters
+    ----------
+    out : FloatArray
+        (N_OUTPUT,) or (n, N_OUTPUT), layout ``OUT_*``.
+
+    Returns
+    -------
+    ControlOutput
+        The record; each field a view of shape (3,) (or (n, 3); ``valid`` (1,) or (n, 1)).
+    """
     return ControlOutput(
         out[..., OUT_CMD],
         out[..., OUT_YC],
