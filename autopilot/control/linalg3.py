@@ -43,7 +43,20 @@ def invert3(m: FloatArray) -> FloatArray:
 
 @numba.njit(cache=True)
 def matvec3(m: FloatArray, v: FloatArray) -> FloatArray:
-    """Return ``m @ v`` for a (3, 3) matrix and a (3,) vector."""
+    """Return ``m @ v`` for a (3, 3) matrix and a (3,) vector.
+
+    Parameters
+    ----------
+    m : FloatArray
+        (3, 3) matrix.
+    v : FloatArray
+        (3,) vector.
+
+    Returns
+    -------
+    FloatArray
+        (3,) product, in the unit of ``m`` times that of ``v``.
+    """
     out = np.empty(3)
     for i in range(3):
         out[i] = m[i, 0] * v[0] + m[i, 1] * v[1] + m[i, 2] * v[2]
@@ -52,7 +65,18 @@ def matvec3(m: FloatArray, v: FloatArray) -> FloatArray:
 
 @numba.njit(cache=True)
 def matmul3(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Return ``a @ b`` for two (3, 3) matrices (no BLAS call)."""
+    """Return ``a @ b`` for two (3, 3) matrices (no BLAS call).
+
+    Parameters
+    ----------
+    a, b : FloatArray
+        (3, 3) matrices.
+
+    Returns
+    -------
+    FloatArray
+        (3, 3) product, in the unit of ``a`` times that of ``b``.
+    """
     out = np.empty((3, 3))
     for i in range(3):
         for j in range(3):

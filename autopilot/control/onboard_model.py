@@ -46,7 +46,18 @@ from autopilot.control.morelli import compute_coefficients
 
 @numba.njit(cache=True, inline="always")
 def inverse_inertia(m: OnboardModel) -> FloatArray:
-    """Return ``J^-1`` for ``J = [[Ixx, 0, -Ixz], [0, Iyy, 0], [-Ixz, 0, Izz]]``, 1/(kg m^2)."""
+    """Return ``J^-1`` for ``J = [[Ixx, 0, -Ixz], [0, Iyy, 0], [-Ixz, 0, Izz]]``.
+
+    Parameters
+    ----------
+    m : OnboardModel
+        Onboard model record; reads its inertias, kg m^2.
+
+    Returns
+    -------
+    FloatArray
+        (3, 3) inverse inertia in body FRD axes, 1/(kg m^2).
+    """
     ixx, iyy, izz, ixz = m.ixx_kg_m2, m.iyy_kg_m2, m.izz_kg_m2, m.ixz_kg_m2
     gam = ixx * izz - ixz * ixz
     jinv = np.zeros((3, 3))
@@ -58,7 +69,20 @@ def inverse_inertia(m: OnboardModel) -> FloatArray:
 
 @numba.njit(cache=True)
 def compute_kinematic_matrix(alpha: float, beta: float, phi: float, theta: float) -> FloatArray:
-    """Return g1 (3, 3): rotational part of [alpha', beta', phi'] per body rate [p, q, r]."""
+    """Return g1: the rotational part of ``[alpha', beta', phi']`` per body rate ``[p, q, r]``.
+
+    Parameters
+    ----------
+    alpha, beta : float
+        Angle of attack and sideslip, rad.
+    phi, theta : float
+        Roll and pitch angles, rad.
+
+    Returns
+    -------
+    FloatArray
+        (3, 3) ``g1`` of eq. (1), dimensionless (rad/s of x1' per rad/s of body rate, FRD).
+    """
     ca, sa, tb = math.cos(alpha), math.sin(alpha), math.tan(beta)
     tt = math.tan(theta)
     g1 = np.empty((3, 3))
@@ -162,6 +186,19 @@ def model_terms_kernel(
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """:func:`compute_model_terms` on flat vectors, for callers outside the kernels.
 
-    ``inp`` is ``layout.pack_input``'s vector, ``model`` ``OnboardModelParams.packed``.
+    Parameters
+    ----------
+    inp : FloatArray
+        (N_INPUT,) ``layout.pack_input``'s vector.
+    model : FloatArray
+        (N_MODEL,) ``OnboardModelParams.packed``.
+    coef : FloatArray
+        (19, 10) Morelli coefficient matrix.
+
+    Returns
+    -------
+    f1, g1, f2, g2, f3, h1u : FloatArray
+        As :func:`compute_model_terms`: (3,) rad/s, (3, 3), (3,) rad/s^2, (3, 3) rad/s^2
+        per rad, (2,) rad/s, (3,) rad/s.
     """
     return compute_model_terms(input_record(inp), model_record(model), coef)

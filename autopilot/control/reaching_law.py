@@ -44,7 +44,30 @@ def reaching_integrand(
     k2: FloatArray,
     k3: FloatArray,
 ) -> FloatArray:
-    """Return the integrand of u2 in eq. (14), rad/s^3, shape (3,)."""
+    """Return the integrand of u2 in eq. (14).
+
+    ``rho2/(a rho1) sig(e2')^(2 - rho1/rho2) + k2 S + k3 sgn(S)``, per axis.
+
+    Parameters
+    ----------
+    e2_dot : FloatArray
+        (3,) derivative of the inner tracking error, rad/s^2.
+    s : FloatArray
+        (3,) sliding surface S of eq. (11), rad/s.
+    a : FloatArray
+        (3,) surface coefficients a_i of eq. (11), > 0.
+    rho1, rho2 : float
+        Odd exponents of eq. (11), 1 < rho1/rho2 < 2.
+    k2 : FloatArray
+        (3,) linear reaching gain, 1/s^2.
+    k3 : FloatArray
+        (3,) switching gain, rad/s^3.
+
+    Returns
+    -------
+    FloatArray
+        (3,) ``nu'``, rad/s^3.
+    """
     r = rho1 / rho2
     w = np.empty(3)
     for i in range(3):
@@ -55,7 +78,20 @@ def reaching_integrand(
 
 @numba.njit(cache=True)
 def saturate_command(u: FloatArray, limits: FloatArray) -> FloatArray:
-    """Clip each surface command to ``[-limit, limit]``, rad."""
+    """Clip each surface command to ``[-limit, limit]``.
+
+    Parameters
+    ----------
+    u : FloatArray
+        (3,) elevator, aileron, rudder commands, rad.
+    limits : FloatArray
+        (3,) position limits, rad (> 0).
+
+    Returns
+    -------
+    FloatArray
+        (3,) clipped commands, rad.
+    """
     out = np.empty(3)
     for i in range(3):
         out[i] = min(max(u[i], -limits[i]), limits[i])
@@ -120,5 +156,22 @@ def integrate_with_anti_windup(
 def equivalent_control(
     g2_inv: FloatArray, f2: FloatArray, m2_hat: FloatArray, x2c_dot: FloatArray
 ) -> FloatArray:
-    """Return u1 = -g2^-1 (f2 + M2_hat - x2c') of eq. (14), rad, shape (3,)."""
+    """Return ``u1 = -g2^-1 (f2 + M2_hat - x2c')`` of eq. (14).
+
+    Parameters
+    ----------
+    g2_inv : FloatArray
+        (3, 3) inverse of the control matrix g2, rad per rad/s^2.
+    f2 : FloatArray
+        (3,) drift of the rate dynamics at zero deflection, rad/s^2, body FRD.
+    m2_hat : FloatArray
+        (3,) inner disturbance estimate, rad/s^2.
+    x2c_dot : FloatArray
+        (3,) NTD derivative of the virtual rate command, rad/s^2.
+
+    Returns
+    -------
+    FloatArray
+        (3,) equivalent surface command, rad.
+    """
     return -matvec3(g2_inv, f2 + m2_hat - x2c_dot)

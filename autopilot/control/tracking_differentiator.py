@@ -49,13 +49,42 @@ def substep_ratio(gamma: float, delta: float, substeps: int, dt_s: float) -> flo
     semi-implicit Euler sub-step is stable below 2 and resolves it only below 1 (at 3.2 it
     runs a limit cycle of ``|y2|`` ~ 17 rad/s^2 at gamma 1e4, delta 1e-3). The config
     loader and the parameter protocol refuse a ratio >= 1.
+
+    Parameters
+    ----------
+    gamma : float
+        NTD acceleration bound, rad/s^3 (> 0).
+    delta : float
+        NTD boundary layer, rad/s (> 0).
+    substeps : int
+        NTD sub-steps per control step (>= 1).
+    dt_s : float
+        Control step, s.
+
+    Returns
+    -------
+    float
+        The dimensionless ratio ``dt_s / substeps * sqrt(gamma / delta)``.
     """
     return dt_s / substeps * math.sqrt(gamma / delta)
 
 
 @numba.njit(cache=True)
 def saturate(x: float, delta: float) -> float:
-    """Return sat(x, delta) of eq. (3): x/delta inside [-delta, delta], else sign(x)."""
+    """Return sat(x, delta) of eq. (3): x/delta inside [-delta, delta], else sign(x).
+
+    Parameters
+    ----------
+    x : float
+        Switching-function value, unit of ``delta`` (rad/s in the NTD).
+    delta : float
+        Boundary-layer half width, > 0.
+
+    Returns
+    -------
+    float
+        Dimensionless value in [-1, 1].
+    """
     if x > delta:
         return 1.0
     if x < -delta:
