@@ -145,11 +145,35 @@ class Table:
         self._taken: set[str] = set()
 
     def dotted(self, key: str) -> str:
-        """The dotted name of one of this table's keys."""
+        """The dotted name of one of this table's keys.
+
+        Parameters
+        ----------
+        key : str
+            A key of this table.
+
+        Returns
+        -------
+        str
+            ``<table>.<key>``, or ``key`` at the file's top level.
+        """
         return f"{self.name}.{key}" if self.name else key
 
     def error(self, key: str, why: str) -> ConfigError:
-        """``<file>: '<dotted.key>' <why>``."""
+        """``<file>: '<dotted.key>' <why>``.
+
+        Parameters
+        ----------
+        key : str
+            The key at fault.
+        why : str
+            What is wrong, with the unit (``"must be > 0 m/s, got -1"``).
+
+        Returns
+        -------
+        ConfigError
+            The error, for the caller to raise.
+        """
         return ConfigError(f"{self.file}: '{self.dotted(key)}' {why}")
 
     def keys(self) -> list[str]:
@@ -157,7 +181,23 @@ class Table:
         return list(self.data)
 
     def take(self, key: str) -> Any:
-        """The raw value of a key the table must have."""
+        """The raw value of a key the table must have.
+
+        Parameters
+        ----------
+        key : str
+            The key; it counts as taken for :meth:`finish`.
+
+        Returns
+        -------
+        Any
+            The parsed TOML value.
+
+        Raises
+        ------
+        ConfigError
+            If the key is missing.
+        """
         if key not in self.data:
             raise self.error(key, "is missing")
         self._taken.add(key)
@@ -177,6 +217,11 @@ class Table:
             bound. Without either, any number passes (inf and nan too: the caller checks).
         unit : str, optional
             The unit shown with the range; default: the one the key's name states.
+
+        Returns
+        -------
+        float
+            The value, in the unit the key's name states.
         """
         value = self.take(key)
         if not _is_number(value):
@@ -187,7 +232,22 @@ class Table:
     def integer(
         self, key: str, low: float | None = None, high: float | None = None, unit: str | None = None
     ) -> int:
-        """An integer (not a float, even 4.0) in ``[low, high]`` (a missing end is no bound)."""
+        """An integer (not a float, even 4.0) in ``[low, high]`` (a missing end is no bound).
+
+        Parameters
+        ----------
+        key : str
+            The key.
+        low, high : float, optional
+            The closed range allowed; a missing end is no bound.
+        unit : str, optional
+            The unit shown with the range; default: the one the key's name states.
+
+        Returns
+        -------
+        int
+            The value.
+        """
         value = self.take(key)
         if not isinstance(value, int) or isinstance(value, bool):
             raise self.error(key, f"must be an integer, got {value!r}")
@@ -195,21 +255,56 @@ class Table:
         return value
 
     def boolean(self, key: str) -> bool:
-        """``true`` or ``false``."""
+        """``true`` or ``false``.
+
+        Parameters
+        ----------
+        key : str
+            The key.
+
+        Returns
+        -------
+        bool
+            The value.
+        """
         value = self.take(key)
         if not isinstance(value, bool):
             raise self.error(key, f"must be true or false, got {value!r}")
         return value
 
     def text(self, key: str) -> str:
-        """A string."""
+        """A string.
+
+        Parameters
+        ----------
+        key : str
+            The key.
+
+        Returns
+        -------
+        str
+            The value.
+        """
         value = self.take(key)
         if not isinstance(value, str):
             raise self.error(key, f"must be a string, got {value!r}")
         return value
 
     def choice(self, key: str, options: Sequence[str]) -> str:
-        """One of ``options``."""
+        """One of ``options``.
+
+        Parameters
+        ----------
+        key : str
+            The key.
+        options : Sequence of str
+            The allowed values.
+
+        Returns
+        -------
+        str
+            The value, one of ``options``.
+        """
         value = self.take(key)
         if value not in options or not isinstance(value, str):
             words = " or ".join(repr(o) for o in options)
@@ -239,6 +334,11 @@ class Table:
             The unit shown with the range; default: the one the key's name states.
         what : str
             What the elements are, for the message (``"roll, pitch, yaw"``).
+
+        Returns
+        -------
+        tuple of float
+            The ``size`` values, in the unit the key's name states.
         """
         value = self.take(key)
         if not isinstance(value, list) or len(value) != size or not all(map(_is_number, value)):
@@ -249,11 +349,33 @@ class Table:
         return tuple(float(v) for v in value)
 
     def sub(self, key: str) -> Table:
-        """The sub-table ``key`` (of the same reader class)."""
+        """The sub-table ``key`` (of the same reader class).
+
+        Parameters
+        ----------
+        key : str
+            The key of the sub-table.
+
+        Returns
+        -------
+        Table
+            A strict view of it, named ``<table>.<key>``.
+        """
         return type(self)(self.take(key), self.file, self.dotted(key))
 
     def tables(self, key: str) -> list[Table]:
-        """The array of tables ``key`` (``[[key]]``), each named ``key[i]``."""
+        """The array of tables ``key`` (``[[key]]``), each named ``key[i]``.
+
+        Parameters
+        ----------
+        key : str
+            The key of the array of tables.
+
+        Returns
+        -------
+        list of Table
+            One strict view per entry, at least one.
+        """
         value = self.take(key)
         if not isinstance(value, list) or not value:
             raise self.error(key, f"must be one or more [[{key}]] tables, got {value!r}")

@@ -19,7 +19,13 @@ class LoopTiming:
     errors_us: list[float] = field(default_factory=list)  #: start lateness per tick, us
 
     def record(self, lateness_us: float) -> None:
-        """Record how late one iteration started against its absolute deadline."""
+        """Record how late one iteration started against its absolute deadline.
+
+        Parameters
+        ----------
+        lateness_us : float
+            Start time minus deadline, us (>= period_us counts as an overrun).
+        """
         self.ticks += 1
         if lateness_us >= self.period_us:
             self.overruns += 1

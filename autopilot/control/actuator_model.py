@@ -59,7 +59,24 @@ class ActuatorModelParams:
 
     @classmethod
     def from_packed(cls, packed: FloatArray) -> ActuatorModelParams:
-        """The parameters back from their ``packed`` vector (bandwidth, positions, rates)."""
+        """The parameters back from their ``packed`` vector (bandwidth, positions, rates).
+
+        Parameters
+        ----------
+        packed : FloatArray
+            (7,) bandwidth (rad/s), elevator, aileron, rudder position limits (rad) and rate
+            limits (rad/s), as :attr:`packed`.
+
+        Returns
+        -------
+        ActuatorModelParams
+            The validated parameters.
+
+        Raises
+        ------
+        ConfigError
+            If a value is out of its range.
+        """
         return cls(
             float(packed[0]),
             SurfaceLimits(*(float(v) for v in packed[1:4])),

@@ -49,7 +49,18 @@ class Param:
     tsmc_only: bool = False  #: True: has no effect on the baseline (sets refused there)
 
     def in_range(self, value: float) -> bool:
-        """Whether ``value`` (exchanged unit) is finite and inside the config's range."""
+        """Whether ``value`` (exchanged unit) is finite and inside the config's range.
+
+        Parameters
+        ----------
+        value : float
+            The value as a ground station sends it, in :attr:`unit` (degrees for ``LIM_*``).
+
+        Returns
+        -------
+        bool
+            True if finite and ``value * to_si`` lies in :attr:`allowed`.
+        """
         return math.isfinite(value) and self.allowed.contains(value * self.to_si)
 
     def range_text(self) -> str:
@@ -126,7 +137,23 @@ class ParamError(ValueError):
 
 
 def param_index(name: str) -> int:
-    """Position of ``name`` in :data:`PARAMS` (raises :class:`ParamError` if unknown)."""
+    """Position of ``name`` in :data:`PARAMS`.
+
+    Parameters
+    ----------
+    name : str
+        MAVLink ``param_id``.
+
+    Returns
+    -------
+    int
+        Index into :data:`PARAMS` (the MAVLink ``param_index``).
+
+    Raises
+    ------
+    ParamError
+        If no parameter has that name.
+    """
     try:
         return _BY_NAME[name]
     except KeyError:
@@ -134,7 +161,20 @@ def param_index(name: str) -> int:
 
 
 def param_value(law: FlightLaw, index: int) -> float:
-    """The current value of parameter ``index`` in its exchanged unit."""
+    """The current value of parameter ``index`` in its exchanged unit.
+
+    Parameters
+    ----------
+    law : FlightLaw
+        The law flying; its packed gains hold the SI value.
+    index : int
+        Index into :data:`PARAMS`.
+
+    Returns
+    -------
+    float
+        The value in the parameter's exchanged unit (degrees for ``LIM_*``).
+    """
     p = PARAMS[index]
     return float(law.gains[p.index] / p.to_si)
 
@@ -143,6 +183,18 @@ def ntd_step_ratio(gains: layout.FloatArray, dt_s: float) -> float:
     """The NTD's sub-step ratio ``h sqrt(gamma/delta)`` of packed gains at step ``dt_s``.
 
     See :func:`autopilot.control.tracking_differentiator.substep_ratio`.
+
+    Parameters
+    ----------
+    gains : FloatArray
+        (N_GAINS,) packed gains, layout ``layout.GN_*``.
+    dt_s : float
+        Control step, s.
+
+    Returns
+    -------
+    float
+        The dimensionless ratio; the NTD resolves its boundary layer below 1.
     """
     g = layout.gains_view(gains)
     return substep_ratio(float(g.ntd_gamma), float(g.ntd_delta), int(g.ntd_substeps), dt_s)
@@ -171,6 +223,20 @@ def set_param(law: FlightLaw, name: str, value: float) -> FlightLaw:
     limit of that surface. An observer gain change needs
     :func:`autopilot.flight.step.retune_state` on the flight's state to be bumpless
     (``flight_step`` does that).
+
+    Parameters
+    ----------
+    law : FlightLaw
+        The law flying.
+    name : str
+        MAVLink ``param_id``, one of :data:`PARAMS`.
+    value : float
+        New value in the parameter's exchanged unit (degrees for ``LIM_*``).
+
+    Returns
+    -------
+    FlightLaw
+        ``law`` with the packed gain (and, for ``LIM_*``, the actuator model) changed.
 
     Raises
     ------

@@ -86,7 +86,24 @@ class FlightOutput:
 def controller_input(
     estimate: StateEstimate, target: AttitudeTarget, surfaces_rad: FloatArray, throttle_frac: float
 ) -> FloatArray:
-    """The controller's input vector (``layout.ControlInput``) from an estimate and a target."""
+    """The controller's input vector (``layout.ControlInput``) from an estimate and a target.
+
+    Parameters
+    ----------
+    estimate : StateEstimate
+        The state estimate (angles rad, body FRD rates rad/s, airspeed m/s, qbar Pa).
+    target : AttitudeTarget
+        The alpha, beta and phi targets, rad.
+    surfaces_rad : FloatArray
+        (3,) onboard actuator model's elevator, aileron, rudder deflections, rad.
+    throttle_frac : float
+        Throttle held by the attitude loop, 0..1.
+
+    Returns
+    -------
+    FloatArray
+        (N_INPUT,) layout ``layout.IN_*``.
+    """
     return layout.pack_input(
         (estimate.alpha_rad, estimate.beta_rad, estimate.phi_rad),
         estimate.theta_rad,
@@ -237,6 +254,21 @@ def follow_actuators(
     The onboard actuator model starts from the surfaces the plant reports and the attitude
     loop holds the throttle it reports (the trim's), so engaging causes no jump. Once
     engaged, or without a report, the state is returned unchanged.
+
+    Parameters
+    ----------
+    state : FlightState
+        The flight state.
+    positions_rad : FloatArray or None
+        (3,) reported elevator, aileron, rudder positions, rad; None if not reported (a
+        non-finite report is ignored).
+    throttle_frac : float or None
+        Reported throttle, 0..1; None (or non-finite) keeps the held one.
+
+    Returns
+    -------
+    FlightState
+        ``state`` with the reported surfaces and throttle, or ``state`` itself.
     """
     if state.controller is not None or positions_rad is None:
         return state
@@ -253,6 +285,16 @@ def initial_flight_state(estimator: ekf.EkfParams | truth.TruthFeedback) -> Flig
 
     :func:`follow_actuators` replaces surfaces and throttle with the actuators' reported
     ones until the controller engages.
+
+    Parameters
+    ----------
+    estimator : EkfParams or TruthFeedback
+        The law's estimator: EKF parameters, or truth feedback (no filter state).
+
+    Returns
+    -------
+    FlightState
+        Uninitialised EKF state (None on truth feedback), controller not engaged.
     """
     if isinstance(estimator, truth.TruthFeedback):
         return FlightState(None, None, np.zeros(3), 0.0)
