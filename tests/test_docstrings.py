@@ -37,10 +37,6 @@ CHECKED_DIRS = (
 # were added, so their failures are reported as xfail instead of failing. Empty this set
 # once that work is merged (and document whatever the test then reports).
 PENDING = {
-    "autopilot/flight/targets.py",
-    "autopilot/flight/gcs_commands.py",
-    "autopilot/flight/gcs_messages.py",
-    "autopilot/flight/lockstep.py",
     "simlink/endpoint.py",
     "simlink/signing.py",
 }
