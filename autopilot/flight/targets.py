@@ -114,7 +114,20 @@ def schedule_full(sched: TargetSchedule, effective_us: int | None, now_us: int) 
 
 
 def target_at(sched: TargetSchedule, time_us: int) -> TargetSchedule:
-    """The schedule at ``time_us``: every pending target that is due is now in force."""
+    """The schedule at ``time_us``: every pending target that is due is now in force.
+
+    Parameters
+    ----------
+    sched : TargetSchedule
+        The schedule before.
+    time_us : int
+        Simulated time of the frame about to be flown, us.
+
+    Returns
+    -------
+    TargetSchedule
+        The last due target in force, the later ones still pending.
+    """
     current, pending = sched.current, sched.pending
     while pending and pending[0][0] <= time_us:
         current, pending = pending[0][1], pending[1:]
