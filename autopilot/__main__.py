@@ -15,6 +15,16 @@ from autopilot.control import layout as ct
 from autopilot.flight.step import initial_flight_state
 from autopilot.runtime.flight_computer import FlightComputer, LinkSettings, warm_up_kernels
 from simlink.config import ConfigError, parse_overrides
+from simlink.signing import KeyFileError, read_key
+
+NO_KEY_MESSAGE = (
+    "f16-autopilot: the ground-station link is signed: pass --signing-key FILE "
+    "(make one with 'f16-gcs keygen FILE'), or --insecure to accept unsigned ground stations"
+)
+INSECURE_WARNING = (
+    "f16-autopilot: WARNING: --insecure: the ground-station link is unsigned; any local "
+    "process can command this vehicle"
+)
 
 
 def _host_port(text: str) -> tuple[str, int]:
@@ -30,6 +40,16 @@ def _interrupt(signum: int, frame: object) -> None:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    if args.signing_key is None and not args.insecure:
+        print(NO_KEY_MESSAGE, file=sys.stderr)
+        return 2
+    if args.signing_key is not None and args.insecure:
+        print("f16-autopilot: --signing-key and --insecure exclude each other", file=sys.stderr)
+        return 2
+    gcs_key = None if args.signing_key is None else read_key(args.signing_key)
+    plant_key = None if args.plant_signing_key is None else read_key(args.plant_signing_key)
+    if args.insecure:
+        print(INSECURE_WARNING, file=sys.stderr, flush=True)
     config = load_autopilot_config(args.config, parse_overrides(args.set))
     law = flight_law(config, args.controller)
     settings = LinkSettings(
@@ -42,6 +62,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
         envelope_rad=config.envelope_rad,
         log_dir=Path(args.log_dir) if args.log_dir else None,
         max_runtime_s=args.max_runtime_s,
+        gcs_signing_key=gcs_key,
+        plant_signing_key=plant_key,
+        plant_bind=(args.host, args.plant_local_port),
     )
     warm_up_kernels(law, initial_flight_state(config.estimator))
     fc = FlightComputer(
@@ -90,6 +113,29 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--host", default="127.0.0.1", help="address for ground stations")
     run.add_argument("--gcs-port", type=int, default=14550, help="GCS port (14550; 0 = any)")
+    run.add_argument(
+        "--signing-key",
+        metavar="FILE",
+        help="sign the ground-station link with this key file (f16-gcs keygen FILE); "
+        "unsigned, MAVLink 1 and wrongly signed frames are refused",
+    )
+    run.add_argument(
+        "--insecure",
+        action="store_true",
+        help="accept unsigned ground stations (a stock GCS without the key); one of "
+        "--signing-key and --insecure is required",
+    )
+    run.add_argument(
+        "--plant-signing-key",
+        metavar="FILE",
+        help="also sign the plant link with this key file (the plant given the same)",
+    )
+    run.add_argument(
+        "--plant-local-port",
+        type=int,
+        default=0,
+        help="our UDP port on the plant link (0 = any free; the plant can be pinned to it)",
+    )
     run.add_argument("--realtime", action="store_true", help="real time instead of lockstep")
     run.add_argument(
         "--wait-arm", action="store_true", help="answer the plant only after a ground station arms"
@@ -106,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except ConfigError as exc:
+    except (ConfigError, KeyFileError) as exc:
         print(f"f16-autopilot: {exc}", file=sys.stderr)
         return 2
 

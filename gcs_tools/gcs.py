@@ -6,9 +6,13 @@ Subcommands::
     f16-gcs scenario FILE [--trim-alpha-deg X] [--no-arm]
     f16-gcs monitor [--duration-s S] [--once]
     f16-gcs param list | get NAME | set NAME VALUE
+    f16-gcs keygen FILE [--passphrase WORD]
 
-Every subcommand takes ``--host`` (127.0.0.1), ``--port`` (14550), ``--timeout-s`` (how
-long to wait for each answer, wall clock) and ``--tlog PATH`` (record the link).
+Every subcommand that talks to the vehicle takes ``--host`` (127.0.0.1), ``--port``
+(14550), ``--timeout-s`` (how long to wait for each answer, wall clock), ``--tlog PATH``
+(record the link) and ``--signing-key FILE`` (sign the link with the vehicle's key; a
+vehicle with a signed link ignores a ground station without it). ``keygen`` writes a new
+key file (mode 0600): random, or MAVProxy's key of a passphrase.
 
 ``scenario`` resolves ``"trim"`` to ``--trim-alpha-deg`` or else to the vehicle's current
 angle of attack. On a vehicle waiting to be armed (a lockstep run) it uploads the whole
@@ -49,6 +53,7 @@ from gcs_tools.link import (
 from gcs_tools.replay.cli import add_subcommands
 from gcs_tools.scenario import load_scenario
 from simlink.config import ConfigError
+from simlink.signing import KeyFileError, generate_key, key_from_passphrase, read_key, write_key
 
 STATUSTEXT_WAIT_S = 1.0  #: how long to wait for the reason after a refusal, s
 POLL_S = 0.1  #: receive wait of the display loops, s
@@ -142,7 +147,15 @@ def _open(args: argparse.Namespace, display: _Display | None = None) -> GcsLink:
         (args.host, args.port),
         log_path=args.tlog,
         on_message=None if display is None else display.on_message,
+        signing_key=None if args.signing_key is None else read_key(args.signing_key),
     )
+
+
+def _cmd_keygen(args: argparse.Namespace) -> int:
+    key = generate_key() if args.passphrase is None else key_from_passphrase(args.passphrase)
+    write_key(args.file, key)
+    print(f"signing key written to {args.file} (mode 0600)")
+    return 0
 
 
 # ------------------------------------------------------------------------- subcommands
@@ -306,6 +319,12 @@ def _parser() -> argparse.ArgumentParser:
         "--timeout-s", type=float, default=3.0, help="wait for each answer, s (%(default)s)"
     )
     common.add_argument("--tlog", default=None, help="record the link to this .tlog")
+    common.add_argument(
+        "--signing-key",
+        metavar="FILE",
+        default=None,
+        help="sign the link with this key file (the vehicle's --signing-key)",
+    )
     parser = argparse.ArgumentParser(
         prog="f16-gcs",
         description="Ground station of the F-16 SITL: targets, scenarios, "
@@ -347,6 +366,15 @@ def _parser() -> argparse.ArgumentParser:
     setter.add_argument("name", type=_param_name)
     setter.add_argument("value", type=float)
     par.set_defaults(run=_cmd_param)
+
+    keygen = sub.add_parser("keygen", help="write a new signing key file (mode 0600)")
+    keygen.add_argument("file", help="the key file to create (never overwritten)")
+    keygen.add_argument(
+        "--passphrase",
+        metavar="WORD",
+        help="derive the key from this word as MAVProxy does (sha256), instead of random",
+    )
+    keygen.set_defaults(run=_cmd_keygen)
     add_subcommands(sub)
     return parser
 
@@ -387,12 +415,18 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.run(args))
     except LinkTimeout as exc:
-        print(f"f16-gcs: {exc}", file=sys.stderr)
+        hint = (
+            ""
+            if getattr(args, "signing_key", "") is not None
+            else " (a vehicle with a signed link ignores unsigned ground stations: "
+            "pass --signing-key FILE)"
+        )
+        print(f"f16-gcs: {exc}{hint}", file=sys.stderr)
         return 2
     except (commands.CommandRefusedError, commands.UnknownParameterError) as exc:
         print(f"f16-gcs: refused: {exc}", file=sys.stderr)
         return 1
-    except ConfigError as exc:
+    except (ConfigError, KeyFileError) as exc:
         print(f"f16-gcs: {exc}", file=sys.stderr)
         return 1
     except (FileNotFoundError, ValueError) as exc:

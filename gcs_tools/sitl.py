@@ -198,6 +198,8 @@ def _plan_one(
         autopilot_sets=tuple(args.set),
         link_faults=args.link_faults,
         gcs_link_faults=args.gcs_link_faults,
+        insecure=getattr(args, "insecure", False),
+        sign_plant_link=getattr(args, "sign_plant_link", False),
     )
     load_autopilot_config(opt.autopilot_config, autopilot_overrides(opt))
     trimmed = trim(
@@ -491,6 +493,17 @@ def build_parser() -> argparse.ArgumentParser:
         type=_link_faults_argument,
         metavar="SPEC",
         help="the same on the ground-station link",
+    )
+    run.add_argument(
+        "--insecure",
+        action="store_true",
+        help="leave the ground-station link unsigned (default: signed with a key made "
+        "for the run, gcs.key in the run folder)",
+    )
+    run.add_argument(
+        "--sign-plant-link",
+        action="store_true",
+        help="sign the plant link too (plant.key in the run folder)",
     )
     run.add_argument("--quiet", action="store_true", help="no progress line")
     _from_campaign_arguments(run)

@@ -6,12 +6,20 @@ scenario as time-tagged targets, arm, and watch the flight until the plant has f
 scenario's duration. Then stop everything and turn the logs into the same metrics JSON
 that ``f16-sitl offline`` writes. Ctrl-C, or either child dying, stops the other and says
 why. Lockstep is the default: the run is then the same, bit for bit, for the same seed.
+
+Link security: the ground-station link is signed with a key made for the run
+(``gcs.key`` in the run folder, mode 0600; ``--insecure`` leaves it unsigned), and the
+plant is pinned to the flight computer's plant-link address, which the launcher chooses
+(with a fault proxy in between, the plant pairs with the first to speak as the flight
+computer instead). ``sign_plant_link`` signs the plant link too (``plant.key``). run.json
+says which links were signed, never the keys.
 """
 
 from __future__ import annotations
 
 import json
 import shutil
+import socket
 import sys
 import time
 from dataclasses import dataclass
@@ -25,6 +33,10 @@ from gcs_tools.link_faults import LinkFaults
 from gcs_tools.processes import Child, ChildError, start_child, stop_children
 from gcs_tools.scenario import Scenario
 from simlink.config import parse_overrides
+from simlink.signing import generate_key, read_key, write_key
+
+GCS_KEY_FILE = "gcs.key"  #: the run's ground-station link key, in the run folder
+PLANT_KEY_FILE = "plant.key"  #: the run's plant link key (``sign_plant_link``)
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,9 +55,39 @@ class SitlOptions:
     autopilot_sets: tuple[str, ...] = ()  #: extra KEY=VALUE overrides for the autopilot
     link_faults: LinkFaults | None = None  #: faults injected on the plant link (a proxy)
     gcs_link_faults: LinkFaults | None = None  #: faults on the ground-station link
+    insecure: bool = False  #: leave the ground-station link unsigned
+    sign_plant_link: bool = False  #: sign the plant link too
 
 
-def _plant_args(opt: SitlOptions) -> list[str]:
+@dataclass(frozen=True, slots=True)
+class _LinkPlan:
+    """The run's keys and the flight computer's plant-link port (None: not pinned)."""
+
+    gcs_key: Path | None
+    plant_key: Path | None
+    autopilot_plant_port: int | None
+
+
+def _free_udp_port() -> int:
+    """A UDP port on loopback free just now (the flight computer binds it next)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+def _plan_links(opt: SitlOptions) -> _LinkPlan:
+    """Write the run's keys (mode 0600) and choose the flight computer's plant port."""
+    keys = []
+    for wanted, name in ((not opt.insecure, GCS_KEY_FILE), (opt.sign_plant_link, PLANT_KEY_FILE)):
+        path = opt.out_dir / name if wanted else None
+        if path is not None:
+            write_key(path, generate_key(), overwrite=True)
+        keys.append(path)
+    port = _free_udp_port() if opt.link_faults is None else None
+    return _LinkPlan(keys[0], keys[1], port)
+
+
+def _plant_args(opt: SitlOptions, plan: _LinkPlan) -> list[str]:
     sc = opt.scenario
     args = [
         "-m",
@@ -76,6 +118,10 @@ def _plant_args(opt: SitlOptions) -> list[str]:
         args += ["--seed", str(opt.seed)]
     if opt.realtime:
         args.append("--realtime")
+    if plan.autopilot_plant_port is not None:
+        args += ["--autopilot", f"127.0.0.1:{plan.autopilot_plant_port}"]
+    if plan.plant_key is not None:
+        args += ["--signing-key", str(plan.plant_key)]
     return args
 
 
@@ -103,7 +149,7 @@ def _proxy_args(name: str, server: Child, faults: LinkFaults, out_dir: Path) -> 
     ]
 
 
-def _autopilot_args(opt: SitlOptions, plant: Child) -> list[str]:
+def _autopilot_args(opt: SitlOptions, plant: Child, plan: _LinkPlan) -> list[str]:
     assert plant.address is not None
     args = [
         "-m",
@@ -129,6 +175,14 @@ def _autopilot_args(opt: SitlOptions, plant: Child) -> list[str]:
         args += ["--set", item]
     if opt.realtime:
         args.append("--realtime")
+    if plan.gcs_key is None:
+        args.append("--insecure")
+    else:
+        args += ["--signing-key", str(plan.gcs_key)]
+    if plan.plant_key is not None:
+        args += ["--plant-signing-key", str(plan.plant_key)]
+    if plan.autopilot_plant_port is not None:
+        args += ["--plant-local-port", str(plan.autopilot_plant_port)]
     return args
 
 
@@ -165,6 +219,11 @@ def _write_provenance(opt: SitlOptions) -> None:
                 "autopilot_overrides": autopilot_overrides(opt),
                 "link_faults": opt.link_faults.to_spec() if opt.link_faults else None,
                 "gcs_link_faults": opt.gcs_link_faults.to_spec() if opt.gcs_link_faults else None,
+                "gcs_link_signed": not opt.insecure,
+                "plant_link_signed": opt.sign_plant_link,
+                "plant_link_pinned": (
+                    "first handshake" if opt.link_faults is not None else "address"
+                ),
             },
             indent=1,
         )
@@ -219,17 +278,18 @@ def run_sitl(opt: SitlOptions, progress: TextIO | None = sys.stderr) -> float:
         If the flight computer never answers the ground station.
     """
     _write_provenance(opt)
+    plan = _plan_links(opt)
     children: list[Child] = []
     wall0 = time.monotonic()
     try:
-        plant = start_child("plant", _plant_args(opt), opt.out_dir)
+        plant = start_child("plant", _plant_args(opt, plan), opt.out_dir)
         children.append(plant)
         plant_side = plant
         if opt.link_faults is not None:
             args = _proxy_args("plant_link_faults", plant, opt.link_faults, opt.out_dir)
             plant_side = start_child("plant_link_faults", args, opt.out_dir)
             children.append(plant_side)
-        autopilot = start_child("autopilot", _autopilot_args(opt, plant_side), opt.out_dir)
+        autopilot = start_child("autopilot", _autopilot_args(opt, plant_side, plan), opt.out_dir)
         children.append(autopilot)
         gcs_side = autopilot
         if opt.gcs_link_faults is not None:
@@ -237,7 +297,8 @@ def run_sitl(opt: SitlOptions, progress: TextIO | None = sys.stderr) -> float:
             gcs_side = start_child("gcs_link_faults", args, opt.out_dir)
             children.append(gcs_side)
         assert gcs_side.address is not None
-        with GcsLink(gcs_side.address, log_path=opt.out_dir / "gcs.tlog") as link:
+        key = None if plan.gcs_key is None else read_key(plan.gcs_key)
+        with GcsLink(gcs_side.address, log_path=opt.out_dir / "gcs.tlog", signing_key=key) as link:
             _fly(link, opt, plant, autopilot, progress)
     finally:
         stop_children(children)

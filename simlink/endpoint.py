@@ -3,19 +3,41 @@
 Transport only: it packs and parses frames and never looks inside a message (the codec
 does). A datagram that does not parse, a frame with a bad checksum and a frame from a
 system id it does not accept are dropped and counted, never raised.
+
+Two optional protections, both below the parser:
+
+Signing
+    Given a key, every frame sent is signed (MAVLink 2 message signing) and every datagram
+    received is checked by a :class:`~simlink.signing.SignatureVerifier` *before* it is
+    parsed: unsigned, MAVLink 1, wrongly signed, replayed and implausibly timed frames never
+    reach the parser, and a sender is heard (becomes a peer) only through a signed frame.
+    The key goes to the transmit side only; the parsing side has none (see
+    :mod:`simlink.signing` for why).
+Pinning
+    A :class:`Peer` names the one peer of a point-to-point link: its system id, component
+    id and, when known, its address. Without an address the endpoint pairs with the sender
+    of the first valid frame from that system and component (the handshake) and from then
+    on hears that address only. Everything else is dropped and counted by reason, and
+    nothing is ever sent to anyone else.
 """
 
 from __future__ import annotations
 
 import socket
 import time
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, fields
 from types import ModuleType
 from typing import Any
+
+from simlink.signing import SignatureVerifier, advance_timestamp, enable_signing
 
 LOOPBACK = "127.0.0.1"
 _MAX_DATAGRAM = 65535
 _PEER_TTL_S = 10.0
+_NOTICE_PERIOD_S = 1.0  #: at most one refusal notice per address per this, s
+
+Address = tuple[str, int]
 
 
 @dataclass(slots=True)
@@ -26,7 +48,32 @@ class LinkCounters:
     messages: int = 0  #: valid messages passed on
     malformed: int = 0  #: frames that did not parse or failed their checksum
     foreign: int = 0  #: valid frames from a system id this link does not accept
+    wrong_component: int = 0  #: pinned: valid frames from the peer's system, another component
+    wrong_address: int = 0  #: pinned: valid frames from the peer's identity, another address
     sent: int = 0  #: messages sent
+
+
+@dataclass(frozen=True, slots=True)
+class Peer:
+    """The one peer of a pinned link.
+
+    Attributes
+    ----------
+    system_id, component_id : int
+        Its MAVLink identity.
+    address : tuple of (str, int), optional
+        Its UDP address; ``None`` pairs with the first sender of a valid frame of that
+        identity.
+    """
+
+    system_id: int
+    component_id: int
+    address: Address | None = None
+
+
+def resolve(address: Address) -> Address:
+    """``address`` with its host as a dotted IPv4 address (as ``recvfrom`` reports it)."""
+    return socket.gethostbyname(address[0]), int(address[1])
 
 
 class MavlinkEndpoint:
@@ -40,40 +87,82 @@ class MavlinkEndpoint:
         Local address; port 0 picks a free one (see :attr:`address`).
     remote : tuple of (str, int), optional
         Where to send. Without it the endpoint answers every peer heard from in the last
-        10 s (a server).
+        10 s (a server), or only its pinned peer.
     system_id, component_id : int
         Our MAVLink identity.
     accept_systems : set of int, optional
         Source system ids to accept; ``None`` accepts any.
+    signing_key : bytes, optional
+        Sign everything sent and accept only frames signed with this key.
+    link_id : int
+        Our signing link id (with our identity it names the stream receivers track).
+    pin : Peer, optional
+        Talk to this peer only (see the module docstring).
+    refusal_notice : message, optional
+        Signing only: sent unsigned, at most once a second, to an address whose frames were
+        refused as unsigned or MAVLink 1, so that a ground station without the key is told
+        why it is not answered.
+    clock : callable
+        Wall clock for signing timestamps, seconds since 1970.
     """
 
     def __init__(
         self,
         dialect: ModuleType,
-        bind: tuple[str, int],
-        remote: tuple[str, int] | None,
+        bind: Address,
+        remote: Address | None,
         system_id: int,
         component_id: int,
         accept_systems: set[int] | None = None,
+        *,
+        signing_key: bytes | None = None,
+        link_id: int = 0,
+        pin: Peer | None = None,
+        refusal_notice: Any | None = None,
+        clock: Callable[[], float] = time.time,
     ) -> None:
+        self._dialect = dialect
+        self._tx = dialect.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
+        self._clock = clock
+        self.verifier: SignatureVerifier | None = None
+        if signing_key is not None:
+            enable_signing(self._tx, signing_key, link_id, clock())
+            self.verifier = SignatureVerifier(signing_key, clock)
+        self._remote = resolve(remote) if remote is not None else None
+        self._pin = pin
+        self._paired: Address | None = None
+        if pin is not None:
+            if accept_systems is not None and pin.system_id not in accept_systems:
+                raise ValueError(f"pinned system {pin.system_id} is not among {accept_systems}")
+            accept_systems = {pin.system_id}
+            if pin.address is not None:
+                self._paired = resolve(pin.address)
+        self._accept = accept_systems
+        self._notice = refusal_notice
+        self._noticed: dict[Address, float] = {}
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
         self._sock.bind(bind)
         self._sock.setblocking(False)
-        self._dialect = dialect
-        self._tx = dialect.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
-        self._rx = dialect.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
-        self._rx.robust_parsing = True
-        self._remote = remote
-        self._peers: dict[tuple[str, int], float] = {}
-        self._accept = accept_systems
+        self._rx = self._new_parser()
+        self._peers: dict[Address, float] = {}
         self.counters = LinkCounters()
 
     @property
-    def address(self) -> tuple[str, int]:
+    def address(self) -> Address:
         """The bound local address."""
         host, port = self._sock.getsockname()[:2]
         return host, port
+
+    @property
+    def signed(self) -> bool:
+        """True if the link signs and verifies."""
+        return self.verifier is not None
+
+    @property
+    def paired(self) -> Address | None:
+        """Pinned: the peer's address once known (given, or learnt at the handshake)."""
+        return self._paired
 
     def fileno(self) -> int:
         """Socket descriptor, for ``select``."""
@@ -82,40 +171,72 @@ class MavlinkEndpoint:
     @property
     def has_peer(self) -> bool:
         """True if there is anyone to send to."""
+        if self._pin is not None:
+            return self._paired is not None
         return self._remote is not None or bool(self._peers)
 
-    def send(self, msg: Any) -> bytes:
-        """Pack ``msg`` as a MAVLink 2 frame and send it; return the frame (for logs)."""
-        return self.send_many([msg])[0]
+    def report(self) -> dict[str, Any]:
+        """The counters, and the signing verifier's under ``"signing"`` (None if unsigned)."""
+        out: dict[str, Any] = {f.name: getattr(self.counters, f.name) for f in fields(LinkCounters)}
+        v = self.verifier
+        out["signing"] = (
+            None if v is None else {f.name: getattr(v.counters, f.name) for f in fields(v.counters)}
+        )
+        return out
 
-    def send_many(self, msgs: list[Any]) -> list[bytes]:
+    def send(self, msg: Any, to: Address | None = None) -> bytes:
+        """Pack ``msg`` as a MAVLink 2 frame and send it; return the frame (for logs)."""
+        return self.send_many([msg], to)[0]
+
+    def send_many(self, msgs: list[Any], to: Address | None = None) -> list[bytes]:
         """Pack several messages and send them as one datagram (MAVLink frames back to back).
 
         One datagram per frame group saves a system call and a wake-up of the peer per
         message; MAVLink parsers read any number of frames from one datagram.
+
+        Parameters
+        ----------
+        msgs : list of message
+            Messages of the dialect.
+        to : tuple of (str, int), optional
+            Send to this peer only (it must be one heard from, or the remote); default:
+            the remote, the pinned peer, or every live peer.
         """
+        if self.verifier is not None:
+            advance_timestamp(self._tx, self._clock())
         frames = []
         for msg in msgs:
             frames.append(bytes(msg.pack(self._tx)))
             self._tx.seq = (self._tx.seq + 1) % 256
-        datagram = b"".join(frames)
+        self._sendto(b"".join(frames), self._targets(to))
+        self.counters.sent += len(frames)
+        return frames
+
+    def _targets(self, to: Address | None) -> list[Address]:
+        if self._pin is not None:
+            return [] if self._paired is None else [self._paired]
+        if to is not None:
+            return [to] if to == self._remote or to in self._peers else []
         if self._remote is not None:
-            targets = [self._remote]
-        else:
-            now = time.monotonic()
-            targets = [a for a, seen in self._peers.items() if now - seen < _PEER_TTL_S]
+            return [self._remote]
+        now = time.monotonic()
+        return [a for a, seen in self._peers.items() if now - seen < _PEER_TTL_S]
+
+    def _sendto(self, datagram: bytes, targets: list[Address]) -> None:
         for address in targets:
             try:
                 self._sock.sendto(datagram, address)
             except OSError:
                 # A peer that went away (ICMP port unreachable) is not our failure.
                 pass
-        self.counters.sent += len(frames)
-        return frames
 
     def receive(self) -> list[Any]:
         """Every valid message waiting on the socket, without blocking."""
-        out: list[Any] = []
+        return [msg for msg, _ in self.receive_from()]
+
+    def receive_from(self) -> list[tuple[Any, Address]]:
+        """Every valid message waiting, with the address it came from, without blocking."""
+        out: list[tuple[Any, Address]] = []
         while True:
             try:
                 data, address = self._sock.recvfrom(_MAX_DATAGRAM)
@@ -124,19 +245,26 @@ class MavlinkEndpoint:
             except OSError:
                 continue
             self.counters.datagrams += 1
-            out.extend(self._parse(data, address))
+            out.extend((msg, address) for msg in self._parse(data, address))
 
-    def _parse(self, data: bytes, address: tuple[str, int]) -> list[Any]:
+    def _parse(self, data: bytes, address: Address) -> list[Any]:
+        if self.verifier is not None:
+            before = self._unsigned_refusals()
+            data = self.verifier.filter_datagram(data)
+            if self._unsigned_refusals() > before:
+                self._tell_refused(address)
+            if not data:
+                return []
         try:
             msgs = self._rx.parse_buffer(data) or []
         except Exception:  # noqa: BLE001 - any parser failure is a malformed datagram
             self.counters.malformed += 1
-            self._reset_parser()
+            self._rx = self._new_parser()
             return []
         if self._rx.buf_len() > 0:
             # A datagram holds whole frames: a partial one left over would eat the next.
             self.counters.malformed += 1
-            self._reset_parser()
+            self._rx = self._new_parser()
         good = []
         for msg in msgs:
             kind = msg.get_type()
@@ -144,16 +272,40 @@ class MavlinkEndpoint:
                 self.counters.malformed += 1
             elif self._accept is not None and msg.get_srcSystem() not in self._accept:
                 self.counters.foreign += 1
+            elif self._pin is not None and msg.get_srcComponent() != self._pin.component_id:
+                self.counters.wrong_component += 1
+            elif self._pin is not None and self._paired not in (None, address):
+                self.counters.wrong_address += 1
             else:
+                if self._pin is not None:
+                    self._paired = address  # the handshake (a no-op once paired)
                 good.append(msg)
         if good:
             self._peers[address] = time.monotonic()
         self.counters.messages += len(good)
         return good
 
-    def _reset_parser(self) -> None:
-        self._rx = self._dialect.MAVLink(None, self._tx.srcSystem, self._tx.srcComponent)
-        self._rx.robust_parsing = True
+    def _unsigned_refusals(self) -> int:
+        assert self.verifier is not None
+        return self.verifier.counters.unsigned + self.verifier.counters.mavlink1
+
+    def _tell_refused(self, address: Address) -> None:
+        if self._notice is None:
+            return
+        now = time.monotonic()
+        if now - self._noticed.get(address, -_NOTICE_PERIOD_S) < _NOTICE_PERIOD_S:
+            return
+        if len(self._noticed) > 1024:
+            self._noticed.clear()
+        self._noticed[address] = now
+        plain = self._dialect.MAVLink(None, self._tx.srcSystem, self._tx.srcComponent)
+        self._sendto(bytes(self._notice.pack(plain)), [address])
+
+    def _new_parser(self) -> Any:
+        # No key here: the verifier, not pymavlink's parser, checks signatures.
+        rx = self._dialect.MAVLink(None, self._tx.srcSystem, self._tx.srcComponent)
+        rx.robust_parsing = True
+        return rx
 
     def close(self) -> None:
         """Close the socket (idempotent)."""

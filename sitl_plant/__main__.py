@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 from simlink.config import ConfigError, parse_overrides
+from simlink.signing import KeyFileError, read_key
 from sitl_plant.config import Loading, PlantConfig, build_model, load_plant_config
 from sitl_plant.runtime.open_loop import fly_open_loop
 from sitl_plant.runtime.server import ServerSettings, StallError, build_server
@@ -137,6 +138,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         duration_s=args.duration_s,
         watchdog_s=args.watchdog_s,
         connect_timeout_s=args.connect_timeout_s,
+        autopilot_address=args.autopilot,
+        signing_key=None if args.signing_key is None else read_key(args.signing_key),
     )
     server = build_server(
         model, trimmed, sensors.params, seed, settings, frame_period_us=sensors.frame_period_us
@@ -163,6 +166,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
         Path(args.report).parent.mkdir(parents=True, exist_ok=True)
         Path(args.report).write_text(json.dumps(report, indent=1))
     return 0
+
+
+def _host_port(text: str) -> tuple[str, int]:
+    host, sep, port = text.rpartition(":")
+    if not sep or not port.isdigit():
+        raise argparse.ArgumentTypeError(f"expected HOST:PORT, got {text!r}")
+    return host or "127.0.0.1", int(port)
 
 
 def _add_common(p: argparse.ArgumentParser) -> None:
@@ -207,6 +217,19 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p_run.add_argument("--host", default="127.0.0.1", help="address to bind (loopback)")
     p_run.add_argument("--port", type=int, default=4560, help="UDP port (4560; 0 = any free)")
+    p_run.add_argument(
+        "--autopilot",
+        type=_host_port,
+        default=None,
+        metavar="HOST:PORT",
+        help="the flight computer's plant-link address (default: the first flight "
+        "computer, system 1 component 1, to speak; everyone else is dropped)",
+    )
+    p_run.add_argument(
+        "--signing-key",
+        metavar="FILE",
+        help="sign the plant link with this key file (the flight computer's --plant-signing-key)",
+    )
     p_run.add_argument("--realtime", action="store_true", help="real time instead of lockstep")
     p_run.add_argument(
         "--duration-s",
@@ -241,7 +264,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except ConfigError as exc:
+    except (ConfigError, KeyFileError) as exc:
         print(f"f16-plant: {exc}", file=sys.stderr)
         return 2
 

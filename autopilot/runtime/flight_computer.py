@@ -59,7 +59,7 @@ from autopilot.messages import (
 )
 from autopilot.runtime import gcs_protocol
 from autopilot.runtime.tlog import TlogWriter
-from simlink.endpoint import LOOPBACK, MavlinkEndpoint
+from simlink.endpoint import LOOPBACK, MavlinkEndpoint, Peer
 from simlink.timing import LoopTiming
 
 
@@ -72,6 +72,7 @@ class LinkSettings:
     system_id: int = 1  #: our MAVLink system id
     component_id: int = 1  #: MAV_COMP_ID_AUTOPILOT1
     plant_system_id: int = 1  #: the plant's system id (others on the plant link dropped)
+    plant_component_id: int = 51  #: the plant's component id (the plant link is pinned)
     realtime: bool = False  #: False: lockstep on the plant's frames
     wait_arm: bool = False  #: do not answer frames until a ground station arms
     telemetry_hz: float = 25.0  #: ATTITUDE, VFR_HUD, AOA_SSA, status to the GCS, Hz (wall)
@@ -83,6 +84,9 @@ class LinkSettings:
     )  #: |alpha|,|beta|,|phi|
     log_dir: Path | None = None  #: where plant_link.tlog and gcs_link.tlog go
     max_runtime_s: float | None = None  #: stop after this much wall time (tests)
+    gcs_signing_key: bytes | None = None  #: sign the ground-station link (None: unsigned)
+    plant_signing_key: bytes | None = None  #: sign the plant link (None: unsigned)
+    plant_bind: tuple[str, int] = (LOOPBACK, 0)  #: our side of the plant link
 
 
 @dataclass(slots=True)
@@ -107,16 +111,25 @@ class FlightComputer:
         self.commanded = CommandedState(not settings.wait_arm, TargetSchedule(), law)
         self.limits_rad = np.asarray(surface_limits_rad, dtype=float)
         dialect = codec.load_dialect()
+        # The plant link is point to point: the plant we were pointed at, nobody else.
         self.plant = MavlinkEndpoint(
             dialect,
-            (LOOPBACK, 0),
+            settings.plant_bind,
             settings.plant_address,
             settings.system_id,
             settings.component_id,
-            {settings.plant_system_id},
+            signing_key=settings.plant_signing_key,
+            pin=Peer(settings.plant_system_id, settings.plant_component_id, settings.plant_address),
         )
+        notice = StatusText(Severity.WARNING, "signed link: unsigned frames refused")
         self.gcs = MavlinkEndpoint(
-            dialect, settings.gcs_bind, None, settings.system_id, settings.component_id
+            dialect,
+            settings.gcs_bind,
+            None,
+            settings.system_id,
+            settings.component_id,
+            signing_key=settings.gcs_signing_key,
+            refusal_notice=codec.encode_gcs_reply(notice),
         )
         log_dir = settings.log_dir
         self.plant_log = TlogWriter(log_dir / "plant_link.tlog") if log_dir else None
@@ -215,28 +228,29 @@ class FlightComputer:
             self.plant_log.write_records(
                 [(int(getattr(m, "time_usec", self.sim_time_us)), m.get_msgbuf()) for m in msgs]
             )
-        for msg in self.gcs.receive():
+        for msg, sender in self.gcs.receive_from():
             self.last_gcs_wall = time.monotonic()
             if self.gcs_log is not None:
                 self.gcs_log.write(self.command_stamp_us, [msg.get_msgbuf()])
-            self._on_gcs(msg)
+            self._on_gcs(msg, sender)
 
-    def _on_gcs(self, msg: Any) -> None:
+    def _on_gcs(self, msg: Any, sender: tuple[str, int] | None = None) -> None:
         request = codec.decode_gcs_request(msg, self.settings.system_id)
         if request is None:
             return
         self.commanded, replies = handle_gcs_request(
             self.commanded, request, self.command_stamp_us, self.settings.envelope_rad
         )
-        self._reply(replies)
+        self._reply(replies, sender)
 
-    def _reply(self, replies: list[GcsReply]) -> None:
+    def _reply(self, replies: list[GcsReply], to: tuple[str, int] | None = None) -> None:
+        """Answers go to the ground station that asked (``to``); notices to every one."""
         for reply in replies:
-            self.send_gcs(codec.encode_gcs_reply(reply))
+            self.send_gcs(codec.encode_gcs_reply(reply), to)
 
-    def send_gcs(self, msg: Any) -> None:
-        """Send one message to the ground stations (and log it)."""
-        frame = self.gcs.send(msg)
+    def send_gcs(self, msg: Any, to: tuple[str, int] | None = None) -> None:
+        """Send one message to the ground station ``to``, or to every live one (and log it)."""
+        frame = self.gcs.send(msg, to)
         if self.gcs_log is not None:
             self.gcs_log.write(self.command_stamp_us, [frame])
 
@@ -332,8 +346,8 @@ class FlightComputer:
                 "p99": per[int(0.99 * (len(per) - 1))],
                 "max": per[-1],
             },
-            "plant_link": _counters(self.plant.counters),
-            "gcs_link": _counters(self.gcs.counters),
+            "plant_link": self.plant.report(),
+            "gcs_link": self.gcs.report(),
             "estimator_rejections": dataclasses.asdict(self.state.estimator.rejections),
         }
         if self.settings.realtime:

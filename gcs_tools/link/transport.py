@@ -18,6 +18,7 @@ from gcs_tools.link.messages import (
     Message,
     load_vehicle_dialect,
 )
+from simlink.signing import SignatureVerifier, advance_timestamp, enable_signing
 
 LOOPBACK = "127.0.0.1"
 DEFAULT_ADDRESS = (LOOPBACK, 14550)  #: where the flight computer serves ground stations
@@ -71,6 +72,9 @@ class GcsLink:
         Record every frame sent and received to this ``.tlog`` (wall-clock stamps).
     on_message : callable, optional
         Called with every valid message as it arrives, before anything else sees it.
+    signing_key : bytes, optional
+        Sign every frame sent (MAVLink 2 message signing, link id 0) and accept only
+        frames signed with this key (checked before parsing; see :mod:`simlink.signing`).
 
     Attributes
     ----------
@@ -78,6 +82,8 @@ class GcsLink:
         The vehicle's identity, used in commands and parameter requests (1/1).
     malformed : int
         Frames that did not parse.
+    verifier : SignatureVerifier or None
+        Signed links: what was accepted and refused, by reason.
     """
 
     target_system = VEHICLE_SYSTEM_ID
@@ -91,6 +97,7 @@ class GcsLink:
         component_id: int = 190,
         log_path: Path | str | None = None,
         on_message: Callable[[Message], None] | None = None,
+        signing_key: bytes | None = None,
     ) -> None:
         self._dialect = dialect if dialect is not None else load_vehicle_dialect()
         self._address = (str(address[0]), int(address[1]))
@@ -109,6 +116,10 @@ class GcsLink:
             self._sock.close()
             raise
         self._tx = self._dialect.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
+        self.verifier: SignatureVerifier | None = None
+        if signing_key is not None:
+            enable_signing(self._tx, signing_key, 0, time.time())
+            self.verifier = SignatureVerifier(signing_key, time.time)
         self._rx = self._new_parser()
         self._backlog: deque[Message] = deque(maxlen=BACKLOG_SIZE)
         self._next_heartbeat = 0.0
@@ -126,6 +137,11 @@ class GcsLink:
         """The local address the vehicle answers to."""
         host, port = self._sock.getsockname()[:2]
         return host, port
+
+    @property
+    def signed(self) -> bool:
+        """True if the link signs what it sends and verifies what it receives."""
+        return self.verifier is not None
 
     @property
     def dialect(self) -> ModuleType:
@@ -162,6 +178,8 @@ class GcsLink:
         bytes
             The frame sent.
         """
+        if self.verifier is not None:
+            advance_timestamp(self._tx, time.time())
         frame = bytes(msg.pack(self._tx))
         self._tx.seq = (self._tx.seq + 1) % 256
         self._record(frame)
@@ -206,11 +224,17 @@ class GcsLink:
         return out
 
     def _new_parser(self) -> Any:
+        # No key for the parser: the verifier checks signatures before it (pymavlink's own
+        # check can be locked out by one forged far-future frame).
         rx = self._dialect.MAVLink(None, self._tx.srcSystem, self._tx.srcComponent)
         rx.robust_parsing = True
         return rx
 
     def _parse(self, data: bytes) -> list[Message]:
+        if self.verifier is not None:
+            data = self.verifier.filter_datagram(data)
+            if not data:
+                return []
         try:
             msgs = self._rx.parse_buffer(data) or []
         except Exception:  # noqa: BLE001 - any parser failure is a malformed datagram

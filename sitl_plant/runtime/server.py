@@ -6,6 +6,13 @@ clock; it sends the frame for ``t`` and advances only when ``HIL_ACTUATOR_CONTRO
 ``t`` arrives, resending the frame on a short timeout; a watchdog ends a stalled run naming
 the peer and the ``time_usec`` it waited for. Real time: one frame per period on absolute
 deadlines, flown with the newest command.
+
+The link is pinned to one flight computer (its system and component id, and its address
+when the launcher gives it; otherwise the first to speak with that identity), optionally
+signed. A command with a control out of range (a surface beyond [-1, 1], the throttle
+beyond [0, 1], NaN) is refused, counted by the control it names, and not flown: in
+lockstep the plant goes on waiting and resending as for a lost answer; in real time it
+flies the last good command.
 """
 
 from __future__ import annotations
@@ -18,7 +25,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from simlink.endpoint import LOOPBACK, MavlinkEndpoint
+from simlink.endpoint import LOOPBACK, MavlinkEndpoint, Peer
 from sitl_plant.mavlink import codec
 from sitl_plant.messages import ActuatorCommand, InvalidCommandError, SensorFrame, SensorTruth
 from sitl_plant.runtime.clock import WallClock
@@ -38,7 +45,10 @@ class ServerSettings:
     bind: tuple[str, int] = (LOOPBACK, 4560)  #: where the plant listens for the autopilot
     system_id: int = 1  #: our MAVLink system id
     component_id: int = 51  #: our component id
-    autopilot_system_id: int = 1  #: accepted source system on the link
+    autopilot_system_id: int = 1  #: the flight computer's system id (the link is pinned)
+    autopilot_component_id: int = 1  #: the flight computer's component id
+    autopilot_address: tuple[str, int] | None = None  #: its address; None: the first heard
+    signing_key: bytes | None = None  #: sign the link with this key (None: unsigned)
     realtime: bool = False  #: False: lockstep
     duration_s: float | None = None  #: stop at this simulated time; None: run until stopped
     resend_timeout_s: float = 0.05  #: lockstep: resend the frame after this wall time
@@ -53,7 +63,10 @@ class ServerStats:
 
     frames: int = 0  #: sensor frames sent (first transmissions)
     resends: int = 0  #: lockstep resends
-    invalid_commands: int = 0  #: commands refused (NaN/inf) and replaced by the last good
+    invalid_commands: int = 0  #: commands refused (a control out of range, NaN/inf)
+    refused_controls: dict[str, int] = field(
+        default_factory=lambda: dict.fromkeys(codec.CONTROL_NAMES, 0)
+    )  #: refused commands by the first control out of range
     stale_commands: int = 0  #: real time: periods flown without a new command
     latency_us: list[float] = field(default_factory=list)  #: frame sent -> its answer, us
     flight_started_wall: float | None = None  #: perf_counter when the first frame went out
@@ -97,7 +110,12 @@ class PlantServer:
             None,
             settings.system_id,
             settings.component_id,
-            {settings.autopilot_system_id},
+            signing_key=settings.signing_key,
+            pin=Peer(
+                settings.autopilot_system_id,
+                settings.autopilot_component_id,
+                settings.autopilot_address,
+            ),
         )
         self.stats = ServerStats()
         self._next_heartbeat = 0.0
@@ -133,15 +151,22 @@ class PlantServer:
             self._next_heartbeat = now + 1.0
             self.link.send(codec.encode_heartbeat())
 
-    def _take_command(self, msg: Any) -> int:
+    def _take_command(self, msg: Any) -> tuple[int, bool]:
+        """Fly ``msg`` from now on if every control is in range; (its time_usec, taken)."""
         time_us, cmd = codec.decode_actuator_controls(msg, self.limits)
-        try:
-            cmd.validated_array()
-        except InvalidCommandError:
+        refused = codec.refused_control(msg)
+        if refused is None:
+            try:
+                cmd.validated_array()
+            except InvalidCommandError:
+                refused = "invalid"
+        if refused is not None:
             self.stats.invalid_commands += 1
-            return time_us
+            counts = self.stats.refused_controls
+            counts[refused] = counts.get(refused, 0) + 1
+            return time_us, False
         self.command = cmd
-        return time_us
+        return time_us, True
 
     def warm_up(self, simulated_s: float = 0.25) -> None:
         """Load (or, on a fresh install, compile) every kernel a frame calls.
@@ -216,9 +241,9 @@ class PlantServer:
             select.select([self.link], [], [], max(resend_at - now, 0.0))
             for msg in self.link.receive():
                 if msg.get_type() == "HIL_ACTUATOR_CONTROLS" and int(msg.time_usec) == time_us:
-                    self.stats.latency_us.append((time.perf_counter() - self._sent_wall) * 1e6)
-                    self._take_command(msg)
-                    return
+                    if self._take_command(msg)[1]:
+                        self.stats.latency_us.append((time.perf_counter() - self._sent_wall) * 1e6)
+                        return
 
     def run_realtime(self, progress: TextIO | None = None) -> dict[str, float]:
         """One frame per period on absolute deadlines; return the loop-timing summary."""
@@ -251,8 +276,8 @@ class PlantServer:
         """Take the newest commands; True once the current frame has been answered."""
         for msg in self.link.receive():
             if msg.get_type() == "HIL_ACTUATOR_CONTROLS":
-                t = self._take_command(msg)
-                if t == self.frame.aircraft.time_us and not answered:
+                t, taken = self._take_command(msg)
+                if taken and t == self.frame.aircraft.time_us and not answered:
                     answered = True
                     self.stats.latency_us.append((time.perf_counter() - self._sent_wall) * 1e6)
         return answered
@@ -266,13 +291,14 @@ class PlantServer:
             "frames": self.stats.frames,
             "resends": self.stats.resends,
             "invalid_commands": self.stats.invalid_commands,
+            "refused_controls": dict(self.stats.refused_controls),
             "stale_commands": self.stats.stale_commands,
             "latency_us": {
                 "p50": lat[len(lat) // 2],
                 "p99": lat[int(0.99 * (len(lat) - 1))],
                 "max": lat[-1],
             },
-            "link": {k: getattr(self.link.counters, k) for k in self.link.counters.__slots__},
+            "link": self.link.report(),
             "end_time_us": self.frame.aircraft.time_us,
             "flight_wall_s": flight_wall_s,
             "x_real_time": (

@@ -18,7 +18,12 @@ One module per link, all names available from here (``from sitl_plant.mavlink im
 """
 
 from simlink.wire import GeoOrigin
-from sitl_plant.mavlink.codec.actuators import decode_actuator_controls, encode_actuator_positions
+from sitl_plant.mavlink.codec.actuators import (
+    CONTROL_NAMES,
+    decode_actuator_controls,
+    encode_actuator_positions,
+    refused_control,
+)
 from sitl_plant.mavlink.codec.air_data import equivalent_airspeed_m_s, pressure_altitude_m
 from sitl_plant.mavlink.codec.frame import encode_frame_messages, encode_heartbeat
 from sitl_plant.mavlink.codec.sensor_link import (
@@ -30,6 +35,7 @@ from sitl_plant.mavlink.codec.truth import encode_truth
 from sitl_plant.mavlink.codec.wire import DIALECT, ned_to_lat_lon_deg
 
 __all__ = [
+    "CONTROL_NAMES",
     "DIALECT",
     "NOMINAL_GPS_QUALITY",
     "GeoOrigin",
@@ -43,4 +49,5 @@ __all__ = [
     "equivalent_airspeed_m_s",
     "ned_to_lat_lon_deg",
     "pressure_altitude_m",
+    "refused_control",
 ]

@@ -3,15 +3,49 @@
 Both carry elevator, aileron, rudder normalised by their position limits in channels 0..2
 and the throttle in :data:`simlink.wire.THROTTLE_CHANNEL`, so both sides must be given the
 same limits.
+
+The plant clips nothing: :func:`refused_control` names the first control outside its range
+(a surface outside [-1, 1], the throttle outside [0, 1], or not a number), and the plant
+refuses such a command whole instead of flying a clipped or absurd one.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 from simlink.wire import N_SURFACES, THROTTLE_CHANNEL, expect_message
 from sitl_plant.mavlink.codec.wire import mavlink
 from sitl_plant.messages import ActuatorCommand, FloatArray
+
+CONTROL_NAMES = ("elevator", "aileron", "rudder", "throttle")  #: channels 0..3, by name
+SURFACE_RANGE = (-1.0, 1.0)  #: a surface control: deflection / position limit
+THROTTLE_RANGE = (0.0, 1.0)  #: the throttle control: fraction of full throttle
+
+
+def refused_control(msg: mavlink.MAVLink_hil_actuator_controls_message) -> str | None:
+    """The name of the first control of a ``HIL_ACTUATOR_CONTROLS`` outside its range.
+
+    Parameters
+    ----------
+    msg : MAVLink_hil_actuator_controls_message
+        The autopilot's command.
+
+    Returns
+    -------
+    str or None
+        ``"elevator"``, ``"aileron"``, ``"rudder"`` (outside :data:`SURFACE_RANGE`) or
+        ``"throttle"`` (outside :data:`THROTTLE_RANGE`), NaN and infinities included; None if
+        every control is in range. The ranges are closed: a surface at its limit is 1.0.
+    """
+    expect_message(msg, mavlink.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS)
+    controls = msg.controls
+    for channel, name in enumerate(CONTROL_NAMES):
+        value = float(controls[THROTTLE_CHANNEL if name == "throttle" else channel])
+        low, high = THROTTLE_RANGE if name == "throttle" else SURFACE_RANGE
+        if not (math.isfinite(value) and low <= value <= high):
+            return name
+    return None
 
 
 def _limits(limits_rad: Sequence[float] | FloatArray) -> tuple[float, float, float]:
@@ -83,8 +117,9 @@ def decode_actuator_controls(
     -------
     tuple of (int, ActuatorCommand)
         (``time_usec`` the command answers, us; the command in rad and throttle fraction).
-        Nothing is clipped or checked: NaN or infinite controls come out as such, for the
-        plant to refuse (:class:`~sitl_plant.messages.InvalidCommandError`).
+        Nothing is clipped or checked here: the plant checks a command with
+        :func:`refused_control` first; NaN or infinite controls come out as such (and
+        :class:`~sitl_plant.messages.InvalidCommandError` refuses them again).
     """
     expect_message(msg, mavlink.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS)
     elevator, aileron, rudder = _limits(limits_rad)
