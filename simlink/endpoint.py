@@ -170,9 +170,9 @@ class MavlinkEndpoint:
 
     @property
     def has_peer(self) -> bool:
-        """True if there is anyone to send to."""
+        """True if there is anyone to send to; pinned: once the peer has been heard from."""
         if self._pin is not None:
-            return self._paired is not None
+            return bool(self._peers)
         return self._remote is not None or bool(self._peers)
 
     def report(self) -> dict[str, Any]:

@@ -21,6 +21,7 @@ from typing import Any
 
 from gcs_tools.link import GcsLink, Message, Telemetry, update_telemetry
 from gcs_tools.processes import Child, start_child, stop_children
+from simlink.signing import advance_timestamp, enable_signing, generate_key, read_key, write_key
 
 LOOPBACK = "127.0.0.1"
 LINK_TIMEOUT_S = 30.0  #: wall-clock guard on anything awaited from a child (only hit on failure)
@@ -38,6 +39,7 @@ class SitlPair:
     autopilot: Child  #: the flight-computer process
     run_dir: Path  #: where reports, logs and stderr files go
     link: GcsLink | None = None  #: ground-station link to the flight computer
+    key_file: Path | None = None  #: the ground-station link's key (None: --insecure)
     _closed: bool = field(default=False, repr=False)
 
     @property
@@ -51,6 +53,11 @@ class SitlPair:
         """The flight computer's ground-station address (from its ready line)."""
         assert self.autopilot.address is not None
         return self.autopilot.address
+
+    @property
+    def signing_key(self) -> bytes | None:
+        """The ground-station link's key (None: the link is unsigned)."""
+        return None if self.key_file is None else read_key(self.key_file)
 
     @property
     def children(self) -> list[Child]:
@@ -136,8 +143,13 @@ def autopilot_args(
     realtime: bool,
     wait_arm: bool,
     sets: tuple[str, ...] = (),
+    key_file: Path | None = None,
 ) -> list[str]:
-    """Arguments of ``python -m autopilot run`` against ``plant`` (paper loading onboard)."""
+    """Arguments of ``python -m autopilot run`` against ``plant`` (paper loading onboard).
+
+    The ground-station link is signed with ``key_file``, or unsigned (``--insecure``)
+    without one.
+    """
     args = [
         "-m",
         "autopilot",
@@ -161,6 +173,7 @@ def autopilot_args(
         args.append("--realtime")
     if wait_arm:
         args.append("--wait-arm")
+    args += ["--insecure"] if key_file is None else ["--signing-key", str(key_file)]
     for item in sets:
         args += ["--set", item]
     return args
@@ -176,6 +189,7 @@ def launch_pair(
     plant_sets: tuple[str, ...] = (),
     autopilot_sets: tuple[str, ...] = (),
     link: bool = True,
+    signed: bool = True,
 ) -> SitlPair:
     """Start a plant, then a flight computer against it; optionally connect a GcsLink.
 
@@ -195,6 +209,9 @@ def launch_pair(
         Extra ``--set KEY=VALUE`` of each child.
     link : bool
         Open a :class:`GcsLink` and wait for the flight computer's first heartbeat.
+    signed : bool
+        Sign the ground-station link with a new key (``gcs.key`` in ``run_dir``), as
+        ``f16-sitl run`` does; False starts the flight computer ``--insecure``.
 
     Returns
     -------
@@ -202,6 +219,9 @@ def launch_pair(
         Running; stop it with :meth:`SitlPair.stop`.
     """
     run_dir.mkdir(parents=True, exist_ok=True)
+    key_file = run_dir / "gcs.key" if signed else None
+    if key_file is not None:
+        write_key(key_file, generate_key(), overwrite=True)
     plant = start_child(
         "plant",
         plant_args(run_dir, realtime=realtime, duration_s=duration_s, seed=seed, sets=plant_sets),
@@ -212,18 +232,25 @@ def launch_pair(
         autopilot = start_child(
             "autopilot",
             autopilot_args(
-                run_dir, plant.address, realtime=realtime, wait_arm=wait_arm, sets=autopilot_sets
+                run_dir,
+                plant.address,
+                realtime=realtime,
+                wait_arm=wait_arm,
+                sets=autopilot_sets,
+                key_file=key_file,
             ),
             run_dir,
         )
     except BaseException:
         stop_children([plant])
         raise
-    pair = SitlPair(plant, autopilot, run_dir)
+    pair = SitlPair(plant, autopilot, run_dir, key_file=key_file)
     ACTIVE.append(pair)
     if link:
         try:
-            pair.link = GcsLink(pair.gcs_address, log_path=run_dir / "gcs.tlog")
+            pair.link = GcsLink(
+                pair.gcs_address, log_path=run_dir / "gcs.tlog", signing_key=pair.signing_key
+            )
             pair.link.wait_for("HEARTBEAT", LINK_TIMEOUT_S, from_vehicle)
         except BaseException:
             pair.stop()
@@ -307,11 +334,16 @@ class RawPeer:
 
     Unlike :class:`GcsLink` it never sends a heartbeat by itself, so a test can keep it
     silent while it still reads what the flight computer sends (the vehicle answers every
-    peer it heard from in the last 10 s).
+    peer it heard from in the last 10 s). With ``key`` it signs what it sends (its receive
+    side checks nothing).
     """
 
     def __init__(
-        self, address: tuple[str, int], system_id: int = 255, component_id: int = 190
+        self,
+        address: tuple[str, int],
+        system_id: int = 255,
+        component_id: int = 190,
+        key: bytes | None = None,
     ) -> None:
         from autopilot.mavlink.dialect import load_dialect
 
@@ -323,9 +355,13 @@ class RawPeer:
         self.tx = self.dialect.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
         self.rx = self.dialect.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
         self.rx.robust_parsing = True
+        if key is not None:
+            enable_signing(self.tx, key, 0, time.time())
 
     def pack(self, msg: Message) -> bytes:
-        """The MAVLink 2 frame of ``msg`` from our identity."""
+        """The MAVLink 2 frame of ``msg`` from our identity (signed if we have a key)."""
+        if self.tx.signing.sign_outgoing:
+            advance_timestamp(self.tx, time.time())
         frame = bytes(msg.pack(self.tx))
         self.tx.seq = (self.tx.seq + 1) % 256
         return frame

@@ -112,7 +112,7 @@ def test_silent_ground_station_hold_then_wings_level_then_back(sitl_pair):
     pair = sitl_pair(
         link=False, autopilot_sets=("failsafe.gcs_hold_s=1.0", "failsafe.gcs_wings_level_s=2.0")
     )
-    gcs = RawPeer(pair.gcs_address)
+    gcs = RawPeer(pair.gcs_address, key=pair.signing_key)
     try:
         d = gcs.dialect
         gcs.heartbeat()
@@ -199,8 +199,8 @@ def _blast(sock, port: int, datagrams: list[bytes]) -> None:
     reason="finds the flight computer's plant-link port and the socket queues in Linux /proc",
 )
 def test_junk_datagrams_are_counted_and_change_nothing(sitl_pair):
-    # GIVEN a flying lockstep pair with a finite run
-    pair = sitl_pair(link=False, duration_s=RUN_S)
+    # GIVEN a flying lockstep pair with a finite run, its ground-station link unsigned
+    pair = sitl_pair(link=False, duration_s=RUN_S, signed=False)  # the parser path
     plant_port = pair.plant_address[1]
     gcs_port = pair.gcs_address[1]
     others = udp_ports_of(pair.autopilot.process.pid) - {gcs_port}
