@@ -59,6 +59,7 @@ def main() -> None:
                 f"{host}:{port}",
                 "--gcs-port",
                 "0",
+                "--insecure",
                 "--realtime",
                 "--set",
                 'onboard_model.loading="paper"',

@@ -1,4 +1,8 @@
-"""The shared UDP endpoint on loopback: frames round-trip; bad and foreign ones are counted."""
+"""The shared UDP endpoint on loopback: frames round-trip; bad and foreign ones are counted.
+
+A pinned endpoint hears one peer only; a signed one only frames signed with its key; a
+reply can go to one peer (the ground station that asked).
+"""
 
 import select
 import socket
@@ -6,7 +10,8 @@ import socket
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as stock
 
-from simlink.endpoint import LOOPBACK, MavlinkEndpoint
+from simlink.endpoint import LOOPBACK, MavlinkEndpoint, Peer
+from simlink.signing import generate_key
 
 WAIT_S = 5.0  # an upper bound for a loopback datagram, never slept
 
@@ -94,3 +99,124 @@ def test_garbage_and_foreign_systems_are_counted_not_raised():
         raw.close()
         other.close()
         ep.close()
+
+
+# --- pinning ------------------------------------------------------------------------------
+def _drain(endpoint, datagrams):
+    """Receive until ``datagrams`` datagrams in all have arrived; the messages passed on."""
+    got = []
+    while endpoint.counters.datagrams < datagrams:
+        _wait_readable(endpoint)
+        got.extend(endpoint.receive_from())
+    return got
+
+
+def test_a_pinned_link_pairs_on_the_first_handshake_and_hears_no_one_else():
+    # GIVEN a plant-like endpoint pinned to system 1 component 1, address not given
+    ep = MavlinkEndpoint(stock, (LOOPBACK, 0), None, 1, 51, pin=Peer(1, 1))
+    first = MavlinkEndpoint(stock, (LOOPBACK, 0), ep.address, system_id=1, component_id=1)
+    second = MavlinkEndpoint(stock, (LOOPBACK, 0), ep.address, system_id=1, component_id=1)
+    wrong_comp = MavlinkEndpoint(stock, (LOOPBACK, 0), ep.address, system_id=1, component_id=2)
+    try:
+        assert not ep.has_peer
+        # WHEN the first peer says hello, then an impostor with the same identity, then one
+        # with another component
+        first.send(_heartbeat())
+        assert [a for _, a in _drain(ep, 1)] == [first.address]
+        second.send(_heartbeat())
+        wrong_comp.send(_heartbeat())
+        assert _drain(ep, 3) == []
+        # THEN the link paired with the first, counted the others by reason
+        assert ep.has_peer and ep.paired == first.address
+        assert (ep.counters.wrong_address, ep.counters.wrong_component) == (1, 1)
+        # AND it sends to the first only, even when asked to send elsewhere
+        ep.send(_heartbeat(), to=second.address)
+        ep.send(_heartbeat())
+        assert len(_receive(first, 2)) == 2
+        assert select.select([second, wrong_comp], [], [], 0.05)[0] == []
+    finally:
+        for e in (ep, first, second, wrong_comp):
+            e.close()
+
+
+def test_a_pinned_address_refuses_even_the_first_frame_from_elsewhere():
+    # GIVEN an endpoint pinned to a given address (as the launcher pins the plant)
+    real = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    real.bind((LOOPBACK, 0))
+    ep = MavlinkEndpoint(stock, (LOOPBACK, 0), None, 1, 51, pin=Peer(1, 1, real.getsockname()))
+    impostor = MavlinkEndpoint(stock, (LOOPBACK, 0), ep.address, system_id=1, component_id=1)
+    try:
+        # WHEN an impostor with the right identity speaks first
+        impostor.send(_heartbeat())
+        assert _drain(ep, 1) == [] and not ep.has_peer
+        # THEN it is refused and counted, and the real peer is heard
+        real.sendto(bytes(_heartbeat().pack(stock.MAVLink(None, 1, 1))), ep.address)
+        assert len(_drain(ep, 2)) == 1 and ep.has_peer
+        assert ep.counters.wrong_address == 1
+    finally:
+        real.close()
+        impostor.close()
+        ep.close()
+
+
+# --- signing ------------------------------------------------------------------------------
+def test_a_signed_pair_talks_and_unsigned_or_foreign_keys_are_refused_and_counted():
+    # GIVEN a signed server and a client with the same key, and one without a key
+    key = generate_key()
+    notice = stock.MAVLink_statustext_message(4, b"signed link: unsigned frames refused")
+    server = MavlinkEndpoint(
+        stock, (LOOPBACK, 0), None, 1, 1, signing_key=key, refusal_notice=notice
+    )
+    good = MavlinkEndpoint(stock, (LOOPBACK, 0), server.address, 255, 190, signing_key=key)
+    plain = MavlinkEndpoint(stock, (LOOPBACK, 0), server.address, 254, 190)
+    other = MavlinkEndpoint(
+        stock, (LOOPBACK, 0), server.address, 253, 190, signing_key=generate_key()
+    )
+    try:
+        # WHEN each sends a heartbeat
+        frame = good.send(_heartbeat())
+        plain.send(_heartbeat())
+        plain.send(_heartbeat())
+        other.send(_heartbeat())
+        got = _drain(server, 4)
+        # THEN only the keyed one is passed on (and it was sent signed)
+        assert frame[2] & 0x01 and len(frame) == 12 + 9 + 13
+        assert [(m.get_srcSystem(), a) for m, a in got] == [(255, good.address)]
+        signing = server.report()["signing"]
+        assert (signing["accepted"], signing["unsigned"], signing["bad_signature"]) == (1, 2, 1)
+        # AND the unsigned sender is told why, once (a second within the second is not)
+        (told,) = _receive(plain)
+        assert told.get_type() == "STATUSTEXT" and b"refused" in bytes(told.text, "ascii")
+        # AND the server's answers reach the keyed client only, signed
+        server.send(_heartbeat())
+        (reply,) = _receive(good)
+        assert reply.get_srcSystem() == 1
+        assert good.report()["signing"]["accepted"] == 1
+        assert select.select([plain, other], [], [], 0.05)[0] == []
+    finally:
+        for e in (server, good, plain, other):
+            e.close()
+
+
+def test_a_reply_goes_to_the_ground_station_that_asked():
+    # GIVEN a server heard from by two clients
+    server = MavlinkEndpoint(stock, (LOOPBACK, 0), None, 1, 1)
+    a = MavlinkEndpoint(stock, (LOOPBACK, 0), server.address, 254, 190)
+    b = MavlinkEndpoint(stock, (LOOPBACK, 0), server.address, 255, 190)
+    try:
+        a.send(_heartbeat())
+        b.send(_heartbeat())
+        _drain(server, 2)
+        # WHEN it answers b alone, then sends to everyone
+        server.send(_heartbeat(), to=b.address)
+        server.send(_heartbeat())
+        # THEN b gets both, a only the broadcast
+        assert len(_receive(b, 2)) == 2
+        assert len(_receive(a, 1)) == 1
+        assert select.select([a], [], [], 0.05)[0] == []
+        # AND an address never heard from gets nothing
+        server.send(_heartbeat(), to=(LOOPBACK, 9))
+        assert server.counters.sent == 3
+    finally:
+        for e in (server, a, b):
+            e.close()
