@@ -12,6 +12,7 @@ link, and the test waits for the plant to end its run.
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable
 from pathlib import Path
@@ -300,3 +301,50 @@ def test_a_forged_far_future_frame_does_not_lock_out_the_ground_station(clean, t
     assert actuator_payloads(pair.run_dir) == clean
     signing = pair.autopilot_report()["gcs_link"]["signing"]
     assert signing["bad_signature"] == 1 and signing["replayed"] == 0, signing
+
+
+# ---------------------------------------------------------------- (d) out-of-range commands
+def test_the_plant_refuses_an_out_of_range_command_and_waits_for_a_good_one(tmp_path):
+    # GIVEN a lockstep plant of 5 frames pinned to a socket of ours, which plays the
+    # flight computer
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    fc = RawPeer((LOOPBACK, 0), system_id=1, component_id=1)
+    args = plant_args(run_dir, realtime=False, duration_s=0.02, seed=SEED)
+    args += ["--autopilot", f"{LOOPBACK}:{fc.sock.getsockname()[1]}"]
+    plant = start_child("plant", args, run_dir)
+    try:
+        assert plant.address is not None
+        fc.address = plant.address
+        d = fc.dialect
+
+        def answer(time_us: int, controls: list[float]) -> None:
+            fc.send(d.MAVLink_hil_actuator_controls_message(time_us, controls + [0.0] * 12, 0, 0))
+
+        def next_frame(msg) -> bool:
+            return msg.get_type() == "HIL_SENSOR"
+
+        fc.send(d.MAVLink_heartbeat_message(1, 8, 0, 0, 4, 3))
+        assert fc.wait(next_frame).time_usec == 0
+        # WHEN it is answered with elevator 1e30, then throttle -3.4e38
+        answer(0, [1e30, 0.0, 0.0, 0.5])
+        again = fc.wait(next_frame)
+        answer(0, [0.0, 0.0, 0.0, -3.4e38])
+        third = fc.wait(next_frame)
+        # THEN it did not advance: it resent the same frame, as for a lost answer
+        assert again.time_usec == third.time_usec == 0
+        # AND a good answer moves it on, to the end of its run
+        answer(0, [0.0, 0.0, 0.0, 0.5])
+        for k in range(1, 5):
+            assert fc.wait(lambda m, t=k * FRAME_US: next_frame(m) and m.time_usec == t)
+            answer(k * FRAME_US, [0.0, 0.0, 0.0, 0.5])
+        assert plant.process.wait(LINK_TIMEOUT_S) == 0
+    finally:
+        fc.close()
+        stop_children([plant])
+    # AND plant.json names what it refused
+    report = json.loads((run_dir / "plant.json").read_text())
+    assert report["invalid_commands"] == 2
+    assert report["refused_controls"] == {"elevator": 1, "aileron": 0, "rudder": 0, "throttle": 1}
+    assert report["frames"] == 5 and report["end_time_us"] == 5 * FRAME_US
+    assert report["resends"] >= 2
