@@ -190,6 +190,7 @@ def launch_pair(
     autopilot_sets: tuple[str, ...] = (),
     link: bool = True,
     signed: bool = True,
+    key: bytes | None = None,
 ) -> SitlPair:
     """Start a plant, then a flight computer against it; optionally connect a GcsLink.
 
@@ -212,6 +213,8 @@ def launch_pair(
     signed : bool
         Sign the ground-station link with a new key (``gcs.key`` in ``run_dir``), as
         ``f16-sitl run`` does; False starts the flight computer ``--insecure``.
+    key : bytes, optional
+        The key to sign with instead of a new one.
 
     Returns
     -------
@@ -221,7 +224,7 @@ def launch_pair(
     run_dir.mkdir(parents=True, exist_ok=True)
     key_file = run_dir / "gcs.key" if signed else None
     if key_file is not None:
-        write_key(key_file, generate_key(), overwrite=True)
+        write_key(key_file, generate_key() if key is None else key, overwrite=True)
     plant = start_child(
         "plant",
         plant_args(run_dir, realtime=realtime, duration_s=duration_s, seed=seed, sets=plant_sets),

@@ -1,9 +1,15 @@
 """A stock ground station, MAVProxy, flies the vehicle: parameters and MAV_CMD_USER_1.
 
 MAVProxy runs headless, driven through its standard input (its shell reads commands from
-a pipe as from a terminal), with only the ``param`` and ``cmdlong`` modules, its state and
-logs under ``tmp_path`` and ``HOME`` pointed there too (no start-up scripts of the user's),
-connected to the flight computer on loopback with ``udpout``.
+a pipe as from a terminal), with only the ``param``, ``cmdlong`` and ``signing`` modules,
+its state and logs under ``tmp_path`` and ``HOME`` pointed there too (no start-up scripts
+of the user's), connected to the flight computer on loopback with ``udpout``.
+
+The ground-station link is signed. MAVProxy is given the passphrase the README way: a line
+``127.0.0.1:PORT PASSPHRASE`` in ``~/.mavproxy/signing.keys`` (so its first frame is
+already signed) and ``set allow_unsigned 0``; the flight computer's key file holds
+sha256(passphrase), as ``f16-gcs keygen FILE --passphrase WORD`` writes it. Without the
+key MAVProxy is refused, and told so.
 """
 
 from __future__ import annotations
@@ -24,14 +30,17 @@ from sitl_helpers import LINK_TIMEOUT_S, TelemetryWatch, from_vehicle, wait_sim_
 from autopilot.flight.parameters import PARAMS
 from autopilot.mavlink.dialect import load_dialect
 from gcs_tools import commands
-from gcs_tools.link import decode_param_value, float32
+from gcs_tools.link import float32
 from gcs_tools.replay.log_reader import read_tlog
+from simlink.signing import key_from_passphrase
 
 pytestmark = pytest.mark.integration
 
 pytest.importorskip("MAVProxy", reason="MAVProxy is not installed (pip install -e '.[test]')")
 
 MAVPROXY_SYSTEM_ID = 254  #: MAVProxy's source system here (ours is 255)
+PASSPHRASE = "f16-sitl-mavproxy-test"  #: MAVProxy's key is sha256 of it
+REFUSED_NOTICE = "signed link: unsigned frames refused"  #: the vehicle's answer to no key
 TARGET = (8.0, 0.0, 20.0)  #: alpha, beta, phi commanded through MAVProxy, deg
 SETTLE_SIM_S = 8.0  #: simulated seconds the target may take to arrive
 ALPHA_TOLERANCE_DEG, PHI_TOLERANCE_DEG = 0.5, 2.0
@@ -46,15 +55,20 @@ def _mavproxy_script() -> str:
 class MavProxy:
     """MAVProxy as a child process: lines in through stdin, output lines read by a thread."""
 
-    def __init__(self, gcs_port: int, state_dir: Path, home: Path) -> None:
+    def __init__(
+        self, gcs_port: int, state_dir: Path, home: Path, passphrase: str | None = None
+    ) -> None:
         state_dir.mkdir(parents=True, exist_ok=True)
-        home.mkdir(parents=True, exist_ok=True)
+        (home / ".mavproxy").mkdir(parents=True, exist_ok=True)
+        if passphrase is not None:
+            keys = home / ".mavproxy" / "signing.keys"
+            keys.write_text(f"127.0.0.1:{gcs_port} {passphrase}\n")
         self.argv = [
             sys.executable,
             _mavproxy_script(),
             f"--master=udpout:127.0.0.1:{gcs_port}",
             f"--state-basedir={state_dir}",
-            "--default-modules=param,cmdlong",
+            "--default-modules=param,cmdlong,signing",
             f"--source-system={MAVPROXY_SYSTEM_ID}",
             "--mav20",
         ]
@@ -128,8 +142,29 @@ class MavProxy:
 
 
 @pytest.fixture
-def mavproxy(lockstep_pair, tmp_path):
-    mp = MavProxy(lockstep_pair.gcs_address[1], tmp_path / "mavproxy", tmp_path / "home")
+def signed_pair(sitl_pair):
+    """A lockstep pair flying, its ground-station link signed with the passphrase's key."""
+    return sitl_pair(key=key_from_passphrase(PASSPHRASE))
+
+
+@pytest.fixture
+def mavproxy(signed_pair, tmp_path):
+    """MAVProxy with the passphrase, refusing unsigned frames from the vehicle."""
+    mp = MavProxy(
+        signed_pair.gcs_address[1], tmp_path / "mavproxy", tmp_path / "home", PASSPHRASE
+    )
+    try:
+        mp.send("set allow_unsigned 0")
+        mp.send("set allow_unsigned")
+        mp.expect(r"allow_unsigned\s+False")
+        yield mp
+    finally:
+        mp.close()
+
+
+@pytest.fixture
+def mavproxy_without_key(signed_pair, tmp_path):
+    mp = MavProxy(signed_pair.gcs_address[1], tmp_path / "mavproxy", tmp_path / "home")
     try:
         yield mp
     finally:
@@ -153,12 +188,12 @@ def _served_param_lists(gcs_log: Path) -> tuple[int, int]:
     return requests, values
 
 
-def test_mavproxy_fetches_sets_parameters_and_commands_a_target(lockstep_pair, mavproxy):
-    pair, mp = lockstep_pair, mavproxy
+def test_mavproxy_fetches_sets_parameters_and_commands_a_target(signed_pair, mavproxy):
+    pair, mp = signed_pair, mavproxy
     link = pair.link
     tele = TelemetryWatch()
     wait_sim_time(link, tele, 0.5)
-    # GIVEN MAVProxy connected to the flying flight computer
+    # GIVEN MAVProxy connected to the flying flight computer over the signed link
     mp.expect(r"Detected vehicle 1:1|online system 1")
     # WHEN it fetches the parameters
     mp.send("param fetch")
@@ -170,20 +205,10 @@ def test_mavproxy_fetches_sets_parameters_and_commands_a_target(lockstep_pair, m
     assert _param_show(mp, "CTL_K2_Q") == 5.0
 
     # WHEN it sets a gain
-    link.take("PARAM_VALUE")
     mp.send("param set CTL_K2_Q 6")
 
-    # THEN the vehicle echoes the new value (to every ground station), MAVProxy shows it,
-    # and a read of our own gives it too
-    def k2_q_is_6(msg) -> bool:
-        return (
-            msg.get_type() == "PARAM_VALUE"
-            and from_vehicle(msg)
-            and decode_param_value(msg).name == "CTL_K2_Q"
-            and decode_param_value(msg).value == 6.0
-        )
-
-    watch(link, k2_q_is_6, on_message=tele)
+    # THEN the vehicle echoes the new value to MAVProxy (the one that asked), MAVProxy
+    # shows it, and a read of our own gives it too
     deadline = time.monotonic() + LINK_TIMEOUT_S
     while _param_show(mp, "CTL_K2_Q") != 6.0:  # MAVProxy takes the echo on its own thread
         assert time.monotonic() < deadline, "MAVProxy never showed CTL_K2_Q = 6"
@@ -191,6 +216,7 @@ def test_mavproxy_fetches_sets_parameters_and_commands_a_target(lockstep_pair, m
     assert commands.get_param(link, "CTL_K2_Q").value == float32(6.0)
 
     # WHEN it sends the stock MAV_CMD_USER_1 with alpha 8, beta 0, phi 20 deg
+    watch(link, lambda m: m.get_type() == "F16_CONTROLLER_STATUS", on_message=tele)
     t_sent = tele.sim_time_s()
     mp.send("long MAV_CMD_USER_1 {:g} {:g} {:g}".format(*TARGET))
     # THEN the command is ACCEPTED and the aircraft flies to it
@@ -211,4 +237,21 @@ def test_mavproxy_fetches_sets_parameters_and_commands_a_target(lockstep_pair, m
     assert tele.now.target_deg == pytest.approx(TARGET)
     took = tele.sim_time_s() - t_sent
     assert took < SETTLE_SIM_S, f"the target took {took:.2f} simulated s to arrive"
+    assert mp.proc.poll() is None, "MAVProxy died"
+
+
+def test_mavproxy_without_the_key_is_refused_and_told_why(signed_pair, mavproxy_without_key):
+    pair, mp = signed_pair, mavproxy_without_key
+    # GIVEN MAVProxy started without the key against the signed link
+    # WHEN it sends (its heartbeats, a parameter fetch and a target)
+    mp.send("param fetch")
+    mp.send("long MAV_CMD_USER_1 12 0 40")
+    # THEN the vehicle tells it, in clear, that unsigned frames are refused
+    mp.expect(rf"AP: {REFUSED_NOTICE}")
+    # AND nothing it sent reached the flight computer: none of it is in the vehicle's log
+    tele = TelemetryWatch()
+    wait_sim_time(pair.link, tele, tele.sim_time_s() + 0.5 if tele.now.sim_time_s else 1.0)
+    assert tele.now.target_deg is None or tele.now.target_deg[2] != pytest.approx(40.0)
+    got = [m for _, m in read_tlog(pair.run_dir / "gcs_link.tlog", load_dialect())]
+    assert not [m for m in got if m.get_srcSystem() == MAVPROXY_SYSTEM_ID]
     assert mp.proc.poll() is None, "MAVProxy died"
