@@ -150,9 +150,7 @@ def signed_pair(sitl_pair):
 @pytest.fixture
 def mavproxy(signed_pair, tmp_path):
     """MAVProxy with the passphrase, refusing unsigned frames from the vehicle."""
-    mp = MavProxy(
-        signed_pair.gcs_address[1], tmp_path / "mavproxy", tmp_path / "home", PASSPHRASE
-    )
+    mp = MavProxy(signed_pair.gcs_address[1], tmp_path / "mavproxy", tmp_path / "home", PASSPHRASE)
     try:
         mp.send("set allow_unsigned 0")
         mp.send("set allow_unsigned")
