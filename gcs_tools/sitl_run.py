@@ -68,6 +68,9 @@ class _LinkPlan:
     autopilot_plant_port: int | None
 
 
+_UNPLANNED = _LinkPlan(None, None, None)  #: no keys, no pin
+
+
 def _free_udp_port() -> int:
     """A UDP port on loopback free just now (the flight computer binds it next)."""
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
@@ -87,7 +90,7 @@ def _plan_links(opt: SitlOptions) -> _LinkPlan:
     return _LinkPlan(keys[0], keys[1], port)
 
 
-def _plant_args(opt: SitlOptions, plan: _LinkPlan) -> list[str]:
+def _plant_args(opt: SitlOptions, plan: _LinkPlan = _UNPLANNED) -> list[str]:
     sc = opt.scenario
     args = [
         "-m",
@@ -149,7 +152,7 @@ def _proxy_args(name: str, server: Child, faults: LinkFaults, out_dir: Path) -> 
     ]
 
 
-def _autopilot_args(opt: SitlOptions, plant: Child, plan: _LinkPlan) -> list[str]:
+def _autopilot_args(opt: SitlOptions, plant: Child, plan: _LinkPlan = _UNPLANNED) -> list[str]:
     assert plant.address is not None
     args = [
         "-m",
