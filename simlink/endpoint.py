@@ -72,7 +72,18 @@ class Peer:
 
 
 def resolve(address: Address) -> Address:
-    """``address`` with its host as a dotted IPv4 address (as ``recvfrom`` reports it)."""
+    """``address`` with its host as a dotted IPv4 address (as ``recvfrom`` reports it).
+
+    Parameters
+    ----------
+    address : tuple of (str, int)
+        Host name or address, and UDP port.
+
+    Returns
+    -------
+    tuple of (str, int)
+        The dotted IPv4 address and the port.
+    """
     return socket.gethostbyname(address[0]), int(address[1])
 
 
@@ -185,7 +196,20 @@ class MavlinkEndpoint:
         return out
 
     def send(self, msg: Any, to: Address | None = None) -> bytes:
-        """Pack ``msg`` as a MAVLink 2 frame and send it; return the frame (for logs)."""
+        """Pack ``msg`` as a MAVLink 2 frame and send it.
+
+        Parameters
+        ----------
+        msg : message
+            A message of the dialect.
+        to : tuple of (str, int), optional
+            Send to this peer only; default as :meth:`send_many`.
+
+        Returns
+        -------
+        bytes
+            The frame sent (for logs).
+        """
         return self.send_many([msg], to)[0]
 
     def send_many(self, msgs: list[Any], to: Address | None = None) -> list[bytes]:
@@ -201,6 +225,11 @@ class MavlinkEndpoint:
         to : tuple of (str, int), optional
             Send to this peer only (it must be one heard from, or the remote); default:
             the remote, the pinned peer, or every live peer.
+
+        Returns
+        -------
+        list of bytes
+            The frames sent, one per message (for logs).
         """
         if self.verifier is not None:
             advance_timestamp(self._tx, self._clock())

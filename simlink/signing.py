@@ -378,7 +378,20 @@ class SignatureVerifier:
         self.counters = SigningCounters()
 
     def last_timestamp(self, system: int, component: int, link_id: int) -> int | None:
-        """The last accepted timestamp of a stream, or None if none was accepted."""
+        """The last accepted timestamp of a stream, or None if none was accepted.
+
+        Parameters
+        ----------
+        system, component : int
+            The sender's MAVLink system and component id.
+        link_id : int
+            The signing link id of the stream.
+
+        Returns
+        -------
+        int or None
+            The timestamp, in 10 us ticks since 2015-01-01 UTC.
+        """
         return self._last.get((system, component, link_id))
 
     def filter_datagram(self, datagram: bytes) -> bytes:

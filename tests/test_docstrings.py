@@ -36,10 +36,7 @@ CHECKED_DIRS = (
 # TEMPORARY allow-list: these files were being rewritten elsewhere while the docstrings
 # were added, so their failures are reported as xfail instead of failing. Empty this set
 # once that work is merged (and document whatever the test then reports).
-PENDING = {
-    "simlink/endpoint.py",
-    "simlink/signing.py",
-}
+PENDING: set[str] = set()
 
 SECTION_RULE = re.compile(r"^-{3,}\s*$")
 PARAMETER_SECTIONS = ("Parameters", "Other Parameters")

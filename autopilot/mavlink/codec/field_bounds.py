@@ -17,6 +17,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from simlink.wire import CELSIUS_ZERO_K
+
 
 @dataclass(frozen=True, slots=True)
 class FieldBound:
@@ -58,7 +60,10 @@ FIELD_BOUNDS: dict[str, FieldBound] = {
         0.0, 2000.0, "hPa", "0..2e5 Pa: twice the impact pressure at 800 kt at sea level"
     ),
     "HIL_SENSOR.temperature": FieldBound(
-        150.0 - 273.15, 400.0 - 273.15, "degC", "150..400 K: no air an aircraft flies in"
+        150.0 - CELSIUS_ZERO_K,
+        400.0 - CELSIUS_ZERO_K,
+        "degC",
+        "150..400 K: no air an aircraft flies in",
     ),
     "AOA_SSA.AOA": _ANGLE,
     "AOA_SSA.SSA": _ANGLE,

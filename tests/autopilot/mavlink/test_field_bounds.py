@@ -21,6 +21,7 @@ from autopilot.mavlink.codec.field_bounds import FIELD_BOUNDS, FieldRefusedError
 from autopilot.mavlink.dialect import load_dialect
 from sitl_plant import messages as plant
 from sitl_plant.mavlink import codec as plant_codec
+from sitl_plant.mavlink.codec import sensor_link
 
 LIMITS_RAD = np.radians([25.0, 21.5, 30.0])  # the plant's elevator, aileron, rudder limits
 ORIGIN = plant_codec.GeoOrigin(47.3977, 8.5456)
@@ -160,7 +161,7 @@ def test_negative_pressures_and_temperatures_below_150_k_are_refused(mav):
 
 def test_fields_of_sensors_without_their_bits_are_not_read(mav):
     # GIVEN an IMU-only HIL_SENSOR whose unused mag and pressure fields hold nonsense
-    msg = hil_sensor_with("fields_updated", plant_codec.IMU_BITS)
+    msg = hil_sensor_with("fields_updated", sensor_link.IMU_BITS)
     for field in ("xmag", "abs_pressure", "diff_pressure", "temperature", "pressure_alt"):
         setattr(msg, field, 1e30)
     # WHEN decoded THEN it is the IMU alone (nothing unread is refused)
