@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.control import types as ct
+from autopilot.control import layout as ct
 from autopilot.flight.failsafe import FlightMode
 from autopilot.flight.step import FlightOutput
 from autopilot.mavlink import codec
