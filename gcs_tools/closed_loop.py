@@ -385,10 +385,20 @@ def _warm_up(
     advance_plant(aircraft, command, 0.0, 1, setup.plant)
 
 
-def run_metrics(log: LoopLog) -> dict[str, object]:
-    """The metrics JSON of a closed-loop log, with the wall time."""
+def run_metrics(log: LoopLog, rate_limits_rad_s: np.ndarray | None = None) -> dict[str, object]:
+    """The metrics JSON of a closed-loop log, with the wall time.
+
+    ``rate_limits_rad_s`` (3,) are the servo rate limits the activity metrics count
+    against (default: the installed plant config's).
+    """
     metrics = tracking_metrics(
-        log.time_s, log.e1_rad, log.command_rad, log.surface_rad, log.truth[:, 8], log.diverged
+        log.time_s,
+        log.e1_rad,
+        log.command_rad,
+        log.surface_rad,
+        log.truth[:, 8],
+        log.diverged,
+        rate_limits_rad_s=rate_limits_rad_s,
     )
     metrics["wall_s"] = log.wall_s
     return metrics

@@ -86,10 +86,11 @@ def _cmd_offline(args: argparse.Namespace) -> int:
             file=sys.stderr,
             flush=True,
         )
+    plant_config = load_plant_config(args.plant_config)
     setup = prepare(
         scenario,
         controller,
-        load_plant_config(args.plant_config),
+        plant_config,
         autopilot,
         rate_limits=not args.no_rate_limits,
     )
@@ -116,7 +117,7 @@ def _cmd_offline(args: argparse.Namespace) -> int:
         "uncertainty": unc,
         "rate_limits": not args.no_rate_limits,
         "feedback": "ekf" if args.estimator == "ekf" else "truth",
-        **run_metrics(log),
+        **run_metrics(log, _servo_rate_limits(plant_config)),
         **extra,
     }
     text = json.dumps(metrics, indent=1)
@@ -132,6 +133,12 @@ def _cmd_offline(args: argparse.Namespace) -> int:
         )
         return 1
     return 0
+
+
+def _servo_rate_limits(config) -> np.ndarray:
+    """(3,) the plant config's elevator, aileron, rudder rate limits, rad/s."""
+    servos = (config.elevator, config.aileron, config.rudder)
+    return np.array([s.rate_limit_rad_s for s in servos])
 
 
 def _resolve_scenario(args: argparse.Namespace) -> Scenario:

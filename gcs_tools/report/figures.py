@@ -4,8 +4,10 @@ Figs. 1-3: time response of alpha, beta and phi without uncertainties (target, f
 command and the TSMC response). Figs. 4-6: tracking error e1 of alpha, beta and phi with
 uncertainties, TSMC (1) and the backstepping baseline (2) overlaid. Figs. 7-9: elevator,
 aileron and rudder deflections with uncertainties, both controllers overlaid.
+Beside them, :func:`command_spectrum_figure` (key :data:`SPECTRUM_KEY`): the Welch power
+spectral density of each surface command, every run overlaid, one axes per surface.
 
-Each figure has one axes; every curve is a ``Line2D`` with a label, time (s) on x and
+Each of Figs. 1-9 has one axes; every curve is a ``Line2D`` with a label, time (s) on x and
 degrees on y, so a test can read the plotted data back with ``ax.get_lines()``. Figures are
 built on the Agg canvas without pyplot: nothing is shown and no global figure state is kept.
 """
@@ -20,6 +22,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from scipy import signal
 
 from gcs_tools.replay.flight_series import FlightSeries
 
@@ -39,6 +42,10 @@ FIGURE_KEYS = (
     *(f"fig{i + 4}_{name}" for i, (name, _) in enumerate(_AXES)),
     *(f"fig{i + 7}_{name}" for i, (name, _) in enumerate(_SURFACES)),
 )
+#: Key of the command power-spectrum figure (drawn beside Figs. 1-9).
+SPECTRUM_KEY = "fig10_command_psd"
+#: Welch segment length of the spectrum, s (0.1 Hz resolution over a 20-s run's segments)
+SPECTRUM_SEGMENT_S = 4.0
 _FIG_SIZE_IN = (6.4, 3.6)
 _DPI = 120
 
@@ -161,6 +168,61 @@ def paper_figures(runs: Sequence[LabelledRun]) -> dict[str, Figure]:
         figs.update(_overlay(uncertain, 4, _AXES, "e1"))
         figs.update(_overlay(uncertain, 7, _SURFACES, "surface"))
     return {k: figs[k] for k in FIGURE_KEYS if k in figs}
+
+
+def command_psd(
+    time_s: np.ndarray, command_rad: np.ndarray, segment_s: float = SPECTRUM_SEGMENT_S
+) -> tuple[np.ndarray, np.ndarray]:
+    """Welch power spectral density of each surface command.
+
+    Parameters
+    ----------
+    time_s : numpy.ndarray
+        (n,) evenly spaced sample times, s.
+    command_rad : numpy.ndarray
+        (n, 3) elevator, aileron, rudder commands, rad (non-finite rows are dropped).
+    segment_s : float, optional
+        Welch segment length, s (Hann window, half overlap, linear detrend).
+
+    Returns
+    -------
+    freq_hz, psd_deg2_hz : numpy.ndarray
+        (m,) frequencies, Hz, and (m, 3) one-sided PSD, deg^2/Hz.
+    """
+    keep = np.isfinite(command_rad).all(axis=1)
+    t, u = time_s[keep], np.degrees(command_rad[keep])
+    fs = 1.0 / float(np.median(np.diff(t)))
+    nper = min(len(t), max(int(round(segment_s * fs)), 8))
+    freq, psd = signal.welch(u, fs=fs, nperseg=nper, detrend="linear", axis=0)
+    return freq, psd
+
+
+def command_spectrum_figure(runs: Sequence[LabelledRun]) -> Figure:
+    """The power spectrum of the surface commands of every run, one axes per surface.
+
+    Parameters
+    ----------
+    runs : sequence of LabelledRun
+        The runs (each run's curve carries its label).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three axes (elevator, aileron, rudder), PSD in deg^2/Hz against Hz, log-log.
+    """
+    fig = Figure(figsize=(_FIG_SIZE_IN[0], 2.2 * _FIG_SIZE_IN[1]), dpi=_DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(3, 1, sharex=True)
+    fig.suptitle("Power spectral density of the surface commands (Welch)")
+    spectra = [(run.label, *command_psd(run.series.time_s, run.series.command_rad)) for run in runs]
+    for i, (ax, (_, symbol)) in enumerate(zip(axes, _SURFACES, strict=True)):
+        for label, freq, psd in spectra:
+            ax.loglog(freq[1:], psd[1:, i], lw=1.0, label=label)
+        ax.set_ylabel(f"${symbol}$ (deg$^2$/Hz)")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[-1].set_xlabel("frequency (Hz)")
+    axes[0].legend(loc="best")
+    return fig
 
 
 def save_figures(figs: Mapping[str, Figure], out_dir: Path | str) -> dict[str, Path]:

@@ -7,7 +7,7 @@ without uncertainties) still gets its table rows and recording.
 
 Output layout::
 
-    out_dir/figures/fig1_alpha.png ... fig9_rudder.png
+    out_dir/figures/fig1_alpha.png ... fig9_rudder.png, fig10_command_psd.png
     out_dir/metrics_table.json, out_dir/metrics_table.md
     out_dir/recordings/<run name>.rrd
 """
@@ -42,7 +42,8 @@ class ReportResult:
     """What :func:`write_report` wrote."""
 
     runs: tuple[ReportRun, ...]  #: the runs, in the order given
-    figures: dict[str, Path]  #: PNG per figure key ("fig1_alpha" ... "fig9_rudder")
+    #: PNG per figure key ("fig1_alpha" ... "fig9_rudder", then "fig10_command_psd")
+    figures: dict[str, Path]
     skipped_figures: dict[str, str]  #: figure key to why it was not drawn
     notes: tuple[str, ...]  #: remarks on figures drawn with one controller only
     table_json: Path  #: metrics_table.json
@@ -164,6 +165,8 @@ def write_report(
     out.mkdir(parents=True, exist_ok=True)
     labelled = [figures.LabelledRun(series[r.name], r.label, r.role) for r in runs]
     figs = figures.paper_figures(labelled)
+    if labelled:
+        figs[figures.SPECTRUM_KEY] = figures.command_spectrum_figure(labelled)
     pngs = figures.save_figures(figs, out / "figures")
     table = tables.metrics_table([(series[r.name], r.name, r.role) for r in runs])
     table_json, table_md = tables.write_table(table, out)

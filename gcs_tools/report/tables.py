@@ -15,6 +15,11 @@ Per run and surface (elevator, aileron, rudder):
   (``iadu_deg`` of :func:`tracking_metrics`).
 - ``saturation_s``: time the actual surface spends at or beyond 99 % of its position limit
   (see :func:`saturation_times`).
+- ``command_rate_rms_quiet_deg_s``, ``command_over_rate_frac``: RMS of the command rate in
+  quiet flight (the run's last :data:`~gcs_tools.metrics.QUIET_WINDOW_S` s) and the share
+  of command samples beyond the servo's rate limit; ``surface_rate_rms_quiet_deg_s``,
+  ``surface_over_rate_frac``, ``surface_iadu_deg``: the same and the integral of |du/dt|
+  for the actual surfaces (:func:`gcs_tools.metrics.rate_activity`).
 
 ``metrics_table.json`` holds the full-precision numbers; ``metrics_table.md`` prints the
 same numbers with :data:`MD_DECIMALS` decimals (``n/a`` for ``None``).
@@ -30,7 +35,14 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs_tools.metrics import AXES, FINAL_WINDOW_S, SURFACES, tracking_metrics
+from gcs_tools.metrics import (
+    AXES,
+    FINAL_WINDOW_S,
+    QUIET_WINDOW_S,
+    SURFACES,
+    servo_rate_limits_rad_s,
+    tracking_metrics,
+)
 from gcs_tools.replay.flight_series import SURFACE_LIMITS_RAD, FlightSeries
 
 STEP_THRESHOLD_RAD = 1e-4  #: a target change larger than this (any axis) starts a step
@@ -53,7 +65,28 @@ DEFINITIONS = {
         "time with |actual surface| >= 99 % of its position limit (elevator "
         "25, aileron 21.5, rudder 30 deg), each sample held until the next"
     ),
+    "command_rate_rms_quiet_deg_s": (
+        f"RMS of the command's backward-difference rate over the run's last "
+        f"{QUIET_WINDOW_S:g} s (quiet flight), deg/s"
+    ),
+    "command_over_rate_frac": (
+        "share of the command's rate samples beyond the servo's rate limit (plant config: "
+        "elevator {:g}, aileron {:g}, rudder {:g} deg/s), 0..1".format(
+            *np.degrees(servo_rate_limits_rad_s())
+        )
+    ),
+    "surface_rate_rms_quiet_deg_s": "the same RMS for the actual surface, deg/s",
+    "surface_over_rate_frac": "the same share for the actual surface, 0..1",
+    "surface_iadu_deg": "sum over steps of |change of the actual surface|, deg",
 }
+#: Per-surface activity keys copied from :func:`tracking_metrics` into the table.
+ACTIVITY_KEYS = (
+    "command_rate_rms_quiet_deg_s",
+    "command_over_rate_frac",
+    "surface_rate_rms_quiet_deg_s",
+    "surface_over_rate_frac",
+    "surface_iadu_deg",
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -184,7 +217,8 @@ def run_metrics(series: FlightSeries, label: str, role: str) -> dict[str, object
     dict
         ``label``, ``role``, ``axes`` (per axis: ``e1_rms_deg``, ``e1_peak_deg``,
         ``e1_ss_deg``, ``settling_time_s``), ``surfaces`` (per surface: ``iadu_deg``,
-        ``saturation_s``) and ``steps`` (every :class:`StepSettling`, angles in deg).
+        ``saturation_s`` and the :data:`ACTIVITY_KEYS`) and ``steps`` (every
+        :class:`StepSettling`, angles in deg).
     """
     base = tracking_metrics(
         series.time_s,
@@ -206,7 +240,12 @@ def run_metrics(series: FlightSeries, label: str, role: str) -> dict[str, object
         for a in AXES
     }
     surfaces = {
-        s: {"iadu_deg": base["iadu_deg"][s], "saturation_s": saturation[s]} for s in SURFACES
+        s: {
+            "iadu_deg": base["iadu_deg"][s],
+            "saturation_s": saturation[s],
+            **{key: base[key][s] for key in ACTIVITY_KEYS},
+        }
+        for s in SURFACES
     }
     step_rows = [
         {
@@ -245,7 +284,7 @@ def _fmt(value: float | None) -> str:
 
 
 AXIS_COLUMNS = ("e1_rms_deg", "e1_peak_deg", "e1_ss_deg", "settling_time_s")
-SURFACE_COLUMNS = ("iadu_deg", "saturation_s")
+SURFACE_COLUMNS = ("iadu_deg", "saturation_s", *ACTIVITY_KEYS)
 
 
 def table_markdown(table: dict[str, object]) -> str:

@@ -49,3 +49,50 @@ def test_estimation_rms_after_convergence_equals_the_constant_error():
     m = estimation_metrics(t, truth, truth + math.radians(0.1))
     for v in m["estimation_rms_deg"].values():
         assert math.isclose(v, 0.1, rel_tol=1e-9)
+
+
+def test_rate_activity_of_a_sine_and_a_ramp_by_hand():
+    """GIVEN 10 s at 250 Hz: the elevator command a 1 deg, 2 Hz sine (rate amplitude
+    4 pi deg/s, RMS 4 pi / sqrt 2 = 8.886 deg/s), the aileron a 100 deg/s ramp during the
+    first 2 s then constant, the rudder still; limits 60/80/120 deg/s THEN the quiet-flight
+    (last 6 s) rate RMS is 8.886 / 0 / 0 deg/s, the aileron's 500 of 2499 rate samples are
+    beyond 80 deg/s (20.008 %), the others none; the actual surfaces (the command delayed
+    by one sample) give the same, and their integral of |du/dt| is the command's."""
+    dt = 0.004
+    t = np.arange(2500) * dt
+    cmd = np.zeros((t.size, 3))
+    cmd[:, 0] = np.radians(np.sin(2.0 * np.pi * 2.0 * t))
+    cmd[:, 1] = np.radians(np.minimum(t, 2.0) * 100.0)
+    surface = np.vstack([cmd[:1], cmd[:-1]])
+    limits = np.radians([60.0, 80.0, 120.0])
+    m = tracking_metrics(
+        t, np.zeros((t.size, 3)), cmd, surface, np.full(t.size, 200.0), False, limits
+    )
+    rms = m["command_rate_rms_quiet_deg_s"]
+    # the backward difference of a sampled sine: amplitude 2 sin(pi f dt) / dt
+    expected = 2.0 * math.sin(math.pi * 2.0 * dt) / dt / math.sqrt(2.0)
+    assert math.isclose(rms["elevator"], expected, rel_tol=2e-3)
+    assert math.isclose(expected, 4.0 * math.pi / math.sqrt(2.0), rel_tol=1e-3)
+    assert rms["aileron"] == 0.0 and rms["rudder"] == 0.0
+    assert m["command_over_rate_frac"] == {"elevator": 0.0, "aileron": 500 / 2499, "rudder": 0.0}
+    assert math.isclose(m["surface_rate_rms_quiet_deg_s"]["elevator"], expected, rel_tol=2e-3)
+    assert m["surface_over_rate_frac"]["aileron"] == 500 / 2499
+    assert math.isclose(m["surface_iadu_deg"]["aileron"], 200.0, rel_tol=1e-9)
+    assert m["quiet_window_s"] == 6.0
+
+
+def test_the_quiet_window_is_a_parameter():
+    """GIVEN a rudder command ramping at 10 deg/s until t = 5 s of a 10-s run at 250 Hz THEN
+    its quiet RMS is 0 over the last 4 s, and over the last 8 s (rate samples k = 500..2499,
+    of which k = 500..1250 on the ramp: 751 of 2000) it is 10 sqrt(751/2000) deg/s."""
+    dt = 0.004
+    t = np.arange(2500) * dt
+    cmd = np.zeros((t.size, 3))
+    cmd[:, 2] = np.radians(np.minimum(t, 5.0) * 10.0)
+    z = np.zeros((t.size, 3))
+    air = np.full(t.size, 200.0)
+    last4 = tracking_metrics(t, z, cmd, cmd, air, False, quiet_window_s=4.0)
+    last8 = tracking_metrics(t, z, cmd, cmd, air, False, quiet_window_s=8.0)
+    assert last4["command_rate_rms_quiet_deg_s"]["rudder"] < 1e-9
+    got = last8["command_rate_rms_quiet_deg_s"]["rudder"]
+    assert math.isclose(got, 10.0 * math.sqrt(751 / 2000), rel_tol=1e-6)

@@ -7,7 +7,7 @@ import json
 import pytest
 
 from gcs_tools.report import report as report_module
-from gcs_tools.report.figures import FIGURE_KEYS
+from gcs_tools.report.figures import FIGURE_KEYS, SPECTRUM_KEY
 from gcs_tools.report.report import run_role, write_report
 
 
@@ -88,7 +88,7 @@ def test_write_report_writes_figures_tables_and_recordings(tmp_path, fake_series
     # THEN every figure, both tables and one recording per run exist
     assert [r.role for r in result.runs] == ["nominal", "tsmc", "baseline"]
     assert [r.label for r in result.runs] == ["TSMC", "TSMC (1)", "baseline (2)"]
-    assert list(result.figures) == list(FIGURE_KEYS)
+    assert list(result.figures) == [*FIGURE_KEYS, SPECTRUM_KEY]
     assert all(p.exists() and p.suffix == ".png" for p in result.figures.values())
     assert result.skipped_figures == {} and result.notes == ()
     table = json.loads(result.table_json.read_text())
@@ -96,12 +96,12 @@ def test_write_report_writes_figures_tables_and_recordings(tmp_path, fake_series
     assert "| tsmc | tsmc | alpha |" in result.table_md.read_text()
     assert sorted(result.recordings) == ["base", "nom", "tsmc"]
     assert all(p.stat().st_size > 0 for p in result.recordings.values())
-    assert "9 figures, 0 skipped" in result.summary()
+    assert "10 figures, 0 skipped" in result.summary()
 
 
 def test_missing_roles_skip_their_figures_and_say_so(tmp_path, fake_series):
     result = write_report([_run_folder(tmp_path, "tsmc", "tsmc", True)], tmp_path / "out")
-    assert list(result.figures) == list(FIGURE_KEYS[3:])
+    assert list(result.figures) == [*FIGURE_KEYS[3:], SPECTRUM_KEY]
     assert set(result.skipped_figures) == set(FIGURE_KEYS[:3])
     assert result.notes == ("Figs. 4-9 drawn without a baseline run with uncertainties",)
     assert "skipped fig1_alpha" in result.summary()
