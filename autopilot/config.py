@@ -26,6 +26,7 @@ from autopilot.control.gains import (
     SURFACE_AXES,
     BaselineGains,
     CommandFilterGains,
+    CommandSmoothing,
     NdoGains,
     NtdGains,
     OnboardModelParams,
@@ -196,8 +197,12 @@ def _onboard_model(sec: _Section) -> OnboardModelParams:
     return params
 
 
-def _common(control: _Section) -> tuple[CommandFilterGains, NtdGains, NdoGains, SurfaceLimits]:
-    cf, ntd, ndo, lim = (control.sub(k) for k in ("command_filter", "ntd", "ndo", "limits"))
+def _common(
+    control: _Section,
+) -> tuple[CommandFilterGains, NtdGains, NdoGains, SurfaceLimits, CommandSmoothing]:
+    cf, ntd, ndo, lim, sm = (
+        control.sub(k) for k in ("command_filter", "ntd", "ndo", "limits", "smoothing")
+    )
     with cf.naming():
         filt = CommandFilterGains(cf.number("natural_frequency_rad_s"), cf.number("damping_ratio"))
     with ntd.naming():
@@ -211,9 +216,15 @@ def _common(control: _Section) -> tuple[CommandFilterGains, NtdGains, NdoGains, 
         obs = NdoGains(ndo.number("outer_gain_1_s"), ndo.number("inner_gain_1_s"))
     with lim.naming({f"{s}_rad": f"{s}_deg" for s in SURFACE_AXES}):
         limits = SurfaceLimits(*(math.radians(lim.number(f"{s}_deg")) for s in SURFACE_AXES))
-    for sec in (cf, ntd, ndo, lim):
+    with sm.naming():
+        smoothing = CommandSmoothing(
+            sm.number("virtual_control_tau_s"),
+            sm.number("x2c_dot_tau_s"),
+            sm.number("command_rate_fraction"),
+        )
+    for sec in (cf, ntd, ndo, lim, sm):
         sec.finish()
-    return filt, diff, obs, limits
+    return filt, diff, obs, limits, smoothing
 
 
 def _controllers(control: _Section) -> tuple[TsmcGains, BaselineGains]:
@@ -234,6 +245,7 @@ def _controllers(control: _Section) -> tuple[TsmcGains, BaselineGains]:
             ntd=common[1],
             ndo=common[2],
             limits=common[3],
+            smoothing=common[4],
         )
     with bs.naming():
         baseline = BaselineGains(
@@ -243,6 +255,7 @@ def _controllers(control: _Section) -> tuple[TsmcGains, BaselineGains]:
             ntd=common[1],
             ndo=common[2],
             limits=common[3],
+            smoothing=common[4],
         )
     ts.finish()
     bs.finish()
@@ -373,7 +386,14 @@ def load_autopilot_config(
         tsmc, baseline = _controllers(root.sub("control"))
         _check_ntd_step(tsmc.ntd, rate, str(file))
         actuators = _actuator_model(root.sub("actuator_model"), tsmc.limits)
-        tsmc = dataclasses.replace(tsmc, servo_rate_gap_rad=actuators.rate_saturation_gap_rad)
+        tsmc = dataclasses.replace(
+            tsmc,
+            servo_rate_gap_rad=actuators.rate_saturation_gap_rad,
+            servo_rate_limits_rad_s=actuators.rate_limits_rad_s,
+        )
+        baseline = dataclasses.replace(
+            baseline, servo_rate_limits_rad_s=actuators.rate_limits_rad_s
+        )
         estimator = _estimator(root.sub("estimator"))
         failsafe, envelope = _failsafe(root.sub("failsafe")), _envelope(root.sub("envelope"))
         telemetry_hz = root.number("telemetry_rate_hz")

@@ -151,9 +151,16 @@ def prepare(
         act = autopilot_config.actuator_model
         act = ActuatorModelParams(act.bandwidth_rad_s, act.position_limits, np.full(3, unlimited))
         tsmc = dataclasses.replace(
-            autopilot_config.tsmc, servo_rate_gap_rad=act.rate_saturation_gap_rad
+            autopilot_config.tsmc,
+            servo_rate_gap_rad=act.rate_saturation_gap_rad,
+            servo_rate_limits_rad_s=act.rate_limits_rad_s,
         )
-        autopilot_config = dataclasses.replace(autopilot_config, actuator_model=act, tsmc=tsmc)
+        baseline = dataclasses.replace(
+            autopilot_config.baseline, servo_rate_limits_rad_s=act.rate_limits_rad_s
+        )
+        autopilot_config = dataclasses.replace(
+            autopilot_config, actuator_model=act, tsmc=tsmc, baseline=baseline
+        )
     plant = build_model(config)
     trimmed = trim(TrimRequest(scenario.airspeed_m_s, scenario.altitude_m), plant)
     return LoopSetup(scenario, controller, plant, autopilot_config, trimmed, rate_limits)

@@ -9,7 +9,9 @@ One step, in order (every piece is its own module):
 4. e2' from the model prediction ``f2 + g2 u + M2_hat - x2c'`` (``model``) or from the
    low-passed difference of e2 (``measured``);
 5. sliding surface eq. (11); reaching law eq. (14) ``u = u1 + u2``, saturated at the
-   surface limits with conditional-integration anti-windup (``reaching_law.py``).
+   surface limits, then (optional, not in the paper) rate limited in software to the
+   servos' rates, with conditional-integration anti-windup that sees both
+   (``reaching_law.py``).
 
 If any computed value is not finite the command holds the ACTUAL deflections, the state
 is not advanced and ``diagnostics.valid`` is False: a NaN never reaches a surface.
@@ -47,6 +49,7 @@ from autopilot.control.outer_loop import initial_common_state, outer_loop_kernel
 from autopilot.control.reaching_law import (
     equivalent_control,
     integrate_with_anti_windup,
+    rate_limit_command,
     reaching_integrand,
     saturate_command,
 )
@@ -159,11 +162,13 @@ def tsmc_step_kernel(
     u_unsat = u1 + u2
     limits = g.limits
     w = reaching_integrand(e2_dot, s, a, rho1, rho2, g.k2, g.k3)
+    command = rate_limit_command(saturate_command(u_unsat, limits), st.cmd_prev, g.cmd_rate, dt_s)
     new.nu[:] = integrate_with_anti_windup(
-        st.nu, w, dt_s, g2, g2_inv, u_unsat, limits, u_act, g.rate_gap
+        st.nu, w, dt_s, g2, g2_inv, u_unsat, limits, u_act, g.rate_gap, command
     )
     new.z2[:] = z2_new
-    o.command[:] = saturate_command(u_unsat, limits)
+    new.cmd_prev[:] = command
+    o.command[:] = command
     o.e2[:], o.e2_dot[:], o.s[:] = e2, e2_dot, s
     o.m2_hat[:], o.u1[:], o.u2[:] = m2_hat, u1, u2
     return finalize_step(state, i, new_state, out, o), out

@@ -6,7 +6,8 @@ NDO and the same gains k1, k2, L1, L2 as the TSMC; the inner law is plain backst
     u = g2^-1 (x2c' - k2 e2 - f2 - M2_hat - g1^T e1)
 
 where ``-g1^T e1`` cancels the cross term ``e1^T g1 e2`` of ``V = (|e1|^2 + |e2|^2)/2``.
-The command is clipped at the surface limits (there is no integrator to wind up).
+The command is clipped at the surface limits (there is no integrator to wind up) and,
+as the TSMC's, optionally rate limited in software to the servos' rates.
 Diagnostics: ``u1`` is the whole unsaturated law, ``u2`` and ``S`` are zero, ``e2_dot`` is
 the model prediction ``f2 + g2 u + M2_hat - x2c'``.
 
@@ -35,7 +36,7 @@ from autopilot.control.layout import (
 from autopilot.control.linalg3 import invert3, matvec3
 from autopilot.control.onboard_model import compute_model_terms
 from autopilot.control.outer_loop import initial_common_state, outer_loop_kernel
-from autopilot.control.reaching_law import saturate_command
+from autopilot.control.reaching_law import rate_limit_command, saturate_command
 
 
 @numba.njit(cache=True)
@@ -82,7 +83,9 @@ def baseline_step_kernel(
     g1t_e1 = matvec3(g1.T.copy(), o.e1.copy())
     u = matvec3(invert3(g2), o.x2c_dot - g.k2 * e2 - f2 - m2_hat - g1t_e1)
     new.z2[:] = z2_new
-    o.command[:] = saturate_command(u, g.limits)
+    command = rate_limit_command(saturate_command(u, g.limits), st.cmd_prev, g.cmd_rate, dt_s)
+    new.cmd_prev[:] = command
+    o.command[:] = command
     o.e2[:], o.e2_dot[:] = e2, known2 + m2_hat - o.x2c_dot
     o.m2_hat[:], o.u1[:] = m2_hat, u
     return finalize_step(state, i, new_state, out, o), out

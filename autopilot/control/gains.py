@@ -49,6 +49,9 @@ NTD_DAMPING_RANGE = Interval(0.0, 2.0, low_closed=True)  #: NTD boundary-layer z
 NDO_OUTER_RANGE = Interval(0.25, unit="1/s")  #: c1 of L1 (paper: L1 > I/4)
 NDO_INNER_RANGE = Interval(0.0, unit="1/s")  #: c2 of L2
 SURFACE_LIMIT_RANGE_RAD = Interval(0.0, 0.6, unit="rad")  #: surface position limits
+SMOOTHING_TAU_RANGE = Interval(0.0, 0.5, low_closed=True, unit="s")  #: low-passes (0: off)
+#: software command rate limit as a fraction of the servo's rate (inf: off)
+COMMAND_RATE_FRACTION_RANGE = Interval(0.0, inf_ok=True)
 
 
 def _vec3(values: object, name: str) -> FloatArray:
@@ -203,6 +206,33 @@ class SurfaceLimits:
         return np.array([self.elevator_rad, self.aileron_rad, self.rudder_rad])
 
 
+@dataclass(frozen=True, slots=True)
+class CommandSmoothing:
+    """What both controllers do to keep sensor noise off the surfaces (not in the paper).
+
+    Every default is off: the paper's law.
+    """
+
+    virtual_control_tau_s: float = 0.0  #: low-pass on x2c_bar before the NTD, s, [0, 0.5]
+    x2c_dot_tau_s: float = 0.0  #: low-pass on x2c' entering the law, s, [0, 0.5]
+    #: software rate limit of the commands, fraction of the servo's rate, > 0 (inf: off)
+    command_rate_fraction: float = math.inf
+
+    def __post_init__(self) -> None:
+        check_range("virtual_control_tau_s", self.virtual_control_tau_s, SMOOTHING_TAU_RANGE)
+        check_range("x2c_dot_tau_s", self.x2c_dot_tau_s, SMOOTHING_TAU_RANGE)
+        check_range(
+            "command_rate_fraction",
+            self.command_rate_fraction,
+            COMMAND_RATE_FRACTION_RANGE,
+            note="inf: no software rate limiter",
+        )
+
+    def command_rate_rad_s(self, servo_rate_limits_rad_s: FloatArray) -> FloatArray:
+        """(3,) the limiter's rates, rad/s (inf where off)."""
+        return self.command_rate_fraction * np.asarray(servo_rate_limits_rad_s, dtype=float)
+
+
 def _common_gains(
     k1: FloatArray,
     k2: FloatArray,
@@ -210,6 +240,8 @@ def _common_gains(
     ntd: NtdGains,
     ndo: NdoGains,
     limits: SurfaceLimits,
+    smoothing: CommandSmoothing,
+    servo_rates: FloatArray,
 ) -> ControlGains:
     """The record of the gains both controllers share; the TSMC-only ones 0."""
     zeros = np.zeros(3)
@@ -232,6 +264,9 @@ def _common_gains(
         limits=limits.as_array(),
         rate_gap=zeros,
         ntd_damping=ntd.damping_ratio,
+        vc_tau=smoothing.virtual_control_tau_s,
+        x2c_dot_tau=smoothing.x2c_dot_tau_s,
+        cmd_rate=smoothing.command_rate_rad_s(servo_rates),
     )
 
 
@@ -256,6 +291,9 @@ class TsmcGains:
     #: (3,) gap |command - deflection| at which the modelled servo rate-limits, rad
     #: (rate_limit / bandwidth, from the onboard actuator model; inf: no rate limit)
     servo_rate_gap_rad: FloatArray = field(default_factory=lambda: np.full(3, math.inf))
+    smoothing: CommandSmoothing = field(default_factory=CommandSmoothing)
+    #: (3,) the servos' rate limits, rad/s (from the onboard actuator model; inf: none)
+    servo_rate_limits_rad_s: FloatArray = field(default_factory=lambda: np.full(3, math.inf))
     packed: FloatArray = field(init=False, repr=False, compare=False)  #: layout.pack_gains
 
     def __post_init__(self) -> None:
@@ -298,7 +336,14 @@ class TsmcGains:
         )
         object.__setattr__(self, "servo_rate_gap_rad", gap)
         common = _common_gains(
-            self.k1, self.k2, self.command_filter, self.ntd, self.ndo, self.limits
+            self.k1,
+            self.k2,
+            self.command_filter,
+            self.ntd,
+            self.ndo,
+            self.limits,
+            self.smoothing,
+            self.servo_rate_limits_rad_s,
         )
         record = common._replace(
             k3=self.k3,
@@ -322,6 +367,9 @@ class BaselineGains:
     ntd: NtdGains
     ndo: NdoGains
     limits: SurfaceLimits
+    smoothing: CommandSmoothing = field(default_factory=CommandSmoothing)
+    #: (3,) the servos' rate limits, rad/s (from the onboard actuator model; inf: none)
+    servo_rate_limits_rad_s: FloatArray = field(default_factory=lambda: np.full(3, math.inf))
     packed: FloatArray = field(init=False, repr=False, compare=False)  #: layout.pack_gains
 
     def __post_init__(self) -> None:
@@ -333,6 +381,13 @@ class BaselineGains:
             check_elements(name, arr, allowed, axes, note)
             object.__setattr__(self, name, arr)
         common = _common_gains(
-            self.k1, self.k2, self.command_filter, self.ntd, self.ndo, self.limits
+            self.k1,
+            self.k2,
+            self.command_filter,
+            self.ntd,
+            self.ndo,
+            self.limits,
+            self.smoothing,
+            self.servo_rate_limits_rad_s,
         )
         object.__setattr__(self, "packed", pack_gains(common))

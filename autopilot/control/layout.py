@@ -49,11 +49,14 @@ ST_NTD_Y1 = slice(6, 9)  #: NTD tracking signal x2c, rad/s
 ST_NTD_Y2 = slice(9, 12)  #: NTD derivative signal dx2c/dt, rad/s^2
 ST_Z1 = slice(12, 15)  #: outer NDO internal state z1, rad/s
 ST_Z2 = slice(15, 18)  #: inner NDO internal state z2, rad/s^2
-ST_NU = slice(18, 21)  #: reaching-law integral nu (u2 = -g2^-1 nu), rad/s^2
-ST_E2_PREV = slice(21, 24)  #: previous e2 for the measured e2-dot, rad/s
-ST_E2DOT_FILT = slice(24, 27)  #: low-passed measured e2-dot, rad/s^2
-N_STATE_TSMC = 27
-N_STATE_BASELINE = 18  #: the baseline keeps ST_YC .. ST_Z2 only
+ST_VC_FILT = slice(18, 21)  #: low-passed virtual control (NTD input), rad/s
+ST_X2CDOT_FILT = slice(21, 24)  #: low-passed NTD derivative (into the law), rad/s^2
+ST_CMD_PREV = slice(24, 27)  #: previous (rate-limited) surface command, rad
+ST_NU = slice(27, 30)  #: reaching-law integral nu (u2 = -g2^-1 nu), rad/s^2
+ST_E2_PREV = slice(30, 33)  #: previous e2 for the measured e2-dot, rad/s
+ST_E2DOT_FILT = slice(33, 36)  #: low-passed measured e2-dot, rad/s^2
+N_STATE_TSMC = 36
+N_STATE_BASELINE = 27  #: the baseline keeps ST_YC .. ST_CMD_PREV only
 
 # ---------------------------------------------------------------- gains vector layout
 GN_K1, GN_K2, GN_K3, GN_A = slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12)
@@ -65,7 +68,10 @@ GN_E2DOT_SOURCE, GN_E2DOT_TAU = 21, 22
 GN_LIMIT = slice(23, 26)  #: elevator, aileron, rudder position limits, rad
 GN_RATE_GAP = slice(26, 29)  #: TSMC: command-to-deflection gap of rate saturation, rad
 GN_NTD_DAMPING = 29  #: boundary-layer damping ratio of the NTD (0: the paper's law)
-N_GAINS = 30
+GN_VC_TAU = 30  #: low-pass time constant on the virtual control before the NTD, s (0: off)
+GN_X2CDOT_TAU = 31  #: low-pass time constant on x2c' entering the law, s (0: off)
+GN_CMD_RATE = slice(32, 35)  #: software rate limit of the commands, rad/s (inf: off)
+N_GAINS = 35
 E2DOT_MODEL, E2DOT_MEASURED = 0, 1  #: values of ``ControlGains.e2dot_source``
 
 # ---------------------------------------------------------------- model vector layout
@@ -105,6 +111,9 @@ class ControlState(NamedTuple):
     x2c_dot: FloatArray  #: NTD derivative signal, rad/s^2
     z1: FloatArray  #: outer NDO internal state, rad/s
     z2: FloatArray  #: inner NDO internal state, rad/s^2
+    vc_filt: FloatArray  #: low-passed virtual control, rad/s (= x2c_bar when off)
+    x2c_dot_filt: FloatArray  #: low-passed x2c', rad/s^2 (= x2c' when off)
+    cmd_prev: FloatArray  #: previous surface command, rad
     nu: FloatArray  #: TSMC: reaching-law integral, u2 = -g2^-1 nu, rad/s^2
     e2_prev: FloatArray  #: TSMC: previous e2 (measured e2-dot source), rad/s
     e2_dot_filtered: FloatArray  #: TSMC: low-passed measured e2-dot, rad/s^2
@@ -131,6 +140,9 @@ class ControlGains(NamedTuple):
     limits: FloatArray  #: (3,) surface position limits, rad
     rate_gap: FloatArray  #: (3,) TSMC: command-to-deflection gap of rate saturation, rad
     ntd_damping: float  #: NTD boundary-layer damping ratio
+    vc_tau: float  #: low-pass on the virtual control before the NTD, s (0: off)
+    x2c_dot_tau: float  #: low-pass on x2c' entering the law, s (0: off)
+    cmd_rate: FloatArray  #: (3,) software command rate limit, rad/s (inf: off)
 
 
 class OnboardModel(NamedTuple):
@@ -247,6 +259,8 @@ def pack_gains(g: ControlGains) -> FloatArray:
     packed[GN_E2DOT_SOURCE], packed[GN_E2DOT_TAU] = g.e2dot_source, g.e2dot_tau
     packed[GN_LIMIT], packed[GN_RATE_GAP] = g.limits, g.rate_gap
     packed[GN_NTD_DAMPING] = g.ntd_damping
+    packed[GN_VC_TAU], packed[GN_X2CDOT_TAU] = g.vc_tau, g.x2c_dot_tau
+    packed[GN_CMD_RATE] = g.cmd_rate
     packed.setflags(write=False)
     return packed
 
@@ -318,6 +332,9 @@ def state_record(state: FloatArray) -> ControlState:
         state[ST_NTD_Y2],
         state[ST_Z1],
         state[ST_Z2],
+        state[ST_VC_FILT],
+        state[ST_X2CDOT_FILT],
+        state[ST_CMD_PREV],
         state[ST_NU],
         state[ST_E2_PREV],
         state[ST_E2DOT_FILT],
@@ -357,6 +374,9 @@ def gains_record(gains: FloatArray) -> ControlGains:
         gains[GN_LIMIT],
         gains[GN_RATE_GAP],
         gains[GN_NTD_DAMPING],
+        gains[GN_VC_TAU],
+        gains[GN_X2CDOT_TAU],
+        gains[GN_CMD_RATE],
     )
 
 

@@ -9,6 +9,12 @@ estimates M1; the virtual control
 
 is passed through the tracking differentiator, whose outputs are the rate command x2c
 and its derivative x2c' (no analytic differentiation anywhere).
+
+Two optional first-order low-passes (not in the paper; a time constant of 0 turns each
+off and leaves the paper's law): on x2c_bar before the NTD, and on x2c' before it enters
+the inner law (its ``u1``). On sensors and the EKF the estimate noise that reaches
+x2c_bar through k1 and the outer observer is differentiated by the NTD, and the
+differentiated noise goes straight into the surface commands.
 """
 
 from __future__ import annotations
@@ -28,6 +34,31 @@ from autopilot.control.layout import (
 )
 from autopilot.control.linalg3 import invert3, matvec3
 from autopilot.control.tracking_differentiator import ntd_kernel
+
+
+@numba.njit(cache=True, inline="always")
+def low_pass(prev: FloatArray, x: FloatArray, dt_s: float, tau_s: float) -> FloatArray:
+    """One step of ``tau y' = x - y`` (exact for a held input); ``tau_s = 0`` returns ``x``.
+
+    Parameters
+    ----------
+    prev : numpy.ndarray
+        (3,) previous output.
+    x : numpy.ndarray
+        (3,) input over the step.
+    dt_s : float
+        Step, s.
+    tau_s : float
+        Time constant, s (0: no filter).
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,) new output.
+    """
+    if tau_s <= 0.0:
+        return x.copy()
+    return prev + (1.0 - np.exp(-dt_s / tau_s)) * (x - prev)
 
 
 @numba.njit(cache=True, inline="always")
@@ -56,7 +87,8 @@ def outer_loop_kernel(
     f1, g1 : numpy.ndarray
         (3,) rad/s and (3, 3): onboard-model terms at this step.
     new, o : ControlState, ControlOutput
-        Written: ``y_c .. z1`` of the new state and ``y_c .. x2c_dot`` of the output.
+        Written: ``y_c .. z1``, ``vc_filt`` and ``x2c_dot_filt`` of the new state and
+        ``y_c .. x2c_dot`` of the output (``x2c_dot`` after its low-pass: what the law uses).
     """
     x1 = i.x1
     x2 = i.x2
@@ -64,10 +96,11 @@ def outer_loop_kernel(
     e1 = x1 - y_c
     z1_new, m1_hat, _ = ndo_kernel(st.z1, x1, f1 + matvec3(g1, x2), dt_s, g.l1)
     x2c_bar = -matvec3(invert3(g1), g.k1 * e1 + f1 + m1_hat - yc_dot)
+    vc = low_pass(st.vc_filt, x2c_bar, dt_s, g.vc_tau)
     y1, y2 = ntd_kernel(
         st.x2c,
         st.x2c_dot,
-        x2c_bar,
+        vc,
         dt_s,
         g.ntd_gamma,
         g.ntd_delta,
@@ -75,11 +108,13 @@ def outer_loop_kernel(
         g.ntd_damping,
     )
     new.y_c[:], new.y_c_dot[:] = y_c, yc_dot
+    y2_law = low_pass(st.x2c_dot_filt, y2, dt_s, g.x2c_dot_tau)
     new.x2c[:], new.x2c_dot[:] = y1, y2
+    new.vc_filt[:], new.x2c_dot_filt[:] = vc, y2_law
     new.z1[:] = z1_new
     o.y_c[:], o.y_c_dot[:], o.e1[:] = y_c, yc_dot, e1
     o.m1_hat[:], o.x2c_bar[:] = m1_hat, x2c_bar
-    o.x2c[:], o.x2c_dot[:] = y1, y2
+    o.x2c[:], o.x2c_dot[:] = y1, y2_law
 
 
 @numba.njit(cache=True)
@@ -122,6 +157,8 @@ def initial_common_state(
     x2 = i.x2.copy()
     st.y_c[:] = x1
     st.x2c[:] = x2
+    st.vc_filt[:] = x2
+    st.cmd_prev[:] = i.surfaces
     p1, _ = observer_shape(x1, g.l1)
     p2, _ = observer_shape(x2, g.l2)
     st.z1[:] = -(f1 + matvec3(g1, x2)) - p1

@@ -99,6 +99,41 @@ def saturate_command(u: FloatArray, limits: FloatArray) -> FloatArray:
 
 
 @numba.njit(cache=True)
+def rate_limit_command(
+    u: FloatArray, prev: FloatArray, rate_rad_s: FloatArray, dt_s: float
+) -> FloatArray:
+    """Move each command from ``prev`` toward ``u`` by at most ``rate dt`` (inf: ``u``).
+
+    The software rate limiter of a fly-by-wire computer, matched to the servos: a
+    command never asks for more rate than the servo has.
+
+    Parameters
+    ----------
+    u : FloatArray
+        (3,) commands after position saturation, rad.
+    prev : FloatArray
+        (3,) the previous step's (limited) commands, rad.
+    rate_rad_s : FloatArray
+        (3,) rate limits, rad/s (> 0; inf: no limiter on that surface).
+    dt_s : float
+        Step, s.
+
+    Returns
+    -------
+    FloatArray
+        (3,) limited commands, rad.
+    """
+    out = np.empty(3)
+    for j in range(3):
+        if np.isinf(rate_rad_s[j]):
+            out[j] = u[j]
+        else:
+            step = rate_rad_s[j] * dt_s
+            out[j] = prev[j] + min(max(u[j] - prev[j], -step), step)
+    return out
+
+
+@numba.njit(cache=True)
 def integrate_with_anti_windup(
     nu: FloatArray,
     w: FloatArray,
@@ -109,11 +144,14 @@ def integrate_with_anti_windup(
     limits: FloatArray,
     u_actual: FloatArray,
     rate_gap: FloatArray,
+    u_limited: FloatArray | None = None,
 ) -> FloatArray:
     """Advance ``nu`` by ``w dt`` unless that drives a saturated surface further out.
 
-    A surface is saturated when its command is on a position limit, or when the clipped
-    command leads the modelled actual deflection by at least ``rate_gap`` (rate limited).
+    A surface is saturated when its command is on a position limit, when the clipped
+    command leads the modelled actual deflection by at least ``rate_gap`` (rate limited),
+    or when the software rate limiter held the command short of the clipped one
+    (``u_limited``: then the integral must not push further in that direction).
 
     Parameters
     ----------
@@ -134,6 +172,8 @@ def integrate_with_anti_windup(
     rate_gap : numpy.ndarray
         (3,) command-to-deflection gap beyond which a surface counts as rate saturated,
         rad (``inf`` turns the rate test off).
+    u_limited : numpy.ndarray, optional
+        (3,) the command after the software rate limiter, rad (None: no limiter).
 
     Returns
     -------
@@ -146,9 +186,14 @@ def integrate_with_anti_windup(
             u_unsat[j] <= -limits[j] and du2[j] < 0.0
         ):
             du2[j] = 0.0
-        gap = min(max(u_unsat[j], -limits[j]), limits[j]) - u_actual[j]
+        clipped = min(max(u_unsat[j], -limits[j]), limits[j])
+        gap = clipped - u_actual[j]
         if abs(gap) >= rate_gap[j] and gap * du2[j] > 0.0:
             du2[j] = 0.0
+        if u_limited is not None:
+            held = clipped - u_limited[j]
+            if held != 0.0 and held * du2[j] > 0.0:
+                du2[j] = 0.0
     return nu - matvec3(g2, du2)
 
 
