@@ -60,7 +60,7 @@ def test_the_anti_windup_sees_the_rate_limited_command():
     holds back (clipped 5 deg, sent 1 deg) THEN the elevator share of u2 stays put while
     the other surfaces integrate; pulling back (the opposite integrand) integrates."""
     g2_inv = np.linalg.inv(G2)
-    w = np.array([-1.0, 0.5, 0.2])  # du2 = -g2^-1 w dt: elevator +
+    w = np.array([1.0, 0.5, 0.2])  # du2 = -g2^-1 w dt: elevator +
     assert (-g2_inv @ w)[0] > 0
     u = np.radians([5.0, 0.0, 0.0])
     sent = np.radians([1.0, 0.0, 0.0])
