@@ -151,9 +151,16 @@ def prepare(
         act = autopilot_config.actuator_model
         act = ActuatorModelParams(act.bandwidth_rad_s, act.position_limits, np.full(3, unlimited))
         tsmc = dataclasses.replace(
-            autopilot_config.tsmc, servo_rate_gap_rad=act.rate_saturation_gap_rad
+            autopilot_config.tsmc,
+            servo_rate_gap_rad=act.rate_saturation_gap_rad,
+            servo_rate_limits_rad_s=act.rate_limits_rad_s,
         )
-        autopilot_config = dataclasses.replace(autopilot_config, actuator_model=act, tsmc=tsmc)
+        baseline = dataclasses.replace(
+            autopilot_config.baseline, servo_rate_limits_rad_s=act.rate_limits_rad_s
+        )
+        autopilot_config = dataclasses.replace(
+            autopilot_config, actuator_model=act, tsmc=tsmc, baseline=baseline
+        )
     plant = build_model(config)
     trimmed = trim(TrimRequest(scenario.airspeed_m_s, scenario.altitude_m), plant)
     return LoopSetup(scenario, controller, plant, autopilot_config, trimmed, rate_limits)
@@ -385,10 +392,20 @@ def _warm_up(
     advance_plant(aircraft, command, 0.0, 1, setup.plant)
 
 
-def run_metrics(log: LoopLog) -> dict[str, object]:
-    """The metrics JSON of a closed-loop log, with the wall time."""
+def run_metrics(log: LoopLog, rate_limits_rad_s: np.ndarray | None = None) -> dict[str, object]:
+    """The metrics JSON of a closed-loop log, with the wall time.
+
+    ``rate_limits_rad_s`` (3,) are the servo rate limits the activity metrics count
+    against (default: the installed plant config's).
+    """
     metrics = tracking_metrics(
-        log.time_s, log.e1_rad, log.command_rad, log.surface_rad, log.truth[:, 8], log.diverged
+        log.time_s,
+        log.e1_rad,
+        log.command_rad,
+        log.surface_rad,
+        log.truth[:, 8],
+        log.diverged,
+        rate_limits_rad_s=rate_limits_rad_s,
     )
     metrics["wall_s"] = log.wall_s
     return metrics
