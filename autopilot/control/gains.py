@@ -229,7 +229,18 @@ class CommandSmoothing:
         )
 
     def command_rate_rad_s(self, servo_rate_limits_rad_s: FloatArray) -> FloatArray:
-        """(3,) the limiter's rates, rad/s (inf where off)."""
+        """The software rate limiter's rates.
+
+        Parameters
+        ----------
+        servo_rate_limits_rad_s : FloatArray
+            (3,) elevator, aileron, rudder servo rate limits, rad/s.
+
+        Returns
+        -------
+        FloatArray
+            (3,) the limiter's rates, rad/s (inf where off).
+        """
         return self.command_rate_fraction * np.asarray(servo_rate_limits_rad_s, dtype=float)
 
 

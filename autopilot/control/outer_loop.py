@@ -58,7 +58,7 @@ def low_pass(prev: FloatArray, x: FloatArray, dt_s: float, tau_s: float) -> Floa
     """
     if tau_s <= 0.0:
         return x.copy()
-    return prev + (1.0 - np.exp(-dt_s / tau_s)) * (x - prev)
+    return prev + (1.0 - np.exp(-dt_s / tau_s)) * (x - prev)  # type: ignore[no-any-return]  # ndarray arithmetic
 
 
 @numba.njit(cache=True, inline="always")
