@@ -400,10 +400,9 @@ def load_autopilot_config(
 
 
 def _failsafe(sec: _Section) -> FailsafeTimes:
-    values = {
-        k: sec.number(k)
-        for k in ("sensor_hold_s", "sensor_wings_level_s", "gcs_hold_s", "gcs_wings_level_s")
-    }
+    links = ("sensor_hold_s", "sensor_wings_level_s", "gcs_hold_s", "gcs_wings_level_s")
+    timing = ("frame_age_limit_s", "latency_limit_s", "late_wings_level_s")
+    values = {k: sec.number(k) for k in links + timing}
     sec.finish()
     for link in ("sensor", "gcs"):
         hold = values[f"{link}_hold_s"]
@@ -414,6 +413,8 @@ def _failsafe(sec: _Section) -> FailsafeTimes:
             Interval(hold, 600.0, unit="s"),
             note=f"above '{sec.dotted(f'{link}_hold_s')}'",
         )
+    for key in timing:
+        sec.check(key, values[key], Interval(0.0, 60.0, unit="s"))
     return FailsafeTimes(**values)
 
 

@@ -243,8 +243,9 @@ def build_parser() -> argparse.ArgumentParser:
     p_run.add_argument(
         "--watchdog-s",
         type=float,
-        default=10.0,
-        help="lockstep: give up after this long without an answer",
+        default=120.0,
+        help="lockstep: give up on a silent autopilot whose port is open after this long "
+        "(a closed port ends the run within about a second)",
     )
     p_run.add_argument(
         "--connect-timeout-s",

@@ -1,7 +1,14 @@
 """Failsafe decisions of the flight computer: which target to fly, and what to announce.
 
 Pure bookkeeping on ages the shell measures (wall-clock seconds since the last sensor
-frame and since the ground station was last heard). It never touches a socket.
+frame and since the ground station was last heard; in real time also the age of the frames
+and the link's latency). It never touches a socket and reads no clock.
+
+Lockstep: the plant is the clock, so a frame is never stale in simulated time. The shell
+still reports the plant's wall-clock silence through the sensor failsafe (its texts,
+heartbeat mode and health bits), but every frame clears it before it is flown
+(:func:`frame_arrived`), so no pause of either process changes what is flown. The ground
+station lives in wall time in both modes; only its own silence counts.
 """
 
 from __future__ import annotations
@@ -29,6 +36,9 @@ class FailsafeTimes:
     sensor_wings_level_s: float  #: frames older than this: wings level, > sensor_hold_s
     gcs_hold_s: float  #: ground station silent this long: hold the last target, > 0
     gcs_wings_level_s: float  #: ground station silent this long: wings level, > gcs_hold_s
+    frame_age_limit_s: float  #: real time: frames older than this (median, 0.1 s): hold, > 0
+    latency_limit_s: float  #: real time: one-way link latency above this: hold, > 0
+    late_wings_level_s: float  #: real time: either limit exceeded this long: wings level, > 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -37,11 +47,22 @@ class FailsafeState:
 
     sensor_mode: FlightMode = FlightMode.NORMAL  #: decision on sensor-frame age
     gcs_mode: FlightMode = FlightMode.NORMAL  #: decision on ground-station silence
+    timing_mode: FlightMode = FlightMode.NORMAL  #: real time: decision on frame age, latency
+    late_since_s: float | None = None  #: real time: when the link timing went past a limit
 
     @property
     def mode(self) -> FlightMode:
-        """The stricter of the two decisions."""
-        return max(self.sensor_mode, self.gcs_mode)
+        """The strictest of the decisions."""
+        return max(self.sensor_mode, self.gcs_mode, self.timing_mode)
+
+
+@dataclass(frozen=True, slots=True)
+class LinkTiming:
+    """Real time: how late the plant link is, as the shell measured it."""
+
+    frame_age_s: float  #: median age of the recent frames against the plant's clock, s
+    latency_s: float | None  #: one-way latency (half the round trip), s; None: not measured
+    now_s: float  #: the shell's clock at the measurement, s (any origin)
 
 
 def link_mode(age_s: float | None, hold_s: float, wings_level_s: float) -> FlightMode:
@@ -107,6 +128,72 @@ def update_failsafe(
         else:
             notes.append(StatusText(notice, "GCS link back"))
     return replace(state, sensor_mode=sensor, gcs_mode=gcs), notes
+
+
+def frame_arrived(state: FailsafeState) -> tuple[FailsafeState, list[StatusText]]:
+    """Lockstep: a frame has arrived, so the sensor link is fresh in simulated time.
+
+    Parameters
+    ----------
+    state : FailsafeState
+        Previous decisions (the sensor one may be on the plant's wall-clock silence).
+
+    Returns
+    -------
+    tuple
+        The state with the sensor decision NORMAL, and "sensor frames back" if it was not.
+    """
+    if state.sensor_mode == FlightMode.NORMAL:
+        return state, []
+    note = StatusText(Severity.NOTICE, "sensor frames back")
+    return replace(state, sensor_mode=FlightMode.NORMAL), [note]
+
+
+def update_link_timing(
+    state: FailsafeState, timing: LinkTiming, times: FailsafeTimes
+) -> tuple[FailsafeState, list[StatusText]]:
+    """Real time: hold while frames are late or the link slow, wings level if it lasts.
+
+    Parameters
+    ----------
+    state : FailsafeState
+        Previous decisions.
+    timing : LinkTiming
+        Frame age, latency and the time of the measurement.
+    times : FailsafeTimes
+        Limits (``frame_age_limit_s``, ``latency_limit_s``, ``late_wings_level_s``).
+
+    Returns
+    -------
+    tuple
+        New state and the STATUSTEXTs announcing a change: past a limit (which, by how
+        much; WARNING), wings level (CRITICAL), back within the limits (NOTICE).
+    """
+    reasons = []
+    if timing.frame_age_s > times.frame_age_limit_s:
+        reasons.append(
+            f"frame age {timing.frame_age_s * 1e3:.0f} ms > {times.frame_age_limit_s * 1e3:.0f} ms"
+        )
+    if timing.latency_s is not None and timing.latency_s > times.latency_limit_s:
+        reasons.append(
+            f"link latency {timing.latency_s * 1e3:.0f} ms > {times.latency_limit_s * 1e3:.0f} ms"
+        )
+    if not reasons:
+        if state.timing_mode == FlightMode.NORMAL:
+            return state, []
+        back = StatusText(Severity.NOTICE, "link timing back within limits")
+        return replace(state, timing_mode=FlightMode.NORMAL, late_since_s=None), [back]
+    since = timing.now_s if state.late_since_s is None else state.late_since_s
+    late_for_s = timing.now_s - since
+    mode = FlightMode.WINGS_LEVEL if late_for_s >= times.late_wings_level_s else FlightMode.HOLD
+    notes = []
+    if mode != state.timing_mode:
+        if mode == FlightMode.HOLD:
+            notes.append(StatusText(Severity.WARNING, f"{', '.join(reasons)}: holding"))
+        else:
+            text = f"link late {late_for_s:.1f} s ({', '.join(reasons)}): wings level"
+            notes.append(StatusText(Severity.CRITICAL, text))
+    return replace(state, timing_mode=mode, late_since_s=since), notes
 
 
 def failsafe_target(mode: FlightMode, trim_alpha_rad: float | None) -> AttitudeTarget | None:

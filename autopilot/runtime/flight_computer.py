@@ -14,6 +14,18 @@ of its physical bounds, or a frame far ahead of the last one accepted, is refuse
 counted by field (``refused_fields`` of the report). Real time: the plant ticks at the
 plant's rate on absolute deadlines; each frame is flown as it arrives (the lowest
 latency), and the arrival intervals are the loop's timing record.
+
+Pauses. In lockstep the plant is the clock, and no wall-clock measurement changes what is
+flown: the plant's silence is announced (the sensor failsafe's texts, modes and health
+bits) but each frame clears it before it is flown, and a loop turn that comes long after
+the previous one (this process was stopped or starved: its sockets were not read
+meanwhile) judges no link; the next turn, after the sockets have been read, does. Real
+time: each frame's age is measured against the plant's clock ((our clock since the
+least-delayed frame) - (its time since that frame)), the link latency as half a
+``TIMESYNC`` round trip to the plant (four a second); both go to the ground station
+(``NAMED_VALUE_FLOAT`` ``FRAME_AGE`` and ``LINK_LAT``, s) and into the report, and past the
+``[failsafe]`` limits the flight computer says so and holds, then flies wings level
+(:func:`~autopilot.flight.failsafe.update_link_timing`).
 """
 
 from __future__ import annotations
@@ -33,8 +45,11 @@ from autopilot.flight.failsafe import (
     FailsafeState,
     FailsafeTimes,
     FlightMode,
+    LinkTiming,
     failsafe_target,
+    frame_arrived,
     update_failsafe,
+    update_link_timing,
 )
 from autopilot.flight.gcs_commands import CommandedState, handle_gcs_request
 from autopilot.flight.gcs_messages import GcsReply, Severity, StatusText
@@ -62,7 +77,14 @@ from autopilot.messages import (
 from autopilot.runtime import gcs_protocol
 from autopilot.runtime.tlog import TlogWriter
 from simlink.endpoint import LOOPBACK, MavlinkEndpoint, Peer
-from simlink.timing import LoopTiming
+from simlink.timing import DurationStats, LoopTiming
+
+#: a loop turn this long after the previous one: the process did not run (stopped,
+#: starved) and its sockets were not read, so this turn judges no link, s
+LOOP_GAP_S = 0.1
+TIMESYNC_PERIOD_S = 0.25  #: real time: between two latency probes of the plant link, s
+AGE_WINDOW = 25  #: real time: frames in the median frame age (0.1 s at 250 Hz)
+LATENCY_WINDOW = 4  #: real time: round trips in the median latency (1 s)
 
 
 @dataclass(frozen=True, slots=True)
@@ -78,7 +100,7 @@ class LinkSettings:
     realtime: bool = False  #: False: lockstep on the plant's frames
     wait_arm: bool = False  #: do not answer frames until a ground station arms
     telemetry_hz: float = 25.0  #: ATTITUDE, VFR_HUD, AOA_SSA, status to the GCS, Hz (wall)
-    failsafe: FailsafeTimes = FailsafeTimes(0.5, 2.0, 5.0, 15.0)  #: failsafe thresholds
+    failsafe: FailsafeTimes = FailsafeTimes(0.5, 2.0, 5.0, 15.0, 0.1, 0.02, 1.0)  #: thresholds
     envelope_rad: tuple[float, float, float] = (
         math.radians(25.0),
         math.radians(10.0),
@@ -154,9 +176,21 @@ class FlightComputer:
         self._next_telemetry = 0.0
         self._next_second = 0.0
         self._seconds = 0
+        self._last_turn_wall: float | None = None
+        self._skipped_turn = False
+        # Real time: the plant link's timing (see the module docstring).
+        self.frame_age = DurationStats()  #: every frame's age, us
+        self.recent_age_us: deque[float] = deque(maxlen=AGE_WINDOW)
+        self._least_offset_us: float | None = None  #: min over frames of (wall - time_us)
+        self.latency = DurationStats()  #: one-way latency, us
+        self.recent_latency_us: deque[float] = deque(maxlen=LATENCY_WINDOW)
+        self._next_timesync = 0.0
 
     # ------------------------------------------------------------------ plant link
     def _on_plant(self, msg: Any) -> None:
+        if msg.get_type() == "TIMESYNC":
+            self._on_timesync(msg)
+            return
         if msg.get_type() != "HIL_SENSOR":
             self.assembler.add(msg)
             return
@@ -177,6 +211,7 @@ class FlightComputer:
             self.timing.record(abs((now - self.last_frame_wall) * 1e6 - self.timing.period_us))
         self.last_frame_wall = now
         self.sim_time_us = time_us
+        self._judge_frame(now, time_us)
         if not self.commanded.armed:
             return
         wall0 = time.perf_counter()
@@ -202,6 +237,41 @@ class FlightComputer:
         self._send_plant(reply, time_us)
         if self.flight_log is not None:
             self.flight_log.write(time_us, gcs_protocol.flight_record(out, *self._status()))
+
+    def _judge_frame(self, now: float, time_us: int) -> None:
+        """The failsafe decisions a new frame brings, before it is flown."""
+        if not self.settings.realtime:
+            # Lockstep: the plant is the clock, so this frame is on time by definition.
+            self.failsafe, notes = frame_arrived(self.failsafe)
+            self._reply(list(notes))
+            return
+        offset_us = now * 1e6 - time_us
+        if self._least_offset_us is None or offset_us < self._least_offset_us:
+            self._least_offset_us = offset_us
+        age_us = offset_us - self._least_offset_us
+        self.frame_age.record(age_us)
+        self.recent_age_us.append(age_us)
+        self.failsafe, notes = update_link_timing(
+            self.failsafe, self.link_timing(now), self.settings.failsafe
+        )
+        self._reply(list(notes))
+
+    def link_timing(self, now: float) -> LinkTiming:
+        """Real time: the recent median frame age and latency, s, measured at ``now``."""
+        ages = sorted(self.recent_age_us) or [0.0]
+        lat = sorted(self.recent_latency_us)
+        latency_s = lat[len(lat) // 2] * 1e-6 if lat else None
+        return LinkTiming(ages[len(ages) // 2] * 1e-6, latency_s, now)
+
+    def _on_timesync(self, msg: Any) -> None:
+        """Real time: the plant's answer to a latency probe; half the round trip."""
+        reply = codec.decode_timesync_reply(msg)
+        if reply is None or not self.settings.realtime:
+            return
+        round_trip_us = (time.monotonic_ns() - reply[1]) / 1000.0
+        if 0.0 <= round_trip_us < 60e6:  # an echo of one of ours, not a forgery or junk
+            self.latency.record(round_trip_us / 2)
+            self.recent_latency_us.append(round_trip_us / 2)
 
     @property
     def command_stamp_us(self) -> int:
@@ -271,16 +341,27 @@ class FlightComputer:
 
     def _housekeeping(self) -> None:
         now = time.monotonic()
-        sensor_age = None if self.last_frame_wall is None else now - self.last_frame_wall
-        gcs_age = None if self.last_gcs_wall is None else now - self.last_gcs_wall
-        self.failsafe, notes = update_failsafe(
-            self.failsafe, sensor_age, gcs_age, self.settings.failsafe
-        )
-        self._reply(list(notes))
+        gap_s = 0.0 if self._last_turn_wall is None else now - self._last_turn_wall
+        self._last_turn_wall = now
+        if gap_s > LOOP_GAP_S and not self._skipped_turn:
+            # We did not run (stopped, starved): silence measured now is ours, not the
+            # links'. Judge them next turn, after their sockets have been read.
+            self._skipped_turn = True
+        else:
+            self._skipped_turn = False
+            self._judge_links(now)
         if now >= self._next_telemetry and self.last_out is not None:
             self._next_telemetry = now + 1.0 / self.settings.telemetry_hz
             for msg in gcs_protocol.telemetry_messages(self.last_out, *self._status()):
                 self.send_gcs(msg)
+            if self.settings.realtime:
+                timing = self.link_timing(now)
+                boot_ms = int((now - self.started_wall) * 1e3)
+                for msg in codec.encode_link_timing(boot_ms, timing.frame_age_s, timing.latency_s):
+                    self.send_gcs(msg)
+        if self.settings.realtime and now >= self._next_timesync:
+            self._next_timesync = now + TIMESYNC_PERIOD_S
+            self.plant.send(codec.encode_timesync_request(time.monotonic_ns()))
         if now >= self._next_second:
             self._next_second = now + 1.0
             self._heartbeat()
@@ -288,6 +369,15 @@ class FlightComputer:
             if self._seconds % 10 == 0:
                 self._announce_timing()
             self.plant.send(codec.encode_heartbeat())
+
+    def _judge_links(self, now: float) -> None:
+        """The failsafes on the links' wall-clock silence (see the module docstring)."""
+        sensor_age = None if self.last_frame_wall is None else now - self.last_frame_wall
+        gcs_age = None if self.last_gcs_wall is None else now - self.last_gcs_wall
+        self.failsafe, notes = update_failsafe(
+            self.failsafe, sensor_age, gcs_age, self.settings.failsafe
+        )
+        self._reply(list(notes))
 
     def _heartbeat(self) -> None:
         """HEARTBEAT (fixed wing, generic) and SYS_STATUS with the sensor health bits."""
@@ -361,6 +451,8 @@ class FlightComputer:
         }
         if self.settings.realtime:
             out["loop_timing"] = self.timing.summary()
+            out["frame_age_us"] = self.frame_age.summary()
+            out["link_latency_us"] = self.latency.summary()
         return out
 
     def close(self) -> None:

@@ -3,9 +3,15 @@
 Per frame it reads as the physics (``sitl_plant.simulation.frame.advance_frame``: servos,
 forces, rigid body, sensors) between a decode and an encode. Lockstep: the plant is the
 clock; it sends the frame for ``t`` and advances only when ``HIL_ACTUATOR_CONTROLS`` for
-``t`` arrives, resending the frame on a short timeout; a watchdog ends a stalled run naming
+``t`` arrives, resending the frame on a short timeout. A silent peer is paused, not failed,
+as long as its port is open: from a second of silence on the plant probes the peer (an empty
+datagram on a connected socket; a closed port answers with ICMP port unreachable, which
+the socket reports as ECONNREFUSED), so a dead flight computer is named within about a
+second, while a paused one (SIGSTOP, a debugger, a blacked-out link) is waited for up to
+``watchdog_s`` (two minutes by default). Either way the run ends with a StallError naming
 the peer and the ``time_usec`` it waited for. Real time: one frame per period on absolute
-deadlines, flown with the newest command.
+deadlines, flown with the newest command; a ``TIMESYNC`` request (the flight computer's
+latency probe) is answered at once with the plant's simulated time.
 
 The link is pinned to one flight computer (its system and component id, and its address
 when the launcher gives it; otherwise the first to speak with that identity), optionally
@@ -19,6 +25,7 @@ from __future__ import annotations
 
 import math
 import select
+import socket
 import time
 from dataclasses import dataclass, field
 from typing import Any, TextIO
@@ -33,9 +40,47 @@ from sitl_plant.sensors.suite import SensorParams
 from sitl_plant.simulation.frame import PlantFrame, advance_frame, initial_frame
 from sitl_plant.simulation.model import PlantModel
 
+_PROBE_PERIOD_S = 0.5  #: lockstep: between two probes of a silent peer's port, s
+_PROBE_WAIT_S = 0.1  #: how long a probe waits for the port-unreachable answer, s
+
 
 class StallError(RuntimeError):
     """The peer stopped answering in lockstep; the message names whom and for what."""
+
+
+def peer_port_closed(peer: tuple[str, int], wait_s: float = _PROBE_WAIT_S) -> bool:
+    """True if nothing listens on UDP ``peer`` (its host answered: port unreachable).
+
+    Sends one empty datagram from a connected socket: a closed port answers with ICMP port
+    unreachable, which a connected UDP socket reports as ECONNREFUSED. A live process,
+    even a stopped one, has its socket bound: the datagram is queued (an empty datagram
+    parses to nothing) and no error comes back. No answer within ``wait_s`` (or ICMP
+    filtered on the way) counts as open.
+
+    Parameters
+    ----------
+    peer : tuple of (str, int)
+        Host and UDP port of the peer.
+    wait_s : float
+        How long to wait for the ICMP answer, s.
+
+    Returns
+    -------
+    bool
+        True if the port is known closed.
+    """
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        try:
+            probe.connect(peer)
+            probe.send(b"")
+            select.select([probe], [], [], wait_s)
+            probe.setblocking(False)
+            probe.recv(1)
+        except ConnectionRefusedError:
+            return True
+        except OSError:
+            return False
+    return False
 
 
 @dataclass(frozen=True, slots=True)
@@ -52,7 +97,9 @@ class ServerSettings:
     realtime: bool = False  #: False: lockstep
     duration_s: float | None = None  #: stop at this simulated time; None: run until stopped
     resend_timeout_s: float = 0.05  #: lockstep: resend the frame after this wall time
-    watchdog_s: float = 10.0  #: lockstep: give up after waiting this long for one answer
+    #: lockstep: give up on a silent peer whose port is still open after this long, s
+    watchdog_s: float = 120.0
+    probe_after_s: float = 1.0  #: lockstep: probe a silent peer's port from this silence, s
     connect_timeout_s: float = 30.0  #: how long to wait for the autopilot to appear
     geo_origin: codec.GeoOrigin = codec.GeoOrigin(0.0, 0.0)  #: lat/lon of the NED origin
 
@@ -226,6 +273,7 @@ class PlantServer:
     def _await_answer(self, time_us: int) -> None:
         waited_from = time.monotonic()
         resend_at = waited_from + self.settings.resend_timeout_s
+        probe_at = waited_from + self.settings.probe_after_s
         while True:
             now = time.monotonic()
             if now - waited_from > self.settings.watchdog_s:
@@ -233,17 +281,31 @@ class PlantServer:
                     f"lockstep stalled: no HIL_ACTUATOR_CONTROLS for time_usec "
                     f"{time_us} from the autopilot (system "
                     f"{self.settings.autopilot_system_id}) in "
-                    f"{self.settings.watchdog_s:.1f} s"
+                    f"{self.settings.watchdog_s:.1f} s; its port is open (paused or hung)"
                 )
             if now >= resend_at:
                 self._send_frame(resend=True)
                 resend_at = now + self.settings.resend_timeout_s
-            select.select([self.link], [], [], max(resend_at - now, 0.0))
+            if now >= probe_at:
+                self._check_peer_alive(time_us, now - waited_from)
+                probe_at = time.monotonic() + _PROBE_PERIOD_S
+            select.select([self.link], [], [], max(min(resend_at, probe_at) - now, 0.0))
             for msg in self.link.receive():
                 if msg.get_type() == "HIL_ACTUATOR_CONTROLS" and int(msg.time_usec) == time_us:
                     if self._take_command(msg)[1]:
                         self.stats.latency_us.append((time.perf_counter() - self._sent_wall) * 1e6)
                         return
+
+    def _check_peer_alive(self, time_us: int, silent_s: float) -> None:
+        """Raise StallError if the silent peer's port is closed (the process is gone)."""
+        peer = self.link.paired
+        if peer is None or not peer_port_closed(peer):
+            return
+        raise StallError(
+            f"lockstep stalled: the autopilot (system {self.settings.autopilot_system_id}) "
+            f"at udp:{peer[0]}:{peer[1]} is gone (port closed) after {silent_s:.1f} s "
+            f"without HIL_ACTUATOR_CONTROLS for time_usec {time_us}"
+        )
 
     def run_realtime(self, progress: TextIO | None = None) -> dict[str, float]:
         """One frame per period on absolute deadlines; return the loop-timing summary."""
@@ -275,7 +337,12 @@ class PlantServer:
     def _collect(self, answered: bool) -> bool:
         """Take the newest commands; True once the current frame has been answered."""
         for msg in self.link.receive():
-            if msg.get_type() == "HIL_ACTUATOR_CONTROLS":
+            if msg.get_type() == "TIMESYNC":
+                # The flight computer's latency probe: answered at once with our clock.
+                reply = codec.encode_timesync_reply(msg, self.frame.aircraft.time_us)
+                if reply is not None:
+                    self.link.send(reply)
+            elif msg.get_type() == "HIL_ACTUATOR_CONTROLS":
                 t, taken = self._take_command(msg)
                 if taken and t == self.frame.aircraft.time_us and not answered:
                     answered = True

@@ -46,8 +46,10 @@ from autopilot.mavlink.codec.plant_link import (
     decode_aoa_ssa,
     decode_hil_gps,
     decode_hil_sensor,
+    decode_timesync_reply,
     decode_truth,
     encode_surface_command,
+    encode_timesync_request,
     home_from_hil_gps,
 )
 from autopilot.mavlink.codec.telemetry import (
@@ -58,6 +60,7 @@ from autopilot.mavlink.codec.telemetry import (
     encode_attitude,
     encode_controller_status,
     encode_heartbeat,
+    encode_link_timing,
     encode_sys_status,
     encode_vfr_hud,
     pack_for_log,
@@ -78,6 +81,9 @@ from simlink.wire import (
 )
 
 __all__ = [
+    "encode_link_timing",
+    "encode_timesync_request",
+    "decode_timesync_reply",
     "MAV_CMD_COMPONENT_ARM_DISARM",
     "MAV_RESULT_ACCEPTED",
     "MAV_RESULT_DENIED",

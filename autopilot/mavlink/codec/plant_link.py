@@ -402,3 +402,37 @@ def encode_surface_command(
         mode=mav.MAV_MODE_FLAG_HIL_ENABLED | mav.MAV_MODE_FLAG_SAFETY_ARMED,
         flags=0,
     )
+
+
+def encode_timesync_request(sent_ns: int) -> MavlinkMessage:
+    """``TIMESYNC`` asking the plant for its clock (``tc1`` 0, ``ts1`` our send time).
+
+    Parameters
+    ----------
+    sent_ns : int
+        Our clock at sending, ns (any origin; the reply echoes it).
+
+    Returns
+    -------
+    MavlinkMessage
+        The request.
+    """
+    return dialect().MAVLink_timesync_message(tc1=0, ts1=int(sent_ns))
+
+
+def decode_timesync_reply(msg: MavlinkMessage) -> tuple[int, int] | None:
+    """The plant's answer to a ``TIMESYNC`` request: (its clock, our echoed send time), ns.
+
+    Parameters
+    ----------
+    msg : MavlinkMessage
+        A ``TIMESYNC`` message.
+
+    Returns
+    -------
+    tuple of int or None
+        ``(tc1, ts1)`` of a reply; None for a request (``tc1`` 0).
+    """
+    if int(msg.tc1) == 0:
+        return None
+    return int(msg.tc1), int(msg.ts1)

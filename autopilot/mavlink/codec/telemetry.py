@@ -458,3 +458,36 @@ def pack_for_log(msg: MavlinkMessage, system_id: int = 1, component_id: int = 1)
         The frame (sequence number 0, unsigned).
     """
     return bytes(msg.pack(dialect().MAVLink(None, srcSystem=system_id, srcComponent=component_id)))
+
+
+LINK_TIMING_NAMES = ("FRAME_AGE", "LINK_LAT")  #: NAMED_VALUE_FLOAT names of link timing
+
+
+def encode_link_timing(
+    time_boot_ms: int, frame_age_s: float, latency_s: float | None
+) -> list[MavlinkMessage]:
+    """Real time: the plant link's timing as ``NAMED_VALUE_FLOAT`` (``value`` in s).
+
+    Parameters
+    ----------
+    time_boot_ms : int
+        Milliseconds since the flight computer started.
+    frame_age_s : float
+        ``FRAME_AGE``: recent median age of the sensor frames against the plant's clock, s.
+    latency_s : float or None
+        ``LINK_LAT``: one-way latency to the plant (half the TIMESYNC round trip), s;
+        None (not measured yet) sends NaN.
+
+    Returns
+    -------
+    list of MavlinkMessage
+        Two ``NAMED_VALUE_FLOAT`` messages.
+    """
+    lat = math.nan if latency_s is None else latency_s
+    d = dialect()
+    return [
+        d.MAVLink_named_value_float_message(
+            time_boot_ms=int(time_boot_ms) & 0xFFFFFFFF, name=name.encode(), value=float(value)
+        )
+        for name, value in zip(LINK_TIMING_NAMES, (frame_age_s, lat), strict=True)
+    ]

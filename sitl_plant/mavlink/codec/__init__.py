@@ -11,7 +11,8 @@ One module per link, all names available from here (``from sitl_plant.mavlink im
 - :mod:`~sitl_plant.mavlink.codec.truth`: ``HIL_STATE_QUATERNION`` (ground truth, for logs).
 - :mod:`~sitl_plant.mavlink.codec.actuators`: ``HIL_ACTUATOR_CONTROLS`` in,
   ``ACTUATOR_OUTPUT_STATUS`` (the measured surfaces) out.
-- :mod:`~sitl_plant.mavlink.codec.frame`: one frame's messages in order, ``HEARTBEAT``.
+- :mod:`~sitl_plant.mavlink.codec.frame`: one frame's messages in order, ``HEARTBEAT``,
+  the ``TIMESYNC`` answer.
 - :mod:`~sitl_plant.mavlink.codec.air_data`: pressure altitude and equivalent airspeed.
 - :mod:`~sitl_plant.mavlink.codec.wire`: the dialect, integer fields, the lat/lon
   projection; the conventions both sides share are :mod:`simlink.wire`'s.
@@ -25,7 +26,11 @@ from sitl_plant.mavlink.codec.actuators import (
     refused_control,
 )
 from sitl_plant.mavlink.codec.air_data import equivalent_airspeed_m_s, pressure_altitude_m
-from sitl_plant.mavlink.codec.frame import encode_frame_messages, encode_heartbeat
+from sitl_plant.mavlink.codec.frame import (
+    encode_frame_messages,
+    encode_heartbeat,
+    encode_timesync_reply,
+)
 from sitl_plant.mavlink.codec.sensor_link import (
     NOMINAL_GPS_QUALITY,
     GpsFixQuality,
@@ -45,6 +50,7 @@ __all__ = [
     "encode_frame_messages",
     "encode_heartbeat",
     "encode_sensor_frame",
+    "encode_timesync_reply",
     "encode_truth",
     "equivalent_airspeed_m_s",
     "ned_to_lat_lon_deg",

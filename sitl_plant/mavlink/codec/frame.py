@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from simlink.wire import GeoOrigin
 from sitl_plant.mavlink.codec.actuators import encode_actuator_positions
 from sitl_plant.mavlink.codec.sensor_link import encode_sensor_frame
@@ -27,6 +29,27 @@ def encode_heartbeat() -> mavlink.MAVLink_heartbeat_message:
         system_status=mavlink.MAV_STATE_ACTIVE,
         mavlink_version=3,
     )
+
+
+def encode_timesync_reply(msg: mavlink.MAVLink_timesync_message, time_us: int) -> Any:
+    """The answer to a ``TIMESYNC`` request: our simulated time, the request's ``ts1`` echoed.
+
+    Parameters
+    ----------
+    msg : MAVLink_timesync_message
+        A ``TIMESYNC`` message from the flight computer.
+    time_us : int
+        The plant's simulated time now, us.
+
+    Returns
+    -------
+    MAVLink_timesync_message or None
+        ``tc1`` our time in ns (at least 1: 0 marks a request), ``ts1`` echoed; None if
+        ``msg`` is itself a reply.
+    """
+    if int(msg.tc1) != 0:
+        return None
+    return mavlink.MAVLink_timesync_message(tc1=max(int(time_us) * 1000, 1), ts1=int(msg.ts1))
 
 
 def encode_frame_messages(

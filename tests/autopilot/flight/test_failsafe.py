@@ -17,9 +17,10 @@ from autopilot.flight.failsafe import (
 from autopilot.flight.gcs_messages import Severity, StatusText
 from autopilot.messages import AttitudeTarget
 
-#: the shipped thresholds (configs/autopilot.toml [failsafe]): four different numbers
+#: the shipped thresholds (configs/autopilot.toml [failsafe])
 TIMES = FailsafeTimes(sensor_hold_s=0.5, sensor_wings_level_s=2.0, gcs_hold_s=5.0,
-                      gcs_wings_level_s=15.0)  # fmt: skip
+                      gcs_wings_level_s=15.0, frame_age_limit_s=0.1, latency_limit_s=0.02,
+                      late_wings_level_s=1.0)  # fmt: skip
 NORMAL, HOLD, WINGS_LEVEL = FlightMode.NORMAL, FlightMode.HOLD, FlightMode.WINGS_LEVEL
 
 
