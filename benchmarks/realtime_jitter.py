@@ -5,7 +5,10 @@ time at 250 Hz (the plant ticks on absolute deadlines; the flight computer runs 
 frame's arrival), then prints for both loops the p50/p99/max period error and the overruns,
 and the sensor-to-actuator latency (plant: frame sent -> its command back).
 
-Goal: p99 period error <= 0.2 ms and zero overruns. Run from the repository root::
+Goals: p99 period error <= 0.2 ms, zero overruns, and at most 5 % of the periods flown
+without a new command (the bound the integration test used to assert, which a loaded
+machine can miss). Also prints the flight computer's frame age and link latency. Run from
+the repository root::
 
     python benchmarks/realtime_jitter.py [--duration-s 60]
 """
@@ -21,6 +24,7 @@ from pathlib import Path
 from gcs_tools.processes import start_child, stop_children
 
 GOAL_P99_US = 200.0
+GOAL_STALE_FRAC = 0.05  #: periods without a new command, share of the frames
 
 
 def main() -> None:
@@ -91,10 +95,20 @@ def main() -> None:
         f"sensor-to-actuator latency: p50 {lat['p50']:.0f} us, p99 {lat['p99']:.0f} us, "
         f"max {lat['max']:.0f} us; periods without a new command: {p['stale_commands']}"
     )
+    for name, key in (("frame age", "frame_age_us"), ("link latency", "link_latency_us")):
+        t = a[key]
+        print(
+            f"flight computer {name}: p50 {t['p50_us']:.0f} us, p99 {t['p99_us']:.0f} us, "
+            f"max {t['max_us']:.0f} us ({t['count']} samples)"
+        )
     worst = max(t["p99_us"] for _, t in rows)
     overruns = sum(t["overruns"] for _, t in rows)
-    met = worst <= GOAL_P99_US and overruns == 0
-    print(f"goal p99 <= {GOAL_P99_US:.0f} us and zero overruns: {'MET' if met else 'NOT MET'}")
+    stale_frac = p["stale_commands"] / max(p["frames"], 1)
+    met = worst <= GOAL_P99_US and overruns == 0 and stale_frac <= GOAL_STALE_FRAC
+    print(
+        f"goal p99 <= {GOAL_P99_US:.0f} us, zero overruns, stale <= {GOAL_STALE_FRAC:.0%} "
+        f"(got {stale_frac:.1%}): {'MET' if met else 'NOT MET'}"
+    )
     sys.exit(0)
 
 

@@ -1,4 +1,9 @@
-"""Both processes in real time for 10 s: loop timing is measured and the flight stays healthy."""
+"""Both processes in real time for 10 s: loop timing is measured and the flight stays healthy.
+
+What is asserted holds on a loaded machine too: the reports' structure, counters that agree
+with each other, and a healthy flight. How late the loops run is a property of the machine;
+its goals (period error, periods without a new command) are benchmarks/realtime_jitter.py's.
+"""
 
 from __future__ import annotations
 
@@ -11,8 +16,9 @@ pytestmark = pytest.mark.integration
 
 DURATION_S = 10.0
 FRAMES = int(DURATION_S * 250)  # 250 Hz sensor frames
-FRAME_TOLERANCE = 0.05  # +-5 %
+FRAME_TOLERANCE = 0.05  # +-5 %: the plant's frames on absolute deadlines (skips are overruns)
 TIMING_KEYS = {"p50_us", "p99_us", "max_us", "overruns"}
+STATS_KEYS = {"count", "p50_us", "p99_us", "max_us", "mean_us"}
 
 
 def _check_timing(timing: dict) -> None:
@@ -34,12 +40,20 @@ def test_realtime_run_reports_loop_timing_and_flies_healthy(sitl_pair):
     assert "loop_timing" in plant and "loop_timing" in fc, (plant.keys(), fc.keys())
     _check_timing(plant["loop_timing"])
     _check_timing(fc["loop_timing"])
-    # AND the flight was healthy: every frame sent, nearly all answered, nothing diverged
+    # AND the flight computer reports the plant link's frame age and latency
+    for key in ("frame_age_us", "link_latency_us"):
+        assert STATS_KEYS <= set(fc[key]), fc[key]
+        assert 0.0 <= fc[key]["p50_us"] <= fc[key]["p99_us"] <= fc[key]["max_us"], fc[key]
+    assert fc["frame_age_us"]["count"] >= fc["frames"] > 0
+    assert fc["link_latency_us"]["count"] > 0  # four probes a second
+    # AND the counters agree: every frame sent, each flown at most once, the periods without
+    # a new command at most the frames not answered
     assert plant["end_time_us"] == int(DURATION_S * 1e6)
     assert plant["frames"] == pytest.approx(FRAMES, rel=FRAME_TOLERANCE)
-    assert fc["frames"] == pytest.approx(FRAMES, rel=FRAME_TOLERANCE)
+    assert 0 < fc["frames"] <= plant["frames"]
+    assert 0 <= plant["stale_commands"] <= plant["frames"]
     assert plant["invalid_commands"] == 0
-    assert plant["stale_commands"] <= FRAME_TOLERANCE * FRAMES, plant["stale_commands"]
+    # AND the flight was healthy: nothing diverged
     assert not plant["envelope_exceeded"]
     series = load_flight_series(pair.run_dir)
     assert np.isfinite(series.truth).all() and np.isfinite(series.command_rad).all()

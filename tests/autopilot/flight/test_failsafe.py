@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -10,9 +11,12 @@ from autopilot.flight.failsafe import (
     FailsafeState,
     FailsafeTimes,
     FlightMode,
+    LinkTiming,
     failsafe_target,
+    frame_arrived,
     link_mode,
     update_failsafe,
+    update_link_timing,
 )
 from autopilot.flight.gcs_messages import Severity, StatusText
 from autopilot.messages import AttitudeTarget
@@ -104,3 +108,50 @@ def test_only_wings_level_imposes_a_target_and_only_once_engaged():
     assert failsafe_target(HOLD, 0.05) is None
     assert failsafe_target(NORMAL, 0.05) is None
     assert failsafe_target(WINGS_LEVEL, None) is None
+
+
+# ------------------------------------------------------------------ lockstep frames, real time
+def test_a_lockstep_frame_clears_the_sensor_failsafe_with_one_notice():
+    # GIVEN the plant's wall-clock silence has put the sensor failsafe in wings level
+    state = FailsafeState(sensor_mode=WINGS_LEVEL)
+    # WHEN a frame arrives (lockstep: the plant is the clock, the frame is on time)
+    state, notes = frame_arrived(state)
+    # THEN the frame is flown NORMAL and the ground station is told once
+    assert state.mode == NORMAL
+    assert notes == [StatusText(Severity.NOTICE, "sensor frames back")]
+    assert frame_arrived(state) == (state, [])
+
+
+def test_late_link_holds_then_flies_wings_level_then_recovers():
+    # GIVEN a 40 ms one-way latency (limit 20 ms) and fresh frames, from t = 10 s
+    slow = LinkTiming(frame_age_s=0.0, latency_s=0.040, now_s=10.0)
+    # WHEN it is first measured
+    state, notes = update_link_timing(FailsafeState(), slow, TIMES)
+    # THEN hold, with a warning naming the latency and the limit in ms
+    assert state.mode == HOLD
+    assert notes == [StatusText(Severity.WARNING, "link latency 40 ms > 20 ms: holding")]
+    # WHEN it lasts just under late_wings_level_s (1.0 s), nothing changes
+    state, notes = update_link_timing(state, replace(slow, now_s=_below(11.0)), TIMES)
+    assert (state.mode, notes) == (HOLD, [])
+    # WHEN it has lasted 1.0 s: wings level, critical
+    state, notes = update_link_timing(state, replace(slow, now_s=11.0), TIMES)
+    assert state.mode == WINGS_LEVEL
+    assert [n.severity for n in notes] == [Severity.CRITICAL]
+    assert "wings level" in notes[0].text and "1.0 s" in notes[0].text
+    assert failsafe_target(state.mode, 0.05) == AttitudeTarget(0.05, 0.0, 0.0)
+    # WHEN latency is back to 1 ms: NORMAL, a notice, and the timer starts afresh
+    fine = LinkTiming(frame_age_s=0.0, latency_s=0.001, now_s=12.0)
+    state, notes = update_link_timing(state, fine, TIMES)
+    assert state.mode == NORMAL and state.late_since_s is None
+    assert notes == [StatusText(Severity.NOTICE, "link timing back within limits")]
+
+
+def test_old_frames_hold_at_the_frame_age_limit_not_below():
+    # GIVEN latency not measured yet and frames just at the 100 ms limit: still NORMAL
+    at_limit = LinkTiming(frame_age_s=0.1, latency_s=None, now_s=0.0)
+    assert update_link_timing(FailsafeState(), at_limit, TIMES) == (FailsafeState(), [])
+    # WHEN they are 150 ms old: hold, the text naming the frame age
+    old = replace(at_limit, frame_age_s=0.15)
+    state, notes = update_link_timing(FailsafeState(), old, TIMES)
+    assert state.mode == HOLD
+    assert notes == [StatusText(Severity.WARNING, "frame age 150 ms > 100 ms: holding")]
