@@ -60,6 +60,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         telemetry_hz=config.telemetry_rate_hz,
         failsafe=config.failsafe,
         envelope_rad=config.envelope_rad,
+        gcs_limits=config.gcs_link,
         log_dir=Path(args.log_dir) if args.log_dir else None,
         max_runtime_s=args.max_runtime_s,
         gcs_signing_key=gcs_key,

@@ -39,6 +39,7 @@ from autopilot.errors import FieldError, Interval
 from autopilot.estimation.types import EkfParams
 from autopilot.flight.failsafe import FailsafeTimes
 from autopilot.flight.step import FlightLaw
+from autopilot.runtime.gcs_flow import GcsLinkLimits
 from simlink.config import (
     ConfigError,
     Table,
@@ -65,6 +66,7 @@ class AutopilotConfig:
     failsafe: FailsafeTimes  #: link-loss thresholds, s of wall-clock silence
     envelope_rad: tuple[float, float, float]  #: largest accepted |alpha|, |beta|, |phi| target
     telemetry_rate_hz: float  #: ATTITUDE, VFR_HUD, AOA_SSA, status to the GCS, Hz, [1, 250]
+    gcs_link: GcsLinkLimits  #: flow control of the ground-station port
 
     @property
     def control_step_s(self) -> float:
@@ -376,6 +378,7 @@ def load_autopilot_config(
         tsmc = dataclasses.replace(tsmc, servo_rate_gap_rad=actuators.rate_saturation_gap_rad)
         estimator = _estimator(root.sub("estimator"))
         failsafe, envelope = _failsafe(root.sub("failsafe")), _envelope(root.sub("envelope"))
+        gcs_link = _gcs_link(root.sub("gcs_link"))
         telemetry_hz = root.number("telemetry_rate_hz")
         root.check(
             "telemetry_rate_hz", telemetry_hz, Interval(1.0, 250.0, low_closed=True, unit="Hz")
@@ -396,6 +399,7 @@ def load_autopilot_config(
         failsafe,
         envelope,
         telemetry_hz,
+        gcs_link,
     )
 
 
@@ -415,6 +419,31 @@ def _failsafe(sec: _Section) -> FailsafeTimes:
             note=f"above '{sec.dotted(f'{link}_hold_s')}'",
         )
     return FailsafeTimes(**values)
+
+
+#: [gcs_link] key -> its range (the unit in the key's name or comment).
+_GCS_LINK_KEYS: dict[str, Interval] = {
+    "max_datagrams_per_turn": Interval(1, 100_000, low_closed=True),
+    "max_turn_s": Interval(0.0, 0.1, unit="s"),
+    "max_datagram_bytes": Interval(300, 65507, low_closed=True, unit="bytes"),
+    "rate_msgs_s": Interval(0.0, 1e6, unit="1/s"),
+    "burst_msgs": Interval(1.0, 1e6, low_closed=True),
+    "max_peers": Interval(1, 4096, low_closed=True),
+    "peer_timeout_s": Interval(1.0, 600.0, low_closed=True, unit="s"),
+    "rcvbuf_bytes": Interval(4096, 1 << 27, low_closed=True, unit="bytes"),
+    "param_values_per_s": Interval(10.0, 1e5, low_closed=True, unit="1/s"),
+}
+_GCS_LINK_INTEGERS = {"max_datagrams_per_turn", "max_datagram_bytes", "max_peers", "rcvbuf_bytes"}
+
+
+def _gcs_link(sec: _Section) -> GcsLinkLimits:
+    values: dict[str, Any] = {}
+    for key, allowed in _GCS_LINK_KEYS.items():
+        value = sec.integer(key) if key in _GCS_LINK_INTEGERS else sec.number(key)
+        sec.check(key, value, allowed)
+        values[key] = value
+    sec.finish()
+    return GcsLinkLimits(**values)
 
 
 def _envelope(sec: _Section) -> tuple[float, float, float]:

@@ -18,11 +18,23 @@ Pinning
     id and, when known, its address. Without an address the endpoint pairs with the sender
     of the first valid frame from that system and component (the handshake) and from then
     on hears that address only. Everything else is dropped and counted by reason, and
-    nothing is ever sent to anyone else.
+    nothing is ever sent to anyone else. Once the address is known, a datagram from any
+    other address is dropped before it is parsed (one ``wrong_address`` per datagram).
+
+Flow control (:class:`~simlink.flow.InboundLimits`), so that no sender can starve the
+loop that reads the link: one :meth:`MavlinkEndpoint.receive_from` reads at most a budget
+of datagrams and of time, and leaves the rest in the kernel's buffer for the next call; a
+datagram larger than the size cap is dropped unread (``oversized``); every source that
+sent a valid message has a token bucket in a bounded table of peers (the least recently
+heard evicted for a newcomer), and its messages past the bucket are dropped
+(``rate_limited``; datagrams from a source whose bucket is empty are dropped unparsed,
+``rate_limited_datagrams``). The kernel's own drops (receive buffer full) are read from
+``/proc/net/udp`` into the report.
 """
 
 from __future__ import annotations
 
+import os
 import socket
 import time
 from collections.abc import Callable
@@ -30,11 +42,10 @@ from dataclasses import dataclass, fields
 from types import ModuleType
 from typing import Any
 
+from simlink.flow import InboundLimits, PeerTable
 from simlink.signing import SignatureVerifier, advance_timestamp, enable_signing
 
 LOOPBACK = "127.0.0.1"
-_MAX_DATAGRAM = 65535
-_PEER_TTL_S = 10.0
 _NOTICE_PERIOD_S = 1.0  #: at most one refusal notice per address per this, s
 
 Address = tuple[str, int]
@@ -44,12 +55,16 @@ Address = tuple[str, int]
 class LinkCounters:
     """What an endpoint has seen since it opened."""
 
-    datagrams: int = 0  #: datagrams received
+    datagrams: int = 0  #: datagrams received (read from the socket)
     messages: int = 0  #: valid messages passed on
     malformed: int = 0  #: frames that did not parse or failed their checksum
     foreign: int = 0  #: valid frames from a system id this link does not accept
     wrong_component: int = 0  #: pinned: valid frames from the peer's system, another component
-    wrong_address: int = 0  #: pinned: valid frames from the peer's identity, another address
+    wrong_address: int = 0  #: pinned: valid frames, or once paired datagrams, from elsewhere
+    oversized: int = 0  #: datagrams over the size cap, dropped unparsed
+    rate_limited: int = 0  #: valid messages past their source's token bucket, dropped
+    rate_limited_datagrams: int = 0  #: datagrams of a source with no token, dropped unparsed
+    budget_exhausted: int = 0  #: receive calls that stopped at the budget (data left waiting)
     sent: int = 0  #: messages sent
 
 
@@ -97,8 +112,8 @@ class MavlinkEndpoint:
     bind : tuple of (str, int)
         Local address; port 0 picks a free one (see :attr:`address`).
     remote : tuple of (str, int), optional
-        Where to send. Without it the endpoint answers every peer heard from in the last
-        10 s (a server), or only its pinned peer.
+        Where to send. Without it the endpoint answers every live peer (heard within
+        ``limits.peer_timeout_s``; a server), or only its pinned peer.
     system_id, component_id : int
         Our MAVLink identity.
     accept_systems : set of int, optional
@@ -115,6 +130,11 @@ class MavlinkEndpoint:
         why it is not answered.
     clock : callable
         Wall clock for signing timestamps, seconds since 1970.
+    limits : InboundLimits, optional
+        Receive budget, size cap, per-source rate limit, peer table and socket buffer;
+        default :class:`~simlink.flow.InboundLimits` (a point-to-point link's).
+    monotonic : callable
+        Monotonic clock, s: receive budgets, token buckets and peer ages.
     """
 
     def __init__(
@@ -131,6 +151,8 @@ class MavlinkEndpoint:
         pin: Peer | None = None,
         refusal_notice: Any | None = None,
         clock: Callable[[], float] = time.time,
+        limits: InboundLimits | None = None,
+        monotonic: Callable[[], float] = time.monotonic,
     ) -> None:
         self._dialect = dialect
         self._tx = dialect.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
@@ -151,12 +173,20 @@ class MavlinkEndpoint:
         self._accept = accept_systems
         self._notice = refusal_notice
         self._noticed: dict[Address, float] = {}
+        self.limits = limits if limits is not None else InboundLimits()
+        self._monotonic = monotonic
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+        self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, self.limits.rcvbuf_bytes)
+        #: the receive buffer the kernel granted, bytes (Linux doubles the request, up to
+        #: net.core.rmem_max)
+        self.rcvbuf_bytes = self._sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF)
         self._sock.bind(bind)
         self._sock.setblocking(False)
         self._rx = self._new_parser()
-        self._peers: dict[Address, float] = {}
+        lim = self.limits
+        self._peers: PeerTable[Address] = PeerTable(
+            lim.max_peers, lim.peer_timeout_s, lim.rate_msgs_s, lim.burst_msgs
+        )
         self.counters = LinkCounters()
 
     @property
@@ -186,9 +216,36 @@ class MavlinkEndpoint:
             return bool(self._peers)
         return self._remote is not None or bool(self._peers)
 
+    def is_live(self, address: Address) -> bool:
+        """True if ``address`` is a peer heard within ``limits.peer_timeout_s``."""
+        return self._peers.is_live(address, self._monotonic())
+
+    def kernel_drops(self) -> int | None:
+        """Datagrams the kernel dropped for this socket (buffer full); None if unknown.
+
+        Read from the ``drops`` column of Linux ``/proc/net/udp``, by the socket's inode.
+        """
+        try:
+            inode = str(os.fstat(self._sock.fileno()).st_ino)
+            with open("/proc/net/udp", encoding="ascii") as f:
+                for line in f:
+                    cols = line.split()
+                    if len(cols) > 12 and cols[9] == inode:
+                        return int(cols[12])
+        except (OSError, ValueError):
+            return None
+        return None
+
     def report(self) -> dict[str, Any]:
-        """The counters, and the signing verifier's under ``"signing"`` (None if unsigned)."""
+        """The counters, the link's state and the signing verifier's counters.
+
+        Beside :class:`LinkCounters`: ``peers_evicted`` (the peer table's), ``rcvbuf_bytes``
+        (granted), ``kernel_drops`` (None where unknown) and ``signing`` (None if unsigned).
+        """
         out: dict[str, Any] = {f.name: getattr(self.counters, f.name) for f in fields(LinkCounters)}
+        out["peers_evicted"] = self._peers.evicted
+        out["rcvbuf_bytes"] = self.rcvbuf_bytes
+        out["kernel_drops"] = self.kernel_drops()
         v = self.verifier
         out["signing"] = (
             None if v is None else {f.name: getattr(v.counters, f.name) for f in fields(v.counters)}
@@ -248,8 +305,7 @@ class MavlinkEndpoint:
             return [to] if to == self._remote or to in self._peers else []
         if self._remote is not None:
             return [self._remote]
-        now = time.monotonic()
-        return [a for a, seen in self._peers.items() if now - seen < _PEER_TTL_S]
+        return list(self._peers.live(self._monotonic()))
 
     def _sendto(self, datagram: bytes, targets: list[Address]) -> None:
         for address in targets:
@@ -259,22 +315,74 @@ class MavlinkEndpoint:
                 # A peer that went away (ICMP port unreachable) is not our failure.
                 pass
 
-    def receive(self) -> list[Any]:
-        """Every valid message waiting on the socket, without blocking."""
-        return [msg for msg, _ in self.receive_from()]
+    def receive(self, max_datagrams: int | None = None, max_s: float | None = None) -> list[Any]:
+        """The valid messages of what :meth:`receive_from` reads, without blocking."""
+        return [msg for msg, _ in self.receive_from(max_datagrams, max_s)]
 
-    def receive_from(self) -> list[tuple[Any, Address]]:
-        """Every valid message waiting, with the address it came from, without blocking."""
+    def receive_from(
+        self, max_datagrams: int | None = None, max_s: float | None = None
+    ) -> list[tuple[Any, Address]]:
+        """The valid messages waiting, with the address each came from, without blocking.
+
+        Reads until the socket is empty or the budget is spent, whichever comes first; what
+        is left stays in the kernel's buffer for the next call.
+
+        Parameters
+        ----------
+        max_datagrams : int, optional
+            Read at most this many datagrams; default ``limits.max_datagrams_per_turn``.
+        max_s : float, optional
+            Stop reading once this much time has passed (checked between datagrams, so one
+            datagram's parse may run past it); default ``limits.max_turn_s``.
+
+        Returns
+        -------
+        list of (message, address)
+            In the order received.
+        """
+        lim = self.limits
+        budget = lim.max_datagrams_per_turn if max_datagrams is None else max_datagrams
+        clock = self._monotonic
+        deadline = clock() + (lim.max_turn_s if max_s is None else max_s)
+        cap = lim.max_datagram_bytes
         out: list[tuple[Any, Address]] = []
-        while True:
+        for _ in range(budget):
             try:
-                data, address = self._sock.recvfrom(_MAX_DATAGRAM)
+                # One byte over the cap tells an oversized datagram; the kernel discards the
+                # rest of it unread.
+                data, address = self._sock.recvfrom(cap + 1)
             except (BlockingIOError, InterruptedError):
                 return out
             except OSError:
-                continue
+                continue  # an ICMP error queued on the socket; the next datagram may be fine
             self.counters.datagrams += 1
-            out.extend((msg, address) for msg in self._parse(data, address))
+            if len(data) > cap:
+                self.counters.oversized += 1
+            elif self._paired is not None and address != self._paired:
+                self.counters.wrong_address += 1
+            elif self._rate_exhausted(address):
+                self.counters.rate_limited_datagrams += 1
+            else:
+                out.extend((msg, address) for msg in self._parse(data, address))
+            if clock() >= deadline:
+                break
+        if self._readable():
+            self.counters.budget_exhausted += 1
+        return out
+
+    def _readable(self) -> bool:
+        try:
+            self._sock.recvfrom(1, socket.MSG_PEEK)
+        except (BlockingIOError, InterruptedError):
+            return False
+        except OSError:
+            return True
+        return True
+
+    def _rate_exhausted(self, address: Address) -> bool:
+        """A known source with no token left (its datagram is not worth parsing)."""
+        entry = None if self._pin is not None else self._peers.get(address)
+        return entry is not None and entry.bucket.available(self._monotonic()) < 1.0
 
     def _parse(self, data: bytes, address: Address) -> list[Any]:
         if self.verifier is not None:
@@ -295,6 +403,7 @@ class MavlinkEndpoint:
             self.counters.malformed += 1
             self._rx = self._new_parser()
         good = []
+        now = self._monotonic()
         for msg in msgs:
             kind = msg.get_type()
             if kind == "BAD_DATA" or kind.startswith("UNKNOWN_"):
@@ -305,12 +414,15 @@ class MavlinkEndpoint:
                 self.counters.wrong_component += 1
             elif self._pin is not None and self._paired not in (None, address):
                 self.counters.wrong_address += 1
-            else:
-                if self._pin is not None:
-                    self._paired = address  # the handshake (a no-op once paired)
+            elif self._pin is not None:
+                self._paired = address  # the handshake (a no-op once paired)
                 good.append(msg)
+            elif self._peers.entry(address, now).bucket.take(now):
+                good.append(msg)
+            else:
+                self.counters.rate_limited += 1
         if good:
-            self._peers[address] = time.monotonic()
+            self._peers.heard(address, now)
         self.counters.messages += len(good)
         return good
 
@@ -321,7 +433,7 @@ class MavlinkEndpoint:
     def _tell_refused(self, address: Address) -> None:
         if self._notice is None:
             return
-        now = time.monotonic()
+        now = self._monotonic()
         if now - self._noticed.get(address, -_NOTICE_PERIOD_S) < _NOTICE_PERIOD_S:
             return
         if len(self._noticed) > 1024:

@@ -37,8 +37,9 @@ from autopilot.flight.failsafe import (
     update_failsafe,
 )
 from autopilot.flight.gcs_commands import CommandedState, handle_gcs_request
-from autopilot.flight.gcs_messages import GcsReply, Severity, StatusText
+from autopilot.flight.gcs_messages import GcsReply, ParamListRequest, Severity, StatusText
 from autopilot.flight.lockstep import FrameAction
+from autopilot.flight.parameters import PARAMS
 from autopilot.flight.step import (
     FlightLaw,
     FlightOutput,
@@ -60,6 +61,7 @@ from autopilot.messages import (
     VaneSample,
 )
 from autopilot.runtime import gcs_protocol
+from autopilot.runtime.gcs_flow import GcsLinkLimits, ParamListPacer
 from autopilot.runtime.tlog import TlogWriter
 from simlink.endpoint import LOOPBACK, MavlinkEndpoint, Peer
 from simlink.timing import LoopTiming
@@ -89,6 +91,7 @@ class LinkSettings:
     gcs_signing_key: bytes | None = None  #: sign the ground-station link (None: unsigned)
     plant_signing_key: bytes | None = None  #: sign the plant link (None: unsigned)
     plant_bind: tuple[str, int] = (LOOPBACK, 0)  #: our side of the plant link
+    gcs_limits: GcsLinkLimits = GcsLinkLimits()  #: flow control of the ground-station port
 
 
 @dataclass(slots=True)
@@ -132,6 +135,12 @@ class FlightComputer:
             settings.component_id,
             signing_key=settings.gcs_signing_key,
             refusal_notice=codec.encode_gcs_reply(notice),
+            limits=settings.gcs_limits.inbound(),
+        )
+        lim = settings.gcs_limits
+        #: PARAM_REQUEST_LIST answers going out, one list per ground station, paced
+        self.param_lists: ParamListPacer[tuple[str, int], GcsReply] = ParamListPacer(
+            lim.max_peers, lim.param_values_per_s, float(len(PARAMS)), lim.peer_timeout_s
         )
         log_dir = settings.log_dir
         self.plant_log = TlogWriter(log_dir / "plant_link.tlog") if log_dir else None
@@ -226,6 +235,12 @@ class FlightComputer:
 
     # ------------------------------------------------------------------ loop
     def _drain(self) -> None:
+        """One loop turn's reading: the plant link first, then the ground stations' budget.
+
+        Each endpoint reads at most its budget (datagrams and time) per turn and leaves the
+        rest waiting in the kernel, so that no flood on either port delays the next turn's
+        look at the plant link by more than one budget.
+        """
         msgs = self.plant.receive()
         for msg in msgs:
             self._on_plant(msg)
@@ -240,10 +255,24 @@ class FlightComputer:
             if self.gcs_log is not None:
                 self.gcs_log.write(self.command_stamp_us, [msg.get_msgbuf()])
             self._on_gcs(msg, sender)
+        for to, reply in self.param_lists.due(time.monotonic()):
+            self.send_gcs(codec.encode_gcs_reply(reply), to)
 
     def _on_gcs(self, msg: Any, sender: tuple[str, int] | None = None) -> None:
         request = codec.decode_gcs_request(msg, self.settings.system_id)
         if request is None:
+            return
+        if isinstance(request, ParamListRequest) and sender is not None:
+            # One list at a time per ground station; a request while it goes out is merged.
+            if self.param_lists.busy(sender):
+                self.param_lists.offer(sender, [])
+                return
+            self.commanded, replies = handle_gcs_request(
+                self.commanded, request, self.command_stamp_us, self.settings.envelope_rad
+            )
+            if self.param_lists.offer(sender, replies):
+                for to, reply in self.param_lists.due(time.monotonic()):
+                    self.send_gcs(codec.encode_gcs_reply(reply), to)
             return
         self.commanded, replies = handle_gcs_request(
             self.commanded, request, self.command_stamp_us, self.settings.envelope_rad
@@ -354,7 +383,7 @@ class FlightComputer:
                 "max": per[-1],
             },
             "plant_link": self.plant.report(),
-            "gcs_link": self.gcs.report(),
+            "gcs_link": {**self.gcs.report(), **self.param_lists.report()},
             "estimator_rejections": dataclasses.asdict(self.state.estimator.rejections),
             # plant-link messages refused by the codec's bounds or as implausibly timed
             "refused_fields": dict(sorted(self.assembler.refused.items())),

@@ -126,9 +126,10 @@ def test_a_pinned_link_pairs_on_the_first_handshake_and_hears_no_one_else():
         second.send(_heartbeat())
         wrong_comp.send(_heartbeat())
         assert _drain(ep, 3) == []
-        # THEN the link paired with the first, counted the others by reason
+        # THEN the link paired with the first; once paired, a datagram from any other
+        # address is refused by its address, unparsed (whatever identity it claims)
         assert ep.has_peer and ep.paired == first.address
-        assert (ep.counters.wrong_address, ep.counters.wrong_component) == (1, 1)
+        assert (ep.counters.wrong_address, ep.counters.wrong_component) == (2, 0)
         # AND it sends to the first only, even when asked to send elsewhere
         ep.send(_heartbeat(), to=second.address)
         ep.send(_heartbeat())
