@@ -250,17 +250,17 @@ def test_junk_datagrams_are_counted_and_change_nothing(sitl_pair):
     pair.stop()
     assert pair.autopilot.process.returncode == 0
     assert drops == {port: 0 for port in plan}, f"datagrams dropped by the kernel: {drops}"
-    # and every piece of junk is counted where it arrived
+    # and every piece of junk is counted where it arrived: the plant link is paired, so
+    # each datagram from another address is refused by its address, unparsed
     n_bad = N_RANDOM + N_BAD_CRC
+    n_junk = n_bad + N_WRONG_SYSTEM
     plant = pair.plant_report()
     assert plant["end_time_us"] == int(RUN_S * 1e6)
     assert plant["frames"] == int(RUN_S * 250)
     assert not plant["envelope_exceeded"]
-    assert plant["link"]["malformed"] >= n_bad, plant["link"]
-    assert plant["link"]["foreign"] == N_WRONG_SYSTEM, plant["link"]
+    assert plant["link"]["wrong_address"] == n_junk, plant["link"]
     fc = pair.autopilot_report()
-    assert fc["plant_link"]["malformed"] >= n_bad, fc["plant_link"]
-    assert fc["plant_link"]["foreign"] == N_WRONG_SYSTEM, fc["plant_link"]
+    assert fc["plant_link"]["wrong_address"] == n_junk, fc["plant_link"]
     assert fc["gcs_link"]["malformed"] >= n_bad, fc["gcs_link"]
     # the ground-station port accepts any ground station: the stranger's commands are
     # valid messages, but addressed to system 7, so never acknowledged nor flown

@@ -47,11 +47,18 @@ HOSTILE_CONTROLS = [-1.0, 1.0, 0.0, 0.0]  #: full down elevator, full aileron, i
 Attack = Callable[[SitlPair, int], None]  #: one round of an attack: (pair, round number)
 
 
-def _launch(run_dir: Path, *, sign_plant: bool = False, before_fc: Attack | None = None):
-    """A lockstep pair as the launcher starts it: explicit plant pin, signed GCS link."""
+def _launch(
+    run_dir: Path,
+    *,
+    sign_plant: bool = False,
+    before_fc: Attack | None = None,
+    sign_gcs: bool = True,
+):
+    """A lockstep pair as the launcher starts it: explicit plant pin, GCS link signed (or not)."""
     run_dir.mkdir(parents=True)
-    gcs_key = run_dir / "gcs.key"
-    write_key(gcs_key, generate_key())
+    gcs_key = run_dir / "gcs.key" if sign_gcs else None
+    if gcs_key is not None:
+        write_key(gcs_key, generate_key())
     plant_key = run_dir / "plant.key" if sign_plant else None
     if plant_key is not None:
         write_key(plant_key, generate_key())
@@ -87,9 +94,10 @@ def _fly(
     before_schedule: Attack | None = None,
     sign_plant: bool = False,
     before_fc: Attack | None = None,
+    sign_gcs: bool = True,
 ) -> SitlPair:
     """Fly the short schedule to the end, attacking between polls; return the stopped pair."""
-    pair = _launch(run_dir, sign_plant=sign_plant, before_fc=before_fc)
+    pair = _launch(run_dir, sign_plant=sign_plant, before_fc=before_fc, sign_gcs=sign_gcs)
     try:
         pair.link = GcsLink(
             pair.gcs_address, log_path=run_dir / "gcs.tlog", signing_key=pair.signing_key
@@ -147,6 +155,7 @@ class _PlantAttacker:
         )
         self.wedge = d.MAVLink_hil_sensor_message(2**62, *([0.0] * 13), 0x1FFF)
         self.sent = 0  #: frames sent to the plant
+        self.datagrams = 0  #: datagrams sent to the plant
 
     def controls(self, time_us: int):
         d = self.peer.dialect
@@ -156,6 +165,7 @@ class _PlantAttacker:
     def handshake(self, pair: SitlPair, _round: int) -> None:
         self.peer.sock.sendto(self.peer.pack(self.heartbeat), pair.plant_address)
         self.sent += 1
+        self.datagrams += 1
 
     def __call__(self, pair: SitlPair, round_: int) -> None:
         plant = pair.plant_address
@@ -170,6 +180,7 @@ class _PlantAttacker:
         )
         self.peer.sock.sendto(datagram, plant)
         self.sent += 75
+        self.datagrams += 1
 
     def close(self) -> None:
         self.peer.close()
@@ -191,17 +202,15 @@ def test_a_foreign_process_cannot_fly_the_plant(clean, tmp_path, sign_plant):
         attacker.close()
     # THEN the flight computer's answers are the clean run's, bit for bit
     assert actuator_payloads(pair.run_dir) == clean
-    # AND the plant refused every hostile frame it read (those sent after its last read
-    # were never counted), the flight computer the wedge
+    # AND the plant refused every hostile datagram it read by its address, unparsed (those
+    # sent after its last read were never counted), the flight computer the wedge
     plant_link = pair.plant_report()["link"]
     fc_link = pair.autopilot_report()["plant_link"]
-    refused = plant_link["signing"]["unsigned"] if sign_plant else plant_link["wrong_address"]
-    assert 10 * 75 < refused <= attacker.sent, (plant_link, attacker.sent)
+    refused = plant_link["wrong_address"]
+    assert 10 < refused <= attacker.datagrams, (plant_link, attacker.datagrams)
+    assert fc_link["wrong_address"] == 1, fc_link
     if sign_plant:
-        assert fc_link["signing"]["unsigned"] == 1, fc_link
-        assert plant_link["signing"]["bad_signature"] == plant_link["wrong_address"] == 0
-    else:
-        assert fc_link["wrong_address"] == 1, fc_link
+        assert plant_link["signing"]["bad_signature"] == plant_link["signing"]["unsigned"] == 0
     assert pair.plant_report()["invalid_commands"] == 0
     assert pair.autopilot_report()["frames"] == 750
 
