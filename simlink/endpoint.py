@@ -188,6 +188,7 @@ class MavlinkEndpoint:
             lim.max_peers, lim.peer_timeout_s, lim.rate_msgs_s, lim.burst_msgs
         )
         self.counters = LinkCounters()
+        self._drops_at_close: int | None = None
 
     @property
     def address(self) -> Address:
@@ -223,8 +224,11 @@ class MavlinkEndpoint:
     def kernel_drops(self) -> int | None:
         """Datagrams the kernel dropped for this socket (buffer full); None if unknown.
 
-        Read from the ``drops`` column of Linux ``/proc/net/udp``, by the socket's inode.
+        Read from the ``drops`` column of Linux ``/proc/net/udp``, by the socket's inode;
+        after :meth:`close`, the count at closing.
         """
+        if self._sock.fileno() < 0:
+            return self._drops_at_close
         try:
             inode = str(os.fstat(self._sock.fileno()).st_ino)
             with open("/proc/net/udp", encoding="ascii") as f:
@@ -449,5 +453,7 @@ class MavlinkEndpoint:
         return rx
 
     def close(self) -> None:
-        """Close the socket (idempotent)."""
+        """Close the socket (idempotent); its kernel drop count is kept for the report."""
+        if self._sock.fileno() >= 0:
+            self._drops_at_close = self.kernel_drops()
         self._sock.close()

@@ -81,10 +81,10 @@ class _Flood:
 
     def __call__(self, pair: SitlPair, round_: int) -> None:
         self.memory.sample(pair)
-        sock = self.peers[0].sock if self.peers else None
-        for data, to in self.datagrams(pair, round_):
+        datagrams = self.datagrams(pair, round_)  # makes the peers on the first round
+        sock = self.peers[0].sock
+        for data, to in datagrams:
             try:
-                assert sock is not None
                 sock.sendto(data, to)
             except BlockingIOError:
                 continue  # our own send buffer is full: that datagram was not sent
