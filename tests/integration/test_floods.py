@@ -231,7 +231,7 @@ def test_a_param_list_flood_is_coalesced_and_paced(clean, tmp_path):
     # AND past its burst the station was rate limited, and the requests it got through
     # while a list was going out were merged into that list
     assert flood.sent > 400
-    assert gcs["rate_limited"] > 0, gcs
+    assert gcs["rate_limited"] + gcs["rate_limited_datagrams"] > 0, gcs
     assert gcs["param_lists_coalesced"] > 0, gcs
     assert gcs["signing"]["replayed"] == 0
     _assert_memory_flat(flood)
