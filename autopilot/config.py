@@ -378,7 +378,8 @@ def load_autopilot_config(
         tsmc = dataclasses.replace(tsmc, servo_rate_gap_rad=actuators.rate_saturation_gap_rad)
         estimator = _estimator(root.sub("estimator"))
         failsafe, envelope = _failsafe(root.sub("failsafe")), _envelope(root.sub("envelope"))
-        gcs_link = _gcs_link(root.sub("gcs_link"))
+        # Optional as a whole (run folders recorded before it have none): the defaults.
+        gcs_link = _gcs_link(root.sub("gcs_link")) if "gcs_link" in root.data else GcsLinkLimits()
         telemetry_hz = root.number("telemetry_rate_hz")
         root.check(
             "telemetry_rate_hz", telemetry_hz, Interval(1.0, 250.0, low_closed=True, unit="Hz")

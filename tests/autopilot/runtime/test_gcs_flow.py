@@ -46,3 +46,14 @@ def test_the_section_defaults_give_the_endpoint_its_limits():
     inbound = limits.inbound()
     assert (inbound.rate_msgs_s, inbound.burst_msgs, inbound.max_peers) == (200.0, 400.0, 16)
     assert inbound.max_datagram_bytes == 2048 and inbound.peer_timeout_s == 15.0
+
+
+def test_the_config_section_is_read_and_a_value_out_of_range_names_its_key():
+    import pytest
+
+    from autopilot.config import load_autopilot_config
+    from simlink.config import ConfigError
+
+    assert load_autopilot_config().gcs_link == GcsLinkLimits()
+    with pytest.raises(ConfigError, match="'gcs_link.max_peers'"):
+        load_autopilot_config(overrides={"gcs_link.max_peers": 0})
