@@ -218,7 +218,18 @@ class MavlinkEndpoint:
         return self._remote is not None or bool(self._peers)
 
     def is_live(self, address: Address) -> bool:
-        """True if ``address`` is a peer heard within ``limits.peer_timeout_s``."""
+        """Whether ``address`` is a peer heard within ``limits.peer_timeout_s``.
+
+        Parameters
+        ----------
+        address : tuple of (str, int)
+            The peer's UDP address.
+
+        Returns
+        -------
+        bool
+            True if live.
+        """
         return self._peers.is_live(address, self._monotonic())
 
     def kernel_drops(self) -> int | None:
@@ -320,7 +331,20 @@ class MavlinkEndpoint:
                 pass
 
     def receive(self, max_datagrams: int | None = None, max_s: float | None = None) -> list[Any]:
-        """The valid messages of what :meth:`receive_from` reads, without blocking."""
+        """The valid messages of what :meth:`receive_from` reads, without blocking.
+
+        Parameters
+        ----------
+        max_datagrams : int, optional
+            At most this many datagrams this call (default: the endpoint's budget).
+        max_s : float, optional
+            At most this long reading, s (default: the endpoint's budget).
+
+        Returns
+        -------
+        list
+            The messages, in arrival order.
+        """
         return [msg for msg, _ in self.receive_from(max_datagrams, max_s)]
 
     def receive_from(

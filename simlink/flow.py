@@ -51,12 +51,36 @@ class TokenBucket:
             self._at_s = now_s
 
     def available(self, now_s: float) -> float:
-        """Tokens held at ``now_s`` (a clock stepped back adds none)."""
+        """Tokens held at ``now_s`` (a clock stepped back adds none).
+
+        Parameters
+        ----------
+        now_s : float
+            The time now, s (a monotonic clock).
+
+        Returns
+        -------
+        float
+            The tokens held.
+        """
         self._refill(now_s)
         return self.tokens
 
     def take(self, now_s: float, n: float = 1.0) -> bool:
-        """Take ``n`` tokens if held at ``now_s``; False (and nothing taken) if not."""
+        """Take ``n`` tokens if held at ``now_s``.
+
+        Parameters
+        ----------
+        now_s : float
+            The time now, s (a monotonic clock).
+        n : float
+            Tokens to take (messages).
+
+        Returns
+        -------
+        bool
+            True if taken; False, and nothing taken, if fewer are held.
+        """
         self._refill(now_s)
         if self.tokens >= n:
             self.tokens -= n
@@ -101,13 +125,36 @@ class PeerTable(Generic[K]):
         return key in self._entries
 
     def get(self, key: K) -> PeerEntry | None:
-        """The entry of ``key``, or None (a look-up changes nothing)."""
+        """The entry of ``key``, or None (a look-up changes nothing).
+
+        Parameters
+        ----------
+        key : hashable
+            The source (e.g. its UDP address).
+
+        Returns
+        -------
+        PeerEntry or None
+            Its entry, if in the table.
+        """
         return self._entries.get(key)
 
     def entry(self, key: K, now_s: float) -> PeerEntry:
         """The entry of ``key``, created (evicting the least recently heard) if new.
 
         Looking a source up does not make it heard (see :meth:`heard`).
+
+        Parameters
+        ----------
+        key : hashable
+            The source (e.g. its UDP address).
+        now_s : float
+            The time now, s (a monotonic clock).
+
+        Returns
+        -------
+        PeerEntry
+            The entry found or created.
         """
         found = self._entries.get(key)
         if found is not None:
@@ -121,17 +168,49 @@ class PeerTable(Generic[K]):
         return created
 
     def heard(self, key: K, now_s: float) -> None:
-        """``key`` was heard at ``now_s``: it becomes the most recent (created if new)."""
+        """``key`` was heard at ``now_s``: it becomes the most recent (created if new).
+
+        Parameters
+        ----------
+        key : hashable
+            The source (e.g. its UDP address).
+        now_s : float
+            The time now, s (a monotonic clock).
+        """
         self.entry(key, now_s).heard_s = now_s
         self._entries.move_to_end(key)
 
     def is_live(self, key: K, now_s: float) -> bool:
-        """True if ``key`` is in the table and was heard within ``ttl_s`` of ``now_s``."""
+        """Whether ``key`` is in the table and was heard within ``ttl_s`` of ``now_s``.
+
+        Parameters
+        ----------
+        key : hashable
+            The source (e.g. its UDP address).
+        now_s : float
+            The time now, s (a monotonic clock).
+
+        Returns
+        -------
+        bool
+            True if live.
+        """
         found = self._entries.get(key)
         return found is not None and now_s - found.heard_s < self.ttl_s
 
     def live(self, now_s: float) -> Iterator[K]:
-        """The live peers, least recently heard first."""
+        """The live peers, least recently heard first.
+
+        Parameters
+        ----------
+        now_s : float
+            The time now, s (a monotonic clock).
+
+        Returns
+        -------
+        Iterator
+            Their keys.
+        """
         return (k for k, e in self._entries.items() if now_s - e.heard_s < self.ttl_s)
 
 
