@@ -146,7 +146,8 @@ def tracking_metrics(
         "max_surface_deg": _per(SURFACES, np.degrees(np.abs(surface_rad).max(axis=0))),
         "min_airspeed_m_s": float(airspeed_m_s.min()),
         "sim_s": sim_s,
-        "diverged": bool(diverged) or not math.isfinite(float(e1.sum())),
+        # Never engaged (no step tracked): no tracking error exists, and that is no divergence.
+        "diverged": bool(diverged) or (len(tracked) > 0 and not math.isfinite(float(e1.sum()))),
         "quiet_window_s": float(quiet_window_s),
         "command_rate_rms_quiet_deg_s": _per(SURFACES, cmd_rms),
         "command_over_rate_frac": _per(SURFACES, cmd_over),
