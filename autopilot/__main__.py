@@ -5,8 +5,10 @@ from __future__ import annotations
 import argparse
 import json
 import signal
+import socket
 import sys
 from pathlib import Path
+from types import FrameType
 
 import numpy as np
 
@@ -14,6 +16,7 @@ from autopilot.config import flight_law, load_autopilot_config
 from autopilot.control import layout as ct
 from autopilot.flight.step import initial_flight_state
 from autopilot.runtime.flight_computer import FlightComputer, LinkSettings, warm_up_kernels
+from autopilot.runtime.tlog import LogWriteError
 from simlink.config import ConfigError, parse_overrides
 from simlink.signing import KeyFileError, read_key
 
@@ -27,16 +30,53 @@ INSECURE_WARNING = (
 )
 
 
+def _port(text: str) -> int:
+    """A UDP port number, 0 (any free) to 65535."""
+    if not text.isdigit() or int(text) > 65535:
+        raise argparse.ArgumentTypeError(f"must be a port in [0, 65535], got {text!r}")
+    return int(text)
+
+
 def _host_port(text: str) -> tuple[str, int]:
     host, sep, port = text.rpartition(":")
-    if not sep:
-        raise argparse.ArgumentTypeError(f"expected HOST:PORT, got {text!r}")
+    if not sep or not port.isdigit() or int(port) > 65535:
+        raise argparse.ArgumentTypeError(f"expected HOST:PORT (port 0-65535), got {text!r}")
     return host or "127.0.0.1", int(port)
 
 
-def _interrupt(signum: int, frame: object) -> None:
-    """SIGTERM ends the run like Ctrl-C does: logs closed, report written."""
-    raise KeyboardInterrupt
+class _StopSignal:
+    """SIGINT and SIGTERM set a flag the loop reads: never an exception inside a kernel."""
+
+    def __init__(self) -> None:
+        self.name: str | None = None  #: the signal that asked us to stop
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._on_signal)
+
+    def _on_signal(self, signum: int, frame: FrameType | None) -> None:
+        self.name = signal.Signals(signum).name
+
+    def requested(self) -> bool:
+        """True once a stop signal arrived."""
+        return self.name is not None
+
+
+def _bind_error(args: argparse.Namespace, exc: OSError) -> str:
+    """Which of our two ports could not be bound, and why (one line)."""
+    for flag, port in (("--gcs-port", args.gcs_port), ("--plant-local-port", args.plant_local_port)):
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+            try:
+                probe.bind((args.host, port))
+            except OSError as probe_exc:
+                return f"{flag} {port}: cannot bind udp:{args.host}:{port}: {probe_exc.strerror}"
+    return f"cannot bind the ground-station or plant-link port on {args.host}: {exc}"
+
+
+def _write_report(path: Path, report: dict[str, object]) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(report, indent=1) + "\n")
+    except OSError as exc:
+        raise LogWriteError(path, "write the report", exc) from exc
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -50,6 +90,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     plant_key = None if args.plant_signing_key is None else read_key(args.plant_signing_key)
     if args.insecure:
         print(INSECURE_WARNING, file=sys.stderr, flush=True)
+    stop = _StopSignal()  # before the warm-up: a signal during it ends the process cleanly
     config = load_autopilot_config(args.config, parse_overrides(args.set))
     law = flight_law(config, args.controller)
     settings = LinkSettings(
@@ -67,23 +108,38 @@ def _cmd_run(args: argparse.Namespace) -> int:
         plant_bind=(args.host, args.plant_local_port),
     )
     warm_up_kernels(law, initial_flight_state(config.estimator))
-    fc = FlightComputer(
-        law,
-        initial_flight_state(config.estimator),
-        settings,
-        np.array(config.tsmc.packed[ct.GN_LIMIT]),
-    )
+    if stop.requested():
+        print(f"f16-autopilot: {stop.name} before the flight started", file=sys.stderr)
+        return 0
+    try:
+        fc = FlightComputer(
+            law,
+            initial_flight_state(config.estimator),
+            settings,
+            np.array(config.tsmc.packed[ct.GN_LIMIT]),
+        )
+    except LogWriteError:
+        raise
+    except OSError as exc:
+        print(f"f16-autopilot: {_bind_error(args, exc)}", file=sys.stderr)
+        return 2
     host, port = fc.gcs.address
     print(f"F16-AUTOPILOT READY udp:{host}:{port}", flush=True)
-    signal.signal(signal.SIGTERM, _interrupt)
+    failure: LogWriteError | None = None
     try:
-        report = fc.run()
-    except KeyboardInterrupt:
+        fc.run(stop.requested)
+    except LogWriteError as exc:
+        failure = exc
+    finally:
         fc.close()
-        report = fc.report()
+    report = fc.report()
     if args.report:
-        Path(args.report).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.report).write_text(json.dumps(report, indent=1) + "\n")
+        _write_report(Path(args.report), report)
+    if failure is not None:
+        raise failure
+    where = f"t = {fc.sim_time_us * 1e-6:.3f} s simulated, {report['frames']} frames flown"
+    why = stop.name or "run time limit"
+    print(f"f16-autopilot: {why}: stopped at {where}; logs closed", file=sys.stderr)
     return 0
 
 
@@ -112,7 +168,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="plant address HOST:PORT (127.0.0.1:4560)",
     )
     run.add_argument("--host", default="127.0.0.1", help="address for ground stations")
-    run.add_argument("--gcs-port", type=int, default=14550, help="GCS port (14550; 0 = any)")
+    run.add_argument("--gcs-port", type=_port, default=14550, help="GCS port (14550; 0 = any)")
     run.add_argument(
         "--signing-key",
         metavar="FILE",
@@ -132,7 +188,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--plant-local-port",
-        type=int,
+        type=_port,
         default=0,
         help="our UDP port on the plant link (0 = any free; the plant can be pinned to it)",
     )
@@ -155,6 +211,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, KeyFileError) as exc:
         print(f"f16-autopilot: {exc}", file=sys.stderr)
         return 2
+    except LogWriteError as exc:
+        print(f"f16-autopilot: {exc}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -311,10 +311,16 @@ def _param_name(text: str) -> str:
     return text
 
 
+def _port(text: str) -> int:
+    if not text.isdigit() or not 1 <= int(text) <= 65535:
+        raise argparse.ArgumentTypeError(f"must be a port in [1, 65535], got {text!r}")
+    return int(text)
+
+
 def _parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--host", default=LOOPBACK, help="flight computer host (%(default)s)")
-    common.add_argument("--port", type=int, default=14550, help="its GCS port (%(default)s)")
+    common.add_argument("--port", type=_port, default=14550, help="its GCS port (%(default)s)")
     common.add_argument(
         "--timeout-s", type=float, default=3.0, help="wait for each answer, s (%(default)s)"
     )
@@ -433,6 +439,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"f16-gcs: {exc}", file=sys.stderr)
         return 1
     except OSError as exc:
+        if not hasattr(args, "port"):  # replay, report, keygen: a file (the message names it)
+            print(f"f16-gcs: {exc}", file=sys.stderr)
+            return 1
         print(f"f16-gcs: cannot talk to {args.host}:{args.port}: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -3,6 +3,12 @@
 Targets are alpha, beta, phi in degrees in the file and radians past the loader. A value
 of ``"trim"`` holds the trimmed value of that angle. Errors are the one line of every config
 file, ``<file>: '<dotted.key>' <why>`` (:class:`simlink.config.ConfigError`).
+
+Segments start at 0 s, in increasing ``start_s`` within ``[0, duration_s)`` (a segment that
+starts at or after the end would never be flown). Every target lies inside the flight
+computer's envelope (``[envelope]`` of ``configs/autopilot.toml``, :data:`ENVELOPE_DEG`),
+which would refuse the upload otherwise; :func:`check_envelope` checks a scenario against
+another envelope (an autopilot config with overrides).
 """
 
 from __future__ import annotations
@@ -14,7 +20,12 @@ from typing import Any
 
 import numpy as np
 
-from simlink.config import Table, default_config_path, load_toml, show_value
+from simlink.config import ConfigError, Table, default_config_path, load_toml, show_value
+
+#: Largest |alpha|, |beta|, |phi| target, deg: the shipped flight computer's envelope
+#: (``[envelope]`` of ``configs/autopilot.toml``; a test keeps the two equal).
+ENVELOPE_DEG = (25.0, 10.0, 80.0)
+_TARGET_KEYS = ("alpha_deg", "beta_deg", "phi_deg")
 
 
 @dataclass(frozen=True, slots=True)
@@ -67,16 +78,25 @@ class Scenario:
         )
 
 
-def _angle(seg: Table, key: str) -> float | None:
+def _angle(seg: Table, key: str, limit_deg: float) -> float | None:
     value = seg.take(key)
     if value == "trim":
         return None
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise seg.error(key, f'must be a finite angle in deg or "trim", got {show_value(value)}')
+    if abs(value) > limit_deg:
+        raise seg.error(key, _outside(limit_deg, value, "[envelope] of configs/autopilot.toml"))
     return math.radians(value)
 
 
-def _segments(top: Table) -> tuple[Segment, ...]:
+def _outside(limit_deg: float, value_deg: float, envelope: str) -> str:
+    return (
+        f"must be in [-{show_value(limit_deg)}, {show_value(limit_deg)}] deg (the flight "
+        f"computer's envelope, {envelope}), got {show_value(value_deg)}"
+    )
+
+
+def _segments(top: Table, duration_s: float) -> tuple[Segment, ...]:
     segments: list[Segment] = []
     for seg in top.tables("segment"):
         start_s = seg.number("start_s", 0.0)
@@ -88,13 +108,44 @@ def _segments(top: Table) -> tuple[Segment, ...]:
                 f"must be > {show_value(segments[-1].start_s)} s (the previous segment's "
                 f"start: starts increase), got {show_value(start_s)}",
             )
-        segments.append(
-            Segment(
-                start_s, _angle(seg, "alpha_deg"), _angle(seg, "beta_deg"), _angle(seg, "phi_deg")
+        if not start_s < duration_s:
+            raise seg.error(
+                "start_s",
+                f"must be < {show_value(duration_s)} s (duration_s: a segment starting at or "
+                f"after the end is never flown), got {show_value(start_s)}",
             )
-        )
+        angles = [_angle(seg, key, lim) for key, lim in zip(_TARGET_KEYS, ENVELOPE_DEG)]
+        segments.append(Segment(start_s, *angles))
         seg.finish()
     return tuple(segments)
+
+
+def check_envelope(
+    scenario: Scenario, envelope_rad: tuple[float, float, float], envelope: str
+) -> None:
+    """Refuse a scenario with a target outside ``envelope_rad`` (one line naming the key).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A loaded scenario.
+    envelope_rad : tuple of float
+        Largest |alpha|, |beta|, |phi| target the flight computer accepts, rad.
+    envelope : str
+        Where that envelope comes from, for the message (``"autopilot.toml with --set"``).
+
+    Raises
+    ------
+    ConfigError
+        ``<file>: 'segment[i].<angle>_deg' must be in [-L, L] deg (...), got V``.
+    """
+    for i, seg in enumerate(scenario.segments):
+        values = (seg.alpha_rad, seg.beta_rad, seg.phi_rad)
+        for key, value, limit in zip(_TARGET_KEYS, values, envelope_rad):
+            # 1e-9 rad: the limit in deg and back, not a looser bound
+            if value is not None and abs(value) > limit + 1e-9:
+                why = _outside(round(math.degrees(limit), 9), round(math.degrees(value), 9), envelope)
+                raise ConfigError(f"{scenario.source}: 'segment[{i}].{key}' {why}")
 
 
 def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
@@ -134,7 +185,7 @@ def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
         trim.text("autopilot_loading"),
         unc.boolean("coefficient_scaling"),
         unc.boolean("moment_disturbance"),
-        _segments(top),
+        _segments(top, duration_s),
     )
     for table in (trim, unc, top):
         table.finish()

@@ -22,8 +22,8 @@ from gcs_tools.metrics import estimation_metrics, tracking_metrics
 from gcs_tools.processes import ChildError
 from gcs_tools.replay.flight_series import FlightSeries, load_flight_series
 from gcs_tools.report import write_report
-from gcs_tools.scenario import Scenario, load_scenario
-from gcs_tools.sitl_run import SitlOptions, autopilot_overrides, run_sitl
+from gcs_tools.scenario import Scenario, check_envelope, load_scenario
+from gcs_tools.sitl_run import SitlOptions, autopilot_overrides, hold_stop_signals, run_sitl
 from simlink.config import ConfigError, default_config_path, parse_overrides
 from sitl_plant.config import build_model, load_plant_config
 from sitl_plant.dynamics.envelope import ALPHA_MAX_RAD, ALPHA_MIN_RAD, BETA_MAX_RAD
@@ -121,8 +121,7 @@ def _cmd_offline(args: argparse.Namespace) -> int:
     }
     text = json.dumps(metrics, indent=1)
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(text + "\n")
+        write_output(Path(args.json), text + "\n", "--json")
     print(text)
     if metrics["diverged"]:
         # The in-process loop stops at the step that left the envelope.
@@ -201,11 +200,42 @@ def _plan_one(
         insecure=getattr(args, "insecure", False),
         sign_plant_link=getattr(args, "sign_plant_link", False),
     )
-    load_autopilot_config(opt.autopilot_config, autopilot_overrides(opt))
+    autopilot = load_autopilot_config(opt.autopilot_config, autopilot_overrides(opt))
+    where = f"[envelope] of {opt.autopilot_config}" + (" with --set" if args.set else "")
+    check_envelope(scenario, autopilot.envelope_rad, where)
     trimmed = trim(
         TrimRequest(scenario.airspeed_m_s, scenario.altitude_m), build_model(plant_config)
     )
     return dataclasses.replace(opt, trim_alpha_rad=trimmed.condition.alpha_rad)
+
+
+def write_output(path: Path, text: str, what: str) -> None:
+    """Write ``text`` to ``path``; an OSError says which file (``what``: how it is named).
+
+    Raises
+    ------
+    OSError
+        One line: ``<what> <path>: cannot write: <reason>``.
+    """
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+    except OSError as exc:
+        raise OSError(f"{what} {path}: cannot write: {exc.strerror or exc}") from exc
+
+
+def _run_metrics(args: argparse.Namespace, opt: SitlOptions, wall_s: float) -> dict[str, object]:
+    scenario = opt.scenario
+    return {
+        "scenario": scenario.name,
+        "controller": opt.controller,
+        "uncertainty": scenario.coefficient_scaling or scenario.moment_disturbance,
+        "rate_limits": True,
+        "feedback": "ekf",
+        "mode": "realtime" if args.realtime else "lockstep",
+        "seed": opt.seed,
+        **sitl_metrics(opt.out_dir, wall_s),
+    }
 
 
 def _fly_one(args: argparse.Namespace, opt: SitlOptions) -> dict[str, object]:
@@ -218,18 +248,42 @@ def _fly_one(args: argparse.Namespace, opt: SitlOptions) -> dict[str, object]:
             file=sys.stderr,
         )
     wall_s = run_sitl(opt, progress=None if args.quiet else sys.stderr)
-    metrics = {
-        "scenario": scenario.name,
-        "controller": opt.controller,
-        "uncertainty": unc,
-        "rate_limits": True,
-        "feedback": "ekf",
-        "mode": "realtime" if args.realtime else "lockstep",
-        "seed": opt.seed,
-        **sitl_metrics(out, wall_s),
-    }
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
+    metrics = _run_metrics(args, opt, wall_s)
+    write_output(out / "metrics.json", json.dumps(metrics, indent=1) + "\n", "metrics")
     return metrics
+
+
+def _interrupted(args: argparse.Namespace, opt: SitlOptions, wall_s: float) -> str:
+    """After Ctrl-C/SIGTERM: metrics.json of what was flown (or a note why none); one line."""
+    if not opt.out_dir.is_dir():
+        return "interrupted before the run folder was made; nothing flown"
+    duration_s = opt.scenario.duration_s
+    try:
+        metrics = _run_metrics(args, opt, wall_s)
+    except (OSError, ValueError, KeyError) as exc:
+        note = f"interrupted before any control step could be read back: no metrics ({exc})"
+        record: dict[str, object] = {"interrupted": True, "note": note}
+        where = "before any control step was flown"
+    else:
+        flown_s = float(metrics["sim_s"])  # type: ignore[arg-type]
+        note = f"interrupted at t = {flown_s:.1f} s of {duration_s:g} s: metrics of what was flown"
+        record = {"interrupted": True, "note": note, **metrics}
+        where = f"at t = {flown_s:.1f} s of {duration_s:g} s simulated"
+    write_output(opt.out_dir / "metrics.json", json.dumps(record, indent=1) + "\n", "metrics")
+    return (
+        f"interrupted {where}; children stopped, their reports and "
+        f"{opt.out_dir / 'metrics.json'} written"
+    )
+
+
+def _make_run_folder(out: Path) -> None:
+    """Create ``--out`` before anything is started; refuse it in one line if it cannot be."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(
+            f"--out {out}: cannot make the run folder: {exc.strerror or exc}"
+        ) from exc
 
 
 def envelope_exit_s(series: FlightSeries) -> float | None:
@@ -266,26 +320,30 @@ def _cmd_run(args: argparse.Namespace) -> int:
         )
     # Every config of every run is checked before a folder is made or a process started.
     options = [_plan_one(args, sc, ctl, run_dir) for run_dir, ctl, sc in plan]
+    _make_run_folder(out)
     results = {}
+    opt, started = options[0], time.monotonic()
     try:
         for opt in options:
+            started = time.monotonic()
             results[opt.out_dir.name] = _fly_one(args, opt)
     except (ChildError, LinkTimeout) as exc:
         print(f"f16-sitl run: {exc}", file=sys.stderr)
         return 3
     except KeyboardInterrupt:
-        print(f"f16-sitl run: interrupted; children stopped, logs kept in {out}", file=sys.stderr)
+        hold_stop_signals()  # a second Ctrl-C must not cut the reports short
+        line = _interrupted(args, opt, time.monotonic() - started)
+        print(f"{'' if args.quiet else chr(10)}f16-sitl run: {line}", file=sys.stderr)
         return 130
     summary: dict[str, object] = results[out.name] if not args.compare else results
     if args.compare:
         report = write_report([d for d, _, _ in plan], out)
-        (out / "metrics.json").write_text(json.dumps(results, indent=1) + "\n")
+        write_output(out / "metrics.json", json.dumps(results, indent=1) + "\n", "metrics")
         if not args.quiet:
             print(report.summary(), file=sys.stderr)
     text = json.dumps(summary, indent=1)
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(text + "\n")
+        write_output(Path(args.json), text + "\n", "--json")
     print(text)
     diverged = [opt.out_dir for opt in options if results[opt.out_dir.name]["diverged"]]
     for run_dir in diverged:
@@ -313,8 +371,7 @@ def _cmd_offline_entry(args: argparse.Namespace) -> int:
     metrics = fly_sample(_campaign_sample(args))
     text = json.dumps(metrics, indent=1)
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(text + "\n")
+        write_output(Path(args.json), text + "\n", "--json")
     print(text)
     if metrics["diverged"]:
         _diverged(f"campaign {args.from_campaign} row {args.row}", float(metrics["sim_s"]))
@@ -348,18 +405,21 @@ def _cmd_run_entry(args: argparse.Namespace) -> int:
         row_args.set = [*inputs["autopilot_sets"], *args.set]
         row_args.seed = inputs["seed"] if args.seed is None else args.seed
         opt = _plan_one(row_args, inputs["scenario"], inputs["controller"], out)
+        _make_run_folder(out)
+        started = time.monotonic()
         try:
             metrics = _fly_one(row_args, opt)
         except (ChildError, LinkTimeout) as exc:
             print(f"f16-sitl run: {exc}", file=sys.stderr)
             return 3
         except KeyboardInterrupt:
-            print(f"f16-sitl run: interrupted; logs kept in {out}", file=sys.stderr)
+            hold_stop_signals()
+            line = _interrupted(row_args, opt, time.monotonic() - started)
+            print(f"{'' if args.quiet else chr(10)}f16-sitl run: {line}", file=sys.stderr)
             return 130
     text = json.dumps(metrics, indent=1)
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(text + "\n")
+        write_output(Path(args.json), text + "\n", "--json")
     print(text)
     if metrics["diverged"]:
         left_s = envelope_exit_s(load_flight_series(out))
@@ -533,14 +593,19 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of ``f16-sitl``."""
     args = build_parser().parse_args(argv)
     # SIGTERM ends a run like Ctrl-C: children stopped, their reports and logs kept.
-    previous = signal.signal(signal.SIGTERM, _terminate)
+    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    signal.signal(signal.SIGTERM, _terminate)
     try:
         return int(args.func(args))
     except (ConfigError, TrimError, ValueError) as exc:
         print(f"f16-sitl: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a file it cannot write (a full disk): the message names it
+        print(f"f16-sitl: {exc}", file=sys.stderr)
+        return 2
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def _terminate(signum: int, frame: object) -> None:

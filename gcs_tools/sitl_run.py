@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import signal
 import socket
 import sys
 import time
@@ -189,7 +190,21 @@ def _autopilot_args(opt: SitlOptions, plant: Child, plan: _LinkPlan = _UNPLANNED
     return args
 
 
+def hold_stop_signals() -> None:
+    """Ignore further SIGINT/SIGTERM: the children are being stopped and reports written."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
+
+
 def _write_provenance(opt: SitlOptions) -> None:
+    try:
+        _write_provenance_files(opt)
+    except OSError as exc:
+        where = exc.filename or opt.out_dir
+        raise OSError(f"run folder {where}: cannot write: {exc.strerror or exc}") from exc
+
+
+def _write_provenance_files(opt: SitlOptions) -> None:
     out = opt.out_dir
     out.mkdir(parents=True, exist_ok=True)
     configs = out / "configs"
@@ -244,8 +259,8 @@ def _fly(
     while plant.alive():
         if not autopilot.alive():
             raise ChildError(
-                f"autopilot exited with code {autopilot.process.returncode} "
-                f"mid-run\n{autopilot.stderr_tail()}"
+                f"autopilot exited with code {autopilot.process.returncode} mid-run: "
+                f"{_last_line(autopilot)}"
             )
         for msg in link.poll(0.2):
             sim_s = commands.sim_time_s(msg)
@@ -265,9 +280,13 @@ def _fly(
     if progress is not None:
         print(file=progress, flush=True)
     if plant.process.returncode != 0:
-        raise ChildError(
-            f"plant exited with code {plant.process.returncode}\n{plant.stderr_tail()}"
-        )
+        raise ChildError(f"plant exited with code {plant.process.returncode}: {_last_line(plant)}")
+
+
+def _last_line(child: Child) -> str:
+    """The reason a child gave (its last line of stderr), and where the rest is."""
+    tail = child.stderr_tail(1) or "(no message)"
+    return f"{tail} (all of it: {child.stderr_path})"
 
 
 def run_sitl(opt: SitlOptions, progress: TextIO | None = sys.stderr) -> float:
@@ -303,6 +322,9 @@ def run_sitl(opt: SitlOptions, progress: TextIO | None = sys.stderr) -> float:
         key = None if plan.gcs_key is None else read_key(plan.gcs_key)
         with GcsLink(gcs_side.address, log_path=opt.out_dir / "gcs.tlog", signing_key=key) as link:
             _fly(link, opt, plant, autopilot, progress)
+    except KeyboardInterrupt:
+        hold_stop_signals()  # a second Ctrl-C must not cut the children's reports short
+        raise
     finally:
         stop_children(children)
     return time.monotonic() - wall0

@@ -6,8 +6,10 @@ import argparse
 import dataclasses
 import json
 import math
+import signal
 import sys
 from pathlib import Path
+from types import FrameType
 
 from simlink.config import ConfigError, parse_overrides
 from simlink.signing import KeyFileError, read_key
@@ -101,20 +103,50 @@ def _cmd_fly(args: argparse.Namespace) -> int:
     except TrimError as exc:
         print(f"f16-plant fly: {exc}", file=sys.stderr)
         return 2
-    summary = fly_open_loop(
-        result,
-        model,
-        args.duration_s,
-        Path(args.out),
-        elevator_step_rad=math.radians(args.elevator_step_deg),
-        config_text=Path(config.source).read_text(),
-        progress=sys.stderr,
-    )
+    try:
+        summary = fly_open_loop(
+            result,
+            model,
+            args.duration_s,
+            Path(args.out),
+            elevator_step_rad=math.radians(args.elevator_step_deg),
+            config_text=Path(config.source).read_text(),
+            progress=sys.stderr,
+        )
+    except OSError as exc:
+        where = exc.filename or args.out
+        raise OSError(f"cannot write {where}: {exc.strerror or exc}") from exc
     print(json.dumps(summary, indent=1))
     return 0
 
 
+class _StopSignal:
+    """SIGINT and SIGTERM set a flag the loop reads: never an exception inside a kernel."""
+
+    def __init__(self) -> None:
+        self.name: str | None = None  #: the signal that asked us to stop
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._on_signal)
+
+    def _on_signal(self, signum: int, frame: FrameType | None) -> None:
+        self.name = signal.Signals(signum).name
+
+    def requested(self) -> bool:
+        """True once a stop signal arrived."""
+        return self.name is not None
+
+
+def _write_report(path: Path, report: dict[str, object]) -> None:
+    """Write the report; an OSError (a full disk) says which file, in one line."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(report, indent=1))
+    except OSError as exc:
+        raise OSError(f"cannot write the report {path}: {exc.strerror or exc}") from exc
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
+    stop = _StopSignal()  # before the warm-up: a signal during it ends the process cleanly
     plant_sets, sensor_sets = {}, {}
     for key, value in parse_overrides(args.set).items():
         if key.startswith("sensors."):
@@ -141,36 +173,59 @@ def _cmd_run(args: argparse.Namespace) -> int:
         autopilot_address=args.autopilot,
         signing_key=None if args.signing_key is None else read_key(args.signing_key),
     )
-    server = build_server(
-        model, trimmed, sensors.params, seed, settings, frame_period_us=sensors.frame_period_us
-    )
+    try:
+        server = build_server(
+            model, trimmed, sensors.params, seed, settings, frame_period_us=sensors.frame_period_us
+        )
+    except OSError as exc:
+        print(
+            f"f16-plant run: --port {args.port}: cannot bind udp:{args.host}:{args.port}: "
+            f"{exc.strerror or exc}",
+            file=sys.stderr,
+        )
+        return 2
+    if stop.requested():
+        server.close()
+        print(f"f16-plant run: {stop.name} before the flight started", file=sys.stderr)
+        return 0
     host, port = server.address
     print(f"F16-PLANT READY udp:{host}:{port}", flush=True)
+    progress = sys.stderr if args.progress else None
+    timing, code = None, 0
     try:
         if args.realtime:
-            timing = server.run_realtime(progress=sys.stderr if args.progress else None)
+            timing = server.run_realtime(progress, stop.requested)
         else:
-            timing = None
-            server.run_lockstep(progress=sys.stderr if args.progress else None)
+            server.run_lockstep(progress, stop.requested)
     except StallError as exc:
         print(f"f16-plant run: {exc}", file=sys.stderr)
-        return 3
-    except KeyboardInterrupt:
-        timing = None
+        code = 3
     finally:
         report = server.report()
         server.close()
     if timing is not None:
         report["loop_timing"] = timing
     if args.report:
-        Path(args.report).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.report).write_text(json.dumps(report, indent=1))
-    return 0
+        _write_report(Path(args.report), report)
+    if stop.requested() and code == 0:
+        print(
+            f"f16-plant run: {stop.name}: stopped at t = {report['end_time_us'] * 1e-6:.3f} s "
+            f"simulated, {report['frames']} frames sent; report written",
+            file=sys.stderr,
+        )
+    return code
+
+
+def _port(text: str) -> int:
+    """A UDP port number, 0 (any free) to 65535."""
+    if not text.isdigit() or int(text) > 65535:
+        raise argparse.ArgumentTypeError(f"must be a port in [0, 65535], got {text!r}")
+    return int(text)
 
 
 def _host_port(text: str) -> tuple[str, int]:
     host, sep, port = text.rpartition(":")
-    if not sep or not port.isdigit():
+    if not sep or not port.isdigit() or int(port) > 65535:
         raise argparse.ArgumentTypeError(f"expected HOST:PORT, got {text!r}")
     return host or "127.0.0.1", int(port)
 
@@ -216,7 +271,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="override a plant config key (sensors.KEY for the sensor config)",
     )
     p_run.add_argument("--host", default="127.0.0.1", help="address to bind (loopback)")
-    p_run.add_argument("--port", type=int, default=4560, help="UDP port (4560; 0 = any free)")
+    p_run.add_argument("--port", type=_port, default=4560, help="UDP port (4560; 0 = any free)")
     p_run.add_argument(
         "--autopilot",
         type=_host_port,
@@ -267,6 +322,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, KeyFileError) as exc:
         print(f"f16-plant: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a file it cannot write (a full disk): named in the message
+        print(f"f16-plant: {exc}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -22,7 +22,7 @@ import dataclasses
 import math
 import select
 import time
-from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -62,7 +62,10 @@ from autopilot.messages import (
 from autopilot.runtime import gcs_protocol
 from autopilot.runtime.tlog import TlogWriter
 from simlink.endpoint import LOOPBACK, MavlinkEndpoint, Peer
-from simlink.timing import LoopTiming
+from simlink.timing import DurationStats, LoopTiming
+
+#: Steps per load window (one second at 250 Hz): SYS_STATUS's load is the median of the last.
+LOAD_WINDOW_STEPS = 250
 
 
 @dataclass(frozen=True, slots=True)
@@ -95,7 +98,19 @@ class LinkSettings:
 class _Stats:
     frames: int = 0
     repeats: int = 0
-    wall_per_frame_us: list[float] = field(default_factory=list)
+    #: wall time of each step, us (bounded memory however long the run)
+    step_wall: DurationStats = field(default_factory=DurationStats)
+    #: the steps of the load window being filled, and of the last full one
+    recent_step: DurationStats = field(default_factory=DurationStats)
+    last_window: DurationStats | None = None
+
+    def record_step(self, step_us: float) -> None:
+        """Count one step of ``step_us`` (wall, us) in the run's and the window's stats."""
+        self.frames += 1
+        self.step_wall.record(step_us)
+        self.recent_step.record(step_us)
+        if self.recent_step.count >= LOAD_WINDOW_STEPS:
+            self.last_window, self.recent_step = self.recent_step, DurationStats()
 
 
 class FlightComputer:
@@ -146,7 +161,6 @@ class FlightComputer:
         self.last_out: FlightOutput | None = None  #: the step of ``stepped_us``
         self.assembler = FrameAssembler(self.limits_rad)
         self.stats = _Stats()
-        self.recent_step_us: deque[float] = deque(maxlen=250)  #: the last second's steps
         self.timing = LoopTiming(int(round(law.dt_s * 1e6)))
         self.last_frame_wall: float | None = None
         self.last_gcs_wall: float | None = None
@@ -193,11 +207,7 @@ class FlightComputer:
         if self.trim_alpha_rad is None and self.state.controller is not None:
             self.trim_alpha_rad = out.estimate.alpha_rad
         reply = codec.encode_surface_command(out.command, self.limits_rad)
-        step_us = (time.perf_counter() - wall0) * 1e6
-        self.recent_step_us.append(step_us)
-        if len(self.stats.wall_per_frame_us) < 1_000_000:  # about an hour at 250 Hz
-            self.stats.wall_per_frame_us.append(step_us)
-        self.stats.frames += 1
+        self.stats.record_step((time.perf_counter() - wall0) * 1e6)
         self.answer, self.last_out, self.stepped_us = reply, out, time_us
         self._send_plant(reply, time_us)
         if self.flight_log is not None:
@@ -311,11 +321,18 @@ class FlightComputer:
             )
         )
 
-    def run(self) -> dict[str, Any]:
-        """Serve until stopped (KeyboardInterrupt/SIGTERM) or ``max_runtime_s``; return stats."""
+    def run(self, stop: Callable[[], bool] = lambda: False) -> dict[str, Any]:
+        """Serve until ``stop()`` is true or ``max_runtime_s`` has passed; return the report.
+
+        Parameters
+        ----------
+        stop : callable
+            Asked once per loop turn (at most 20 ms apart); a signal handler sets what it
+            reads, so a signal never interrupts a step (or a compiled kernel) halfway.
+        """
         self.plant.send(codec.encode_heartbeat())
         try:
-            while not self._expired():
+            while not stop() and not self._expired():
                 select.select([self.plant, self.gcs], [], [], 0.02)
                 self._drain()
                 self._housekeeping()
@@ -329,10 +346,10 @@ class FlightComputer:
 
     def load_frac(self) -> float:
         """Share of the control period the last second's steps took (median)."""
-        recent = list(self.recent_step_us)
-        if not recent:
+        window = self.stats.last_window or self.stats.recent_step
+        if window.count == 0:
             return 0.0
-        return sorted(recent)[len(recent) // 2] / self.timing.period_us
+        return window.quantile(0.5) / self.timing.period_us
 
     def _announce_timing(self) -> None:
         """Real time: every 10 s, the loop's timing as an informational STATUSTEXT."""
@@ -344,15 +361,11 @@ class FlightComputer:
 
     def report(self) -> dict[str, Any]:
         """Counters and timing of the run, for the run folder."""
-        per = sorted(self.stats.wall_per_frame_us) or [0.0]
+        step = self.stats.step_wall
         out: dict[str, Any] = {
             "frames": self.stats.frames,
             "repeated_frames": self.stats.repeats,
-            "step_us": {
-                "p50": per[len(per) // 2],
-                "p99": per[int(0.99 * (len(per) - 1))],
-                "max": per[-1],
-            },
+            "step_us": {"p50": step.quantile(0.5), "p99": step.quantile(0.99), "max": step.max_us},
             "plant_link": self.plant.report(),
             "gcs_link": self.gcs.report(),
             "estimator_rejections": dataclasses.asdict(self.state.estimator.rejections),

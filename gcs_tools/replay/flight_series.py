@@ -71,44 +71,87 @@ def _truth_row(msg: object) -> list[float]:
     ]
 
 
-def _read_plant_link(path: Path, report: ReadReport) -> tuple[dict, dict, dict]:
-    truth, surfaces, commands = {}, {}, {}
+_STATUS_FIELDS = ("target_rad", "y_c_rad", "e1_rad", "s", "m1_hat", "m2_hat", "u1_rad", "u2_rad")
+
+
+class _Rows:
+    """Stamped rows of one message kind in growing numpy arrays (no Python list per row)."""
+
+    def __init__(self, width: int, dtype: type = float) -> None:
+        self.time_us = np.empty(4096, dtype=np.int64)
+        self.values = np.empty((4096, width), dtype=dtype)
+        self.n = 0
+
+    def add(self, time_us: int, row: object) -> None:
+        if self.n == len(self.time_us):  # double: amortised O(1), at most twice the rows
+            self.time_us = np.resize(self.time_us, 2 * self.n)
+            self.values = np.resize(self.values, (2 * self.n, self.values.shape[1]))
+        self.time_us[self.n] = time_us
+        self.values[self.n] = row
+        self.n += 1
+
+    def latest(self) -> tuple[np.ndarray, np.ndarray]:
+        """Sorted distinct stamps and, for each, the row recorded last (as a dict would)."""
+        backwards = self.time_us[: self.n][::-1]
+        times, first_backwards = np.unique(backwards, return_index=True)
+        return times, self.values[self.n - 1 - first_backwards]
+
+
+def _pick(times: np.ndarray, rows: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """The rows of ``times`` (every one present in ``rows``)."""
+    have, values = rows
+    return values[np.searchsorted(have, times)]
+
+
+def _pick_or_nan(times: np.ndarray, rows: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """The rows of ``times``, NaN where a stamp has none."""
+    have, values = rows
+    out = np.full((len(times), values.shape[1]), math.nan)
+    present = np.isin(times, have)
+    out[present] = values[np.searchsorted(have, times[present])]
+    return out
+
+
+def _read_plant_link(path: Path, report: ReadReport) -> tuple[_Rows, _Rows, _Rows]:
+    truth, surfaces, commands = _Rows(10), _Rows(3), _Rows(3)
     for _, msg in read_tlog(path, codec.load_dialect(), report):
         kind = msg.get_type()
         if kind == "HIL_STATE_QUATERNION":
-            truth[int(msg.time_usec)] = _truth_row(msg)
+            truth.add(int(msg.time_usec), _truth_row(msg))
         elif kind == "ACTUATOR_OUTPUT_STATUS":
-            surfaces[int(msg.time_usec)] = codec.decode_actuator_positions(msg, SURFACE_LIMITS_RAD)[
-                0
-            ]
+            surfaces.add(
+                int(msg.time_usec), codec.decode_actuator_positions(msg, SURFACE_LIMITS_RAD)[0]
+            )
         elif kind == "HIL_ACTUATOR_CONTROLS":
             t, cmd = plant_codec.decode_actuator_controls(msg, SURFACE_LIMITS_RAD)
-            commands[t] = (cmd.elevator_rad, cmd.aileron_rad, cmd.rudder_rad)
+            commands.add(t, (cmd.elevator_rad, cmd.aileron_rad, cmd.rudder_rad))
     return truth, surfaces, commands
 
 
-def _read_flight(path: Path, report: ReadReport) -> tuple[dict, dict, dict]:
-    attitude, flow, status = {}, {}, {}
+def _read_flight(path: Path, report: ReadReport) -> tuple[_Rows, _Rows, _Rows, _Rows]:
+    attitude, flow = _Rows(6), _Rows(2)
+    status, mode = _Rows(3 * len(_STATUS_FIELDS)), _Rows(1, np.int64)
     for stamp, msg in read_tlog(path, codec.load_dialect(), report):
         kind = msg.get_type()
         if kind == "ATTITUDE":
-            attitude[stamp] = (
-                msg.roll,
-                msg.pitch,
-                msg.yaw,
-                msg.rollspeed,
-                msg.pitchspeed,
-                msg.yawspeed,
+            attitude.add(
+                stamp,
+                (msg.roll, msg.pitch, msg.yaw, msg.rollspeed, msg.pitchspeed, msg.yawspeed),
             )
         elif kind == "AOA_SSA":
-            flow[stamp] = (math.radians(msg.AOA), math.radians(msg.SSA))
+            flow.add(stamp, (math.radians(msg.AOA), math.radians(msg.SSA)))
         elif kind == "F16_CONTROLLER_STATUS":
-            status[stamp] = codec.decode_controller_status(msg)
-    return attitude, flow, status
+            st = codec.decode_controller_status(msg)
+            status.add(stamp, np.concatenate([getattr(st, k) for k in _STATUS_FIELDS]))
+            mode.add(stamp, st.mode)
+    return attitude, flow, status, mode
 
 
 def load_flight_series(run_dir: Path | str) -> FlightSeries:
     """Read a run folder's ``plant_link.tlog`` and ``flight.tlog`` into time series.
+
+    The logs are read record by record into numpy arrays (memory about the size of the
+    series, however long the run).
 
     Raises
     ------
@@ -122,25 +165,25 @@ def load_flight_series(run_dir: Path | str) -> FlightSeries:
     for rep in reports:
         if not rep.path.exists():
             raise FileNotFoundError(f"{rep.path}: no such log in the run folder")
-    truth, surfaces, commands = _read_plant_link(reports[0].path, reports[0])
-    attitude, flow, status = _read_flight(reports[1].path, reports[1])
-    times = sorted(set(status) & set(truth) & set(commands) & set(surfaces))
-    if not times:
+    plant = [rows.latest() for rows in _read_plant_link(reports[0].path, reports[0])]
+    attitude, flow, status, mode = (r.latest() for r in _read_flight(reports[1].path, reports[1]))
+    truth, surfaces, commands = plant
+    times = status[0]
+    for rows in (truth, commands, surfaces):
+        times = np.intersect1d(times, rows[0], assume_unique=True)
+    if not len(times):
         raise ValueError(f"{run_dir}: the logs share no control step")
-    st = [status[t] for t in times]
-    est = [(*flow.get(t, (math.nan,) * 2), *attitude.get(t, (math.nan,) * 6)) for t in times]
+    st = _pick(times, status)
+    fields = {k: np.ascontiguousarray(st[:, 3 * i : 3 * i + 3]) for i, k in enumerate(_STATUS_FIELDS)}
     return FlightSeries(
-        time_s=np.array(times) * 1e-6,
-        truth=np.array([truth[t] for t in times]),
-        estimate=np.array(est, dtype=float),
-        target_rad=np.array([s.target_rad for s in st]),
-        y_c_rad=np.array([s.y_c_rad for s in st]),
-        command_rad=np.array([commands[t] for t in times]),
-        surface_rad=np.array([surfaces[t] for t in times]),
-        status={
-            k: np.array([getattr(s, k) for s in st])
-            for k in ("e1_rad", "s", "m1_hat", "m2_hat", "u1_rad", "u2_rad")
-        },
-        mode=np.array([s.mode for s in st]),
+        time_s=times * 1e-6,
+        truth=_pick(times, truth),
+        estimate=np.concatenate([_pick_or_nan(times, flow), _pick_or_nan(times, attitude)], 1),
+        target_rad=fields["target_rad"],
+        y_c_rad=fields["y_c_rad"],
+        command_rad=_pick(times, commands),
+        surface_rad=_pick(times, surfaces),
+        status={k: fields[k] for k in _STATUS_FIELDS[2:]},
+        mode=_pick(times, mode)[:, 0],
         reports=reports,
     )

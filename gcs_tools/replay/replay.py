@@ -71,12 +71,54 @@ def _f32(value: float) -> float:
     return struct.unpack("<f", struct.pack("<f", value))[0]
 
 
+class RunInfoError(ValueError):
+    """A run folder's ``run.json`` is not JSON or lacks what replay needs (one line)."""
+
+
+def read_run_info(run_dir: Path) -> dict[str, Any]:
+    """A run folder's ``run.json``, checked to be a JSON object.
+
+    Parameters
+    ----------
+    run_dir : Path
+        The run folder.
+
+    Returns
+    -------
+    dict
+        Its contents.
+
+    Raises
+    ------
+    RunInfoError
+        ``<folder>/run.json: not valid JSON (...)`` or ``... must be a JSON object``.
+    """
+    path = run_dir / "run.json"
+    try:
+        info = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise RunInfoError(f"{path}: not valid JSON ({exc})") from exc
+    except UnicodeDecodeError as exc:
+        raise RunInfoError(f"{path}: not text ({exc.reason})") from exc
+    if not isinstance(info, dict):
+        raise RunInfoError(f"{path}: must be a JSON object, got {type(info).__name__}")
+    return info
+
+
 def _run_config(run_dir: Path, overrides: dict[str, Any] | None) -> tuple[Any, str]:
-    run = json.loads((run_dir / "run.json").read_text())
-    sets = dict(run.get("autopilot_overrides", {}))
+    run = read_run_info(run_dir)
+    path = run_dir / "run.json"
+    controller = run.get("controller")
+    if not isinstance(controller, str):
+        why = "is missing" if controller is None else f"must be a string, got {controller!r}"
+        raise RunInfoError(f"{path}: 'controller' {why} (the controller the run flew)")
+    recorded = run.get("autopilot_overrides", {})
+    if not isinstance(recorded, dict):
+        raise RunInfoError(f"{path}: 'autopilot_overrides' must be an object, got {recorded!r}")
+    sets = dict(recorded)
     sets.update(overrides or {})
     config = load_autopilot_config(run_dir / "configs" / "autopilot.toml", sets)
-    return config, run["controller"]
+    return config, controller
 
 
 class _Vehicle:

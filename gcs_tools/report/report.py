@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from gcs_tools.replay.flight_series import load_flight_series
+from gcs_tools.replay.replay import read_run_info
 from gcs_tools.report import figures, rerun_log, tables
 
 ROLE_BASELINE_NOMINAL = "baseline_nominal"  #: baseline without uncertainties (no figure)
@@ -95,7 +96,14 @@ def _describe(run_dirs: Sequence[Path]) -> list[ReportRun]:
         info_path = run_dir / "run.json"
         if not info_path.exists():
             raise FileNotFoundError(f"{info_path}: no run.json in the run folder")
-        roles.append(run_role(json.loads(info_path.read_text())))
+        info = read_run_info(run_dir)
+        try:
+            roles.append(run_role(info))
+        except ValueError as exc:
+            got = info.get("controller")
+            raise ValueError(
+                f"{info_path}: 'controller' must be tsmc, baseline or backstepping, got {got!r}"
+            ) from exc
         seen[run_dir.name] += 1
         names.append(
             run_dir.name if seen[run_dir.name] == 1 else f"{run_dir.name}-{seen[run_dir.name]}"

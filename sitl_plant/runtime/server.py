@@ -20,12 +20,14 @@ from __future__ import annotations
 import math
 import select
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, TextIO
 
 import numpy as np
 
 from simlink.endpoint import LOOPBACK, MavlinkEndpoint, Peer
+from simlink.timing import DurationStats
 from sitl_plant.mavlink import codec
 from sitl_plant.messages import ActuatorCommand, InvalidCommandError, SensorFrame, SensorTruth
 from sitl_plant.runtime.clock import WallClock
@@ -68,8 +70,12 @@ class ServerStats:
         default_factory=lambda: dict.fromkeys(codec.CONTROL_NAMES, 0)
     )  #: refused commands by the first control out of range
     stale_commands: int = 0  #: real time: periods flown without a new command
-    latency_us: list[float] = field(default_factory=list)  #: frame sent -> its answer, us
+    latency: DurationStats = field(default_factory=DurationStats)  #: frame sent -> answer, us
     flight_started_wall: float | None = None  #: perf_counter when the first frame went out
+
+
+def _never() -> bool:
+    return False
 
 
 class PlantServer:
@@ -120,6 +126,7 @@ class PlantServer:
         self.stats = ServerStats()
         self._next_heartbeat = 0.0
         self._sent_wall = 0.0
+        self._stop: Callable[[], bool] = _never  #: asked in every wait of a run
 
     @property
     def address(self) -> tuple[str, int]:
@@ -200,9 +207,9 @@ class PlantServer:
         return d is not None and self.frame.aircraft.time_us >= int(round(d * 1e6))
 
     def wait_for_autopilot(self) -> None:
-        """Block until the autopilot's first valid message arrives (or time out)."""
+        """Block until the autopilot's first valid message arrives (or time out, or stop)."""
         deadline = time.monotonic() + self.settings.connect_timeout_s
-        while not self.link.has_peer:
+        while not self.link.has_peer and not self._stop():
             if time.monotonic() > deadline:
                 raise StallError(
                     f"no autopilot heard on udp:{self.address[0]}:"
@@ -211,22 +218,32 @@ class PlantServer:
             select.select([self.link], [], [], 0.1)
             self.link.receive()
 
-    def run_lockstep(self, progress: TextIO | None = None) -> None:
-        """Exchange frames and commands until ``duration_s`` (or forever)."""
+    def run_lockstep(
+        self, progress: TextIO | None = None, stop: Callable[[], bool] | None = None
+    ) -> None:
+        """Exchange frames and commands until ``duration_s`` (or forever, or ``stop()``).
+
+        ``stop`` is asked in every wait (a signal handler sets what it reads, so a signal
+        never interrupts a frame, or a compiled kernel, halfway); a frame sent but not
+        answered when it turns true is not flown.
+        """
+        self._stop = stop or _never
         self.wait_for_autopilot()
         self.stats.flight_started_wall = time.perf_counter()
-        while not self._done():
+        while not self._done() and not self._stop():
             self._send_frame()
-            self._await_answer(self.frame.aircraft.time_us)
+            if not self._await_answer(self.frame.aircraft.time_us):
+                break
             self._advance()
             self._heartbeat()
             if progress is not None and self.stats.frames % 2500 == 0:
                 print(f"plant t = {self.frame.aircraft.time_s:7.2f} s", file=progress, flush=True)
 
-    def _await_answer(self, time_us: int) -> None:
+    def _await_answer(self, time_us: int) -> bool:
+        """Wait for the answer to the frame of ``time_us``; False if told to stop first."""
         waited_from = time.monotonic()
         resend_at = waited_from + self.settings.resend_timeout_s
-        while True:
+        while not self._stop():
             now = time.monotonic()
             if now - waited_from > self.settings.watchdog_s:
                 raise StallError(
@@ -242,15 +259,22 @@ class PlantServer:
             for msg in self.link.receive():
                 if msg.get_type() == "HIL_ACTUATOR_CONTROLS" and int(msg.time_usec) == time_us:
                     if self._take_command(msg)[1]:
-                        self.stats.latency_us.append((time.perf_counter() - self._sent_wall) * 1e6)
-                        return
+                        self.stats.latency.record((time.perf_counter() - self._sent_wall) * 1e6)
+                        return True
+        return False
 
-    def run_realtime(self, progress: TextIO | None = None) -> dict[str, float]:
-        """One frame per period on absolute deadlines; return the loop-timing summary."""
+    def run_realtime(
+        self, progress: TextIO | None = None, stop: Callable[[], bool] | None = None
+    ) -> dict[str, float]:
+        """One frame per period on absolute deadlines until ``duration_s`` or ``stop()``.
+
+        Returns the loop-timing summary.
+        """
+        self._stop = stop or _never
         self.wait_for_autopilot()
         self.stats.flight_started_wall = time.perf_counter()
         clock = WallClock(self.period_us)
-        while not self._done():
+        while not self._done() and not self._stop():
             self._send_frame()
             answered = False
             # Wait for the answer until shortly before the deadline (its arrival time is
@@ -279,12 +303,12 @@ class PlantServer:
                 t, taken = self._take_command(msg)
                 if taken and t == self.frame.aircraft.time_us and not answered:
                     answered = True
-                    self.stats.latency_us.append((time.perf_counter() - self._sent_wall) * 1e6)
+                    self.stats.latency.record((time.perf_counter() - self._sent_wall) * 1e6)
         return answered
 
     def report(self) -> dict[str, Any]:
         """Counters and the sensor-to-actuator latency, for the run folder."""
-        lat = sorted(self.stats.latency_us) or [math.nan]
+        lat = self.stats.latency
         started = self.stats.flight_started_wall
         flight_wall_s = time.perf_counter() - started if started is not None else math.nan
         return {
@@ -293,10 +317,10 @@ class PlantServer:
             "invalid_commands": self.stats.invalid_commands,
             "refused_controls": dict(self.stats.refused_controls),
             "stale_commands": self.stats.stale_commands,
-            "latency_us": {
-                "p50": lat[len(lat) // 2],
-                "p99": lat[int(0.99 * (len(lat) - 1))],
-                "max": lat[-1],
+            "latency_us": {  # NaN when no answer came
+                "p50": lat.quantile(0.5) if lat.count else math.nan,
+                "p99": lat.quantile(0.99) if lat.count else math.nan,
+                "max": lat.max_us if lat.count else math.nan,
             },
             "link": self.link.report(),
             "end_time_us": self.frame.aircraft.time_us,
