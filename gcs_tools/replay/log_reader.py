@@ -12,6 +12,8 @@ asked to go on.
 
 from __future__ import annotations
 
+import contextlib
+import mmap
 import struct
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -24,6 +26,9 @@ _V2_MAGIC, _V1_MAGIC = 0xFD, 0xFE
 #: A resynchronised record's stamp must lie this close to the last good one, us: a random
 #: byte pattern that happens to pass the frame checksum is refused by its stamp.
 _RESYNC_BACK_US, _RESYNC_AHEAD_US = 10_000_000, 3_600_000_000
+#: Pages read are handed back to the system every this many bytes (a long log is mapped,
+#: never held in memory whole).
+_RELEASE_BYTES = 8 << 20
 
 
 @dataclass(slots=True)
@@ -135,7 +140,42 @@ def read_tlog(
     """
     path = Path(path)
     rep = report if report is not None else ReadReport(path)
-    buf = path.read_bytes()
+    with _mapped(path) as buf:
+        yield from _records(buf, dialect, rep)
+
+
+@contextlib.contextmanager
+def _mapped(path: Path) -> Iterator[bytes | mmap.mmap]:
+    """The file's bytes, memory-mapped (read-only) when it can be: not copied into memory."""
+    with path.open("rb") as fh:
+        try:
+            buf: mmap.mmap | None = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
+        except (OSError, ValueError):  # empty, or not a regular file
+            buf = None
+        if buf is None:
+            yield fh.read()
+            return
+        try:
+            yield buf
+        finally:
+            buf.close()
+
+
+def _release(buf: bytes | mmap.mmap, done: int, released: int) -> int:
+    """Drop the mapped pages before ``done`` from our memory (they stay in the page cache)."""
+    if not isinstance(buf, mmap.mmap) or not hasattr(mmap, "MADV_DONTNEED"):
+        return released
+    upto = done - done % mmap.PAGESIZE
+    if upto - released >= _RELEASE_BYTES:
+        buf.madvise(mmap.MADV_DONTNEED, released, upto - released)
+        return upto
+    return released
+
+
+def _records(
+    buf: bytes | mmap.mmap, dialect: ModuleType, rep: ReadReport
+) -> Iterator[tuple[int, Any]]:
+    released = 0
     parser = _new_parser(dialect)
     offset = 0
     last_stamp: int | None = None
@@ -155,6 +195,7 @@ def read_tlog(
                 yield stamp, msg
             last_stamp = stamp
             offset = end
+            released = _release(buf, offset, released)
             continue
         nxt = _resync(buf, offset, last_stamp, dialect)
         if nxt is None:
