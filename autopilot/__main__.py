@@ -62,7 +62,10 @@ class _StopSignal:
 
 def _bind_error(args: argparse.Namespace, exc: OSError) -> str:
     """Which of our two ports could not be bound, and why (one line)."""
-    for flag, port in (("--gcs-port", args.gcs_port), ("--plant-local-port", args.plant_local_port)):
+    for flag, port in (
+        ("--gcs-port", args.gcs_port),
+        ("--plant-local-port", args.plant_local_port),
+    ):
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
             try:
                 probe.bind((args.host, port))

@@ -114,7 +114,9 @@ def _segments(top: Table, duration_s: float) -> tuple[Segment, ...]:
                 f"must be < {show_value(duration_s)} s (duration_s: a segment starting at or "
                 f"after the end is never flown), got {show_value(start_s)}",
             )
-        angles = [_angle(seg, key, lim) for key, lim in zip(_TARGET_KEYS, ENVELOPE_DEG)]
+        angles = [
+            _angle(seg, key, lim) for key, lim in zip(_TARGET_KEYS, ENVELOPE_DEG, strict=True)
+        ]
         segments.append(Segment(start_s, *angles))
         seg.finish()
     return tuple(segments)
@@ -141,10 +143,12 @@ def check_envelope(
     """
     for i, seg in enumerate(scenario.segments):
         values = (seg.alpha_rad, seg.beta_rad, seg.phi_rad)
-        for key, value, limit in zip(_TARGET_KEYS, values, envelope_rad):
+        for key, value, limit in zip(_TARGET_KEYS, values, envelope_rad, strict=True):
             # 1e-9 rad: the limit in deg and back, not a looser bound
             if value is not None and abs(value) > limit + 1e-9:
-                why = _outside(round(math.degrees(limit), 9), round(math.degrees(value), 9), envelope)
+                why = _outside(
+                    round(math.degrees(limit), 9), round(math.degrees(value), 9), envelope
+                )
                 raise ConfigError(f"{scenario.source}: 'segment[{i}].{key}' {why}")
 
 

@@ -281,9 +281,7 @@ def _make_run_folder(out: Path) -> None:
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise ValueError(
-            f"--out {out}: cannot make the run folder: {exc.strerror or exc}"
-        ) from exc
+        raise ValueError(f"--out {out}: cannot make the run folder: {exc.strerror or exc}") from exc
 
 
 def envelope_exit_s(series: FlightSeries) -> float | None:

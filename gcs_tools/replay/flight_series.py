@@ -174,7 +174,9 @@ def load_flight_series(run_dir: Path | str) -> FlightSeries:
     if not len(times):
         raise ValueError(f"{run_dir}: the logs share no control step")
     st = _pick(times, status)
-    fields = {k: np.ascontiguousarray(st[:, 3 * i : 3 * i + 3]) for i, k in enumerate(_STATUS_FIELDS)}
+    fields = {
+        k: np.ascontiguousarray(st[:, 3 * i : 3 * i + 3]) for i, k in enumerate(_STATUS_FIELDS)
+    }
     return FlightSeries(
         time_s=times * 1e-6,
         truth=_pick(times, truth),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import socket
 import threading
@@ -343,10 +344,15 @@ def test_schedule_time_base_shifts_every_target():
 
 
 def test_upload_stops_at_a_refused_target(vehicle_factory, dialect):
+    # GIVEN a schedule whose second target (alpha 40 deg) the vehicle refuses; the scenario
+    # loader would refuse it too, so it is built past the loader
+    segments = list(_scenario().segments)
+    segments[1] = dataclasses.replace(segments[1], alpha_rad=math.radians(40.0))
+    scenario = dataclasses.replace(_scenario(), segments=tuple(segments))
     vehicle = vehicle_factory()
     with _link(vehicle, dialect) as link:
         with pytest.raises(commands.CommandRefusedError, match="DENIED"):
-            commands.upload_schedule(link, _scenario(alpha_1=40.0), 0.05, timeout_s=WAIT_S)
+            commands.upload_schedule(link, scenario, 0.05, timeout_s=WAIT_S)
     assert len(vehicle.handled_commands) == 2
 
 

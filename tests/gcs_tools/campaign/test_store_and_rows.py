@@ -51,10 +51,11 @@ def test_the_store_resumes_from_a_partial_folder_without_duplicates(tmp_path, sp
 
 
 def test_the_adapter_flies_what_offline_flies(tmp_path, spec_file):
-    # GIVEN a 2 s copy of the paper scenario
+    # GIVEN a 2 s copy of the paper scenario (its last step moved inside the 2 s)
     scenario = Path(__file__).resolve().parents[3] / "configs" / "scenarios" / "paper.toml"
     short = tmp_path / "short.toml"
-    short.write_text(scenario.read_text().replace("duration_s = 20.0", "duration_s = 2.0"))
+    text = scenario.read_text().replace("duration_s = 20.0", "duration_s = 2.0")
+    short.write_text(text.replace("start_s = 10.0", "start_s = 1.5"))
     out = tmp_path / "offline.json"
     # WHEN f16-sitl offline and the campaign adapter fly it
     rc = sitl_main(
