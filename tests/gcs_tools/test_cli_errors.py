@@ -254,3 +254,251 @@ def test_replay_and_report_of_a_folder_without_run_json(tmp_path, capsys, comman
     assert _one_line(capsys.readouterr().err) == (
         f"f16-gcs: {tmp_path}: no run.json (not a run folder)"
     )
+
+
+# ---------------------------------------------------------- 7: scenario values refused
+PAPER = REPO_ROOT / "configs" / "scenarios" / "paper.toml"
+
+BAD_SCENARIOS = {
+    # id: (text replaced, replacement, the key named)
+    "start-nan": ("start_s = 10.0", "start_s = nan", "segment[2].start_s"),
+    "start-after-end": ("start_s = 10.0", "start_s = 25.0", "segment[2].start_s"),
+    "start-at-end": ("start_s = 10.0", "start_s = 20.0", "segment[2].start_s"),
+    "altitude-below-ground": ("altitude_m = 4000.0", "altitude_m = -50000.0", "trim.altitude_m"),
+    "alpha-30": ("alpha_deg = 10.0", "alpha_deg = 30.0", "segment[1].alpha_deg"),
+    "alpha-1e300": ("alpha_deg = 10.0", "alpha_deg = 1e300", "segment[1].alpha_deg"),
+    "beta-11": ("beta_deg = 0.0\nphi_deg = 50.0", "beta_deg = 11.0\nphi_deg = 50.0", "beta_deg"),
+    "phi-81": ("phi_deg = 50.0", "phi_deg = 81.0", "segment[1].phi_deg"),
+    "duration-inf": ("duration_s = 20.0", "duration_s = inf", "duration_s"),
+}
+
+
+@pytest.mark.parametrize("mode", ["run", "offline"])
+@pytest.mark.parametrize(("old", "new", "key"), BAD_SCENARIOS.values(), ids=BAD_SCENARIOS.keys())
+def test_a_scenario_value_out_of_range_is_one_line_naming_the_key(
+    tmp_path, capsys, no_processes, mode, old, new, key
+):
+    # GIVEN the paper scenario with one value the flight cannot take
+    text = PAPER.read_text()
+    assert old in text
+    scenario, out = tmp_path / "bad.toml", tmp_path / "out"
+    scenario.write_text(text.replace(old, new, 1))
+    # WHEN f16-sitl flies it
+    argv = [mode, "--scenario", str(scenario), "--quiet"]
+    code = sitl_main(argv + (["--out", str(out)] if mode == "run" else []))
+    # THEN exit 2 and one line naming the file and the key; no run folder
+    line = _one_line(capsys.readouterr().err)
+    assert code == 2
+    assert line.startswith(f"f16-sitl: {scenario}: '") and key in line, line
+    assert not out.exists()
+
+
+def test_a_target_outside_the_envelope_says_the_envelope():
+    from gcs_tools.scenario import ENVELOPE_DEG
+    from simlink.config import ConfigError
+
+    data = PAPER.read_text().replace("phi_deg = 50.0", "phi_deg = -80.5", 1)
+    path = REPO_ROOT / "x.toml"
+    import tomllib
+
+    from gcs_tools.scenario import parse_scenario
+
+    with pytest.raises(ConfigError) as exc:
+        parse_scenario(tomllib.loads(data), str(path))
+    assert str(exc.value) == (
+        f"{path}: 'segment[1].phi_deg' must be in [-80, 80] deg (the flight computer's "
+        "envelope, [envelope] of configs/autopilot.toml), got -80.5"
+    )
+    assert ENVELOPE_DEG == (25.0, 10.0, 80.0)
+
+
+def test_the_scenario_envelope_is_the_shipped_autopilots():
+    import math
+
+    from autopilot.config import load_autopilot_config
+    from gcs_tools.scenario import ENVELOPE_DEG
+
+    shipped = load_autopilot_config(None).envelope_rad
+    assert tuple(round(math.degrees(v), 9) for v in shipped) == ENVELOPE_DEG
+
+
+def test_a_narrower_envelope_by_set_is_checked_before_anything_starts(
+    tmp_path, capsys, no_processes
+):
+    # GIVEN the paper scenario (alpha 10 deg at 1 s) and an envelope of 8 deg by --set
+    out = tmp_path / "out"
+    code = sitl_main(["run", "--set", "envelope.alpha_max_deg=8.0", "--out", str(out), "--quiet"])
+    # THEN exit 2, one line naming the target's key and where the envelope came from
+    line = _one_line(capsys.readouterr().err)
+    assert code == 2 and "'segment[1].alpha_deg' must be in [-8, 8] deg" in line
+    assert "with --set" in line and line.endswith("got 10")
+    assert not out.exists()
+
+
+# ------------------------------------------------------------- 8: arguments and files
+@pytest.fixture
+def a_file(tmp_path) -> Path:
+    path = tmp_path / "a-file"
+    path.write_text("x")
+    return path
+
+
+@pytest.mark.parametrize("where", ["under-a-file", "in-proc"])
+def test_an_out_that_cannot_be_made_is_one_line_naming_out(
+    tmp_path, capsys, no_processes, a_file, where
+):
+    # GIVEN an --out below a regular file, or in /proc
+    out = a_file / "run" if where == "under-a-file" else Path("/proc/f16-sitl-test/run")
+    # WHEN f16-sitl run is asked to fly into it
+    code = sitl_main(["run", "--out", str(out), "--quiet"])
+    # THEN exit 2, one line naming --out; nothing was made
+    line = _one_line(capsys.readouterr().err)
+    assert code == 2 and line.startswith(f"f16-sitl: --out {out}: cannot make the run folder")
+    assert not out.exists() and a_file.read_text() == "x"
+
+
+def test_json_on_a_full_device_is_one_line_naming_json_offline(capsys):
+    # WHEN offline's metrics are written with --json onto a full device
+    scenario = REPO_ROOT / "tests" / "data" / "regression_scenario.toml"
+    code = sitl_main(["offline", "--scenario", str(scenario), "--quiet", "--json", "/dev/full"])
+    # THEN exit 2 and one line naming --json and the reason
+    assert code == 2
+    assert _one_line(capsys.readouterr().err) == (
+        "f16-sitl: --json /dev/full: cannot write: No space left on device"
+    )
+
+
+def test_json_on_a_full_device_after_a_run_keeps_the_run_folder(tmp_path, capsys, monkeypatch):
+    # GIVEN a run that flies (its processes replaced) and --json onto a full device
+    _fake_sitl(monkeypatch, {"diverged": False, "sim_s": 20.0})
+    out = tmp_path / "run"
+    code = sitl_main(["run", "--out", str(out), "--quiet", "--json", "/dev/full"])
+    # THEN exit 2, one line naming --json; the run folder keeps its metrics (nothing lost)
+    assert code == 2
+    assert _one_line(capsys.readouterr().err).startswith("f16-sitl: --json /dev/full: ")
+    assert json.loads((out / "metrics.json").read_text())["sim_s"] == 20.0
+
+
+@pytest.fixture
+def busy_port():
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        sock.bind(("127.0.0.1", 0))
+        yield sock.getsockname()[1]
+
+
+def test_plant_on_a_port_in_use_is_one_line_naming_port(capsys, busy_port):
+    # WHEN f16-plant run is asked to bind a UDP port another socket holds
+    code = plant_main(["run", "--port", str(busy_port), "--duration-s", "1"])
+    # THEN exit 2 and one line naming --port and the reason
+    assert code == 2
+    line = _one_line(capsys.readouterr().err)
+    assert line == (
+        f"f16-plant run: --port {busy_port}: cannot bind udp:127.0.0.1:{busy_port}: "
+        "Address already in use"
+    )
+
+
+@pytest.mark.parametrize("flag", ["--gcs-port", "--plant-local-port"])
+def test_autopilot_on_a_port_in_use_is_one_line_naming_it(capsys, busy_port, flag, monkeypatch):
+    import autopilot.__main__ as fc_main
+
+    # GIVEN the kernels' warm-up skipped (it has its own tests); a port in use
+    monkeypatch.setattr(fc_main, "warm_up_kernels", lambda *a: None)
+    other = "--plant-local-port" if flag == "--gcs-port" else "--gcs-port"
+    # WHEN f16-autopilot run is asked to bind it
+    code = fc_main.main(["run", "--insecure", flag, str(busy_port), other, "0"])
+    # THEN exit 2 and one line naming the argument
+    assert code == 2
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if "WARNING: --insecure" not in ln]
+    assert _one_line("\n".join(lines)) == (
+        f"f16-autopilot: {flag} {busy_port}: cannot bind udp:127.0.0.1:{busy_port}: "
+        "Address already in use"
+    )
+
+
+@pytest.mark.parametrize(
+    ("main", "argv", "flag"),
+    [
+        (gcs_main, ["monitor", "--once", "--port", "70000"], "--port"),
+        (gcs_main, ["param", "list", "--port", "-1"], "--port"),
+        (plant_main, ["run", "--port", "65536"], "--port"),
+        (plant_main, ["run", "--autopilot", "127.0.0.1:99999"], "--autopilot"),
+    ],
+    ids=["gcs-70000", "gcs-negative", "plant-65536", "plant-autopilot-99999"],
+)
+def test_a_port_out_of_range_is_an_argument_error(capsys, main, argv, flag):
+    # WHEN a CLI is given a port no socket can have
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    # THEN argparse refuses it (exit 2) in a line naming the argument
+    assert exc.value.code == 2
+    assert f"error: argument {flag}: " in capsys.readouterr().err.splitlines()[-1]
+
+
+def test_autopilot_ports_out_of_range_are_argument_errors(capsys):
+    import autopilot.__main__ as fc_main
+
+    for argv in (["--gcs-port", "70000"], ["--plant", "127.0.0.1:70000"]):
+        with pytest.raises(SystemExit) as exc:
+            fc_main.main(["run", "--insecure", *argv])
+        assert exc.value.code == 2
+        assert f"error: argument {argv[0]}: " in capsys.readouterr().err.splitlines()[-1]
+
+
+# ----------------------------------------------------- 9: replay/report of a bad run folder
+REGRESSION_RUN = REPO_ROOT / "tests" / "data" / "regression_run"
+
+
+@pytest.fixture
+def run_copy(tmp_path) -> Path:
+    import shutil
+
+    folder = tmp_path / "run"
+    shutil.copytree(REGRESSION_RUN, folder)
+    return folder
+
+
+@pytest.mark.parametrize("command", ["replay", "report"])
+@pytest.mark.parametrize(
+    ("content", "why"),
+    [
+        ("{}", "'controller'"),
+        ('{"controller": 3}', "'controller'"),
+        ("[1, 2]", "must be a JSON object"),
+        ("{not json", "not valid JSON"),
+    ],
+    ids=["empty", "controller-a-number", "a-list", "not-json"],
+)
+def test_a_bad_run_json_is_one_line_naming_it(run_copy, capsys, command, content, why):
+    # GIVEN a run folder whose run.json lacks what replay and report need
+    (run_copy / "run.json").write_text(content)
+    # WHEN it is replayed or reported
+    code = gcs_main([command, str(run_copy)])
+    # THEN one line naming the file and what is wrong (exit 1: f16-gcs's bad input)
+    line = _one_line(capsys.readouterr().err)
+    assert code == 1
+    assert line.startswith(f"f16-gcs: {run_copy / 'run.json'}: ") and why in line, line
+    assert not (run_copy / "report").exists()
+
+
+@pytest.mark.parametrize("command", ["replay", "report"])
+def test_an_unreadable_log_is_one_line_naming_it(run_copy, capsys, command):
+    # GIVEN a run folder whose plant_link.tlog is a folder (any OSError while reading)
+    log = run_copy / "plant_link.tlog"
+    log.unlink()
+    log.mkdir()
+    # WHEN it is replayed or reported
+    code = gcs_main([command, str(run_copy)])
+    # THEN one line naming the log (exit 1), no traceback
+    line = _one_line(capsys.readouterr().err)
+    assert code == 1 and line.startswith("f16-gcs: ") and str(log) in line, line
+
+
+def test_a_report_onto_a_full_device_is_one_line(run_copy, capsys, a_file):
+    # WHEN a report is written below a regular file
+    code = gcs_main(["report", str(run_copy), "--out", str(a_file / "report")])
+    # THEN one line naming the folder it could not make (exit 1)
+    line = _one_line(capsys.readouterr().err)
+    assert code == 1 and line.startswith("f16-gcs: ") and str(a_file) in line, line
