@@ -208,7 +208,9 @@ def test_a_foreign_process_cannot_fly_the_plant(clean, tmp_path, sign_plant):
     fc_link = pair.autopilot_report()["plant_link"]
     refused = plant_link["wrong_address"]
     assert 10 < refused <= attacker.datagrams, (plant_link, attacker.datagrams)
-    assert fc_link["wrong_address"] == 1, fc_link
+    # the forged HIL_SENSOR, and the plant's liveness probes if the machine stalled the
+    # flight computer for more than a second (they come from another port)
+    assert fc_link["wrong_address"] >= 1, fc_link
     if sign_plant:
         assert plant_link["signing"]["bad_signature"] == plant_link["signing"]["unsigned"] == 0
     assert pair.plant_report()["invalid_commands"] == 0

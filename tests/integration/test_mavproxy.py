@@ -17,6 +17,7 @@ from __future__ import annotations
 import os
 import queue
 import re
+import select
 import shutil
 import subprocess
 import sys
@@ -198,7 +199,12 @@ def test_mavproxy_fetches_sets_parameters_and_commands_a_target(signed_pair, mav
     count = int(mp.expect(r"Received (\d+) parameters").group(1))
     # THEN it got the whole table, and the flight computer served its request
     assert count == len(PARAMS)
+    # (the flight computer logs each value just after sending it: wait for the record)
+    deadline = time.monotonic() + LINK_TIMEOUT_S
     requests, values = _served_param_lists(pair.run_dir / "gcs_link.tlog")
+    while values < len(PARAMS) and time.monotonic() < deadline:
+        select.select([], [], [], 0.1)
+        requests, values = _served_param_lists(pair.run_dir / "gcs_link.tlog")
     assert requests >= 1 and values >= len(PARAMS), (requests, values)
     assert _param_show(mp, "CTL_K2_Q") == 5.0
 

@@ -171,6 +171,7 @@ def test_forged_far_future_and_1e20_frames_leave_the_actuator_stream_identical(t
     report = attacked.autopilot_report()
     assert report["frames"] == clean.autopilot_report()["frames"] == FRAMES
     assert actuator_payloads(attacked.run_dir) == actuator_payloads(clean.run_dir)
-    # AND the flight computer counted both refusals by field; the clean run refused nothing
-    assert report["refused_fields"] == {"HIL_SENSOR.time_usec": 1, "HIL_SENSOR.xacc": 1}
-    assert clean.autopilot_report()["refused_fields"] == {}
+    # AND the pinned plant link dropped both forged datagrams before decoding anything (the
+    # field bounds behind it are fuzzed in tests/autopilot/mavlink/test_field_bounds.py)
+    assert report["plant_link"]["wrong_address"] >= 2, report["plant_link"]
+    assert report["refused_fields"] == {} == clean.autopilot_report()["refused_fields"]
