@@ -1,11 +1,19 @@
-"""The in-process closed loop on sensors and the EKF, through the real MAVLink codecs.
+"""The in-process closed loop on sensors and the EKF, with what the MAVLink link does.
 
 Each frame goes the way it goes between the two processes, without the sockets: the
-plant's frame step samples its sensors, the plant codec packs the frame's messages into
-MAVLink 2 bytes, the autopilot's parser and frame assembler turn them back into a sensor
-frame (float32 wire rounding included), :func:`autopilot.flight.step.flight_step`
-estimates and controls, and the command travels back as ``HIL_ACTUATOR_CONTROLS`` bytes.
-So this loop and a lockstep run of the two processes fly the same numbers.
+plant's frame step samples its sensors, the link carries the frame's values to the flight
+computer (float32 wire rounding, scaled integers, bounds refusals included),
+:func:`autopilot.flight.step.fly_frame` estimates and controls, and the command travels
+back as ``HIL_ACTUATOR_CONTROLS`` would. So this loop and a lockstep run of the two
+processes fly the same numbers.
+
+Two links fly the same numbers (``tests/gcs_tools/test_wire_equivalent.py``):
+
+- ``"equivalent"`` (the default): :class:`gcs_tools.wire_equivalent.WireEquivalentLink`
+  applies what the wire does to each value, without building MAVLink messages.
+- ``"bytes"``: the plant codec packs the frame's messages into MAVLink 2 bytes and the
+  autopilot's parser and :class:`~autopilot.mavlink.assembler.FrameAssembler` turn them
+  back into a sensor frame; the command comes back as ``HIL_ACTUATOR_CONTROLS`` bytes.
 """
 
 from __future__ import annotations
@@ -26,11 +34,18 @@ from autopilot.messages import AttitudeTarget
 from gcs_tools.closed_loop import LoopLog, LoopRecorder, LoopSetup, fly_frames
 from gcs_tools.commands import schedule_targets_deg
 from gcs_tools.scenario import Scenario
+from gcs_tools.wire_equivalent import WireEquivalentLink
 from sitl_plant.dynamics.quaternion import euler_from_quaternion
 from sitl_plant.mavlink import codec as plant_codec
 from sitl_plant.messages import SensorTruth
 from sitl_plant.sensors.suite import SensorParams
 from sitl_plant.simulation.frame import advance_frame, initial_frame
+
+#: The links :func:`fly_estimated` can fly through (module doc); the first is the default.
+WIRES = ("equivalent", "bytes")
+
+#: Geodetic position of the plant's NED origin in the in-process loop.
+ORIGIN = plant_codec.GeoOrigin(0.0, 0.0)
 
 #: Columns of ``EstimatedLog.estimate``, matching the first eight of ``LOG_TRUTH``.
 ESTIMATE_COLUMNS = ("alpha", "beta", "phi", "theta", "psi", "p", "q", "r")
@@ -58,6 +73,39 @@ class _Wire:
         return self.rx.parse_buffer(frame)[0]
 
 
+class _ByteLink:
+    """The plant link as MAVLink 2 bytes: the plant's codec out, the flight computer's in."""
+
+    def __init__(self, limits: np.ndarray) -> None:
+        dialect = fc_codec.load_dialect()
+        self.down = _Wire(plant_codec.DIALECT, dialect, (1, 51))
+        self.up = _Wire(dialect, plant_codec.DIALECT, (1, 1))
+        self.limits = limits
+        self.assembler = FrameAssembler(limits)
+
+    @property
+    def positions_rad(self) -> np.ndarray | None:
+        return self.assembler.positions_rad
+
+    @property
+    def throttle_frac(self) -> float | None:
+        return self.assembler.throttle_frac
+
+    def frame(
+        self, samples: Any, surfaces_rad: np.ndarray, throttle_frac: float, truth: SensorTruth
+    ) -> Any:
+        sensor_frame = None
+        for msg in plant_codec.encode_frame_messages(
+            samples, truth, surfaces_rad, self.limits, throttle_frac, ORIGIN
+        ):
+            sensor_frame = self.assembler.add(self.down.carry(msg))
+        return sensor_frame
+
+    def command(self, cmd: Any) -> Any:
+        encoded = fc_codec.encode_surface_command(cmd, self.limits)
+        return plant_codec.decode_actuator_controls(self.up.carry(encoded), self.limits)[1]
+
+
 def wire_schedule(scenario: Scenario, trim_alpha_rad: float) -> TargetSchedule:
     """The scenario's targets exactly as the flight computer receives them over MAVLink.
 
@@ -80,8 +128,9 @@ def fly_estimated(
     sensor_params: SensorParams,
     seed: int,
     progress: Callable[[float], None] | None = None,
+    wire: str = WIRES[0],
 ) -> EstimatedLog:
-    """Fly the scenario on sensors and the EKF, every frame through the codecs.
+    """Fly the scenario on sensors and the EKF, every frame through the link.
 
     Parameters
     ----------
@@ -93,12 +142,17 @@ def fly_estimated(
         Seed of the plant's noise generator.
     progress : callable, optional
         Called with the simulated time about once per simulated second.
+    wire : str, optional
+        ``"equivalent"`` (default) or ``"bytes"``: the link (module doc); both fly the
+        same numbers.
 
     Returns
     -------
     EstimatedLog
         Records per control step, truth and estimate.
     """
+    if wire not in WIRES:
+        raise ValueError(f"wire must be one of {WIRES}, got {wire!r}")
     plant, law = setup.plant, flight_law(setup.autopilot, setup.controller)
     period_us = int(round(law.dt_s * 1e6))
     n_steps, n = period_us // plant.step_us, int(round(setup.scenario.duration_s / law.dt_s))
@@ -112,31 +166,20 @@ def fly_estimated(
     rng = np.random.default_rng(seed)
     frame, samples, truth = initial_frame(plant, setup.trim, sensor_params, rng)
     command = setup.trim.command
-    dialect = fc_codec.load_dialect()
-    down = _Wire(plant_codec.DIALECT, dialect, (1, 51))
-    up = _Wire(dialect, plant_codec.DIALECT, (1, 1))
-    assembler = FrameAssembler(limits)
     state = initial_flight_state(law.estimator)
     schedule = wire_schedule(setup.scenario, setup.trim.condition.alpha_rad)
     recorder = LoopRecorder(n)
     estimate = np.full((n, len(ESTIMATE_COLUMNS)), np.nan)
+    link = _ByteLink(limits) if wire == "bytes" else WireEquivalentLink(limits, ORIGIN)
 
     def one_frame(k: int) -> bool:
         nonlocal frame, samples, truth, command, state, schedule
-        for msg in plant_codec.encode_frame_messages(
-            samples,
-            truth,
-            frame.aircraft.surfaces_rad,
-            limits,
-            command.throttle_frac,
-            plant_codec.GeoOrigin(0.0, 0.0),
-        ):
-            sensor_frame = assembler.add(down.carry(msg))
-        reported = (assembler.positions_rad, assembler.throttle_frac)
-        state, schedule, out = fly_frame(state, schedule, sensor_frame, law, reported)
-        _, command = plant_codec.decode_actuator_controls(
-            up.carry(fc_codec.encode_surface_command(out.command, limits)), limits
+        sensor_frame = link.frame(
+            samples, frame.aircraft.surfaces_rad, command.throttle_frac, truth
         )
+        reported = (link.positions_rad, link.throttle_frac)
+        state, schedule, out = fly_frame(state, schedule, sensor_frame, law, reported)
+        command = link.command(out.command)
         flown = (command.elevator_rad, command.aileron_rad, command.rudder_rad)
         recorder.add(k, _truth_row(truth), frame.aircraft.surfaces_rad, flown, out)
         e = out.estimate
