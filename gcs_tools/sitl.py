@@ -15,7 +15,7 @@ import numpy as np
 
 from autopilot.config import load_autopilot_config
 from gcs_tools.closed_loop import CONTROLLERS, fly, prepare, run_metrics
-from gcs_tools.estimated_loop import fly_estimated
+from gcs_tools.estimated_loop import WIRES, fly_estimated
 from gcs_tools.link import LinkTimeout
 from gcs_tools.link_faults import LinkFaults, LinkFaultsError, parse_link_faults
 from gcs_tools.metrics import estimation_metrics, tracking_metrics
@@ -99,7 +99,7 @@ def _cmd_offline(args: argparse.Namespace) -> int:
     if args.estimator == "ekf":
         sensors = load_sensor_config(args.sensor_config)
         seed = sensors.seed if args.seed is None else args.seed
-        est = fly_estimated(setup, sensors.params, seed, progress=show)
+        est = fly_estimated(setup, sensors.params, seed, progress=show, wire=args.wire)
         log = est.loop
         extra = {
             "seed": seed,
@@ -439,6 +439,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="feedback: the true state, or sensors and the EKF (truth)",
     )
     off.add_argument("--seed", type=seed_argument, help="sensor noise seed (default: the config's)")
+    off.add_argument(
+        "--wire",
+        choices=WIRES,
+        default=WIRES[0],
+        help="with --estimator ekf: the link's values applied in process, or real MAVLink "
+        "bytes through the codecs; both fly the same numbers (equivalent)",
+    )
     off.add_argument("--sensor-config", help="sensor config (configs/sensors.toml)")
     off.add_argument(
         "--set",
