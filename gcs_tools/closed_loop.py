@@ -24,6 +24,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from autopilot.config import AutopilotConfig, flight_law
@@ -43,9 +44,12 @@ from autopilot.messages import AttitudeTarget, StateEstimate
 from gcs_tools.metrics import tracking_metrics
 from gcs_tools.scenario import Scenario
 from sitl_plant.config import PlantConfig, build_model
+from sitl_plant.dynamics import outputs as plant_out
+from sitl_plant.dynamics import state_layout as sl
 from sitl_plant.dynamics.integrate import advance_packed
+from sitl_plant.dynamics.packing import unpack_engine, unpack_params, unpack_tables
 from sitl_plant.messages import ActuatorCommand, PlantOutputs, PlantState
-from sitl_plant.simulation.model import PlantModel, compute_outputs
+from sitl_plant.simulation.model import PlantModel
 from sitl_plant.trim.solver import TrimRequest, TrimResult, trim
 
 __all__ = [
@@ -306,21 +310,6 @@ def advance_plant(
     )
 
 
-def _truth_row(y: PlantOutputs) -> tuple[float, ...]:
-    return (
-        y.alpha_rad,
-        y.beta_rad,
-        y.phi_rad,
-        y.theta_rad,
-        y.psi_rad,
-        y.p_rad_s,
-        y.q_rad_s,
-        y.r_rad_s,
-        y.airspeed_m_s,
-        y.altitude_m,
-    )
-
-
 def fly(
     setup: LoopSetup,
     progress: Callable[[float], None] | None = None,
@@ -360,22 +349,113 @@ def fly(
     recorder = LoopRecorder(n)
     aircraft, command = setup.trim.state(), setup.trim.command
     state = initial_flight_state(law.estimator)
+    packed, step_s, frame_us = plant.packed, plant.step_us * 1e-6, n_sub * plant.step_us
+    x, time_us = aircraft.x, aircraft.time_us
+    y = _observe(x, command.throttle_frac, aircraft.time_s, *packed)
 
     def one_frame(k: int) -> bool:
-        nonlocal aircraft, command, state, schedule
-        y = compute_outputs(aircraft, command, plant)
-        frame = truth_estimate(y) if estimate is None else estimate(k, truth_estimate(y))
-        reported = (aircraft.surfaces_rad, command.throttle_frac)
-        state, schedule, out = fly_frame(state, schedule, frame, law, reported)
+        nonlocal x, time_us, y, command, state, schedule
+        frame = _truth_frame(time_us, y)
+        if estimate is not None:
+            frame = estimate(k, frame)
+        surfaces = x[_SURFACES].copy()
+        state, schedule, out = fly_frame(
+            state, schedule, frame, law, (surfaces, command.throttle_frac)
+        )
         c = out.command
         command = ActuatorCommand(c.elevator_rad, c.aileron_rad, c.rudder_rad, c.throttle_frac)
-        surfaces = (c.elevator_rad, c.aileron_rad, c.rudder_rad)
-        recorder.add(k, _truth_row(y), aircraft.surfaces_rad, surfaces, out)
-        aircraft = advance_plant(aircraft, command, k * law.dt_s, n_sub, plant)
-        return aircraft.envelope_exceeded or not np.isfinite(aircraft.x).all()
+        recorder.add(k, y[_LOG_TRUTH], surfaces, (c.elevator_rad, c.aileron_rad, c.rudder_rad), out)
+        time_us += frame_us
+        x, inside, finite, y = advance_observed(
+            x, command.validated_array(), k * law.dt_s, step_s, n_sub, time_us * 1e-6, *packed
+        )
+        return not (inside and finite)
 
     _warm_up(setup, law, state, schedule)
     return fly_frames(n, law.dt_s, one_frame, recorder, progress)
+
+
+#: The plant outputs (``OUT_*``) of the LOG_TRUTH columns, in order.
+_LOG_TRUTH = slice(plant_out.OUT_ALPHA, plant_out.OUT_ALTITUDE + 1)
+_SURFACES = slice(sl.ELEVATOR, sl.RUDDER + 1)  #: the actual surfaces in the plant state
+
+
+def _truth_frame(time_us: int, y: np.ndarray) -> StateEstimate:
+    """:func:`truth_estimate` of the outputs vector ``y`` (``OUT_*``) at ``time_us``."""
+    alpha, beta, phi, theta, psi, p, q, r, airspeed, altitude, qbar = y[: plant_out.OUT_QBAR + 1]
+    return StateEstimate(
+        time_us=time_us,
+        alpha_rad=alpha,
+        beta_rad=beta,
+        phi_rad=phi,
+        theta_rad=theta,
+        psi_rad=psi,
+        omega_b_rad_s=y[plant_out.OUT_P : plant_out.OUT_R + 1].copy(),
+        airspeed_m_s=airspeed,
+        altitude_m=altitude,
+        qbar_pa=qbar,
+        variance=np.zeros(11),
+    )
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _observe(
+    x: np.ndarray,
+    throttle_frac: float,
+    t_s: float,
+    params: np.ndarray,
+    tables: np.ndarray,
+    engine: np.ndarray,
+) -> np.ndarray:
+    """:func:`sitl_plant.dynamics.outputs.compute_outputs` on the packed model (``OUT_*``)."""
+    return plant_out.compute_outputs(
+        x, throttle_frac, t_s, unpack_params(params), unpack_tables(tables), unpack_engine(engine)
+    )
+
+
+@numba.njit(cache=True, error_model="numpy")
+def advance_observed(
+    x: np.ndarray,
+    command: np.ndarray,
+    t0_s: float,
+    dt_s: float,
+    n_steps: int,
+    t_next_s: float,
+    params: np.ndarray,
+    tables: np.ndarray,
+    engine: np.ndarray,
+) -> tuple[np.ndarray, bool, bool, np.ndarray]:
+    """:func:`advance_plant` and the outputs of the state reached, in one compiled call.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        (N_STATES,) packed state at ``t0_s`` (not modified).
+    command : numpy.ndarray
+        (N_COMMANDS,) command held over the steps (its throttle enters the outputs).
+    t0_s, dt_s : float
+        Start time and step length, s.
+    n_steps : int
+        Number of steps.
+    t_next_s : float
+        Time of the state reached, s, for its outputs (the plant's ``time_us * 1e-6``).
+    params, tables, engine : numpy.ndarray
+        The plant's packed records (``PlantModel.packed``).
+
+    Returns
+    -------
+    tuple
+        (state reached, inside the tables' alpha/beta range, every state finite, its
+        outputs ``OUT_*``; all NaN unless inside and finite).
+    """
+    y, inside = advance_packed(x, command, t0_s, dt_s, n_steps, params, tables, engine)
+    finite = True
+    for v in y:
+        if not math.isfinite(v):
+            finite = False
+    if inside and finite:
+        return y, inside, finite, _observe(y, command[3], t_next_s, params, tables, engine)
+    return y, inside, finite, np.full(plant_out.N_OUTPUTS, np.nan)
 
 
 def _warm_up(
@@ -387,9 +467,11 @@ def _warm_up(
     state.
     """
     aircraft, command = setup.trim.state(), setup.trim.command
-    frame = truth_estimate(compute_outputs(aircraft, command, setup.plant))
+    packed = setup.plant.packed
+    y = _observe(aircraft.x, command.throttle_frac, aircraft.time_s, *packed)
+    frame = _truth_frame(aircraft.time_us, y)
     fly_frame(state, schedule, frame, law, (aircraft.surfaces_rad, command.throttle_frac))
-    advance_plant(aircraft, command, 0.0, 1, setup.plant)
+    advance_observed(aircraft.x, command.validated_array(), 0.0, 1e-3, 1, 1e-3, *packed)
 
 
 def run_metrics(log: LoopLog, rate_limits_rad_s: np.ndarray | None = None) -> dict[str, object]:

@@ -20,6 +20,17 @@ from autopilot.estimation.types import EkfDiagnostics, empty_diagnostics
 from autopilot.messages import StateEstimate
 
 
+def _frozen_empty_diagnostics() -> EkfDiagnostics:
+    diag = empty_diagnostics()
+    for array in (diag.innovations, diag.nis, diag.status):
+        array.flags.writeable = False
+    return diag
+
+
+#: What every truth-feedback frame reports: no aiding source (read-only, shared by all).
+NO_AIDING = _frozen_empty_diagnostics()
+
+
 @dataclass(frozen=True, slots=True)
 class TruthFeedback:
     """The estimator choice "truth": each frame is the true state; nothing is filtered."""
@@ -47,7 +58,7 @@ def is_finite(estimate: StateEstimate) -> bool:
         and isfinite(estimate.psi_rad)
         and isfinite(estimate.airspeed_m_s)
         and isfinite(estimate.qbar_pa)
-        and np.isfinite(estimate.omega_b_rad_s).all()
+        and all(map(isfinite, np.ravel(estimate.omega_b_rad_s).tolist()))
     )
 
 
@@ -68,9 +79,10 @@ def step(
     state, estimate, diagnostics : tuple
         The estimate as the estimator's memory (truth feedback remembers only the last
         state flown, for a parameter change), ``frame`` marked unhealthy if a value the
-        controller reads is not finite, and diagnostics with every aiding source absent.
+        controller reads is not finite, and diagnostics with every aiding source absent
+        (:data:`NO_AIDING`, read-only).
     """
     estimate = frame
     if frame.healthy and not is_finite(frame):
         estimate = dataclasses.replace(frame, healthy=False)
-    return estimate, estimate, empty_diagnostics()
+    return estimate, estimate, NO_AIDING

@@ -11,6 +11,7 @@ surface command; the onboard actuator model follows that command. The process sh
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -27,6 +28,8 @@ from autopilot.messages import AttitudeTarget, SensorFrame, StateEstimate, Surfa
 
 FloatArray = layout.FloatArray
 CONTROLLERS = ("tsmc", "baseline")
+_OUT_VALID = layout.OUT_VALID.start  #: the index of ``layout.output_view(out).valid[0]``
+_isfinite = math.isfinite
 
 
 @dataclass(frozen=True, slots=True)
@@ -226,15 +229,15 @@ def flight_step(
             # the NTD and e2_prev would resume from a gap of unknown size.
             controller = init_kernel(inp, law.gains, law.model, law.morelli)
         controller, out = step_kernel(controller, inp, law.dt_s, law.gains, law.model, law.morelli)
-    result = layout.output_view(out)
-    held = 0 if controller is None or result.valid[0] > 0.5 else state.held_steps + 1
-    cmd_rad = result.command
-    if not (np.isfinite(cmd_rad).all() and np.isfinite(state.throttle_frac)):
+    # The two fields read here, sliced as layout.output_view slices them (cheaper per frame).
+    held = 0 if controller is None or out[_OUT_VALID] > 0.5 else state.held_steps + 1
+    cmd_rad = out[layout.OUT_CMD]
+    cmd = cmd_rad.tolist()
+    if not (all(map(_isfinite, cmd)) and _isfinite(state.throttle_frac)):
         cmd_rad = state.surfaces_rad  # never a NaN on a surface: hold
+        cmd = cmd_rad.tolist()
     surfaces = actuator_kernel(state.surfaces_rad, cmd_rad, law.dt_s, law.actuator)
-    command = SurfaceCommand(
-        frame.time_us, float(cmd_rad[0]), float(cmd_rad[1]), float(cmd_rad[2]), state.throttle_frac
-    )
+    command = SurfaceCommand(frame.time_us, cmd[0], cmd[1], cmd[2], state.throttle_frac)
     new_state = FlightState(
         est_state,
         controller,

@@ -129,6 +129,8 @@ def target_at(sched: TargetSchedule, time_us: int) -> TargetSchedule:
         The last due target in force, the later ones still pending.
     """
     current, pending = sched.current, sched.pending
+    if not pending or pending[0][0] > time_us:
+        return sched  # nothing due (most frames): the schedule as it is
     while pending and pending[0][0] <= time_us:
         current, pending = pending[0][1], pending[1:]
     return TargetSchedule(current, pending)
