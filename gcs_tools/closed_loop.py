@@ -171,44 +171,66 @@ def prepare(
 
 
 class LoopRecorder:
-    """The per-step rows of a run, filled as it flies; :meth:`log` cuts them to a LoopLog."""
+    """The per-step rows of a run, in order as it flies; :meth:`log` stacks them to a LoopLog.
+
+    Rows are kept as given (the loops hand over fresh arrays and tuples each step) and
+    stacked once at the end, which is cheaper per step than writing into arrays.
+    """
 
     def __init__(self, n: int) -> None:
-        self.truth = np.full((n, len(LOG_TRUTH)), np.nan)
-        self.target = np.full((n, 3), np.nan)
-        self.command = np.full((n, 3), np.nan)
-        self.surface = np.full((n, 3), np.nan)
-        self.diagnostics = np.full((n, ct.N_OUTPUT), np.nan)
+        self.n = n  #: steps the run may fly
+        self._truth: list[object] = []
+        self._target: list[tuple[float, float, float]] = []
+        self._command: list[tuple[float, float, float]] = []
+        self._surface: list[np.ndarray] = []
+        self._diagnostics: list[np.ndarray] = []
 
     def add(
         self,
         k: int,
-        truth: tuple[float, ...],
+        truth: tuple[float, ...] | np.ndarray,
         surfaces_rad: np.ndarray,
         command_rad: tuple[float, float, float],
         out: FlightOutput,
     ) -> None:
-        """Record step ``k``: the truth row (LOG_TRUTH), the plant's surfaces, the command."""
+        """Record step ``k`` (the next one): the truth row (LOG_TRUTH), surfaces, command.
+
+        The arrays given must not change afterwards (each loop gives fresh ones).
+        """
+        if k != len(self._truth) or k >= self.n:
+            raise ValueError(f"step {k} recorded out of order ({len(self._truth)} recorded)")
         target = out.target
-        self.truth[k] = truth
-        self.target[k] = (target.alpha_rad, target.beta_rad, target.phi_rad)
-        self.command[k] = command_rad
-        self.surface[k] = surfaces_rad
-        self.diagnostics[k] = out.diagnostics
+        self._truth.append(truth)
+        self._target.append((target.alpha_rad, target.beta_rad, target.phi_rad))
+        self._command.append(command_rad)
+        self._surface.append(surfaces_rad)
+        self._diagnostics.append(out.diagnostics)
 
     def log(self, m: int, dt_s: float, diverged: bool, wall_s: float) -> LoopLog:
-        """The first ``m`` rows as a :class:`LoopLog` (step ``k`` at ``k * dt_s``)."""
+        """The first ``m`` rows as a :class:`LoopLog` (step ``k`` at ``k * dt_s``).
+
+        Rows not recorded are NaN.
+        """
+        diagnostics = _stack(self._diagnostics, m, ct.N_OUTPUT)
         return LoopLog(
             np.arange(m) * dt_s,
-            self.truth[:m],
-            self.target[:m],
-            ct.output_view(self.diagnostics[:m]).y_c,
-            self.command[:m],
-            self.surface[:m],
-            self.diagnostics[:m],
+            _stack(self._truth, m, len(LOG_TRUTH)),
+            _stack(self._target, m, 3),
+            ct.output_view(diagnostics).y_c,
+            _stack(self._command, m, 3),
+            _stack(self._surface, m, 3),
+            diagnostics,
             diverged,
             wall_s,
         )
+
+
+def _stack(rows: list, m: int, width: int) -> np.ndarray:
+    """(m, width) float64 of the first ``m`` rows, NaN beyond those recorded."""
+    table = np.full((m, width), np.nan)
+    if rows[:m]:
+        table[: len(rows[:m])] = rows[:m]
+    return table
 
 
 def fly_frames(
@@ -378,11 +400,13 @@ def fly(
 #: The plant outputs (``OUT_*``) of the LOG_TRUTH columns, in order.
 _LOG_TRUTH = slice(plant_out.OUT_ALPHA, plant_out.OUT_ALTITUDE + 1)
 _SURFACES = slice(sl.ELEVATOR, sl.RUDDER + 1)  #: the actual surfaces in the plant state
+#: The outputs a truth-feedback estimate is made of: alpha .. altitude, then qbar.
+_ESTIMATED = slice(plant_out.OUT_ALPHA, plant_out.OUT_QBAR + 1)
 
 
 def _truth_frame(time_us: int, y: np.ndarray) -> StateEstimate:
     """:func:`truth_estimate` of the outputs vector ``y`` (``OUT_*``) at ``time_us``."""
-    alpha, beta, phi, theta, psi, p, q, r, airspeed, altitude, qbar = y[: plant_out.OUT_QBAR + 1]
+    alpha, beta, phi, theta, psi, p, q, r, airspeed, altitude, qbar = y[_ESTIMATED].tolist()
     return StateEstimate(
         time_us=time_us,
         alpha_rad=alpha,

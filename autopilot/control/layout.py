@@ -225,14 +225,13 @@ def pack_input(
     FloatArray
         (N_INPUT,) layout ``IN_*``.
     """
-    inp = np.empty(N_INPUT)
-    inp[IN_X1] = x1
-    inp[IN_THETA], inp[IN_PSI] = theta, psi
-    inp[IN_X2] = x2
-    inp[IN_AIRSPEED], inp[IN_QBAR] = airspeed, qbar
-    inp[IN_THROTTLE] = throttle
-    inp[IN_TARGET] = target
-    inp[IN_SURFACE] = surfaces
+    # The IN_* fields are contiguous in this order; one array call is cheaper per step
+    # than writing each slice into an empty one.
+    inp = np.array(
+        (*x1, theta, psi, *x2, airspeed, qbar, throttle, *target, *surfaces), dtype=np.float64
+    )
+    if inp.shape != (N_INPUT,):
+        raise ValueError(f"an input record has {N_INPUT} values, got {inp.shape}")
     return inp
 
 
