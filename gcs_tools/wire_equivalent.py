@@ -30,16 +30,18 @@ from __future__ import annotations
 import math
 import struct
 from collections import Counter
+from collections.abc import Sequence
 
 import numpy as np
 
 from autopilot.mavlink.codec.field_bounds import (
+    FIELD_BOUNDS,
     FieldRefusedError,
     checked,
     checked_sample_time,
 )
 from autopilot.mavlink.codec.telemetry import wire_float
-from autopilot.mavlink.codec.wire import as_vector, geo_position, surface_limits
+from autopilot.mavlink.codec.wire import geo_position, surface_limits
 from autopilot.messages import (
     BaroSample,
     GpsSample,
@@ -59,6 +61,48 @@ _F2 = struct.Struct("<2f")
 _F3 = struct.Struct("<3f")
 _F4 = struct.Struct("<4f")
 _F13 = struct.Struct("<13f")  #: the float fields of HIL_SENSOR, in its field order
+
+
+def _fields(*names: str) -> tuple[tuple[str, float, float], ...]:
+    """Each named field with its bound (from the flight computer's table), in order."""
+    return tuple((name, FIELD_BOUNDS[name].low, FIELD_BOUNDS[name].high) for name in names)
+
+
+def check_in_order(fields: tuple[tuple[str, float, float], ...], values: Sequence[float]) -> None:
+    """Refuse, as :func:`checked` would field by field, the first value outside its bound.
+
+    Parameters
+    ----------
+    fields : tuple
+        (``MESSAGE.field``, low, high) per value, in the order the decoder checks them.
+    values : sequence of float
+        The wire values.
+
+    Raises
+    ------
+    FieldRefusedError
+        Naming the first field whose value is NaN, infinite or outside its bound.
+    """
+    for (name, low, high), v in zip(fields, values, strict=True):
+        if not low <= v <= high:  # the bounds are finite: False for NaN and infinities
+            checked(name, v)
+
+
+_AOA_SSA = _fields("AOA_SSA.AOA", "AOA_SSA.SSA")
+_GPS_HOME = _fields("HIL_GPS.lat", "HIL_GPS.lon")
+_GPS_FIX = _fields(
+    "HIL_GPS.lat", "HIL_GPS.lon", "HIL_GPS.alt", "HIL_GPS.vn", "HIL_GPS.ve", "HIL_GPS.vd"
+)
+_ACTUATORS = _fields(
+    "ACTUATOR_OUTPUT_STATUS.throttle",
+    "ACTUATOR_OUTPUT_STATUS.elevator",
+    "ACTUATOR_OUTPUT_STATUS.aileron",
+    "ACTUATOR_OUTPUT_STATUS.rudder",
+)
+_IMU = _fields(*(f"HIL_SENSOR.{n}" for n in ("xacc", "yacc", "zacc", "xgyro", "ygyro", "zgyro")))
+_MAG = _fields("HIL_SENSOR.xmag", "HIL_SENSOR.ymag", "HIL_SENSOR.zmag")
+_BARO = _fields("HIL_SENSOR.temperature", "HIL_SENSOR.abs_pressure")
+_PITOT = _fields("HIL_SENSOR.diff_pressure")
 
 
 def float32(values: tuple[float, ...], fmt: struct.Struct) -> tuple[float, ...]:
@@ -136,56 +180,39 @@ class WireEquivalentLink:
     def _take_vanes(self, vanes: VaneSample) -> None:
         aoa, ssa = float32((math.degrees(vanes.alpha_rad), math.degrees(vanes.beta_rad)), _F2)
         try:
-            self._vanes = VaneSample(
-                time_us=int(vanes.time_us),
-                alpha_rad=math.radians(checked("AOA_SSA.AOA", aoa)),
-                beta_rad=math.radians(checked("AOA_SSA.SSA", ssa)),
-            )
+            check_in_order(_AOA_SSA, (aoa, ssa))
         except FieldRefusedError as refused:
             self.refused[refused.field] += 1
+            return
+        self._vanes = VaneSample(int(vanes.time_us), math.radians(aoa), math.radians(ssa))
 
     def _take_gps(self, gps: GpsSample) -> None:
         lat, lon, alt = lat_lon_alt(gps.position_ned_m, self.origin)
         vn, ve, vd = (int16(100.0 * float(v)) for v in gps.velocity_ned_m_s)
+        home = self.home
         try:
-            home = self.home
             if home is None:
-                home = GeoOrigin(
-                    lat_deg=checked("HIL_GPS.lat", lat) * 1e-7,
-                    lon_deg=checked("HIL_GPS.lon", lon) * 1e-7,
-                )
-            for name, value in (("lat", lat), ("lon", lon), ("alt", alt)):
-                checked(f"HIL_GPS.{name}", value)
-            velocity = as_vector(
-                [checked("HIL_GPS.vn", vn), checked("HIL_GPS.ve", ve), checked("HIL_GPS.vd", vd)]
-            )
-            fix = GpsSample(
-                time_us=int(gps.time_us),
-                position_ned_m=geo_position(lat, lon, alt, home),
-                velocity_ned_m_s=velocity * 0.01,
-            )
+                check_in_order(_GPS_HOME, (lat, lon))
+                home = GeoOrigin(lat_deg=float(lat) * 1e-7, lon_deg=float(lon) * 1e-7)
+            check_in_order(_GPS_FIX, (lat, lon, alt, vn, ve, vd))
         except FieldRefusedError as refused:
             self.refused[refused.field] += 1
             return
-        self.home, self._gps = home, fix
+        velocity = np.array([float(vn), float(ve), float(vd)]) * 0.01
+        position = geo_position(lat, lon, alt, home)
+        self.home, self._gps = home, GpsSample(int(gps.time_us), position, velocity)
 
     def _take_actuators(self, surfaces_rad: FloatArray, throttle_frac: float) -> None:
         e, a, r = self._limits
         s = surfaces_rad
         values = float32((float(s[0]) / e, float(s[1]) / a, float(s[2]) / r, throttle_frac), _F4)
         try:
-            throttle = checked("ACTUATOR_OUTPUT_STATUS.throttle", values[3])
-            surfaces = as_vector(
-                [
-                    checked("ACTUATOR_OUTPUT_STATUS.elevator", values[0]),
-                    checked("ACTUATOR_OUTPUT_STATUS.aileron", values[1]),
-                    checked("ACTUATOR_OUTPUT_STATUS.rudder", values[2]),
-                ]
-            )
+            check_in_order(_ACTUATORS, (values[3], values[0], values[1], values[2]))
         except FieldRefusedError as refused:
             self.refused[refused.field] += 1
             return
-        self.positions_rad, self.throttle_frac = surfaces * self.limits_rad, throttle
+        self.positions_rad = np.array(values[:3]) * self.limits_rad
+        self.throttle_frac = values[3]
 
     def _hil_sensor(
         self, samples: SensorFrame
@@ -218,47 +245,18 @@ class WireEquivalentLink:
             _F13,
         )
         time_us = int(samples.time_us)
-        imu = ImuSample(
-            time_us=time_us,
-            specific_force_b_m_s2=as_vector(
-                [
-                    checked("HIL_SENSOR.xacc", v[0]),
-                    checked("HIL_SENSOR.yacc", v[1]),
-                    checked("HIL_SENSOR.zacc", v[2]),
-                ]
-            ),
-            omega_b_rad_s=as_vector(
-                [
-                    checked("HIL_SENSOR.xgyro", v[3]),
-                    checked("HIL_SENSOR.ygyro", v[4]),
-                    checked("HIL_SENSOR.zgyro", v[5]),
-                ]
-            ),
-        )
-        mag_sample = None
+        check_in_order(_IMU, v[0:6])
+        imu = ImuSample(time_us, np.array(v[0:3]), np.array(v[3:6]))
+        mag_sample = baro = pitot = None
         if samples.mag is not None:
-            mag_sample = MagSample(
-                time_us=time_us,
-                field_b_gauss=as_vector(
-                    [
-                        checked("HIL_SENSOR.xmag", v[6]),
-                        checked("HIL_SENSOR.ymag", v[7]),
-                        checked("HIL_SENSOR.zmag", v[8]),
-                    ]
-                ),
-            )
-        baro = None
+            check_in_order(_MAG, v[6:9])
+            mag_sample = MagSample(time_us, np.array(v[6:9]))
         if samples.baro is not None:
-            temperature_k = checked("HIL_SENSOR.temperature", v[12]) + CELSIUS_ZERO_K
-            baro = BaroSample(
-                time_us=time_us,
-                static_pressure_pa=checked("HIL_SENSOR.abs_pressure", v[9]) * PA_PER_HPA,
-                temperature_k=temperature_k,
-            )
-        pitot = None
+            check_in_order(_BARO, (v[12], v[9]))
+            baro = BaroSample(time_us, v[9] * PA_PER_HPA, v[12] + CELSIUS_ZERO_K)
         if samples.pitot is not None:
-            diff = checked("HIL_SENSOR.diff_pressure", v[10])
-            pitot = PitotSample(time_us=time_us, differential_pressure_pa=diff * PA_PER_HPA)
+            check_in_order(_PITOT, v[10:11])
+            pitot = PitotSample(time_us, v[10] * PA_PER_HPA)
         return imu, mag_sample, baro, pitot
 
     def _assemble(
