@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
-from scipy.stats import chi2
+from scipy.special import gammaincinv
 
 from autopilot.errors import FieldError, Interval, check_range
 from autopilot.estimation.layout import INNOV_SLICE, N_INNOV, N_SOURCES, FusionStatus, Source
@@ -66,6 +66,27 @@ def _readonly(values: object, shape: tuple[int, ...], name: str) -> FloatArray:
         raise FieldError(name, values, f"must have shape {shape}", got=f"shape {arr.shape}")
     arr.setflags(write=False)
     return arr
+
+
+def chi2_quantile(probability: float, dof: int) -> float:
+    """The chi-squared quantile of a probability: ``scipy.stats.chi2.ppf(probability, dof)``.
+
+    Computed as scipy.stats computes it, 2 gammaincinv(dof / 2, probability), to the last
+    bit, without importing ``scipy.stats`` (about a second of every process's start-up).
+
+    Parameters
+    ----------
+    probability : float
+        In (0, 1).
+    dof : int
+        Degrees of freedom, >= 1.
+
+    Returns
+    -------
+    float
+        The NIS below which a sample falls with that probability.
+    """
+    return float(2 * gammaincinv(dof / 2, probability))
 
 
 @dataclass(frozen=True, slots=True)
@@ -136,7 +157,7 @@ class EkfParams:
             "gate_probability", self.gate_probability, Interval(0.5, 1.0, high_closed=False)
         )
         check_range("history_length", self.history_length, Interval(8.0, 4096.0, low_closed=True))
-        gates = np.array([0.0] + [float(chi2.ppf(self.gate_probability, d)) for d in range(1, 7)])
+        gates = np.array([0.0] + [chi2_quantile(self.gate_probability, d) for d in range(1, 7)])
         gates.setflags(write=False)
         object.__setattr__(self, "gates_nis", gates)
         object.__setattr__(self, "packed", self._pack(gates))

@@ -1,0 +1,148 @@
+"""Speed of ``f16-sitl offline``: the truth loop, the EKF loop on both links, and start-up.
+
+In one run, on the 20-s paper scenario (TSMC, uncertainties on; plant 1 kHz, control
+250 Hz):
+
+1. the truth-feedback loop (:func:`gcs_tools.closed_loop.fly`), goal >= 300x real time;
+2. the EKF loop (:func:`gcs_tools.estimated_loop.fly_estimated`) through the
+   wire-equivalent link, goal >= 100x real time, beside the same loop through real MAVLink
+   bytes (``wire="bytes"``), which flies the same numbers;
+3. a fresh process's start-up (a subprocess): imports, configs and trim (which loads the
+   plant's compiled kernels from the numba cache), loading the flight kernels, and the
+   first frame flown.
+
+Each flight is timed by wall clock and by the process's CPU time (``time.process_time``,
+less sensitive to other work on a loaded machine); the best of the repeats is reported,
+and the ratios between the loops are taken within the run. Run from the repository root::
+
+    python benchmarks/offline_speed.py [--repeats 5] [--json PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from autopilot.config import load_autopilot_config
+from gcs_tools.closed_loop import fly, prepare
+from gcs_tools.estimated_loop import fly_estimated
+from gcs_tools.scenario import load_scenario
+from sitl_plant.config import load_plant_config
+from sitl_plant.sensor_config import load_sensor_config
+
+GOAL_TRUTH_X = 300.0
+GOAL_EKF_X = 100.0
+
+_STARTUP = r"""
+import time
+t0 = time.perf_counter()
+import dataclasses, json
+from autopilot.config import load_autopilot_config
+from gcs_tools.closed_loop import fly, prepare
+from gcs_tools.scenario import load_scenario
+from sitl_plant.config import load_plant_config
+t1 = time.perf_counter()
+scenario = load_scenario("paper").with_uncertainty(True)
+autopilot = load_autopilot_config(overrides={"onboard_model.loading": scenario.autopilot_loading})
+setup = prepare(scenario, "tsmc", load_plant_config(), autopilot)
+t2 = time.perf_counter()
+one = dataclasses.replace(setup, scenario=dataclasses.replace(scenario, duration_s=0.004))
+log = fly(one)
+t3 = time.perf_counter()
+print(json.dumps({"import_s": t1 - t0, "trim_s": t2 - t1,
+                  "kernels_and_first_frame_s": t3 - t2 - log.wall_s,
+                  "first_frame_s": log.wall_s, "before_first_step_s": t3 - t0 - log.wall_s}))
+"""
+
+
+def best_of(repeats: int, flight) -> dict[str, float]:
+    """Best wall and CPU seconds of ``repeats`` flights (after one to load the kernels)."""
+    flight()
+    wall, cpu = [], []
+    for _ in range(repeats):
+        w0, c0 = time.perf_counter(), time.process_time()
+        flight()
+        wall.append(time.perf_counter() - w0)
+        cpu.append(time.process_time() - c0)
+    return {"wall_s": min(wall), "cpu_s": min(cpu)}
+
+
+def startup(rounds: int) -> dict[str, float]:
+    """Best (by time before the first step) of ``rounds`` fresh interpreters."""
+    runs = []
+    for _ in range(rounds):
+        w0 = time.perf_counter()
+        done = subprocess.run(
+            [sys.executable, "-c", _STARTUP], capture_output=True, text=True, check=True
+        )
+        figures = json.loads(done.stdout.strip().splitlines()[-1])
+        figures["process_s"] = time.perf_counter() - w0
+        runs.append(figures)
+    return min(runs, key=lambda f: f["before_first_step_s"])
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--startup-rounds", type=int, default=3)
+    parser.add_argument("--json", help="write the figures here")
+    args = parser.parse_args(argv)
+    scenario = load_scenario("paper").with_uncertainty(True)
+    autopilot = load_autopilot_config(
+        overrides={"onboard_model.loading": scenario.autopilot_loading}
+    )
+    setup = prepare(scenario, "tsmc", load_plant_config(), autopilot)
+    sensors = load_sensor_config()
+    flight_s = scenario.duration_s
+    loops = {
+        "truth": lambda: fly(setup),
+        "ekf, wire-equivalent": lambda: fly_estimated(setup, sensors.params, sensors.seed),
+        "ekf, MAVLink bytes": lambda: fly_estimated(
+            setup, sensors.params, sensors.seed, wire="bytes"
+        ),
+    }
+    figures: dict[str, dict[str, float]] = {}
+    print(f"{flight_s:g} s of the paper scenario (tsmc, uncertainties on), best of {args.repeats}")
+    for name, flight in loops.items():
+        f = best_of(args.repeats, flight)
+        f["x_real_time_wall"] = flight_s / f["wall_s"]
+        f["x_real_time_cpu"] = flight_s / f["cpu_s"]
+        figures[name] = f
+        print(
+            f"  {name:<22} {f['wall_s']:6.3f} s wall ({f['x_real_time_wall']:6.1f}x real time)"
+            f"   {f['cpu_s']:6.3f} s CPU ({f['x_real_time_cpu']:6.1f}x)",
+            flush=True,
+        )
+    fast, slow = figures["ekf, wire-equivalent"], figures["ekf, MAVLink bytes"]
+    print(
+        f"  the wire-equivalent link flies the EKF loop {slow['cpu_s'] / fast['cpu_s']:.1f}x "
+        f"faster than MAVLink bytes (CPU), {slow['wall_s'] / fast['wall_s']:.1f}x (wall)"
+    )
+    s = startup(args.startup_rounds)
+    figures["startup"] = s
+    print(
+        f"fresh process: import {s['import_s']:.2f} s, configs and trim (plant kernels from "
+        f"the cache) {s['trim_s']:.2f} s, flight kernels {s['kernels_and_first_frame_s']:.2f} "
+        f"s -> {s['before_first_step_s']:.2f} s before the first step "
+        f"({s['process_s']:.2f} s with the interpreter, one frame)"
+    )
+    for goal, name, x in (
+        (GOAL_TRUTH_X, "truth", figures["truth"]),
+        (GOAL_EKF_X, "ekf, wire-equivalent", fast),
+    ):
+        best = max(x["x_real_time_wall"], x["x_real_time_cpu"])
+        print(
+            f"Goal {name} >= {goal:g}x real time: {x['x_real_time_wall']:.1f}x wall, "
+            f"{x['x_real_time_cpu']:.1f}x CPU -> {'MET' if best >= goal else 'NOT MET'}"
+        )
+    if args.json:
+        Path(args.json).write_text(json.dumps(figures, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
