@@ -373,28 +373,41 @@ def fly(
     state = initial_flight_state(law.estimator)
     packed, step_s, frame_us = plant.packed, plant.step_us * 1e-6, n_sub * plant.step_us
     x, time_us = aircraft.x, aircraft.time_us
-    y = _observe(x, command.throttle_frac, aircraft.time_s, *packed)
+    throttle = command.throttle_frac
+    y = _observe(x, throttle, aircraft.time_s, *packed)
 
     def one_frame(k: int) -> bool:
-        nonlocal x, time_us, y, command, state, schedule
+        nonlocal x, time_us, y, throttle, state, schedule
         frame = _truth_frame(time_us, y)
         if estimate is not None:
             frame = estimate(k, frame)
         surfaces = x[_SURFACES].copy()
-        state, schedule, out = fly_frame(
-            state, schedule, frame, law, (surfaces, command.throttle_frac)
-        )
+        state, schedule, out = fly_frame(state, schedule, frame, law, (surfaces, throttle))
         c = out.command
-        command = ActuatorCommand(c.elevator_rad, c.aileron_rad, c.rudder_rad, c.throttle_frac)
-        recorder.add(k, y[_LOG_TRUTH], surfaces, (c.elevator_rad, c.aileron_rad, c.rudder_rad), out)
-        time_us += frame_us
+        flown = (c.elevator_rad, c.aileron_rad, c.rudder_rad)
+        recorder.add(k, y[_LOG_TRUTH], surfaces, flown, out)
+        throttle, time_us = c.throttle_frac, time_us + frame_us
         x, inside, finite, y = advance_observed(
-            x, command.validated_array(), k * law.dt_s, step_s, n_sub, time_us * 1e-6, *packed
+            x,
+            _command_array(*flown, throttle),
+            k * law.dt_s,
+            step_s,
+            n_sub,
+            time_us * 1e-6,
+            *packed,
         )
         return not (inside and finite)
 
     _warm_up(setup, law, state, schedule)
     return fly_frames(n, law.dt_s, one_frame, recorder, progress)
+
+
+def _command_array(elevator: float, aileron: float, rudder: float, throttle: float) -> np.ndarray:
+    """``ActuatorCommand(...).validated_array()`` without building the command when finite."""
+    isfinite = math.isfinite
+    if isfinite(elevator) and isfinite(aileron) and isfinite(rudder) and isfinite(throttle):
+        return np.array((elevator, aileron, rudder, throttle), dtype=np.float64)
+    return ActuatorCommand(elevator, aileron, rudder, throttle).validated_array()  # raises
 
 
 #: The plant outputs (``OUT_*``) of the LOG_TRUTH columns, in order.

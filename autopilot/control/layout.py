@@ -24,6 +24,7 @@ moment, positive rudder gives a negative yaw moment).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numba
@@ -186,6 +187,11 @@ class ControlOutput(NamedTuple):
 Vector3 = FloatArray | tuple[float, float, float]  #: a (3,) array or three floats
 
 
+def _values(v: Vector3) -> Sequence[float]:
+    """An array's values as Python floats (cheaper to pack than numpy scalars)."""
+    return v.tolist() if isinstance(v, np.ndarray) else v
+
+
 def pack_input(
     x1: Vector3,
     theta: float,
@@ -228,7 +234,18 @@ def pack_input(
     # The IN_* fields are contiguous in this order; one array call is cheaper per step
     # than writing each slice into an empty one.
     inp = np.array(
-        (*x1, theta, psi, *x2, airspeed, qbar, throttle, *target, *surfaces), dtype=np.float64
+        (
+            *_values(x1),
+            theta,
+            psi,
+            *_values(x2),
+            airspeed,
+            qbar,
+            throttle,
+            *_values(target),
+            *_values(surfaces),
+        ),
+        dtype=np.float64,
     )
     if inp.shape != (N_INPUT,):
         raise ValueError(f"an input record has {N_INPUT} values, got {inp.shape}")
