@@ -11,6 +11,11 @@ In one run, on the 20-s paper scenario (TSMC, uncertainties on; plant 1 kHz, con
    plant's compiled kernels from the numba cache), loading the flight kernels, and the
    first frame flown.
 
+The floor of the truth loop is measured beside it: the compiled calls one frame makes
+(plant advance and outputs, controller step, onboard actuator model) called back to back
+for as many frames with no Python in between, which no loop through the flight computer's
+Python ``fly_frame`` can beat.
+
 Each flight is timed by wall clock and by the process's CPU time (``time.process_time``,
 less sensitive to other work on a loaded machine); the best of the repeats is reported,
 and the ratios between the loops are taken within the run. Run from the repository root::
@@ -28,11 +33,15 @@ import time
 from pathlib import Path
 
 from autopilot.config import load_autopilot_config
-from gcs_tools.closed_loop import fly, prepare
+from autopilot.control.actuator_model import actuator_kernel
+from autopilot.flight.step import controller_input
+from autopilot.messages import AttitudeTarget
+from gcs_tools.closed_loop import advance_observed, fly, prepare, truth_estimate, truth_law
 from gcs_tools.estimated_loop import fly_estimated
 from gcs_tools.scenario import load_scenario
 from sitl_plant.config import load_plant_config
 from sitl_plant.sensor_config import load_sensor_config
+from sitl_plant.simulation.model import compute_outputs
 
 GOAL_TRUTH_X = 300.0
 GOAL_EKF_X = 100.0
@@ -71,6 +80,29 @@ def best_of(repeats: int, flight) -> dict[str, float]:
     return {"wall_s": min(wall), "cpu_s": min(cpu)}
 
 
+def kernels_alone(setup, frames: int):
+    """The truth loop's compiled calls, ``frames`` times back to back (its floor)."""
+    law = truth_law(setup)
+    step_kernel, init_kernel = law.kernels()
+    aircraft, command = setup.trim.state(), setup.trim.command
+    packed, cmd = setup.plant.packed, command.validated_array()
+    frame = truth_estimate(compute_outputs(aircraft, command, setup.plant))
+    surfaces = aircraft.surfaces_rad
+    inp = controller_input(
+        frame, AttitudeTarget(frame.alpha_rad, 0.0, 0.0), surfaces, command.throttle_frac
+    )
+    controller = init_kernel(inp, law.gains, law.model, law.morelli)
+    n_sub, dt = 4, law.dt_s
+
+    def run() -> None:
+        for k in range(frames):
+            advance_observed(aircraft.x, cmd, k * dt, 1e-3, n_sub, (k + 1) * dt, *packed)
+            _, out = step_kernel(controller, inp, dt, law.gains, law.model, law.morelli)
+            actuator_kernel(surfaces, out[:3], dt, law.actuator)
+
+    return run
+
+
 def startup(rounds: int) -> dict[str, float]:
     """Best (by time before the first step) of ``rounds`` fresh interpreters."""
     runs = []
@@ -100,6 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     flight_s = scenario.duration_s
     loops = {
         "truth": lambda: fly(setup),
+        "truth, kernels alone": kernels_alone(setup, int(round(flight_s / 0.004))),
         "ekf, wire-equivalent": lambda: fly_estimated(setup, sensors.params, sensors.seed),
         "ekf, MAVLink bytes": lambda: fly_estimated(
             setup, sensors.params, sensors.seed, wire="bytes"
@@ -117,6 +150,11 @@ def main(argv: list[str] | None = None) -> int:
             f"   {f['cpu_s']:6.3f} s CPU ({f['x_real_time_cpu']:6.1f}x)",
             flush=True,
         )
+    floor = figures["truth, kernels alone"]
+    print(
+        f"  the truth loop spends {floor['cpu_s'] / figures['truth']['cpu_s']:.0%} of its CPU "
+        "time in the compiled kernels; the rest is the Python of the loop and fly_frame"
+    )
     fast, slow = figures["ekf, wire-equivalent"], figures["ekf, MAVLink bytes"]
     print(
         f"  the wire-equivalent link flies the EKF loop {slow['cpu_s'] / fast['cpu_s']:.1f}x "

@@ -59,6 +59,7 @@ __all__ = [
     "LoopLog",
     "LoopRecorder",
     "LoopSetup",
+    "advance_observed",
     "advance_plant",
     "fly",
     "fly_frames",
@@ -431,8 +432,12 @@ def _truth_frame(time_us: int, y: np.ndarray) -> StateEstimate:
         airspeed_m_s=airspeed,
         altitude_m=altitude,
         qbar_pa=qbar,
-        variance=np.zeros(11),
+        variance=_NO_VARIANCE,
     )
+
+
+_NO_VARIANCE = np.zeros(11)  #: the variance of a true state (shared by every frame: read-only)
+_NO_VARIANCE.flags.writeable = False
 
 
 @numba.njit(cache=True, error_model="numpy")

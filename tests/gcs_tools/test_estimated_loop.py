@@ -1,7 +1,8 @@
 """The paper scenario flown on the plant's sensors and the flight computer's EKF.
 
-Everything goes the way it goes between the two processes (MAVLink bytes both ways),
-without sockets. Bounds are the project's estimation and tracking goals for this
+Everything goes the way it goes between the two processes (what the MAVLink link
+delivers, both ways; ``test_wire_equivalent.py`` checks it against the bytes), without
+sockets. Bounds are the project's estimation and tracking goals for this
 manoeuvre (alpha to 10 deg, 50 deg bank, the paper's uncertainties).
 """
 
