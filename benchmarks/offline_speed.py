@@ -62,9 +62,13 @@ t2 = time.perf_counter()
 one = dataclasses.replace(setup, scenario=dataclasses.replace(scenario, duration_s=0.004))
 log = fly(one)
 t3 = time.perf_counter()
+t4 = time.perf_counter()
+import gcs_tools.sitl  # the rest of what f16-sitl imports (reports: matplotlib, rerun)
+t5 = time.perf_counter()
 print(json.dumps({"import_s": t1 - t0, "trim_s": t2 - t1,
                   "kernels_and_first_frame_s": t3 - t2 - log.wall_s,
-                  "first_frame_s": log.wall_s, "before_first_step_s": t3 - t0 - log.wall_s}))
+                  "first_frame_s": log.wall_s, "before_first_step_s": t3 - t0 - log.wall_s,
+                  "cli_import_s": t5 - t4}))
 """
 
 
@@ -166,7 +170,8 @@ def main(argv: list[str] | None = None) -> int:
         f"fresh process: import {s['import_s']:.2f} s, configs and trim (plant kernels from "
         f"the cache) {s['trim_s']:.2f} s, flight kernels {s['kernels_and_first_frame_s']:.2f} "
         f"s -> {s['before_first_step_s']:.2f} s before the first step "
-        f"({s['process_s']:.2f} s with the interpreter, one frame)"
+        f"({s['process_s']:.2f} s with the interpreter, one frame); f16-sitl's other "
+        f"modules (reports, figures, Rerun) add {s['cli_import_s']:.2f} s of imports"
     )
     for goal, name, x in (
         (GOAL_TRUTH_X, "truth", figures["truth"]),
