@@ -170,8 +170,8 @@ def main(argv: list[str] | None = None) -> int:
         f"fresh process: import {s['import_s']:.2f} s, configs and trim (plant kernels from "
         f"the cache) {s['trim_s']:.2f} s, flight kernels {s['kernels_and_first_frame_s']:.2f} "
         f"s -> {s['before_first_step_s']:.2f} s before the first step "
-        f"({s['process_s']:.2f} s with the interpreter, one frame); f16-sitl's other "
-        f"modules (reports, figures, Rerun) add {s['cli_import_s']:.2f} s of imports"
+        f"; f16-sitl's other modules (reports, figures, Rerun) add {s['cli_import_s']:.2f} s "
+        f"of imports ({s['process_s']:.2f} s for the whole process, interpreter included)"
     )
     for goal, name, x in (
         (GOAL_TRUTH_X, "truth", figures["truth"]),
