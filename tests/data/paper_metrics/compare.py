@@ -3,7 +3,8 @@
     python tests/data/paper_metrics/compare.py tests/data/paper_metrics/before DIR
 
 ``record.sh DIR`` writes such a folder from the current code. Exit 0 if every number
-outside the wall-clock keys is identical, 1 otherwise (each difference printed).
+outside the wall-clock keys is identical, 1 otherwise (each difference printed); keys the
+second folder has and the first has not (metrics added since) are counted, not compared.
 """
 
 from __future__ import annotations
@@ -29,12 +30,18 @@ def _strip(value):
 def _differences(a, b, path=""):
     if isinstance(a, dict) and isinstance(b, dict):
         for key in sorted(set(a) | set(b)):
+            if key not in a:
+                ADDED.append(f"{path}.{key}")  # a metric the first folder did not have yet
+                continue
             yield from _differences(a.get(key), b.get(key), f"{path}.{key}")
     elif isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
         for i, (x, y) in enumerate(zip(a, b, strict=True)):
             yield from _differences(x, y, f"{path}[{i}]")
     elif a != b:
         yield f"{path}: {a!r} != {b!r}"
+
+
+ADDED: list[str] = []
 
 
 def main(before: str, after: str) -> int:
@@ -53,7 +60,9 @@ def main(before: str, after: str) -> int:
         for d in diffs:
             print(f"{file.name}{d}")
         bad += len(diffs)
-        print(f"{file.name}: {'identical' if not diffs else f'{len(diffs)} differences'}")
+        added = f" ({len(ADDED)} keys added)" if ADDED else ""
+        ADDED.clear()
+        print(f"{file.name}: {'identical' if not diffs else f'{len(diffs)} differences'}{added}")
     return 1 if bad else 0
 
 
