@@ -4,11 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import signal
 import socket
 import sys
 from pathlib import Path
-from types import FrameType
 
 import numpy as np
 
@@ -18,6 +16,7 @@ from autopilot.flight.step import initial_flight_state
 from autopilot.runtime.flight_computer import FlightComputer, LinkSettings, warm_up_kernels
 from autopilot.runtime.tlog import LogWriteError
 from simlink.config import ConfigError, parse_overrides
+from simlink.shutdown import StopSignal
 from simlink.signing import KeyFileError, read_key
 
 NO_KEY_MESSAGE = (
@@ -42,22 +41,6 @@ def _host_port(text: str) -> tuple[str, int]:
     if not sep or not port.isdigit() or int(port) > 65535:
         raise argparse.ArgumentTypeError(f"expected HOST:PORT (port 0-65535), got {text!r}")
     return host or "127.0.0.1", int(port)
-
-
-class _StopSignal:
-    """SIGINT and SIGTERM set a flag the loop reads: never an exception inside a kernel."""
-
-    def __init__(self) -> None:
-        self.name: str | None = None  #: the signal that asked us to stop
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, self._on_signal)
-
-    def _on_signal(self, signum: int, frame: FrameType | None) -> None:
-        self.name = signal.Signals(signum).name
-
-    def requested(self) -> bool:
-        """True once a stop signal arrived."""
-        return self.name is not None
 
 
 def _bind_error(args: argparse.Namespace, exc: OSError) -> str:
@@ -93,7 +76,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     plant_key = None if args.plant_signing_key is None else read_key(args.plant_signing_key)
     if args.insecure:
         print(INSECURE_WARNING, file=sys.stderr, flush=True)
-    stop = _StopSignal()  # before the warm-up: a signal during it ends the process cleanly
+    stop = StopSignal()  # before the warm-up: a signal during it ends the process cleanly
     config = load_autopilot_config(args.config, parse_overrides(args.set))
     law = flight_law(config, args.controller)
     settings = LinkSettings(

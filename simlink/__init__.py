@@ -11,6 +11,7 @@ what both must do the same way lives here, and nothing else:
   overrides and its one :class:`~simlink.config.ConfigError`.
 - :mod:`simlink.samples`: the SI content of a plant-link sensor frame (the sample types
   the plant produces and the flight computer decodes).
+- :mod:`simlink.shutdown`: a clean stop on SIGINT/SIGTERM (a flag the loop reads).
 - :mod:`simlink.signing`: MAVLink 2 message signing (keys, signing outgoing frames,
   verifying incoming datagrams before they are parsed).
 

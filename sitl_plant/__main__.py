@@ -6,12 +6,11 @@ import argparse
 import dataclasses
 import json
 import math
-import signal
 import sys
 from pathlib import Path
-from types import FrameType
 
 from simlink.config import ConfigError, parse_overrides
+from simlink.shutdown import StopSignal
 from simlink.signing import KeyFileError, read_key
 from sitl_plant.config import Loading, PlantConfig, build_model, load_plant_config
 from sitl_plant.runtime.open_loop import fly_open_loop
@@ -120,22 +119,6 @@ def _cmd_fly(args: argparse.Namespace) -> int:
     return 0
 
 
-class _StopSignal:
-    """SIGINT and SIGTERM set a flag the loop reads: never an exception inside a kernel."""
-
-    def __init__(self) -> None:
-        self.name: str | None = None  #: the signal that asked us to stop
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, self._on_signal)
-
-    def _on_signal(self, signum: int, frame: FrameType | None) -> None:
-        self.name = signal.Signals(signum).name
-
-    def requested(self) -> bool:
-        """True once a stop signal arrived."""
-        return self.name is not None
-
-
 def _write_report(path: Path, report: dict[str, object]) -> None:
     """Write the report; an OSError (a full disk) says which file, in one line."""
     try:
@@ -146,7 +129,7 @@ def _write_report(path: Path, report: dict[str, object]) -> None:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    stop = _StopSignal()  # before the warm-up: a signal during it ends the process cleanly
+    stop = StopSignal()  # before the warm-up: a signal during it ends the process cleanly
     plant_sets, sensor_sets = {}, {}
     for key, value in parse_overrides(args.set).items():
         if key.startswith("sensors."):
