@@ -16,6 +16,7 @@ from autopilot.flight.step import initial_flight_state
 from autopilot.runtime.flight_computer import FlightComputer, LinkSettings, warm_up_kernels
 from autopilot.runtime.tlog import LogWriteError
 from simlink.config import ConfigError, parse_overrides
+from simlink.endpoint import address_argument, port_argument
 from simlink.shutdown import StopSignal
 from simlink.signing import KeyFileError, read_key
 
@@ -27,20 +28,6 @@ INSECURE_WARNING = (
     "f16-autopilot: WARNING: --insecure: the ground-station link is unsigned; any local "
     "process can command this vehicle"
 )
-
-
-def _port(text: str) -> int:
-    """A UDP port number, 0 (any free) to 65535."""
-    if not text.isdigit() or int(text) > 65535:
-        raise argparse.ArgumentTypeError(f"must be a port in [0, 65535], got {text!r}")
-    return int(text)
-
-
-def _host_port(text: str) -> tuple[str, int]:
-    host, sep, port = text.rpartition(":")
-    if not sep or not port.isdigit() or int(port) > 65535:
-        raise argparse.ArgumentTypeError(f"expected HOST:PORT (port 0-65535), got {text!r}")
-    return host or "127.0.0.1", int(port)
 
 
 def _bind_error(args: argparse.Namespace, exc: OSError) -> str:
@@ -150,12 +137,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--plant",
-        type=_host_port,
+        type=address_argument,
         default=("127.0.0.1", 4560),
         help="plant address HOST:PORT (127.0.0.1:4560)",
     )
     run.add_argument("--host", default="127.0.0.1", help="address for ground stations")
-    run.add_argument("--gcs-port", type=_port, default=14550, help="GCS port (14550; 0 = any)")
+    run.add_argument(
+        "--gcs-port", type=port_argument, default=14550, help="GCS port (14550; 0 = any)"
+    )
     run.add_argument(
         "--signing-key",
         metavar="FILE",
@@ -175,7 +164,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--plant-local-port",
-        type=_port,
+        type=port_argument,
         default=0,
         help="our UDP port on the plant link (0 = any free; the plant can be pinned to it)",
     )

@@ -34,6 +34,7 @@ heard evicted for a newcomer), and its messages past the bucket are dropped
 
 from __future__ import annotations
 
+import argparse
 import os
 import socket
 import time
@@ -84,6 +85,43 @@ class Peer:
     system_id: int
     component_id: int
     address: Address | None = None
+
+
+def port_argument(text: str) -> int:
+    """Argparse type: a UDP port number, 0 (any free) to 65535.
+
+    Parameters
+    ----------
+    text : str
+        The argument as typed.
+
+    Returns
+    -------
+    int
+        The port.
+    """
+    if not text.isdigit() or int(text) > 65535:
+        raise argparse.ArgumentTypeError(f"must be a port in [0, 65535], got {text!r}")
+    return int(text)
+
+
+def address_argument(text: str) -> Address:
+    """Argparse type: ``HOST:PORT`` (an empty host is loopback).
+
+    Parameters
+    ----------
+    text : str
+        The argument as typed.
+
+    Returns
+    -------
+    tuple of (str, int)
+        Host and port.
+    """
+    host, sep, port = text.rpartition(":")
+    if not sep or not port.isdigit() or int(port) > 65535:
+        raise argparse.ArgumentTypeError(f"expected HOST:PORT (port 0-65535), got {text!r}")
+    return host or LOOPBACK, int(port)
 
 
 def resolve(address: Address) -> Address:

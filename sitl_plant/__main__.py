@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 from simlink.config import ConfigError, parse_overrides
+from simlink.endpoint import address_argument, port_argument
 from simlink.shutdown import StopSignal
 from simlink.signing import KeyFileError, read_key
 from sitl_plant.config import Loading, PlantConfig, build_model, load_plant_config
@@ -199,20 +200,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return code
 
 
-def _port(text: str) -> int:
-    """A UDP port number, 0 (any free) to 65535."""
-    if not text.isdigit() or int(text) > 65535:
-        raise argparse.ArgumentTypeError(f"must be a port in [0, 65535], got {text!r}")
-    return int(text)
-
-
-def _host_port(text: str) -> tuple[str, int]:
-    host, sep, port = text.rpartition(":")
-    if not sep or not port.isdigit() or int(port) > 65535:
-        raise argparse.ArgumentTypeError(f"expected HOST:PORT, got {text!r}")
-    return host or "127.0.0.1", int(port)
-
-
 def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", help="plant config (default: configs/plant.toml)")
     p.add_argument("--loading", help="named loading from the config (default: its 'loading')")
@@ -254,10 +241,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="override a plant config key (sensors.KEY for the sensor config)",
     )
     p_run.add_argument("--host", default="127.0.0.1", help="address to bind (loopback)")
-    p_run.add_argument("--port", type=_port, default=4560, help="UDP port (4560; 0 = any free)")
+    p_run.add_argument(
+        "--port", type=port_argument, default=4560, help="UDP port (4560; 0 = any free)"
+    )
     p_run.add_argument(
         "--autopilot",
-        type=_host_port,
+        type=address_argument,
         default=None,
         metavar="HOST:PORT",
         help="the flight computer's plant-link address (default: the first flight "
