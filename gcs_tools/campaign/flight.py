@@ -115,7 +115,7 @@ def _raw_config(path: str | None, which: str) -> dict[str, Any]:
         else (
             plant_default_config_path("plant.toml")
             if which == "plant"
-            else ap_default_config_path()
+            else ap_default_config_path("autopilot.toml")
         )
     )
     return tomllib.loads(file.read_text())

@@ -69,3 +69,37 @@ def test_the_adapter_flies_what_offline_flies(tmp_path, spec_file):
     assert rc == 0
     mine.pop("wall_s"), theirs.pop("wall_s")
     assert json.loads(json.dumps(mine)) == theirs
+
+
+def test_an_autopilot_gain_dimension_flies_what_offline_flies_with_set(tmp_path, spec_file):
+    # GIVEN the 2 s paper copy and an autopilot gain as a sampled value (k2 of the TSMC)
+    scenario = Path(__file__).resolve().parents[3] / "configs" / "scenarios" / "paper.toml"
+    short = tmp_path / "short.toml"
+    text = scenario.read_text().replace("duration_s = 20.0", "duration_s = 2.0")
+    short.write_text(text.replace("start_s = 10.0", "start_s = 1.5"))
+    out = tmp_path / "offline.json"
+    # WHEN the adapter flies it and f16-sitl offline flies it with the same --set
+    rc = sitl_main(
+        [
+            "offline",
+            "--scenario",
+            str(short),
+            "--uncertainty",
+            "on",
+            "--quiet",
+            "--json",
+            str(out),
+            "--set",
+            "control.tsmc.k2=[6.0,6.0,6.0]",
+        ]
+    )
+    sample = make_sample(
+        load_spec(spec_file), "tsmc", {"autopilot.control.tsmc.k2": 6.0}, 0, 0, "sample"
+    )
+    sample.update(scenario=str(short))
+    mine = fly_sample(sample)
+    # THEN no error, and every metric but the wall time is the same to the last digit
+    theirs = json.loads(out.read_text())
+    assert rc == 0
+    mine.pop("wall_s"), theirs.pop("wall_s")
+    assert json.loads(json.dumps(mine)) == theirs
