@@ -151,6 +151,7 @@ class _Heartbeats(_Flood):
     def __init__(self) -> None:
         super().__init__(per_round=100)
         self.template: RawPeer | None = None
+        self.ports: set[int] = set()  #: distinct source ports (the OS may hand one out twice)
 
     def __call__(self, pair, round_):
         self.memory.sample(pair)
@@ -164,6 +165,7 @@ class _Heartbeats(_Flood):
         for _ in range(min(self.per_round, self.TOTAL - self.sent)):
             with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
                 s.bind((LOOPBACK, 0))
+                self.ports.add(s.getsockname()[1])
                 s.sendto(frame, pair.gcs_address)
             self.sent += 1
 
@@ -275,9 +277,11 @@ def test_heartbeats_from_5000_ports_keep_the_peer_table_bounded(clean, tmp_path)
     pair, gcs = _flooded(tmp_path, flood, sign_gcs=False)
     # THEN the run is the clean one
     assert actuator_payloads(pair.run_dir) == clean
-    # AND the table of 16 evicted one peer per newcomer past it
+    # AND the table of 16 evicted one peer per newcomer past it (per distinct source port:
+    # a closed socket's port may be handed out again, and is then no newcomer)
     assert flood.sent > 1000
-    assert gcs["peers_evicted"] >= flood.sent - 16 - gcs["kernel_drops"], (gcs, flood.sent)
+    newcomers = len(flood.ports)
+    assert gcs["peers_evicted"] >= newcomers - 16 - gcs["kernel_drops"], (gcs, newcomers)
     _assert_memory_flat(flood)
 
 
