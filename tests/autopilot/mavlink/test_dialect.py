@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as stock
 
+import autopilot
 from autopilot.mavlink import dialect
 
 REPO = Path(__file__).resolve().parents[3]
@@ -196,5 +197,8 @@ def test_mavgen_errors_are_reported(tmp_path):
 def test_the_xml_ships_with_the_package():
     data = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]
     patterns = data["package-data"].get("autopilot", []) + data["package-data"].get("*", [])
-    relative = dialect.DIALECT_XML.relative_to(REPO / "autopilot").as_posix()
+    # (against the package imported: the installed copy in CI, the checkout otherwise)
+    package = Path(autopilot.__file__).resolve().parent
+    relative = dialect.DIALECT_XML.resolve().relative_to(package).as_posix()
     assert any(fnmatch.fnmatch(relative, p) for p in patterns)
+    assert dialect.DIALECT_XML.is_file()
