@@ -215,3 +215,31 @@ def failsafe_target(mode: FlightMode, trim_alpha_rad: float | None) -> AttitudeT
     if mode == FlightMode.WINGS_LEVEL and trim_alpha_rad is not None:
         return AttitudeTarget(trim_alpha_rad, 0.0, 0.0)
     return None
+
+
+def engagement_alpha(
+    trim_alpha_rad: float | None, engaged: bool, estimated_alpha_rad: float
+) -> float | None:
+    """The wings-level failsafe's angle of attack: the estimate at the first engaged step.
+
+    The flight computer and log replay both keep it with this rule, so a replayed
+    wings-level frame flies the target the flight flew.
+
+    Parameters
+    ----------
+    trim_alpha_rad : float or None
+        What was kept so far; None before the controller engaged.
+    engaged : bool
+        Whether the controller is engaged after this step.
+    estimated_alpha_rad : float
+        This step's estimated angle of attack, rad.
+
+    Returns
+    -------
+    float or None
+        ``trim_alpha_rad`` once set; this step's estimate at the first engaged step;
+        otherwise None.
+    """
+    if trim_alpha_rad is None and engaged:
+        return estimated_alpha_rad
+    return trim_alpha_rad

@@ -53,6 +53,7 @@ from autopilot.flight.failsafe import (
     FailsafeTimes,
     FlightMode,
     LinkTiming,
+    engagement_alpha,
     failsafe_target,
     frame_arrived,
     update_failsafe,
@@ -273,8 +274,9 @@ class FlightComputer:
             override,
         )
         self.commanded = dataclasses.replace(self.commanded, schedule=schedule)
-        if self.trim_alpha_rad is None and self.state.controller is not None:
-            self.trim_alpha_rad = out.estimate.alpha_rad
+        self.trim_alpha_rad = engagement_alpha(
+            self.trim_alpha_rad, self.state.controller is not None, out.estimate.alpha_rad
+        )
         reply = codec.encode_surface_command(out.command, self.limits_rad)
         self.stats.record_step((time.perf_counter() - wall0) * 1e6)
         self.answer, self.last_out, self.stepped_us = reply, out, time_us

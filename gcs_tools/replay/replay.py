@@ -35,7 +35,7 @@ import numpy as np
 
 from autopilot.config import flight_law, load_autopilot_config
 from autopilot.control import layout as ct
-from autopilot.flight.failsafe import FlightMode, failsafe_target
+from autopilot.flight.failsafe import FlightMode, engagement_alpha, failsafe_target
 from autopilot.flight.gcs_commands import CommandedState, handle_gcs_request
 from autopilot.flight.step import FlightLaw, fly_frame, initial_flight_state
 from autopilot.flight.targets import TargetSchedule
@@ -261,8 +261,9 @@ def _fly(
         (a.positions_rad, a.throttle_frac),
         override,
     )
-    if vehicle.trim_alpha_rad is None and vehicle.state.controller is not None:
-        vehicle.trim_alpha_rad = out.estimate.alpha_rad
+    vehicle.trim_alpha_rad = engagement_alpha(
+        vehicle.trim_alpha_rad, vehicle.state.controller is not None, out.estimate.alpha_rad
+    )
     vehicle.commanded = replace(commanded, schedule=schedule)
     vehicle.stepped_us = frame.time_us
     msg = codec.encode_surface_command(out.command, limits)

@@ -12,6 +12,7 @@ from autopilot.flight.failsafe import (
     FailsafeTimes,
     FlightMode,
     LinkTiming,
+    engagement_alpha,
     failsafe_target,
     frame_arrived,
     link_mode,
@@ -108,6 +109,18 @@ def test_only_wings_level_imposes_a_target_and_only_once_engaged():
     assert failsafe_target(HOLD, 0.05) is None
     assert failsafe_target(NORMAL, 0.05) is None
     assert failsafe_target(WINGS_LEVEL, None) is None
+
+
+def test_the_wings_level_alpha_is_the_estimate_at_the_first_engaged_step_and_then_kept():
+    # GIVEN steps before engagement, the first engaged step (alpha 0.052) and later ones
+    kept = None
+    for engaged, alpha in [(False, 0.01), (False, 0.02), (True, 0.052), (True, 0.2), (True, -0.1)]:
+        kept = engagement_alpha(kept, engaged, alpha)
+        # THEN nothing is kept before engagement
+        if not engaged:
+            assert kept is None
+    # AND the first engaged step's estimate is kept, whatever later steps estimate
+    assert kept == 0.052
 
 
 # ------------------------------------------------------------------ lockstep frames, real time
