@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -52,14 +51,12 @@ def _read(path):
 def recording(series_factory, tmp_path_factory):
     series = series_factory()
     path = tmp_path_factory.mktemp("rrd") / "run.rrd"
-    start = time.perf_counter()
     write_rrd(series, path, "synthetic run")
-    wall_s = time.perf_counter() - start
-    return series, _read(path), wall_s, path
+    return series, _read(path), path
 
 
 def test_every_channel_covers_the_whole_run(recording):
-    series, data, _, _ = recording
+    series, data, _ = recording
     n = len(series.time_s)
     for entity in [*EXPECTED_SCALARS, "/aircraft"]:
         assert entity in data, entity
@@ -70,7 +67,7 @@ def test_every_channel_covers_the_whole_run(recording):
 
 
 def test_scalars_hold_the_series_in_display_units(recording):
-    series, data, _, _ = recording
+    series, data, _ = recording
     scalars = "Scalars:scalars"
     np.testing.assert_allclose(data["/state/alpha"][scalars], np.degrees(series.truth[:, 0]))
     np.testing.assert_allclose(data["/state/altitude"][scalars], series.truth[:, 9])
@@ -91,7 +88,7 @@ def test_scalars_hold_the_series_in_display_units(recording):
 
 
 def test_aircraft_pose_is_the_placeholder_position_and_euler_quaternion(recording):
-    series, data, _, _ = recording
+    series, data, _ = recording
     pose = data["/aircraft"]
     translation = pose["Transform3D:translation"]
     np.testing.assert_allclose(translation[:, 2], -series.truth[:, 9])
@@ -101,10 +98,10 @@ def test_aircraft_pose_is_the_placeholder_position_and_euler_quaternion(recordin
     np.testing.assert_allclose(quat, expected, atol=1e-6)  # stored as float32
 
 
-def test_a_5000_step_run_writes_in_well_under_a_second(recording):
-    series, _, wall_s, path = recording
+def test_a_5000_step_run_is_one_recording_of_the_project(recording):
+    # (its write time is measured by benchmarks/rerun_write.py, not here)
+    series, _, path = recording
     assert len(series.time_s) == 5000
-    assert wall_s < 1.0
     (store,) = RrdReader(path).recordings()
     assert store.application_id == "f16_sitl"
 
