@@ -21,7 +21,7 @@ from typing import Any
 
 from autopilot.mavlink.dialect import load_dialect
 from gcs_tools.link import GcsLink, Message, Telemetry, update_telemetry
-from gcs_tools.processes import Child, start_child, stop_children
+from gcs_tools.processes import Child, start_child, stop_children, udp_ports_of
 from simlink.signing import advance_timestamp, enable_signing, generate_key, read_key, write_key
 
 LOOPBACK = "127.0.0.1"
@@ -54,6 +54,14 @@ class SitlPair:
         """The flight computer's ground-station address (from its ready line)."""
         assert self.autopilot.address is not None
         return self.autopilot.address
+
+    @property
+    def autopilot_plant_port(self) -> int:
+        """The flight computer's own plant-link port (its one UDP port besides the GCS's)."""
+        others = udp_ports_of(self.autopilot.process.pid) - {self.gcs_address[1]}
+        assert len(others) == 1, others
+        (port,) = others
+        return port
 
     @property
     def signing_key(self) -> bytes | None:

@@ -25,7 +25,6 @@ from sitl_helpers import (
 )
 
 from gcs_tools.link import decode_statustext
-from gcs_tools.processes import udp_ports_of
 from gcs_tools.replay.flight_series import load_flight_series
 
 pytestmark = pytest.mark.integration
@@ -203,9 +202,7 @@ def test_junk_datagrams_are_counted_and_change_nothing(sitl_pair):
     pair = sitl_pair(link=False, duration_s=RUN_S, signed=False)  # the parser path
     plant_port = pair.plant_address[1]
     gcs_port = pair.gcs_address[1]
-    others = udp_ports_of(pair.autopilot.process.pid) - {gcs_port}
-    assert len(others) == 1, others
-    (fc_plant_port,) = others
+    fc_plant_port = pair.autopilot_plant_port
     # and junk for each of the three sockets: the plant's, the flight computer's plant link
     # and its ground-station port
     junk_peer = RawPeer(pair.gcs_address)

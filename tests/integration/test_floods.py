@@ -19,8 +19,6 @@ from sitl_helpers import LOOPBACK, RawPeer, SitlPair
 from sitl_runs import actuator_payloads
 from test_link_attacks import _fly
 
-from gcs_tools.processes import udp_ports_of
-
 pytestmark = pytest.mark.integration
 
 BIG_DATAGRAM = 60_000  #: bytes: a datagram no burst of MAVLink frames can be
@@ -62,11 +60,6 @@ class _Memory:
 
     def growth(self) -> dict[str, float]:
         return {k: self.peak[k] - self.first[k] for k in self.first}
-
-
-def _fc_plant_port(pair: SitlPair) -> int:
-    (port,) = udp_ports_of(pair.autopilot.process.pid) - {pair.gcs_address[1]}
-    return port
 
 
 class _Flood:
@@ -203,7 +196,7 @@ class _ValidCrcJunk(_Flood):
             )
         peer = self.peers[0]
         gcs_kinds = [c for c in self.kinds if c.msgname not in self.ACTED_ON]
-        fc_plant = (LOOPBACK, _fc_plant_port(pair))
+        fc_plant = (LOOPBACK, pair.autopilot_plant_port)
         out = []
         for _ in range(self.per_round):
             out.append((self._frame(peer, 255, 190, gcs_kinds), pair.gcs_address))

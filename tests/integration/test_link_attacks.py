@@ -32,7 +32,7 @@ from sitl_runs import SHORT_SCENARIO, actuator_payloads
 
 from gcs_tools import commands
 from gcs_tools.link import GcsLink, decode_statustext
-from gcs_tools.processes import start_child, stop_children, udp_ports_of
+from gcs_tools.processes import start_child, stop_children
 from gcs_tools.scenario import load_scenario
 from gcs_tools.sitl_run import _free_udp_port
 from simlink.signing import MAX_TIMESTAMP, generate_key, write_key
@@ -134,11 +134,6 @@ def clean(tmp_path_factory) -> dict[int, bytes]:
     return stream
 
 
-def _fc_plant_port(pair: SitlPair) -> int:
-    (port,) = udp_ports_of(pair.autopilot.process.pid) - {pair.gcs_address[1]}
-    return port
-
-
 # ---------------------------------------------------------------- (a) the plant link
 class _PlantAttacker:
     """Claims to be the flight computer (system 1, component 1) to the plant, and the plant
@@ -170,7 +165,7 @@ class _PlantAttacker:
         plant = pair.plant_address
         if round_ == 0:
             self.handshake(pair, round_)
-            fc = (LOOPBACK, _fc_plant_port(pair))
+            fc = (LOOPBACK, pair.autopilot_plant_port)
             self.as_plant.sock.sendto(self.as_plant.pack(self.wedge), fc)
         # Every frame of the 3 s run, 75 answers per round, over and over.
         first = (round_ * 75) % 750
