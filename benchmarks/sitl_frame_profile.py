@@ -110,8 +110,10 @@ FC_STAGES = [
     ("fc.housekeeping", "housekeeping (telemetry, failsafes)"),
     ("fc.gcs", "ground-station link (read, telemetry sends)"),
 ]
+#: the flight computer's stages up to its answer leaving (the rest waits behind it)
+ANSWER_PATH = ("fc.receive", "fc.assemble", "fc.fly", "fc.encode", "fc.send")
 #: stages whose time is inside another one's (not added to the totals)
-NESTED = {"plant.truth", "plant.sendto", "plant.parse", "fc.parse", "fc.sendto", "fc.flight_record"}
+NESTED = {"plant.truth", "plant.sendto", "plant.parse", "fc.parse", "fc.sendto"}
 
 
 def build_pair(log_dir: Path, signed: bool) -> tuple[Any, FlightComputer]:
@@ -163,6 +165,7 @@ def instrument(server: Any, fc: FlightComputer, st: Stages) -> Callable[[], None
     p._sendto = st.wrap("fc.sendto", p._sendto)
     p._parse = st.wrap("fc.parse", p._parse)
     p.receive = st.wrap("fc.receive", p.receive)
+    p.receive_stamped = st.wrap("fc.receive", p.receive_stamped)  # what the loop reads with
     p.send = st.wrap("fc.send", p.send)
     fc.assembler.complete = st.wrap("fc.assemble", fc.assembler.complete)
     fc.assembler.add = st.wrap("fc.assemble", fc.assembler.add)
@@ -262,6 +265,15 @@ def report(st: Stages, label: str) -> float:
     print(
         f"\nplant + flight computer (sum of medians, no wake-ups): {path:.0f} us a frame -> "
         f"ceiling {FRAME_US / path:.1f}x real time (goal >= {GOAL_X:.0f}x)"
+    )
+    before_answer = sum(statistics.median(st.frames[n]) for n in ANSWER_PATH)
+    critical = plant + before_answer
+    print(
+        f"critical path (the plant's frame + the flight computer's until its answer is sent; "
+        f"its logs and housekeeping can overlap the plant's next frame on a second core): "
+        f"{critical:.0f} us a frame -> ceiling {FRAME_US / critical:.1f}x; the truth "
+        f"(HIL_STATE_QUATERNION) built at the plant: "
+        f"{statistics.median(st.frames['plant.truth']):.0f} us of it"
     )
     return path
 
