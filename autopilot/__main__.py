@@ -170,7 +170,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--realtime", action="store_true", help="real time instead of lockstep")
     run.add_argument(
-        "--wait-arm", action="store_true", help="answer the plant only after a ground station arms"
+        "--wait-arm",
+        action="store_true",
+        help="speak to the plant only once a ground station arms (the plant's flight, "
+        "lockstep or real time, begins then)",
     )
     run.add_argument("--log-dir", help="write plant_link/gcs_link/flight .tlog files here")
     run.add_argument("--report", help="write counters and timing to this JSON file")

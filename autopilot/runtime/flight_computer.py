@@ -126,7 +126,9 @@ class LinkSettings:
     plant_system_id: int = 1  #: the plant's system id (others on the plant link dropped)
     plant_component_id: int = 51  #: the plant's component id (the plant link is pinned)
     realtime: bool = False  #: False: lockstep on the plant's frames
-    wait_arm: bool = False  #: do not answer frames until a ground station arms
+    #: say nothing to the plant until a ground station arms: the plant waits for its flight
+    #: computer to speak, so its flight (lockstep or real time) begins at arming
+    wait_arm: bool = False
     telemetry_hz: float = 25.0  #: ATTITUDE, VFR_HUD, AOA_SSA, status to the GCS, Hz (wall)
     failsafe: FailsafeTimes = FailsafeTimes(0.5, 2.0, 5.0, 15.0, 0.1, 0.02, 1.0)  #: thresholds
     envelope_rad: tuple[float, float, float] = (
@@ -232,6 +234,7 @@ class FlightComputer:
         self.latency = DurationStats()  #: one-way latency, us
         self.recent_latency_us: deque[float] = deque(maxlen=LATENCY_WINDOW)
         self._next_timesync = 0.0
+        self.plant_link_open = False  #: whether we have spoken to the plant (armed once)
 
     # ------------------------------------------------------------------ plant link
     def _on_plant(self, msg: Any, arrived_s: float | None = None) -> None:
@@ -429,7 +432,7 @@ class FlightComputer:
                 boot_ms = int((now - self.started_wall) * 1e3)
                 for msg in codec.encode_link_timing(boot_ms, timing.frame_age_s, timing.latency_s):
                     self.send_gcs(msg)
-        if self.settings.realtime and now >= self._next_timesync:
+        if self.settings.realtime and self.plant_link_open and now >= self._next_timesync:
             self._next_timesync = now + TIMESYNC_PERIOD_S
             self.plant.send(codec.encode_timesync_request(time.monotonic_ns()))
         if now >= self._next_second:
@@ -438,6 +441,19 @@ class FlightComputer:
             self._seconds += 1
             if self._seconds % 10 == 0:
                 self._announce_timing()
+            if self.plant_link_open:
+                self.plant.send(codec.encode_heartbeat())
+
+    def _open_plant_link(self) -> None:
+        """Speak to the plant (a heartbeat) once armed: its flight begins with our first word.
+
+        The plant waits for its flight computer to speak before its first frame. Without
+        ``wait_arm`` we are armed from the start; with it, the time a ground station takes
+        to upload and arm passes before the plant's clock starts, in real time as in
+        lockstep, so a run flies its whole schedule however long the arming took.
+        """
+        if not self.plant_link_open and self.commanded.armed:
+            self.plant_link_open = True
             self.plant.send(codec.encode_heartbeat())
 
     def _judge_links(self, now: float) -> None:
@@ -480,12 +496,13 @@ class FlightComputer:
             Asked once per loop turn (at most 20 ms apart); a signal handler sets what it
             reads, so a signal never interrupts a step (or a compiled kernel) halfway.
         """
-        self.plant.send(codec.encode_heartbeat())
+        self._open_plant_link()
         settle_heap()
         try:
             while not stop() and not self._expired():
                 select.select([self.plant, self.gcs], [], [], 0.02)
                 self._drain()
+                self._open_plant_link()
                 if not self._defer_housekeeping(time.monotonic()):
                     self._housekeeping()
         finally:

@@ -154,3 +154,72 @@ def test_the_run_freezes_the_start_up_heap_before_the_first_turn(computer, monke
         assert gc.get_freeze_count() > 0 and turns == []
     finally:
         gc.unfreeze()
+
+
+def _plant_socket() -> socket.socket:
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind((LOOPBACK, 0))
+    return sock
+
+
+@pytest.mark.parametrize("realtime", [False, True])
+def test_with_wait_arm_the_plant_hears_nothing_until_a_ground_station_arms(realtime):
+    # GIVEN a flight computer started with --wait-arm, pointed at a plant socket
+    plant = _plant_socket()
+    config = load_autopilot_config()
+    settings = LinkSettings(
+        plant_address=plant.getsockname(),
+        gcs_bind=(LOOPBACK, 0),
+        realtime=realtime,
+        wait_arm=True,
+    )
+    fc = FlightComputer(
+        flight_law(config),
+        initial_flight_state(config.estimator),
+        settings,
+        np.array(config.tsmc.packed[ct.GN_LIMIT]),
+    )
+    try:
+        # WHEN it opens, and its housekeeping passes a heartbeat's second and a latency probe
+        fc._open_plant_link()
+        fc._next_second = fc._next_timesync = 0.0
+        fc._housekeeping()
+        # THEN it has sent nothing on the plant link (the plant's clock has not started)
+        assert fc.plant.counters.sent == 0 and not fc.plant_link_open
+        # WHEN a ground station arms
+        fc._on_gcs(
+            stock.MAVLink_command_long_message(
+                1, 1, stock.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0
+            )
+        )
+        fc._open_plant_link()
+        # THEN its first word to the plant goes out: a heartbeat from system 1, component 1
+        assert select.select([plant], [], [], WAIT_S)[0]
+        (msg,) = stock.MAVLink(None).parse_buffer(plant.recv(65535))
+        assert msg.get_type() == "HEARTBEAT"
+        assert (msg.get_srcSystem(), msg.get_srcComponent()) == (1, 1)
+        assert fc.plant.counters.sent == 1 and fc.plant_link_open
+    finally:
+        fc.close()
+        plant.close()
+
+
+def test_without_wait_arm_the_plant_is_spoken_to_at_once():
+    # GIVEN a flight computer armed from the start (no --wait-arm)
+    plant = _plant_socket()
+    config = load_autopilot_config()
+    fc = FlightComputer(
+        flight_law(config),
+        initial_flight_state(config.estimator),
+        LinkSettings(plant_address=plant.getsockname(), gcs_bind=(LOOPBACK, 0)),
+        np.array(config.tsmc.packed[ct.GN_LIMIT]),
+    )
+    try:
+        # WHEN it opens
+        fc._open_plant_link()
+        # THEN the plant hears it
+        assert select.select([plant], [], [], WAIT_S)[0]
+        assert fc.plant_link_open
+    finally:
+        fc.close()
+        plant.close()
