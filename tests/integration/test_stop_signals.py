@@ -100,9 +100,12 @@ def test_each_child_stopped_mid_flight_says_so_in_one_line_and_writes_its_report
     try:
         assert pair.link is not None
         wait_sim_time(pair.link, TelemetryWatch(), 1.0, LINK_TIMEOUT_S)
-        # WHEN the flight computer, then the plant, get the signal once
+        # WHEN the flight computer, then the plant, get the signal once (both before either
+        # is waited for: a plant left flying would find the flight computer's port closed
+        # after a second of silence and end with a stall of its own)
         for child in (pair.autopilot, pair.plant):
             child.process.send_signal(sig)
+        for child in (pair.autopilot, pair.plant):
             assert child.process.wait(30) == 0
     finally:
         pair.stop()
