@@ -116,16 +116,19 @@ def test_silent_ground_station_hold_then_wings_level_then_back(sitl_pair):
         d = gcs.dialect
         gcs.heartbeat()
         gcs.wait(is_type("F16_CONTROLLER_STATUS", lambda m: m.time_usec > 500_000))
-        # WHEN it sends a target (acknowledged) and then nothing at all
+        # WHEN it sends a target (acknowledged) and then nothing at all; everything from
+        # the vehicle is recorded from then on (a late ACK must not hide the hold's notice)
+        rec = _Recorder()
         gcs.send(
             d.MAVLink_command_long_message(
                 1, 1, d.MAV_CMD_USER_1, 0, 6.0, 0.0, 10.0, 0.0, 0.0, 0.0, 0.0
             )
         )
         silent_from = time.monotonic()
-        ack = gcs.wait(is_type("COMMAND_ACK", lambda m: m.command == d.MAV_CMD_USER_1))
+        ack = gcs.wait(
+            is_type("COMMAND_ACK", lambda m: m.command == d.MAV_CMD_USER_1), on_message=rec
+        )
         assert ack.result == d.MAV_RESULT_ACCEPTED
-        rec = _Recorder()
         gcs.wait(is_type("HEARTBEAT", lambda m: m.custom_mode == WINGS_LEVEL), on_message=rec)
         gcs.wait(is_type("F16_CONTROLLER_STATUS", lambda m: m.mode == WINGS_LEVEL), on_message=rec)
         silent_s = time.monotonic() - silent_from
