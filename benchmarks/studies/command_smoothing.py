@@ -97,6 +97,52 @@ TUNED = {
 }
 TUNED_NAME = "cmd filter 40 + limiter, rudder 12 deg/s, fair-tuned gains"
 CANDIDATES[TUNED_NAME] = {**CF40, **RUD12, **TUNED}
+#: The fair-tuned gains' remaining elevator rate: fixed elevator limiter rates, and a low-pass
+#: on the inner loop's feedback above the command filter (100-150 rad/s, not 25-40).
+FB100 = {S + "inner_feedback_wn_rad_s": 100.0}
+FB150 = {S + "inner_feedback_wn_rad_s": 150.0}
+#: The remedy configs/autopilot_servo.toml ships (--write-servo-config).
+SERVO_NAME = "cmd filter 40 + limiter, rudder 12 deg/s, fb 150 rad/s, fair-tuned gains"
+CANDIDATES.update(
+    {
+        f"cmd filter 40 + limiter, rudder 12, elevator {e} deg/s, fair-tuned gains": {
+            **CF40,
+            **RUD12,
+            S + "command_rate_elevator_deg_s": float(e),
+            **TUNED,
+        }
+        for e in (6, 10, 15)
+    }
+)
+CANDIDATES.update(
+    {
+        "cmd filter 40 + limiter, rudder 12 deg/s, fb 150 rad/s": {**CF40, **RUD12, **FB150},
+        SERVO_NAME: {**CF40, **RUD12, **FB150, **TUNED},
+        **{
+            f"cmd filter 40 + limiter, rudder 12 deg/s, fb {w} rad/s, fair-tuned gains": {
+                **CF40,
+                **RUD12,
+                S + "inner_feedback_wn_rad_s": float(w),
+                **TUNED,
+            }
+            for w in (60, 100, 300)
+        },
+        "cmd filter 25 + limiter, rudder 12 deg/s, fb 150 rad/s, fair-tuned gains": {
+            **CF25,
+            **RUD12,
+            **FB150,
+            **TUNED,
+        },
+        "cmd filter 60 + limiter, rudder 12 deg/s, fb 150 rad/s, fair-tuned gains": {
+            **CF,
+            S + "x2c_filter_wn_rad_s": 60.0,
+            **LIM,
+            **RUD12,
+            **FB150,
+            **TUNED,
+        },
+    }
+)
 RATE_GOAL = {"elevator": 6.0, "aileron": 8.0, "rudder": 12.0}  #: 10 % of the servo rate
 
 
@@ -279,29 +325,76 @@ def format_row(r: dict) -> str:
     )
 
 
+def both_met(rows: list[dict]) -> list[str]:
+    """Candidates whose TSMC and baseline rows both meet every activity goal, none diverged."""
+    out = []
+    for name in dict.fromkeys(r["candidate"] for r in rows):
+        mine = {r["controller"]: r for r in rows if r["candidate"] == name}
+        if {"tsmc", "baseline"} <= set(mine) and all(
+            activity_met(r) and not r["diverged"] for r in mine.values()
+        ):
+            out.append(name)
+    return out
+
+
+def both_summary(name: str, rows: list[dict]) -> str:
+    """Tracking of each controller and the TSMC's activity against the baseline's, one candidate."""
+    mine = {r["controller"]: r for r in rows if r["candidate"] == name}
+    lines = [f"activity goals met by both controllers (worst seed), nothing diverged: {name}"]
+    for c in ("tsmc", "baseline"):
+        r = mine[c]
+        lines.append(
+            f"  {c}: e1 RMS "
+            + "/".join(f"{r[f'rms_{a}']:.2f}" for a in AXES)
+            + " deg, final "
+            + "/".join(f"{r[f'final_{a}']:.3f}" for a in AXES)
+            + " deg (worst seed; mean RMS "
+            + "/".join(f"{r[f'mean_rms_{a}']:.2f}" for a in AXES)
+            + ")"
+        )
+    ratio = [t for t in goals(mine["tsmc"], rows) if "TSMC/baseline" in t[0]]
+    lines.append(
+        "  iadu TSMC/baseline e/a/r: worst "
+        + "/".join(f"{t[3]:.2f}" for t in ratio)
+        + ", mean "
+        + "/".join(f"{t[2]:.2f}" for t in ratio)
+        + " (below the baseline: "
+        + ", ".join(f"{t[0].split()[0]} {'yes' if t[4] else 'no'}" for t in ratio)
+        + ")"
+    )
+    return "\n".join(lines)
+
+
 def figure(rows: list[dict], path: Path) -> None:
-    """Quiet-flight command-rate RMS against e1 RMS (rudder/beta, aileron/phi), a point per row."""
+    """Quiet-flight command-rate RMS against e1 RMS (rudder/beta, aileron/phi), a point per row.
+
+    The candidates under which both controllers meet every activity goal are ringed.
+    """
+    from matplotlib import colormaps
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(11.0, 5.0), dpi=120, layout="constrained")
-    FigureCanvasAgg(fig)
-    names = list(dict.fromkeys(r["candidate"] for r in rows))
-    from matplotlib import colormaps
     from matplotlib.ticker import NullFormatter
 
-    colours = {n: colormaps["tab20"](k % 20) for k, n in enumerate(names)}
+    fig = Figure(figsize=(14.0, 6.0), dpi=120, layout="constrained")
+    FigureCanvasAgg(fig)
+    names = list(dict.fromkeys(r["candidate"] for r in rows))
+    palette = [*colormaps["tab20"].colors, *colormaps["tab20b"].colors]
+    colours = {n: palette[k % len(palette)] for k, n in enumerate(names)}
+    ringed = set(both_met(rows))
     for k, (surface, axis) in enumerate((("rudder", "beta"), ("aileron", "phi"))):
         ax = fig.add_subplot(1, 2, k + 1)
         for r in rows:
             marker = "o" if r["controller"] == "tsmc" else "s"
+            x, y = r[f"rms_{axis}"], r[f"rate_rms_{surface}"]
             ax.scatter(
-                r[f"rms_{axis}"],
-                r[f"rate_rms_{surface}"],
+                x,
+                y,
                 marker=marker,
                 color=colours[r["candidate"]],
                 label=r["candidate"] if r["controller"] == "tsmc" else None,
             )
+            if r["candidate"] in ringed:
+                ax.scatter(x, y, s=260, facecolors="none", edgecolors="k", linewidths=1.5)
         ax.axhline(RATE_GOAL[surface], color="k", ls="--", lw=0.8)
         ax.axvline(RMS_GOAL[axis], color="gray", ls=":", lw=0.8)
         ax.set_yscale("log")
@@ -310,8 +403,65 @@ def figure(rows: list[dict], path: Path) -> None:
         ax.set_ylabel(f"worst-seed {surface} command-rate RMS, quiet (deg/s); goal dashed")
         ax.grid(True, which="both", alpha=0.3)
         ax.xaxis.set_minor_formatter(NullFormatter())
-    fig.axes[0].legend(loc="best", fontsize=6, title="o TSMC, s baseline", title_fontsize=6)
+    if ringed:
+        fig.axes[1].set_title(
+            "ringed: every activity goal met by both controllers, worst seed", fontsize=8
+        )
+    fig.legend(
+        *fig.axes[0].get_legend_handles_labels(),
+        loc="outside right center",
+        fontsize=5.5,
+        title="o TSMC, s baseline",
+        title_fontsize=6,
+    )
     fig.savefig(path)
+
+
+def _toml_value(v: object) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return f'"{v}"'
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    return repr(float(v))  # type: ignore[arg-type]
+
+
+SERVO_HEADER = """\
+# The autopilot config with the command smoothing under which both controllers keep their
+# surfaces within what a servo flies on the EKF (paper scenario, uncertainties, seeds 1-5):
+# configs/autopilot.toml with the keys of the candidate
+# "{name}"
+# of benchmarks/studies/command_smoothing.py replaced, each controller at its fair-tuned
+# gains. Written by python benchmarks/studies/command_smoothing.py --write-servo-config
+# configs/autopilot_servo.toml (do not edit by hand; tests/gcs_tools/test_servo_config.py
+# checks it is up to date and flies it). Fly it with
+#   f16-sitl offline --autopilot-config configs/autopilot_servo.toml --estimator ekf
+# Replaced: {keys}.
+
+"""
+
+
+def servo_config(base: str, sets: dict[str, object], name: str) -> str:
+    """``base`` (TOML text) with each dotted key of ``sets`` given its value, comments kept."""
+    import re
+
+    lines, section, done = base.splitlines(keepends=True), "", set()
+    for i, line in enumerate(lines):
+        head = re.match(r"\s*\[([\w.]+)\]", line)
+        if head:
+            section = head.group(1)
+            continue
+        m = re.match(r"(\s*)(\w+)(\s*=\s*)(\[[^\]]*\]|\"[^\"]*\"|[^\s#]+)(.*)", line, re.S)
+        if m and f"{section}.{m.group(2)}" in sets:
+            key = f"{section}.{m.group(2)}"
+            lines[i] = m.group(1) + m.group(2) + m.group(3) + _toml_value(sets[key]) + m.group(5)
+            done.add(key)
+    missing = set(sets) - done
+    if missing:
+        raise KeyError(f"keys not in the base config: {sorted(missing)}")
+    keys = ", ".join(k.removeprefix("control.") for k in sets)
+    return SERVO_HEADER.format(name=name, keys=keys) + "".join(lines)
 
 
 def main() -> None:
@@ -324,11 +474,29 @@ def main() -> None:
         "--from-json", type=Path, nargs="+", help="re-render the tables of saved studies, no runs"
     )
     p.add_argument(
+        "--merge",
+        type=Path,
+        help="a saved study whose rows are kept, the rows flown now replacing theirs",
+    )
+    p.add_argument(
         "--decompose",
         choices=list(CANDIDATES),
         help="only print the rate RMS of the command, u1 and u2 of this candidate (first seed)",
     )
+    p.add_argument(
+        "--write-servo-config",
+        type=Path,
+        metavar="PATH",
+        help=f"only write configs/autopilot.toml with the keys of {SERVO_NAME!r} to PATH",
+    )
     args = p.parse_args()
+    if args.write_servo_config:
+        from simlink.config import default_config_path
+
+        base = default_config_path("autopilot.toml").read_text()
+        args.write_servo_config.write_text(servo_config(base, CANDIDATES[SERVO_NAME], SERVO_NAME))
+        print(f"wrote {args.write_servo_config}")
+        return
     if args.decompose:
         for c in args.controllers:
             print(decompose(args.decompose, c, args.seeds[0]))
@@ -341,6 +509,11 @@ def main() -> None:
             print(format_row(r))
     else:
         rows = study(args.seeds, args.candidates, args.controllers)
+    if args.merge:
+        new = {(r["candidate"], r["controller"]): r for r in rows}
+        old = json.loads(args.merge.read_text())
+        keys = [(r["candidate"], r["controller"]) for r in old]
+        rows = [new.pop(k, r) for k, r in zip(keys, old, strict=True)] + list(new.values())
     (args.out / "smoothing_study.json").write_text(json.dumps(rows, indent=1) + "\n")
     for r in rows:
         print(goals_table(r, rows))
@@ -356,8 +529,12 @@ def main() -> None:
             print(
                 f"best tracking under the activity goals, {c}: {b['candidate']}: e1 RMS "
                 + "/".join(f"{b[f'rms_{a}']:.2f}" for a in AXES)
+                + " deg, final "
+                + "/".join(f"{b[f'final_{a}']:.3f}" for a in AXES)
                 + " deg (worst seed)"
             )
+    for name in both_met(rows):
+        print(both_summary(name, rows))
     figure(rows, args.out / "smoothing_tradeoff.png")
     print(f"wrote {args.out / 'smoothing_study.json'} and {args.out / 'smoothing_tradeoff.png'}")
 
