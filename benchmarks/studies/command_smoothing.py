@@ -366,23 +366,25 @@ def both_summary(name: str, rows: list[dict]) -> str:
 
 
 def figure(rows: list[dict], path: Path) -> None:
-    """Quiet-flight command-rate RMS against e1 RMS (rudder/beta, aileron/phi), a point per row.
+    """Quiet-flight command-rate RMS against e1 RMS per surface and its axis, a point per row.
 
-    The candidates under which both controllers meet every activity goal are ringed.
+    The candidates under which both controllers meet every activity goal are ringed, the
+    shipped one (``SERVO_NAME``) in red.
     """
     from matplotlib import colormaps
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     from matplotlib.ticker import NullFormatter
 
-    fig = Figure(figsize=(14.0, 6.0), dpi=120, layout="constrained")
+    fig = Figure(figsize=(17.0, 6.0), dpi=120, layout="constrained")
     FigureCanvasAgg(fig)
     names = list(dict.fromkeys(r["candidate"] for r in rows))
     palette = [*colormaps["tab20"].colors, *colormaps["tab20b"].colors]
     colours = {n: palette[k % len(palette)] for k, n in enumerate(names)}
     ringed = set(both_met(rows))
-    for k, (surface, axis) in enumerate((("rudder", "beta"), ("aileron", "phi"))):
-        ax = fig.add_subplot(1, 2, k + 1)
+    pairs = (("elevator", "alpha"), ("rudder", "beta"), ("aileron", "phi"))
+    for k, (surface, axis) in enumerate(pairs):
+        ax = fig.add_subplot(1, 3, k + 1)
         for r in rows:
             marker = "o" if r["controller"] == "tsmc" else "s"
             x, y = r[f"rms_{axis}"], r[f"rate_rms_{surface}"]
@@ -394,7 +396,15 @@ def figure(rows: list[dict], path: Path) -> None:
                 label=r["candidate"] if r["controller"] == "tsmc" else None,
             )
             if r["candidate"] in ringed:
-                ax.scatter(x, y, s=260, facecolors="none", edgecolors="k", linewidths=1.5)
+                shipped = r["candidate"] == SERVO_NAME
+                ax.scatter(
+                    x,
+                    y,
+                    s=300 if shipped else 200,
+                    facecolors="none",
+                    edgecolors="red" if shipped else "0.4",
+                    linewidths=2.0 if shipped else 0.8,
+                )
         ax.axhline(RATE_GOAL[surface], color="k", ls="--", lw=0.8)
         ax.axvline(RMS_GOAL[axis], color="gray", ls=":", lw=0.8)
         ax.set_yscale("log")
@@ -404,8 +414,10 @@ def figure(rows: list[dict], path: Path) -> None:
         ax.grid(True, which="both", alpha=0.3)
         ax.xaxis.set_minor_formatter(NullFormatter())
     if ringed:
-        fig.axes[1].set_title(
-            "ringed: every activity goal met by both controllers, worst seed", fontsize=8
+        fig.suptitle(
+            "ringed: every activity goal met by both controllers, worst seed; red: "
+            f"configs/autopilot_servo.toml ({SERVO_NAME})",
+            fontsize=9,
         )
     fig.legend(
         *fig.axes[0].get_legend_handles_labels(),
