@@ -445,18 +445,23 @@ SERVO_HEADER = """\
 # configs/autopilot.toml with the keys of the candidate
 # "{name}"
 # of benchmarks/studies/command_smoothing.py replaced, each controller at its fair-tuned
-# gains. Written by python benchmarks/studies/command_smoothing.py --write-servo-config
-# configs/autopilot_servo.toml (do not edit by hand; tests/gcs_tools/test_servo_config.py
-# checks it is up to date and flies it). Fly it with
+# gains (docs/campaigns/fair_tuning/summary.md). Written by
+#   python benchmarks/studies/command_smoothing.py --write-servo-config PATH
+# (do not edit by hand; tests/gcs_tools/test_servo_config.py checks it is up to date and
+# flies it). Fly it with
 #   f16-sitl offline --autopilot-config configs/autopilot_servo.toml --estimator ekf
-# Replaced: {keys}.
-
+{keys}
 """
 
 
 def servo_config(base: str, sets: dict[str, object], name: str) -> str:
-    """``base`` (TOML text) with each dotted key of ``sets`` given its value, comments kept."""
+    """``base`` (TOML text) with each dotted key of ``sets`` given its value, comments kept.
+
+    The trailing comment of a replaced key stays in its column; a gain's keeps its
+    annotation (up to the first ``;``) and says "fair-tuned" instead of the paper's value.
+    """
     import re
+    import textwrap
 
     lines, section, done = base.splitlines(keepends=True), "", set()
     for i, line in enumerate(lines):
@@ -464,15 +469,26 @@ def servo_config(base: str, sets: dict[str, object], name: str) -> str:
         if head:
             section = head.group(1)
             continue
-        m = re.match(r"(\s*)(\w+)(\s*=\s*)(\[[^\]]*\]|\"[^\"]*\"|[^\s#]+)(.*)", line, re.S)
-        if m and f"{section}.{m.group(2)}" in sets:
-            key = f"{section}.{m.group(2)}"
-            lines[i] = m.group(1) + m.group(2) + m.group(3) + _toml_value(sets[key]) + m.group(5)
-            done.add(key)
+        m = re.match(r"(\s*\w+\s*=\s*)(\[[^\]]*\]|\"[^\"]*\"|[^\s#]+)(\s*)(#[^\n]*)?", line)
+        key = f"{section}.{line.split('=')[0].strip()}" if m else ""
+        if key not in sets:
+            continue
+        lead, value = m.group(1), _toml_value(sets[key])
+        comment = m.group(4) or ""
+        if key.endswith((".k1", ".k2")):
+            comment = comment.split(";")[0].rstrip() + "; fair-tuned"
+        pad = max(1, len(m.group(1) + m.group(2) + m.group(3)) - len(lead + value))
+        lines[i] = (lead + value + " " * pad + comment).rstrip() + "\n"
+        done.add(key)
     missing = set(sets) - done
     if missing:
         raise KeyError(f"keys not in the base config: {sorted(missing)}")
-    keys = ", ".join(k.removeprefix("control.") for k in sets)
+    keys = textwrap.fill(
+        "Replaced: " + ", ".join(k.removeprefix("control.") for k in sets) + ".",
+        width=92,
+        initial_indent="# ",
+        subsequent_indent="# ",
+    )
     return SERVO_HEADER.format(name=name, keys=keys) + "".join(lines)
 
 
