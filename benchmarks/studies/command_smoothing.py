@@ -127,6 +127,23 @@ CANDIDATES.update(
             }
             for w in (60, 100, 300)
         },
+        **{
+            f"cmd filter 40 + limiter, rudder {r} deg/s, fb 150 rad/s, fair-tuned gains": {
+                **CF40,
+                S + "command_rate_rudder_deg_s": float(r),
+                **FB150,
+                **TUNED,
+            }
+            for r in (15, 20)
+        },
+        "cmd filter 40 + limiter, fb 150 rad/s, fair-tuned gains": {**CF40, **FB150, **TUNED},
+        "cmd filter 40, rudder 12 deg/s, fb 150 rad/s, fair-tuned gains": {
+            **CF,
+            S + "x2c_filter_wn_rad_s": 40.0,
+            **RUD12,
+            **FB150,
+            **TUNED,
+        },
         "cmd filter 25 + limiter, rudder 12 deg/s, fb 150 rad/s, fair-tuned gains": {
             **CF25,
             **RUD12,
