@@ -466,7 +466,8 @@ SERVO_HEADER = """\
 #   python benchmarks/studies/command_smoothing.py --write-servo-config PATH
 # (do not edit by hand; tests/gcs_tools/test_servo_config.py checks it is up to date and
 # flies it). Fly it with
-#   f16-sitl offline --autopilot-config configs/autopilot_servo.toml --estimator ekf
+#   f16-sitl offline --autopilot-config configs/autopilot_servo.toml --estimator ekf \\
+#       --uncertainty on --seed 1 --controller tsmc   (or baseline)
 {keys}
 """
 
