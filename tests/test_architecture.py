@@ -131,7 +131,10 @@ def test_simlink_imports_none_of_the_three_packages_and_no_physics(path):
     other = {n for n in names if n not in sys.stdlib_module_names and n not in SIMLINK_THIRD_PARTY}
     assert other <= {"simlink"}, f"{path.relative_to(ROOT)} imports {other}"
     text = path.read_text()
-    for physics in ("numba", "scipy", "np.linalg", "np.sin", "np.cos"):
+    # kernel_cache names numba's cache folder (both processes' kernels must cache by their
+    # sources) but imports it no more than any other simlink module (checked above)
+    compiled = () if path.name == "kernel_cache.py" else ("numba",)
+    for physics in (*compiled, "scipy", "np.linalg", "np.sin", "np.cos"):
         assert physics not in text, f"{path.relative_to(ROOT)} uses {physics}"
 
 
