@@ -12,7 +12,7 @@ import numpy as np
 from autopilot.control.layout import FloatArray
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def invert3(m: FloatArray) -> FloatArray:
     """Return the inverse of a 3x3 matrix by its adjugate.
 
@@ -41,7 +41,7 @@ def invert3(m: FloatArray) -> FloatArray:
     return inv / det  # type: ignore[no-any-return]  # ndarray arithmetic is untyped
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def matvec3(m: FloatArray, v: FloatArray) -> FloatArray:
     """Return ``m @ v`` for a (3, 3) matrix and a (3,) vector.
 
@@ -63,7 +63,7 @@ def matvec3(m: FloatArray, v: FloatArray) -> FloatArray:
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def matmul3(a: FloatArray, b: FloatArray) -> FloatArray:
     """Return ``a @ b`` for two (3, 3) matrices (no BLAS call).
 

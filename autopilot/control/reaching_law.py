@@ -34,7 +34,7 @@ from autopilot.control.linalg3 import matvec3
 from autopilot.control.terminal_sliding_surface import signed_power
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def reaching_integrand(
     e2_dot: FloatArray,
     s: FloatArray,
@@ -76,7 +76,7 @@ def reaching_integrand(
     return w
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def saturate_command(u: FloatArray, limits: FloatArray) -> FloatArray:
     """Clip each surface command to ``[-limit, limit]``.
 
@@ -98,7 +98,7 @@ def saturate_command(u: FloatArray, limits: FloatArray) -> FloatArray:
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def rate_limit_command(
     u: FloatArray, prev: FloatArray, rate_rad_s: FloatArray, dt_s: float
 ) -> FloatArray:
@@ -133,7 +133,7 @@ def rate_limit_command(
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def integrate_with_anti_windup(
     nu: FloatArray,
     w: FloatArray,
@@ -197,7 +197,7 @@ def integrate_with_anti_windup(
     return nu - matvec3(g2, du2)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def equivalent_control(
     g2_inv: FloatArray, f2: FloatArray, m2_hat: FloatArray, x2c_dot: FloatArray
 ) -> FloatArray:
