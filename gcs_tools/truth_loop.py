@@ -37,10 +37,12 @@ from autopilot.control.actuator_model import actuator_kernel
 from autopilot.estimation.truth import TruthFeedback
 from autopilot.flight.step import FlightLaw, FlightState
 from autopilot.flight.targets import TargetSchedule
+from sitl_plant.aero.tables import AeroTables, EngineTables
 from sitl_plant.dynamics import outputs as plant_out
 from sitl_plant.dynamics import state_layout as sl
-from sitl_plant.dynamics.integrate import advance_packed
+from sitl_plant.dynamics.integrate import advance_records
 from sitl_plant.dynamics.packing import unpack_engine, unpack_params, unpack_tables
+from sitl_plant.dynamics.params import PlantParams
 
 __all__ = [
     "KNOWN_LAW_FIELDS",
@@ -224,13 +226,44 @@ def advance_observed(
         (state reached, inside the tables' alpha/beta range, every state finite, its
         outputs ``OUT_*``; all NaN unless inside and finite).
     """
-    y, inside = advance_packed(x, command, t0_s, dt_s, n_steps, params, tables, engine)
+    return _advance_observed(
+        x,
+        command,
+        t0_s,
+        dt_s,
+        n_steps,
+        t_next_s,
+        unpack_params(params),
+        unpack_tables(tables),
+        unpack_engine(engine),
+    )
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _advance_observed(
+    x: np.ndarray,
+    command: np.ndarray,
+    t0_s: float,
+    dt_s: float,
+    n_steps: int,
+    t_next_s: float,
+    params: PlantParams,
+    tables: AeroTables,
+    engine: EngineTables,
+) -> tuple[np.ndarray, bool, bool, np.ndarray]:
+    """:func:`advance_observed` on the records unpacked (:func:`fly_span` unpacks once)."""
+    y, inside = advance_records(x, command, t0_s, dt_s, n_steps, params, tables, engine)
     finite = True
     for v in y:
         if not math.isfinite(v):
             finite = False
     if inside and finite:
-        return y, inside, finite, observe(y, command[3], t_next_s, params, tables, engine)
+        return (
+            y,
+            inside,
+            finite,
+            plant_out.compute_outputs(y, command[3], t_next_s, params, tables, engine),
+        )
     return y, inside, finite, np.full(plant_out.N_OUTPUTS, np.nan)
 
 
@@ -353,7 +386,11 @@ def fly_span(  # noqa: PLR0913 - the loop's memory, its records and its fixed in
     x, y, onboard, counters, target, ctrl = memory
     rec_truth, rec_target, rec_command, rec_surface, rec_diag = records
     plant, law, pending, timing = fixed
-    params, tables, engine = plant
+    params, tables, engine = (
+        unpack_params(plant[0]),
+        unpack_tables(plant[1]),
+        unpack_engine(plant[2]),
+    )
     actuator, dt_s = law[3], law[4]
     pending_us, pending_targets = pending
     step_s, n_sub, frame_us = timing
@@ -410,7 +447,7 @@ def fly_span(  # noqa: PLR0913 - the loop's memory, its records and its fixed in
         command[3] = throttle
         onboard[O_REPORTED] = throttle
         counters[C_TIME_US] = time_us + frame_us
-        x_next, inside, finite, y_next = advance_observed(
+        x_next, inside, finite, y_next = _advance_observed(
             x,
             command,
             k * dt_s,

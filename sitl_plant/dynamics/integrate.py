@@ -81,6 +81,47 @@ def rk4_advance(
 
 
 @numba.njit(cache=True, error_model="numpy")
+def advance_records(
+    x: FloatArray,
+    command: FloatArray,
+    t0_s: float,
+    dt_s: float,
+    n_steps: int,
+    params: PlantParams,
+    tables: AeroTables,
+    engine: EngineTables,
+) -> tuple[FloatArray, bool]:
+    """:func:`rk4_advance` plus the envelope check, on records already unpacked.
+
+    A compiled loop that advances the plant every frame unpacks the records once and
+    calls this; :func:`advance_packed` unpacks them on each call.
+
+    Parameters
+    ----------
+    x : FloatArray
+        (N_STATES,) packed state at ``t0_s`` (not modified).
+    command : FloatArray
+        (N_COMMANDS,) command held over all steps.
+    t0_s, dt_s : float
+        Start time and step length, s.
+    n_steps : int
+        Number of steps (>= 0).
+    params : PlantParams
+        Plant parameters.
+    tables, engine : AeroTables, EngineTables
+        Aerodynamic and thrust tables.
+
+    Returns
+    -------
+    tuple
+        (state at ``t0_s + n_steps dt_s``, whether alpha and beta are inside the tables).
+    """
+    y = rk4_advance(x, command, t0_s, dt_s, n_steps, params, tables, engine)
+    vt = math.sqrt(y[sl.U] ** 2 + y[sl.V] ** 2 + y[sl.W] ** 2)
+    return y, in_envelope(math.atan2(y[sl.W], y[sl.U]), math.asin(y[sl.V] / vt))
+
+
+@numba.njit(cache=True, error_model="numpy")
 def advance_packed(
     x: FloatArray,
     command: FloatArray,
@@ -91,7 +132,7 @@ def advance_packed(
     tables: FloatArray,
     engine: FloatArray,
 ) -> tuple[FloatArray, bool]:
-    """:func:`rk4_advance` on packed parameters, plus the envelope check (the per-step entry).
+    """:func:`advance_records` on packed parameters (the per-step entry).
 
     Parameters
     ----------
@@ -111,7 +152,7 @@ def advance_packed(
     tuple
         (state at ``t0_s + n_steps dt_s``, whether alpha and beta are inside the tables).
     """
-    y = rk4_advance(
+    return advance_records(
         x,
         command,
         t0_s,
@@ -121,5 +162,3 @@ def advance_packed(
         unpack_tables(tables),
         unpack_engine(engine),
     )
-    vt = math.sqrt(y[sl.U] ** 2 + y[sl.V] ** 2 + y[sl.W] ** 2)
-    return y, in_envelope(math.atan2(y[sl.W], y[sl.U]), math.asin(y[sl.V] / vt))
