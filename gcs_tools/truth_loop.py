@@ -267,6 +267,15 @@ def _advance_observed(
     return y, inside, finite, np.full(plant_out.N_OUTPUTS, np.nan)
 
 
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _all_finite(a: np.ndarray) -> bool:
+    """``np.isfinite(a).all()`` without the temporary array."""
+    for v in a:
+        if not math.isfinite(v):
+            return False
+    return True
+
+
 @numba.njit(cache=True, error_model="numpy")
 def _estimate_finite(y: np.ndarray) -> bool:
     """``autopilot.estimation.truth.is_finite`` of the truth estimate of outputs ``y``."""
@@ -399,8 +408,8 @@ def fly_span(  # noqa: PLR0913 - the loop's memory, its records and its fixed in
     diverged = False
     for k in range(k0, k1):
         time_us = counters[C_TIME_US]
-        surfaces = x[_SURF0:_SURF1].copy()
-        if counters[C_ENGAGED] == 0 and np.isfinite(surfaces).all():
+        surfaces = x[_SURF0:_SURF1]  # a view: read before x is advanced
+        if counters[C_ENGAGED] == 0 and _all_finite(surfaces):
             onboard[O_SURFACES : O_SURFACES + 3] = surfaces  # follow_actuators: bumpless
             if math.isfinite(onboard[O_REPORTED]):
                 onboard[O_THROTTLE] = onboard[O_REPORTED]
@@ -433,7 +442,7 @@ def fly_span(  # noqa: PLR0913 - the loop's memory, its records and its fixed in
         else:
             counters[C_HELD] += 1
         cmd_rad = out[_CMD0:_CMD1]
-        if not (np.isfinite(cmd_rad).all() and math.isfinite(throttle)):
+        if not (_all_finite(cmd_rad) and math.isfinite(throttle)):
             cmd_rad = held_surfaces
         onboard[O_SURFACES : O_SURFACES + 3] = actuator_kernel(
             held_surfaces, cmd_rad, dt_s, actuator

@@ -46,7 +46,7 @@ from autopilot.control.layout import (
     output_record,
     state_record,
 )
-from autopilot.control.linalg3 import invert3, matvec3
+from autopilot.control.linalg3 import invert3
 from autopilot.control.onboard_model import compute_model_terms
 from autopilot.control.outer_loop import initial_common_state, outer_loop_kernel
 from autopilot.control.reaching_law import (
@@ -69,12 +69,13 @@ def _e2_dot(
     new: ControlState,
 ) -> FloatArray:
     """Select e2' (rad/s^2); always advance the measured-derivative filter."""
-    raw = (e2 - st.e2_prev) / dt_s
     k = 1.0 - math.exp(-dt_s / g.e2dot_tau)
-    filt = st.e2_dot_filtered + k * (raw - st.e2_dot_filtered)
-    new.e2_prev[:], new.e2_dot_filtered[:] = e2, filt
+    for j in range(3):
+        raw = (e2[j] - st.e2_prev[j]) / dt_s
+        new.e2_dot_filtered[j] = st.e2_dot_filtered[j] + k * (raw - st.e2_dot_filtered[j])
+    new.e2_prev[:] = e2
     if g.e2dot_source == E2DOT_MEASURED:
-        return filt
+        return new.e2_dot_filtered
     return predicted
 
 
@@ -130,7 +131,11 @@ def finalize_step(
     numpy.ndarray
         ``new_state`` if it and ``out`` are all finite, else a copy of ``state``.
     """
-    ok = np.all(np.isfinite(new_state)) and np.all(np.isfinite(out))
+    ok = True
+    for v in new_state:
+        ok = ok and math.isfinite(v)
+    for v in out:
+        ok = ok and math.isfinite(v)
     o.valid[0] = 1.0 if ok else 0.0
     if ok:
         return new_state
@@ -183,8 +188,10 @@ def tsmc_step_kernel(
         f2, g2 = filtered_inner_terms(inp, new, model, coef)
     x2 = new.fb_x2
     x2c, x2c_dot = o.x2c, o.x2c_dot
-    u_act = i.surfaces.copy()
-    known2 = f2 + matvec3(g2, u_act)
+    u_act = i.surfaces  # read only
+    known2 = np.empty(3)  # f2 + g2 u_act
+    for j in range(3):
+        known2[j] = f2[j] + (g2[j, 0] * u_act[0] + g2[j, 1] * u_act[1] + g2[j, 2] * u_act[2])
     z2_new, m2_raw, _ = ndo_kernel(st.z2, x2, known2, dt_s, g.l2)
     m2_hat = filter_m2_hat(st, m2_raw, dt_s, g, new)
     e2 = x2 - x2c
@@ -193,8 +200,10 @@ def tsmc_step_kernel(
     s = sliding_surface(e2, e2_dot, a, rho1, rho2)
     g2_inv = invert3(g2)
     u1 = equivalent_control(g2_inv, f2, m2_hat, x2c_dot)
-    u2 = -matvec3(g2_inv, st.nu)
-    u_unsat = u1 + u2
+    u2, u_unsat = np.empty(3), np.empty(3)  # -g2^-1 nu, u1 + u2
+    for j in range(3):
+        u2[j] = -(g2_inv[j, 0] * st.nu[0] + g2_inv[j, 1] * st.nu[1] + g2_inv[j, 2] * st.nu[2])
+        u_unsat[j] = u1[j] + u2[j]
     limits = g.limits
     w = reaching_integrand(e2_dot, s, a, rho1, rho2, g.k2, g.k3)
     command = rate_limit_command(saturate_command(u_unsat, limits), st.cmd_prev, g.cmd_rate, dt_s)

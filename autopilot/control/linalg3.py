@@ -38,7 +38,10 @@ def invert3(m: FloatArray) -> FloatArray:
     inv[2, 1] = m[0, 1] * m[2, 0] - m[0, 0] * m[2, 1]
     inv[2, 2] = m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]
     det = m[0, 0] * inv[0, 0] + m[0, 1] * inv[1, 0] + m[0, 2] * inv[2, 0]
-    return inv / det  # type: ignore[no-any-return]  # ndarray arithmetic is untyped
+    for r in range(3):
+        for c in range(3):
+            inv[r, c] = inv[r, c] / det
+    return inv
 
 
 @numba.njit(cache=True, inline="always")

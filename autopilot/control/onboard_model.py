@@ -40,7 +40,7 @@ from autopilot.control.layout import (
     input_record,
     model_record,
 )
-from autopilot.control.linalg3 import matmul3, matvec3
+from autopilot.control.linalg3 import matmul3
 from autopilot.control.morelli import compute_coefficients
 
 
@@ -137,27 +137,32 @@ def compute_model_terms(
     v, qbar = i.airspeed, i.qbar
     span, chord, area = m.span_m, m.chord_m, m.wing_area_m2
     mass = m.mass_kg
-    angles = np.array([alpha, beta])
-    rates_hat = np.array([p * span / (2.0 * v), q * chord / (2.0 * v), r * span / (2.0 * v)])
-    surf = i.surfaces.copy()
+    # Scalars and tuples, not arrays: this runs every control step and an array costs an
+    # allocation; every expression is the one of the array form, element by element.
+    angles = (alpha, beta)
+    rates_hat = (p * span / (2.0 * v), q * chord / (2.0 * v), r * span / (2.0 * v))
+    surf = (i.surfaces[0], i.surfaces[1], i.surfaces[2])
     xcg = m.xcg_frac_mac
     cfu, dcdu = compute_coefficients(coef, angles, surf, rates_hat, xcg, chord / span)
-    cf0, _ = compute_coefficients(coef, angles, np.zeros(3), rates_hat, xcg, chord / span)
+    cf0, _ = compute_coefficients(coef, angles, (0.0, 0.0, 0.0), rates_hat, xcg, chord / span)
     g = m.gravity_m_s2
-    grav_b = np.array(
-        [
-            -g * math.sin(theta),
-            g * math.cos(theta) * math.sin(phi),
-            g * math.cos(theta) * math.cos(phi),
-        ]
+    grav_b = (
+        -g * math.sin(theta),
+        g * math.cos(theta) * math.sin(phi),
+        g * math.cos(theta) * math.cos(phi),
     )
     qs_m = qbar * area / mass
-    acc0 = qs_m * cf0[0:3] + grav_b
-    acc0[0] += m.thrust_per_throttle_n * i.throttle / mass
+    acc0 = (
+        qs_m * cf0[0] + grav_b[0] + m.thrust_per_throttle_n * i.throttle / mass,
+        qs_m * cf0[1] + grav_b[1],
+        qs_m * cf0[2] + grav_b[2],
+    )
     f1 = np.zeros(3)
     f1[0], f1[1] = _wind_angle_rates(i, acc0)
     h1u = np.zeros(3)
-    h1u[0], h1u[1] = _wind_angle_rates(i, qs_m * (cfu[0:3] - cf0[0:3]))
+    h1u[0], h1u[1] = _wind_angle_rates(
+        i, (qs_m * (cfu[0] - cf0[0]), qs_m * (cfu[1] - cf0[1]), qs_m * (cfu[2] - cf0[2]))
+    )
     g1 = compute_kinematic_matrix(alpha, beta, phi, theta)
     f3 = np.array(
         [
@@ -165,18 +170,26 @@ def compute_model_terms(
             (q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta),
         ]
     )
-    scale = np.array([qbar * area * span, qbar * area * chord, qbar * area * span])
-    moment = scale * cfu[3:6]
+    scale = (qbar * area * span, qbar * area * chord, qbar * area * span)
     dmdu = np.empty((3, 3))
     for axis in range(3):
         for j in range(3):
             dmdu[axis, j] = scale[axis] * dcdu[3 + axis, j]
     jinv = inverse_inertia(m)
     ixx, iyy, izz, ixz = m.ixx_kg_m2, m.iyy_kg_m2, m.izz_kg_m2, m.ixz_kg_m2
-    hw = np.array([ixx * p - ixz * r + m.engine_momentum_kg_m2_s, iyy * q, izz * r - ixz * p])
-    gyro = np.array([q * hw[2] - r * hw[1], r * hw[0] - p * hw[2], p * hw[1] - q * hw[0]])
+    hw = (ixx * p - ixz * r + m.engine_momentum_kg_m2_s, iyy * q, izz * r - ixz * p)
+    # moment - gyro, the net moment: moment = scale * cfu[3:6], gyro = w x (J w + h_E)
+    net = (
+        scale[0] * cfu[3] - (q * hw[2] - r * hw[1]),
+        scale[1] * cfu[4] - (r * hw[0] - p * hw[2]),
+        scale[2] * cfu[5] - (p * hw[1] - q * hw[0]),
+    )
     g2 = matmul3(jinv, dmdu)
-    f2 = matvec3(jinv, moment - gyro) - matvec3(g2, surf)
+    f2 = np.empty(3)  # J^-1 (moment - gyro) - g2 u, as matvec3 sums
+    for k in range(3):
+        f2[k] = (jinv[k, 0] * net[0] + jinv[k, 1] * net[1] + jinv[k, 2] * net[2]) - (
+            g2[k, 0] * surf[0] + g2[k, 1] * surf[1] + g2[k, 2] * surf[2]
+        )
     return f1, g1, f2, g2, f3, h1u
 
 

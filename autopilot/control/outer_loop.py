@@ -134,8 +134,17 @@ def outer_loop_kernel(
     x2 = i.x2
     y_c, yc_dot = command_filter_kernel(st.y_c, st.y_c_dot, i.target, dt_s, g.cf_wn, g.cf_zeta)
     e1 = x1 - y_c
-    z1_new, m1_hat, _ = ndo_kernel(st.z1, x1, f1 + matvec3(g1, x2), dt_s, g.l1)
-    x2c_bar = -matvec3(invert3(g1), g.k1 * e1 + f1 + m1_hat - yc_dot)
+    known1 = np.empty(3)  # f1 + g1 x2
+    for j in range(3):
+        known1[j] = f1[j] + (g1[j, 0] * x2[0] + g1[j, 1] * x2[1] + g1[j, 2] * x2[2])
+    z1_new, m1_hat, _ = ndo_kernel(st.z1, x1, known1, dt_s, g.l1)
+    g1_inv = invert3(g1)
+    demand = g.k1 * e1 + f1 + m1_hat - yc_dot
+    x2c_bar = np.empty(3)  # -g1^-1 demand
+    for j in range(3):
+        x2c_bar[j] = -(
+            g1_inv[j, 0] * demand[0] + g1_inv[j, 1] * demand[1] + g1_inv[j, 2] * demand[2]
+        )
     vc = low_pass(st.vc_filt, x2c_bar, dt_s, g.vc_tau)
     ntd_in = vc
     if g.xf_wn > 0.0:

@@ -30,7 +30,6 @@ import numba
 import numpy as np
 
 from autopilot.control.layout import FloatArray
-from autopilot.control.linalg3 import matvec3
 from autopilot.control.terminal_sliding_surface import signed_power
 
 
@@ -180,7 +179,13 @@ def integrate_with_anti_windup(
     numpy.ndarray
         (3,) new integral state, rad/s^2.
     """
-    du2 = -matvec3(g2_inv, w * dt_s)
+    du2 = np.empty(3)  # -g2^-1 (w dt), as -matvec3 sums it
+    for j in range(3):
+        du2[j] = -(
+            g2_inv[j, 0] * (w[0] * dt_s)
+            + g2_inv[j, 1] * (w[1] * dt_s)
+            + g2_inv[j, 2] * (w[2] * dt_s)
+        )
     for j in range(3):
         if (u_unsat[j] >= limits[j] and du2[j] > 0.0) or (
             u_unsat[j] <= -limits[j] and du2[j] < 0.0
@@ -194,7 +199,10 @@ def integrate_with_anti_windup(
             held = clipped - u_limited[j]
             if held != 0.0 and held * du2[j] > 0.0:
                 du2[j] = 0.0
-    return nu - matvec3(g2, du2)
+    new_nu = np.empty(3)  # nu - g2 du2
+    for j in range(3):
+        new_nu[j] = nu[j] - (g2[j, 0] * du2[0] + g2[j, 1] * du2[1] + g2[j, 2] * du2[2])
+    return new_nu
 
 
 @numba.njit(cache=True, inline="always")
@@ -219,4 +227,12 @@ def equivalent_control(
     FloatArray
         (3,) equivalent surface command, rad.
     """
-    return -matvec3(g2_inv, f2 + m2_hat - x2c_dot)
+    v = (
+        f2[0] + m2_hat[0] - x2c_dot[0],
+        f2[1] + m2_hat[1] - x2c_dot[1],
+        f2[2] + m2_hat[2] - x2c_dot[2],
+    )
+    u1 = np.empty(3)  # -matvec3(g2_inv, v)
+    for j in range(3):
+        u1[j] = -(g2_inv[j, 0] * v[0] + g2_inv[j, 1] * v[1] + g2_inv[j, 2] * v[2])
+    return u1
