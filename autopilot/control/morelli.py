@@ -19,6 +19,9 @@ import numpy as np
 
 from autopilot.control.layout import FloatArray
 
+#: An argument vector: an array, or a tuple of floats (no allocation in compiled code).
+Vector = FloatArray | tuple[float, ...]
+
 #: Moment reference of the Morelli fit, fraction of c-bar.
 MORELLI_XCG_REF: float = 0.35
 
@@ -113,9 +116,9 @@ def _control_power(c: FloatArray, a: float, b: float) -> tuple[float, float, flo
 @numba.njit(cache=True, inline="always")
 def compute_coefficients(
     c: FloatArray,
-    angles_rad: FloatArray,
-    surfaces_rad: FloatArray,
-    rates_hat: FloatArray,
+    angles_rad: Vector,
+    surfaces_rad: Vector,
+    rates_hat: Vector,
     xcg_frac_mac: float,
     chord_over_span: float,
 ) -> tuple[FloatArray, FloatArray]:
@@ -125,11 +128,11 @@ def compute_coefficients(
     ----------
     c : numpy.ndarray
         (19, 10) Morelli coefficient matrix (rows a..s).
-    angles_rad : numpy.ndarray
+    angles_rad : numpy.ndarray or tuple of float
         (2,) ``[alpha, beta]``, rad.
-    surfaces_rad : numpy.ndarray
+    surfaces_rad : numpy.ndarray or tuple of float
         (3,) ``[elevator, aileron, rudder]``, rad.
-    rates_hat : numpy.ndarray
+    rates_hat : numpy.ndarray or tuple of float
         (3,) non-dimensional rates ``[p b/2V, q c/2V, r b/2V]``.
     xcg_frac_mac : float
         Centre of gravity, fraction of c-bar; moments are moved from 0.35 c-bar to it.

@@ -41,7 +41,7 @@ from autopilot.control.layout import (
     model_record,
 )
 from autopilot.control.linalg3 import matmul3
-from autopilot.control.morelli import compute_coefficients
+from autopilot.control.morelli import Vector, compute_coefficients
 
 
 @numba.njit(cache=True, inline="always")
@@ -93,7 +93,7 @@ def compute_kinematic_matrix(alpha: float, beta: float, phi: float, theta: float
 
 
 @numba.njit(cache=True, inline="always")
-def _wind_angle_rates(i: ControlInput, acc_b: FloatArray) -> tuple[float, float]:
+def _wind_angle_rates(i: ControlInput, acc_b: Vector) -> tuple[float, float]:
     """Return alpha', beta' (rad/s) produced by a body specific-force-plus-gravity acc_b."""
     v = i.airspeed
     alpha, beta = i.x1[0], i.x1[1]
