@@ -40,7 +40,7 @@ from autopilot.flight.targets import TargetSchedule
 from sitl_plant.aero.tables import AeroTables, EngineTables
 from sitl_plant.dynamics import outputs as plant_out
 from sitl_plant.dynamics import state_layout as sl
-from sitl_plant.dynamics.integrate import advance_records
+from sitl_plant.dynamics.integrate import inside_tables, rk4_advance_into
 from sitl_plant.dynamics.packing import unpack_engine, unpack_params, unpack_tables
 from sitl_plant.dynamics.params import PlantParams
 
@@ -226,22 +226,20 @@ def advance_observed(
         (state reached, inside the tables' alpha/beta range, every state finite, its
         outputs ``OUT_*``; all NaN unless inside and finite).
     """
-    return _advance_observed(
-        x,
-        command,
-        t0_s,
-        dt_s,
-        n_steps,
-        t_next_s,
-        unpack_params(params),
-        unpack_tables(tables),
-        unpack_engine(engine),
+    y = x.copy()
+    out = np.empty(plant_out.N_OUTPUTS)
+    work = np.empty((5, y.shape[0]))
+    p, tb, en = unpack_params(params), unpack_tables(tables), unpack_engine(engine)
+    inside, finite = _advance_observed_into(
+        y, out, command, t0_s, dt_s, n_steps, t_next_s, p, tb, en, work
     )
+    return y, inside, finite, out
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _advance_observed(
+def _advance_observed_into(
     x: np.ndarray,
+    y: np.ndarray,
     command: np.ndarray,
     t0_s: float,
     dt_s: float,
@@ -250,21 +248,24 @@ def _advance_observed(
     params: PlantParams,
     tables: AeroTables,
     engine: EngineTables,
-) -> tuple[np.ndarray, bool, bool, np.ndarray]:
-    """:func:`advance_observed` on the records unpacked (:func:`fly_span` unpacks once)."""
-    y, inside = advance_records(x, command, t0_s, dt_s, n_steps, params, tables, engine)
+    work: np.ndarray,
+) -> tuple[bool, bool]:
+    """:func:`advance_observed` in place on unpacked records (what :func:`fly_span` calls).
+
+    ``x`` is advanced, ``y`` receives its outputs (all NaN unless inside and finite),
+    ``work`` is the integrator's (5, N_STATES) scratch; returns (inside, finite).
+    """
+    rk4_advance_into(x, command, t0_s, dt_s, n_steps, params, tables, engine, work)
+    inside = inside_tables(x)
     finite = True
-    for v in y:
+    for v in x:
         if not math.isfinite(v):
             finite = False
     if inside and finite:
-        return (
-            y,
-            inside,
-            finite,
-            plant_out.compute_outputs(y, command[3], t_next_s, params, tables, engine),
-        )
-    return y, inside, finite, np.full(plant_out.N_OUTPUTS, np.nan)
+        y[:] = plant_out.compute_outputs(x, command[3], t_next_s, params, tables, engine)
+    else:
+        y[:] = np.nan
+    return inside, finite
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -404,6 +405,7 @@ def fly_span(  # noqa: PLR0913 - the loop's memory, its records and its fixed in
     pending_us, pending_targets = pending
     step_s, n_sub, frame_us = timing
     command = np.empty(4)
+    work = np.empty((5, x.shape[0]))  # the integrator's scratch, reused every frame
     k = k0
     diverged = False
     for k in range(k0, k1):
@@ -456,8 +458,9 @@ def fly_span(  # noqa: PLR0913 - the loop's memory, its records and its fixed in
         command[3] = throttle
         onboard[O_REPORTED] = throttle
         counters[C_TIME_US] = time_us + frame_us
-        x_next, inside, finite, y_next = _advance_observed(
+        inside, finite = _advance_observed_into(
             x,
+            y,
             command,
             k * dt_s,
             step_s,
@@ -466,9 +469,8 @@ def fly_span(  # noqa: PLR0913 - the loop's memory, its records and its fixed in
             params,
             tables,
             engine,
+            work,
         )
-        x[:] = x_next
-        y[:] = y_next
         if not (inside and finite):
             diverged = True
             break

@@ -77,12 +77,13 @@ def ndo_kernel(
     z_new, m_hat, gain : numpy.ndarray
         (3,) each: new state, estimate at the start of the step, L(x) in 1/s.
     """
-    p, gain = observer_shape(x, c)
-    m_hat = z + p
-    z_new = np.empty(3)
+    z_new, m_hat, gain = np.empty(3), np.empty(3), np.empty(3)
     for i in range(3):
+        p_i = c * (x[i] + x[i] * x[i] * x[i] / 3.0)  # observer_shape, one axis
+        gain[i] = c * (1.0 + x[i] * x[i])
+        m_hat[i] = z[i] + p_i
         decay = math.exp(-gain[i] * dt_s)
-        z_new[i] = decay * z[i] - (1.0 - decay) * (p[i] + known_rate[i])
+        z_new[i] = decay * z[i] - (1.0 - decay) * (p_i + known_rate[i])
     return z_new, m_hat, gain
 
 

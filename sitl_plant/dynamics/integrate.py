@@ -55,10 +55,49 @@ def rk4_advance(
     FloatArray
         (N_STATES,) state at ``t0_s + n_steps dt_s`` (a new array).
     """
-    n = x.shape[0]
     y = x.copy()
-    xt = np.empty(n)
-    k1, k2, k3, k4 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    rk4_advance_into(
+        y, command, t0_s, dt_s, n_steps, params, tables, engine, np.empty((5, x.shape[0]))
+    )
+    return y
+
+
+@numba.njit(cache=True, error_model="numpy")
+def rk4_advance_into(
+    y: FloatArray,
+    command: FloatArray,
+    t0_s: float,
+    dt_s: float,
+    n_steps: int,
+    params: PlantParams,
+    tables: AeroTables,
+    engine: EngineTables,
+    work: FloatArray,
+) -> None:
+    """:func:`rk4_advance` in place: ``y`` is advanced, ``work`` is the stages' scratch.
+
+    A compiled loop that advances the plant every frame passes the same scratch each time
+    and allocates nothing.
+
+    Parameters
+    ----------
+    y : FloatArray
+        (N_STATES,) packed state at ``t0_s``, overwritten with the state reached.
+    command : FloatArray
+        (N_COMMANDS,) command held over all steps.
+    t0_s, dt_s : float
+        Start time and step length, s.
+    n_steps : int
+        Number of steps (>= 0).
+    params : PlantParams
+        Plant parameters.
+    tables, engine : AeroTables, EngineTables
+        Aerodynamic and thrust tables.
+    work : FloatArray
+        (5, N_STATES) scratch: the stage state and the four slopes.
+    """
+    n = y.shape[0]
+    xt, k1, k2, k3, k4 = work[0], work[1], work[2], work[3], work[4]
     half, sixth = 0.5 * dt_s, dt_s / 6.0
     for step in range(n_steps):
         t = t0_s + step * dt_s
@@ -77,48 +116,24 @@ def rk4_advance(
         norm = math.sqrt(y[sl.QW] ** 2 + y[sl.QX] ** 2 + y[sl.QY] ** 2 + y[sl.QZ] ** 2)
         for i in range(sl.QW, sl.QZ + 1):
             y[i] /= norm
-    return y
 
 
-@numba.njit(cache=True, error_model="numpy")
-def advance_records(
-    x: FloatArray,
-    command: FloatArray,
-    t0_s: float,
-    dt_s: float,
-    n_steps: int,
-    params: PlantParams,
-    tables: AeroTables,
-    engine: EngineTables,
-) -> tuple[FloatArray, bool]:
-    """:func:`rk4_advance` plus the envelope check, on records already unpacked.
-
-    A compiled loop that advances the plant every frame unpacks the records once and
-    calls this; :func:`advance_packed` unpacks them on each call.
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def inside_tables(y: FloatArray) -> bool:
+    """Whether the state's alpha and beta are inside the aerodynamic tables.
 
     Parameters
     ----------
-    x : FloatArray
-        (N_STATES,) packed state at ``t0_s`` (not modified).
-    command : FloatArray
-        (N_COMMANDS,) command held over all steps.
-    t0_s, dt_s : float
-        Start time and step length, s.
-    n_steps : int
-        Number of steps (>= 0).
-    params : PlantParams
-        Plant parameters.
-    tables, engine : AeroTables, EngineTables
-        Aerodynamic and thrust tables.
+    y : FloatArray
+        (N_STATES,) packed state.
 
     Returns
     -------
-    tuple
-        (state at ``t0_s + n_steps dt_s``, whether alpha and beta are inside the tables).
+    bool
+        :func:`sitl_plant.dynamics.envelope.in_envelope` of its alpha and beta.
     """
-    y = rk4_advance(x, command, t0_s, dt_s, n_steps, params, tables, engine)
     vt = math.sqrt(y[sl.U] ** 2 + y[sl.V] ** 2 + y[sl.W] ** 2)
-    return y, in_envelope(math.atan2(y[sl.W], y[sl.U]), math.asin(y[sl.V] / vt))
+    return in_envelope(math.atan2(y[sl.W], y[sl.U]), math.asin(y[sl.V] / vt))
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -132,7 +147,7 @@ def advance_packed(
     tables: FloatArray,
     engine: FloatArray,
 ) -> tuple[FloatArray, bool]:
-    """:func:`advance_records` on packed parameters (the per-step entry).
+    """:func:`rk4_advance` on packed parameters, plus the envelope check (the per-step entry).
 
     Parameters
     ----------
@@ -152,7 +167,7 @@ def advance_packed(
     tuple
         (state at ``t0_s + n_steps dt_s``, whether alpha and beta are inside the tables).
     """
-    return advance_records(
+    y = rk4_advance(
         x,
         command,
         t0_s,
@@ -162,3 +177,4 @@ def advance_packed(
         unpack_tables(tables),
         unpack_engine(engine),
     )
+    return y, inside_tables(y)
