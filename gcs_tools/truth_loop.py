@@ -37,10 +37,12 @@ from autopilot.control.actuator_model import actuator_kernel
 from autopilot.estimation.truth import TruthFeedback
 from autopilot.flight.step import FlightLaw, FlightState
 from autopilot.flight.targets import TargetSchedule
+from sitl_plant.aero.tables import AeroTables, EngineTables
 from sitl_plant.dynamics import outputs as plant_out
 from sitl_plant.dynamics import state_layout as sl
-from sitl_plant.dynamics.integrate import advance_packed
+from sitl_plant.dynamics.integrate import inside_tables, rk4_advance_into
 from sitl_plant.dynamics.packing import unpack_engine, unpack_params, unpack_tables
+from sitl_plant.dynamics.params import PlantParams
 
 __all__ = [
     "KNOWN_LAW_FIELDS",
@@ -224,14 +226,55 @@ def advance_observed(
         (state reached, inside the tables' alpha/beta range, every state finite, its
         outputs ``OUT_*``; all NaN unless inside and finite).
     """
-    y, inside = advance_packed(x, command, t0_s, dt_s, n_steps, params, tables, engine)
+    y = x.copy()
+    out = np.empty(plant_out.N_OUTPUTS)
+    work = np.empty((5, y.shape[0]))
+    p, tb, en = unpack_params(params), unpack_tables(tables), unpack_engine(engine)
+    inside, finite = _advance_observed_into(
+        y, out, command, t0_s, dt_s, n_steps, t_next_s, p, tb, en, work
+    )
+    return y, inside, finite, out
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _advance_observed_into(
+    x: np.ndarray,
+    y: np.ndarray,
+    command: np.ndarray,
+    t0_s: float,
+    dt_s: float,
+    n_steps: int,
+    t_next_s: float,
+    params: PlantParams,
+    tables: AeroTables,
+    engine: EngineTables,
+    work: np.ndarray,
+) -> tuple[bool, bool]:
+    """:func:`advance_observed` in place on unpacked records (what :func:`fly_span` calls).
+
+    ``x`` is advanced, ``y`` receives its outputs (all NaN unless inside and finite),
+    ``work`` is the integrator's (5, N_STATES) scratch; returns (inside, finite).
+    """
+    rk4_advance_into(x, command, t0_s, dt_s, n_steps, params, tables, engine, work)
+    inside = inside_tables(x)
     finite = True
-    for v in y:
+    for v in x:
         if not math.isfinite(v):
             finite = False
     if inside and finite:
-        return y, inside, finite, observe(y, command[3], t_next_s, params, tables, engine)
-    return y, inside, finite, np.full(plant_out.N_OUTPUTS, np.nan)
+        y[:] = plant_out.compute_outputs(x, command[3], t_next_s, params, tables, engine)
+    else:
+        y[:] = np.nan
+    return inside, finite
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _all_finite(a: np.ndarray) -> bool:
+    """``np.isfinite(a).all()`` without the temporary array."""
+    for v in a:
+        if not math.isfinite(v):
+            return False
+    return True
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -353,17 +396,22 @@ def fly_span(  # noqa: PLR0913 - the loop's memory, its records and its fixed in
     x, y, onboard, counters, target, ctrl = memory
     rec_truth, rec_target, rec_command, rec_surface, rec_diag = records
     plant, law, pending, timing = fixed
-    params, tables, engine = plant
+    params, tables, engine = (
+        unpack_params(plant[0]),
+        unpack_tables(plant[1]),
+        unpack_engine(plant[2]),
+    )
     actuator, dt_s = law[3], law[4]
     pending_us, pending_targets = pending
     step_s, n_sub, frame_us = timing
     command = np.empty(4)
+    work = np.empty((5, x.shape[0]))  # the integrator's scratch, reused every frame
     k = k0
     diverged = False
     for k in range(k0, k1):
         time_us = counters[C_TIME_US]
-        surfaces = x[_SURF0:_SURF1].copy()
-        if counters[C_ENGAGED] == 0 and np.isfinite(surfaces).all():
+        surfaces = x[_SURF0:_SURF1]  # a view: read before x is advanced
+        if counters[C_ENGAGED] == 0 and _all_finite(surfaces):
             onboard[O_SURFACES : O_SURFACES + 3] = surfaces  # follow_actuators: bumpless
             if math.isfinite(onboard[O_REPORTED]):
                 onboard[O_THROTTLE] = onboard[O_REPORTED]
@@ -396,7 +444,7 @@ def fly_span(  # noqa: PLR0913 - the loop's memory, its records and its fixed in
         else:
             counters[C_HELD] += 1
         cmd_rad = out[_CMD0:_CMD1]
-        if not (np.isfinite(cmd_rad).all() and math.isfinite(throttle)):
+        if not (_all_finite(cmd_rad) and math.isfinite(throttle)):
             cmd_rad = held_surfaces
         onboard[O_SURFACES : O_SURFACES + 3] = actuator_kernel(
             held_surfaces, cmd_rad, dt_s, actuator
@@ -410,8 +458,9 @@ def fly_span(  # noqa: PLR0913 - the loop's memory, its records and its fixed in
         command[3] = throttle
         onboard[O_REPORTED] = throttle
         counters[C_TIME_US] = time_us + frame_us
-        x_next, inside, finite, y_next = advance_observed(
+        inside, finite = _advance_observed_into(
             x,
+            y,
             command,
             k * dt_s,
             step_s,
@@ -420,9 +469,8 @@ def fly_span(  # noqa: PLR0913 - the loop's memory, its records and its fixed in
             params,
             tables,
             engine,
+            work,
         )
-        x[:] = x_next
-        y[:] = y_next
         if not (inside and finite):
             diverged = True
             break

@@ -12,7 +12,7 @@ import numpy as np
 from autopilot.control.layout import FloatArray
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def invert3(m: FloatArray) -> FloatArray:
     """Return the inverse of a 3x3 matrix by its adjugate.
 
@@ -38,10 +38,13 @@ def invert3(m: FloatArray) -> FloatArray:
     inv[2, 1] = m[0, 1] * m[2, 0] - m[0, 0] * m[2, 1]
     inv[2, 2] = m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]
     det = m[0, 0] * inv[0, 0] + m[0, 1] * inv[1, 0] + m[0, 2] * inv[2, 0]
-    return inv / det  # type: ignore[no-any-return]  # ndarray arithmetic is untyped
+    for r in range(3):
+        for c in range(3):
+            inv[r, c] = inv[r, c] / det
+    return inv
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def matvec3(m: FloatArray, v: FloatArray) -> FloatArray:
     """Return ``m @ v`` for a (3, 3) matrix and a (3,) vector.
 
@@ -63,7 +66,7 @@ def matvec3(m: FloatArray, v: FloatArray) -> FloatArray:
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def matmul3(a: FloatArray, b: FloatArray) -> FloatArray:
     """Return ``a @ b`` for two (3, 3) matrices (no BLAS call).
 

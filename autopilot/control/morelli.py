@@ -19,6 +19,9 @@ import numpy as np
 
 from autopilot.control.layout import FloatArray
 
+#: An argument vector: an array, or a tuple of floats (no allocation in compiled code).
+Vector = FloatArray | tuple[float, ...]
+
 #: Moment reference of the Morelli fit, fraction of c-bar.
 MORELLI_XCG_REF: float = 0.35
 
@@ -30,7 +33,7 @@ _K, _L, _M, _N, _O, _P, _Q, _R, _S = 10, 11, 12, 13, 14, 15, 16, 17, 18
 CX, CY, CZ, CL, CM, CN = 0, 1, 2, 3, 4, 5
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _poly(c: FloatArray, row: int, order: int, x: float) -> float:
     """Evaluate ``sum_i c[row, i] x^i`` for ``i = 0..order`` (Horner)."""
     acc = c[row, order]
@@ -39,7 +42,7 @@ def _poly(c: FloatArray, row: int, order: int, x: float) -> float:
     return acc  # type: ignore[no-any-return]  # ndarray elements are untyped
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _static_lateral(c: FloatArray, a: float, b: float) -> tuple[float, float]:
     """Return C_l0 and C_n0 (letters h and o)."""
     a2, b2 = a * a, b * b
@@ -65,7 +68,7 @@ def _static_lateral(c: FloatArray, a: float, b: float) -> tuple[float, float]:
     return cl0, cn0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _control_power(c: FloatArray, a: float, b: float) -> tuple[float, float, float, float]:
     """Return C_l,da, C_l,dr, C_n,da, C_n,dr (letters k, l, r, s), per rad."""
     a2 = a * a
@@ -110,12 +113,12 @@ def _control_power(c: FloatArray, a: float, b: float) -> tuple[float, float, flo
     return clda, cldr, cnda, cndr
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def compute_coefficients(
     c: FloatArray,
-    angles_rad: FloatArray,
-    surfaces_rad: FloatArray,
-    rates_hat: FloatArray,
+    angles_rad: Vector,
+    surfaces_rad: Vector,
+    rates_hat: Vector,
     xcg_frac_mac: float,
     chord_over_span: float,
 ) -> tuple[FloatArray, FloatArray]:
@@ -125,11 +128,11 @@ def compute_coefficients(
     ----------
     c : numpy.ndarray
         (19, 10) Morelli coefficient matrix (rows a..s).
-    angles_rad : numpy.ndarray
+    angles_rad : numpy.ndarray or tuple of float
         (2,) ``[alpha, beta]``, rad.
-    surfaces_rad : numpy.ndarray
+    surfaces_rad : numpy.ndarray or tuple of float
         (3,) ``[elevator, aileron, rudder]``, rad.
-    rates_hat : numpy.ndarray
+    rates_hat : numpy.ndarray or tuple of float
         (3,) non-dimensional rates ``[p b/2V, q c/2V, r b/2V]``.
     xcg_frac_mac : float
         Centre of gravity, fraction of c-bar; moments are moved from 0.35 c-bar to it.
