@@ -2,4 +2,4 @@
 
 from simlink.kernel_cache import configure as _configure_kernel_cache
 
-_configure_kernel_cache()  # compiled kernels cache by a digest of every source (see there)
+_configure_kernel_cache()  # kernels cache by a digest of their sources (see there)

@@ -15,7 +15,7 @@ what both must do the same way lives here, and nothing else:
 - :mod:`simlink.signing`: MAVLink 2 message signing (keys, signing outgoing frames,
   verifying incoming datagrams before they are parsed).
 - :mod:`simlink.kernel_cache`: where both processes cache their compiled kernels, a folder
-  named by a digest of every source, so that no kernel ever runs a stale callee.
+  named by a digest of the kernels' sources, so that no kernel ever runs a stale callee.
 
 It imports none of ``autopilot``, ``sitl_plant`` and ``gcs_tools``, and holds no physics
 and no control law (each side keeps its own model, so that the two cross-check).

@@ -7,11 +7,12 @@ keeps running the old callee after that callee's source changed, without a word:
 development tree, or an editable install after a pull, can fly numbers no source gives.
 
 So each package of the project, when imported, points numba at a cache folder named by a
-digest of every Python source of the four packages (path, size and modification time):
-any change to any of them gives a new, empty folder, and every kernel is compiled afresh
-once. The folder is ``$NUMBA_CACHE_DIR/<digest>`` if the user set ``NUMBA_CACHE_DIR``,
-else ``~/.cache/f16-tsmc-sitl/numba/<digest>`` (``$XDG_CACHE_HOME`` if set); folders of
-other digests older than a day, beyond the newest few, are removed.
+digest of the sources of every module of the four packages that uses numba (path and
+bytes): any edit to any kernel's module gives a new, empty folder, and every kernel is
+compiled afresh once; edits elsewhere (shells, reports, tests) keep the folder. The
+folder is ``$NUMBA_CACHE_DIR/<digest>`` if the user set ``NUMBA_CACHE_DIR``, else
+``~/.cache/f16-tsmc-sitl/numba/<digest>`` (``$XDG_CACHE_HOME`` if set); folders of other
+digests older than a day, beyond the newest few, are removed.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ _configured: dict[tuple[Path, tuple[str, ...]], Path] = {}  #: this process's, b
 
 
 def source_digest(root: Path, packages: Iterable[str] = PACKAGES) -> str:
-    """A digest of every ``.py`` file of ``packages`` under ``root``: path, size, mtime.
+    """A digest of the compiled kernels' sources: every ``.py`` file that uses numba.
 
     Parameters
     ----------
@@ -47,7 +48,9 @@ def source_digest(root: Path, packages: Iterable[str] = PACKAGES) -> str:
     Returns
     -------
     str
-        16 hex digits; any file added, removed, resized or touched changes it.
+        16 hex digits of the SHA-256 of each such file's path and bytes: an edit to a
+        kernel's module, or a kernel module added or removed, changes it; an edit to a
+        module without kernels (a shell, a report) or a touch does not.
     """
     h = hashlib.sha256()
     for name in packages:
@@ -55,9 +58,10 @@ def source_digest(root: Path, packages: Iterable[str] = PACKAGES) -> str:
         if not top.is_dir():
             continue
         for path in sorted(top.rglob("*.py")):
-            st = path.stat()
-            rel = path.relative_to(root).as_posix()
-            h.update(f"{rel}\0{st.st_size}\0{st.st_mtime_ns}\n".encode())
+            data = path.read_bytes()
+            if b"numba" in data:
+                h.update(path.relative_to(root).as_posix().encode() + b"\0")
+                h.update(hashlib.sha256(data).digest())
     return h.hexdigest()[:16]
 
 

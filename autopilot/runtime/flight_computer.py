@@ -496,8 +496,8 @@ class FlightComputer:
             Asked once per loop turn (at most 20 ms apart); a signal handler sets what it
             reads, so a signal never interrupts a step (or a compiled kernel) halfway.
         """
+        settle_heap()  # before our first word to the plant, which starts its clock
         self._open_plant_link()
-        settle_heap()
         try:
             while not stop() and not self._expired():
                 select.select([self.plant, self.gcs], [], [], 0.02)
@@ -587,14 +587,19 @@ def warm_up_kernels(law: FlightLaw, initial: FlightState) -> None:
     state = initial
     step_us = int(round(law.dt_s * 1e6))
     # 0.3 s of frames: the start, then IMU-only frames and a GPS fix 0.1 s old (the delayed
-    # fusion through the history is its own path), as the plant sends them.
-    for k in range(max(3, int(round(0.3e6 / step_us)))):
+    # fusion through the history is its own path), as the plant sends them. Then a start
+    # without a fix (the plant's first frame has none: its GPS is late), which initialises
+    # the filter from the air data instead.
+    n = max(3, int(round(0.3e6 / step_us)))
+    for k, fix_first in [(k, True) for k in range(n)] + [(0, False), (1, False)]:
+        if k == 0:
+            state = initial
         t_us = k * step_us
         imu = ImuSample(t_us, np.array([0.4, 0.0, -g]), np.zeros(3))
         gps_t_us = t_us if k == 0 else t_us - 100_000
         gps = (
             GpsSample(gps_t_us, np.array([0.0, 0.0, -4000.0]), np.array([200.0, 0.0, 0.0]))
-            if k == 0 or (gps_t_us > 0 and k % 25 == 0)
+            if (k == 0 and fix_first) or (gps_t_us > 0 and k % 25 == 0)
             else None
         )
         frame = SensorFrame(

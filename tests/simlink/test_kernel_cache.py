@@ -15,30 +15,31 @@ def _tree(root: Path) -> Path:
     pkg = root / "pkg"
     (pkg / "sub").mkdir(parents=True)
     (pkg / "__init__.py").write_text("")
-    (pkg / "sub" / "b.py").write_text("X = 1\n")
+    (pkg / "sub" / "kernel.py").write_text("import numba\n\nX = 1\n")
+    (pkg / "shell.py").write_text("Y = 1\n")
     (pkg / "table.csv").write_text("1,2\n")
     return pkg
 
 
-def test_the_digest_changes_with_any_python_source_and_nothing_else(tmp_path):
-    # GIVEN a package tree and its digest
+def test_the_digest_follows_the_kernels_sources_and_nothing_else(tmp_path):
+    # GIVEN a package with a kernel module, a module without kernels and a data file
     pkg = _tree(tmp_path)
     d0 = source_digest(tmp_path, ["pkg"])
-    # WHEN a data file changes THEN the digest does not
+    # WHEN the data file or the module without kernels changes, or the kernel is touched
     (pkg / "table.csv").write_text("1,2,3\n")
+    (pkg / "shell.py").write_text("Y = 2  # edited\n")
+    kernel = pkg / "sub" / "kernel.py"
+    st = kernel.stat()
+    os.utime(kernel, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000_000))
+    # THEN the digest does not change
     assert source_digest(tmp_path, ["pkg"]) == d0
-    # WHEN a source is only touched (same bytes, another mtime) THEN it changes
-    b = pkg / "sub" / "b.py"
-    st = b.stat()
-    os.utime(b, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000_000))
+    # WHEN the kernel's module is edited, or a kernel module is added
+    kernel.write_text("import numba\n\nX = 2\n")
     d1 = source_digest(tmp_path, ["pkg"])
-    assert d1 != d0
-    # and again for an edit, and for a new module
-    b.write_text("X = 2  # edited\n")
+    (pkg / "other_kernel.py").write_text("import numba\n")
     d2 = source_digest(tmp_path, ["pkg"])
-    (pkg / "c.py").write_text("")
-    d3 = source_digest(tmp_path, ["pkg"])
-    assert len({d0, d1, d2, d3}) == 4
+    # THEN each gives a new digest
+    assert len({d0, d1, d2}) == 3
     # and a missing package counts as empty (the digest of nothing is stable)
     assert source_digest(tmp_path, ["absent"]) == source_digest(tmp_path, [])
 
