@@ -223,3 +223,27 @@ def test_without_wait_arm_the_plant_is_spoken_to_at_once():
     finally:
         fc.close()
         plant.close()
+
+
+def test_the_heap_is_frozen_before_the_first_word_to_the_plant(monkeypatch):
+    # GIVEN a flight computer armed from the start, its heap freeze and plant sends recorded
+    plant = _plant_socket()
+    config = load_autopilot_config()
+    fc = FlightComputer(
+        flight_law(config),
+        initial_flight_state(config.estimator),
+        LinkSettings(plant_address=plant.getsockname(), gcs_bind=(LOOPBACK, 0)),
+        np.array(config.tsmc.packed[ct.GN_LIMIT]),
+    )
+    events = []
+    monkeypatch.setattr(fcm, "settle_heap", lambda: events.append("freeze"))
+    send = fc.plant.send
+    monkeypatch.setattr(fc.plant, "send", lambda msg: events.append(msg.get_type()) or send(msg))
+    try:
+        # WHEN it runs (and is told to stop at once)
+        fc.run(stop=lambda: True)
+        # THEN the collection ran before the heartbeat that starts the plant's clock (a
+        # collection after it would hold up the first frames of a real-time run)
+        assert events == ["freeze", "HEARTBEAT"]
+    finally:
+        plant.close()
