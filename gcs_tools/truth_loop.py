@@ -268,7 +268,7 @@ def _advance_observed_into(
     return inside, finite
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def _all_finite(a: np.ndarray) -> bool:
     """``np.isfinite(a).all()`` without the temporary array."""
     for v in a:

@@ -89,7 +89,7 @@ class ActuatorModelParams:
         return self.rate_limits_rad_s / self.bandwidth_rad_s
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _lag_one(delta: float, cmd: float, dt_s: float, w: float, rate: float) -> float:
     """Exact held-input step of one rate-limited first-order lag, rad."""
     err = cmd - delta

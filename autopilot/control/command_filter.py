@@ -17,7 +17,7 @@ import numpy as np
 from autopilot.control.layout import FloatArray
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def transition_matrix(wn: float, zeta: float, dt_s: float) -> tuple[float, float, float, float]:
     """Return ``Phi = expm(A dt)`` of ``A = [[0, 1], [-wn^2, -2 zeta wn]]`` as 4 scalars.
 
@@ -47,7 +47,7 @@ def transition_matrix(wn: float, zeta: float, dt_s: float) -> tuple[float, float
     )
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def command_filter_kernel(
     y: FloatArray, ydot: FloatArray, y_d: FloatArray, dt_s: float, wn: float, zeta: float
 ) -> tuple[FloatArray, FloatArray]:
@@ -77,7 +77,7 @@ def command_filter_kernel(
     return y_new, yd_new
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def limited_filter_kernel(
     q1: FloatArray,
     q2: FloatArray,

@@ -32,7 +32,7 @@ import numpy as np
 from autopilot.control.layout import FloatArray, state_record
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def observer_shape(x: FloatArray, c: float) -> tuple[FloatArray, FloatArray]:
     """Return ``p(x) = c (x + x^3/3)`` and ``L(x) = dp/dx = c (1 + x^2)`` per axis.
 
@@ -53,7 +53,7 @@ def observer_shape(x: FloatArray, c: float) -> tuple[FloatArray, FloatArray]:
     return p, gain
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def ndo_kernel(
     z: FloatArray, x: FloatArray, known_rate: FloatArray, dt_s: float, c: float
 ) -> tuple[FloatArray, FloatArray, FloatArray]:

@@ -12,7 +12,7 @@ import numpy as np
 from autopilot.control.layout import FloatArray
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def invert3(m: FloatArray) -> FloatArray:
     """Return the inverse of a 3x3 matrix by its adjugate.
 
@@ -44,7 +44,7 @@ def invert3(m: FloatArray) -> FloatArray:
     return inv
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def matvec3(m: FloatArray, v: FloatArray) -> FloatArray:
     """Return ``m @ v`` for a (3, 3) matrix and a (3,) vector.
 
@@ -66,7 +66,7 @@ def matvec3(m: FloatArray, v: FloatArray) -> FloatArray:
     return out
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def matmul3(a: FloatArray, b: FloatArray) -> FloatArray:
     """Return ``a @ b`` for two (3, 3) matrices (no BLAS call).
 

@@ -33,7 +33,7 @@ _K, _L, _M, _N, _O, _P, _Q, _R, _S = 10, 11, 12, 13, 14, 15, 16, 17, 18
 CX, CY, CZ, CL, CM, CN = 0, 1, 2, 3, 4, 5
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _poly(c: FloatArray, row: int, order: int, x: float) -> float:
     """Evaluate ``sum_i c[row, i] x^i`` for ``i = 0..order`` (Horner)."""
     acc = c[row, order]
@@ -42,7 +42,7 @@ def _poly(c: FloatArray, row: int, order: int, x: float) -> float:
     return acc  # type: ignore[no-any-return]  # ndarray elements are untyped
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _static_lateral(c: FloatArray, a: float, b: float) -> tuple[float, float]:
     """Return C_l0 and C_n0 (letters h and o)."""
     a2, b2 = a * a, b * b
@@ -68,7 +68,7 @@ def _static_lateral(c: FloatArray, a: float, b: float) -> tuple[float, float]:
     return cl0, cn0
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _control_power(c: FloatArray, a: float, b: float) -> tuple[float, float, float, float]:
     """Return C_l,da, C_l,dr, C_n,da, C_n,dr (letters k, l, r, s), per rad."""
     a2 = a * a
@@ -113,7 +113,7 @@ def _control_power(c: FloatArray, a: float, b: float) -> tuple[float, float, flo
     return clda, cldr, cnda, cndr
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def compute_coefficients(
     c: FloatArray,
     angles_rad: Vector,

@@ -67,7 +67,7 @@ def inverse_inertia(m: OnboardModel) -> FloatArray:
     return jinv
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def compute_kinematic_matrix(alpha: float, beta: float, phi: float, theta: float) -> FloatArray:
     """Return g1: the rotational part of ``[alpha', beta', phi']`` per body rate ``[p, q, r]``.
 

@@ -33,7 +33,7 @@ from autopilot.control.layout import FloatArray
 from autopilot.control.terminal_sliding_surface import signed_power
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def reaching_integrand(
     e2_dot: FloatArray,
     s: FloatArray,
@@ -75,7 +75,7 @@ def reaching_integrand(
     return w
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def saturate_command(u: FloatArray, limits: FloatArray) -> FloatArray:
     """Clip each surface command to ``[-limit, limit]``.
 
@@ -97,7 +97,7 @@ def saturate_command(u: FloatArray, limits: FloatArray) -> FloatArray:
     return out
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def rate_limit_command(
     u: FloatArray, prev: FloatArray, rate_rad_s: FloatArray, dt_s: float
 ) -> FloatArray:
@@ -132,7 +132,7 @@ def rate_limit_command(
     return out
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def integrate_with_anti_windup(
     nu: FloatArray,
     w: FloatArray,
@@ -205,7 +205,7 @@ def integrate_with_anti_windup(
     return new_nu
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def equivalent_control(
     g2_inv: FloatArray, f2: FloatArray, m2_hat: FloatArray, x2c_dot: FloatArray
 ) -> FloatArray:

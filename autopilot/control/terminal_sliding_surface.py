@@ -22,7 +22,7 @@ import numpy as np
 from autopilot.control.layout import FloatArray
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def signed_power(x: float, exponent: float) -> float:
     """Return ``sign(x) |x|^exponent`` (0 at x = 0), never NaN for finite x.
 
@@ -44,7 +44,7 @@ def signed_power(x: float, exponent: float) -> float:
     return mag if x > 0.0 else -mag
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def sliding_surface(
     e2: FloatArray, e2_dot: FloatArray, a: FloatArray, rho1: float, rho2: float
 ) -> FloatArray:

@@ -69,7 +69,7 @@ def substep_ratio(gamma: float, delta: float, substeps: int, dt_s: float) -> flo
     return dt_s / substeps * math.sqrt(gamma / delta)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def saturate(x: float, delta: float) -> float:
     """Return sat(x, delta) of eq. (3): x/delta inside [-delta, delta], else sign(x).
 
@@ -92,7 +92,7 @@ def saturate(x: float, delta: float) -> float:
     return x / delta
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def ntd_kernel(
     y1: FloatArray,
     y2: FloatArray,

@@ -118,7 +118,7 @@ def rk4_advance_into(
             y[i] /= norm
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def inside_tables(y: FloatArray) -> bool:
     """Whether the state's alpha and beta are inside the aerodynamic tables.
 
