@@ -162,23 +162,22 @@ def _plant_socket() -> socket.socket:
     return sock
 
 
+def _pointed_at(plant: socket.socket, **settings) -> FlightComputer:
+    """A flight computer of the shipped config whose plant link goes to ``plant``."""
+    config = load_autopilot_config()
+    return FlightComputer(
+        flight_law(config),
+        initial_flight_state(config.estimator),
+        LinkSettings(plant_address=plant.getsockname(), gcs_bind=(LOOPBACK, 0), **settings),
+        np.array(config.tsmc.packed[ct.GN_LIMIT]),
+    )
+
+
 @pytest.mark.parametrize("realtime", [False, True])
 def test_with_wait_arm_the_plant_hears_nothing_until_a_ground_station_arms(realtime):
     # GIVEN a flight computer started with --wait-arm, pointed at a plant socket
     plant = _plant_socket()
-    config = load_autopilot_config()
-    settings = LinkSettings(
-        plant_address=plant.getsockname(),
-        gcs_bind=(LOOPBACK, 0),
-        realtime=realtime,
-        wait_arm=True,
-    )
-    fc = FlightComputer(
-        flight_law(config),
-        initial_flight_state(config.estimator),
-        settings,
-        np.array(config.tsmc.packed[ct.GN_LIMIT]),
-    )
+    fc = _pointed_at(plant, realtime=realtime, wait_arm=True)
     try:
         # WHEN it opens, and its housekeeping passes a heartbeat's second and a latency probe
         fc._open_plant_link()
@@ -207,13 +206,7 @@ def test_with_wait_arm_the_plant_hears_nothing_until_a_ground_station_arms(realt
 def test_without_wait_arm_the_plant_is_spoken_to_at_once():
     # GIVEN a flight computer armed from the start (no --wait-arm)
     plant = _plant_socket()
-    config = load_autopilot_config()
-    fc = FlightComputer(
-        flight_law(config),
-        initial_flight_state(config.estimator),
-        LinkSettings(plant_address=plant.getsockname(), gcs_bind=(LOOPBACK, 0)),
-        np.array(config.tsmc.packed[ct.GN_LIMIT]),
-    )
+    fc = _pointed_at(plant)
     try:
         # WHEN it opens
         fc._open_plant_link()
@@ -228,13 +221,7 @@ def test_without_wait_arm_the_plant_is_spoken_to_at_once():
 def test_the_heap_is_frozen_before_the_first_word_to_the_plant(monkeypatch):
     # GIVEN a flight computer armed from the start, its heap freeze and plant sends recorded
     plant = _plant_socket()
-    config = load_autopilot_config()
-    fc = FlightComputer(
-        flight_law(config),
-        initial_flight_state(config.estimator),
-        LinkSettings(plant_address=plant.getsockname(), gcs_bind=(LOOPBACK, 0)),
-        np.array(config.tsmc.packed[ct.GN_LIMIT]),
-    )
+    fc = _pointed_at(plant)
     events = []
     monkeypatch.setattr(fcm, "settle_heap", lambda: events.append("freeze"))
     send = fc.plant.send
