@@ -37,6 +37,7 @@ import numpy as np
 
 from autopilot.control import layout as ct
 from autopilot.control.actuator_model import actuator_kernel
+from autopilot.control.layout import borrowed
 from autopilot.estimation import layout as el
 from autopilot.estimation.ekf import frame_kernel
 from autopilot.estimation.layout import FusionStatus
@@ -420,17 +421,33 @@ def fly_span(  # noqa: PLR0913, PLR0915 - the loop's memory, records and fixed i
         (last frame flown, stop code ``STOP_*``, controller state); on
         ``STOP_UNSUPPORTED`` the frame returned is the one not flown.
     """
+    # The arrays the caller holds for the whole call and this loop never rebinds are read
+    # through borrowed views (layout.borrowed): no atomic reference counts on the views and
+    # arguments of every frame. The EKF's and the controller's state are rebound each
+    # frame to the arrays the kernels return, and stay owned.
     x, tr, s, ss, sn, gps_t, gps_pv, counters, ekf, rej, onboard, target, ctrl = memory
+    x, tr, s, ss, sn = borrowed(x), borrowed(tr), borrowed(s), borrowed(ss), borrowed(sn)
+    gps_t, gps_pv, counters = borrowed(gps_t), borrowed(gps_pv), borrowed(counters)
+    rej, onboard, target = borrowed(rej), borrowed(onboard), borrowed(target)
     nominal, cov, last_imu, history, air = ekf
-    rec_truth, rec_target, rec_command, rec_surface, rec_diag, rec_est = records
+    rec_truth, rec_target, rec_command = (
+        borrowed(records[0]),
+        borrowed(records[1]),
+        borrowed(records[2]),
+    )
+    rec_surface, rec_diag, rec_est = (
+        borrowed(records[3]),
+        borrowed(records[4]),
+        borrowed(records[5]),
+    )
     plant, law, pending, timing, noise, wire, ekf_fixed = fixed
-    params, tables, engine = plant
+    params, tables, engine = borrowed(plant[0]), borrowed(plant[1]), borrowed(plant[2])
     actuator, dt_s = law[3], law[4]
     pending_us, pending_targets = pending
     step_s, n_sub, frame_us = timing
-    z, sc, sp = noise
-    wc, bounds = wire
-    ekf_params, gyro_density2 = ekf_fixed
+    z, sc, sp = borrowed(noise[0]), borrowed(noise[1]), borrowed(noise[2])
+    wc, bounds = borrowed(wire[0]), borrowed(wire[1])
+    ekf_params, gyro_density2 = borrowed(ekf_fixed[0]), ekf_fixed[1]
     command = np.empty(4)
     k = k0
     for k in range(k0, k1):

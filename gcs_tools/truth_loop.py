@@ -34,6 +34,7 @@ import numpy as np
 from autopilot.control import attitude_controller, baseline_backstepping
 from autopilot.control import layout as ct
 from autopilot.control.actuator_model import actuator_kernel
+from autopilot.control.layout import borrowed
 from autopilot.estimation.truth import TruthFeedback
 from autopilot.flight.step import FlightLaw, FlightState
 from autopilot.flight.targets import TargetSchedule
@@ -393,13 +394,25 @@ def fly_span(  # noqa: PLR0913 - the loop's memory, its records and its fixed in
         (last frame flown, whether the plant left the envelope or went non-finite after
         it, the controller state after it).
     """
+    # The arrays the caller holds for the whole call and this loop never rebinds are read
+    # through borrowed views (layout.borrowed): no atomic reference counts on the views,
+    # record fields and arguments of every frame (the derivative reads the plant's tables
+    # sixteen times a frame). The controller's state is rebound each frame to the array
+    # its step returns, and stays owned.
     x, y, onboard, counters, target, ctrl = memory
-    rec_truth, rec_target, rec_command, rec_surface, rec_diag = records
+    x, y, onboard, counters = borrowed(x), borrowed(y), borrowed(onboard), borrowed(counters)
+    target = borrowed(target)
+    rec_truth, rec_target, rec_command = (
+        borrowed(records[0]),
+        borrowed(records[1]),
+        borrowed(records[2]),
+    )
+    rec_surface, rec_diag = borrowed(records[3]), borrowed(records[4])
     plant, law, pending, timing = fixed
     params, tables, engine = (
-        unpack_params(plant[0]),
-        unpack_tables(plant[1]),
-        unpack_engine(plant[2]),
+        unpack_params(borrowed(plant[0])),
+        unpack_tables(borrowed(plant[1])),
+        unpack_engine(borrowed(plant[2])),
     )
     actuator, dt_s = law[3], law[4]
     pending_us, pending_targets = pending

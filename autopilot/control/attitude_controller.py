@@ -40,6 +40,7 @@ from autopilot.control.layout import (
     ControlOutput,
     ControlState,
     FloatArray,
+    borrowed,
     gains_record,
     input_record,
     model_record,
@@ -178,11 +179,14 @@ def tsmc_step_kernel(
     ----------
     Paper eq. (5)-(14).
     """
-    st, i, g = state_record(state), input_record(inp), gains_record(gains)
-    f1, g1, f2, g2, _, _ = compute_model_terms(i, model_record(model), coef)
+    # The records are borrowed views (no reference counting): the arguments are held by
+    # the caller and new_state and out are returned, so all outlive them.
+    st, i = state_record(borrowed(state)), input_record(borrowed(inp))
+    g = gains_record(borrowed(gains))
+    f1, g1, f2, g2, _, _ = compute_model_terms(i, model_record(model), borrowed(coef))
     new_state = np.empty(N_STATE_TSMC)
     out = np.zeros(N_OUTPUT)
-    new, o = state_record(new_state), output_record(out)
+    new, o = state_record(borrowed(new_state)), output_record(borrowed(out))
     outer_loop_kernel(st, i, dt_s, g, f1, g1, new, o)
     if filter_feedback(st, i, dt_s, g, new):
         f2, g2 = filtered_inner_terms(inp, new, model, coef)
@@ -194,7 +198,9 @@ def tsmc_step_kernel(
         known2[j] = f2[j] + (g2[j, 0] * u_act[0] + g2[j, 1] * u_act[1] + g2[j, 2] * u_act[2])
     z2_new, m2_raw, _ = ndo_kernel(st.z2, x2, known2, dt_s, g.l2)
     m2_hat = filter_m2_hat(st, m2_raw, dt_s, g, new)
-    e2 = x2 - x2c
+    e2 = o.e2  # x2 - x2c, written into the output
+    for j in range(3):
+        e2[j] = x2[j] - x2c[j]
     e2_dot = _e2_dot(st, g, e2, known2 + m2_hat - x2c_dot, dt_s, new)
     a, rho1, rho2 = g.a, g.rho1, g.rho2
     s = sliding_surface(e2, e2_dot, a, rho1, rho2)
@@ -213,7 +219,7 @@ def tsmc_step_kernel(
     new.z2[:] = z2_new
     new.cmd_prev[:] = command
     o.command[:] = command
-    o.e2[:], o.e2_dot[:], o.s[:] = e2, e2_dot, s
+    o.e2_dot[:], o.s[:] = e2_dot, s
     o.m2_hat[:], o.u1[:], o.u2[:] = m2_hat, u1, u2
     return finalize_step(state, i, new_state, out, o), out
 

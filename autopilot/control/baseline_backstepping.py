@@ -31,6 +31,7 @@ from autopilot.control.layout import (
     N_OUTPUT,
     N_STATE_BASELINE,
     FloatArray,
+    borrowed,
     gains_record,
     input_record,
     model_record,
@@ -74,11 +75,14 @@ def baseline_step_kernel(
     new_state, out : numpy.ndarray
         (N_STATE_BASELINE,) next state and (N_OUTPUT,) output, record ``ControlOutput``.
     """
-    st, i, g = state_record(state), input_record(inp), gains_record(gains)
-    f1, g1, f2, g2, _, _ = compute_model_terms(i, model_record(model), coef)
+    # The records are borrowed views (no reference counting): the arguments are held by
+    # the caller and new_state and out are returned, so all outlive them.
+    st, i = state_record(borrowed(state)), input_record(borrowed(inp))
+    g = gains_record(borrowed(gains))
+    f1, g1, f2, g2, _, _ = compute_model_terms(i, model_record(model), borrowed(coef))
     new_state = np.empty(N_STATE_BASELINE)
     out = np.zeros(N_OUTPUT)
-    new, o = state_record(new_state), output_record(out)
+    new, o = state_record(borrowed(new_state)), output_record(borrowed(out))
     outer_loop_kernel(st, i, dt_s, g, f1, g1, new, o)
     if filter_feedback(st, i, dt_s, g, new):
         f2, g2 = filtered_inner_terms(inp, new, model, coef)

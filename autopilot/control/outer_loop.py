@@ -67,10 +67,10 @@ def low_pass(prev: FloatArray, x: FloatArray, dt_s: float, tau_s: float) -> Floa
     Returns
     -------
     numpy.ndarray
-        (3,) new output.
+        (3,) new output; ``x`` itself when off (the callers never write it).
     """
     if tau_s <= 0.0:
-        return x.copy()
+        return x
     return prev + (1.0 - np.exp(-dt_s / tau_s)) * (x - prev)  # type: ignore[no-any-return]  # ndarray arithmetic
 
 
@@ -133,13 +133,20 @@ def outer_loop_kernel(
     x1 = i.x1
     x2 = i.x2
     y_c, yc_dot = command_filter_kernel(st.y_c, st.y_c_dot, i.target, dt_s, g.cf_wn, g.cf_zeta)
-    e1 = x1 - y_c
+    e1 = o.e1  # x1 - y_c, written into the output
+    for j in range(3):
+        e1[j] = x1[j] - y_c[j]
     known1 = np.empty(3)  # f1 + g1 x2
     for j in range(3):
         known1[j] = f1[j] + (g1[j, 0] * x2[0] + g1[j, 1] * x2[1] + g1[j, 2] * x2[2])
     z1_new, m1_hat, _ = ndo_kernel(st.z1, x1, known1, dt_s, g.l1)
     g1_inv = invert3(g1)
-    demand = g.k1 * e1 + f1 + m1_hat - yc_dot
+    k1 = g.k1
+    demand = (  # k1 e1 + f1 + M1_hat - y_c', element by element
+        k1[0] * e1[0] + f1[0] + m1_hat[0] - yc_dot[0],
+        k1[1] * e1[1] + f1[1] + m1_hat[1] - yc_dot[1],
+        k1[2] * e1[2] + f1[2] + m1_hat[2] - yc_dot[2],
+    )
     x2c_bar = np.empty(3)  # -g1^-1 demand
     for j in range(3):
         x2c_bar[j] = -(
@@ -176,7 +183,7 @@ def outer_loop_kernel(
     new.x2c[:], new.x2c_dot[:] = y1, y2
     new.vc_filt[:], new.x2c_dot_filt[:] = vc, y2_law
     new.z1[:] = z1_new
-    o.y_c[:], o.y_c_dot[:], o.e1[:] = y_c, yc_dot, e1
+    o.y_c[:], o.y_c_dot[:] = y_c, yc_dot
     o.m1_hat[:], o.x2c_bar[:] = m1_hat, x2c_bar
     o.x2c[:], o.x2c_dot[:] = y1, y2_law
 
