@@ -35,9 +35,9 @@ import math
 import numba
 import numpy as np
 
+from autopilot.borrowed import borrowed
 from autopilot.control import layout as ct
 from autopilot.control.actuator_model import actuator_kernel
-from autopilot.control.layout import borrowed
 from autopilot.estimation import layout as el
 from autopilot.estimation.ekf import frame_kernel
 from autopilot.estimation.layout import FusionStatus
@@ -422,7 +422,7 @@ def fly_span(  # noqa: PLR0913, PLR0915 - the loop's memory, records and fixed i
         ``STOP_UNSUPPORTED`` the frame returned is the one not flown.
     """
     # The arrays the caller holds for the whole call and this loop never rebinds are read
-    # through borrowed views (layout.borrowed): no atomic reference counts on the views and
+    # through borrowed views (autopilot.borrowed): no atomic reference counts on the views and
     # arguments of every frame. The EKF's and the controller's state are rebound each
     # frame to the arrays the kernels return, and stay owned.
     x, tr, s, ss, sn, gps_t, gps_pv, counters, ekf, rej, onboard, target, ctrl = memory

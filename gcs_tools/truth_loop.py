@@ -31,10 +31,10 @@ import math
 import numba
 import numpy as np
 
+from autopilot.borrowed import borrowed
 from autopilot.control import attitude_controller, baseline_backstepping
 from autopilot.control import layout as ct
 from autopilot.control.actuator_model import actuator_kernel
-from autopilot.control.layout import borrowed
 from autopilot.estimation.truth import TruthFeedback
 from autopilot.flight.step import FlightLaw, FlightState
 from autopilot.flight.targets import TargetSchedule
@@ -395,7 +395,7 @@ def fly_span(  # noqa: PLR0913 - the loop's memory, its records and its fixed in
         it, the controller state after it).
     """
     # The arrays the caller holds for the whole call and this loop never rebinds are read
-    # through borrowed views (layout.borrowed): no atomic reference counts on the views,
+    # through borrowed views (autopilot.borrowed): no atomic reference counts on the views,
     # record fields and arguments of every frame (the derivative reads the plant's tables
     # sixteen times a frame). The controller's state is rebound each frame to the array
     # its step returns, and stays owned.

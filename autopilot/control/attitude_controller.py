@@ -29,6 +29,7 @@ import math
 import numba
 import numpy as np
 
+from autopilot.borrowed import borrowed
 from autopilot.control.disturbance_observer import ndo_kernel
 from autopilot.control.inner_feedback import filter_feedback, filter_m2_hat
 from autopilot.control.layout import (
@@ -40,7 +41,6 @@ from autopilot.control.layout import (
     ControlOutput,
     ControlState,
     FloatArray,
-    borrowed,
     gains_record,
     input_record,
     model_record,

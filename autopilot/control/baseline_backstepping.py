@@ -24,6 +24,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from autopilot.borrowed import borrowed
 from autopilot.control.attitude_controller import filtered_inner_terms, finalize_step
 from autopilot.control.disturbance_observer import ndo_kernel
 from autopilot.control.inner_feedback import filter_feedback, filter_m2_hat
@@ -31,7 +32,6 @@ from autopilot.control.layout import (
     N_OUTPUT,
     N_STATE_BASELINE,
     FloatArray,
-    borrowed,
     gains_record,
     input_record,
     model_record,

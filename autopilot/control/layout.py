@@ -30,8 +30,6 @@ from typing import NamedTuple
 import numba
 import numpy as np
 import numpy.typing as npt
-from numba.core import cgutils, types
-from numba.extending import intrinsic
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -342,57 +340,6 @@ def pack_model(m: OnboardModel) -> FloatArray:
     packed = np.array(m, dtype=np.float64)
     packed.setflags(write=False)
     return packed
-
-
-# ---------------------------------------------------------------- borrowed views
-@intrinsic
-def _borrow(typingctx, arr):  # type: ignore[no-untyped-def]  # numba's intrinsic protocol
-    """The compiled body of :func:`borrowed`: the array's struct with no owner."""
-    if not isinstance(arr, types.Array):
-        return None
-
-    def codegen(context, builder, sig, args):  # type: ignore[no-untyped-def]
-        src = context.make_array(sig.args[0])(context, builder, value=args[0])
-        dst = context.make_array(sig.return_type)(context, builder)
-        dst.meminfo = cgutils.get_null_value(dst.meminfo.type)  # type: ignore[no-untyped-call]
-        dst.parent = cgutils.get_null_value(dst.parent.type)  # type: ignore[no-untyped-call]
-        dst.nitems = src.nitems
-        dst.itemsize = src.itemsize
-        dst.data = src.data
-        dst.shape = src.shape
-        dst.strides = src.strides
-        return dst._getvalue()
-
-    return arr(arr), codegen
-
-
-@numba.njit(cache=True)
-def borrowed(a: FloatArray) -> FloatArray:
-    """A view of ``a`` that does not own it: its views cost no reference counting.
-
-    Every array in compiled code carries its owner, and every view, record field and
-    argument of it increments and decrements the owner's count with an atomic
-    instruction: in the controller step and the plant's derivative these counts took more
-    time than the arithmetic. A borrowed view, and every view of it, carries none. It is
-    valid only while ``a`` is alive, so the rule is strict: borrow only an argument of
-    the compiled function that borrows (its caller holds it for the whole call) or a
-    local array that the function uses again after its last use of the view (compiled
-    code frees a local after its last use, or when its name is rebound), and never
-    return a borrowed view or store it in anything that outlives the call.
-    ``tests/autopilot/control/test_borrowed.py`` checks that the kernels which borrow
-    return arrays that alias none of their inputs.
-
-    Parameters
-    ----------
-    a : FloatArray
-        Any array, held alive by the caller for as long as the view is used.
-
-    Returns
-    -------
-    FloatArray
-        The same data, shape and strides, with no owner.
-    """
-    return _borrow(a)  # type: ignore[call-arg]  # numba supplies the typing context
 
 
 # ---------------------------------------------------------------- records of flat vectors

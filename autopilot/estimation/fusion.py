@@ -30,6 +30,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from autopilot.borrowed import borrowed
 from autopilot.estimation.air_data import (
     baro_altitude_m,
     impact_pressure_air_data_variance,
@@ -391,7 +392,9 @@ def fuse_frame(
         ``(x, P, last_imu, history, air, aligned, innovations, nis, status)``; status per
         source as ``FusionStatus`` codes (the IMU's included).
     """
-    samples, p = unpack_frame(meas), unpack_params(params)
+    # borrowed views (autopilot.borrowed): both are arguments, and nothing returned is a
+    # view of either (the air data kept is a new array)
+    samples, p = unpack_frame(borrowed(meas)), unpack_params(borrowed(params))
     imu = np.concatenate((samples.gyro_rad_s, samples.accel_m_s2))
     imu_ok = _all_finite(imu)
     if not imu_ok:
