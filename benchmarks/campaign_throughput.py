@@ -7,7 +7,11 @@ does for a row: configs, trim, flight, metrics) and the runs per hour that it gi
 core per worker: on a loaded machine the wall clock measures the other work too. The load
 average is printed with the figures::
 
-    python benchmarks/campaign_throughput.py [--truth-runs 40] [--ekf-runs 8] [--duration-s 20]
+    python benchmarks/campaign_throughput.py [--truth-runs 160] [--ekf-runs 32] [--duration-s 20]
+
+The default counts give each worker several seconds of flights: a truth run takes about
+50 ms, and with 40 runs (the old default) two workers were done in a second, where the
+start of the first task and the last one's tail made the scaling and the overhead noise.
 """
 
 from __future__ import annotations
@@ -74,8 +78,8 @@ def measure(feedback: str, workers: int, runs: int, duration_s: float) -> dict[s
 def main() -> None:
     """Measure and print."""
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--truth-runs", type=int, default=40)
-    parser.add_argument("--ekf-runs", type=int, default=8)
+    parser.add_argument("--truth-runs", type=int, default=160)
+    parser.add_argument("--ekf-runs", type=int, default=32)
     parser.add_argument("--duration-s", type=float, default=20.0)
     args = parser.parse_args()
     print("load average {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()), flush=True)
