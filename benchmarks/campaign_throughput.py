@@ -7,7 +7,7 @@ does for a row: configs, trim, flight, metrics) and the runs per hour that it gi
 core per worker: on a loaded machine the wall clock measures the other work too. The load
 average is printed with the figures::
 
-    python benchmarks/campaign_throughput.py [--truth-runs 160] [--ekf-runs 32] [--duration-s 20]
+    python benchmarks/campaign_throughput.py [--truth-runs 160] [--ekf-runs 32] [--repeats 3]
 
 The default counts give each worker several seconds of flights: a truth run takes about
 50 ms, and with 40 runs (the old default) two workers were done in a second, where the
@@ -48,31 +48,43 @@ def _sample(feedback: str, controller: str, row: int, duration_s: float) -> dict
     }
 
 
-def measure(feedback: str, workers: int, runs: int, duration_s: float) -> dict[str, float]:
-    """Runs per hour and overhead of ``runs`` runs on ``workers`` warm workers."""
+def measure(
+    feedback: str, workers: int, runs: int, duration_s: float, repeats: int = 3
+) -> dict[str, float]:
+    """Runs per hour and overhead of ``runs`` runs on ``workers`` warm workers.
+
+    The runs are flown ``repeats`` times on the same cluster and the repeat with the
+    shortest wall time is reported (its overhead and CPU time with it): on a shared
+    machine the other work only ever makes a repeat slower.
+    """
     samples = [_sample(feedback, ("tsmc", "baseline")[i % 2], i, duration_s) for i in range(runs)]
     warm = [_sample(feedback, c, -1, 0.1) for c in ("tsmc", "baseline")]
+    best: dict[str, float] | None = None
     with open_client(workers, None, warm) as client:
         size = batch_size(runs, workers)
         batches = [samples[i : i + size] for i in range(0, runs, size)]
-        t0 = time.perf_counter()
-        futures = [client.submit(fly_batch, b, pure=False) for b in batches]
-        flown = cpu = 0.0
-        for future in as_completed(futures):
-            results = future.result()
-            flown += sum(r["task_s"] for r in results)
-            cpu += sum(r["task_cpu_s"] for r in results)
-            if any(r["error"] for r in results):
-                raise RuntimeError(next(r["error"] for r in results if r["error"]))
-        wall = time.perf_counter() - t0
-    return {
-        "runs_per_hour": runs / wall * 3600.0,
-        "cpu_per_run_s": cpu / runs,
-        "cpu_runs_per_hour": workers * 3600.0 * runs / cpu,
-        "overhead": 1.0 - flown / (wall * workers),
-        "wall_s": wall,
-        "batch": size,
-    }
+        for _ in range(max(1, repeats)):
+            t0 = time.perf_counter()
+            futures = [client.submit(fly_batch, b, pure=False) for b in batches]
+            flown = cpu = 0.0
+            for future in as_completed(futures):
+                results = future.result()
+                flown += sum(r["task_s"] for r in results)
+                cpu += sum(r["task_cpu_s"] for r in results)
+                if any(r["error"] for r in results):
+                    raise RuntimeError(next(r["error"] for r in results if r["error"]))
+            wall = time.perf_counter() - t0
+            if best is None or wall < best["wall_s"]:
+                best = {
+                    "runs_per_hour": runs / wall * 3600.0,
+                    "cpu_per_run_s": cpu / runs,
+                    "cpu_runs_per_hour": workers * 3600.0 * runs / cpu,
+                    "overhead": 1.0 - flown / (wall * workers),
+                    "wall_s": wall,
+                    "batch": size,
+                }
+    assert best is not None
+    return best
 
 
 def main() -> None:
@@ -81,12 +93,13 @@ def main() -> None:
     parser.add_argument("--truth-runs", type=int, default=160)
     parser.add_argument("--ekf-runs", type=int, default=32)
     parser.add_argument("--duration-s", type=float, default=20.0)
+    parser.add_argument("--repeats", type=int, default=3, help="best of (3)")
     args = parser.parse_args()
     print("load average {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()), flush=True)
     results = {}
     for feedback, runs in (("truth", args.truth_runs), ("ekf", args.ekf_runs)):
         for workers in (1, 2):
-            r = measure(feedback, workers, runs, args.duration_s)
+            r = measure(feedback, workers, runs, args.duration_s, args.repeats)
             results[feedback, workers] = r
             print(
                 f"{feedback:5s} {workers} worker(s): {r['runs_per_hour']:9.0f} runs/h "
@@ -96,7 +109,7 @@ def main() -> None:
                 f"-> {r['cpu_runs_per_hour']:.0f} runs/h with a core per worker",
                 flush=True,
             )
-    print(f"paper scenario, {args.duration_s:g} s simulated per run")
+    print(f"paper scenario, {args.duration_s:g} s simulated per run, best of {args.repeats}")
     for feedback in ("truth", "ekf"):
         one, two = results[feedback, 1], results[feedback, 2]
         ratio = two["runs_per_hour"] / one["runs_per_hour"]

@@ -54,12 +54,14 @@ def test_a_borrowed_view_reads_and_writes_its_owner():
 @pytest.mark.parametrize("ctrl", ["tsmc", "baseline"])
 def test_controller_steps_return_arrays_they_own(ctrl, ap_config, cruise_input):
     """GIVEN a controller step, which reads its arguments through borrowed views
-    WHEN its inputs are overwritten with NaN and freed after the call
-    THEN the state and output it returned are unchanged (they alias none of them)."""
+    WHEN its state and input are overwritten with NaN and freed after the call
+    THEN the state and output it returned are unchanged, and they share memory with none
+    of the arguments (the configuration's arrays are read-only, as the flight code
+    passes them: copies would compile the step again for writeable arrays)."""
     step, init = KERNELS[ctrl]
     m = ap_config.onboard_model
-    gains = (ap_config.tsmc if ctrl == "tsmc" else ap_config.baseline).packed.copy()
-    model, coef = m.packed.copy(), m.morelli_coefficients.copy()
+    gains = (ap_config.tsmc if ctrl == "tsmc" else ap_config.baseline).packed
+    model, coef = m.packed, m.morelli_coefficients
     inp = pack_input(*cruise_input)
     state = init(inp, gains, model, coef)
     new_state, out = step(state, inp, 0.004, gains, model, coef)
@@ -67,8 +69,8 @@ def test_controller_steps_return_arrays_they_own(ctrl, ap_config, cruise_input):
     assert np.isfinite(expect_out).any()
     for a in (state, inp, gains, model, coef):
         assert not np.shares_memory(a, new_state) and not np.shares_memory(a, out)
-        a[...] = np.nan
-    del state, inp, gains, model, coef
+    state[:], inp[:] = np.nan, np.nan
+    del state, inp
     gc.collect()
     np.testing.assert_array_equal(new_state, expect_state)
     np.testing.assert_array_equal(out, expect_out)

@@ -2,8 +2,8 @@
 
 ``fuse_frame`` borrows both (``autopilot.borrowed``); a borrowed view is valid only while
 its owner lives, so nothing the frame returns may be a view of either. This flies frames
-with a GPS fix and air data in them, then overwrites and frees the inputs and checks
-that what the frame returned is unchanged.
+with a GPS fix and air data in them, then overwrites and frees each sensor vector and
+checks that what the frames returned is unchanged.
 """
 
 from __future__ import annotations
@@ -20,8 +20,9 @@ from autopilot.estimation.packing import pack_frame
 
 def test_frame_returns_arrays_aliasing_none_of_its_borrowed_inputs(ekf_params):
     """GIVEN 30 frames of a manoeuvre (air data at 50 Hz, GPS at 10 Hz) through the frame
-    kernel WHEN each frame's sensor vector and parameter copy are overwritten with NaN
-    and freed THEN every array the frames returned keeps its value."""
+    kernel WHEN each frame's sensor vector is overwritten with NaN and freed THEN every
+    array the frames returned keeps its value and shares no memory with the sensor
+    vector or the (read-only, as the flight code passes them) parameters."""
     truth = flight(0.2)
     frames = make_frames(truth, SensorNoise(), seed=3)
     state = state_from_known(known_start(truth), ekf_params, frames[0].imu)
@@ -35,20 +36,19 @@ def test_frame_returns_arrays_aliasing_none_of_its_borrowed_inputs(ekf_params):
     aligned, t_prev, kept = state.gps_aligned, state.time_us, []
     for frame in frames[1:31]:
         meas, present = pack_frame(frame)
-        params = ekf_params.packed.copy()
         t = frame.imu.time_us
         res = frame_kernel(
             x, P, last_imu, history, air, aligned, meas, present, float(t),
-            (t - t_prev) * 1e-6, params, 1e-6,
+            (t - t_prev) * 1e-6, ekf_params.packed, 1e-6,
         )  # fmt: skip
         x, P, last_imu, history, air, aligned = res[:6]
         t_prev = t
         arrays = [a for a in res if isinstance(a, np.ndarray)]
         for a in arrays:
-            assert not np.shares_memory(a, meas) and not np.shares_memory(a, params)
+            assert not np.shares_memory(a, meas) and not np.shares_memory(a, ekf_params.packed)
         kept.append((arrays, [a.copy() for a in arrays]))
-        meas[:], params[:] = np.nan, np.nan
-        del meas, params
+        meas[:] = np.nan
+        del meas
     gc.collect()
     assert any(np.isfinite(arrays[0]).all() for arrays, _ in kept)
     for arrays, copies in kept:
