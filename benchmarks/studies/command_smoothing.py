@@ -329,13 +329,17 @@ HEADER = (
 )
 
 
+def slashed(r: dict, key: str, names: tuple[str, ...], spec: str, scale: float = 1.0) -> str:
+    """``scale * r[f"{key}_{name}"]`` for each name, formatted by ``spec``, joined by "/"."""
+    return "/".join(format(scale * r[f"{key}_{n}"], spec) for n in names)
+
+
 def format_row(r: dict) -> str:
     """One Markdown table row: the worst seed of each value."""
-    rate = "/".join(f"{r[f'rate_rms_{s}']:.1f}" for s in SURFACES)
-    over = "/".join(f"{100 * r[f'over_{s}']:.1f}" for s in SURFACES)
-    ratio = "/".join(f"{r[f'iadu_ratio_{s}']:.1f}" for s in SURFACES)
-    rms = "/".join(f"{r[f'rms_{a}']:.2f}" for a in AXES)
-    fin = "/".join(f"{r[f'final_{a}']:.3f}" for a in AXES)
+    rate = slashed(r, "rate_rms", SURFACES, ".1f")
+    over = slashed(r, "over", SURFACES, ".1f", 100.0)
+    ratio = slashed(r, "iadu_ratio", SURFACES, ".1f")
+    rms, fin = slashed(r, "rms", AXES, ".2f"), slashed(r, "final", AXES, ".3f")
     return (
         f"| {r['candidate']} | {r['controller']} | {rate} | {over} | {ratio} | {rms} | {fin} "
         f"| {'yes' if r['diverged'] else 'no'} |"
@@ -361,13 +365,9 @@ def both_summary(name: str, rows: list[dict]) -> str:
     for c in ("tsmc", "baseline"):
         r = mine[c]
         lines.append(
-            f"  {c}: e1 RMS "
-            + "/".join(f"{r[f'rms_{a}']:.2f}" for a in AXES)
-            + " deg, final "
-            + "/".join(f"{r[f'final_{a}']:.3f}" for a in AXES)
-            + " deg (worst seed; mean RMS "
-            + "/".join(f"{r[f'mean_rms_{a}']:.2f}" for a in AXES)
-            + ")"
+            f"  {c}: e1 RMS {slashed(r, 'rms', AXES, '.2f')} deg, final "
+            f"{slashed(r, 'final', AXES, '.3f')} deg (worst seed; mean RMS "
+            f"{slashed(r, 'mean_rms', AXES, '.2f')})"
         )
     ratio = [t for t in goals(mine["tsmc"], rows) if "TSMC/baseline" in t[0]]
     lines.append(
@@ -574,10 +574,8 @@ def main() -> None:
             b = min(best, key=lambda r: max(r[f"rms_{a}"] / RMS_GOAL[a] for a in AXES))
             print(
                 f"best tracking under the activity goals, {c}: {b['candidate']}: e1 RMS "
-                + "/".join(f"{b[f'rms_{a}']:.2f}" for a in AXES)
-                + " deg, final "
-                + "/".join(f"{b[f'final_{a}']:.3f}" for a in AXES)
-                + " deg (worst seed)"
+                f"{slashed(b, 'rms', AXES, '.2f')} deg, final "
+                f"{slashed(b, 'final', AXES, '.3f')} deg (worst seed)"
             )
     for name in both_met(rows):
         print(both_summary(name, rows))
