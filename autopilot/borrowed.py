@@ -44,19 +44,16 @@ def _borrow(typingctx, arr):  # type: ignore[no-untyped-def]  # numba's intrinsi
 
 @numba.njit(cache=True)
 def borrowed(a: ArrayT) -> ArrayT:
-    """A view of ``a`` that does not own it: its views cost no reference counting.
+    """A view of ``a`` that does not own it: it and its views cost no reference counting.
 
-    Every array in compiled code carries its owner, and every view, record field and
-    argument of it increments and decrements the owner's count with an atomic
-    instruction: in the controller step and the plant's derivative these counts took more
-    time than the arithmetic. A borrowed view, and every view of it, carries none. It is
-    valid only while ``a`` is alive, so the rule is strict: borrow only an argument of
-    the compiled function that borrows (its caller holds it for the whole call) or a
+    It is valid only while ``a`` is alive, so the rule is strict: borrow only an argument
+    of the compiled function that borrows (its caller holds it for the whole call) or a
     local array that the function uses again after its last use of the view (compiled
     code frees a local after its last use, or when its name is rebound), and never
     return a borrowed view or store it in anything that outlives the call.
-    ``tests/autopilot/control/test_borrowed.py`` checks that the kernels which borrow
-    return arrays that alias none of their inputs.
+    ``tests/autopilot/control/test_borrowed.py`` and
+    ``tests/autopilot/estimation/test_ekf_borrowed.py`` check that the kernels which
+    borrow return arrays that alias none of their inputs.
 
     Parameters
     ----------
