@@ -62,6 +62,7 @@ class SitlOptions:
     insecure: bool = False  #: leave the ground-station link unsigned
     sign_plant_link: bool = False  #: sign the plant link too
     rerun: str | None = None  #: live view: a Rerun viewer URL, "spawn", or None (none)
+    frame_lane: bool = True  #: the flight computer's compiled lane for steady lockstep frames
 
 
 @dataclass(frozen=True, slots=True)
@@ -192,6 +193,8 @@ def _autopilot_args(opt: SitlOptions, plant: Child, plan: _LinkPlan = _UNPLANNED
         args += ["--set", item]
     if opt.realtime:
         args.append("--realtime")
+    if not opt.frame_lane:
+        args.append("--no-frame-lane")
     if plan.gcs_key is None:
         args.append("--insecure")
     else:

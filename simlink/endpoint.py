@@ -35,6 +35,12 @@ heard evicted for a newcomer), and its messages past the bucket are dropped
 (``rate_limited``; datagrams from a source whose bucket is empty are dropped unparsed,
 ``rate_limited_datagrams``). The kernel's own drops (receive buffer full) are read from
 ``/proc/net/udp`` into the report.
+
+A frame lane (:attr:`MavlinkEndpoint.lane`) may take whole datagrams of an unsigned pinned
+link's peer before the parser does: a process's compiled path for its lockstep frame
+(``autopilot/runtime/frame_lane.py``, ``sitl_plant/runtime/frame_lane.py``), which sends its
+answer with :meth:`MavlinkEndpoint.send_packed`. Every transport check above runs first,
+and a datagram the lane leaves goes to the parser as before.
 """
 
 from __future__ import annotations
@@ -56,6 +62,8 @@ LOOPBACK = "127.0.0.1"
 _NOTICE_PERIOD_S = 1.0  #: at most one refusal notice per address per this, s
 
 Address = tuple[str, int]
+#: a frame lane: (datagram, sender, read time s) -> messages it took, or None to leave it
+Lane = Callable[[bytes, Address, float], int | None]
 
 
 @dataclass(slots=True)
@@ -234,6 +242,10 @@ class MavlinkEndpoint:
         self.counters = LinkCounters()
         self._drops_at_close: int | None = None
         self._hot: HotCodec | None = hot_codec(dialect)
+        #: asked first with each datagram of the paired peer on an unsigned pinned link,
+        #: while no parsed message of the same read waits to be handed back (the order of
+        #: the peer's datagrams is kept); see the module docstring
+        self.lane: Lane | None = None
 
     def use_hot_codec(self, on: bool = True) -> None:
         """Pack and parse the frame messages with :mod:`simlink.hot_codec` (the default).
@@ -375,6 +387,33 @@ class MavlinkEndpoint:
         self.counters.sent += len(frames)
         return frames
 
+    @property
+    def next_seq(self) -> int:
+        """The sequence number the next frame sent carries."""
+        return int(self._tx.seq)
+
+    def send_packed(self, datagram: bytes, messages: int) -> None:
+        """Send frames packed elsewhere (a frame lane's) to the default targets.
+
+        Parameters
+        ----------
+        datagram : bytes
+            ``messages`` unsigned MAVLink 2 frames back to back, the first numbered
+            :attr:`next_seq`, the next ones after it.
+        messages : int
+            How many; the sequence number advances by as many.
+
+        Raises
+        ------
+        RuntimeError
+            On a signed link (its frames are signed as they are packed).
+        """
+        if self.verifier is not None:
+            raise RuntimeError("send_packed: a signed link signs its frames as it packs them")
+        self._tx.seq = (self._tx.seq + messages) % 256
+        self._sendto(datagram, self._targets(None))
+        self.counters.sent += messages
+
     def _targets(self, to: Address | None) -> list[Address]:
         if self._pin is not None:
             return [] if self._paired is None else [self._paired]
@@ -481,6 +520,9 @@ class MavlinkEndpoint:
                 self.counters.wrong_address += 1
             elif self._rate_exhausted(address):
                 self.counters.rate_limited_datagrams += 1
+            elif not out and (taken := self._offer_lane(data, address, read_s)) is not None:
+                self.counters.messages += taken
+                self._peers.heard(address, self._monotonic())
             else:
                 out.extend((msg, address, read_s) for msg in self._parse(data, address))
             if clock() >= deadline:
@@ -488,6 +530,14 @@ class MavlinkEndpoint:
         if self._readable():
             self.counters.budget_exhausted += 1
         return out
+
+    def _offer_lane(self, data: bytes, address: Address, read_s: float) -> int | None:
+        """The lane's count of messages taken from ``data``; None if it left it (or none)."""
+        if self.lane is None or self.verifier is not None or self._pin is None:
+            return None
+        if self._paired is None or address != self._paired:
+            return None
+        return self.lane(data, address, read_s)
 
     def _readable(self) -> bool:
         try:

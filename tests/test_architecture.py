@@ -115,6 +115,10 @@ def test_gcs_tools_never_imports_a_process_shell(path):
 SIMLINK_FILES = list(modules("simlink"))
 #: What simlink may import besides the standard library: numpy (types only), nothing else.
 SIMLINK_THIRD_PARTY = {"numpy"}
+#: The one simlink module that compiles: the MAVLink pack and parse of the lockstep frame's
+#: messages on byte arrays (both processes' frame lanes speak MAVLink through it). It is
+#: transport (headers, checksums, field layouts), no physics; numba and nothing else more.
+SIMLINK_COMPILED = {"frame_codec.py": {"numba"}}
 
 
 def test_simlink_exists_with_its_four_concerns():
@@ -128,12 +132,13 @@ def test_simlink_imports_none_of_the_three_packages_and_no_physics(path):
     bad = [n for n in names if n in ("autopilot", "sitl_plant", "gcs_tools")]
     assert not bad, f"{path.relative_to(ROOT)} imports {bad}"
     # no cores, no numerics libraries: only the standard library, numpy, itself
-    other = {n for n in names if n not in sys.stdlib_module_names and n not in SIMLINK_THIRD_PARTY}
+    allowed = SIMLINK_THIRD_PARTY | SIMLINK_COMPILED.get(path.name, set())
+    other = {n for n in names if n not in sys.stdlib_module_names and n not in allowed}
     assert other <= {"simlink"}, f"{path.relative_to(ROOT)} imports {other}"
     text = path.read_text()
     # kernel_cache names numba's cache folder (both processes' kernels must cache by their
     # sources) but imports it no more than any other simlink module (checked above)
-    compiled = () if path.name == "kernel_cache.py" else ("numba",)
+    compiled = () if path.name in ("kernel_cache.py", *SIMLINK_COMPILED) else ("numba",)
     for physics in (*compiled, "scipy", "np.linalg", "np.sin", "np.cos"):
         assert physics not in text, f"{path.relative_to(ROOT)} uses {physics}"
 

@@ -29,6 +29,7 @@ J. Sola, "Quaternion kinematics for the error-state Kalman filter", arXiv:1711.0
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import numba
 import numpy as np
@@ -260,7 +261,9 @@ def step(
     dt_s = max(time_us - state.time_us, 0) * 1e-6
     gyro_var = params.gyro_noise_density_rad_s_rt_hz**2 / dt_s if dt_s > 0 else 0.0
     meas, present = pack_frame(frame)
-    x, P, imu, history, air, aligned, innov, nis, status, est, var, rejected, healthy = (
+    return after_frame(
+        state.rejections,
+        time_us,
         frame_kernel(
             state.nominal,
             state.covariance,
@@ -274,10 +277,32 @@ def step(
             dt_s,
             params.packed,
             gyro_var,
-        )
+        ),
     )
+
+
+def after_frame(
+    rejections: RejectionCounts, time_us: int, results: tuple[Any, ...]
+) -> tuple[EkfState, StateEstimate, EkfDiagnostics]:
+    """The state, estimate and diagnostics :func:`step` returns from ``frame_kernel``'s results.
+
+    Parameters
+    ----------
+    rejections : RejectionCounts
+        The counts before the frame.
+    time_us : int
+        The frame's time, us.
+    results : tuple
+        ``frame_kernel``'s 13 results for the frame.
+
+    Returns
+    -------
+    state, estimate, diagnostics : tuple
+        As :func:`step`.
+    """
+    x, P, imu, history, air, aligned, innov, nis, status, est, var, rejected, healthy = results
     estimate = _to_estimate(time_us, est, var, healthy)
-    counts = _count_rejections(state.rejections, status) if rejected else state.rejections
+    counts = _count_rejections(rejections, status) if rejected else rejections
     new_state = EkfState(
         time_us=time_us,
         nominal=x,

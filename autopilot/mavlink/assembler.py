@@ -42,6 +42,11 @@ class FrameAssembler:
         self.accepted_us: int | None = None  #: time of the newest frame accepted, us
         self.refused: Counter[str] = Counter()  #: refused messages, by ``MESSAGE.field``
 
+    @property
+    def pending_empty(self) -> bool:
+        """True if no vanes or fix wait for their frame's ``HIL_SENSOR``."""
+        return self._vanes is None and self._gps is None
+
     def drop_pending(self) -> None:
         """Forget the vanes and fix collected for a frame that turned out to be a resend."""
         self._vanes = self._gps = None

@@ -84,6 +84,7 @@ from autopilot.messages import (
     VaneSample,
 )
 from autopilot.runtime import gcs_protocol
+from autopilot.runtime.frame_lane import FrameLane
 from autopilot.runtime.gcs_flow import GcsLinkLimits, ParamListPacer
 from autopilot.runtime.tlog import TlogWriter
 from simlink.endpoint import LOOPBACK, MavlinkEndpoint, Peer
@@ -142,6 +143,9 @@ class LinkSettings:
     plant_signing_key: bytes | None = None  #: sign the plant link (None: unsigned)
     plant_bind: tuple[str, int] = (LOOPBACK, 0)  #: our side of the plant link
     gcs_limits: GcsLinkLimits = GcsLinkLimits()  #: flow control of the ground-station port
+    #: lockstep, unsigned plant link: fly steady frames in the compiled frame lane
+    #: (:mod:`autopilot.runtime.frame_lane`; the same bytes, logs and state as without)
+    frame_lane: bool = True
 
 
 @dataclass(slots=True)
@@ -235,6 +239,11 @@ class FlightComputer:
         self.recent_latency_us: deque[float] = deque(maxlen=LATENCY_WINDOW)
         self._next_timesync = 0.0
         self.plant_link_open = False  #: whether we have spoken to the plant (armed once)
+        #: the compiled lane of steady lockstep frames (None: every frame in Python)
+        self.lane: FrameLane | None = None
+        if settings.frame_lane and not settings.realtime and settings.plant_signing_key is None:
+            self.lane = FrameLane(self, dialect)
+            self.plant.lane = self.lane
 
     # ------------------------------------------------------------------ plant link
     def _on_plant(self, msg: Any, arrived_s: float | None = None) -> None:
@@ -248,6 +257,8 @@ class FlightComputer:
         action, frame = self.assembler.complete(msg, self.stepped_us)
         if action == FrameAction.RESEND:
             self.stats.repeats += 1
+            if self.answer is None and self.last_out is not None:  # the lane flew it
+                self.answer = codec.encode_surface_command(self.last_out.command, self.limits_rad)
             self._send_plant(self.answer, int(msg.time_usec))
         elif frame is not None:
             self._on_sensor_frame(frame, arrived_s)
@@ -577,12 +588,15 @@ def _counters(c: Any) -> dict[str, int]:
     return {k: getattr(c, k) for k in c.__slots__}
 
 
-def warm_up_kernels(law: FlightLaw, initial: FlightState) -> None:
+def warm_up_kernels(law: FlightLaw, initial: FlightState) -> FlightState | None:
     """Load (after a fresh install: compile) every kernel before saying ready.
 
     The flight law runs on synthetic level-flight frames. Without this the first real
     frame would take seconds and the plant's lockstep watchdog would see a stall.
+    Returns the last engaged state it flew (None if the controller never engaged), for
+    :meth:`~autopilot.runtime.frame_lane.FrameLane.warm_up`.
     """
+    engaged = None
     g = 9.80665
     state = initial
     step_us = int(round(law.dt_s * 1e6))
@@ -612,3 +626,6 @@ def warm_up_kernels(law: FlightLaw, initial: FlightState) -> None:
             gps,
         )
         state, _ = flight_step(state, frame, AttitudeTarget(0.046, 0.0, 0.0), law)
+        if state.controller is not None:
+            engaged = state
+    return engaged

@@ -85,6 +85,12 @@ class TlogWriter:
         self._write(b"".join(stamp + bytes(f) for f in frames))
         self.records += len(frames)
 
+    def write_encoded(self, data: bytes, records: int) -> None:
+        """Write ``records`` records already laid out (stamp, frame; a frame lane's)."""
+        if records:
+            self._write(data)
+            self.records += records
+
     def write_records(self, records: list[tuple[int, bytes]]) -> None:
         """Write ``(time_us, frame)`` records, each with its own stamp."""
         if not records:
