@@ -62,34 +62,36 @@ from sitl_plant.dynamics.integrate import advance_packed
 from sitl_plant.dynamics.outputs import compute_sensor_truth
 from sitl_plant.dynamics.quaternion import euler_from_quaternion
 from sitl_plant.messages import ActuatorCommand
-from sitl_plant.sensors.air_data import vane_lag_gain
+from sitl_plant.sensors.compiled import (
+    GPS_CAPACITY,
+    N_CURSOR,
+    S_ACC,
+    S_BARO_P,
+    S_BARO_T,
+    S_GPS_P,
+    S_GPS_T,
+    S_GPS_V,
+    S_GYRO,
+    S_HAS_BARO,
+    S_HAS_GPS,
+    S_HAS_MAG,
+    S_HAS_PITOT,
+    S_HAS_VANES,
+    S_MAG,
+    S_PITOT,
+    S_VANES,
+    draw_count,
+    pack_sensors,
+    raw_samples,
+    sample_packed,
+    sensor_constants,
+)
 from sitl_plant.sensors.suite import SensorParams
 from sitl_plant.simulation.frame import PlantFrame
 from sitl_plant.simulation.model import PlantModel
 
 #: Stop codes of :func:`fly_span`.
 STOP_DONE, STOP_DIVERGED, STOP_UNSUPPORTED = 0, 1, 2
-
-# Layout of a frame's raw plant samples (vector ``s``).
-S_ACC, S_GYRO, S_MAG, S_BARO_P, S_BARO_T, S_PITOT = 0, 3, 6, 9, 10, 11
-S_VANES, S_GPS_P, S_GPS_V, S_GPS_T = 12, 14, 17, 20
-S_HAS_MAG, S_HAS_BARO, S_HAS_PITOT, S_HAS_VANES, S_HAS_GPS = 21, 22, 23, 24, 25
-N_S = 26
-
-# Sensor constants (vector ``sc``).
-SC_GYRO_SIGMA, SC_ACCEL_SIGMA, SC_GYRO_WALK, SC_ACCEL_WALK = 0, 1, 2, 3
-SC_GYRO_RES, SC_ACCEL_RES, SC_LEVER = 4, 5, 6
-SC_EARTH, SC_MAG_SIGMA, SC_BARO_P_SIGMA, SC_BARO_T_SIGMA = 9, 12, 13, 14
-SC_PITOT_SIGMA, SC_VANE_SIGMA, SC_VANE_GAIN, SC_GPS_SIGMA = 15, 16, 17, 18
-N_SC = 24
-# Sensor periods (integer vector ``sp``).
-SP_FRAME, SP_MAG, SP_BARO, SP_PITOT, SP_VANES, SP_GPS, SP_LATENCY = 0, 1, 2, 3, 4, 5, 6
-# Sensor state (vector ``ss``) and its schedule (integer vector ``sn``: next due, us).
-SS_GYRO_BIAS, SS_ACCEL_BIAS, SS_MAG_BIAS, SS_BARO_BIAS, SS_PITOT_BIAS = 0, 3, 6, 9, 10
-SS_VANE_BIAS, SS_VANE_LAG = 11, 13
-N_SS = 15
-#: GPS fixes in flight the compiled buffer holds.
-GPS_CAPACITY = 16
 
 # Wire constants (vector ``wc``): limits, origin and home geodesy, unit constants.
 WC_LIMITS, WC_ORIGIN_LAT, WC_ORIGIN_LON, WC_ORIGIN_M, WC_ORIGIN_NCOS = 0, 3, 4, 5, 6
@@ -98,8 +100,8 @@ WC_PA_PER_HPA, WC_CELSIUS_ZERO, WC_F32_MAX, WC_MAX_AGE_US = 12, 13, 14, 15
 N_WC = 16
 
 # Integer counters (vector ``counters``).
-C_TIME_US, C_EKF_TIME_US, C_HELD, C_NEXT_TARGET, C_HAS_TARGET, C_DRAW = 0, 1, 2, 3, 4, 5
-C_ALIGNED, C_GPS_HEAD, C_GPS_COUNT = 6, 7, 8
+C_TIME_US, C_EKF_TIME_US, C_HELD, C_NEXT_TARGET, C_HAS_TARGET, C_ALIGNED = 0, 1, 2, 3, 4, 5
+C_CURSOR = 6  #: counters[6:9] are the sensors' draws cursor (``sensors.compiled.CUR_*``)
 N_COUNTERS = 9
 
 _REJECTED = (
@@ -107,152 +109,14 @@ _REJECTED = (
     int(FusionStatus.REJECTED_NONFINITE),
     int(FusionStatus.REJECTED_STALE),
 )
-_IMU_DRAWS, _MAG_DRAWS, _BARO_DRAWS, _PITOT_DRAWS, _VANE_DRAWS, _GPS_DRAWS = 12, 3, 2, 1, 2, 6
 _CMD0, _CMD1 = ct.OUT_CMD.start, ct.OUT_CMD.stop
 _VALID = ct.OUT_VALID.start
 _SURF0, _SURF1 = sl.ELEVATOR, sl.RUDDER + 1
-_OMEGA_DOT, _V_NED = po.TRUTH_OMEGA_DOT.start, po.TRUTH_V_NED.start
 _MZ_GYRO, _MZ_ACCEL, _MZ_MAG = el.MZ_GYRO.start, el.MZ_ACCEL.start, el.MZ_MAG.start
 _MZ_VANES, _MZ_GPS_P, _MZ_GPS_V = el.MZ_VANES.start, el.MZ_GPS_P.start, el.MZ_GPS_V.start
 _EST_RATES = el.EST_RATES.start
 _SRC_VANES, _SRC_GPS, _SRC_MAG = int(el.Source.VANES), int(el.Source.GPS), int(el.Source.MAG)
 _SRC_BARO, _SRC_PITOT = int(el.Source.BARO), int(el.Source.PITOT)
-
-
-@numba.njit(cache=True, error_model="numpy")
-def draw_count(time_us: int, sn: np.ndarray, sp: np.ndarray, frames: int) -> int:
-    """Standard-normal draws of ``frames`` sensor frames from ``time_us`` on, schedule ``sn``."""
-    due = sn.copy()
-    total = 0
-    t = time_us
-    for _ in range(frames):
-        total += _IMU_DRAWS
-        for i, n in ((0, _MAG_DRAWS), (1, _BARO_DRAWS), (2, _PITOT_DRAWS), (3, _VANE_DRAWS)):
-            if t >= due[i]:
-                total += n
-                due[i] += sp[SP_MAG + i]
-        if t >= due[4]:
-            total += _GPS_DRAWS
-            due[4] += sp[SP_GPS]
-        t += sp[SP_FRAME]
-    return total
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _quantise(v: float, resolution: float) -> float:
-    if resolution <= 0.0:
-        return v
-    return resolution * np.rint(v / resolution)
-
-
-@numba.njit(cache=True, error_model="numpy")
-def sample_sensors(  # noqa: PLR0913 - the suite's state, constants and this frame's truth
-    t: int,
-    x: np.ndarray,
-    tr: np.ndarray,
-    ss: np.ndarray,
-    sn: np.ndarray,
-    gps_t: np.ndarray,
-    gps_pv: np.ndarray,
-    counters: np.ndarray,
-    z: np.ndarray,
-    sc: np.ndarray,
-    sp: np.ndarray,
-) -> tuple[np.ndarray, bool]:
-    """:func:`sitl_plant.sensors.suite.sample_sensors` at ``t`` on state ``x``, truth ``tr``.
-
-    Draws from ``z`` at ``counters[C_DRAW]``; updates the state in place. Returns the raw
-    samples (layout ``S_*``) and False if the GPS buffer overflowed.
-    """
-    s = np.full(N_S, np.nan)
-    i = counters[C_DRAW]
-    mag_due, baro_due = t >= sn[0], t >= sn[1]
-    pitot_due, vanes_due, gps_due = t >= sn[2], t >= sn[3], t >= sn[4]
-    # IMU (sample_imu, specific_force_at_imu_b_m_s2)
-    p, q, r = x[sl.P], x[sl.Q], x[sl.R]
-    pd, qd, rd = tr[_OMEGA_DOT], tr[_OMEGA_DOT + 1], tr[_OMEGA_DOT + 2]
-    lx, ly, lz = sc[SC_LEVER], sc[SC_LEVER + 1], sc[SC_LEVER + 2]
-    wr_x, wr_y, wr_z = q * lz - r * ly, r * lx - p * lz, p * ly - q * lx
-    sf = (
-        tr[po.OUT_FX] + (qd * lz - rd * ly + q * wr_z - r * wr_y),
-        tr[po.OUT_FX + 1] + (rd * lx - pd * lz + r * wr_x - p * wr_z),
-        tr[po.OUT_FX + 2] + (pd * ly - qd * lx + p * wr_y - q * wr_x),
-    )
-    omega = (p, q, r)
-    for a in range(3):
-        gyro = omega[a] + ss[SS_GYRO_BIAS + a] + sc[SC_GYRO_SIGMA] * z[i + a]
-        accel = sf[a] + ss[SS_ACCEL_BIAS + a] + sc[SC_ACCEL_SIGMA] * z[i + 3 + a]
-        s[S_ACC + a] = _quantise(accel, sc[SC_ACCEL_RES])
-        s[S_GYRO + a] = _quantise(gyro, sc[SC_GYRO_RES])
-        ss[SS_GYRO_BIAS + a] = ss[SS_GYRO_BIAS + a] + sc[SC_GYRO_WALK] * z[i + 6 + a]
-        ss[SS_ACCEL_BIAS + a] = ss[SS_ACCEL_BIAS + a] + sc[SC_ACCEL_WALK] * z[i + 9 + a]
-    i += _IMU_DRAWS
-    if mag_due:  # rotate_ned_to_body, sample_magnetometer
-        w, qx, qy, qz = x[sl.QW], x[sl.QW + 1], x[sl.QW + 2], x[sl.QW + 3]
-        n, e, d = sc[SC_EARTH], sc[SC_EARTH + 1], sc[SC_EARTH + 2]
-        field = (
-            (w * w + qx * qx - qy * qy - qz * qz) * n
-            + 2.0 * (qx * qy + w * qz) * e
-            + 2.0 * (qx * qz - w * qy) * d,
-            2.0 * (qx * qy - w * qz) * n
-            + (w * w - qx * qx + qy * qy - qz * qz) * e
-            + 2.0 * (qy * qz + w * qx) * d,
-            2.0 * (qx * qz + w * qy) * n
-            + 2.0 * (qy * qz - w * qx) * e
-            + (w * w - qx * qx - qy * qy + qz * qz) * d,
-        )
-        for a in range(3):
-            s[S_MAG + a] = field[a] + ss[SS_MAG_BIAS + a] + sc[SC_MAG_SIGMA] * z[i + a]
-        s[S_HAS_MAG] = 1.0
-        i += _MAG_DRAWS
-    if baro_due:
-        s[S_BARO_P] = tr[po.OUT_P_STATIC] + ss[SS_BARO_BIAS] + sc[SC_BARO_P_SIGMA] * z[i]
-        s[S_BARO_T] = tr[po.TRUTH_TEMPERATURE] + sc[SC_BARO_T_SIGMA] * z[i + 1]
-        s[S_HAS_BARO] = 1.0
-        i += _BARO_DRAWS
-    if pitot_due:  # impact_pressure_pa
-        ps, m2 = tr[po.OUT_P_STATIC], tr[po.OUT_MACH] * tr[po.OUT_MACH]
-        if m2 <= 1.0:
-            q_c = ps * ((1.0 + 0.2 * m2) ** 3.5 - 1.0)
-        else:
-            q_c = ps * ((1.2 * m2) ** 3.5 * (6.0 / (7.0 * m2 - 1.0)) ** 2.5 - 1.0)
-        s[S_PITOT] = q_c + ss[SS_PITOT_BIAS] + sc[SC_PITOT_SIGMA] * z[i]
-        s[S_HAS_PITOT] = 1.0
-        i += _PITOT_DRAWS
-    if vanes_due:
-        for a in range(2):
-            s[S_VANES + a] = (
-                ss[SS_VANE_LAG + a] + ss[SS_VANE_BIAS + a] + sc[SC_VANE_SIGMA] * z[i + a]
-            )
-        s[S_HAS_VANES] = 1.0
-        i += _VANE_DRAWS
-    head, count = counters[C_GPS_HEAD], counters[C_GPS_COUNT]
-    if gps_due:  # take_gps_fix
-        if count >= GPS_CAPACITY:
-            return s, False
-        slot = (head + count) % GPS_CAPACITY
-        gps_t[slot] = t
-        for a in range(3):
-            gps_pv[slot, a] = x[sl.NORTH + a] + z[i + a] * sc[SC_GPS_SIGMA + a]
-            gps_pv[slot, 3 + a] = tr[_V_NED + a] + z[i + 3 + a] * sc[SC_GPS_SIGMA + 3 + a]
-        count += 1
-        i += _GPS_DRAWS
-    if count > 0 and t >= gps_t[head] + sp[SP_LATENCY]:  # deliver_gps_fix
-        s[S_GPS_P : S_GPS_P + 6] = gps_pv[head]
-        s[S_GPS_T] = gps_t[head]
-        s[S_HAS_GPS] = 1.0
-        head = (head + 1) % GPS_CAPACITY
-        count -= 1
-    counters[C_GPS_HEAD], counters[C_GPS_COUNT], counters[C_DRAW] = head, count, i
-    gain = sc[SC_VANE_GAIN]
-    ss[SS_VANE_LAG] = ss[SS_VANE_LAG] + gain * (tr[po.OUT_ALPHA] - ss[SS_VANE_LAG])
-    ss[SS_VANE_LAG + 1] = ss[SS_VANE_LAG + 1] + gain * (tr[po.OUT_BETA] - ss[SS_VANE_LAG + 1])
-    sn[0] += sp[SP_MAG] * mag_due
-    sn[1] += sp[SP_BARO] * baro_due
-    sn[2] += sp[SP_PITOT] * pitot_due
-    sn[3] += sp[SP_VANES] * vanes_due
-    sn[4] += sp[SP_GPS] * gps_due
-    return s, True
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -540,8 +404,8 @@ def fly_span(  # noqa: PLR0913, PLR0915 - the loop's memory, records and fixed i
         tr[:] = po.compute_sensor_truth(
             x, command, counters[C_TIME_US] * 1e-6, params, tables, engine
         )
-        s_next, ok = sample_sensors(
-            counters[C_TIME_US], x, tr, ss, sn, gps_t, gps_pv, counters, z, sc, sp
+        s_next, ok = sample_packed(
+            counters[C_TIME_US], x, tr, ss, sn, gps_t, gps_pv, counters[C_CURSOR:], z, sc, sp
         )
         if not ok:
             return k + 1, STOP_UNSUPPORTED, ctrl
@@ -609,28 +473,6 @@ def _bounds() -> np.ndarray:
     return np.array([(FIELD_BOUNDS[n].low, FIELD_BOUNDS[n].high) for n in names])
 
 
-def _raw_samples(samples: SensorFrame) -> np.ndarray:
-    """A plant :class:`SensorFrame` as the raw-sample vector ``S_*``."""
-    s = np.full(N_S, np.nan)
-    s[S_ACC : S_ACC + 3] = samples.imu.specific_force_b_m_s2
-    s[S_GYRO : S_GYRO + 3] = samples.imu.omega_b_rad_s
-    if samples.mag is not None:
-        s[S_MAG : S_MAG + 3], s[S_HAS_MAG] = samples.mag.field_b_gauss, 1.0
-    if samples.baro is not None:
-        s[S_BARO_P], s[S_BARO_T] = samples.baro.static_pressure_pa, samples.baro.temperature_k
-        s[S_HAS_BARO] = 1.0
-    if samples.pitot is not None:
-        s[S_PITOT], s[S_HAS_PITOT] = samples.pitot.differential_pressure_pa, 1.0
-    if samples.vanes is not None:
-        s[S_VANES], s[S_VANES + 1] = samples.vanes.alpha_rad, samples.vanes.beta_rad
-        s[S_HAS_VANES] = 1.0
-    if samples.gps is not None:
-        s[S_GPS_P : S_GPS_P + 3] = samples.gps.position_ned_m
-        s[S_GPS_V : S_GPS_V + 3] = samples.gps.velocity_ned_m_s
-        s[S_GPS_T], s[S_HAS_GPS] = samples.gps.time_us, 1.0
-    return s
-
-
 @dataclasses.dataclass
 class CompiledEkfRun:
     """The compiled loop's inputs from the Python loop's state at hand-over, span by span."""
@@ -679,64 +521,15 @@ def handover(  # noqa: PLR0913 - the Python loop's whole state at hand-over
     assert isinstance(law.estimator, EkfParams)
     sens = frame.sensors
     aircraft = frame.aircraft
-    ip, mp, bp, pp, vp, gp = (
-        sensor_params.imu,
-        sensor_params.mag,
-        sensor_params.baro,
-        sensor_params.pitot,
-        sensor_params.vanes,
-        sensor_params.gps,
-    )
-    sc = np.zeros(N_SC)
-    sc[SC_GYRO_SIGMA], sc[SC_ACCEL_SIGMA] = ip.gyro_sigma_rad_s, ip.accel_sigma_m_s2
-    sc[SC_GYRO_WALK] = ip.gyro_bias_walk_rad_s_sqrt_s * math.sqrt(ip.period_s)
-    sc[SC_ACCEL_WALK] = ip.accel_bias_walk_m_s2_sqrt_s * math.sqrt(ip.period_s)
-    sc[SC_GYRO_RES], sc[SC_ACCEL_RES] = ip.gyro_resolution_rad_s, ip.accel_resolution_m_s2
-    sc[SC_LEVER : SC_LEVER + 3] = ip.lever_arm_b_m
-    sc[SC_EARTH : SC_EARTH + 3] = mp.earth_field_ned_gauss
-    sc[SC_MAG_SIGMA] = mp.noise_sigma_gauss
-    sc[SC_BARO_P_SIGMA], sc[SC_BARO_T_SIGMA] = (
-        bp.pressure_noise_sigma_pa,
-        bp.temperature_noise_sigma_k,
-    )
-    sc[SC_PITOT_SIGMA], sc[SC_VANE_SIGMA] = pp.noise_sigma_pa, vp.noise_sigma_rad
-    sc[SC_VANE_GAIN] = vane_lag_gain(ip.period_s, vp.time_constant_s)
-    h_p, v_p = gp.position_horizontal_sigma_m, gp.position_vertical_sigma_m
-    h_v, v_v = gp.velocity_horizontal_sigma_m_s, gp.velocity_vertical_sigma_m_s
-    sc[SC_GPS_SIGMA : SC_GPS_SIGMA + 6] = (h_p, h_p, v_p, h_v, h_v, v_v)
-    sp = np.array(
-        (ip.period_us, mp.period_us, bp.period_us, pp.period_us, vp.period_us, gp.period_us),
-        dtype=np.int64,
-    )
-    sp = np.append(sp, np.int64(gp.latency_us))
-    ss = np.empty(N_SS)
-    ss[SS_GYRO_BIAS : SS_GYRO_BIAS + 3] = sens.gyro_bias_b_rad_s
-    ss[SS_ACCEL_BIAS : SS_ACCEL_BIAS + 3] = sens.accel_bias_b_m_s2
-    ss[SS_MAG_BIAS : SS_MAG_BIAS + 3] = sens.mag_bias_b_gauss
-    ss[SS_BARO_BIAS], ss[SS_PITOT_BIAS] = sens.baro_bias_pa, sens.pitot_bias_pa
-    ss[SS_VANE_BIAS : SS_VANE_BIAS + 2] = (sens.vane_bias_alpha_rad, sens.vane_bias_beta_rad)
-    ss[SS_VANE_LAG : SS_VANE_LAG + 2] = (sens.vane_lag_alpha_rad, sens.vane_lag_beta_rad)
-    sn = np.array(
-        (
-            sens.next_mag_us,
-            sens.next_baro_us,
-            sens.next_pitot_us,
-            sens.next_vanes_us,
-            sens.next_gps_us,
-        ),
-        dtype=np.int64,
-    )
-    gps_t = np.zeros(GPS_CAPACITY, dtype=np.int64)
-    gps_pv = np.zeros((GPS_CAPACITY, 6))
-    for i, fix in enumerate(sens.gps_pending):
-        gps_t[i] = fix.time_us
-        gps_pv[i, 0:3], gps_pv[i, 3:6] = fix.position_ned_m, fix.velocity_ned_m_s
+    sc, sp = sensor_constants(sensor_params)
+    packed = pack_sensors(sens)
+    ss, sn, gps_t, gps_pv = packed.ss, packed.sn, packed.gps_t, packed.gps_pv
     time_us = aircraft.time_us
     counters = np.zeros(N_COUNTERS, dtype=np.int64)
     counters[C_TIME_US], counters[C_EKF_TIME_US] = time_us, ekf_state.time_us
     counters[C_HELD] = state.held_steps
     counters[C_ALIGNED] = int(ekf_state.gps_aligned)
-    counters[C_GPS_COUNT] = len(sens.gps_pending)
+    counters[C_CURSOR : C_CURSOR + N_CURSOR] = packed.cursor
     now, times, targets, has = schedule_arrays(schedule)
     counters[C_HAS_TARGET] = int(has)
     # draws: the samples of frames k + 1 .. n - 1 and the one after the last
@@ -775,7 +568,7 @@ def handover(  # noqa: PLR0913 - the Python loop's whole state at hand-over
     memory = (
         aircraft.x.copy(),
         truth_vec,
-        _raw_samples(samples),
+        raw_samples(samples),
         ss,
         sn,
         gps_t,

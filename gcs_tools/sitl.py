@@ -619,8 +619,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--no-frame-lane",
         action="store_true",
-        help="fly every frame through the flight computer's Python path (the compiled "
-        "lane gives the same bytes; for comparisons)",
+        help="fly every frame through both processes' Python paths (their compiled "
+        "lanes give the same bytes; for comparisons)",
     )
     run.add_argument("--quiet", action="store_true", help="no progress line")
     _from_campaign_arguments(run)

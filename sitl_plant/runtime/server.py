@@ -38,6 +38,7 @@ from simlink.timing import DurationStats
 from sitl_plant.mavlink import codec
 from sitl_plant.messages import ActuatorCommand, InvalidCommandError, SensorFrame, SensorTruth
 from sitl_plant.runtime.clock import WallClock
+from sitl_plant.runtime.frame_lane import PlantLane
 from sitl_plant.sensors.suite import SensorParams
 from sitl_plant.simulation.frame import PlantFrame, advance_frame, initial_frame
 from sitl_plant.simulation.model import PlantModel
@@ -107,6 +108,9 @@ class ServerSettings:
     probe_after_s: float = 1.0  #: lockstep: probe a silent peer's port from this silence, s
     connect_timeout_s: float = 30.0  #: how long to wait for the autopilot to appear
     geo_origin: codec.GeoOrigin = codec.GeoOrigin(0.0, 0.0)  #: lat/lon of the NED origin
+    #: lockstep, unsigned: fly the periods in the compiled frame lane
+    #: (:mod:`sitl_plant.runtime.frame_lane`; the same datagrams as without)
+    frame_lane: bool = True
 
 
 @dataclass(slots=True)
@@ -177,6 +181,11 @@ class PlantServer:
         self._next_heartbeat = 0.0
         self._sent_wall = 0.0
         self._stop: Callable[[], bool] = _never  #: asked in every wait of a run
+        #: the compiled lane of the lockstep periods (None: every period in Python)
+        self.lane: PlantLane | None = None
+        if settings.frame_lane and not settings.realtime and settings.signing_key is None:
+            self.lane = PlantLane(self)
+            self.link.lane = self.lane
 
     @property
     def address(self) -> tuple[str, int]:
@@ -195,17 +204,36 @@ class PlantServer:
         )
 
     def _send_frame(self, resend: bool = False, group: list[Any] | None = None) -> None:
-        self.link.send_many(self._group() if group is None else group)
+        lane = self.lane
+        if lane is not None and lane.active and not resend:
+            self.link.send_packed(lane.datagram, lane.messages)  # packed as it flew
+        else:
+            if lane is not None:
+                lane.leave()  # a resend: the frame from the Python objects, as without
+            self.link.send_many(self._group() if group is None else group)
         if resend:
             self.stats.resends += 1
         else:
             self.stats.frames += 1
             self._sent_wall = time.perf_counter()
+            if lane is not None and not self.settings.realtime and lane.enter():
+                lane.awaiting_us = lane.time_us
+
+    def elapsed_since_sent_us(self) -> float:
+        """Wall time since the newest frame went out (first transmission), us."""
+        return (time.perf_counter() - self._sent_wall) * 1e6
+
+    def _time_us(self) -> int:
+        """The plant's time, us (the lane's while it holds the state)."""
+        return self.frame.aircraft.time_us if self.lane is None else self.lane.time_us
+
+    def _heartbeat_due(self) -> bool:
+        """True if the 1 Hz heartbeat is due now."""
+        return time.monotonic() >= self._next_heartbeat
 
     def _heartbeat(self) -> None:
-        now = time.monotonic()
-        if now >= self._next_heartbeat:
-            self._next_heartbeat = now + 1.0
+        if self._heartbeat_due():
+            self._next_heartbeat = time.monotonic() + 1.0
             self.link.send(codec.encode_heartbeat())
 
     def _take_command(self, msg: Any) -> tuple[int, bool]:
@@ -248,13 +276,15 @@ class PlantServer:
             )
 
     def _advance(self) -> None:
+        if self.lane is not None and self.lane.active:
+            return  # the lane flew the period with the answer it took
         self.frame, self.samples, self.truth = advance_frame(
             self.frame, self.command, self.n_steps, self.model, self.sensor_params, self.rng
         )
 
     def _done(self) -> bool:
         d = self.settings.duration_s
-        return d is not None and self.frame.aircraft.time_us >= int(round(d * 1e6))
+        return d is not None and self._time_us() >= int(round(d * 1e6))
 
     def wait_for_autopilot(self) -> None:
         """Block until the autopilot's first valid message arrives (or time out, or stop)."""
@@ -280,14 +310,19 @@ class PlantServer:
         self._stop = stop or _never
         self.wait_for_autopilot()
         self.stats.flight_started_wall = time.perf_counter()
-        while not self._done() and not self._stop():
-            self._send_frame()
-            if not self._await_answer(self.frame.aircraft.time_us):
-                break
-            self._advance()
-            self._heartbeat()
-            if progress is not None and self.stats.frames % 2500 == 0:
-                print(f"plant t = {self.frame.aircraft.time_s:7.2f} s", file=progress, flush=True)
+        try:
+            while not self._done() and not self._stop():
+                self._send_frame()
+                if not self._await_answer(self._time_us()):
+                    break
+                if self.lane is None or not self.lane.active:
+                    self._advance()
+                    self._heartbeat()  # (the lane sent it before packing the next frame)
+                if progress is not None and self.stats.frames % 2500 == 0:
+                    print(f"plant t = {self._time_us() * 1e-6:7.2f} s", file=progress, flush=True)
+        finally:
+            if self.lane is not None:
+                self.lane.leave()  # the report and any later use read the Python objects
 
     def _await_answer(self, time_us: int) -> bool:
         """Wait for the answer to the frame of ``time_us``; False if told to stop first."""
@@ -310,10 +345,14 @@ class PlantServer:
                 self._check_peer_alive(time_us, now - waited_from)
                 probe_at = time.monotonic() + _PROBE_PERIOD_S
             select.select([self.link], [], [], max(min(resend_at, probe_at) - now, 0.0))
-            for msg in self.link.receive():
+            msgs = self.link.receive()
+            if self.lane is not None and self.lane.taken_us == time_us:
+                return True  # the lane took the answer (and flew the period); as below,
+                # what came after it in the same read is not looked at
+            for msg in msgs:
                 if msg.get_type() == "HIL_ACTUATOR_CONTROLS" and int(msg.time_usec) == time_us:
                     if self._take_command(msg)[1]:
-                        self.stats.latency.record((time.perf_counter() - self._sent_wall) * 1e6)
+                        self.stats.latency.record(self.elapsed_since_sent_us())
                         return True
         return False
 
@@ -450,4 +489,6 @@ def build_server(
         model, start, first, truth, sensor_params, rng, settings, frame_period_us, trimmed.command
     )
     server.warm_up()
+    if server.lane is not None:
+        server.lane.warm_up()
     return server

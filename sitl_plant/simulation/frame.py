@@ -52,8 +52,28 @@ def sensor_truth(state: PlantState, command: ActuatorCommand, model: PlantModel)
     """
     x = state.x
     y = out.compute_sensor_truth(x, command.validated_array(), state.time_s, *model.packed)
+    return truth_of(state.time_us, x, y)
+
+
+def truth_of(time_us: int, x: np.ndarray, y: np.ndarray) -> SensorTruth:
+    """The :class:`SensorTruth` of a packed state and its ``compute_sensor_truth`` vector.
+
+    Parameters
+    ----------
+    time_us : int
+        The state's time, us.
+    x : numpy.ndarray
+        The packed state.
+    y : numpy.ndarray
+        ``dynamics.outputs.compute_sensor_truth`` of it (its views are kept).
+
+    Returns
+    -------
+    SensorTruth
+        As :func:`sensor_truth`.
+    """
     return SensorTruth(
-        time_us=state.time_us,
+        time_us=time_us,
         quaternion_bn=x[sl.QW : sl.QZ + 1].copy(),
         omega_b_rad_s=x[sl.P : sl.R + 1].copy(),
         omega_dot_b_rad_s2=y[out.TRUTH_OMEGA_DOT],
