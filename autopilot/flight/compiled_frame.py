@@ -7,8 +7,9 @@ sender and every field's bound, and builds the EKF's measurement vector as
 ``codec.complete_frame`` then ``estimation.packing.pack_frame`` do; the filter's
 ``frame_kernel``, the controller's kernels and the onboard actuator model then run as
 :func:`autopilot.flight.step.flight_step` runs them; the command is normalised and packed
-as ``codec.encode_surface_command`` and the endpoint do; and the plant link's log records
-of the answer and of the datagram's frames are written as ``TlogWriter`` writes them.
+as ``codec.encode_surface_command`` and the endpoint do; the plant link's log records of
+the answer and of the datagram's frames, and the step's onboard record
+(``gcs_protocol.flight_record``), are laid out as ``TlogWriter`` writes them.
 
 It flies only what the Python path would fly to the same numbers and decides nothing the
 Python path decides otherwise: a datagram that is anything but the plant's frame (each of
@@ -88,7 +89,43 @@ K_LIMITS, K_PA_PER_HPA, K_CELSIUS_ZERO, K_MAX_AGE_US, K_MAX_STEP_US = 0, 3, 4, 5
 K_HOME_LAT, K_HOME_LON, K_HOME_M, K_HOME_N, K_HOME_COS, K_F32_MAX = 7, 8, 9, 10, 11, 12
 K_MODE, K_PLANT_SYS, K_PLANT_COMP, K_OWN_SYS, K_OWN_COMP = 13, 14, 15, 16, 17
 K_MAG_BITS, K_ABS_BIT, K_DIFF_BIT, K_TEMP_BIT, K_FIX_3D, K_THROTTLE_CH = 18, 19, 20, 21, 22, 23
-N_K = 24
+K_CONTROLLER_ID, K_FLIGHT_MODE = 24, 25  #: the record's F16_CONTROLLER and F16_FLIGHT_MODE
+N_K = 26
+
+#: the onboard record of a step (``gcs_protocol.flight_record``), in order
+RECORD = ("ATTITUDE", "AOA_SSA", "F16_CONTROLLER_STATUS")
+ATTITUDE_FIELDS = ("time_boot_ms", "roll", "pitch", "yaw", "rollspeed", "pitchspeed", "yawspeed")
+STATUS_FIELDS = (
+    "time_usec",
+    "target",
+    "y_c",
+    "e1",
+    "s",
+    "m1_hat",
+    "m2_hat",
+    "u1",
+    "u2",
+    "surface_cmd",
+    "rejected_samples",
+    "controller",
+    "mode",
+)
+#: the controller output each status array carries (``layout.output_view``), after target
+_STATUS_OUTPUTS = (
+    ct.OUT_YC.start,
+    ct.OUT_E1.start,
+    ct.OUT_S.start,
+    ct.OUT_M1.start,
+    ct.OUT_M2.start,
+    ct.OUT_U1.start,
+    ct.OUT_U2.start,
+    ct.OUT_CMD.start,
+)
+_REJECTED = (
+    int(el.FusionStatus.REJECTED_GATE),
+    int(el.FusionStatus.REJECTED_NONFINITE),
+    int(el.FusionStatus.REJECTED_STALE),
+)
 
 _CMD0, _CMD1, _VALID = ct.OUT_CMD.start, ct.OUT_CMD.stop, ct.OUT_VALID.start
 _MZ_GYRO, _MZ_ACCEL, _MZ_MAG = el.MZ_GYRO.start, el.MZ_ACCEL.start, el.MZ_MAG.start
@@ -307,6 +344,93 @@ def decode_datagram(  # noqa: PLR0911, PLR0912, PLR0913, PLR0915 - one check per
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _wire_float(v: float, k: np.ndarray) -> float:
+    """``telemetry.wire_float``: a finite value beyond float32's range saturated."""
+    if math.isfinite(v) and abs(v) > k[K_F32_MAX]:
+        return math.copysign(k[K_F32_MAX], v)
+    return v
+
+
+@numba.njit(cache=True, error_model="numpy")
+def ieee_remainder(x: float, p: float) -> float:
+    """``math.remainder(x, p)`` for finite ``x`` and ``0 < p < 1e300`` (exact, as IEEE 754).
+
+    The remainder is exact, so any correct computation gives ``math.remainder``'s bits:
+    this is fdlibm's reduction (``fmod`` by ``2 p``, then at most two exact subtractions
+    of ``p``), with the sign of ``x`` kept (a zero result is a zero of ``x``'s sign).
+
+    Parameters
+    ----------
+    x : float
+        A finite value.
+    p : float
+        A positive finite divisor.
+
+    Returns
+    -------
+    float
+        ``x - n p`` with ``n`` the integer nearest ``x / p`` (ties to even).
+    """
+    negative = math.copysign(1.0, x) < 0.0
+    r = abs(np.fmod(x, p + p))  # C fmod: exact
+    if r + r > p:
+        r -= p
+        if r + r >= p:
+            r -= p
+    return float(-r if negative else r)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _flight_record(  # noqa: PLR0913 - a step's estimate, output and the record's layouts
+    t: int,
+    est: np.ndarray,
+    out: np.ndarray,
+    target: np.ndarray,
+    rejected_total: int,
+    k: np.ndarray,
+    record: tuple[Any, ...],
+    scratch: tuple[np.ndarray, ...],
+    buf: np.ndarray,
+) -> int:
+    """The step's ``flight.tlog`` records (``gcs_protocol.flight_record``) into ``buf``.
+
+    Returns the length written; -1 where ``struct`` would refuse a value.
+    """
+    slots, ix, head = record[0], record[1], record[2]
+    pos = 0
+    for m in range(3):
+        v, j = scratch[m], ix[m]
+        v[:] = 0.0
+        if m == 0:  # encode_attitude
+            v[j[0]] = float((t // 1000) % 4294967296)
+            v[j[1]] = _wire_float(est[el.EST_PHI], k)
+            v[j[2]] = _wire_float(est[el.EST_THETA], k)
+            psi = est[el.EST_PSI]
+            v[j[3]] = ieee_remainder(psi, 2.0 * math.pi) if math.isfinite(psi) else math.nan
+            for a in range(3):
+                v[j[4 + a]] = _wire_float(est[_EST_RATES + a], k)
+        elif m == 1:  # encode_aoa_ssa
+            v[j[0]] = float(t)
+            v[j[1]] = _wire_float(math.degrees(est[el.EST_ALPHA]), k)
+            v[j[2]] = _wire_float(math.degrees(est[el.EST_BETA]), k)
+        else:  # status_message
+            v[j[0]] = float(t)
+            for a in range(3):
+                v[j[1] + a] = _wire_float(target[a], k)
+            for q in range(8):
+                for a in range(3):
+                    v[j[2 + q] + a] = _wire_float(out[_STATUS_OUTPUTS[q] + a], k)
+            v[j[10]] = float(min(rejected_total, 65535))
+            v[j[11]] = k[K_CONTROLLER_ID]
+            v[j[12]] = k[K_FLIGHT_MODE]
+        pos = _stamp(buf, pos, t)
+        pos = fc.pack_message(buf, pos, v, slots[m], head[m, 2], head[m, 0], head[m, 1], 0, 1, 1)
+        if pos < 0:
+            return -1
+    return pos
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _stamp(out: np.ndarray, pos: int, time_us: int) -> int:
     """A tlog record's big-endian time stamp (negative times as 0) at ``out[pos]``."""
     v = max(time_us, 0)
@@ -334,15 +458,16 @@ def fly_datagram(  # noqa: PLR0913, PLR0915 - the frame's bytes, the state and t
     state : tuple
         (EKF nominal, covariance, last IMU, history, air, gps_aligned, time us;
         controller state, onboard surfaces (3), throttle, held steps; target (3),
-        answered us, answer sequence number, time the next pending target is due us).
-        Not written.
+        answered us, answer sequence number, time the next pending target is due us,
+        samples rejected so far). Not written.
     fixed : tuple
         (decode's ``wire``, constants ``k``, EKF params, gyro noise density squared,
         controller kind 0 TSMC / 1 baseline, law (gains, model, Morelli, actuator, dt_s),
-        answer slots, answer field index, answer (msg id, crc extra, size)).
+        answer slots, answer field index, answer (msg id, crc extra, size), the record's
+        (slots, field indexes, (3, 3) ids, crc extras and sizes) of :data:`RECORD`).
     buffers : tuple
         (frame records (m, N_F), five value vectors, answer values, answer bytes, log
-        bytes); written.
+        bytes, the record's three value vectors, the record's bytes); written.
 
     Returns
     -------
@@ -350,8 +475,9 @@ def fly_datagram(  # noqa: PLR0913, PLR0915 - the frame's bytes, the state and t
         (code, frame count, time us, answer length, log length, reported (4,), EKF
         nominal, covariance, last IMU, history, air, aligned, innovations, NIS, status,
         estimate, variance, rejected, healthy, controller state, output (N_OUTPUT,),
-        surfaces (3,), command (3,), held steps). On :data:`DECLINED` only the first
-        three are meaningful and nothing was written that the caller keeps.
+        surfaces (3,), command (3,), held steps, the record's length). On
+        :data:`DECLINED` only the first three are meaningful and nothing was written that
+        the caller keeps.
     """
     nominal, cov, last_imu, history, air, aligned, ekf_us = (
         state[0],
@@ -364,6 +490,7 @@ def fly_datagram(  # noqa: PLR0913, PLR0915 - the frame's bytes, the state and t
     )
     ctrl, surfaces, throttle, held = state[7], state[8], state[9], state[10]
     target, answered_us, seq, due_us = borrowed(state[11]), state[12], state[13], state[14]
+    rejected_before = state[15]
     wire, k, ekf_params, density2, kind, law = (
         fixed[0],
         borrowed(fixed[1]),
@@ -373,8 +500,10 @@ def fly_datagram(  # noqa: PLR0913, PLR0915 - the frame's bytes, the state and t
         fixed[5],
     )
     a_slots, a_ix, a_head = borrowed(fixed[6]), borrowed(fixed[7]), borrowed(fixed[8])
+    record = fixed[9]
     frames, values = borrowed(buffers[0]), buffers[1]
     a_values, a_buf, log = borrowed(buffers[2]), borrowed(buffers[3]), borrowed(buffers[4])
+    record_scratch, record_buf = buffers[5], borrowed(buffers[6])
     ok, count, t, meas, present, reported = decode_datagram(
         borrowed(data), n, wire, k, answered_us, frames, values
     )
@@ -384,7 +513,7 @@ def fly_datagram(  # noqa: PLR0913, PLR0915 - the frame's bytes, the state and t
         return (
             DECLINED, count, t, 0, 0, reported, nominal, cov, last_imu, history, air,
             aligned, out, out, np.zeros(el.N_SOURCES, dtype=np.int64), out, out, False,
-            False, ctrl, out, cmd_rad, cmd_rad, held,
+            False, ctrl, out, cmd_rad, cmd_rad, held, 0,
         )  # fmt: skip
     # ekf.step
     dt_s = max(t - ekf_us, 0) * 1e-6
@@ -441,7 +570,7 @@ def fly_datagram(  # noqa: PLR0913, PLR0915 - the frame's bytes, the state and t
         return (
             DECLINED, count, t, 0, 0, reported, nominal, cov, last_imu, history, air,
             aligned, out, out, np.zeros(el.N_SOURCES, dtype=np.int64), out, out, False,
-            False, ctrl, out, cmd_rad, cmd_rad, held,
+            False, ctrl, out, cmd_rad, cmd_rad, held, 0,
         )  # fmt: skip
     # the plant link's log: the answer, then the datagram's frames, each with its time
     pos = _stamp(log, 0, t)
@@ -456,8 +585,23 @@ def fly_datagram(  # noqa: PLR0913, PLR0915 - the frame's bytes, the state and t
         size = fc.HEADER_LEN + frames[f, fc.F_LEN] + fc.CRC_LEN
         log[pos : pos + size] = data[start : start + size]
         pos += size
+    rejected_total = rejected_before
+    if rejected:
+        for src in range(el.N_SOURCES):
+            code = status[src]
+            if code == _REJECTED[0] or code == _REJECTED[1] or code == _REJECTED[2]:
+                rejected_total += 1
+    record_len = _flight_record(
+        t, est, out, target, rejected_total, k, record, record_scratch, record_buf
+    )
+    if record_len < 0:
+        return (
+            DECLINED, count, t, 0, 0, reported, nominal, cov, last_imu, history, air,
+            aligned, out, out, np.zeros(el.N_SOURCES, dtype=np.int64), out, out, False,
+            False, ctrl, out, cmd_rad, cmd_rad, held, 0,
+        )  # fmt: skip
     return (
         FLOWN, count, t, a_len, pos, reported, x, P, imu, hist, air_new, aligned_new,
         innov, nis, status, est, var, rejected, healthy, ctrl, out, surfaces_new, cmd_rad,
-        held_new,
+        held_new, record_len,
     )  # fmt: skip

@@ -64,7 +64,7 @@ class FrameLane:
 
     def __init__(self, fc: Any, dialect: Any) -> None:
         self.fc = fc
-        lays = fcodec.layouts(dialect, (*cf.INBOUND, cf.ANSWER))
+        lays = fcodec.layouts(dialect, (*cf.INBOUND, cf.ANSWER, *cf.RECORD))
         inbound = [lays[n] for n in cf.INBOUND]
         for lay in inbound:
             if lay.index.get("time_usec") != 0:
@@ -102,7 +102,18 @@ class FrameLane:
         k[cf.K_DIFF_BIT] = dialect.HIL_SENSOR_UPDATED_DIFF_PRESSURE
         k[cf.K_TEMP_BIT] = dialect.HIL_SENSOR_UPDATED_TEMPERATURE
         k[cf.K_FIX_3D], k[cf.K_THROTTLE_CH] = GPS_FIX_3D, THROTTLE_CHANNEL
+        k[cf.K_FLIGHT_MODE] = int(FlightMode.NORMAL)
         self.k = k
+        record = [lays[n] for n in cf.RECORD]
+        self.record_layout = (
+            tuple(lay.slots for lay in record),
+            (
+                index("ATTITUDE", cf.ATTITUDE_FIELDS),
+                index("AOA_SSA", cf.AOA_FIELDS),
+                index("F16_CONTROLLER_STATUS", cf.STATUS_FIELDS),
+            ),
+            np.array([(m.msg_id, m.crc_extra, m.size) for m in record], dtype=np.int64),
+        )
         self._home: GeoOrigin | None = None
         self.answer_layout = (
             answer.slots,
@@ -116,6 +127,11 @@ class FrameLane:
             np.zeros(answer.n_values),
             np.zeros(answer.size + fcodec.HEADER_LEN + fcodec.CRC_LEN, dtype=np.uint8),
             np.zeros(_MAX_FRAMES * most + 2 * answer.size + 64, dtype=np.uint8),
+            tuple(np.zeros(lay.n_values) for lay in record),
+            np.zeros(
+                sum(m.size + fcodec.HEADER_LEN + fcodec.CRC_LEN + 8 for m in record),
+                dtype=np.uint8,
+            ),
         )
         self._law: FlightLaw | None = None
         self._fixed: tuple[Any, ...] | None = None
@@ -143,7 +159,9 @@ class FrameLane:
                 0 if law.controller == "tsmc" else 1,
                 (law.gains, law.model, law.morelli, law.actuator, law.dt_s),
                 *self.answer_layout,
+                self.record_layout,
             )
+            self.k[cf.K_CONTROLLER_ID] = gcs_protocol.CONTROLLER_IDS[law.controller]
         return self._fixed
 
     def _steady(self) -> tuple[FlightState, EkfState, tuple[Any, ...], AttitudeTarget] | None:
@@ -224,6 +242,7 @@ class FrameLane:
             int(answered_us),
             int(seq),
             int(due_us),
+            sum(est.rejections.as_tuple()),
         )
 
     def __call__(self, data: bytes, address: tuple[str, int], read_s: float) -> int | None:
@@ -274,5 +293,5 @@ class FrameLane:
         if fc.plant_log is not None:
             fc.plant_log.write_encoded(self.buffers[4][:log_len].tobytes(), count + 1)
         if fc.flight_log is not None:
-            fc.flight_log.write(t, gcs_protocol.flight_record(flown, *fc._status()))
+            fc.flight_log.write_encoded(self.buffers[6][: r[24]].tobytes(), len(cf.RECORD))
         return count

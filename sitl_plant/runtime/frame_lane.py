@@ -36,7 +36,7 @@ from simlink.wire import (
 )
 from sitl_plant.dynamics.outputs import compute_sensor_truth
 from sitl_plant.mavlink import codec
-from sitl_plant.mavlink.codec import sensor_link
+from sitl_plant.mavlink.codec import air_data, sensor_link
 from sitl_plant.mavlink.codec.wire import UINT16_UNKNOWN
 from sitl_plant.messages import ActuatorCommand, PlantState
 from sitl_plant.sensors import compiled as sc
@@ -90,6 +90,13 @@ class PlantLane:
         k[cf.K_BARO_BITS], k[cf.K_PITOT_BITS] = sensor_link.BARO_BITS, sensor_link.PITOT_BITS
         k[cf.K_FC_SYS], k[cf.K_FC_COMP] = s.autopilot_system_id, s.autopilot_component_id
         k[cf.K_OWN_SYS], k[cf.K_OWN_COMP] = s.system_id, s.component_id
+        isa = air_data  # the encoder's own constants, so the kernel computes its numbers
+        k[cf.K_ISA_SL_PA], k[cf.K_ISA_SL_K] = isa._ISA_SEA_LEVEL_PA, isa._ISA_SEA_LEVEL_K  # noqa: SLF001
+        k[cf.K_ISA_LAPSE] = isa._ISA_LAPSE_K_M  # noqa: SLF001
+        k[cf.K_ISA_EXP] = isa._ISA_TROPOSPHERE_EXPONENT  # noqa: SLF001
+        k[cf.K_ISA_R] = isa._ISA_R_J_KG_K  # noqa: SLF001
+        k[cf.K_ISA_TROP_PA], k[cf.K_ISA_TROP_K] = isa._ISA_TROPOPAUSE_PA, isa._ISA_TROPOPAUSE_K  # noqa: SLF001
+        k[cf.K_ISA_TROP_M], k[cf.K_G] = isa._ISA_TROPOPAUSE_M, STANDARD_GRAVITY_M_S2  # noqa: SLF001
         s_c, s_p = sc.sensor_constants(server.sensor_params)
         outbound = (
             tuple(lay.slots for lay in out),

@@ -110,7 +110,7 @@ def draw_count(time_us: int, sn: np.ndarray, sp: np.ndarray, frames: int) -> int
 def _quantise(v: float, resolution: float) -> float:
     if resolution <= 0.0:
         return v
-    return resolution * np.rint(v / resolution)
+    return float(resolution * np.rint(v / resolution))
 
 
 @numba.njit(cache=True, error_model="numpy")

@@ -29,7 +29,6 @@ from sitl_plant.dynamics import outputs as po
 from sitl_plant.dynamics import state_layout as sl
 from sitl_plant.dynamics.integrate import advance_packed
 from sitl_plant.dynamics.outputs import compute_sensor_truth
-from sitl_plant.mavlink.codec import air_data as ad
 from sitl_plant.sensors import compiled as sc
 
 TAKEN, DECLINED, UNPACKABLE = 0, 1, 2  #: codes of :func:`answer_and_advance`
@@ -92,7 +91,12 @@ K_PA_PER_HPA, K_CELSIUS_ZERO, K_TO_MG, K_SEA_DENSITY, K_FIX_3D, K_EPH, K_EPV = (
 )  # fmt: skip
 K_SATS, K_UNKNOWN16, K_IMU_BITS, K_MAG_BITS, K_BARO_BITS, K_PITOT_BITS = 15, 16, 17, 18, 19, 20
 K_FC_SYS, K_FC_COMP, K_OWN_SYS, K_OWN_COMP = 21, 22, 23, 24
-N_K = 25
+#: ``codec.air_data``'s ISA constants and g: sea-level pressure Pa and temperature K, lapse
+#: K/m, the troposphere's exponent, R J/(kg K), the tropopause's pressure Pa, temperature K
+#: and height m, standard gravity m/s^2
+K_ISA_SL_PA, K_ISA_SL_K, K_ISA_LAPSE, K_ISA_EXP, K_ISA_R = 25, 26, 27, 28, 29
+K_ISA_TROP_PA, K_ISA_TROP_K, K_ISA_TROP_M, K_G = 30, 31, 32, 33
+N_K = 34
 
 _INT16_MAX = 32767.0
 _INT32_MAX = 2147483647.0
@@ -122,19 +126,15 @@ def _lat_lon_alt(north: float, east: float, down: float, k: np.ndarray) -> tuple
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _pressure_altitude_m(p: float) -> float:
-    """``codec.air_data.pressure_altitude_m``."""
+def _pressure_altitude_m(p: float, k: np.ndarray) -> float:
+    """``codec.air_data.pressure_altitude_m`` (its constants in ``k``)."""
     if not p > 0.0:
         return math.nan
-    if p >= ad._ISA_TROPOPAUSE_PA:  # noqa: SLF001 - the encoder's own constants
-        ratio = p / ad._ISA_SEA_LEVEL_PA  # noqa: SLF001
-        return (
-            ad._ISA_SEA_LEVEL_K  # noqa: SLF001
-            / ad._ISA_LAPSE_K_M  # noqa: SLF001
-            * (ratio**ad._ISA_TROPOSPHERE_EXPONENT - 1.0)  # noqa: SLF001
-        )
-    scale_height_m = ad._ISA_R_J_KG_K * ad._ISA_TROPOPAUSE_K / ad.STANDARD_GRAVITY_M_S2  # noqa: SLF001
-    return ad._ISA_TROPOPAUSE_M - scale_height_m * math.log(p / ad._ISA_TROPOPAUSE_PA)  # noqa: SLF001
+    if p >= k[K_ISA_TROP_PA]:
+        ratio = p / k[K_ISA_SL_PA]
+        return float(k[K_ISA_SL_K] / k[K_ISA_LAPSE] * (ratio ** k[K_ISA_EXP] - 1.0))
+    scale_height_m = k[K_ISA_R] * k[K_ISA_TROP_K] / k[K_G]
+    return float(k[K_ISA_TROP_M] - scale_height_m * math.log(p / k[K_ISA_TROP_PA]))
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -229,7 +229,7 @@ def encode_frame(  # noqa: PLR0913, PLR0915 - one message's fields after another
                 v[j[Q_VEL] + a] = w
                 ok = ok and ok_a
             # equivalent_airspeed_m_s: V sqrt(rho / rho0), rho = p / (R T)
-            density = tr[po.OUT_P_STATIC] / (ad._ISA_R_J_KG_K * tr[po.TRUTH_TEMPERATURE])  # noqa: SLF001
+            density = tr[po.OUT_P_STATIC] / (k[K_ISA_R] * tr[po.TRUTH_TEMPERATURE])
             airspeed = tr[po.OUT_AIRSPEED]
             ias = airspeed * math.sqrt(max(density, 0.0) / k[K_SEA_DENSITY])
             w1, ok1 = _int_field(100.0 * ias, 0.0, k[K_UNKNOWN16])
@@ -260,7 +260,7 @@ def encode_frame(  # noqa: PLR0913, PLR0915 - one message's fields after another
                 bits |= np.int64(k[K_BARO_BITS])
                 p = s[sc.S_BARO_P]
                 v[j[H_ABS]] = p / k[K_PA_PER_HPA]
-                v[j[H_ALT]] = _pressure_altitude_m(p)
+                v[j[H_ALT]] = _pressure_altitude_m(p, k)
                 v[j[H_TEMP]] = s[sc.S_BARO_T] - k[K_CELSIUS_ZERO]
             if s[sc.S_HAS_PITOT] > 0.0:
                 bits |= np.int64(k[K_PITOT_BITS])

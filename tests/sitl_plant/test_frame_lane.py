@@ -172,4 +172,7 @@ def test_the_lane_flew_and_left_each_oddity(flown):
     servers, _, _, oddities = flown
     lane = servers[0].lane
     assert lane.flown > 0.8 * DURATION_S * 250
-    assert lane.declined >= oddities - 1  # the late frame is a resend, not a decline
+    # the answer with a control out of range and the one for another frame, at least (a
+    # late frame is resent, not declined; a second copy read with the first is not offered)
+    assert oddities == 4
+    assert lane.declined >= 2
