@@ -13,7 +13,11 @@ the other; the flight computer's logging after its answer can overlap the plant'
 step when a core is free); its inverse is the pair's ceiling on this machine without the scheduler's
 wake-ups, beside the figure of ``benchmarks/sitl_lockstep.py``. With ``--codec both`` the
 same frames are flown twice, through pymavlink's packing and parsing and through the
-compiled hot path (:mod:`simlink.hot_codec`), so the before and after are of one run. ::
+compiled hot path (:mod:`simlink.hot_codec`), so the before and after are of one run.
+
+These are the stages of the Python paths: both processes' compiled frame lanes (on by
+default in ``f16-sitl run``) are off here, because a lane does every stage in one compiled
+call; ``benchmarks/sitl_lockstep.py`` measures the pair with and without them. ::
 
     python benchmarks/sitl_frame_profile.py [--frames 2000] [--codec both] [--signed]
 """
@@ -128,7 +132,7 @@ def build_pair(log_dir: Path, signed: bool) -> tuple[Any, FlightComputer]:
         trimmed,
         sensors.params,
         1,
-        ServerSettings(bind=(LOOPBACK, 0), signing_key=key),
+        ServerSettings(bind=(LOOPBACK, 0), signing_key=key, frame_lane=False),
         sensors.frame_period_us,
     )
     config = load_autopilot_config(
@@ -144,6 +148,7 @@ def build_pair(log_dir: Path, signed: bool) -> tuple[Any, FlightComputer]:
             gcs_bind=(LOOPBACK, 0),
             log_dir=log_dir,
             plant_signing_key=key,
+            frame_lane=False,
             telemetry_hz=config.telemetry_rate_hz,
             failsafe=config.failsafe,
             envelope_rad=config.envelope_rad,

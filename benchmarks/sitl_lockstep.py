@@ -2,8 +2,12 @@
 
 1. The full pipeline: ``f16-plant run`` and ``f16-autopilot run`` as two processes over UDP
    MAVLink 2 (sensors, EKF, TSMC at 250 Hz, logs) flying the 20-s paper scenario; the
-   plant's report gives the flight's simulated seconds per wall second.
-2. The ceiling, in the same run: a child process that answers every ``HIL_SENSOR`` with a
+   plant's report gives the flight's simulated seconds per wall second. By default each
+   process flies its steady frames in its compiled frame lane.
+2. The same pipeline with ``--no-frame-lane``: every frame through both processes' Python
+   paths (the same bytes on the wire and in the logs), the peer the lanes are measured
+   against.
+3. The ceiling, in the same run: a child process that answers every ``HIL_SENSOR`` with a
    ``HIL_ACTUATOR_CONTROLS`` and does nothing else, driven in lockstep from here with the
    same pymavlink packing and parsing, for the same number of frames.
 
@@ -73,7 +77,7 @@ def bare_round_trip(frames: int) -> float:
     return frames * FRAME_S / wall
 
 
-def pipeline(out: Path) -> dict:
+def pipeline(out: Path, lanes: bool = True) -> dict:
     """One lockstep paper run through f16-sitl; the plant's and autopilot's reports."""
     cmd = [
         sys.executable,
@@ -87,6 +91,7 @@ def pipeline(out: Path) -> dict:
         "--out",
         str(out),
         "--quiet",
+        *([] if lanes else ["--no-frame-lane"]),
     ]
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
     return {
@@ -100,24 +105,28 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=3)
     args = parser.parse_args()
-    full, bare, step_us = [], [], []
+    full, python, bare, step_us = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(args.rounds):
             rep = pipeline(Path(tmp) / f"run{r}")
             full.append(rep["plant"]["x_real_time"])
             step_us.append(rep["autopilot"]["step_us"]["p50"])
+            python.append(pipeline(Path(tmp) / f"py{r}", lanes=False)["plant"]["x_real_time"])
             bare.append(bare_round_trip(rep["plant"]["frames"]))
             print(
-                f"round {r + 1}: pipeline {full[-1]:.1f}x, bare round trip {bare[-1]:.1f}x "
-                f"real time",
+                f"round {r + 1}: pipeline {full[-1]:.1f}x, Python paths {python[-1]:.1f}x, "
+                f"bare round trip {bare[-1]:.1f}x real time",
                 flush=True,
             )
     f, b = statistics.median(full), statistics.median(bare)
+    p = statistics.median(python)
     print(f"\nfull pipeline (2 processes, sensors, EKF, TSMC, logs): {f:6.1f}x real time")
+    print(f"the same, every frame in Python (--no-frame-lane):      {p:6.1f}x real time")
     print(f"bare pymavlink lockstep round trip (no work):          {b:6.1f}x real time")
+    print(f"frame lanes / Python paths: {f / p:.2f}x")
     print(
-        f"pipeline / ceiling: {f / b:.2f}; flight-computer step (EKF + TSMC + encode) "
-        f"p50 {statistics.median(step_us):.0f} us"
+        f"pipeline / ceiling: {f / b:.2f}; flight-computer step (decode, EKF, TSMC, "
+        f"encode) p50 {statistics.median(step_us):.0f} us"
     )
     print(
         f"goal >= {GOAL_X:.0f}x: {'MET' if f >= GOAL_X else 'NOT MET'} "

@@ -7,14 +7,13 @@ controller engaged and the GPS home known (from then on the frames differ only i
 numbers), :func:`fly_span` flies the rest of the run in compiled code. It calls the very
 kernels the Python loop calls (the plant's RK4 advance and sensor truth, the EKF's
 ``frame_kernel``, the controllers' kernels through :mod:`gcs_tools.truth_loop`, the
-onboard actuator model) and writes out the Python sensor models and the wire's rounding
-with the same IEEE operations in the same order:
+onboard actuator model) and the plant's compiled sensor suite
+(:mod:`sitl_plant.sensors.compiled`, which the plant process's frame lane flies too), and
+writes out the wire's rounding with the same IEEE operations in the same order:
 
-- the plant's noise: the standard-normal draws each frame takes are fixed by the sensor
-  schedule alone, so they are drawn beforehand from the run's generator in one call
-  (:func:`draw_count` counts them); numpy's ``Generator.standard_normal`` draws each
-  value afresh from the bit stream, so one call of ``n + m`` values gives the values of a
-  call of ``n`` then one of ``m``;
+- the plant's noise: drawn beforehand from the run's generator in one call
+  (:func:`~sitl_plant.sensors.compiled.draw_count` counts the draws; see that module for
+  why one call of ``n + m`` values gives the values of ``n`` then ``m``);
 - the wire: float32 rounding is the C cast ``struct`` packs with; scaled integers round
   half to even and saturate as the plant's codec does; the GPS geodesy uses the radii
   and cosines computed once in Python, as the codecs compute them for the fixed origin

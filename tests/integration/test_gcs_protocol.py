@@ -100,16 +100,29 @@ def test_accepted_user_1_target_moves_the_aircraft(link):
     # WHEN the stock MAV_CMD_USER_1 asks for alpha 8 deg, wings level
     ack = commands.send_target(link, 8.0, 0.0, 0.0, use_user_1=True)
     assert ack.accepted, ack
-    t_ack = tele.sim_time_s()
 
-    # THEN the vane alpha the flight computer reports arrives within a few simulated seconds
+    # THEN the controller status reports it in force (the status follows the vane alpha in
+    # each telemetry burst, and a fast lockstep pair flies most of a second of simulated
+    # time between two bursts, so the target is waited for before the alpha)
+    def in_force(msg) -> bool:
+        target = tele.now.target_deg
+        return (
+            msg.get_type() == "F16_CONTROLLER_STATUS"
+            and target is not None
+            and (target[0] == pytest.approx(8.0))
+        )
+
+    watch(link, in_force, on_message=tele)
+    t_force = tele.sim_time_s()
+
+    # AND the vane alpha the flight computer reports arrives within a few simulated seconds
     def arrived(msg) -> bool:
         a = tele.now.alpha_deg
         return msg.get_type() == "AOA_SSA" and a is not None and abs(a - 8.0) < ALPHA_TOLERANCE_DEG
 
     watch(link, arrived, on_message=tele)
     assert tele.now.target_deg is not None and tele.now.target_deg[0] == pytest.approx(8.0)
-    took = tele.sim_time_s() - t_ack
+    took = tele.sim_time_s() - t_force
     assert took < SETTLE_SIM_S, f"alpha took {took:.2f} simulated s to reach 8 deg"
 
 
