@@ -8,6 +8,11 @@ fly, :mod:`~autopilot.flight.lockstep`; the answer to a ground station,
 shared with log replay; this shell measures the link ages, sends what they return, and
 writes the logs.
 
+In lockstep a steady frame (armed, engaged, normal mode, nothing due from the ground
+station) is flown in the compiled frame lane instead (:mod:`autopilot.runtime.frame_lane`,
+before the parser sees the datagram): the same steps from the datagram's bytes to the
+answer's and the logs', after which this shell's state is what the path above leaves.
+
 Lockstep: the plant is the clock; a frame whose ``time_usec`` was already answered is
 answered again from the cache, never stepped twice. A plant-link message with a field out
 of its physical bounds, or a frame far ahead of the last one accepted, is refused and

@@ -13,6 +13,12 @@ the peer and the ``time_usec`` it waited for. Real time: one frame per period on
 deadlines, flown with the newest command; a ``TIMESYNC`` request (the flight computer's
 latency probe) is answered at once with the plant's simulated time.
 
+In lockstep on an unsigned link the periods between two frames are flown in the compiled
+frame lane (:mod:`sitl_plant.runtime.frame_lane`): the answer's bytes in, the next frame's
+bytes out, the same datagrams as ``advance_frame`` and the encoder give; anything it cannot
+take (a refused or mistimed answer, a resend, the end of the run) goes back to the path
+above with the state it left.
+
 The link is pinned to one flight computer (its system and component id, and its address
 when the launcher gives it; otherwise the first to speak with that identity), optionally
 signed. A command with a control out of range (a surface beyond [-1, 1], the throttle

@@ -26,6 +26,7 @@ from sitl_plant.config import build_model, load_plant_config, trim_model
 from sitl_plant.mavlink import codec
 from sitl_plant.runtime.server import ServerSettings, build_server
 from sitl_plant.sensor_config import load_sensor_config
+from sitl_plant.simulation import compiled_frame as cf
 from sitl_plant.trim.solver import TrimRequest, trim
 
 from ..conftest import CONFIGS  # noqa: TID252
@@ -176,3 +177,5 @@ def test_the_lane_flew_and_left_each_oddity(flown):
     # late frame is resent, not declined; a second copy read with the first is not offered)
     assert oddities == 4
     assert lane.declined >= 2
+    # the warm-up compiled the one signature the flight called (no compile in flight)
+    assert len(cf.answer_and_advance.signatures) == 1

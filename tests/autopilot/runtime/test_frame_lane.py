@@ -20,6 +20,7 @@ import pytest
 
 from autopilot.config import flight_law, load_autopilot_config
 from autopilot.control import layout as ct
+from autopilot.flight import compiled_frame as cf
 from autopilot.flight.step import initial_flight_state
 from autopilot.flight.targets import schedule_target
 from autopilot.mavlink.dialect import load_dialect
@@ -164,6 +165,8 @@ def test_the_lane_flew_the_steady_frames_and_left_each_oddity(flown):
     assert lane.flown > 0.8 * FRAMES
     assert lane.declined >= oddities
     assert lane.flown + lane.declined <= FRAMES + oddities + 1
+    # the warm-up compiled the one signature the flight called (no compile in flight)
+    assert len(cf.fly_datagram.signatures) == 1
 
 
 def test_the_logs_are_the_same_bytes(flown):
