@@ -41,6 +41,7 @@ from autopilot.estimation import layout as el
 from autopilot.estimation.ekf import frame_kernel
 from autopilot.estimation.layout import FusionStatus
 from autopilot.estimation.types import EkfParams, EkfState
+from autopilot.flight.compiled_frame import controller_input
 from autopilot.flight.step import FlightLaw, FlightState
 from autopilot.flight.targets import TargetSchedule
 from autopilot.mavlink.codec.field_bounds import FIELD_BOUNDS, MAX_SAMPLE_AGE_US
@@ -86,6 +87,7 @@ from sitl_plant.sensors.compiled import (
     sensor_constants,
 )
 from sitl_plant.sensors.suite import SensorParams
+from sitl_plant.simulation.compiled_frame import wire_int
 from sitl_plant.simulation.frame import PlantFrame
 from sitl_plant.simulation.model import PlantModel
 
@@ -126,16 +128,6 @@ def _f32(v: float) -> tuple[float, bool]:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _clip_int(v: float, low: float, high: float) -> tuple[float, bool]:
-    """:func:`simlink.wire.clip_int` as a float (exact); False where ``round`` would raise."""
-    if math.isnan(v):
-        return 0.0, True
-    if math.isinf(v):
-        return 0.0, False
-    return min(max(np.rint(v), low), high), True
-
-
-@numba.njit(cache=True, error_model="numpy")
 def _in(v: float, bounds: np.ndarray, j: int) -> bool:
     return bounds[j, 0] <= v <= bounds[j, 1]
 
@@ -166,13 +158,13 @@ def wire_frame(
         lat_deg = wc[WC_ORIGIN_LAT] + math.degrees(s[S_GPS_P] / wc[WC_ORIGIN_M])
         lon_deg = wc[WC_ORIGIN_LON] + math.degrees(s[S_GPS_P + 1] / wc[WC_ORIGIN_NCOS])
         lon_deg = (lon_deg + 180.0) % 360.0 - 180.0
-        lat, ok1 = _clip_int(lat_deg * 1e7, -900_000_000.0, 900_000_000.0)
-        lon, ok2 = _clip_int(lon_deg * 1e7, -1_800_000_000.0, 1_800_000_000.0)
-        alt, ok3 = _clip_int(-1000.0 * s[S_GPS_P + 2], -2147483647.0, 2147483647.0)
+        lat, ok1 = wire_int(lat_deg * 1e7, -900_000_000.0, 900_000_000.0)
+        lon, ok2 = wire_int(lon_deg * 1e7, -1_800_000_000.0, 1_800_000_000.0)
+        alt, ok3 = wire_int(-1000.0 * s[S_GPS_P + 2], -2147483647.0, 2147483647.0)
         ok = ok1 and ok2 and ok3
         vel = np.empty(3)
         for a in range(3):
-            vel[a], ok_v = _clip_int(100.0 * s[S_GPS_V + a], -32767.0, 32767.0)
+            vel[a], ok_v = wire_int(100.0 * s[S_GPS_V + a], -32767.0, 32767.0)
             ok = ok and ok_v
         if not ok:
             return meas, present, False
@@ -360,14 +352,7 @@ def fly_span(  # noqa: PLR0913, PLR0915 - the loop's memory, records and fixed i
             out[_CMD0:_CMD1] = held_surfaces
             out[_VALID] = 0.0
         else:
-            inp = np.empty(ct.N_INPUT)
-            inp[0:5] = est[0:5]
-            inp[5:8] = est[_EST_RATES : _EST_RATES + 3]
-            inp[8] = est[el.EST_AIRSPEED]
-            inp[9] = est[el.EST_QBAR]
-            inp[10] = throttle
-            inp[11:14] = target
-            inp[14:17] = held_surfaces
+            inp = controller_input(est, throttle, target, held_surfaces)
             ctrl, out = controller_step(kind, ctrl, inp, counters[C_HELD] > 1, law)
             if counters[C_HAS_TARGET] == 0:
                 counters[C_HAS_TARGET] = 1  # the hold target is adopted

@@ -175,6 +175,39 @@ def controller_step(
 
 
 @numba.njit(cache=True, error_model="numpy")
+def controller_input(
+    est: np.ndarray, throttle: float, target: np.ndarray, surfaces: np.ndarray
+) -> np.ndarray:
+    """``flight.step.controller_input`` of the EKF's estimate vector (layout ``EST_*``).
+
+    Parameters
+    ----------
+    est : numpy.ndarray
+        (N_EST,) the estimate: angles, rates, airspeed, altitude, qbar.
+    throttle : float
+        The throttle held, 0..1.
+    target : numpy.ndarray
+        (3,) alpha, beta, phi targets, rad.
+    surfaces : numpy.ndarray
+        (3,) the onboard actuator model's deflections, rad.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N_INPUT,) record ``ControlInput``.
+    """
+    inp = np.empty(ct.N_INPUT)
+    inp[0:5] = est[0:5]
+    inp[5:8] = est[_EST_RATES : _EST_RATES + 3]
+    inp[8] = est[el.EST_AIRSPEED]
+    inp[9] = est[el.EST_QBAR]
+    inp[10] = throttle
+    inp[11:14] = target
+    inp[14:17] = surfaces
+    return inp
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _in(v: float, bounds: np.ndarray, row: int) -> bool:
     """``field_bounds.checked``: finite and inside the row's closed range (NaN is not)."""
     return bool(bounds[row, 0] <= v <= bounds[row, 1])
@@ -440,6 +473,23 @@ def _stamp(out: np.ndarray, pos: int, time_us: int) -> int:
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _declined(
+    count: int,
+    t: int,
+    reported: np.ndarray,
+    state: tuple[Any, ...],
+    nan_out: np.ndarray,
+    surfaces: np.ndarray,
+) -> tuple[Any, ...]:
+    """:func:`fly_datagram`'s answer for a declined datagram (the state given back)."""
+    return (
+        DECLINED, count, t, 0, 0, reported, state[0], state[1], state[2], state[3], state[4],
+        state[5], nan_out, nan_out, np.zeros(el.N_SOURCES, dtype=np.int64), nan_out, nan_out,
+        False, False, state[7], nan_out, surfaces, surfaces, state[10], 0,
+    )  # fmt: skip
+
+
+@numba.njit(cache=True, error_model="numpy")
 def fly_datagram(  # noqa: PLR0913, PLR0915 - the frame's bytes, the state and the lane's buffers
     data: np.ndarray,
     n: int,
@@ -510,11 +560,7 @@ def fly_datagram(  # noqa: PLR0913, PLR0915 - the frame's bytes, the state and t
     out = np.full(ct.N_OUTPUT, np.nan)
     cmd_rad = surfaces.copy()
     if not ok or t >= due_us:  # a target due: target_at's schedule change is Python's
-        return (
-            DECLINED, count, t, 0, 0, reported, nominal, cov, last_imu, history, air,
-            aligned, out, out, np.zeros(el.N_SOURCES, dtype=np.int64), out, out, False,
-            False, ctrl, out, cmd_rad, cmd_rad, held, 0,
-        )  # fmt: skip
+        return _declined(count, t, reported, state, out, cmd_rad)
     # ekf.step
     dt_s = max(t - ekf_us, 0) * 1e-6
     gyro_var = density2 / dt_s if dt_s > 0 else 0.0
@@ -539,14 +585,7 @@ def fly_datagram(  # noqa: PLR0913, PLR0915 - the frame's bytes, the state and t
         out[_CMD0:_CMD1] = surfaces
         out[_VALID] = 0.0
     else:
-        inp = np.empty(ct.N_INPUT)
-        inp[0:5] = est[0:5]
-        inp[5:8] = est[_EST_RATES : _EST_RATES + 3]
-        inp[8] = est[el.EST_AIRSPEED]
-        inp[9] = est[el.EST_QBAR]
-        inp[10] = throttle
-        inp[11:14] = target
-        inp[14:17] = surfaces
+        inp = controller_input(est, throttle, target, surfaces)
         ctrl, out = controller_step(kind, ctrl, inp, held > 1, law)
     held_new = 0 if out[_VALID] > 0.5 else held + 1
     cmd_rad[:] = out[_CMD0:_CMD1]
@@ -567,11 +606,7 @@ def fly_datagram(  # noqa: PLR0913, PLR0915 - the frame's bytes, the state and t
         int(k[K_OWN_SYS]), int(k[K_OWN_COMP]),
     )  # fmt: skip
     if a_len < 0:
-        return (
-            DECLINED, count, t, 0, 0, reported, nominal, cov, last_imu, history, air,
-            aligned, out, out, np.zeros(el.N_SOURCES, dtype=np.int64), out, out, False,
-            False, ctrl, out, cmd_rad, cmd_rad, held, 0,
-        )  # fmt: skip
+        return _declined(count, t, reported, state, out, cmd_rad)
     # the plant link's log: the answer, then the datagram's frames, each with its time
     pos = _stamp(log, 0, t)
     log[pos : pos + a_len] = a_buf[:a_len]
@@ -595,11 +630,7 @@ def fly_datagram(  # noqa: PLR0913, PLR0915 - the frame's bytes, the state and t
         t, est, out, target, rejected_total, k, record, record_scratch, record_buf
     )
     if record_len < 0:
-        return (
-            DECLINED, count, t, 0, 0, reported, nominal, cov, last_imu, history, air,
-            aligned, out, out, np.zeros(el.N_SOURCES, dtype=np.int64), out, out, False,
-            False, ctrl, out, cmd_rad, cmd_rad, held, 0,
-        )  # fmt: skip
+        return _declined(count, t, reported, state, out, cmd_rad)
     return (
         FLOWN, count, t, a_len, pos, reported, x, P, imu, hist, air_new, aligned_new,
         innov, nis, status, est, var, rejected, healthy, ctrl, out, surfaces_new, cmd_rad,

@@ -104,8 +104,22 @@ _FX, _V_NED = po.OUT_FX, po.TRUTH_V_NED.start
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _int_field(v: float, low: float, high: float) -> tuple[float, bool]:
-    """``simlink.wire.clip_int`` as a float (exact); False where Python's ``round`` raises."""
+def wire_int(v: float, low: float, high: float) -> tuple[float, bool]:
+    """``simlink.wire.clip_int`` as a float (exact, as the codecs' integer fields carry it).
+
+    Parameters
+    ----------
+    v : float
+        The value before rounding.
+    low, high : float
+        The field's range (integers).
+
+    Returns
+    -------
+    tuple
+        (the nearest integer, half to even, saturated to the range, NaN as 0; False where
+        Python's ``round`` would raise: an infinity).
+    """
     if math.isnan(v):
         return 0.0, True
     if math.isinf(v):
@@ -119,9 +133,9 @@ def _lat_lon_alt(north: float, east: float, down: float, k: np.ndarray) -> tuple
     lat_deg = k[K_ORIGIN_LAT] + math.degrees(north / k[K_ORIGIN_M])
     lon_deg = k[K_ORIGIN_LON] + math.degrees(east / k[K_ORIGIN_NCOS])
     lon_deg = (lon_deg + 180.0) % 360.0 - 180.0
-    lat, ok1 = _int_field(lat_deg * 1e7, -900_000_000.0, 900_000_000.0)
-    lon, ok2 = _int_field(lon_deg * 1e7, -1_800_000_000.0, 1_800_000_000.0)
-    alt, ok3 = _int_field(-1000.0 * down, -_INT32_MAX, _INT32_MAX)
+    lat, ok1 = wire_int(lat_deg * 1e7, -900_000_000.0, 900_000_000.0)
+    lon, ok2 = wire_int(lon_deg * 1e7, -1_800_000_000.0, 1_800_000_000.0)
+    alt, ok3 = wire_int(-1000.0 * down, -_INT32_MAX, _INT32_MAX)
     return lat, lon, alt, ok1 and ok2 and ok3
 
 
@@ -200,11 +214,11 @@ def encode_frame(  # noqa: PLR0913, PLR0915 - one message's fields after another
             v[j[G_LAT]], v[j[G_LON]], v[j[G_ALT]] = lat, lon, alt
             vn, ve = s[sc.S_GPS_V], s[sc.S_GPS_V + 1]
             v[j[G_EPH]], v[j[G_EPV]] = k[K_EPH], k[K_EPV]
-            vel, ok_v = _int_field(100.0 * math.hypot(vn, ve), 0.0, k[K_UNKNOWN16] - 1.0)
+            vel, ok_v = wire_int(100.0 * math.hypot(vn, ve), 0.0, k[K_UNKNOWN16] - 1.0)
             ok = ok and ok_v
             v[j[G_VEL]] = vel
             for a in range(3):
-                w, ok_a = _int_field(100.0 * s[sc.S_GPS_V + a], -_INT16_MAX, _INT16_MAX)
+                w, ok_a = wire_int(100.0 * s[sc.S_GPS_V + a], -_INT16_MAX, _INT16_MAX)
                 v[j[G_VN] + a] = w
                 ok = ok and ok_a
             if vel == 0.0:
@@ -225,19 +239,19 @@ def encode_frame(  # noqa: PLR0913, PLR0915 - one message's fields after another
             lat, lon, alt, ok = _lat_lon_alt(x[sl.NORTH], x[sl.EAST], x[sl.DOWN], k)
             v[j[Q_LAT]], v[j[Q_LON]], v[j[Q_ALT]] = lat, lon, alt
             for a in range(3):
-                w, ok_a = _int_field(100.0 * tr[_V_NED + a], -_INT16_MAX, _INT16_MAX)
+                w, ok_a = wire_int(100.0 * tr[_V_NED + a], -_INT16_MAX, _INT16_MAX)
                 v[j[Q_VEL] + a] = w
                 ok = ok and ok_a
             # equivalent_airspeed_m_s: V sqrt(rho / rho0), rho = p / (R T)
             density = tr[po.OUT_P_STATIC] / (k[K_ISA_R] * tr[po.TRUTH_TEMPERATURE])
             airspeed = tr[po.OUT_AIRSPEED]
             ias = airspeed * math.sqrt(max(density, 0.0) / k[K_SEA_DENSITY])
-            w1, ok1 = _int_field(100.0 * ias, 0.0, k[K_UNKNOWN16])
-            w2, ok2 = _int_field(100.0 * airspeed, 0.0, k[K_UNKNOWN16])
+            w1, ok1 = wire_int(100.0 * ias, 0.0, k[K_UNKNOWN16])
+            w2, ok2 = wire_int(100.0 * airspeed, 0.0, k[K_UNKNOWN16])
             v[j[Q_IAS]], v[j[Q_TAS]] = w1, w2
             ok = ok and ok1 and ok2
             for a in range(3):
-                w, ok_a = _int_field(k[K_TO_MG] * tr[_FX + a], -_INT16_MAX, _INT16_MAX)
+                w, ok_a = wire_int(k[K_TO_MG] * tr[_FX + a], -_INT16_MAX, _INT16_MAX)
                 v[j[Q_ACC] + a] = w
                 ok = ok and ok_a
         elif m == O_ACT:
