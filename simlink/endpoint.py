@@ -533,9 +533,8 @@ class MavlinkEndpoint:
 
     def _offer_lane(self, data: bytes, address: Address, read_s: float) -> int | None:
         """The lane's count of messages taken from ``data``; None if it left it (or none)."""
-        if self.lane is None or self.verifier is not None or self._pin is None:
-            return None
-        if self._paired is None or address != self._paired:
+        # (_read has dropped the datagrams of any other address once paired)
+        if self.lane is None or self.verifier is not None or self._paired is None:
             return None
         return self.lane(data, address, read_s)
 

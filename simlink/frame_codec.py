@@ -77,6 +77,21 @@ class MessageLayout:
         """Values of the message (array elements counted one by one)."""
         return int(self.slots.shape[0])
 
+    def indices(self, fields: tuple[str, ...]) -> np.ndarray:
+        """The first slots of ``fields``, in their order (int64), for a kernel's lookups.
+
+        Parameters
+        ----------
+        fields : tuple of str
+            Field names of the message.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``index[f]`` of each.
+        """
+        return np.array([self.index[f] for f in fields], dtype=np.int64)
+
 
 def layout(cls: type) -> MessageLayout:
     """The :class:`MessageLayout` of a generated pymavlink message class.

@@ -71,17 +71,14 @@ class FrameLane:
                 raise ValueError(f"{lay.name}: time_usec is not its first wire value")
         answer = lays[cf.ANSWER]
 
-        def index(name: str, fields: tuple[str, ...]) -> np.ndarray:
-            return np.array([lays[name].index[f] for f in fields], dtype=np.int64)
-
         bounds = np.array([(FIELD_BOUNDS[f].low, FIELD_BOUNDS[f].high) for f in cf.BOUND_FIELDS])
         self.wire = (
             fcodec.id_table(inbound),
             tuple(lay.slots for lay in inbound),
-            index("HIL_SENSOR", cf.SENSOR_FIELDS),
-            index("AOA_SSA", cf.AOA_FIELDS),
-            index("HIL_GPS", cf.GPS_FIELDS),
-            index("ACTUATOR_OUTPUT_STATUS", cf.ACT_FIELDS),
+            lays["HIL_SENSOR"].indices(cf.SENSOR_FIELDS),
+            lays["AOA_SSA"].indices(cf.AOA_FIELDS),
+            lays["HIL_GPS"].indices(cf.GPS_FIELDS),
+            lays["ACTUATOR_OUTPUT_STATUS"].indices(cf.ACT_FIELDS),
             bounds,
         )
         s = fc.settings
@@ -108,17 +105,17 @@ class FrameLane:
         self.record_layout = (
             tuple(lay.slots for lay in record),
             (
-                index("ATTITUDE", cf.ATTITUDE_FIELDS),
-                index("AOA_SSA", cf.AOA_FIELDS),
-                index("F16_CONTROLLER_STATUS", cf.STATUS_FIELDS),
+                lays["ATTITUDE"].indices(cf.ATTITUDE_FIELDS),
+                lays["AOA_SSA"].indices(cf.AOA_FIELDS),
+                lays["F16_CONTROLLER_STATUS"].indices(cf.STATUS_FIELDS),
             ),
-            np.array([(m.msg_id, m.crc_extra, m.size) for m in record], dtype=np.int64),
+            fcodec.id_table(record),
         )
         self._home: GeoOrigin | None = None
         self.answer_layout = (
             answer.slots,
-            index(cf.ANSWER, cf.ANSWER_FIELDS),
-            np.array((answer.msg_id, answer.crc_extra, answer.size), dtype=np.int64),
+            lays[cf.ANSWER].indices(cf.ANSWER_FIELDS),
+            fcodec.id_table([answer])[0],
         )
         most = max(lay.size for lay in inbound) + fcodec.HEADER_LEN + fcodec.CRC_LEN + 8
         self.buffers = (
@@ -171,9 +168,8 @@ class FrameLane:
         est = state.estimator
         law = commanded.law
         target = commanded.schedule.current
-        if (
-            fc.settings.realtime
-            or not commanded.armed
+        if (  # (the lane exists in lockstep only)
+            not commanded.armed
             or fc.failsafe.mode != FlightMode.NORMAL
             or fc.failsafe.sensor_mode != FlightMode.NORMAL
             or fc.trim_alpha_rad is None

@@ -40,11 +40,16 @@ from sitl_plant.mavlink.codec import air_data, sensor_link
 from sitl_plant.mavlink.codec.wire import UINT16_UNKNOWN
 from sitl_plant.messages import ActuatorCommand, PlantState
 from sitl_plant.sensors import compiled as sc
+from sitl_plant.sensors.air_data import BARO_DRAWS, PITOT_DRAWS, VANE_DRAWS
+from sitl_plant.sensors.gps import GPS_DRAWS
+from sitl_plant.sensors.imu import IMU_DRAWS
+from sitl_plant.sensors.magnetometer import MAG_DRAWS
 from sitl_plant.simulation import compiled_frame as cf
 from sitl_plant.simulation.frame import PlantFrame, truth_of
 
 BLOCK = 4096  #: standard-normal draws taken from the generator at once
-_MOST_DRAWS = 26  #: the most one frame draws (every sensor due)
+#: the most one frame draws (every sensor due)
+_MOST_DRAWS = IMU_DRAWS + MAG_DRAWS + BARO_DRAWS + PITOT_DRAWS + VANE_DRAWS + GPS_DRAWS
 _MAX_FRAMES = 4  #: frames an answer datagram may hold (one is taken)
 
 
@@ -64,9 +69,6 @@ class PlantLane:
         lays = fcodec.layouts(dialect, (*cf.INBOUND, *cf.OUTBOUND))
         answer = lays[cf.INBOUND[0]]
         out = [lays[n] for n in cf.OUTBOUND]
-
-        def index(name: str, fields: tuple[str, ...]) -> np.ndarray:
-            return np.array([lays[name].index[f] for f in fields], dtype=np.int64)
 
         s = server.settings
         model = server.model
@@ -101,13 +103,13 @@ class PlantLane:
         outbound = (
             tuple(lay.slots for lay in out),
             (
-                index("AOA_SSA", cf.AOA_FIELDS),
-                index("HIL_GPS", cf.GPS_FIELDS),
-                index("HIL_STATE_QUATERNION", cf.TRUTH_FIELDS),
-                index("ACTUATOR_OUTPUT_STATUS", cf.ACT_FIELDS),
-                index("HIL_SENSOR", cf.SENSOR_FIELDS),
+                lays["AOA_SSA"].indices(cf.AOA_FIELDS),
+                lays["HIL_GPS"].indices(cf.GPS_FIELDS),
+                lays["HIL_STATE_QUATERNION"].indices(cf.TRUTH_FIELDS),
+                lays["ACTUATOR_OUTPUT_STATUS"].indices(cf.ACT_FIELDS),
+                lays["HIL_SENSOR"].indices(cf.SENSOR_FIELDS),
             ),
-            np.array([(m.msg_id, m.crc_extra, m.size) for m in out], dtype=np.int64),
+            fcodec.id_table(out),
         )
         params, tables, engine = model.packed
         self.fixed = (
@@ -121,7 +123,7 @@ class PlantLane:
             s_p,
             fcodec.id_table([answer]),
             answer.slots,
-            index(cf.INBOUND[0], cf.ANSWER_FIELDS),
+            lays[cf.INBOUND[0]].indices(cf.ANSWER_FIELDS),
             outbound,
         )
         frame_bytes = sum(m.size + fcodec.HEADER_LEN + fcodec.CRC_LEN for m in out)

@@ -222,7 +222,7 @@ class PlantServer:
         else:
             self.stats.frames += 1
             self._sent_wall = time.perf_counter()
-            if lane is not None and not self.settings.realtime and lane.enter():
+            if lane is not None and lane.enter():  # (a lane exists in lockstep only)
                 lane.awaiting_us = lane.time_us
 
     def elapsed_since_sent_us(self) -> float:

@@ -13,8 +13,8 @@ a call of ``n`` then one of ``m``.
 
 :func:`pack_sensors` and :func:`unpack_sensors` carry the suite's state between its
 dataclass and these arrays; :func:`raw_samples` and :func:`samples_of` a frame's samples.
-``tests/sitl_plant/test_compiled_sensors.py`` and ``tests/gcs_tools/test_ekf_loop.py``
-hold the two paths equal bit for bit.
+``tests/sitl_plant/test_frame_lane.py`` and ``tests/gcs_tools/test_ekf_loop.py`` hold
+the two paths equal bit for bit.
 """
 
 from __future__ import annotations
