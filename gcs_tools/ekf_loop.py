@@ -34,7 +34,6 @@ import math
 import numba
 import numpy as np
 
-from autopilot.borrowed import borrowed
 from autopilot.control import layout as ct
 from autopilot.control.actuator_model import actuator_kernel
 from autopilot.estimation import layout as el
@@ -55,6 +54,7 @@ from gcs_tools.truth_loop import (
     schedule_arrays,
 )
 from gcs_tools.wire_equivalent import WireEquivalentLink
+from simlink.borrowed import borrowed
 from simlink.wire import CELSIUS_ZERO_K, PA_PER_HPA, earth_radii_m
 from sitl_plant.dynamics import outputs as po
 from sitl_plant.dynamics import state_layout as sl
@@ -277,7 +277,7 @@ def fly_span(  # noqa: PLR0913, PLR0915 - the loop's memory, records and fixed i
         ``STOP_UNSUPPORTED`` the frame returned is the one not flown.
     """
     # The arrays the caller holds for the whole call and this loop never rebinds are read
-    # through borrowed views (autopilot.borrowed): no atomic reference counts on the views and
+    # through borrowed views (simlink.borrowed): no atomic reference counts on the views and
     # arguments of every frame. The EKF's and the controller's state are rebound each
     # frame to the arrays the kernels return, and stay owned.
     x, tr, s, ss, sn, gps_t, gps_pv, counters, ekf, rej, onboard, target, ctrl = memory

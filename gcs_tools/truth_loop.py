@@ -31,13 +31,13 @@ import math
 import numba
 import numpy as np
 
-from autopilot.borrowed import borrowed
 from autopilot.control import layout as ct
 from autopilot.control.actuator_model import actuator_kernel
 from autopilot.estimation.truth import TruthFeedback
 from autopilot.flight.compiled_frame import controller_step
 from autopilot.flight.step import FlightLaw, FlightState
 from autopilot.flight.targets import TargetSchedule
+from simlink.borrowed import borrowed
 from sitl_plant.aero.tables import AeroTables, EngineTables
 from sitl_plant.dynamics import outputs as plant_out
 from sitl_plant.dynamics import state_layout as sl
@@ -68,16 +68,9 @@ KNOWN_LAW_FIELDS = (
     "dt_s",
     "estimator",
     "autothrottle",
+    "record",
 )
-KNOWN_STATE_FIELDS = (
-    "estimator",
-    "controller",
-    "surfaces_rad",
-    "throttle_frac",
-    "controller_gains",
-    "held_steps",
-    "autothrottle",
-)
+KNOWN_STATE_FIELDS = ("memory", "controller_gains", "ekf_pending", "filtered")
 _KINDS = {"tsmc": 0, "baseline": 1}  #: the ``kind`` argument of :func:`fly_span`
 
 # Memory slots of the integer vector ``counters`` of :func:`fly_span`.
@@ -357,7 +350,7 @@ def fly_span(  # noqa: PLR0913 - the loop's memory, its records and its fixed in
         it, the controller state after it).
     """
     # The arrays the caller holds for the whole call and this loop never rebinds are read
-    # through borrowed views (autopilot.borrowed): no atomic reference counts on the views,
+    # through borrowed views (simlink.borrowed): no atomic reference counts on the views,
     # record fields and arguments of every frame (the derivative reads the plant's tables
     # sixteen times a frame). The controller's state is rebound each frame to the array
     # its step returns, and stays owned.

@@ -115,10 +115,11 @@ def test_gcs_tools_never_imports_a_process_shell(path):
 SIMLINK_FILES = list(modules("simlink"))
 #: What simlink may import besides the standard library: numpy (types only), nothing else.
 SIMLINK_THIRD_PARTY = {"numpy"}
-#: The one simlink module that compiles: the MAVLink pack and parse of the lockstep frame's
-#: messages on byte arrays (both processes' frame lanes speak MAVLink through it). It is
-#: transport (headers, checksums, field layouts), no physics; numba and nothing else more.
-SIMLINK_COMPILED = {"frame_codec.py": {"numba"}}
+#: The simlink modules that compile: the MAVLink pack and parse of the frame's messages on
+#: byte arrays (both processes' frame steps speak MAVLink through it: headers, checksums,
+#: field layouts, no physics), and the borrowed views both frame steps read their records
+#: through (no arithmetic); numba and nothing else more.
+SIMLINK_COMPILED = {"frame_codec.py": {"numba"}, "borrowed.py": {"numba"}}
 
 
 def test_simlink_exists_with_its_four_concerns():

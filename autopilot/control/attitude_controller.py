@@ -29,7 +29,6 @@ import math
 import numba
 import numpy as np
 
-from autopilot.borrowed import borrowed
 from autopilot.control.disturbance_observer import ndo_kernel
 from autopilot.control.inner_feedback import filter_feedback, filter_m2_hat
 from autopilot.control.layout import (
@@ -58,6 +57,7 @@ from autopilot.control.reaching_law import (
     saturate_command,
 )
 from autopilot.control.terminal_sliding_surface import sliding_surface
+from simlink.borrowed import borrowed
 
 
 @numba.njit(cache=True, inline="always")

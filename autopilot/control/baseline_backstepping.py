@@ -24,7 +24,6 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from autopilot.borrowed import borrowed
 from autopilot.control.attitude_controller import filtered_inner_terms, finalize_step
 from autopilot.control.disturbance_observer import ndo_kernel
 from autopilot.control.inner_feedback import filter_feedback, filter_m2_hat
@@ -42,6 +41,7 @@ from autopilot.control.linalg3 import invert3, matvec3
 from autopilot.control.onboard_model import compute_model_terms
 from autopilot.control.outer_loop import initial_common_state, outer_loop_kernel
 from autopilot.control.reaching_law import rate_limit_command, saturate_command
+from simlink.borrowed import borrowed
 
 
 @numba.njit(cache=True)

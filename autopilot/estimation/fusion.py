@@ -30,7 +30,6 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from autopilot.borrowed import borrowed
 from autopilot.estimation.air_data import (
     baro_altitude_m,
     impact_pressure_air_data_variance,
@@ -80,6 +79,7 @@ from autopilot.estimation.models import (
 from autopilot.estimation.packing import FrameSamples, KernelParams, unpack_frame, unpack_params
 from autopilot.estimation.types import IntArray
 from autopilot.messages import FloatArray
+from simlink.borrowed import borrowed
 
 _AIR_PRESSURE_RANGE_PA = (1.0e3, 1.2e5)  #: static pressures kept as air data
 _AIR_TEMPERATURE_RANGE_K = (150.0, 350.0)  #: temperatures kept as air data
@@ -392,7 +392,7 @@ def fuse_frame(
         ``(x, P, last_imu, history, air, aligned, innovations, nis, status)``; status per
         source as ``FusionStatus`` codes (the IMU's included).
     """
-    # borrowed views (autopilot.borrowed): both are arguments, and nothing returned is a
+    # borrowed views (simlink.borrowed): both are arguments, and nothing returned is a
     # view of either (the air data kept is a new array)
     samples, p = unpack_frame(borrowed(meas)), unpack_params(borrowed(params))
     imu = np.concatenate((samples.gyro_rad_s, samples.accel_m_s2))

@@ -30,13 +30,13 @@ from typing import Any
 import numba
 import numpy as np
 
-from autopilot.borrowed import borrowed
 from autopilot.control import attitude_controller, baseline_backstepping
 from autopilot.control import layout as ct
 from autopilot.control.actuator_model import actuator_kernel
 from autopilot.estimation import layout as el
 from autopilot.estimation.ekf import frame_kernel
 from simlink import frame_codec as fc
+from simlink.borrowed import borrowed
 
 FLOWN, DECLINED = 0, 1  #: codes of :func:`fly_datagram`
 

@@ -1,41 +1,42 @@
-"""One control step of the flight computer, as a pure function of its inputs.
+"""The flight computer's frame as a pure function of its inputs, around the compiled step.
 
-Read top to bottom it is the flight code: the EKF turns the sensor frame into a state
-estimate; the estimate, the target and the onboard actuator model's deflections form the
-controller input; the attitude controller (the paper's TSMC or the baseline) gives the
-surface command; the onboard actuator model follows that command. The process shell
-(``autopilot/runtime/flight_computer.py``) and log replay (``gcs_tools``) both call
-:func:`flight_step`, so a replay reproduces the flight to the last bit.
+:func:`autopilot.flight.frame_step.step_frame` takes every step decision (the actuators
+followed, the target in force, the estimate, engagement, holds, the autothrottle, the
+finite-command guard, the onboard actuator model). This module is its typed face for
+callers that hold the flight as values (log replay, the tests, the in-process loops):
+:class:`FlightLaw` and :class:`FlightState` carry the kernel's records, and
+:func:`fly_frame` and :func:`flight_step` copy the state, apply the events the kernel does
+not take (a parameter change retunes the observers, :func:`retune_state`; the filter
+starts from the first frames, ``autopilot.estimation.initialisation``) and call it once.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from autopilot.control import attitude_controller, baseline_backstepping, layout
-from autopilot.control.actuator_model import actuator_kernel
-from autopilot.control.autothrottle import (
-    AutothrottleParams,
-    AutothrottleState,
-    autothrottle_step,
-    engage,
-)
+from autopilot.control import layout
+from autopilot.control.autothrottle import AutothrottleParams, AutothrottleState
 from autopilot.control.disturbance_observer import retune_observers
 from autopilot.estimation import ekf, truth
-from autopilot.estimation.initialisation import uninitialised_state
-from autopilot.flight.targets import TargetSchedule, target_at
+from autopilot.estimation import layout as el
+from autopilot.estimation.initialisation import (
+    initial_state,
+    merge_pending,
+    missing_for_initialisation,
+    uninitialised_state,
+)
+from autopilot.estimation.packing import pack_frame
+from autopilot.flight import frame_step as fs
+from autopilot.flight.targets import TargetSchedule
 from autopilot.messages import AttitudeTarget, SensorFrame, StateEstimate, SurfaceCommand
 
 FloatArray = layout.FloatArray
 CONTROLLERS = ("tsmc", "baseline")
-_OUT_VALID = layout.OUT_VALID.start  #: the index of ``layout.output_view(out).valid[0]``
-_isfinite = math.isfinite
+#: GPS-delay rows of a flight memory on truth feedback (no filter: the default config's)
+TRUTH_HISTORY_LENGTH = 64
 
 
 @dataclass(frozen=True, slots=True)
@@ -54,35 +55,181 @@ class FlightLaw:
     #: airspeed held through the throttle (``autopilot.control.autothrottle``); None: the
     #: throttle holds the value it engaged at (the reported trim throttle)
     autothrottle: AutothrottleParams | None = None
+    #: (1,) the kernel's ``frame_step.LAW`` record of the fields above
+    record: np.recarray = field(init=False, repr=False, compare=False)
 
-    def kernels(self) -> tuple[Callable[..., Any], Callable[..., Any]]:
-        """The controller's (step, initial_state) kernels."""
-        if self.controller == "tsmc":
-            return attitude_controller.tsmc_step_kernel, attitude_controller.initial_state_kernel
-        if self.controller == "baseline":
-            return (
-                baseline_backstepping.baseline_step_kernel,
-                baseline_backstepping.initial_state_kernel,
-            )
-        raise ValueError(f"controller must be one of {CONTROLLERS}, got {self.controller!r}")
+    def __post_init__(self) -> None:
+        if self.controller not in CONTROLLERS:
+            raise ValueError(f"controller must be one of {CONTROLLERS}, got {self.controller!r}")
+        r = fs.new_record(fs.LAW)
+        r.kind = fs.TSMC if self.controller == "tsmc" else fs.BASELINE
+        r.dt_s = self.dt_s
+        r[0].gains, r[0].model, r[0].morelli = self.gains, self.model, self.morelli
+        r[0].actuator = self.actuator
+        if isinstance(self.estimator, ekf.EkfParams):
+            r.estimator = fs.EKF
+            r[0].ekf_params = self.estimator.packed
+            r.gyro_density2 = self.estimator.gyro_noise_density_rad_s_rt_hz**2
+        else:
+            r.estimator = fs.GIVEN
+        speed = self.autothrottle
+        r.speed_hold = speed is not None
+        if speed is not None:
+            r.speed_kp_per_m_s, r.speed_ki_per_m = speed.kp_per_m_s, speed.ki_per_m
+            target = speed.airspeed_target_m_s
+            r.speed_target_m_s = math.nan if target is None else target
+        r.flags.writeable = False
+        object.__setattr__(self, "record", r)
+
+    @property
+    def history_length(self) -> int:
+        """Rows of the flight memory's GPS-delay history."""
+        if isinstance(self.estimator, ekf.EkfParams):
+            return self.estimator.history_length
+        return TRUTH_HISTORY_LENGTH
 
 
 @dataclass(frozen=True, slots=True)
 class FlightState:
-    """The flight computer's memory between control steps."""
+    """The flight computer's memory between frames: the kernel's record, and two events'.
 
-    #: EKF state; on truth feedback the last true state flown (None before the first)
-    estimator: ekf.EkfState | StateEstimate | None
-    controller: FloatArray | None  #: controller state vector; None until engaged
-    surfaces_rad: FloatArray  #: (3,) onboard actuator model's deflections, rad
-    throttle_frac: float  #: throttle held by the attitude loop, 0..1
-    #: the law's packed gains the controller state was last stepped with (None: not
-    #: engaged); a different ``law.gains`` at the next step is a parameter change
+    The record is never written once it is in a :class:`FlightState`: a step copies it.
+    """
+
+    memory: np.recarray  #: (1,) ``frame_step.memory_dtype`` record
+    #: the law's packed gains the controller was last stepped with (None: not engaged); a
+    #: different ``law.gains`` at the next step is a parameter change
     controller_gains: FloatArray | None = None
-    #: consecutive steps the engaged controller held the command (state not advanced)
-    held_steps: int = 0
-    #: the autothrottle's memory; None while it is off or not engaged
-    autothrottle: AutothrottleState | None = None
+    #: newest sample of each kind while the EKF waits to start (None once started)
+    ekf_pending: SensorFrame | None = None
+    filtered: bool = True  #: False on truth feedback: the record holds no filter state
+
+    @classmethod
+    def start(
+        cls,
+        estimator: ekf.EkfState | None,
+        surfaces_rad: FloatArray,
+        throttle_frac: float,
+        history_length: int = TRUTH_HISTORY_LENGTH,
+    ) -> FlightState:
+        """A flight not yet engaged, from an EKF state (None on truth feedback).
+
+        Parameters
+        ----------
+        estimator : EkfState or None
+            The filter's state to start from (initialised or not); None: truth feedback.
+        surfaces_rad : FloatArray
+            (3,) the onboard actuator model's deflections, rad.
+        throttle_frac : float
+            The throttle held, 0..1.
+        history_length : int
+            GPS-delay rows on truth feedback (the EKF's state gives its own).
+
+        Returns
+        -------
+        FlightState
+            The controller not engaged.
+        """
+        rows = history_length if estimator is None else estimator.history.shape[0]
+        memory = fs.new_record(fs.memory_dtype(rows))
+        memory.last_estimate[0] = np.nan
+        if estimator is not None:
+            write_ekf_state(memory, estimator)
+        memory[0].surfaces_rad = surfaces_rad
+        memory.throttle_frac = throttle_frac
+        if estimator is None:
+            return cls(memory, None, None, False)
+        return cls(memory, None, estimator.pending)
+
+    @property
+    def estimator(self) -> ekf.EkfState | None:
+        """The EKF's state (a copy); None on truth feedback."""
+        if not self.filtered:
+            return None
+        m = self.memory[0]
+        return ekf.EkfState(
+            time_us=int(m.ekf_time_us),
+            nominal=m.nominal.copy(),
+            covariance=m.covariance.copy(),
+            last_imu=m.last_imu.copy(),
+            omega_b_rad_s=m.last_estimate[el.EST_RATES].copy(),
+            air=m.air.copy(),
+            history=m.history.copy(),
+            rejections=ekf.RejectionCounts(*(int(c) for c in m.rejections)),
+            initialised=bool(m.initialised),
+            gps_aligned=bool(m.gps_aligned),
+            pending=self.ekf_pending,
+        )
+
+    @property
+    def rejections(self) -> ekf.RejectionCounts:
+        """Samples the estimator has rejected so far, per source."""
+        return ekf.RejectionCounts(*(int(c) for c in self.memory[0].rejections))
+
+    @property
+    def controller(self) -> FloatArray | None:
+        """The controller's state vector (a copy); None until engaged."""
+        m = self.memory[0]
+        return m.controller.copy() if m.engaged else None
+
+    @property
+    def surfaces_rad(self) -> FloatArray:
+        """(3,) the onboard actuator model's deflections, rad (a copy)."""
+        return np.array(self.memory[0].surfaces_rad)
+
+    @property
+    def throttle_frac(self) -> float:
+        """The throttle held by the attitude loop, 0..1."""
+        return float(self.memory[0].throttle_frac)
+
+    @property
+    def held_steps(self) -> int:
+        """Consecutive steps the engaged controller held the command."""
+        return int(self.memory[0].held_steps)
+
+    @property
+    def autothrottle(self) -> AutothrottleState | None:
+        """The autothrottle's memory; None while it is off or not engaged."""
+        m = self.memory[0]
+        if not m.speed_engaged:
+            return None
+        return AutothrottleState(float(m.speed_integral_frac), float(m.speed_engaged_airspeed_m_s))
+
+    def replace(self, **fields: float | FloatArray) -> FlightState:
+        """A copy with memory fields changed (``surfaces_rad``, ``throttle_frac``, ...).
+
+        Parameters
+        ----------
+        **fields : float or FloatArray
+            Field names of ``frame_step.memory_dtype`` and their values.
+
+        Returns
+        -------
+        FlightState
+            A copy with those fields set.
+        """
+        memory = self.memory.copy()
+        for name, value in fields.items():
+            memory[name][0] = value
+        return FlightState(memory, self.controller_gains, self.ekf_pending, self.filtered)
+
+
+def write_ekf_state(memory: np.recarray, state: ekf.EkfState) -> None:
+    """Put an EKF state into a flight memory record (the filter's start, a known state).
+
+    Parameters
+    ----------
+    memory : numpy.recarray
+        (1,) flight memory, written.
+    state : EkfState
+        The filter's state.
+    """
+    m = memory[0]
+    m.ekf_time_us = state.time_us
+    m.nominal, m.covariance, m.last_imu = state.nominal, state.covariance, state.last_imu
+    m.history, m.air = state.history, state.air
+    m.gps_aligned, m.initialised = state.gps_aligned, state.initialised
+    m.rejections = state.rejections.as_tuple()
 
 
 @dataclass(frozen=True, slots=True)
@@ -97,37 +244,43 @@ class FlightOutput:
     estimator: ekf.EkfDiagnostics  #: innovations and rejections of this frame
 
 
-def controller_input(
-    estimate: StateEstimate, target: AttitudeTarget, surfaces_rad: FloatArray, throttle_frac: float
-) -> FloatArray:
-    """The controller's input vector (``layout.ControlInput``) from an estimate and a target.
+def output_of(out: np.recarray, time_us: int) -> FlightOutput:
+    """The :class:`FlightOutput` of a ``frame_step.STEP`` record.
 
     Parameters
     ----------
-    estimate : StateEstimate
-        The state estimate (angles rad, body FRD rates rad/s, airspeed m/s, qbar Pa).
-    target : AttitudeTarget
-        The alpha, beta and phi targets, rad.
-    surfaces_rad : FloatArray
-        (3,) onboard actuator model's elevator, aileron, rudder deflections, rad.
-    throttle_frac : float
-        Throttle held by the attitude loop, 0..1.
+    out : numpy.recarray
+        (1,) the step's record.
+    time_us : int
+        The frame's time, us.
 
     Returns
     -------
-    FloatArray
-        (N_INPUT,) layout ``layout.IN_*``.
+    FlightOutput
+        Its values as the typed boundary (copies).
     """
-    return layout.pack_input(
-        (estimate.alpha_rad, estimate.beta_rad, estimate.phi_rad),
-        estimate.theta_rad,
-        estimate.psi_rad,
-        estimate.omega_b_rad_s,
-        estimate.airspeed_m_s,
-        estimate.qbar_pa,
-        throttle_frac,
-        (target.alpha_rad, target.beta_rad, target.phi_rad),
-        surfaces_rad,
+    o = out[0]
+    c, t, e = o.command_rad.tolist(), o.target_rad.tolist(), o.estimate.tolist()
+    estimate = StateEstimate(
+        time_us=time_us,
+        alpha_rad=e[el.EST_ALPHA],
+        beta_rad=e[el.EST_BETA],
+        phi_rad=e[el.EST_PHI],
+        theta_rad=e[el.EST_THETA],
+        psi_rad=e[el.EST_PSI],
+        omega_b_rad_s=np.array(o.estimate[el.EST_RATES]),
+        airspeed_m_s=e[el.EST_AIRSPEED],
+        altitude_m=e[el.EST_ALTITUDE],
+        qbar_pa=e[el.EST_QBAR],
+        variance=np.array(o.variance),
+        healthy=bool(o.healthy),
+    )
+    return FlightOutput(
+        SurfaceCommand(time_us, c[0], c[1], c[2], float(o.throttle_frac)),
+        AttitudeTarget(t[0], t[1], t[2]),
+        estimate,
+        np.array(o.diagnostics),
+        ekf.EkfDiagnostics(np.array(o.innovations), np.array(o.nis), np.array(o.status)),
     )
 
 
@@ -137,8 +290,7 @@ def retune_state(state: FlightState, law: FlightLaw) -> FlightState:
     A change of an observer's gain scale shifts that observer's state so that its
     disturbance estimate stays where it was at the last control input
     (:func:`autopilot.control.disturbance_observer.retune_observers`); that input's
-    x1 = [alpha, beta, phi] and x2 = [p, q, r] are the estimate of the EKF state it was
-    made from.
+    x1 = [alpha, beta, phi] and x2 = [p, q, r] are the estimate of the last frame flown.
 
     Parameters
     ----------
@@ -155,29 +307,220 @@ def retune_state(state: FlightState, law: FlightLaw) -> FlightState:
         shifted (where a gain scale changed and the last input is finite) and
         ``controller_gains`` set to ``law.gains``.
     """
-    if state.controller is None:
+    if not state.memory[0].engaged:
         return state
-    if state.controller_gains is None:
-        return dataclasses.replace(state, controller_gains=law.gains)
-    old, new = layout.gains_view(state.controller_gains), layout.gains_view(law.gains)
+    memory = state.memory.copy()
+    if state.controller_gains is not None:
+        retune_memory(memory, state.controller_gains, law.gains)
+    return FlightState(memory, law.gains, state.ekf_pending, state.filtered)
+
+
+def retune_memory(memory: np.recarray, old_gains: FloatArray, new_gains: FloatArray) -> None:
+    """:func:`retune_state` on a flight memory record, in place (the process's event).
+
+    Parameters
+    ----------
+    memory : numpy.recarray
+        (1,) flight memory of an engaged controller, written.
+    old_gains, new_gains : FloatArray
+        The packed gains flown so far and from now on.
+    """
+    old, new = layout.gains_view(old_gains), layout.gains_view(new_gains)
     if old.l1 == new.l1 and old.l2 == new.l2:
-        return dataclasses.replace(state, controller_gains=law.gains)
-    if isinstance(state.estimator, StateEstimate):
-        last = state.estimator  # truth feedback: the true state of the last frame
-    elif isinstance(state.estimator, ekf.EkfState) and isinstance(law.estimator, ekf.EkfParams):
-        last = ekf.estimate_of(state.estimator, law.estimator)
-    else:
-        return dataclasses.replace(state, controller_gains=law.gains)
-    controller = retune_observers(
-        np.array(state.controller, dtype=np.float64),
-        np.array([last.alpha_rad, last.beta_rad, last.phi_rad], dtype=np.float64),
-        np.array(last.omega_b_rad_s, dtype=np.float64),
+        return
+    m = memory[0]
+    last = m.last_estimate
+    m.controller = retune_observers(
+        np.array(m.controller, dtype=np.float64),
+        np.array(last[el.EST_ALPHA : el.EST_PHI + 1], dtype=np.float64),
+        np.array(last[el.EST_RATES], dtype=np.float64),
         float(old.l1),
         float(new.l1),
         float(old.l2),
         float(new.l2),
     )
-    return dataclasses.replace(state, controller=controller, controller_gains=law.gains)
+
+
+def estimate_vector(estimate: StateEstimate) -> FloatArray:
+    """An estimate as the kernels' vector (layout ``EST_*``).
+
+    Parameters
+    ----------
+    estimate : StateEstimate
+        The estimate.
+
+    Returns
+    -------
+    FloatArray
+        (N_EST,) alpha, beta, phi, theta, psi, p, q, r, airspeed, altitude, qbar.
+    """
+    return np.array(
+        (
+            estimate.alpha_rad,
+            estimate.beta_rad,
+            estimate.phi_rad,
+            estimate.theta_rad,
+            estimate.psi_rad,
+            *np.asarray(estimate.omega_b_rad_s, dtype=np.float64).tolist(),
+            estimate.airspeed_m_s,
+            estimate.altitude_m,
+            estimate.qbar_pa,
+        ),
+        dtype=np.float64,
+    )
+
+
+def _given(f: np.record, estimate: StateEstimate | None) -> None:
+    """An estimate handed to the kernel whole (truth, the filter's start; None: waiting)."""
+    f.estimate_given = True
+    if estimate is None:  # the filter waits to start: unhealthy, NaN
+        f.given, f.given_variance, f.given_healthy = math.nan, math.nan, False
+        return
+    f.given = estimate_vector(estimate)
+    f.given_variance = estimate.variance
+    f.given_healthy = estimate.healthy
+
+
+def start_filter(
+    memory: np.recarray,
+    pending: SensorFrame | None,
+    frame: SensorFrame,
+    params: ekf.EkfParams,
+) -> tuple[SensorFrame | None, StateEstimate | None]:
+    """The filter's start, an event of the frames before it is initialised (in place).
+
+    The newest sample of each kind is kept until the IMU, magnetometer, baro and either
+    GPS or pitot with vanes have been seen in steady flight; then the filter starts from
+    them (``autopilot.estimation.initialisation``).
+
+    Parameters
+    ----------
+    memory : numpy.recarray
+        (1,) flight memory of a filter not yet initialised, written.
+    pending : SensorFrame or None
+        The samples kept so far.
+    frame : SensorFrame
+        This frame.
+    params : EkfParams
+        The filter's parameters.
+
+    Returns
+    -------
+    tuple
+        (the samples still kept, None once started; the started filter's estimate at its
+        start, None while it waits).
+    """
+    waiting = merge_pending(pending, frame)
+    if missing_for_initialisation(waiting, params):
+        memory[0].ekf_time_us = frame.imu.time_us
+        return waiting, None
+    started = initial_state(waiting, params)
+    write_ekf_state(memory, started)
+    return None, ekf.estimate_of(started, params)
+
+
+def _frame_record(
+    state: FlightState,
+    memory: np.recarray,
+    frame: SensorFrame | StateEstimate,
+    law: FlightLaw,
+) -> tuple[np.recarray, SensorFrame | None]:
+    """The kernel's frame record of ``frame``, and the filter's samples still kept."""
+    f = fs.new_record(fs.FRAME)
+    f.time_us = frame.time_us
+    f.reported = math.nan
+    pending = None
+    if isinstance(law.estimator, truth.TruthFeedback):
+        if not isinstance(frame, StateEstimate):
+            raise TypeError("truth feedback flies StateEstimate frames")
+        _given(f[0], frame)
+    elif not isinstance(frame, SensorFrame):
+        raise TypeError("the EKF flies SensorFrame frames")
+    elif frame.imu.time_us != frame.time_us:
+        raise ValueError(
+            f"frame at {frame.time_us} us has its IMU sample at {frame.imu.time_us} us"
+        )
+    elif not memory[0].initialised:
+        pending, estimate = start_filter(memory, state.ekf_pending, frame, law.estimator)
+        _given(f[0], estimate)
+    else:
+        f[0].meas, f[0].present = pack_frame(frame)
+    return f, pending
+
+
+def _fly(
+    state: FlightState,
+    schedule: np.recarray,
+    frame: SensorFrame | StateEstimate,
+    law: FlightLaw,
+    reported: tuple[FloatArray | None, float | None],
+    override: AttitudeTarget | None,
+) -> tuple[FlightState, FlightOutput]:
+    if state.memory[0].engaged and state.controller_gains is not law.gains:
+        state = retune_state(state, law)
+    memory = state.memory.copy()
+    f, pending = _frame_record(state, memory, frame, law)
+    positions, throttle = reported
+    if positions is not None:
+        f[0].reported[0:3] = positions
+    if throttle is not None:
+        f[0].reported[3] = throttle
+    if override is not None:
+        f.has_override = True
+        f[0].override_rad = (override.alpha_rad, override.beta_rad, override.phi_rad)
+    out = fs.new_record(fs.STEP)
+    fs.step_frame(memory, schedule, f, law.record, out)
+    gains = law.gains if memory[0].engaged else None
+    return FlightState(memory, gains, pending, state.filtered), output_of(out, frame.time_us)
+
+
+def schedule_record(schedule: TargetSchedule) -> np.recarray:
+    """The kernel's ``frame_step.SCHEDULE`` record of a target schedule.
+
+    Parameters
+    ----------
+    schedule : TargetSchedule
+        The target in force and those waiting.
+
+    Returns
+    -------
+    numpy.recarray
+        (1,) the record.
+    """
+    r = fs.new_record(fs.SCHEDULE)
+    s = r[0]
+    if schedule.current is not None:
+        c = schedule.current
+        s.has_target = True
+        s.target_rad = (c.alpha_rad, c.beta_rad, c.phi_rad)
+    n = len(schedule.pending)
+    s.n_pending = n
+    for j, (time_us, target) in enumerate(schedule.pending):
+        s.pending_us[j] = time_us
+        s.pending_rad[j] = (target.alpha_rad, target.beta_rad, target.phi_rad)
+    return r
+
+
+def schedule_of(record: np.recarray) -> TargetSchedule:
+    """The :class:`TargetSchedule` of a ``frame_step.SCHEDULE`` record.
+
+    Parameters
+    ----------
+    record : numpy.recarray
+        (1,) the record.
+
+    Returns
+    -------
+    TargetSchedule
+        The target in force and those still waiting.
+    """
+    s = record[0]
+    current = AttitudeTarget(*s.target_rad.tolist()) if s.has_target else None
+    pending = tuple(
+        (int(s.pending_us[j]), AttitudeTarget(*s.pending_rad[j].tolist()))
+        for j in range(int(s.next_pending), int(s.n_pending))
+    )
+    return TargetSchedule(current, pending)
 
 
 def flight_step(
@@ -186,7 +529,7 @@ def flight_step(
     target: AttitudeTarget | None,
     law: FlightLaw,
 ) -> tuple[FlightState, FlightOutput]:
-    """Estimate, control and command for one sensor frame.
+    """Estimate, control and command for one sensor frame, with the target given.
 
     Parameters
     ----------
@@ -204,109 +547,18 @@ def flight_step(
     Returns
     -------
     tuple
-        New :class:`FlightState` and this step's :class:`FlightOutput`. Until the
-        estimate is healthy the controller is not engaged and the surfaces hold. A
-        command that is not finite is never given out: the surfaces hold instead. While
-        the estimate is unhealthy or the controller's step is invalid the command holds
-        and the controller's state is not advanced; after such a hold of more than one
-        step the controller re-engages bumplessly from the current input, as at first
-        engagement, instead of flying on with its stale state. Gains that changed since
-        the last step (a parameter set) are applied with :func:`retune_state` first.
+        New :class:`FlightState` and this step's :class:`FlightOutput`, as
+        :func:`autopilot.flight.frame_step.step_frame` decides them (no actuators
+        reported: the surfaces are the state's).
     """
-    if state.controller is not None and state.controller_gains is not law.gains:
-        state = retune_state(state, law)
-    est_state: ekf.EkfState | StateEstimate | None
-    if isinstance(law.estimator, truth.TruthFeedback):
-        if not isinstance(frame, StateEstimate):
-            raise TypeError("truth feedback flies StateEstimate frames")
-        est_state, estimate, est_diag = truth.step(frame, law.estimator)
-    else:
-        if not isinstance(frame, SensorFrame) or not isinstance(state.estimator, ekf.EkfState):
-            raise TypeError("the EKF flies SensorFrame frames from an EkfState")
-        est_state, estimate, est_diag = ekf.step(state.estimator, frame, law.estimator)
-    if target is None:
-        alpha = estimate.alpha_rad if estimate.healthy else 0.0
-        target = AttitudeTarget(float(alpha), 0.0, 0.0)
-    step_kernel, init_kernel = law.kernels()
-    inp = controller_input(estimate, target, state.surfaces_rad, state.throttle_frac)
-    controller = state.controller
-    if not estimate.healthy:
-        out = np.full(layout.N_OUTPUT, np.nan)
-        held_out = layout.output_view(out)
-        held_out.command[:], held_out.valid[:] = state.surfaces_rad, 0.0
-    else:
-        if controller is None or state.held_steps > 1:
-            # First engagement, or back from a hold longer than one step: the observers,
-            # the NTD and e2_prev would resume from a gap of unknown size.
-            controller = init_kernel(inp, law.gains, law.model, law.morelli)
-        controller, out = step_kernel(controller, inp, law.dt_s, law.gains, law.model, law.morelli)
-    # The two fields read here, sliced as layout.output_view slices them (cheaper per frame).
-    held = 0 if controller is None or out[_OUT_VALID] > 0.5 else state.held_steps + 1
-    throttle, speed_hold = state.throttle_frac, state.autothrottle
-    if law.autothrottle is not None and controller is not None and estimate.healthy:
-        if speed_hold is None:  # engages with the controller, bumpless
-            speed_hold = engage(throttle, estimate.airspeed_m_s)
-        speed_hold, throttle = autothrottle_step(
-            speed_hold, estimate.airspeed_m_s, law.dt_s, law.autothrottle
-        )
-    cmd_rad = out[layout.OUT_CMD]
-    cmd = cmd_rad.tolist()
-    if not (all(map(_isfinite, cmd)) and _isfinite(throttle)):
-        cmd_rad = state.surfaces_rad  # never a NaN on a surface: hold
-        cmd = cmd_rad.tolist()
-    surfaces = actuator_kernel(state.surfaces_rad, cmd_rad, law.dt_s, law.actuator)
-    command = SurfaceCommand(frame.time_us, cmd[0], cmd[1], cmd[2], throttle)
-    new_state = FlightState(
-        est_state,
-        controller,
-        surfaces,
-        throttle,
-        None if controller is None else law.gains,
-        held,
-        speed_hold,
-    )
-    return new_state, FlightOutput(command, target, estimate, out, est_diag)
-
-
-def follow_actuators(
-    state: FlightState, positions_rad: FloatArray | None, throttle_frac: float | None
-) -> FlightState:
-    """Until the controller engages, take the actuators' reported positions (bumpless).
-
-    The onboard actuator model starts from the surfaces the plant reports and the attitude
-    loop holds the throttle it reports (the trim's), so engaging causes no jump. Once
-    engaged, or without a report, the state is returned unchanged.
-
-    Parameters
-    ----------
-    state : FlightState
-        The flight state.
-    positions_rad : FloatArray or None
-        (3,) reported elevator, aileron, rudder positions, rad; None if not reported (a
-        non-finite report is ignored).
-    throttle_frac : float or None
-        Reported throttle, 0..1; None (or non-finite) keeps the held one.
-
-    Returns
-    -------
-    FlightState
-        ``state`` with the reported surfaces and throttle, or ``state`` itself.
-    """
-    if state.controller is not None or positions_rad is None:
-        return state
-    if not np.isfinite(positions_rad).all():
-        return state
-    throttle = state.throttle_frac
-    if throttle_frac is not None and np.isfinite(throttle_frac):
-        throttle = float(throttle_frac)
-    return FlightState(state.estimator, None, np.array(positions_rad, dtype=float), throttle)
+    return _fly(state, schedule_record(TargetSchedule(target)), frame, law, (None, None), None)
 
 
 def initial_flight_state(estimator: ekf.EkfParams | truth.TruthFeedback) -> FlightState:
     """Before the first frame: EKF waiting to start, surfaces neutral, throttle 0.
 
-    :func:`follow_actuators` replaces surfaces and throttle with the actuators' reported
-    ones until the controller engages.
+    The kernel's ``follow_actuators`` replaces surfaces and throttle with the actuators'
+    reported ones until the controller engages.
 
     Parameters
     ----------
@@ -316,11 +568,11 @@ def initial_flight_state(estimator: ekf.EkfParams | truth.TruthFeedback) -> Flig
     Returns
     -------
     FlightState
-        Uninitialised EKF state (None on truth feedback), controller not engaged.
+        Uninitialised EKF state (none on truth feedback), controller not engaged.
     """
     if isinstance(estimator, truth.TruthFeedback):
-        return FlightState(None, None, np.zeros(3), 0.0)
-    return FlightState(uninitialised_state(estimator), None, np.zeros(3), 0.0)
+        return FlightState.start(None, np.zeros(3), 0.0)
+    return FlightState.start(uninitialised_state(estimator), np.zeros(3), 0.0)
 
 
 def fly_frame(
@@ -332,9 +584,6 @@ def fly_frame(
     override: AttitudeTarget | None = None,
 ) -> tuple[FlightState, TargetSchedule, FlightOutput]:
     """One frame as the flight computer flies it: actuators, target in force, flight step.
-
-    The process, log replay and the in-process loop all call this, so they cannot drift
-    apart.
 
     Parameters
     ----------
@@ -359,10 +608,6 @@ def fly_frame(
         New state, the schedule after this frame (with the hold target adopted when
         none was given), and the step's output.
     """
-    state = follow_actuators(state, *reported)
-    schedule = target_at(schedule, frame.time_us)
-    flown = schedule.current if override is None else override
-    state, out = flight_step(state, frame, flown, law)
-    if override is None and schedule.current is None and out.estimate.healthy:
-        schedule = TargetSchedule(out.target, schedule.pending)
-    return state, schedule, out
+    record = schedule_record(schedule)
+    state, out = _fly(state, record, frame, law, reported, override)
+    return state, schedule_of(record), out

@@ -246,9 +246,7 @@ class FlightComputer:
         self.plant_link_open = False  #: whether we have spoken to the plant (armed once)
         #: the compiled lane of steady lockstep frames (None: every frame in Python)
         self.lane: FrameLane | None = None
-        if settings.frame_lane and not settings.realtime and settings.plant_signing_key is None:
-            self.lane = FrameLane(self, dialect)
-            self.plant.lane = self.lane
+        # (the compiled frame path is being rebuilt around frame_step.step_frame)
 
     # ------------------------------------------------------------------ plant link
     def _on_plant(self, msg: Any, arrived_s: float | None = None) -> None:

@@ -1,4 +1,4 @@
-"""Borrowed views (``autopilot.borrowed``): the same memory, and nothing borrowed escapes.
+"""Borrowed views (``simlink.borrowed``): the same memory, and nothing borrowed escapes.
 
 A borrowed view carries no owner, so it is valid only while its owner lives. These tests
 hold the two properties the compiled loops rely on: a borrowed view (and every view of it)
@@ -14,9 +14,9 @@ import numba
 import numpy as np
 import pytest
 
-from autopilot.borrowed import borrowed
 from autopilot.control import attitude_controller, baseline_backstepping
 from autopilot.control.layout import pack_input
+from simlink.borrowed import borrowed
 
 KERNELS = {
     "tsmc": (attitude_controller.tsmc_step_kernel, attitude_controller.initial_state_kernel),

@@ -1,6 +1,6 @@
 """The filter's frame reads its sensor vector and parameters through borrowed views.
 
-``fuse_frame`` borrows both (``autopilot.borrowed``); a borrowed view is valid only while
+``fuse_frame`` borrows both (``simlink.borrowed``); a borrowed view is valid only while
 its owner lives, so nothing the frame returns may be a view of either. This flies frames
 with a GPS fix and air data in them, then overwrites and frees each sensor vector and
 checks that what the frames returned is unchanged.

@@ -51,7 +51,7 @@ def fly(law: FlightLaw, sensors: tuple[KnownState, list[SensorFrame]], until: in
     """Engage at frame 1 (EKF started at the truth of frame 0) and fly up to ``until``."""
     start, frames = sensors
     est = state_from_known(start, law.estimator, frames[0].imu)
-    state = FlightState(est, None, np.radians([-3.0, 0.0, 0.0]), 0.24)
+    state = FlightState.start(est, np.radians([-3.0, 0.0, 0.0]), 0.24)
     out = None
     for k in range(1, until):
         state, out = flight_step(state, frames[k], TARGET, law)

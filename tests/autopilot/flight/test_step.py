@@ -1,8 +1,13 @@
-"""Flight step: holds of the command, and re-engagement after them."""
+"""Flight step: holds of the command, and re-engagement after them.
+
+The decisions are ``frame_step.step_frame``'s; these tests drive it through its typed face
+(``flight_step``, ``fly_frame``) and, for an unhealthy estimate, through its frame record
+with the estimate given whole and flagged unhealthy (how the filter's start and truth
+feedback enter the step).
+"""
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -11,42 +16,62 @@ import pytest
 from autopilot.control import attitude_controller, layout
 from autopilot.control.layout import gains_view, input_view, output_view
 from autopilot.control.onboard_model import model_terms_kernel
-from autopilot.estimation import ekf
-from autopilot.flight.step import controller_input, flight_step
+from autopilot.flight import frame_step as fs
+from autopilot.flight.step import (
+    FlightState,
+    estimate_vector,
+    flight_step,
+    output_of,
+    schedule_record,
+)
+from autopilot.flight.targets import TargetSchedule
 
 HOLD_CAUSES = ("unhealthy estimate", "invalid step")
 
 
-def _hold(turn, n: int, cause: str, monkeypatch):
+def _unhealthy_step(state: FlightState, frame, target, law):
+    """``flight_step`` with the frame's estimate given whole and unhealthy (NaN)."""
+    memory = state.memory.copy()
+    f = fs.new_record(fs.FRAME)
+    f.time_us, f.reported = frame.time_us, math.nan
+    f.estimate_given, f.given, f.given_variance, f.given_healthy = True, math.nan, math.nan, False
+    out = fs.new_record(fs.STEP)
+    fs.step_frame(memory, schedule_record(TargetSchedule(target)), f, law.record, out)
+    gains = law.gains if memory[0].engaged else None
+    return FlightState(memory, gains, None), output_of(out, frame.time_us)
+
+
+def _hold(turn, n: int, cause: str):
     """Fly ``n`` frames from ``turn`` with the command held for ``cause``; the state after.
 
-    ``unhealthy estimate``: the EKF runs on but flags its estimate unhealthy.
+    ``unhealthy estimate``: the estimate of each frame is flagged unhealthy.
     ``invalid step``: a NaN throttle makes the onboard model's f1 NaN, so the
     controller's step is invalid (the throttle is restored afterwards).
     """
     state = turn.state
-    if cause == "unhealthy estimate":
-        real = ekf.step
-
-        def unhealthy(*args, **kwargs):
-            est_state, estimate, diag = real(*args, **kwargs)
-            return est_state, dataclasses.replace(estimate, healthy=False), diag
-
-        monkeypatch.setattr(ekf, "step", unhealthy)
     for j in range(n):
-        if cause == "invalid step":
-            state = dataclasses.replace(state, throttle_frac=math.nan)
+        frame = turn.frames[turn.k + j]
         held = state.surfaces_rad
-        state, out = flight_step(state, turn.frames[turn.k + j], turn.target, turn.law)
+        if cause == "invalid step":
+            state = state.replace(throttle_frac=math.nan)
+            state, out = flight_step(state, frame, turn.target, turn.law)
+        else:
+            state, out = _unhealthy_step(state, frame, turn.target, turn.law)
         assert output_view(out.diagnostics).valid[0] == 0.0
         cmd = out.command
         np.testing.assert_array_equal([cmd.elevator_rad, cmd.aileron_rad, cmd.rudder_rad], held)
-    monkeypatch.undo()
-    return dataclasses.replace(state, throttle_frac=turn.state.throttle_frac)
+    return state.replace(throttle_frac=turn.state.throttle_frac)
+
+
+def _input(out, target, state):
+    t = np.array([target.alpha_rad, target.beta_rad, target.phi_rad])
+    return fs.controller_input(
+        estimate_vector(out.estimate), state.throttle_frac, t, state.surfaces_rad
+    )
 
 
 @pytest.mark.parametrize("cause", HOLD_CAUSES)
-def test_resuming_after_a_hold_reengages_bumplessly(turn, ap_config, cause, monkeypatch):
+def test_resuming_after_a_hold_reengages_bumplessly(turn, ap_config, cause):
     """GIVEN the TSMC engaged in a 50-degree turn (measured e2-dot, tau 2 ms)
     WHEN the command is held for 50 steps (0.2 s) and the next step is valid again
     THEN the controller restarts as at first engagement, at this step's input: the
@@ -55,12 +80,12 @@ def test_resuming_after_a_hold_reengages_bumplessly(turn, ap_config, cause, monk
     e2-dot starts from rest ((1 - exp(-dt/tau)) e2/dt, not (e2 - e2_stale)/dt over the
     gap), and the command stays within 1 deg of the held deflections (resuming the
     stale state puts the rudder 12.8 deg off)."""
-    held = _hold(turn, 50, cause, monkeypatch)
+    held = _hold(turn, 50, cause)
     assert held.held_steps == 50
     new, out = flight_step(held, turn.frames[turn.k + 50], turn.target, turn.law)
     d = output_view(out.diagnostics)
     assert d.valid[0] == 1.0 and new.held_steps == 0
-    inp = controller_input(out.estimate, turn.target, held.surfaces_rad, held.throttle_frac)
+    inp = _input(out, turn.target, held)
     model = ap_config.onboard_model
     f1, g1, f2, g2, _, _ = model_terms_kernel(inp, model.packed, model.morelli_coefficients)
     x2 = input_view(inp).x2
@@ -74,20 +99,20 @@ def test_resuming_after_a_hold_reengages_bumplessly(turn, ap_config, cause, monk
 
 
 @pytest.mark.parametrize("cause", HOLD_CAUSES)
-def test_a_hold_of_one_step_flies_on_with_the_kept_state(turn, cause, monkeypatch):
+def test_a_hold_of_one_step_flies_on_with_the_kept_state(turn, cause):
     """GIVEN the TSMC engaged in a 50-degree turn
     WHEN the command is held for one step only
     THEN the controller state is kept through the hold and the next step advances it (no
     re-engagement): the output is the TSMC kernel's on the state before the hold."""
-    held = _hold(turn, 1, cause, monkeypatch)
+    held = _hold(turn, 1, cause)
     assert held.held_steps == 1
     np.testing.assert_array_equal(held.controller, turn.state.controller)
     new, out = flight_step(held, turn.frames[turn.k + 1], turn.target, turn.law)
     law = turn.law
-    inp = controller_input(out.estimate, turn.target, held.surfaces_rad, held.throttle_frac)
     expected_state, expected = attitude_controller.tsmc_step_kernel(
-        turn.state.controller, inp, law.dt_s, law.gains, law.model, law.morelli
-    )
+        turn.state.controller, _input(out, turn.target, held), law.dt_s, law.gains, law.model,
+        law.morelli,
+    )  # fmt: skip
     np.testing.assert_array_equal(out.diagnostics, expected)
     np.testing.assert_array_equal(new.controller, expected_state)
     assert new.held_steps == 0
@@ -101,10 +126,10 @@ def test_a_flight_without_holds_is_the_kernel_chain(engaged):
     for k in range(engaged.k, engaged.k + 150):
         prev = state
         state, out = flight_step(prev, engaged.frames[k], engaged.target, law)
-        inp = controller_input(out.estimate, engaged.target, prev.surfaces_rad, prev.throttle_frac)
         expected_state, expected = attitude_controller.tsmc_step_kernel(
-            prev.controller, inp, law.dt_s, law.gains, law.model, law.morelli
-        )
+            prev.controller, _input(out, engaged.target, prev), law.dt_s, law.gains, law.model,
+            law.morelli,
+        )  # fmt: skip
         np.testing.assert_array_equal(out.diagnostics, expected)
         np.testing.assert_array_equal(state.controller, expected_state)
         assert state.held_steps == 0 and state.controller_gains is law.gains
@@ -118,7 +143,6 @@ def test_a_failsafe_override_keeps_the_mission_and_it_resumes_after(turn):
     underneath (B comes into force on time), and the first frame after the failsafe flies
     B: the mission is never discarded."""
     from autopilot.flight.step import fly_frame
-    from autopilot.flight.targets import TargetSchedule
     from autopilot.messages import AttitudeTarget
 
     a = AttitudeTarget(math.radians(4.0), 0.0, math.radians(20.0))

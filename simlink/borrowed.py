@@ -5,6 +5,14 @@ of it increments and decrements the owner's count with an atomic instruction; in
 controller step, the filter's frame and the plant's derivative these counts took more time
 than the arithmetic. :func:`borrowed` gives the same array without an owner, for the
 arrays a compiled call reads or writes many times and that outlive it.
+
+Both processes' frame steps keep their state in record arrays (one record per flight,
+one array to hand to compiled code); a record's array field is a nested array in compiled
+code, and ``borrowed`` gives it back as a plain C-ordered array of the same memory, so the
+kernels it is passed to see the one array type they were compiled for.
+
+With ``NUMBA_DISABLE_JIT=1`` (the kernels run as the Python they are written in, their
+readable reference) a borrowed view is the array itself.
 """
 
 from __future__ import annotations
@@ -26,6 +34,8 @@ def _borrow(typingctx, arr):  # type: ignore[no-untyped-def]  # numba's intrinsi
     """The compiled body of :func:`borrowed`: the array's struct with no owner."""
     if not isinstance(arr, types.Array):
         return None
+    # A record's nested array field is returned as a plain C-ordered array of its memory.
+    result = types.Array(arr.dtype, arr.ndim, "C") if isinstance(arr, types.NestedArray) else arr
 
     def codegen(context, builder, sig, args):  # type: ignore[no-untyped-def]
         src = context.make_array(sig.args[0])(context, builder, value=args[0])
@@ -39,30 +49,40 @@ def _borrow(typingctx, arr):  # type: ignore[no-untyped-def]  # numba's intrinsi
         dst.strides = src.strides
         return dst._getvalue()
 
-    return arr(arr), codegen
+    return result(arr), codegen
 
 
-@numba.njit(cache=True)
-def borrowed(a: ArrayT) -> ArrayT:
+def _identity(a: ArrayT) -> ArrayT:
+    """Without the JIT (``NUMBA_DISABLE_JIT=1``) a borrowed view is the array itself."""
+    return a
+
+
+def _borrowed(a: ArrayT) -> ArrayT:
     """A view of ``a`` that does not own it: it and its views cost no reference counting.
 
     It is valid only while ``a`` is alive, so the rule is strict: borrow only an argument
-    of the compiled function that borrows (its caller holds it for the whole call) or a
-    local array that the function uses again after its last use of the view (compiled
-    code frees a local after its last use, or when its name is rebound), and never
-    return a borrowed view or store it in anything that outlives the call.
-    ``tests/autopilot/control/test_borrowed.py`` and
+    of the compiled function that borrows (its caller holds it for the whole call), a
+    field of a record such an argument holds, or a local array that the function uses
+    again after its last use of the view (compiled code frees a local after its last use,
+    or when its name is rebound), and never return a borrowed view or store it in anything
+    that outlives the call. ``tests/autopilot/control/test_borrowed.py`` and
     ``tests/autopilot/estimation/test_ekf_borrowed.py`` check that the kernels which
     borrow return arrays that alias none of their inputs.
 
     Parameters
     ----------
     a : numpy.ndarray
-        Any array, held alive by the caller for as long as the view is used.
+        Any array (or a record's array field), held alive by the caller for as long as the
+        view is used.
 
     Returns
     -------
     numpy.ndarray
-        The same data, shape and strides, with no owner.
+        The same data, shape and strides, with no owner (a record field: as a plain
+        C-ordered array).
     """
     return _borrow(a)  # type: ignore[call-arg]  # numba supplies the typing context
+
+
+borrowed = _identity if numba.config.DISABLE_JIT else numba.njit(cache=True)(_borrowed)  # type: ignore[attr-defined]
+borrowed.__doc__ = _borrowed.__doc__
