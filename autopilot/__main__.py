@@ -80,9 +80,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         gcs_signing_key=gcs_key,
         plant_signing_key=plant_key,
         plant_bind=(args.host, args.plant_local_port),
-        frame_lane=not args.no_frame_lane,
     )
-    engaged = warm_up_kernels(law, initial_flight_state(config.estimator))
+    warm_up_kernels(law, initial_flight_state(config.estimator))
     if stop.requested():
         print(f"f16-autopilot: {stop.name} before the flight started", file=sys.stderr)
         return 0
@@ -98,8 +97,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
     except OSError as exc:
         print(f"f16-autopilot: {_bind_error(args, exc)}", file=sys.stderr)
         return 2
-    if fc.lane is not None and engaged is not None:
-        fc.lane.warm_up(engaged)
     host, port = fc.gcs.address
     print(f"F16-AUTOPILOT READY udp:{host}:{port}", flush=True)
     failure: LogWriteError | None = None
@@ -172,12 +169,6 @@ def build_parser() -> argparse.ArgumentParser:
         help="our UDP port on the plant link (0 = any free; the plant can be pinned to it)",
     )
     run.add_argument("--realtime", action="store_true", help="real time instead of lockstep")
-    run.add_argument(
-        "--no-frame-lane",
-        action="store_true",
-        help="fly every lockstep frame in Python (the compiled frame lane flies the steady "
-        "ones by default, to the same bytes)",
-    )
     run.add_argument(
         "--wait-arm",
         action="store_true",

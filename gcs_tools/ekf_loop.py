@@ -40,7 +40,7 @@ from autopilot.estimation import layout as el
 from autopilot.estimation.ekf import frame_kernel
 from autopilot.estimation.layout import FusionStatus
 from autopilot.estimation.types import EkfParams, EkfState
-from autopilot.flight.compiled_frame import controller_input
+from autopilot.flight.frame_step import controller_input
 from autopilot.flight.step import FlightLaw, FlightState
 from autopilot.flight.targets import TargetSchedule
 from autopilot.mavlink.codec.field_bounds import FIELD_BOUNDS, MAX_SAMPLE_AGE_US

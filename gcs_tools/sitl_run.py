@@ -195,8 +195,6 @@ def _autopilot_args(opt: SitlOptions, plant: Child, plan: _LinkPlan = _UNPLANNED
         args += ["--set", item]
     if opt.realtime:
         args.append("--realtime")
-    if not opt.frame_lane:
-        args.append("--no-frame-lane")
     if plan.gcs_key is None:
         args.append("--insecure")
     else:

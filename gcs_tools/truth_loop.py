@@ -31,10 +31,10 @@ import math
 import numba
 import numpy as np
 
+from autopilot.control import attitude_controller, baseline_backstepping
 from autopilot.control import layout as ct
 from autopilot.control.actuator_model import actuator_kernel
 from autopilot.estimation.truth import TruthFeedback
-from autopilot.flight.compiled_frame import controller_step
 from autopilot.flight.step import FlightLaw, FlightState
 from autopilot.flight.targets import TargetSchedule
 from simlink.borrowed import borrowed
@@ -86,6 +86,44 @@ _TRUTH0, _TRUTH1 = plant_out.OUT_ALPHA, plant_out.OUT_ALTITUDE + 1
 _SURF0, _SURF1 = sl.ELEVATOR, sl.RUDDER + 1
 _CMD0, _CMD1 = ct.OUT_CMD.start, ct.OUT_CMD.stop
 _VALID = ct.OUT_VALID.start
+
+
+@numba.njit(cache=True, error_model="numpy")
+def controller_step(
+    kind: int,
+    ctrl: np.ndarray,
+    inp: np.ndarray,
+    init: bool,
+    law: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float],
+) -> tuple[np.ndarray, np.ndarray]:
+    """The controller's (re-)engagement if ``init``, then its step (as ``frame_step.step_frame``).
+
+    Parameters
+    ----------
+    kind : int
+        0 for the TSMC, 1 for the baseline.
+    ctrl : numpy.ndarray
+        The controller's state before the step (ignored when ``init``).
+    inp : numpy.ndarray
+        (N_INPUT,) the step's input, record ``ControlInput``.
+    init : bool
+        True to (re-)engage from ``inp`` first, bumplessly.
+    law : tuple
+        (gains, onboard model, Morelli coefficients, actuator params, dt_s).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The new controller state and the (N_OUTPUT,) output.
+    """
+    gains, model, morelli, _, dt_s = law
+    if kind == 0:
+        if init:
+            ctrl = attitude_controller.initial_state_kernel(inp, gains, model, morelli)
+        return attitude_controller.tsmc_step_kernel(ctrl, inp, dt_s, gains, model, morelli)
+    if init:
+        ctrl = baseline_backstepping.initial_state_kernel(inp, gains, model, morelli)
+    return baseline_backstepping.baseline_step_kernel(ctrl, inp, dt_s, gains, model, morelli)
 
 
 def ineligibility(law: FlightLaw, state: FlightState, hooked: bool) -> str | None:

@@ -17,13 +17,16 @@ readable reference) a borrowed view is the array itself.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numba
 import numpy as np
 import numpy.typing as npt
 from numba.core import cgutils, types
 from numba.extending import intrinsic
 
-__all__ = ["borrowed"]
+__all__ = ["bind", "borrowed"]
 
 #: typed as the cores use it; compiled, it takes an array of any type and returns the same type
 ArrayT = npt.NDArray[np.float64]
@@ -86,3 +89,36 @@ def _borrowed(a: ArrayT) -> ArrayT:
 
 borrowed = _identity if numba.config.DISABLE_JIT else numba.njit(cache=True)(_borrowed)  # type: ignore[attr-defined]
 borrowed.__doc__ = _borrowed.__doc__
+
+
+def bind(kernel: Any, *args: Any) -> Callable[..., Any]:
+    """A compiled kernel's entry for the types of ``args``, called without type dispatch.
+
+    numba's dispatcher works out the type of every argument at every call; for record
+    arrays that costs microseconds each (a frame step's records took longer to dispatch
+    than to fly). A process that calls a kernel every frame with records of the same types
+    binds it once: this compiles (or loads) the kernel for ``args`` and returns the entry
+    point of that one specialisation. Call it only with arguments of exactly those types
+    (the same dtypes, dimensions, layouts and read-only flags). Without the JIT
+    (``NUMBA_DISABLE_JIT=1``) it is the Python function.
+
+    Parameters
+    ----------
+    kernel : numba dispatcher
+        An ``@numba.njit`` function.
+    *args : object
+        Arguments of the types it will be called with (it is called with them once).
+
+    Returns
+    -------
+    callable
+        The specialisation's entry point.
+    """
+    if numba.config.DISABLE_JIT:  # type: ignore[attr-defined]
+        return kernel  # type: ignore[no-any-return]
+    kernel(*args)
+    types = tuple(numba.typeof(a) for a in args)  # type: ignore[no-untyped-call]
+    for signature, result in kernel.overloads.items():
+        if tuple(signature) == types:
+            return result.entry_point  # type: ignore[no-any-return]
+    raise TypeError(f"{kernel.__name__} has no specialisation for {types}")

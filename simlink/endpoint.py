@@ -56,7 +56,7 @@ from typing import Any
 
 from simlink.flow import InboundLimits, PeerTable
 from simlink.hot_codec import HotCodec, hot_codec
-from simlink.signing import SignatureVerifier, advance_timestamp, enable_signing
+from simlink.signing import SignatureVerifier, advance_timestamp, enable_signing, sign_packed
 
 LOOPBACK = "127.0.0.1"
 _NOTICE_PERIOD_S = 1.0  #: at most one refusal notice per address per this, s
@@ -392,27 +392,29 @@ class MavlinkEndpoint:
         """The sequence number the next frame sent carries."""
         return int(self._tx.seq)
 
-    def send_packed(self, datagram: bytes, messages: int) -> None:
-        """Send frames packed elsewhere (a frame lane's) to the default targets.
+    def send_packed(self, frames: list[bytes]) -> list[bytes]:
+        """Send frames packed elsewhere (a compiled frame step's) as one datagram.
 
         Parameters
         ----------
-        datagram : bytes
-            ``messages`` unsigned MAVLink 2 frames back to back, the first numbered
-            :attr:`next_seq`, the next ones after it.
-        messages : int
-            How many; the sequence number advances by as many.
+        frames : list of bytes
+            MAVLink 2 frames numbered from :attr:`next_seq` on; on a signed link each
+            packed with the signed flag and without its signature, which is appended here
+            (the link's id, the next signing timestamp, the first 6 bytes of
+            SHA-256(key + frame), as pymavlink signs).
 
-        Raises
-        ------
-        RuntimeError
-            On a signed link (its frames are signed as they are packed).
+        Returns
+        -------
+        list of bytes
+            The frames as sent (signed), for logs.
         """
         if self.verifier is not None:
-            raise RuntimeError("send_packed: a signed link signs its frames as it packs them")
-        self._tx.seq = (self._tx.seq + messages) % 256
-        self._sendto(datagram, self._targets(None))
-        self.counters.sent += messages
+            advance_timestamp(self._tx, self._clock())
+            frames = [sign_packed(self._tx.signing, f) for f in frames]
+        self._tx.seq = (self._tx.seq + len(frames)) % 256
+        self._sendto(b"".join(frames), self._targets(None))
+        self.counters.sent += len(frames)
+        return frames
 
     def _targets(self, to: Address | None) -> list[Address]:
         if self._pin is not None:
@@ -520,10 +522,14 @@ class MavlinkEndpoint:
                 self.counters.wrong_address += 1
             elif self._rate_exhausted(address):
                 self.counters.rate_limited_datagrams += 1
-            elif not out and (taken := self._offer_lane(data, address, read_s)) is not None:
+            elif (
+                (data := self._verified(data, address))
+                and not out
+                and (taken := self._offer_lane(data, address, read_s)) is not None
+            ):
                 self.counters.messages += taken
                 self._peers.heard(address, self._monotonic())
-            else:
+            elif data:
                 out.extend((msg, address, read_s) for msg in self._parse(data, address))
             if clock() >= deadline:
                 break
@@ -533,8 +539,9 @@ class MavlinkEndpoint:
 
     def _offer_lane(self, data: bytes, address: Address, read_s: float) -> int | None:
         """The lane's count of messages taken from ``data``; None if it left it (or none)."""
-        # (_read has dropped the datagrams of any other address once paired)
-        if self.lane is None or self.verifier is not None or self._paired is None:
+        # (_read has dropped the datagrams of any other address once paired, and a signed
+        # link's unverified frames)
+        if self.lane is None or self._paired is None:
             return None
         return self.lane(data, address, read_s)
 
@@ -552,14 +559,17 @@ class MavlinkEndpoint:
         entry = None if self._pin is not None else self._peers.get(address)
         return entry is not None and entry.bucket.available(self._monotonic()) < 1.0
 
+    def _verified(self, data: bytes, address: Address) -> bytes:
+        """A signed link's frames of ``data`` that pass its verifier (all of it unsigned)."""
+        if self.verifier is None:
+            return data
+        before = self._unsigned_refusals()
+        data = self.verifier.filter_datagram(data)
+        if self._unsigned_refusals() > before:
+            self._tell_refused(address)
+        return data
+
     def _parse(self, data: bytes, address: Address) -> list[Any]:
-        if self.verifier is not None:
-            before = self._unsigned_refusals()
-            data = self.verifier.filter_datagram(data)
-            if self._unsigned_refusals() > before:
-                self._tell_refused(address)
-            if not data:
-                return []
         # The frame messages, when the whole datagram is well-formed frames of them; anything
         # else (every refusal included) goes to pymavlink's parser.
         parsed = None if self._hot is None else self._hot.parse_datagram(data, self._rx)

@@ -54,10 +54,11 @@ _SIGNED = np.array([0, 0, 0, 1, 0, 1, 0, 1, 0, 1], dtype=np.int64)
 HEADER_LEN = 10  #: MAVLink 2 header bytes (magic .. 3-byte message id)
 CRC_LEN = 2
 MAGIC_V2 = 0xFD
-#: frame records of :func:`scan_datagram`: start, message id, payload length, seq,
-#: system id, component id
-F_START, F_ID, F_LEN, F_SEQ, F_SYS, F_COMP = range(6)
-N_F = 6
+SIGNATURE_LEN = 13  #: a signed frame's link id, timestamp and signature bytes
+#: frame records of :func:`scan_datagram`: start, table row, payload length, seq, system
+#: id, component id, end (after the checksum and any signature)
+F_START, F_ROW, F_LEN, F_SEQ, F_SYS, F_COMP, F_END = range(7)
+N_F = 7
 _EXACT_U64 = float(2**53)  #: integers a float64 holds exactly (below this)
 
 
@@ -172,20 +173,63 @@ def layouts(dialect: ModuleType, names: tuple[str, ...]) -> dict[str, MessageLay
     return {n: layout(classes[n]) for n in names}
 
 
-def id_table(items: list[MessageLayout]) -> np.ndarray:
-    """(n, 3) int64 message id, crc_extra and payload size, for :func:`scan_datagram`.
+#: values of a message a codec table holds at the most (arrays counted by element)
+MAX_VALUES = 48
+#: named fields of a message a codec table indexes at the most
+MAX_FIELDS = 16
+
+
+def codec_table(dialect: ModuleType, spec: tuple[tuple[str, tuple[str, ...]], ...]) -> np.recarray:
+    """The compiled codec's table of some messages: their ids, layouts and named fields.
+
+    Row ``r`` describes the ``r``-th message of ``spec``: ``ids[r]`` its message id,
+    ``crc_extra`` and payload size, ``slots[r, :n_values[r]]`` its :class:`MessageLayout`
+    slots, and ``field[r, k]`` the first slot of the ``k``-th field ``spec`` names for it
+    (the kernels read a message's values by these, never by a literal index).
 
     Parameters
     ----------
-    items : list of MessageLayout
-        The covered messages.
+    dialect : module
+        The generated pymavlink dialect the layouts come from.
+    spec : tuple
+        ``(message name, (field name, ...))`` per row.
 
     Returns
     -------
-    numpy.ndarray
-        One row per message.
+    numpy.recarray
+        (1,) record with fields ``ids`` (m, 3), ``slots`` (m, MAX_VALUES, 2),
+        ``n_values`` (m,) and ``field`` (m, MAX_FIELDS), all int64.
+
+    Raises
+    ------
+    KeyError
+        If the dialect lacks a message or a message lacks a field.
+    ValueError
+        If a message has more values or named fields than the table holds.
     """
-    return np.array([(m.msg_id, m.crc_extra, m.size) for m in items], dtype=np.int64).reshape(-1, 3)
+    lays = layouts(dialect, tuple(name for name, _ in spec))
+    m = len(spec)
+    dtype = np.dtype(
+        [
+            ("ids", np.int64, (m, 3)),
+            ("slots", np.int64, (m, MAX_VALUES, 2)),
+            ("n_values", np.int64, (m,)),
+            ("field", np.int64, (m, MAX_FIELDS)),
+        ]
+    )
+    table = np.zeros(1, dtype=dtype).view(np.recarray)
+    t = table[0]
+    for r, (name, fields) in enumerate(spec):
+        lay = lays[name]
+        if lay.n_values > MAX_VALUES or len(fields) > MAX_FIELDS:
+            raise ValueError(f"{name}: more values or named fields than a codec table holds")
+        t.ids[r] = (lay.msg_id, lay.crc_extra, lay.size)
+        t.slots[r, : lay.n_values] = lay.slots
+        t.n_values[r] = lay.n_values
+        t.field[r] = -1
+        t.field[r, : len(fields)] = lay.indices(fields)
+    table.flags.writeable = False
+    return table
 
 
 @numba.njit(cache=True)
@@ -225,7 +269,7 @@ def _read_uint(buf: np.ndarray, at: int, size: int) -> int:
 
 @numba.njit(cache=True)
 def unpack_payload(
-    buf: np.ndarray, start: int, length: int, slots: np.ndarray, out: np.ndarray
+    buf: np.ndarray, start: int, length: int, table: np.ndarray, row: int, out: np.ndarray
 ) -> bool:
     """The values of a payload of ``length`` bytes at ``buf[start]`` into ``out``.
 
@@ -237,21 +281,26 @@ def unpack_payload(
         Where the payload begins.
     length : int
         Its length as sent (bytes past it, cut by the sender, read as zero).
-    slots : numpy.ndarray
-        The message's ``MessageLayout.slots``.
+    table : numpy.ndarray
+        (1,) :func:`codec_table` record.
+    row : int
+        The message's row.
     out : numpy.ndarray
-        (n_values,) float64, written in wire order.
+        (>= n_values,) float64, written in wire order.
 
     Returns
     -------
     bool
-        False if a uint64 value is too large for a float64 to hold exactly (``out`` is
-        then incomplete).
+        False if a 64-bit integer is too large for a float64 to hold exactly (2**53 or
+        more): it is then the nearest float64 (``out`` is complete either way).
     """
+    t = table[0]
+    slots = t.slots[row]
     scratch = np.zeros(8, dtype=np.uint8)
     f32 = scratch[0:4].view(np.float32)
     f64 = scratch.view(np.float64)
-    for j in range(slots.shape[0]):
+    exact = True
+    for j in range(t.n_values[row]):
         at, kind = slots[j, 0], slots[j, 1]
         size = _SIZE[kind]
         for k in range(8):
@@ -260,15 +309,21 @@ def unpack_payload(
             out[j] = np.float64(f32[0])
         elif kind == T_F64:
             out[j] = f64[0]
+        elif kind == T_U64 or kind == T_I64:
+            # two 32-bit halves: a uint64 past 2**63 must not wrap to a negative int64
+            low, high = _read_uint(scratch, 0, 4), _read_uint(scratch, 4, 4)
+            if kind == T_I64 and high >= 1 << 31:
+                out[j] = float(high - (1 << 32)) * 4294967296.0 + float(low)
+            else:
+                out[j] = float(high) * 4294967296.0 + float(low)
+            exact = exact and abs(out[j]) < _EXACT_U64
         else:
             v = _read_uint(scratch, 0, size)
             if _SIGNED[kind] and v >= 1 << (8 * size - 1):
                 out[j] = float(v - (1 << (8 * size)))
-            elif kind == T_U64 and v >= 1 << 53:
-                return False
             else:
                 out[j] = float(v)
-    return True
+    return exact
 
 
 @numba.njit(cache=True)
@@ -300,19 +355,16 @@ def _write_value(dst: np.ndarray, at: int, kind: int, v: float, scratch: np.ndar
 
 
 @numba.njit(cache=True)
-def pack_message(  # noqa: PLR0913 - a frame's header fields, its layout and its values
+def pack_message(
     out: np.ndarray,
     pos: int,
     values: np.ndarray,
-    slots: np.ndarray,
-    size: int,
-    msg_id: int,
-    crc_extra: int,
+    table: np.ndarray,
+    row: int,
     seq: int,
-    system_id: int,
-    component_id: int,
+    sender: np.ndarray,
 ) -> int:
-    """Write the unsigned MAVLink 2 frame of ``values`` at ``out[pos]``.
+    """Write the MAVLink 2 frame of ``values`` at ``out[pos]``.
 
     Parameters
     ----------
@@ -322,53 +374,56 @@ def pack_message(  # noqa: PLR0913 - a frame's header fields, its layout and its
         Where the frame begins.
     values : numpy.ndarray
         The payload's values in wire order (float64).
-    slots : numpy.ndarray
-        The message's ``MessageLayout.slots``.
-    size : int
-        Its full payload length.
-    msg_id, crc_extra : int
-        Its id and checksum seed.
+    table : numpy.ndarray
+        (1,) :func:`codec_table` record.
+    row : int
+        The message's row.
     seq : int
         The frame's sequence number (the sender's ``mav.seq``).
-    system_id, component_id : int
-        The sender's identity.
+    sender : numpy.ndarray
+        (3,) int64: the sender's system id, component id, and the frame's incompatibility
+        flags (1: signed; the 13 signature bytes are the signer's to append).
 
     Returns
     -------
     int
-        The end of the frame: the bytes pymavlink's ``msg.pack(mav)`` gives (the
-        payload's trailing zeros cut, one byte kept); -1 if ``struct`` would refuse a
-        value or ``out`` is too short.
+        The end of the frame: the bytes pymavlink's ``msg.pack(mav)`` gives before a
+        signature (the payload's trailing zeros cut, one byte kept); -1 if ``struct``
+        would refuse a value or ``out`` is too short.
     """
+    t = table[0]
+    size = t.ids[row, 2]
     if pos + HEADER_LEN + size + CRC_LEN > out.shape[0]:
         return -1
+    slots = t.slots[row]
     scratch = np.zeros(8, dtype=np.uint8)
     body = pos + HEADER_LEN
-    for j in range(slots.shape[0]):
+    for j in range(t.n_values[row]):
         if not _write_value(out, body + slots[j, 0], slots[j, 1], values[j], scratch):
             return -1
     length = size
     while length > 1 and out[body + length - 1] == 0:
         length -= 1
+    msg_id = t.ids[row, 0]
     out[pos] = MAGIC_V2
     out[pos + 1] = length
-    out[pos + 2] = 0
+    out[pos + 2] = sender[2]
     out[pos + 3] = 0
     out[pos + 4] = seq & 0xFF
-    out[pos + 5] = system_id
-    out[pos + 6] = component_id
+    out[pos + 5] = sender[0]
+    out[pos + 6] = sender[1]
     out[pos + 7] = msg_id & 0xFF
     out[pos + 8] = (msg_id >> 8) & 0xFF
     out[pos + 9] = (msg_id >> 16) & 0xFF
     end = body + length
-    crc = crc_x25(out, pos + 1, end, crc_extra)
+    crc = crc_x25(out, pos + 1, end, t.ids[row, 1])
     out[end] = crc & 0xFF
     out[end + 1] = crc >> 8
-    return end + CRC_LEN
+    return int(end + CRC_LEN)
 
 
 @numba.njit(cache=True)
-def scan_datagram(data: np.ndarray, n: int, ids: np.ndarray, frames: np.ndarray) -> int:
+def scan_datagram(data: np.ndarray, n: int, table: np.ndarray, frames: np.ndarray) -> int:
     """The frames of a datagram, if it is nothing but clean frames of covered messages.
 
     Parameters
@@ -377,22 +432,24 @@ def scan_datagram(data: np.ndarray, n: int, ids: np.ndarray, frames: np.ndarray)
         The datagram's bytes (uint8).
     n : int
         Its length.
-    ids : numpy.ndarray
-        The covered messages (:func:`id_table`).
+    table : numpy.ndarray
+        (1,) :func:`codec_table` record of the covered messages.
     frames : numpy.ndarray
-        (m, N_F) int64, one row ``F_*`` per frame written.
+        (m, N_F) int64, one row ``F_*`` per frame written (``F_ROW``: its table row).
 
     Returns
     -------
     int
-        The number of frames; -1 unless the datagram is back-to-back well-formed unsigned
-        MAVLink 2 frames of covered messages, each with a good checksum and a payload no
-        longer than its message's, and no more of them than ``frames`` has rows.
+        The number of frames; -1 unless the datagram is back-to-back well-formed MAVLink 2
+        frames of covered messages, each with a good checksum and a payload no longer than
+        its message's, and no more of them than ``frames`` has rows. A signed frame's 13
+        signature bytes are skipped, not checked: the link's verifier checked them first.
     """
+    ids = table[0].ids
     count = 0
     i = 0
     while i < n:
-        if n - i < HEADER_LEN + CRC_LEN or data[i] != MAGIC_V2 or data[i + 2] != 0:
+        if n - i < HEADER_LEN + CRC_LEN or data[i] != MAGIC_V2 or data[i + 2] > 1:
             return -1
         length = int(data[i + 1])
         msg_id = int(data[i + 7]) | (int(data[i + 8]) << 8) | (int(data[i + 9]) << 16)
@@ -401,17 +458,19 @@ def scan_datagram(data: np.ndarray, n: int, ids: np.ndarray, frames: np.ndarray)
             if ids[r, 0] == msg_id:
                 row = r
         end = i + HEADER_LEN + length
-        if row < 0 or length > ids[row, 2] or end + CRC_LEN > n or count >= frames.shape[0]:
+        tail = CRC_LEN + (SIGNATURE_LEN if data[i + 2] == 1 else 0)
+        if row < 0 or length > ids[row, 2] or end + tail > n or count >= frames.shape[0]:
             return -1
         crc = int(data[end]) | (int(data[end + 1]) << 8)
         if crc != crc_x25(data, i + 1, end, ids[row, 1]):
             return -1
         frames[count, F_START] = i
-        frames[count, F_ID] = msg_id
+        frames[count, F_ROW] = row
         frames[count, F_LEN] = length
         frames[count, F_SEQ] = data[i + 4]
         frames[count, F_SYS] = data[i + 5]
         frames[count, F_COMP] = data[i + 6]
+        frames[count, F_END] = end + tail
         count += 1
-        i = end + CRC_LEN
+        i = end + tail
     return count if count > 0 else -1

@@ -43,6 +43,7 @@ import hmac
 import os
 import secrets
 import stat
+import struct
 from collections.abc import Callable
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -335,6 +336,28 @@ def frame_signature(key: bytes, signed_part: bytes) -> bytes:
         The first 6 bytes of ``sha256(key + signed_part)``.
     """
     return hashlib.sha256(key + signed_part).digest()[:_SIGNATURE_BYTES]
+
+
+def sign_packed(signing: Any, frame: bytes) -> bytes:
+    """A frame packed with the signed flag, its signature appended as pymavlink appends it.
+
+    Parameters
+    ----------
+    signing : pymavlink MAVLinkSigning
+        The transmit side's signing state (``mav.signing`` of :func:`enable_signing`): its
+        key, link id and next timestamp, which advances by one.
+    frame : bytes
+        One MAVLink 2 frame, header to checksum, its incompatibility flags 1 (the checksum
+        covers them).
+
+    Returns
+    -------
+    bytes
+        The frame, the link id, the 6-byte timestamp and the 6-byte signature.
+    """
+    signed_part = frame + struct.pack("<BQ", signing.link_id, signing.timestamp)[:7]
+    signing.timestamp += 1
+    return signed_part + frame_signature(signing.secret_key, signed_part)
 
 
 class SignatureVerifier:

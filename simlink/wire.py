@@ -13,6 +13,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+import numba
+
 WGS84_A_M = 6378137.0  #: WGS-84 semi-major axis, m
 WGS84_E2 = 6.69437999014e-3  #: WGS-84 first eccentricity squared
 STANDARD_GRAVITY_M_S2 = 9.80665  #: 1 g, m/s^2 (the "G" of the accelerations' mG)
@@ -38,8 +40,9 @@ class GeoOrigin:
             raise ValueError(f"origin longitude {self.lon_deg} deg must be in [-180, 180]")
 
 
+@numba.njit(cache=True)
 def earth_radii_m(lat_deg: float) -> tuple[float, float]:
-    """WGS-84 radii of curvature at a latitude.
+    """WGS-84 radii of curvature at a latitude (compiled: the frame steps call it too).
 
     Parameters
     ----------

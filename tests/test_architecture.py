@@ -117,9 +117,14 @@ SIMLINK_FILES = list(modules("simlink"))
 SIMLINK_THIRD_PARTY = {"numpy"}
 #: The simlink modules that compile: the MAVLink pack and parse of the frame's messages on
 #: byte arrays (both processes' frame steps speak MAVLink through it: headers, checksums,
-#: field layouts, no physics), and the borrowed views both frame steps read their records
-#: through (no arithmetic); numba and nothing else more.
-SIMLINK_COMPILED = {"frame_codec.py": {"numba"}, "borrowed.py": {"numba"}}
+#: field layouts, no physics), the borrowed views both frame steps read their records
+#: through (no arithmetic), and the wire conventions both frame steps compute with (the
+#: geodesy of positions on the wire); numba and nothing else more.
+SIMLINK_COMPILED = {
+    "frame_codec.py": {"numba"},
+    "borrowed.py": {"numba"},
+    "wire.py": {"numba"},
+}
 
 
 def test_simlink_exists_with_its_four_concerns():

@@ -521,8 +521,9 @@ def output_record(out: FloatArray) -> ControlOutput:
 
 
 #: The same records read in plain Python (no compilation, numpy views).
-input_view = input_record.py_func
-state_view = state_record.py_func
-gains_view = gains_record.py_func
-model_view = model_record.py_func
-output_view = output_record.py_func
+# (without the JIT, NUMBA_DISABLE_JIT=1, the records are plain functions already)
+input_view = getattr(input_record, "py_func", input_record)
+state_view = getattr(state_record, "py_func", state_record)
+gains_view = getattr(gains_record, "py_func", gains_record)
+model_view = getattr(model_record, "py_func", model_record)
+output_view = getattr(output_record, "py_func", output_record)

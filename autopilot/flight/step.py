@@ -31,7 +31,18 @@ from autopilot.estimation.initialisation import (
 from autopilot.estimation.packing import pack_frame
 from autopilot.flight import frame_step as fs
 from autopilot.flight.targets import TargetSchedule
-from autopilot.messages import AttitudeTarget, SensorFrame, StateEstimate, SurfaceCommand
+from autopilot.messages import (
+    AttitudeTarget,
+    BaroSample,
+    GpsSample,
+    ImuSample,
+    MagSample,
+    PitotSample,
+    SensorFrame,
+    StateEstimate,
+    SurfaceCommand,
+    VaneSample,
+)
 
 FloatArray = layout.FloatArray
 CONTROLLERS = ("tsmc", "baseline")
@@ -370,8 +381,16 @@ def estimate_vector(estimate: StateEstimate) -> FloatArray:
     )
 
 
-def _given(f: np.record, estimate: StateEstimate | None) -> None:
-    """An estimate handed to the kernel whole (truth, the filter's start; None: waiting)."""
+def give_estimate(f: np.record, estimate: StateEstimate | None) -> None:
+    """Hand the kernel the frame's estimate whole (truth, the filter's start; None: waiting).
+
+    Parameters
+    ----------
+    f : numpy.record
+        The frame's ``frame_step.FRAME`` record, written.
+    estimate : StateEstimate or None
+        The estimate; None while the filter waits to start (unhealthy, NaN).
+    """
     f.estimate_given = True
     if estimate is None:  # the filter waits to start: unhealthy, NaN
         f.given, f.given_variance, f.given_healthy = math.nan, math.nan, False
@@ -379,6 +398,48 @@ def _given(f: np.record, estimate: StateEstimate | None) -> None:
     f.given = estimate_vector(estimate)
     f.given_variance = estimate.variance
     f.given_healthy = estimate.healthy
+
+
+def samples_of(frame: np.recarray) -> SensorFrame:
+    """The samples of a ``frame_step.FRAME`` record's measurement vector (for the start).
+
+    The inverse of ``estimation.packing.pack_frame``: the filter's start takes typed
+    samples (``autopilot.estimation.initialisation``).
+
+    Parameters
+    ----------
+    frame : numpy.recarray
+        (1,) the frame record.
+
+    Returns
+    -------
+    SensorFrame
+        Its samples, each stamped with the frame's time (the fix with its own).
+    """
+    f = frame[0]
+    t, z, present = int(f.time_us), f.meas, f.present
+    have = [bool(present[s]) for s in range(el.N_SOURCES)]
+    gps = None
+    if have[el.SRC_GPS]:
+        fix_us = t - round(float(z[el.MZ_GPS_AGE]) * 1e6)
+        gps = GpsSample(fix_us, z[el.MZ_GPS_P].copy(), z[el.MZ_GPS_V].copy())
+    return SensorFrame(
+        time_us=t,
+        imu=ImuSample(t, z[el.MZ_ACCEL].copy(), z[el.MZ_GYRO].copy()),
+        mag=MagSample(t, z[el.MZ_MAG].copy()) if have[el.SRC_MAG] else None,
+        baro=(
+            BaroSample(t, float(z[el.MZ_BARO_P]), float(z[el.MZ_BARO_T]))
+            if have[el.SRC_BARO]
+            else None
+        ),
+        pitot=PitotSample(t, float(z[el.MZ_PITOT])) if have[el.SRC_PITOT] else None,
+        vanes=(
+            VaneSample(t, float(z[el.MZ_VANES.start]), float(z[el.MZ_VANES.start + 1]))
+            if have[el.SRC_VANES]
+            else None
+        ),
+        gps=gps,
+    )
 
 
 def start_filter(
@@ -433,7 +494,7 @@ def _frame_record(
     if isinstance(law.estimator, truth.TruthFeedback):
         if not isinstance(frame, StateEstimate):
             raise TypeError("truth feedback flies StateEstimate frames")
-        _given(f[0], frame)
+        give_estimate(f[0], frame)
     elif not isinstance(frame, SensorFrame):
         raise TypeError("the EKF flies SensorFrame frames")
     elif frame.imu.time_us != frame.time_us:
@@ -442,7 +503,7 @@ def _frame_record(
         )
     elif not memory[0].initialised:
         pending, estimate = start_filter(memory, state.ekf_pending, frame, law.estimator)
-        _given(f[0], estimate)
+        give_estimate(f[0], estimate)
     else:
         f[0].meas, f[0].present = pack_frame(frame)
     return f, pending

@@ -1,17 +1,19 @@
 """The flight-computer process: plant link in, surfaces out, ground station on the side.
 
-Per sensor frame it reads as the flight code: ``codec.decode_*`` assembles the frame,
-:func:`autopilot.flight.step.fly_frame` estimates and controls, ``codec.encode_*`` sends
-the answer. The decisions are the pure functions of ``autopilot.flight`` (which frame to
-fly, :mod:`~autopilot.flight.lockstep`; the answer to a ground station,
+Every plant datagram goes, after the link's own checks (pinning, a signed link's
+signatures), to :meth:`FlightComputer._on_plant_datagram`, which reads as the flight code:
+:func:`autopilot.flight.link_frame.take_datagram` takes the frame's messages
+(``codec.frame_messages``: bounds, the frame assembled, which frame to fly), flies it
+(``frame_step.step_frame``: EKF, controller, onboard actuator model) and packs the answer
+and the step's onboard record, all in compiled code; this shell sends the answer and writes
+the logs. In lockstep, with the failsafes quiet, that is one call per frame; otherwise
+the frame is flown after the decisions only the shell can take (:meth:`_on_frame`: the
+frame's age on the wall clock, arming, the filter's start), by the same compiled step. A
+datagram the compiled path does not take whole (a foreign, malformed or mixed one) goes to
+the link's parser and each plant message to the same path one at a time. The decisions
+are the pure functions of ``autopilot.flight`` (the answer to a ground station,
 :mod:`~autopilot.flight.gcs_commands`; the failsafes, :mod:`~autopilot.flight.failsafe`),
-shared with log replay; this shell measures the link ages, sends what they return, and
-writes the logs.
-
-In lockstep a steady frame (armed, engaged, normal mode, nothing due from the ground
-station) is flown in the compiled frame lane instead (:mod:`autopilot.runtime.frame_lane`,
-before the parser sees the datagram): the same steps from the datagram's bytes to the
-answer's and the logs', after which this shell's state is what the path above leaves.
+shared with log replay.
 
 Lockstep: the plant is the clock; a frame whose ``time_usec`` was already answered is
 answered again from the cache, never stepped twice. A plant-link message with a field out
@@ -53,31 +55,23 @@ from typing import Any
 
 import numpy as np
 
+from autopilot.flight import link_frame
 from autopilot.flight.failsafe import (
     FailsafeState,
     FailsafeTimes,
     FlightMode,
     LinkTiming,
-    engagement_alpha,
-    failsafe_target,
     frame_arrived,
     update_failsafe,
     update_link_timing,
 )
-from autopilot.flight.gcs_commands import CommandedState, handle_gcs_request
+from autopilot.flight.gcs_commands import CommandedState
 from autopilot.flight.gcs_messages import GcsReply, ParamListRequest, Severity, StatusText
-from autopilot.flight.lockstep import FrameAction
+from autopilot.flight.onboard import Onboard
 from autopilot.flight.parameters import PARAMS
-from autopilot.flight.step import (
-    FlightLaw,
-    FlightOutput,
-    FlightState,
-    flight_step,
-    fly_frame,
-)
-from autopilot.flight.targets import TargetSchedule
+from autopilot.flight.step import FlightLaw, FlightOutput, FlightState, flight_step
 from autopilot.mavlink import codec
-from autopilot.mavlink.assembler import FrameAssembler
+from autopilot.mavlink.codec import frame_messages
 from autopilot.messages import (
     AttitudeTarget,
     BaroSample,
@@ -89,7 +83,6 @@ from autopilot.messages import (
     VaneSample,
 )
 from autopilot.runtime import gcs_protocol
-from autopilot.runtime.frame_lane import FrameLane
 from autopilot.runtime.gcs_flow import GcsLinkLimits, ParamListPacer
 from autopilot.runtime.tlog import TlogWriter
 from simlink.endpoint import LOOPBACK, MavlinkEndpoint, Peer
@@ -148,9 +141,6 @@ class LinkSettings:
     plant_signing_key: bytes | None = None  #: sign the plant link (None: unsigned)
     plant_bind: tuple[str, int] = (LOOPBACK, 0)  #: our side of the plant link
     gcs_limits: GcsLinkLimits = GcsLinkLimits()  #: flow control of the ground-station port
-    #: lockstep, unsigned plant link: fly steady frames in the compiled frame lane
-    #: (:mod:`autopilot.runtime.frame_lane`; the same bytes, logs and state as without)
-    frame_lane: bool = True
 
 
 @dataclass(slots=True)
@@ -182,9 +172,7 @@ class FlightComputer:
         settings: LinkSettings,
         surface_limits_rad: np.ndarray,
     ) -> None:
-        self.state, self.settings = initial, settings
-        #: what the ground station has set (arming, targets, gains)
-        self.commanded = CommandedState(not settings.wait_arm, TargetSchedule(), law)
+        self.settings = settings
         self.limits_rad = np.asarray(surface_limits_rad, dtype=float)
         dialect = codec.load_dialect()
         # The plant link is point to point: the plant we were pointed at, nobody else.
@@ -221,10 +209,18 @@ class FlightComputer:
         self.trim_alpha_rad: float | None = None  #: alpha at engagement (wings-level target)
         self.failsafe = FailsafeState()
         self.sim_time_us = 0  #: time of the newest frame seen
-        self.stepped_us: int | None = None  #: time of the newest frame flown
-        self.answer: Any = None  #: the HIL_ACTUATOR_CONTROLS sent for ``stepped_us``
-        self.last_out: FlightOutput | None = None  #: the step of ``stepped_us``
-        self.assembler = FrameAssembler(self.limits_rad)
+        # The flight's memory and the plant link's frames, in compiled code
+        # (autopilot.flight.onboard, autopilot.flight.link_frame).
+        self.onboard = Onboard(
+            law,
+            initial,
+            dialect,
+            self.limits_rad,
+            (settings.plant_system_id, settings.plant_component_id)
+            + (settings.system_id, settings.component_id),
+            armed=not settings.wait_arm,
+            signed=settings.plant_signing_key is not None,
+        )
         self.stats = _Stats()
         self.timing = LoopTiming(int(round(law.dt_s * 1e6)))
         self.last_frame_wall: float | None = None
@@ -244,62 +240,105 @@ class FlightComputer:
         self.recent_latency_us: deque[float] = deque(maxlen=LATENCY_WINDOW)
         self._next_timesync = 0.0
         self.plant_link_open = False  #: whether we have spoken to the plant (armed once)
-        #: the compiled lane of steady lockstep frames (None: every frame in Python)
-        self.lane: FrameLane | None = None
-        # (the compiled frame path is being rebuilt around frame_step.step_frame)
+        # Every datagram of the plant (after the link's own checks) comes here first.
+        self.plant.lane = self._on_plant_datagram
 
     # ------------------------------------------------------------------ plant link
+    @property
+    def commanded(self) -> CommandedState:
+        """What the ground station has set: arming, the targets, the flight law."""
+        return self.onboard.commanded
+
+    @property
+    def stepped_us(self) -> int | None:
+        """Time of the newest frame flown, us (None before any)."""
+        return self.onboard.stepped_us
+
+    @property
+    def last_out(self) -> FlightOutput | None:
+        """The step of :attr:`stepped_us` (None before any), for telemetry."""
+        return self.onboard.last_out
+
+    def _on_plant_datagram(self, data: bytes, address: Any, read_s: float) -> int | None:
+        """A plant datagram through the compiled frame path; None to leave it to the parser.
+
+        It takes the datagram whole when it is nothing but the plant's frame messages
+        (:meth:`Onboard.take`), and flies the completed frame in the same call when
+        nothing about it waits on a decision of ours (lockstep, armed, the sensor failsafe
+        quiet, the filter started); otherwise the frame is flown after those decisions
+        (:meth:`_on_frame`).
+        """
+        wall0 = time.perf_counter()
+        onboard = self.onboard
+        fly_now = (
+            not self.settings.realtime
+            and onboard.commanded.armed
+            and self.failsafe.sensor_mode == FlightMode.NORMAL
+            and onboard.started
+        )
+        code = onboard.take(data, self.failsafe.mode if fly_now else None, self.plant.next_seq)
+        if code == link_frame.DECLINED:
+            return None
+        self._on_taken(code, read_s, wall0)
+        records, count = onboard.received
+        if self.plant_log is not None:
+            self.plant_log.write_encoded(records, count)
+        return count
+
     def _on_plant(self, msg: Any, arrived_s: float | None = None) -> None:
+        """One message the link's parser took (a datagram the compiled path left)."""
         if msg.get_type() == "TIMESYNC":
             self._on_timesync(msg)
             return
-        if msg.get_type() != "HIL_SENSOR":
-            self.assembler.add(msg)
+        row = frame_messages.INBOUND_ROWS.get(msg.get_type())
+        if row is None:
+            return  # (the plant's HEARTBEAT, and anything else)
+        wall0 = time.perf_counter()
+        code = self.onboard.take(msg.get_msgbuf(), None, self.plant.next_seq)
+        if code == link_frame.DECLINED:
+            # a plant message this path cannot read (a MAVLink 1 frame, a time past
+            # 2**53 us): refused, counted under its message's name
+            self.onboard.refused[f"{frame_messages.TABLE_SPEC[row][0]}.frame"] += 1
             return
-        # Fields in bounds and a plausible time, or refused and counted (nothing changes).
-        action, frame = self.assembler.complete(msg, self.stepped_us)
-        if action == FrameAction.RESEND:
-            self.stats.repeats += 1
-            if self.answer is None and self.last_out is not None:  # the lane flew it
-                self.answer = codec.encode_surface_command(self.last_out.command, self.limits_rad)
-            self._send_plant(self.answer, int(msg.time_usec))
-        elif frame is not None:
-            self._on_sensor_frame(frame, arrived_s)
+        self._on_taken(code, time.monotonic() if arrived_s is None else arrived_s, wall0)
 
-    def _on_sensor_frame(self, frame: SensorFrame, arrived_s: float | None = None) -> None:
-        time_us = frame.time_us
+    def _on_taken(self, code: int, read_s: float, wall0: float) -> None:
+        """What a frame message taken by the compiled path leaves to do."""
+        if code == link_frame.FLOWN:
+            self._arrived(read_s, self.onboard.frame_us)
+            self._after_step(wall0)
+        elif code == frame_messages.FRAME:
+            self._on_frame(read_s, wall0)
+        elif code == frame_messages.RESEND:
+            self.stats.repeats += 1
+            self._send_plant(self.onboard.answer_again(self.plant.next_seq))
+
+    def _arrived(self, read_s: float, time_us: int) -> None:
+        """A frame of ``time_us`` has arrived (read at ``read_s``): the link's bookkeeping."""
         # Its arrival: when its datagram left the socket (before the checks, the parse and
         # the assembly), so that none of our own work counts as the link's lateness.
-        now = time.monotonic() if arrived_s is None else arrived_s
         if self.settings.realtime and self.last_frame_wall is not None:
             # Frames drive the loop; the plant ticks on absolute deadlines, so the
             # deviation of the arrival interval from the period is the loop's period error.
-            self.timing.record(abs((now - self.last_frame_wall) * 1e6 - self.timing.period_us))
-        self.last_frame_wall = now
+            self.timing.record(abs((read_s - self.last_frame_wall) * 1e6 - self.timing.period_us))
+        self.last_frame_wall = read_s
         self.sim_time_us = time_us
-        self._judge_frame(now, time_us)
+        self._judge_frame(read_s, time_us)
+
+    def _on_frame(self, read_s: float, wall0: float) -> None:
+        """A frame completed and not yet flown: the decisions it brings, then the step."""
+        self._arrived(read_s, self.onboard.frame_us)
         if not self.commanded.armed:
             return
-        wall0 = time.perf_counter()
-        override = failsafe_target(self.failsafe.mode, self.trim_alpha_rad)
-        self.state, schedule, out = fly_frame(
-            self.state,
-            self.commanded.schedule,
-            frame,
-            self.commanded.law,
-            (self.assembler.positions_rad, self.assembler.throttle_frac),
-            override,
-        )
-        self.commanded = dataclasses.replace(self.commanded, schedule=schedule)
-        self.trim_alpha_rad = engagement_alpha(
-            self.trim_alpha_rad, self.state.controller is not None, out.estimate.alpha_rad
-        )
-        reply = codec.encode_surface_command(out.command, self.limits_rad)
+        self.onboard.fly(self.failsafe.mode, self.plant.next_seq)
+        self._after_step(wall0)
+
+    def _after_step(self, wall0: float) -> None:
+        """A step was flown (its answer and record packed): send, record, log."""
         self.stats.record_step((time.perf_counter() - wall0) * 1e6)
-        self.answer, self.last_out, self.stepped_us = reply, out, time_us
-        self._send_plant(reply, time_us)
+        self._send_plant(self.onboard.answer)
         if self.flight_log is not None:
-            self.flight_log.write(time_us, gcs_protocol.flight_record(out, *self._status()))
+            self.flight_log.write_encoded(self.onboard.record, 3)
 
     def _judge_frame(self, now: float, time_us: int) -> None:
         """The failsafe decisions a new frame brings, before it is flown."""
@@ -352,10 +391,11 @@ class FlightComputer:
             return 0
         return self.sim_time_us + (1 if self.settings.realtime else 0)
 
-    def _send_plant(self, msg: Any, time_us: int) -> None:
-        frame = self.plant.send(msg)
+    def _send_plant(self, frame: bytes) -> None:
+        """Send an answer packed by the compiled path (signed here on a signed link), log it."""
+        sent = self.plant.send_packed([frame])
         if self.plant_log is not None:
-            self.plant_log.write(time_us, [frame])
+            self.plant_log.write(self.onboard.stepped_us or 0, sent)
 
     # ------------------------------------------------------------------ loop
     def _drain(self) -> None:
@@ -394,17 +434,16 @@ class FlightComputer:
             if self.param_lists.busy(sender):
                 self.param_lists.offer(sender, [])
                 return
-            self.commanded, replies = handle_gcs_request(
-                self.commanded, request, self.command_stamp_us, self.settings.envelope_rad
-            )
+            replies = self._handle(request)
             if self.param_lists.offer(sender, replies):
                 for to, reply in self.param_lists.due(time.monotonic()):
                     self.send_gcs(codec.encode_gcs_reply(reply), to)
             return
-        self.commanded, replies = handle_gcs_request(
-            self.commanded, request, self.command_stamp_us, self.settings.envelope_rad
-        )
-        self._reply(replies, sender)
+        self._reply(self._handle(request), sender)
+
+    def _handle(self, request: Any) -> list[GcsReply]:
+        """A ground-station request's replies (:meth:`Onboard.request`)."""
+        return self.onboard.request(request, self.command_stamp_us, self.settings.envelope_rad)
 
     def _reply(self, replies: list[GcsReply], to: tuple[str, int] | None = None) -> None:
         """Answers go to the ground station that asked (``to``); notices to every one."""
@@ -423,7 +462,7 @@ class FlightComputer:
 
     def _rejections(self) -> int:
         """Samples the estimator has rejected, all sources."""
-        return sum(self.state.estimator.rejections.as_tuple())
+        return sum(self.onboard.rejections.as_tuple())
 
     def _housekeeping(self) -> None:
         now = time.monotonic()
@@ -493,7 +532,7 @@ class FlightComputer:
                 sensors_fresh=self.failsafe.sensor_mode == FlightMode.NORMAL
                 and self.stepped_us is not None,
                 estimate_healthy=bool(est is not None and est.healthy),
-                controller_engaged=self.state.controller is not None,
+                controller_engaged=self.onboard.engaged,
                 rejections=self._rejections(),
                 malformed=self.plant.counters.malformed + self.gcs.counters.malformed,
                 load_frac=self.load_frac(),
@@ -568,9 +607,9 @@ class FlightComputer:
             "step_us": {"p50": step.quantile(0.5), "p99": step.quantile(0.99), "max": step.max_us},
             "plant_link": self.plant.report(),
             "gcs_link": {**self.gcs.report(), **self.param_lists.report()},
-            "estimator_rejections": dataclasses.asdict(self.state.estimator.rejections),
+            "estimator_rejections": dataclasses.asdict(self.onboard.rejections),
             # plant-link messages refused by the codec's bounds or as implausibly timed
-            "refused_fields": dict(sorted(self.assembler.refused.items())),
+            "refused_fields": dict(sorted(self.onboard.refused.items())),
         }
         if self.settings.realtime:
             out["loop_timing"] = self.timing.summary()
@@ -591,15 +630,12 @@ def _counters(c: Any) -> dict[str, int]:
     return {k: getattr(c, k) for k in c.__slots__}
 
 
-def warm_up_kernels(law: FlightLaw, initial: FlightState) -> FlightState | None:
-    """Load (after a fresh install: compile) every kernel before saying ready.
+def warm_up_kernels(law: FlightLaw, initial: FlightState) -> None:
+    """Load (after a fresh install: compile) the flight law's kernels before saying ready.
 
     The flight law runs on synthetic level-flight frames. Without this the first real
     frame would take seconds and the plant's lockstep watchdog would see a stall.
-    Returns the last engaged state it flew (None if the controller never engaged), for
-    :meth:`~autopilot.runtime.frame_lane.FrameLane.warm_up`.
     """
-    engaged = None
     g = 9.80665
     state = initial
     step_us = int(round(law.dt_s * 1e6))
@@ -629,6 +665,3 @@ def warm_up_kernels(law: FlightLaw, initial: FlightState) -> FlightState | None:
             gps,
         )
         state, _ = flight_step(state, frame, AttitudeTarget(0.046, 0.0, 0.0), law)
-        if state.controller is not None:
-            engaged = state
-    return engaged

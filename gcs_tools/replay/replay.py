@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import json
 import struct
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -35,12 +35,11 @@ import numpy as np
 
 from autopilot.config import flight_law, load_autopilot_config
 from autopilot.control import layout as ct
-from autopilot.flight.failsafe import FlightMode, engagement_alpha, failsafe_target
-from autopilot.flight.gcs_commands import CommandedState, handle_gcs_request
-from autopilot.flight.step import FlightLaw, fly_frame, initial_flight_state
-from autopilot.flight.targets import TargetSchedule
+from autopilot.flight.failsafe import FlightMode
+from autopilot.flight.onboard import Onboard
+from autopilot.flight.step import initial_flight_state
 from autopilot.mavlink import codec
-from autopilot.mavlink.assembler import FrameAssembler
+from autopilot.mavlink.codec.frame_messages import FRAME, INBOUND_ROWS, R_ANSWER
 from gcs_tools.replay.log_reader import ReadReport, read_tlog
 
 CHANNELS = ("elevator", "aileron", "rudder", "throttle")
@@ -75,10 +74,6 @@ class ReplayResult:
     def identical(self) -> bool:
         """True if every compared command matched to the last bit."""
         return self.divergence is None and self.compared > 0
-
-
-def _f32(value: float) -> float:
-    return struct.unpack("<f", struct.pack("<f", value))[0]
 
 
 class RunInfoError(ValueError):
@@ -132,32 +127,27 @@ def _run_config(run_dir: Path, overrides: dict[str, Any] | None) -> tuple[Any, s
 
 
 class _Vehicle:
-    """The flight computer's memory, as replay rebuilds it."""
+    """The flight computer's memory, as replay rebuilds it (:class:`Onboard`)."""
 
-    def __init__(
-        self,
-        law: FlightLaw,
-        limits: np.ndarray,
-        estimator_params: Any,
-        envelope_rad: tuple[float, float, float],
-    ) -> None:
+    def __init__(self, onboard: Onboard, envelope_rad: tuple[float, float, float]) -> None:
+        self.onboard = onboard
         self.envelope_rad = envelope_rad
-        self.state = initial_flight_state(estimator_params)
-        self.commanded = CommandedState(False, TargetSchedule(), law)
-        self.assembler = FrameAssembler(limits)
-        self.stepped_us: int | None = None
         #: the failsafe mode each frame was flown in, by frame time (the record)
         self.modes: dict[int, FlightMode] = {}
-        #: alpha at engagement, the wings-level target (the flight computer's rule)
-        self.trim_alpha_rad: float | None = None
+        self._sender_set = False
 
     def ground(self, stamp_us: int, msg: Any) -> None:
         """Apply one recorded ground-station message (the replies are not needed)."""
         request = codec.decode_gcs_request(msg, SYSTEM_ID)
         if request is not None:
-            self.commanded, _ = handle_gcs_request(
-                self.commanded, request, stamp_us, self.envelope_rad
-            )
+            self.onboard.request(request, stamp_us, self.envelope_rad)
+
+    def take(self, msg: Any) -> int:
+        """One recorded plant message through the flight computer's frame path."""
+        if not self._sender_set:  # the plant's identity, as the link paired with it
+            self.onboard.link[0].plant_sender = (msg.get_srcSystem(), msg.get_srcComponent())
+            self._sender_set = True
+        return self.onboard.take(msg.get_msgbuf(), None, 0)
 
 
 def _ground_messages(path: Path, report: ReadReport) -> list[tuple[int, Any]]:
@@ -204,9 +194,16 @@ def replay_run(run_dir: Path | str, overrides: dict[str, Any] | None = None) -> 
     run_dir = Path(run_dir)
     config, controller = _run_config(run_dir, overrides)
     limits = np.array(config.tsmc.packed[ct.GN_LIMIT])
-    vehicle = _Vehicle(
-        flight_law(config, controller), limits, config.estimator, config.envelope_rad
+    dialect = codec.load_dialect()
+    onboard = Onboard(
+        flight_law(config, controller),
+        initial_flight_state(config.estimator),
+        dialect,
+        limits,
+        (1, 51, SYSTEM_ID, 1),
+        armed=False,
     )
+    vehicle = _Vehicle(onboard, config.envelope_rad)
     plant_rep, gcs_rep = (
         ReadReport(run_dir / "plant_link.tlog"),
         ReadReport(run_dir / "gcs_link.tlog"),
@@ -221,23 +218,22 @@ def replay_run(run_dir: Path | str, overrides: dict[str, Any] | None = None) -> 
     recorded: dict[int, tuple[float, ...]] = {}
     pending: dict[int, tuple[float, ...]] = {}
     g = 0
-    for _, msg in read_tlog(plant_rep.path, codec.load_dialect(), plant_rep):
+    for _, msg in read_tlog(plant_rep.path, dialect, plant_rep):
         kind = msg.get_type()
         if kind == "HIL_ACTUATOR_CONTROLS":
             recorded.setdefault(int(msg.time_usec), tuple(msg.controls[:4]))
             continue
-        if kind != "HIL_SENSOR":
-            vehicle.assembler.add(msg)
+        if kind not in INBOUND_ROWS:
             continue
-        t = int(msg.time_usec)
-        while g < len(ground) and ground[g][0] <= t:
-            vehicle.ground(*ground[g])
-            g += 1
+        if kind == "HIL_SENSOR":
+            t = int(msg.time_usec)
+            while g < len(ground) and ground[g][0] <= t:
+                vehicle.ground(*ground[g])
+                g += 1
         # a resend (answered from the cache in flight), an old or a refused frame: not flown
-        _, frame = vehicle.assembler.complete(msg, vehicle.stepped_us)
-        if frame is None or not vehicle.commanded.armed:
+        if vehicle.take(msg) != FRAME or not onboard.commanded.armed:
             continue
-        pending[frame.time_us] = _fly(vehicle, frame, result, limits)
+        pending[onboard.frame_us] = _fly(vehicle, result)
     for t, controls in pending.items():
         if t in recorded:
             result.compared += 1
@@ -247,31 +243,18 @@ def replay_run(run_dir: Path | str, overrides: dict[str, Any] | None = None) -> 
     return result
 
 
-def _fly(
-    vehicle: _Vehicle, frame: Any, result: ReplayResult, limits: np.ndarray
-) -> tuple[float, ...]:
-    a, commanded = vehicle.assembler, vehicle.commanded
-    mode = vehicle.modes.get(frame.time_us, FlightMode.NORMAL)
-    override = failsafe_target(mode, vehicle.trim_alpha_rad)
-    vehicle.state, schedule, out = fly_frame(
-        vehicle.state,
-        commanded.schedule,
-        frame,
-        commanded.law,
-        (a.positions_rad, a.throttle_frac),
-        override,
-    )
-    vehicle.trim_alpha_rad = engagement_alpha(
-        vehicle.trim_alpha_rad, vehicle.state.controller is not None, out.estimate.alpha_rad
-    )
-    vehicle.commanded = replace(commanded, schedule=schedule)
-    vehicle.stepped_us = frame.time_us
-    msg = codec.encode_surface_command(out.command, limits)
-    controls = tuple(_f32(float(c)) for c in msg.controls[:4])
+def _fly(vehicle: _Vehicle, result: ReplayResult) -> tuple[float, ...]:
+    """Fly the frame taken last in the mode the record says; the controls of its answer."""
+    onboard = vehicle.onboard
+    time_us = onboard.frame_us
+    onboard.fly(vehicle.modes.get(time_us, FlightMode.NORMAL), 0)
+    values = onboard.link[0].values[R_ANSWER]
+    first = int(onboard.table[0].field[R_ANSWER, 2])  # controls[0]
+    controls = tuple(float(np.float32(v)) for v in values[first : first + 4])
     result.frames += 1
-    result.time_s.append(frame.time_us * 1e-6)
+    result.time_s.append(time_us * 1e-6)
     result.replayed.append(controls)
-    result.diagnostics.append(out.diagnostics)
+    result.diagnostics.append(np.array(onboard.flight.step[0].diagnostics))
     return controls
 
 

@@ -67,7 +67,6 @@ class PlantLane:
         self.server = server
         dialect = codec.DIALECT
         lays = fcodec.layouts(dialect, (*cf.INBOUND, *cf.OUTBOUND))
-        answer = lays[cf.INBOUND[0]]
         out = [lays[n] for n in cf.OUTBOUND]
 
         s = server.settings
@@ -100,16 +99,11 @@ class PlantLane:
         k[cf.K_ISA_TROP_PA], k[cf.K_ISA_TROP_K] = isa._ISA_TROPOPAUSE_PA, isa._ISA_TROPOPAUSE_K  # noqa: SLF001
         k[cf.K_ISA_TROP_M], k[cf.K_G] = isa._ISA_TROPOPAUSE_M, STANDARD_GRAVITY_M_S2  # noqa: SLF001
         s_c, s_p = sc.sensor_constants(server.sensor_params)
+        fields = (cf.AOA_FIELDS, cf.GPS_FIELDS, cf.TRUTH_FIELDS, cf.ACT_FIELDS, cf.SENSOR_FIELDS)
+        spec = (*zip(cf.OUTBOUND, fields, strict=True), (cf.INBOUND[0], cf.ANSWER_FIELDS))
         outbound = (
-            tuple(lay.slots for lay in out),
-            (
-                lays["AOA_SSA"].indices(cf.AOA_FIELDS),
-                lays["HIL_GPS"].indices(cf.GPS_FIELDS),
-                lays["HIL_STATE_QUATERNION"].indices(cf.TRUTH_FIELDS),
-                lays["ACTUATOR_OUTPUT_STATUS"].indices(cf.ACT_FIELDS),
-                lays["HIL_SENSOR"].indices(cf.SENSOR_FIELDS),
-            ),
-            fcodec.id_table(out),
+            fcodec.codec_table(dialect, spec),
+            np.array([s.system_id, s.component_id, 0], dtype=np.int64),
         )
         params, tables, engine = model.packed
         self.fixed = (
@@ -121,15 +115,12 @@ class PlantLane:
             k,
             s_c,
             s_p,
-            fcodec.id_table([answer]),
-            answer.slots,
-            lays[cf.INBOUND[0]].indices(cf.ANSWER_FIELDS),
             outbound,
         )
         frame_bytes = sum(m.size + fcodec.HEADER_LEN + fcodec.CRC_LEN for m in out)
         self.buffers = (
             np.zeros((_MAX_FRAMES, fcodec.N_F), dtype=np.int64),
-            np.zeros(answer.n_values),
+            np.zeros(fcodec.MAX_VALUES),
             tuple(np.zeros(m.n_values) for m in out),
             np.zeros(frame_bytes, dtype=np.uint8),
         )

@@ -40,6 +40,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from simlink.endpoint import LOOPBACK, MavlinkEndpoint, Peer
+from simlink.signing import frame_length
 from simlink.timing import DurationStats
 from sitl_plant.mavlink import codec
 from sitl_plant.messages import ActuatorCommand, InvalidCommandError, SensorFrame, SensorTruth
@@ -54,6 +55,17 @@ from sitl_plant.simulation.model import PlantModel
 PREPARE_S = 1e-3
 _PROBE_PERIOD_S = 0.5  #: lockstep: between two probes of a silent peer's port, s
 _PROBE_WAIT_S = 0.1  #: how long a probe waits for the port-unreachable answer, s
+
+
+def split_frames(datagram: bytes) -> list[bytes]:
+    """The frames of a datagram of back-to-back MAVLink frames."""
+    frames, i = [], 0
+    while i < len(datagram):
+        n = frame_length(datagram, i)
+        assert n is not None
+        frames.append(datagram[i : i + n])
+        i += n
+    return frames
 
 
 class StallError(RuntimeError):
@@ -212,7 +224,7 @@ class PlantServer:
     def _send_frame(self, resend: bool = False, group: list[Any] | None = None) -> None:
         lane = self.lane
         if lane is not None and lane.active and not resend:
-            self.link.send_packed(lane.datagram, lane.messages)  # packed as it flew
+            self.link.send_packed(split_frames(lane.datagram))  # packed as it flew
         else:
             if lane is not None:
                 lane.leave()  # a resend: the frame from the Python objects, as without

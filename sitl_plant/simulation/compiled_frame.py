@@ -38,6 +38,7 @@ ANSWER_FIELDS = ("time_usec", "controls")
 #: the frame's messages in the order sent, ``HIL_SENSOR`` last (rows of the outbound table)
 OUTBOUND = ("AOA_SSA", "HIL_GPS", "HIL_STATE_QUATERNION", "ACTUATOR_OUTPUT_STATUS", "HIL_SENSOR")
 O_AOA, O_GPS, O_TRUTH, O_ACT, O_SENSOR = range(5)
+R_ANSWER = 5  #: the answer's row of the codec table, after the frame's messages
 AOA_FIELDS = ("time_usec", "AOA", "SSA")
 GPS_FIELDS = (
     "time_usec",
@@ -177,8 +178,8 @@ def encode_frame(  # noqa: PLR0913, PLR0915 - one message's fields after another
     k : numpy.ndarray
         Constants ``K_*``.
     outbound : tuple
-        (slot tables of :data:`OUTBOUND`, their field index vectors, (5, 3) id, crc
-        extra and size).
+        (the codec table, rows :data:`OUTBOUND` then the answer; our (3,) identity: system,
+        component, incompatibility flags).
     values : tuple of numpy.ndarray
         Scratch value vectors, one per message.
     out : numpy.ndarray
@@ -191,12 +192,12 @@ def encode_frame(  # noqa: PLR0913, PLR0915 - one message's fields after another
     tuple of int
         (length, messages); length -1 where ``struct`` or ``round`` would raise.
     """
-    slots, ix, head = outbound[0], outbound[1], outbound[2]
+    table, sender = outbound[0], outbound[1]
     pos, count = 0, 0
     for m in range(5):
         v = values[m]
         v[:] = 0.0
-        j = ix[m]
+        j = table[0].field[m]
         ok = True
         if m == O_AOA:
             if not s[sc.S_HAS_VANES] > 0.0:  # (NaN: absent)
@@ -282,10 +283,7 @@ def encode_frame(  # noqa: PLR0913, PLR0915 - one message's fields after another
             v[j[H_BITS]] = float(bits)
         if not ok:
             return -1, count
-        pos = fc.pack_message(
-            out, pos, v, slots[m], head[m, 2], head[m, 0], head[m, 1], (seq + count) % 256,
-            int(k[K_OWN_SYS]), int(k[K_OWN_COMP]),
-        )  # fmt: skip
+        pos = fc.pack_message(out, pos, v, table, m, (seq + count) % 256, sender)
         if pos < 0:
             return -1, count
         count += 1
@@ -337,23 +335,17 @@ def answer_and_advance(  # noqa: PLR0913 - the answer's bytes, the plant's memor
         memory[10],
     )
     params, tables, engine, n_sub, step_us = fixed[0], fixed[1], fixed[2], fixed[3], fixed[4]
-    k, s_c, s_p, ids, a_slots, a_ix, outbound = (
-        fixed[5],
-        fixed[6],
-        fixed[7],
-        fixed[8],
-        fixed[9],
-        fixed[10],
-        fixed[11],
-    )
+    k, s_c, s_p, outbound = fixed[5], fixed[6], fixed[7], fixed[8]
+    table = outbound[0]
+    a_ix = table[0].field[R_ANSWER]
     frames, a_values, values, out = buffers[0], buffers[1], buffers[2], buffers[3]
-    count = fc.scan_datagram(data, n, ids, frames)
-    if count != 1:
+    count = fc.scan_datagram(data, n, table, frames)
+    if count != 1 or frames[0, fc.F_ROW] != R_ANSWER or data[2] != 0:
         return DECLINED, 0, 0, 0
     if frames[0, fc.F_SYS] != k[K_FC_SYS] or frames[0, fc.F_COMP] != k[K_FC_COMP]:
         return DECLINED, 0, 0, 0
     start = frames[0, fc.F_START] + fc.HEADER_LEN
-    if not fc.unpack_payload(data, start, frames[0, fc.F_LEN], a_slots, a_values):
+    if not fc.unpack_payload(data, start, frames[0, fc.F_LEN], table, R_ANSWER, a_values):
         return DECLINED, 0, 0, 0
     t = scalars[0]
     if a_values[a_ix[0]] != float(t):

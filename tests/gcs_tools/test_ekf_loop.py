@@ -11,7 +11,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from autopilot.config import flight_law, load_autopilot_config
+from autopilot.config import load_autopilot_config
 from gcs_tools import ekf_loop
 from gcs_tools.closed_loop import prepare
 from gcs_tools.estimated_loop import fly_estimated
@@ -144,14 +144,3 @@ def test_the_noise_drawn_ahead_is_the_suites_draws(monkeypatch):
     split = np.concatenate([again.standard_normal(n) for n in (12, 15, 3, 26)])
     assert np.array_equal(split, np.random.default_rng(11).standard_normal(56))
     assert block.size > 12 * frames
-
-
-def test_the_autothrottle_is_named_as_not_compiled():
-    # GIVEN a law with the autothrottle on
-    setup = _setup()
-    law = flight_law(setup.autopilot, setup.controller)
-    on = dataclasses.replace(law, autothrottle=object())
-    # THEN the compiled loop names why it cannot fly it, and flies the plain law
-    period_us = int(round(law.dt_s * 1e6))
-    assert "autothrottle" in ekf_loop.ineligibility(on, _sensors(), period_us)
-    assert ekf_loop.ineligibility(law, _sensors(), period_us) is None

@@ -35,6 +35,14 @@ def _values(cls: type, msg: Any) -> np.ndarray:
     return np.array(out)
 
 
+SENDER = np.array([1, 51, 0], dtype=np.int64)
+
+
+def _table(name: str) -> Any:
+    """A codec table of the one message ``name`` (no fields named)."""
+    return fc.codec_table(VEHICLE, ((name, ()),))
+
+
 def _exact(cls: type, msg: Any) -> bool:
     """Whether every value survives float64 (uint64/int64 beyond 2**53 do not)."""
     for name in cls.ordered_fieldnames:
@@ -48,7 +56,7 @@ def _exact(cls: type, msg: Any) -> bool:
 @pytest.mark.parametrize("name", COVERED)
 def test_pack_gives_pymavlink_bytes(name: str) -> None:
     cls = _class(VEHICLE, name)
-    lay = fc.layout(cls)
+    table = _table(name)
     rng = random.Random(7)
     mav = VEHICLE.MAVLink(None, srcSystem=1, srcComponent=51)
     out = np.zeros(512, dtype=np.uint8)
@@ -61,9 +69,7 @@ def test_pack_gives_pymavlink_bytes(name: str) -> None:
         except (struct.error, OverflowError):
             want = None
         values = _values(cls, msg)
-        end = fc.pack_message(
-            out, 3, values, lay.slots, lay.size, lay.msg_id, lay.crc_extra, k % 256, 1, 51
-        )
+        end = fc.pack_message(out, 3, values, table, 0, k % 256, SENDER)
         if want is None:
             assert end == -1, "struct refuses this message; the compiled pack must too"
             continue
@@ -87,15 +93,12 @@ def test_pack_gives_pymavlink_bytes(name: str) -> None:
 )
 def test_pack_refuses_what_struct_refuses(field: str, value: float) -> None:
     cls = _class(VEHICLE, "HIL_SENSOR")
-    lay = fc.layout(cls)
     msg = random_message(cls, random.Random(1))
     setattr(msg, field, value)
     with pytest.raises((struct.error, OverflowError)):
         msg.pack(VEHICLE.MAVLink(None, srcSystem=1, srcComponent=51))
     out = np.zeros(128, dtype=np.uint8)
-    end = fc.pack_message(
-        out, 0, _values(cls, msg), lay.slots, lay.size, lay.msg_id, lay.crc_extra, 0, 1, 51
-    )
+    end = fc.pack_message(out, 0, _values(cls, msg), _table("HIL_SENSOR"), 0, 0, SENDER)
     assert end == -1
 
 
@@ -103,7 +106,7 @@ def test_pack_refuses_what_struct_refuses(field: str, value: float) -> None:
 def test_parse_gives_the_values_pymavlink_reads(name: str) -> None:
     cls = _class(VEHICLE, name)
     lay = fc.layout(cls)
-    ids = fc.id_table([lay])
+    table = _table(name)
     rng = random.Random(11)
     mav = VEHICLE.MAVLink(None, srcSystem=7, srcComponent=9)
     parser = VEHICLE.MAVLink(None)
@@ -118,15 +121,11 @@ def test_parse_gives_the_values_pymavlink_reads(name: str) -> None:
             continue
         ref = parser.parse_char(data)
         buf = np.frombuffer(data, dtype=np.uint8)
-        assert fc.scan_datagram(buf, len(data), ids, frames) == 1
-        assert tuple(frames[0, [fc.F_ID, fc.F_SEQ, fc.F_SYS, fc.F_COMP]]) == (
-            lay.msg_id,
-            k % 256,
-            7,
-            9,
-        )
+        assert fc.scan_datagram(buf, len(data), table, frames) == 1
+        assert tuple(frames[0, [fc.F_ROW, fc.F_SEQ, fc.F_SYS, fc.F_COMP]]) == (0, k % 256, 7, 9)
         assert frames[0, fc.F_LEN] == len(data) - fc.HEADER_LEN - fc.CRC_LEN
-        ok = fc.unpack_payload(buf, fc.HEADER_LEN, int(frames[0, fc.F_LEN]), lay.slots, got)
+        assert frames[0, fc.F_END] == len(data)
+        ok = fc.unpack_payload(buf, fc.HEADER_LEN, int(frames[0, fc.F_LEN]), table, 0, got)
         want = _values(cls, ref)
         if not _exact(cls, ref):
             continue
@@ -138,8 +137,7 @@ def test_parse_gives_the_values_pymavlink_reads(name: str) -> None:
 
 
 def test_scan_refuses_what_is_not_clean_covered_frames() -> None:
-    lays = fc.layouts(VEHICLE, HOT_MESSAGES)
-    ids = fc.id_table(list(lays.values()))
+    table = fc.codec_table(VEHICLE, tuple((n, ()) for n in HOT_MESSAGES))
     mav = VEHICLE.MAVLink(None, srcSystem=1, srcComponent=51)
     rng = random.Random(3)
     group = b"".join(
@@ -149,7 +147,7 @@ def test_scan_refuses_what_is_not_clean_covered_frames() -> None:
     frames = np.zeros((8, fc.N_F), dtype=np.int64)
 
     def scan(data: bytes) -> int:
-        return int(fc.scan_datagram(np.frombuffer(data, np.uint8), len(data), ids, frames))
+        return int(fc.scan_datagram(np.frombuffer(data, np.uint8), len(data), table, frames))
 
     assert scan(group) == 3
     assert scan(group[:-1]) == -1  # a cut frame
@@ -157,14 +155,17 @@ def test_scan_refuses_what_is_not_clean_covered_frames() -> None:
     flipped[12] ^= 0x40  # a payload bit: the checksum fails
     assert scan(bytes(flipped)) == -1
     signed = bytearray(group)
-    signed[2] = 1  # the signed flag
-    assert scan(bytes(signed)) == -1
+    signed[2] = 1  # the signed flag: 13 signature bytes follow the first frame's checksum
+    assert scan(bytes(signed)) == -1  # (they are not there: the checksum was over flag 0)
+    flags = bytearray(group)
+    flags[2] = 2  # an incompatibility flag MAVLink 2 does not define
+    assert scan(bytes(flags)) == -1
     other = bytes(VEHICLE.MAVLink_heartbeat_message(1, 0, 0, 0, 0, 3).pack(mav))
     assert scan(group + other) == -1  # a message not covered
     assert scan(b"") == -1
     assert scan(b"\xfe" + group[1:]) == -1  # MAVLink 1 magic
     small = np.zeros((2, fc.N_F), dtype=np.int64)
-    assert fc.scan_datagram(np.frombuffer(group, np.uint8), len(group), ids, small) == -1
+    assert fc.scan_datagram(np.frombuffer(group, np.uint8), len(group), table, small) == -1
 
 
 def test_layout_is_the_class_struct() -> None:
@@ -177,3 +178,40 @@ def test_layout_is_the_class_struct() -> None:
     with pytest.raises(KeyError, match="NO_SUCH"):
         fc.layouts(VEHICLE, ("HIL_SENSOR", "NO_SUCH"))
     assert math.isfinite(float(fc.layout(_class(VEHICLE, "HIL_SENSOR")).size))
+
+
+def test_a_uint64_past_2_63_is_read_as_the_positive_value_it_is() -> None:
+    # GIVEN HIL_SENSOR frames whose uint64 time_usec is 2**64 - 1, 2**63 and 2**53 + 1
+    cls = _class(VEHICLE, "HIL_SENSOR")
+    table, lay = _table("HIL_SENSOR"), fc.layout(cls)
+    mav = VEHICLE.MAVLink(None, srcSystem=1, srcComponent=51)
+    frames = np.zeros((2, fc.N_F), dtype=np.int64)
+    got = np.zeros(lay.n_values)
+    for t, exact in ((2**64 - 1, False), (2**63, False), (2**53 + 1, False), (2**53 - 1, True)):
+        msg = random_message(cls, random.Random(5))
+        msg.time_usec = t
+        data = bytes(msg.pack(mav))
+        buf = np.frombuffer(data, dtype=np.uint8)
+        assert fc.scan_datagram(buf, len(data), table, frames) == 1
+        # WHEN it is read THEN the value is the nearest float64, never negative, and the
+        # read says whether it is exact
+        ok = fc.unpack_payload(buf, fc.HEADER_LEN, int(frames[0, fc.F_LEN]), table, 0, got)
+        assert ok == exact
+        assert got[lay.index["time_usec"]] == float(t)
+
+
+def test_a_signed_frame_is_scanned_to_the_end_of_its_signature() -> None:
+    # GIVEN a frame signed by pymavlink (its checksum covers the signed flag)
+    from simlink.signing import enable_signing
+
+    mav = VEHICLE.MAVLink(None, srcSystem=1, srcComponent=51)
+    enable_signing(mav, bytes(range(32)), 3, 1.8e9)
+    cls = _class(VEHICLE, "HIL_SENSOR")
+    data = bytes(random_message(cls, random.Random(2)).pack(mav)) * 2
+    frames = np.zeros((4, fc.N_F), dtype=np.int64)
+    # WHEN scanned THEN both frames are found, each ending after its 13 signature bytes
+    n = fc.scan_datagram(np.frombuffer(data, np.uint8), len(data), _table("HIL_SENSOR"), frames)
+    assert n == 2
+    assert frames[0, fc.F_END] == len(data) // 2 == frames[1, fc.F_START]
+    span = frames[1, fc.F_END] - frames[1, fc.F_START]
+    assert span - frames[1, fc.F_LEN] - fc.HEADER_LEN == fc.CRC_LEN + 13

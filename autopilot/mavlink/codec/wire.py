@@ -71,7 +71,7 @@ def lat_lon_to_ned_m(lat_deg: float, lon_deg: float, home: GeoOrigin) -> tuple[f
     )
 
 
-def as_vector(values: Sequence[float]) -> FloatArray:
+def as_vector(values: Sequence[float] | FloatArray) -> FloatArray:
     """A float64 array of wire values (float32 fields, integer lists).
 
     Parameters

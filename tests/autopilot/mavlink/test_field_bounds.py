@@ -1,5 +1,9 @@
 """Plant-link fields out of physical bounds are refused at the codec, named and counted.
 
+The frames go through the flight computer's own frame path (``autopilot.flight.onboard``,
+``codec.frame_messages``), one message at a time as the link's parser hands them over;
+:class:`FrameAssembler` below only gives it the assembler's words (``add``, ``complete``).
+
 Every message is packed with a valid checksum by the plant's own (stock) dialect and parsed
 by the vehicle's, as on the wire, so what is refused is a well-formed frame carrying an
 impossible number. The bounds asserted are the physical ones the table cites: 16 g,
@@ -14,9 +18,12 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as stock
 
+from autopilot.config import flight_law, load_autopilot_config
 from autopilot.flight.lockstep import FrameAction
+from autopilot.flight.onboard import Onboard
+from autopilot.flight.step import initial_flight_state, samples_of
 from autopilot.mavlink import codec
-from autopilot.mavlink.assembler import FRAME_TIME_FIELD, FrameAssembler
+from autopilot.mavlink.codec import frame_messages as fm
 from autopilot.mavlink.codec.field_bounds import FIELD_BOUNDS, FieldRefusedError
 from autopilot.mavlink.dialect import load_dialect
 from sitl_plant import messages as plant
@@ -52,6 +59,63 @@ HIL_SENSOR_FIELDS = (
     "diff_pressure",
     "temperature",
 )
+
+
+FRAME_TIME_FIELD = "HIL_SENSOR.time_usec"
+_ACTIONS = {
+    fm.FRAME: FrameAction.FLY,
+    fm.RESEND: FrameAction.RESEND,
+    fm.DROP: FrameAction.DROP,
+    fm.REFUSE: FrameAction.REFUSE,
+}
+
+
+class FrameAssembler:
+    """The flight computer's frame path, message by message, in the assembler's words."""
+
+    _config = load_autopilot_config()
+
+    def __init__(self, limits_rad):
+        self.onboard = Onboard(
+            flight_law(self._config),
+            initial_flight_state(self._config.estimator),
+            load_dialect(),
+            limits_rad,
+            (1, 51, 1, 1),
+        )
+        self.refused = self.onboard.refused
+
+    def add(self, msg):
+        """Take one message; the frame it completes (its samples), or None."""
+        return self.complete(msg, self.onboard.stepped_us)[1]
+
+    def complete(self, msg, answered_us):
+        """Take one message with ``answered_us`` the frame answered last: (action, frame)."""
+        k = self.onboard.link[0]
+        k.has_stepped = answered_us is not None
+        k.stepped_us = answered_us or 0
+        code = self.onboard.take(msg.get_msgbuf(), None, 0)
+        if code == fm.FRAME:
+            return FrameAction.FLY, samples_of(self.onboard.flight.frame)
+        return _ACTIONS.get(code), None
+
+    @property
+    def positions_rad(self):
+        return np.array(self.onboard.link[0].reported[:3])
+
+    @property
+    def throttle_frac(self):
+        return float(self.onboard.link[0].reported[3])
+
+    @property
+    def home(self):
+        k = self.onboard.link[0]
+        return (k.home[fm.H_LAT], k.home[fm.H_LON]) if k.home_set else None
+
+    @property
+    def accepted_us(self):
+        k = self.onboard.link[0]
+        return int(k.accepted_us) if k.has_accepted else None
 
 
 @pytest.fixture(scope="module")

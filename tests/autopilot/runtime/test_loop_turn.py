@@ -17,31 +17,11 @@ from pymavlink.dialects.v20 import ardupilotmega as stock
 from autopilot.config import flight_law, load_autopilot_config
 from autopilot.control import layout as ct
 from autopilot.flight.step import initial_flight_state
-from autopilot.messages import (
-    BaroSample,
-    ImuSample,
-    MagSample,
-    PitotSample,
-    SensorFrame,
-    VaneSample,
-)
 from autopilot.runtime import flight_computer as fcm
 from autopilot.runtime.flight_computer import FlightComputer, LinkSettings
 from simlink.endpoint import LOOPBACK, MavlinkEndpoint
 
 WAIT_S = 5.0  # an upper bound for a loopback datagram, never slept
-
-
-def _frame(t_us: int) -> SensorFrame:
-    return SensorFrame(
-        t_us,
-        ImuSample(t_us, np.array([0.0, 0.0, -9.8]), np.zeros(3)),
-        MagSample(t_us, np.array([0.2, 0.0, 0.4])),
-        BaroSample(t_us, 61595.0, 261.7),
-        PitotSample(t_us, 18000.0),
-        VaneSample(t_us, 0.05, 0.0),
-        None,
-    )
 
 
 @pytest.fixture
@@ -89,8 +69,8 @@ def test_the_endpoint_stamps_a_datagram_when_read_before_it_is_parsed():
 def test_arrival_intervals_are_the_socket_stamps_not_the_time_of_handling(computer):
     # GIVEN frames read at 10.0 s and 10.0045 s (a period of 4 ms, 500 us late)
     # WHEN they are handled (at whatever time)
-    computer._on_sensor_frame(_frame(0), arrived_s=10.0)
-    computer._on_sensor_frame(_frame(4000), arrived_s=10.0045)
+    computer._arrived(10.0, 0)
+    computer._arrived(10.0045, 4000)
     # THEN one interval is recorded, 4500 - 4000 = 500 us off the period
     t = computer.timing.summary()
     assert t["ticks"] == 1 and t["overruns"] == 0
