@@ -1,20 +1,23 @@
 """Speed of the in-process closed loop and of one controller step.
 
 Flies the 20-s paper scenario in process (plant 1 kHz, control 250 Hz, truth feedback) for
-both controllers through the compiled truth loop (:func:`gcs_tools.closed_loop.fly`),
-reporting simulated seconds per wall second (goal >= 300x real time, the truth loop's;
-``offline_speed.py`` measures it by CPU time beside the ``fly_frame`` loop), then times the
-controller step kernels alone, called from Python (median and p99 in microseconds; goal
-<= 20 us) on inputs recorded from that flight.
+both controllers, uncertainties off and on, through the compiled in-process loop
+(:func:`gcs_tools.closed_loop.fly`, the one path every frame flies), reporting simulated
+seconds per wall second (goal >= 300x real time, the truth loop's; ``offline_speed.py``
+measures it by CPU time too, beside the EKF loop), then times the controller step kernels
+alone, called from Python (median and p99 in microseconds; goal <= 20 us) on inputs
+recorded from that flight.
 
 Run from the repository root::
 
     python benchmarks/closed_loop_speed.py [--repeats 5] [--json PATH]
+    python benchmarks/closed_loop_speed.py --duration-s 0.2 --repeats 1 --samples 50  # smoke
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import statistics
@@ -34,8 +37,10 @@ GOAL_REALTIME = 300.0
 GOAL_STEP_US = 20.0
 
 
-def setups(uncertainty: bool):
+def setups(uncertainty: bool, duration_s: float | None = None):
     scenario = load_scenario("paper").with_uncertainty(uncertainty)
+    if duration_s is not None:
+        scenario = dataclasses.replace(scenario, duration_s=duration_s)
     autopilot = load_autopilot_config(
         overrides={"onboard_model.loading": scenario.autopilot_loading}
     )
@@ -90,14 +95,22 @@ def time_step(setup, log, samples: int = 5000) -> tuple[float, float]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=5, help="median of (5)")
+    parser.add_argument(
+        "--duration-s", type=float, help="simulated seconds per flight (the scenario's: 20)"
+    )
+    parser.add_argument(
+        "--samples", type=int, default=5000, help="controller steps timed per case (5000)"
+    )
     parser.add_argument("--json", help="write the figures here")
     args = parser.parse_args(argv)
+    if args.repeats < 1 or args.samples < 1:
+        parser.error("--repeats and --samples must be >= 1")
     figures: dict[str, dict] = {}
     for uncertainty in (False, True):
-        for controller, setup in setups(uncertainty).items():
+        for controller, setup in setups(uncertainty, args.duration_s).items():
             rate, log = time_scenario(setup, args.repeats)
-            median_us, p99_us = time_step(setup, log)
+            median_us, p99_us = time_step(setup, log, args.samples)
             key = f"{controller}, uncertainty {'on' if uncertainty else 'off'}"
             figures[key] = {
                 "x_real_time": rate,

@@ -1,34 +1,38 @@
 """Speed of ``f16-sitl offline``: the truth loop, the EKF loop on both links, and start-up.
 
 In one run, on the 20-s paper scenario (TSMC, uncertainties on; plant 1 kHz, control
-250 Hz):
+250 Hz), each flight through the one compiled in-process loop
+(:func:`gcs_tools.offline.loop.fly_span`, flown by :func:`gcs_tools.offline.run.fly_offline`):
 
-1. the truth-feedback loop (:func:`gcs_tools.closed_loop.fly`, the compiled loop of
-   :mod:`gcs_tools.truth_loop`), goal >= 300x real time, beside the same flight through
-   the flight computer's Python ``fly_frame`` (``reference=True``, the same numbers);
-2. the EKF loop (:func:`gcs_tools.estimated_loop.fly_estimated`) through the
-   wire-equivalent link (compiled whole after the filter's start, :mod:`gcs_tools.ekf_loop`),
-   goal >= 100x real time, beside the same loop through ``fly_frame`` in Python
-   (``reference=True``) and through real MAVLink bytes (``wire="bytes"``), which fly the
-   same numbers;
-3. a fresh process's start-up (a subprocess): imports, configs and trim (which loads the
+1. the truth-feedback loop (:func:`gcs_tools.closed_loop.fly`), goal >= 300x real time;
+2. the same truth flight entered from Python once per frame (``OfflineRun.fly(k, k + 1)``,
+   the same numbers): what the call from Python into the compiled loop costs a frame, the
+   best a loop through Python per frame could do;
+3. the EKF loop (:func:`gcs_tools.estimated_loop.fly_estimated`) on the values link
+   (``wire="equivalent"``: each message's values make the wire's round trip), goal >= 100x
+   real time, beside the same loop through real MAVLink bytes (``wire="bytes"``: packed
+   and parsed), which flies the same numbers;
+4. a fresh process's start-up (a subprocess): imports, configs and trim (which loads the
    plant's compiled kernels from the numba cache), loading the flight kernels, and the
    first frame flown.
 
-Beside it, the compiled calls one frame makes (plant advance and outputs, controller
-step, onboard actuator model) called one by one from Python for as many frames: the best a
-loop through Python per frame could do.
+There is no Python per-frame flight to compare with any more: every frame, offline and in
+the two processes, flies the one compiled path (the ``reference=True`` ``fly_frame`` loops
+are gone), so the ratios printed are between the compiled loop and its own entry per frame,
+and between the two links of the EKF loop.
 
 Each flight is timed by wall clock and by the process's CPU time (``time.process_time``,
 less sensitive to other work on a loaded machine); the best of the repeats is reported,
 and the ratios between the loops are taken within the run. Run from the repository root::
 
-    python benchmarks/offline_speed.py [--repeats 5] [--json PATH]
+    python benchmarks/offline_speed.py [--repeats 5] [--startup-rounds 3] [--json PATH]
+    python benchmarks/offline_speed.py --duration-s 0.2 --repeats 1 --startup-rounds 1  # smoke
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import subprocess
@@ -36,24 +40,26 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 from autopilot.config import load_autopilot_config
-from autopilot.control.actuator_model import actuator_kernel
-from autopilot.flight.step import controller_input
-from autopilot.messages import AttitudeTarget
-from gcs_tools.closed_loop import advance_observed, fly, prepare, truth_estimate, truth_law
+from gcs_tools.closed_loop import fly, frame_plan, prepare, truth_law
 from gcs_tools.estimated_loop import fly_estimated
+from gcs_tools.offline import loop
+from gcs_tools.offline.run import start_run
 from gcs_tools.scenario import load_scenario
 from sitl_plant.config import load_plant_config
 from sitl_plant.sensor_config import load_sensor_config
-from sitl_plant.simulation.model import compute_outputs
 
 GOAL_TRUTH_X = 300.0
 GOAL_EKF_X = 100.0
 
 _STARTUP = r"""
-import time
+import sys, time
 t0 = time.perf_counter()
 import dataclasses, json
+import numpy as np
+
 from autopilot.config import load_autopilot_config
 from gcs_tools.closed_loop import fly, prepare
 from gcs_tools.scenario import load_scenario
@@ -76,37 +82,33 @@ print(json.dumps({"import_s": t1 - t0, "trim_s": t2 - t1,
 """
 
 
-def best_of(repeats: int, flight) -> dict[str, float]:
-    """Best wall and CPU seconds of ``repeats`` flights (after one to load the kernels)."""
+def best_of(repeats: int, flight) -> tuple[dict[str, float], np.ndarray]:
+    """Best wall and CPU seconds of ``repeats`` flights (after one to load the kernels).
+
+    Also the true states the last one recorded (one row per frame).
+    """
     flight()
     wall, cpu = [], []
     for _ in range(repeats):
         w0, c0 = time.perf_counter(), time.process_time()
-        flight()
+        truth = flight()
         wall.append(time.perf_counter() - w0)
         cpu.append(time.process_time() - c0)
-    return {"wall_s": min(wall), "cpu_s": min(cpu)}
+    return {"wall_s": min(wall), "cpu_s": min(cpu)}, truth
 
 
-def kernels_alone(setup, frames: int):
-    """The truth loop's compiled calls, ``frames`` times back to back (its floor)."""
-    law = truth_law(setup)
-    step_kernel, init_kernel = law.kernels()
-    aircraft, command = setup.trim.state(), setup.trim.command
-    packed, cmd = setup.plant.packed, command.validated_array()
-    frame = truth_estimate(compute_outputs(aircraft, command, setup.plant))
-    surfaces = aircraft.surfaces_rad
-    inp = controller_input(
-        frame, AttitudeTarget(frame.alpha_rad, 0.0, 0.0), surfaces, command.throttle_frac
-    )
-    controller = init_kernel(inp, law.gains, law.model, law.morelli)
-    n_sub, dt = 4, law.dt_s
+def span_per_frame(setup, n: int):
+    """The truth flight of :func:`fly` (``n`` frames), entering the compiled loop per frame."""
+    _, schedule = frame_plan(setup, truth_law(setup))
 
-    def run() -> None:
-        for k in range(frames):
-            advance_observed(aircraft.x, cmd, k * dt, 1e-3, n_sub, (k + 1) * dt, *packed)
-            _, out = step_kernel(controller, inp, dt, law.gains, law.model, law.morelli)
-            actuator_kernel(surfaces, out[:3], dt, law.actuator)
+    def run() -> np.ndarray:
+        flight = start_run(setup, schedule, n, "truth")
+        k, code = 0, loop.DONE
+        while k < n:
+            k, code = flight.fly(k, k + 1)
+            if code == loop.DIVERGED:
+                break
+        return flight.log(k, code == loop.DIVERGED, 0.0).records.truth
 
     return run
 
@@ -127,55 +129,67 @@ def startup(rounds: int) -> dict[str, float]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--startup-rounds", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=5, help="best of (5)")
+    parser.add_argument("--startup-rounds", type=int, default=3, help="fresh processes (3)")
+    parser.add_argument(
+        "--duration-s", type=float, help="simulated seconds per flight (the scenario's: 20)"
+    )
     parser.add_argument("--json", help="write the figures here")
     args = parser.parse_args(argv)
+    if args.repeats < 1 or args.startup_rounds < 1:
+        parser.error("--repeats and --startup-rounds must be >= 1")
     scenario = load_scenario("paper").with_uncertainty(True)
+    if args.duration_s is not None:
+        scenario = dataclasses.replace(scenario, duration_s=args.duration_s)
     autopilot = load_autopilot_config(
         overrides={"onboard_model.loading": scenario.autopilot_loading}
     )
     setup = prepare(scenario, "tsmc", load_plant_config(), autopilot)
     sensors = load_sensor_config()
     flight_s = scenario.duration_s
+    frames, _ = frame_plan(setup, truth_law(setup))
     loops = {
-        "truth": lambda: fly(setup),
-        "truth, fly_frame loop": lambda: fly(setup, reference=True),
-        "truth, kernels alone": kernels_alone(setup, int(round(flight_s / 0.004))),
-        "ekf, wire-equivalent": lambda: fly_estimated(setup, sensors.params, sensors.seed),
-        "ekf, fly_frame loop": lambda: fly_estimated(
-            setup, sensors.params, sensors.seed, reference=True
-        ),
-        "ekf, MAVLink bytes": lambda: fly_estimated(
-            setup, sensors.params, sensors.seed, wire="bytes"
+        "truth": lambda: fly(setup).truth,
+        "truth, a span per frame": span_per_frame(setup, frames),
+        "ekf, values link": lambda: fly_estimated(setup, sensors.params, sensors.seed).loop.truth,
+        "ekf, MAVLink bytes": lambda: (
+            fly_estimated(setup, sensors.params, sensors.seed, wire="bytes").loop.truth
         ),
     }
     figures: dict[str, dict[str, float]] = {}
+    truths: dict[str, np.ndarray] = {}
     print(f"{flight_s:g} s of the paper scenario (tsmc, uncertainties on), best of {args.repeats}")
     for name, flight in loops.items():
-        f = best_of(args.repeats, flight)
+        f, truths[name] = best_of(args.repeats, flight)
         f["x_real_time_wall"] = flight_s / f["wall_s"]
         f["x_real_time_cpu"] = flight_s / f["cpu_s"]
         figures[name] = f
         print(
-            f"  {name:<22} {f['wall_s']:6.3f} s wall ({f['x_real_time_wall']:6.1f}x real time)"
+            f"  {name:<24} {f['wall_s']:6.3f} s wall ({f['x_real_time_wall']:6.1f}x real time)"
             f"   {f['cpu_s']:6.3f} s CPU ({f['x_real_time_cpu']:6.1f}x)",
             flush=True,
         )
-    floor, python = figures["truth, kernels alone"], figures["truth, fly_frame loop"]
+    truth, per_frame = figures["truth"], figures["truth, a span per frame"]
+    same = {
+        pair: np.array_equal(truths[pair[0]], truths[pair[1]], equal_nan=True)
+        for pair in (
+            ("truth", "truth, a span per frame"),
+            ("ekf, values link", "ekf, MAVLink bytes"),
+        )
+    }
+    figures["same_numbers"] = {" / ".join(pair): bool(v) for pair, v in same.items()}
     print(
-        f"  the compiled truth loop is {python['cpu_s'] / figures['truth']['cpu_s']:.1f}x "
-        f"faster than the fly_frame loop (CPU), and takes "
-        f"{figures['truth']['cpu_s'] / floor['cpu_s']:.0%} of the time of its kernels called "
-        "one by one from Python"
+        f"  the same truth flight entered from Python once a frame takes "
+        f"{per_frame['cpu_s'] / truth['cpu_s']:.2f}x the CPU of the loop compiled whole "
+        f"({1e6 * (per_frame['cpu_s'] - truth['cpu_s']) / frames:+.1f} us a frame for the "
+        f"call; the same numbers: {same['truth', 'truth, a span per frame']})"
     )
-    fast, slow = figures["ekf, wire-equivalent"], figures["ekf, MAVLink bytes"]
-    ekf_python = figures["ekf, fly_frame loop"]
+    fast, slow = figures["ekf, values link"], figures["ekf, MAVLink bytes"]
     print(
-        f"  the compiled EKF loop (gcs_tools/ekf_loop.py, the same numbers) is "
-        f"{ekf_python['cpu_s'] / fast['cpu_s']:.1f}x faster than its fly_frame loop and "
-        f"{slow['cpu_s'] / fast['cpu_s']:.1f}x faster than MAVLink bytes (CPU), "
-        f"{slow['wall_s'] / fast['wall_s']:.1f}x (wall)"
+        f"  the EKF loop on the values link (the same numbers: "
+        f"{same['ekf, values link', 'ekf, MAVLink bytes']}) is "
+        f"{slow['cpu_s'] / fast['cpu_s']:.2f}x faster than through MAVLink bytes (CPU), "
+        f"{slow['wall_s'] / fast['wall_s']:.2f}x (wall)"
     )
     s = startup(args.startup_rounds)
     figures["startup"] = s
@@ -188,10 +202,7 @@ def main(argv: list[str] | None = None) -> int:
         f"({s['process_s']:.2f} s for the whole process, interpreter included)"
     )
     print("load average {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
-    for goal, name, x in (
-        (GOAL_TRUTH_X, "truth", figures["truth"]),
-        (GOAL_EKF_X, "ekf, wire-equivalent", fast),
-    ):
+    for goal, name, x in ((GOAL_TRUTH_X, "truth", truth), (GOAL_EKF_X, "ekf, values link", fast)):
         best = max(x["x_real_time_wall"], x["x_real_time_cpu"])
         print(
             f"Goal {name} >= {goal:g}x real time: {x['x_real_time_wall']:.1f}x wall, "

@@ -19,6 +19,7 @@ Run from the repository root::
 
     python benchmarks/plant_speed.py                 # 5 rounds of 20 simulated s
     python benchmarks/plant_speed.py --seconds 5 --rounds 3 --json speed.json
+    python benchmarks/plant_speed.py --seconds 0.1 --rounds 1 --startup-runs 1  # smoke
 
 JSBSim comes with the ``bench`` extra: ``pip install '.[bench]'``.
 """
@@ -65,9 +66,11 @@ state = state_from_condition(FlightCondition(
     (0.0, 0.0, 0.0)))
 step(state, ActuatorCommand(0.0, 0.0, 0.0, 0.2), model, 1)
 t3 = time.perf_counter()
-hits = sum(advance_packed.stats.cache_hits.values())
+stats = getattr(advance_packed, "stats", None)  # (none under NUMBA_DISABLE_JIT=1)
+kind = "numba disabled" if stats is None else (
+    "numba cache load" if sum(stats.cache_hits.values()) else "numba compile")
 print(json.dumps({"import_s": t1 - t0, "load_s": t2 - t1, "first_step_s": t3 - t2,
-                  "first_step_kind": "numba cache load" if hits else "numba compile"}))
+                  "first_step_kind": kind}))
 """
 
 _JSBSIM_STARTUP = """

@@ -1,25 +1,32 @@
-"""Speed of the SITL pair in lockstep, beside a bare pymavlink lockstep round trip.
+"""Speed of the SITL pair in lockstep, unsigned and signed, beside a bare pymavlink round trip.
 
 1. The full pipeline: ``f16-plant run`` and ``f16-autopilot run`` as two processes over UDP
-   MAVLink 2 (sensors, EKF, TSMC at 250 Hz, logs) flying the 20-s paper scenario; the
-   plant's report gives the flight's simulated seconds per wall second. By default each
-   process flies its steady frames in its compiled frame lane.
-2. The same pipeline with ``--no-frame-lane``: every frame through both processes' Python
-   paths (the same bytes on the wire and in the logs), the peer the lanes are measured
-   against.
+   MAVLink 2 (sensors, EKF, TSMC at 250 Hz, logs) flying the 20-s paper scenario through
+   ``f16-sitl run``; the plant's report gives the flight's simulated seconds per wall
+   second. The plant link is unsigned (the ground-station link is signed, as by default).
+2. The same pipeline with ``--sign-plant-link``: every frame signed by its sender and
+   verified by its receiver, both ways (the same numbers otherwise).
 3. The ceiling, in the same run: a child process that answers every ``HIL_SENSOR`` with a
    ``HIL_ACTUATOR_CONTROLS`` and does nothing else, driven in lockstep from here with the
    same pymavlink packing and parsing, for the same number of frames.
 
+Both processes fly every frame through their one compiled frame path; the Python
+per-frame paths (``--no-frame-lane``) they were once compared with are gone, so the peer
+in the pipeline is now the signed link, and the floor the bare round trip. The rounds
+interleave the three so that a shared machine's noise falls on all; the ratios are taken
+between the medians of the same run.
+
 Goal: the pipeline at >= 20x real time. Run from the repository root::
 
     python benchmarks/sitl_lockstep.py [--rounds 3]
+    python benchmarks/sitl_lockstep.py --rounds 1 --duration-s 0.5   # smoke: a short flight
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 import select
 import socket
 import statistics
@@ -33,6 +40,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 
 GOAL_X = 20.0
 FRAME_S = 0.004
+REPO_ROOT = Path(__file__).resolve().parents[1]
+PAPER = REPO_ROOT / "configs" / "scenarios" / "paper.toml"
 
 _ECHO = r"""
 import socket, sys
@@ -77,13 +86,30 @@ def bare_round_trip(frames: int) -> float:
     return frames * FRAME_S / wall
 
 
-def pipeline(out: Path, lanes: bool = True) -> dict:
+def scenario_file(tmp: Path, duration_s: float | None) -> str:
+    """The paper scenario, or a copy of it cut to ``duration_s`` (the segments before it)."""
+    if duration_s is None:
+        return "paper"
+    head, *segments = PAPER.read_text().split("[[segment]]")
+    head, n = re.subn(r"^duration_s = .*$", f"duration_s = {duration_s!r}", head, flags=re.M)
+    if n != 1:
+        raise SystemExit(f"{PAPER}: no duration_s line to change")
+    starts = [float(re.search(r"^start_s = ([0-9.]+)", b, flags=re.M)[1]) for b in segments]
+    kept = [b for b, start in zip(segments, starts, strict=True) if start < duration_s]
+    path = tmp / "paper-short.toml"
+    path.write_text("[[segment]]".join([head, *kept]))
+    return str(path)
+
+
+def pipeline(out: Path, scenario: str, signed: bool = False) -> dict:
     """One lockstep paper run through f16-sitl; the plant's and autopilot's reports."""
     cmd = [
         sys.executable,
         "-m",
         "gcs_tools.sitl",
         "run",
+        "--scenario",
+        scenario,
         "--seed",
         "1",
         "--uncertainty",
@@ -91,7 +117,7 @@ def pipeline(out: Path, lanes: bool = True) -> dict:
         "--out",
         str(out),
         "--quiet",
-        *([] if lanes else ["--no-frame-lane"]),
+        *(["--sign-plant-link"] if signed else []),
     ]
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
     return {
@@ -101,37 +127,48 @@ def pipeline(out: Path, lanes: bool = True) -> dict:
 
 
 def main() -> None:
-    """Run both, interleaved, and print the ratio."""
+    """Run the three, interleaved, and print the ratios."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument(
+        "--duration-s", type=float, help="simulated seconds per flight (the scenario's: 20)"
+    )
     args = parser.parse_args()
-    full, python, bare, step_us = [], [], [], []
+    if args.rounds < 1:
+        parser.error("--rounds must be >= 1")
+    full, signed, bare, step_us, signed_step_us = [], [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
+        scenario = scenario_file(Path(tmp), args.duration_s)
         for r in range(args.rounds):
-            rep = pipeline(Path(tmp) / f"run{r}")
+            rep = pipeline(Path(tmp) / f"run{r}", scenario)
             full.append(rep["plant"]["x_real_time"])
             step_us.append(rep["autopilot"]["step_us"]["p50"])
-            python.append(pipeline(Path(tmp) / f"py{r}", lanes=False)["plant"]["x_real_time"])
+            sig = pipeline(Path(tmp) / f"signed{r}", scenario, signed=True)
+            signed.append(sig["plant"]["x_real_time"])
+            signed_step_us.append(sig["autopilot"]["step_us"]["p50"])
             bare.append(bare_round_trip(rep["plant"]["frames"]))
             print(
-                f"round {r + 1}: pipeline {full[-1]:.1f}x, Python paths {python[-1]:.1f}x, "
+                f"round {r + 1}: pipeline {full[-1]:.1f}x, signed plant link {signed[-1]:.1f}x, "
                 f"bare round trip {bare[-1]:.1f}x real time",
                 flush=True,
             )
     f, b = statistics.median(full), statistics.median(bare)
-    p = statistics.median(python)
+    s = statistics.median(signed)
     print(f"\nfull pipeline (2 processes, sensors, EKF, TSMC, logs): {f:6.1f}x real time")
-    print(f"the same, every frame in Python (--no-frame-lane):      {p:6.1f}x real time")
+    print(f"the same, plant link signed (--sign-plant-link):       {s:6.1f}x real time")
     print(f"bare pymavlink lockstep round trip (no work):          {b:6.1f}x real time")
-    print(f"frame lanes / Python paths: {f / p:.2f}x")
+    print(
+        f"unsigned / signed plant link: {f / s:.2f}x; signing costs "
+        f"{1e6 * FRAME_S * (1 / s - 1 / f):.0f} us of wall time a frame"
+    )
     print(
         f"pipeline / ceiling: {f / b:.2f}; flight-computer step (decode, EKF, TSMC, "
-        f"encode) p50 {statistics.median(step_us):.0f} us"
+        f"encode) p50 {statistics.median(step_us):.0f} us unsigned, "
+        f"{statistics.median(signed_step_us):.0f} us signed"
     )
     print(
         f"goal >= {GOAL_X:.0f}x: {'MET' if f >= GOAL_X else 'NOT MET'} "
-        f"(pipeline {f:.1f}x, bare round-trip floor {b:.1f}x, same run); per-frame "
-        f"breakdown: benchmarks/sitl_frame_profile.py"
+        f"(pipeline {f:.1f}x, signed {s:.1f}x, bare round-trip floor {b:.1f}x, same run)"
     )
 
 

@@ -1,14 +1,16 @@
 """Soak: memory and log growth of a long lockstep SITL run, per simulated minute.
 
     python benchmarks/soak.py [--minutes 60] [--out DIR]
+    python benchmarks/soak.py --minutes 0.1 --every-s 1   # smoke: a sample per simulated s
 
 Flies a long scenario (the paper's manoeuvre repeated every 20 s, uncertainties on) with
 ``f16-sitl run`` and, while it flies, samples the resident memory of the launcher, the
 plant and the flight computer (``/proc/PID/status`` VmRSS) and the size of the run folder's
-logs, at each simulated minute (read from the plant's log stamps). It prints one row per
-minute and, at the end, the growth per simulated minute of each process (least-squares
-slope after the first minute) beside the goal: flat memory (growth below 0.05 MB per
-simulated minute, i.e. under 3 MB over an hour) and the log rate.
+logs, at each simulated minute (read from the plant's log stamps; ``--every-s`` samples
+more often, for a short check). It prints one row per sample and, at the end, the growth
+per simulated minute of each process (least-squares slope after the first sample) beside
+the goal: flat memory (growth below 0.05 MB per simulated minute, i.e. under 3 MB over an
+hour) and the log rate.
 """
 
 from __future__ import annotations
@@ -114,7 +116,12 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--minutes", type=float, default=60.0, help="simulated minutes (60)")
     parser.add_argument("--out", help="run folder (default: a new temporary folder)")
+    parser.add_argument(
+        "--every-s", type=float, default=60.0, help="simulated seconds between samples (60)"
+    )
     args = parser.parse_args()
+    if args.every_s <= 0:
+        parser.error("--every-s must be > 0")
     work = Path(tempfile.mkdtemp(prefix="soak-"))
     scenario = work / "soak.toml"
     scenario.write_text(_scenario(args.minutes))
@@ -127,12 +134,12 @@ def main() -> int:
     header = ("sim_min", "wall_s", "launcher_MB", "plant_MB", "fc_MB", "logs_MB")
     print(" ".join(f"{h:>11}" for h in header))
     rows: list[tuple[float, float, float, float, float]] = []
-    wall0, next_min = time.monotonic(), 1
+    wall0, next_sample = time.monotonic(), 1
     clock = _LogClock(out / "plant_link.tlog")
     while launcher.poll() is None:
         select.select([], [], [], 0.5)
         sim_s = clock.advance()
-        if sim_s < 60.0 * next_min:
+        if sim_s < args.every_s * next_sample:
             continue
         kids = {
             ("plant" if "sitl_plant" in _cmdline(p) else "fc"): p for p in _children(launcher.pid)
@@ -144,16 +151,17 @@ def main() -> int:
             _rss_mb(kids.get("fc", -1)),
             logs,
         )
-        rows.append((float(next_min), *row))
-        cells = (next_min, time.monotonic() - wall0, *row)
-        print(" ".join(f"{c:11.1f}" for c in cells), flush=True)
-        next_min += 1
+        sim_min = args.every_s * next_sample / 60.0
+        rows.append((sim_min, *row))
+        cells = (sim_min, time.monotonic() - wall0, *row)
+        print(" ".join(f"{c:11.2f}" for c in cells), flush=True)
+        next_sample += 1
     if launcher.returncode != 0:
         print(f"soak: f16-sitl run exited {launcher.returncode}", file=sys.stderr)
     if len(rows) < 3:
-        print("soak: too few minutes to fit a slope")
+        print("soak: too few samples to fit a slope")
         return 1
-    data = np.array(rows)[1:]  # after the first minute (start-up, first compilation)
+    data = np.array(rows)[1:]  # after the first sample (start-up, first compilation)
     names = ("launcher", "plant", "flight computer", "logs")
     for i, name in enumerate(names, start=1):
         slope = float(np.polyfit(data[:, 0], data[:, i], 1)[0])

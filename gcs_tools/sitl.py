@@ -222,7 +222,6 @@ def _plan_one(
         insecure=getattr(args, "insecure", False),
         sign_plant_link=getattr(args, "sign_plant_link", False),
         rerun=getattr(args, "rerun", None),
-        frame_lane=not getattr(args, "no_frame_lane", False),
     )
     autopilot = load_autopilot_config(opt.autopilot_config, autopilot_overrides(opt))
     where = f"[envelope] of {opt.autopilot_config}" + (" with --set" if args.set else "")
@@ -615,12 +614,6 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--rerun", nargs="?", const=SPAWN, type=rerun_argument, metavar="ADDR", help=RERUN_HELP
-    )
-    run.add_argument(
-        "--no-frame-lane",
-        action="store_true",
-        help="fly every frame through both processes' Python paths (their compiled "
-        "lanes give the same bytes; for comparisons)",
     )
     run.add_argument("--quiet", action="store_true", help="no progress line")
     _from_campaign_arguments(run)

@@ -62,7 +62,6 @@ class SitlOptions:
     insecure: bool = False  #: leave the ground-station link unsigned
     sign_plant_link: bool = False  #: sign the plant link too
     rerun: str | None = None  #: live view: a Rerun viewer URL, "spawn", or None (none)
-    frame_lane: bool = True  #: both processes' compiled lanes for steady lockstep frames
 
 
 @dataclass(frozen=True, slots=True)
@@ -130,8 +129,6 @@ def _plant_args(opt: SitlOptions, plan: _LinkPlan = _UNPLANNED) -> list[str]:
         args += ["--seed", str(opt.seed)]
     if opt.realtime:
         args.append("--realtime")
-    if not opt.frame_lane:
-        args.append("--no-frame-lane")
     if plan.autopilot_plant_port is not None:
         args += ["--autopilot", f"127.0.0.1:{plan.autopilot_plant_port}"]
     if plan.plant_key is not None:

@@ -16,9 +16,11 @@ what both must do the same way lives here, and nothing else:
   verifying incoming datagrams before they are parsed).
 - :mod:`simlink.kernel_cache`: where both processes cache their compiled kernels, a folder
   named by a digest of the kernels' sources, so that no kernel ever runs a stale callee.
-- :mod:`simlink.hot_codec` and :mod:`simlink.frame_codec`: the lockstep frame's messages
-  packed and parsed faster than pymavlink, to its bytes, generated from the dialect's own
-  classes (from Python, and from compiled code for the processes' frame lanes).
+- :mod:`simlink.frame_codec`: the frame's messages packed, scanned and parsed in compiled
+  code, to pymavlink's bytes, their layouts generated from the dialect's own classes, and
+  the values' round trip the in-process loop carries them through.
+- :mod:`simlink.borrowed`: the frame steps' record fields as plain arrays in compiled code
+  (no reference counts), and compiled calls bound to their records' types.
 
 It imports none of ``autopilot``, ``sitl_plant`` and ``gcs_tools``, and holds no physics
 and no control law (each side keeps its own model, so that the two cross-check).

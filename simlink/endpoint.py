@@ -4,10 +4,8 @@ Transport only: it packs and parses frames and never looks inside a message (the
 does). A datagram that does not parse, a frame with a bad checksum and a frame from a
 system id it does not accept are dropped and counted, never raised.
 
-The messages of a lockstep frame are packed and parsed by :mod:`simlink.hot_codec`
-(generated from the dialect's classes; the same bytes and the same message objects as
-pymavlink), everything else by pymavlink; a datagram that is not entirely well-formed
-frames of those messages goes to pymavlink's parser, so every refusal is counted as before.
+Messages are packed and parsed by pymavlink. The frames of the plant link go around it:
+the process's frame path (below) takes them as bytes, in compiled code.
 
 Two optional protections, both below the parser:
 
@@ -36,11 +34,12 @@ heard evicted for a newcomer), and its messages past the bucket are dropped
 ``rate_limited_datagrams``). The kernel's own drops (receive buffer full) are read from
 ``/proc/net/udp`` into the report.
 
-A frame lane (:attr:`MavlinkEndpoint.lane`) may take whole datagrams of an unsigned pinned
-link's peer before the parser does: a process's compiled path for its lockstep frame
-(``autopilot/runtime/frame_lane.py``, ``sitl_plant/runtime/frame_lane.py``), which sends its
-answer with :meth:`MavlinkEndpoint.send_packed`. Every transport check above runs first,
-and a datagram the lane leaves goes to the parser as before.
+A frame path (:attr:`MavlinkEndpoint.lane`) may take whole datagrams of a pinned link's
+peer before the parser does: a process's compiled frame step
+(``autopilot/runtime/flight_computer.py``, ``sitl_plant/runtime/server.py``), which sends
+what it packs with :meth:`MavlinkEndpoint.send_packed` (signed here on a signed link).
+Every transport check above runs first (a signed link's signatures too), and a datagram
+the lane leaves goes to the parser as before.
 """
 
 from __future__ import annotations
@@ -55,14 +54,13 @@ from types import ModuleType
 from typing import Any
 
 from simlink.flow import InboundLimits, PeerTable
-from simlink.hot_codec import HotCodec, hot_codec
 from simlink.signing import SignatureVerifier, advance_timestamp, enable_signing, sign_packed
 
 LOOPBACK = "127.0.0.1"
 _NOTICE_PERIOD_S = 1.0  #: at most one refusal notice per address per this, s
 
 Address = tuple[str, int]
-#: a frame lane: (datagram, sender, read time s) -> messages it took, or None to leave it
+#: a frame path: (datagram, sender, read time s) -> messages it took, or None to leave it
 Lane = Callable[[bytes, Address, float], int | None]
 
 
@@ -241,24 +239,10 @@ class MavlinkEndpoint:
         )
         self.counters = LinkCounters()
         self._drops_at_close: int | None = None
-        self._hot: HotCodec | None = hot_codec(dialect)
         #: asked first with each datagram of the paired peer on an unsigned pinned link,
         #: while no parsed message of the same read waits to be handed back (the order of
         #: the peer's datagrams is kept); see the module docstring
         self.lane: Lane | None = None
-
-    def use_hot_codec(self, on: bool = True) -> None:
-        """Pack and parse the frame messages with :mod:`simlink.hot_codec` (the default).
-
-        The bytes sent and the messages received are the same either way; pymavlink packs
-        and parses everything the hot path does not cover.
-
-        Parameters
-        ----------
-        on : bool
-            True: the generated path for the messages it covers; False: pymavlink only.
-        """
-        self._hot = hot_codec(self._dialect) if on else None
 
     @property
     def address(self) -> Address:
@@ -376,12 +360,9 @@ class MavlinkEndpoint:
         if self.verifier is not None:
             advance_timestamp(self._tx, self._clock())
         frames = []
-        tx, hot = self._tx, self._hot
+        tx = self._tx
         for msg in msgs:
-            if hot is not None and type(msg) in hot.by_class:
-                frames.append(hot.pack(msg, tx))
-            else:
-                frames.append(bytes(msg.pack(tx)))
+            frames.append(bytes(msg.pack(tx)))
             tx.seq = (tx.seq + 1) % 256
         self._sendto(b"".join(frames), self._targets(to))
         self.counters.sent += len(frames)
@@ -392,28 +373,34 @@ class MavlinkEndpoint:
         """The sequence number the next frame sent carries."""
         return int(self._tx.seq)
 
-    def send_packed(self, frames: list[bytes]) -> list[bytes]:
+    def send_packed(self, frames: list[bytes], messages: int | None = None) -> list[bytes]:
         """Send frames packed elsewhere (a compiled frame step's) as one datagram.
 
         Parameters
         ----------
         frames : list of bytes
-            MAVLink 2 frames numbered from :attr:`next_seq` on; on a signed link each
-            packed with the signed flag and without its signature, which is appended here
-            (the link's id, the next signing timestamp, the first 6 bytes of
-            SHA-256(key + frame), as pymavlink signs).
+            MAVLink 2 frames numbered from :attr:`next_seq` on; on a signed link one frame
+            per item, each packed with the signed flag and without its signature, which is
+            appended here (the link's id, the next signing timestamp, the first 6 bytes of
+            SHA-256(key + frame), as pymavlink signs). Unsigned, an item may hold several.
+        messages : int, optional
+            How many frames they are (default: one per item); the sequence number and the
+            sent count advance by as many.
 
         Returns
         -------
         list of bytes
             The frames as sent (signed), for logs.
         """
+        count = len(frames) if messages is None else messages
         if self.verifier is not None:
+            if count != len(frames):
+                raise ValueError("send_packed: a signed link signs one frame per item")
             advance_timestamp(self._tx, self._clock())
             frames = [sign_packed(self._tx.signing, f) for f in frames]
-        self._tx.seq = (self._tx.seq + len(frames)) % 256
+        self._tx.seq = (self._tx.seq + count) % 256
         self._sendto(b"".join(frames), self._targets(None))
-        self.counters.sent += len(frames)
+        self.counters.sent += count
         return frames
 
     def _targets(self, to: Address | None) -> list[Address]:
@@ -570,11 +557,8 @@ class MavlinkEndpoint:
         return data
 
     def _parse(self, data: bytes, address: Address) -> list[Any]:
-        # The frame messages, when the whole datagram is well-formed frames of them; anything
-        # else (every refusal included) goes to pymavlink's parser.
-        parsed = None if self._hot is None else self._hot.parse_datagram(data, self._rx)
         try:
-            msgs = parsed if parsed is not None else self._rx.parse_buffer(data) or []
+            msgs = self._rx.parse_buffer(data) or []
         except Exception:  # noqa: BLE001 - any parser failure is a malformed datagram
             self.counters.malformed += 1
             self._rx = self._new_parser()

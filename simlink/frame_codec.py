@@ -1,9 +1,9 @@
 """Compiled MAVLink 2 pack and parse of the lockstep frame's messages, on byte arrays.
 
-:mod:`simlink.hot_codec` gives the same bytes and message objects as pymavlink from Python;
-this module gives the same bytes from numba kernels, with no message objects at all, for the
-two processes' compiled frame lanes (``sitl_plant/runtime/frame_lane.py``,
-``autopilot/runtime/frame_lane.py``). A message is a float64 vector of its payload's
+This module gives pymavlink's bytes from numba kernels, with no message objects at all, for
+the two processes' compiled frame paths (``sitl_plant/mavlink/codec/frame_messages.py``,
+``autopilot/mavlink/codec/frame_messages.py``) and the in-process loop's wire
+(:func:`round_trip`). A message is a float64 vector of its payload's
 values in wire order (arrays flattened); its :class:`MessageLayout` is generated from the
 dialect class's own definition: the payload ``struct`` format (``unpacker.format``, the
 MAVLink 2 size-sorted order and types), ``ordered_fieldnames`` and ``array_lengths`` for
@@ -420,6 +420,53 @@ def pack_message(
     out[end] = crc & 0xFF
     out[end + 1] = crc >> 8
     return int(end + CRC_LEN)
+
+
+@numba.njit(cache=True)
+def round_trip(values: np.ndarray, table: np.ndarray, row: int) -> bool:
+    """What :func:`pack_message` then :func:`unpack_payload` make of values, without bytes.
+
+    The values are rounded in place. A float32 field is rounded to float32 (its sign, NaN
+    and infinities kept); a float64 field and an integer field in its type's range are
+    unchanged. The in-process loops
+    carry the frame's values through this instead of packing and parsing them:
+    ``tests/simlink/test_frame_codec.py`` holds it to the pack and parse of random values.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        The message's values in wire order (float64), rounded in place.
+    table : numpy.ndarray
+        (1,) :func:`codec_table` record.
+    row : int
+        The message's row.
+
+    Returns
+    -------
+    bool
+        False where :func:`pack_message` would refuse a value (``values`` then partly
+        rounded): a finite float beyond float32's range, an integer field given a fraction,
+        a non-number or a value beyond its type, or an unsigned one of 2**53 or more.
+    """
+    t = table[0]
+    slots = t.slots[row]
+    for j in range(t.n_values[row]):
+        kind, v = slots[j, 1], values[j]
+        if kind == T_F32:
+            y = np.float32(v)
+            if np.isinf(y) and np.isfinite(v):
+                return False
+            values[j] = np.float64(y)
+        elif kind != T_F64:
+            if not np.isfinite(v) or v != np.floor(v):
+                return False
+            bits = 8 * _SIZE[kind]
+            if _SIGNED[kind]:
+                if not (-(2.0 ** (bits - 1)) <= v < 2.0 ** (bits - 1)):
+                    return False
+            elif not (0.0 <= v < 2.0**bits) or v >= _EXACT_U64:
+                return False
+    return True
 
 
 @numba.njit(cache=True)

@@ -156,7 +156,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
         connect_timeout_s=args.connect_timeout_s,
         autopilot_address=args.autopilot,
         signing_key=None if args.signing_key is None else read_key(args.signing_key),
-        frame_lane=not args.no_frame_lane,
     )
     try:
         server = build_server(
@@ -259,12 +258,6 @@ def build_parser() -> argparse.ArgumentParser:
         help="sign the plant link with this key file (the flight computer's --plant-signing-key)",
     )
     p_run.add_argument("--realtime", action="store_true", help="real time instead of lockstep")
-    p_run.add_argument(
-        "--no-frame-lane",
-        action="store_true",
-        help="fly every lockstep period in Python (the compiled frame lane flies them by "
-        "default, to the same datagrams)",
-    )
     p_run.add_argument(
         "--duration-s",
         type=float,

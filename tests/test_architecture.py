@@ -286,3 +286,82 @@ def test_the_import_graph_sees_relative_and_lazy_imports():
 def test_the_import_graph_of_the_four_packages_has_no_cycle():
     cycles = _cycles(_import_graph())
     assert not cycles, "import cycles: " + "; ".join(" <-> ".join(c) for c in cycles)
+
+
+# --- Compiled kernels take named records, not long positional lists --------------------
+MAX_KERNEL_PARAMETERS = 8  #: more than this and the kernel takes a record (or NamedTuple)
+MAX_RETURNED_TUPLE = 4  #: a bare tuple longer than this is a NamedTuple instead
+COMPILERS = {"njit", "jit", "vectorize", "guvectorize"}
+
+
+def _compiled(fn):
+    for d in fn.decorator_list:
+        target = d.func if isinstance(d, ast.Call) else d
+        name = target.attr if isinstance(target, ast.Attribute) else getattr(target, "id", "")
+        if name in COMPILERS:
+            return True
+    return False
+
+
+def _kernel_faults(source, name="<source>"):
+    """(where, what) of every compiled function breaking the two limits."""
+    faults = []
+    for fn in ast.walk(ast.parse(source)):
+        if not (isinstance(fn, ast.FunctionDef) and _compiled(fn)):
+            continue
+        where = f"{name}:{fn.lineno} {fn.name}"
+        n = len(fn.args.posonlyargs) + len(fn.args.args) + len(fn.args.kwonlyargs)
+        if n > MAX_KERNEL_PARAMETERS:
+            faults.append((where, f"{n} parameters"))
+        for r in ast.walk(fn):
+            if isinstance(r, ast.Return) and isinstance(r.value, ast.Tuple):
+                if len(r.value.elts) > MAX_RETURNED_TUPLE:
+                    faults.append((where, f"returns a {len(r.value.elts)}-tuple"))
+    return faults
+
+
+def test_the_kernel_rule_finds_planted_faults():
+    planted = (
+        "import numba\n"
+        "@numba.njit(cache=True)\n"
+        "def wide(a, b, c, d, e, f, g, h, i):\n    return a, b, c, d, e\n"
+        "@numba.njit\n"
+        "def fine(a, b):\n    return a, b\n"
+        "def python(a, b, c, d, e, f, g, h, i):\n    return a, b, c, d, e\n"
+    )
+    assert _kernel_faults(planted) == [
+        ("<source>:3 wide", "9 parameters"),
+        ("<source>:3 wide", "returns a 5-tuple"),
+    ]
+
+
+def test_no_compiled_function_takes_a_long_argument_list_or_returns_a_long_tuple():
+    faults = [
+        f"{where}: {what}"
+        for pkg in PACKAGES
+        for path in modules(pkg)
+        for where, what in _kernel_faults(path.read_text(), str(path.relative_to(ROOT)))
+    ]
+    assert not faults, "\n".join(faults)
+
+
+def test_there_are_compiled_functions_to_check():
+    n = sum(
+        1
+        for pkg in PACKAGES
+        for path in modules(pkg)
+        for fn in ast.walk(ast.parse(path.read_text()))
+        if isinstance(fn, ast.FunctionDef) and _compiled(fn)
+    )
+    assert n > 100
+
+
+def test_no_argument_count_or_complexity_check_is_suppressed():
+    suppressed = [
+        f"{path.relative_to(ROOT)}:{i}"
+        for pkg in PACKAGES
+        for path in modules(pkg)
+        for i, line in enumerate(path.read_text().splitlines(), 1)
+        if "noqa: PLR09" in line
+    ]
+    assert not suppressed, suppressed

@@ -50,6 +50,7 @@ from autopilot.control.linalg3 import invert3
 from autopilot.control.onboard_model import compute_model_terms
 from autopilot.control.outer_loop import initial_common_state, outer_loop_kernel
 from autopilot.control.reaching_law import (
+    Saturation,
     equivalent_control,
     integrate_with_anti_windup,
     rate_limit_command,
@@ -213,9 +214,8 @@ def tsmc_step_kernel(
     limits = g.limits
     w = reaching_integrand(e2_dot, s, a, rho1, rho2, g.k2, g.k3)
     command = rate_limit_command(saturate_command(u_unsat, limits), st.cmd_prev, g.cmd_rate, dt_s)
-    new.nu[:] = integrate_with_anti_windup(
-        st.nu, w, dt_s, g2, g2_inv, u_unsat, limits, u_act, g.rate_gap, command
-    )
+    sat = Saturation(u_unsat, limits, u_act, g.rate_gap)
+    new.nu[:] = integrate_with_anti_windup(st.nu, w, dt_s, g2, g2_inv, sat, command)
     new.z2[:] = z2_new
     new.cmd_prev[:] = command
     o.command[:] = command

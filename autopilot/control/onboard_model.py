@@ -29,6 +29,7 @@ M1 and absorbed by the outer observer.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -107,10 +108,19 @@ def _wind_angle_rates(i: ControlInput, acc_b: Vector) -> tuple[float, float]:
     return alpha_dot, beta_dot
 
 
+class ModelTerms(NamedTuple):
+    """The onboard model's terms of eq. (1) (:func:`compute_model_terms`)."""
+
+    f1: FloatArray  #: (3,) drift of x1 = [alpha, beta, phi], rad/s
+    g1: FloatArray  #: (3, 3) kinematic matrix of x2 into x1-dot
+    f2: FloatArray  #: (3,) drift of x2 = [p, q, r], rad/s^2
+    g2: FloatArray  #: (3, 3) control effectiveness on x2-dot, rad/s^2 per rad
+    f3: FloatArray  #: (2,) theta-dot and psi-dot of the kinematics, rad/s
+    h1u: FloatArray  #: (3,) h(x1) u, the surfaces' direct effect on x1-dot, rad/s
+
+
 @numba.njit(cache=True, inline="always")
-def compute_model_terms(
-    i: ControlInput, m: OnboardModel, coef: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+def compute_model_terms(i: ControlInput, m: OnboardModel, coef: FloatArray) -> ModelTerms:
     """Evaluate f1, g1, f2, g2, f3 and h(x1) u of eq. (1).
 
     Parameters
@@ -190,13 +200,11 @@ def compute_model_terms(
         f2[k] = (jinv[k, 0] * net[0] + jinv[k, 1] * net[1] + jinv[k, 2] * net[2]) - (
             g2[k, 0] * surf[0] + g2[k, 1] * surf[1] + g2[k, 2] * surf[2]
         )
-    return f1, g1, f2, g2, f3, h1u
+    return ModelTerms(f1, g1, f2, g2, f3, h1u)
 
 
 @numba.njit(cache=True)
-def model_terms_kernel(
-    inp: FloatArray, model: FloatArray, coef: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+def model_terms_kernel(inp: FloatArray, model: FloatArray, coef: FloatArray) -> ModelTerms:
     """:func:`compute_model_terms` on flat vectors, for callers outside the kernels.
 
     Parameters

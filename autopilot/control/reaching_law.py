@@ -26,6 +26,8 @@ Paper eq. (14), (23)-(24).
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba
 import numpy as np
 
@@ -132,6 +134,17 @@ def rate_limit_command(
     return out
 
 
+class Saturation(NamedTuple):
+    """What tells a saturated surface (:func:`integrate_with_anti_windup`), rad."""
+
+    u_unsat: FloatArray  #: (3,) unsaturated total command u1 + u2, rad
+    limits: FloatArray  #: (3,) surface position limits, rad
+    u_actual: FloatArray  #: (3,) modelled actual deflections, rad
+    #: (3,) command-to-deflection gap beyond which a surface counts as rate saturated, rad
+    #: (``inf`` turns the rate test off)
+    rate_gap: FloatArray
+
+
 @numba.njit(cache=True)
 def integrate_with_anti_windup(
     nu: FloatArray,
@@ -139,10 +152,7 @@ def integrate_with_anti_windup(
     dt_s: float,
     g2: FloatArray,
     g2_inv: FloatArray,
-    u_unsat: FloatArray,
-    limits: FloatArray,
-    u_actual: FloatArray,
-    rate_gap: FloatArray,
+    sat: Saturation,
     u_limited: FloatArray | None = None,
 ) -> FloatArray:
     """Advance ``nu`` by ``w dt`` unless that drives a saturated surface further out.
@@ -162,15 +172,8 @@ def integrate_with_anti_windup(
         Step, s.
     g2, g2_inv : numpy.ndarray
         (3, 3) control matrix (rad/s^2 per rad) and its inverse.
-    u_unsat : numpy.ndarray
-        (3,) unsaturated total command u1 + u2, rad.
-    limits : numpy.ndarray
-        (3,) surface limits, rad.
-    u_actual : numpy.ndarray
-        (3,) modelled actual deflections, rad.
-    rate_gap : numpy.ndarray
-        (3,) command-to-deflection gap beyond which a surface counts as rate saturated,
-        rad (``inf`` turns the rate test off).
+    sat : Saturation
+        The unsaturated command, the limits, the modelled deflections and the rate gap.
     u_limited : numpy.ndarray, optional
         (3,) the command after the software rate limiter, rad (None: no limiter).
 
@@ -179,6 +182,7 @@ def integrate_with_anti_windup(
     numpy.ndarray
         (3,) new integral state, rad/s^2.
     """
+    u_unsat, limits, u_actual, rate_gap = sat.u_unsat, sat.limits, sat.u_actual, sat.rate_gap
     du2 = np.empty(3)  # -g2^-1 (w dt), as -matvec3 sums it
     for j in range(3):
         du2[j] = -(

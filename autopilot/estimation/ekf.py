@@ -29,12 +29,12 @@ J. Sola, "Quaternion kinematics for the error-state Kalman filter", arXiv:1711.0
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
-from autopilot.estimation.fusion import fuse_frame
+from autopilot.estimation.fusion import FilterState, Fused, fuse_frame
 from autopilot.estimation.initialisation import (
     initial_state,
     merge_pending,
@@ -77,11 +77,14 @@ __all__ = [
     "EkfDiagnostics",
     "EkfParams",
     "EkfState",
+    "FilterState",
+    "FrameResult",
     "FusionStatus",
     "KnownState",
     "RejectionCounts",
     "Source",
     "estimate_of",
+    "filter_state",
     "frame_kernel",
     "initial_state",
     "pack_frame",
@@ -93,55 +96,36 @@ __all__ = [
 _REJECTED = (ST_REJECTED_GATE, ST_REJECTED_NONFINITE, ST_REJECTED_STALE)
 
 
+class FrameResult(NamedTuple):
+    """One frame of the filter: the frame fused and the estimate it gives."""
+
+    fused: Fused  #: the new filter state and each source's diagnostics
+    estimate: FloatArray  #: (N_EST,) the estimate (layout ``EST_*``)
+    variance: FloatArray  #: (N_EST,) its variances
+    rejected: bool  #: whether any source was rejected
+    healthy: bool  #: every value finite and every variance >= 0
+
+
 @numba.njit(cache=True)
 def frame_kernel(
-    x: FloatArray,
-    P: FloatArray,
-    last_imu: FloatArray,
-    history: FloatArray,
-    air: FloatArray,
-    aligned: bool,
+    state: FilterState,
     meas: FloatArray,
     present: FloatArray,
     time_us: float,
     dt_s: float,
     params: FloatArray,
     gyro_sample_var: float,
-) -> tuple[
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    bool,
-    FloatArray,
-    FloatArray,
-    IntArray,
-    FloatArray,
-    FloatArray,
-    bool,
-    bool,
-]:
+) -> FrameResult:
     """``fuse_frame`` then ``compute_estimate`` in one compiled call.
 
-    Also returns whether any source was rejected and whether the estimate is healthy
-    (every value finite, every variance >= 0). The compiled in-process EKF loop calls it
-    as :func:`step` does.
+    Also tells whether any source was rejected and whether the estimate is healthy
+    (every value finite, every variance >= 0). The flight computer's frame step
+    (:func:`autopilot.flight.frame_step.estimate_frame`) calls it as :func:`step` does.
 
     Parameters
     ----------
-    x : numpy.ndarray
-        (N_NOMINAL,) nominal state at the previous frame.
-    P : numpy.ndarray
-        (N_ERROR, N_ERROR) error covariance at the previous frame.
-    last_imu : numpy.ndarray
-        (6,) previous raw gyro (rad/s) and specific force (m/s^2); NaN: use this frame's.
-    history : numpy.ndarray
-        (n, N_HIST_COLS) GPS-delay history, newest first.
-    air : numpy.ndarray
-        (2,) last static pressure (Pa) and temperature (K), NaN before the first.
-    aligned : bool
-        True once the position has been set from a GPS fix.
+    state : FilterState
+        The filter at the previous frame.
     meas : numpy.ndarray
         (N_MEAS,) packed sensor frame (layout ``MZ_*``).
     present : numpy.ndarray
@@ -157,21 +141,21 @@ def frame_kernel(
 
     Returns
     -------
-    tuple
-        ``fuse_frame``'s nine values, then the estimate (N_EST,), its variances (N_EST,),
-        whether any source was rejected and whether the estimate is healthy.
+    FrameResult
+        The frame fused, the estimate and its variances, rejection and health.
     """
-    x, P, imu, history, air, aligned, innov, nis, status = fuse_frame(
-        x, P, last_imu, history, air, aligned, meas, present, time_us, dt_s, params
+    fused = fuse_frame(state, meas, present, time_us, dt_s, params)
+    after = fused.state
+    est, var = compute_estimate(
+        after.nominal, after.covariance, after.last_imu[0:3].copy(), after.air, gyro_sample_var
     )
-    est, var = compute_estimate(x, P, imu[0:3].copy(), air, gyro_sample_var)
     rejected = False
-    for code in status:
+    for code in fused.status:
         rejected = rejected or code in _REJECTED
     healthy = True
     for i in range(N_EST):
         healthy = healthy and np.isfinite(est[i]) and var[i] >= 0.0
-    return x, P, imu, history, air, aligned, innov, nis, status, est, var, rejected, healthy
+    return FrameResult(fused, est, var, rejected, healthy)
 
 
 def _to_estimate(time_us: int, est: FloatArray, var: FloatArray, healthy: bool) -> StateEstimate:
@@ -265,24 +249,32 @@ def step(
         state.rejections,
         time_us,
         frame_kernel(
-            state.nominal,
-            state.covariance,
-            state.last_imu,
-            state.history,
-            state.air,
-            state.gps_aligned,
-            meas,
-            present,
-            float(time_us),
-            dt_s,
-            params.packed,
-            gyro_var,
+            filter_state(state), meas, present, float(time_us), dt_s, params.packed, gyro_var
         ),
     )
 
 
+def filter_state(state: EkfState) -> FilterState:
+    """What the frame kernel carries of an (initialised) ``EkfState``.
+
+    Parameters
+    ----------
+    state : EkfState
+        The filter's state.
+
+    Returns
+    -------
+    FilterState
+        Its nominal state, covariance, last IMU sample, GPS history, air data and alignment.
+    """
+    return FilterState(
+        state.nominal, state.covariance, state.last_imu, state.history, state.air,
+        state.gps_aligned,
+    )  # fmt: skip
+
+
 def after_frame(
-    rejections: RejectionCounts, time_us: int, results: tuple[Any, ...]
+    rejections: RejectionCounts, time_us: int, result: FrameResult
 ) -> tuple[EkfState, StateEstimate, EkfDiagnostics]:
     """The state, estimate and diagnostics :func:`step` returns from ``frame_kernel``'s results.
 
@@ -292,27 +284,27 @@ def after_frame(
         The counts before the frame.
     time_us : int
         The frame's time, us.
-    results : tuple
-        ``frame_kernel``'s 13 results for the frame.
+    result : FrameResult
+        ``frame_kernel``'s result for the frame.
 
     Returns
     -------
     state, estimate, diagnostics : tuple
         As :func:`step`.
     """
-    x, P, imu, history, air, aligned, innov, nis, status, est, var, rejected, healthy = results
-    estimate = _to_estimate(time_us, est, var, healthy)
-    counts = _count_rejections(rejections, status) if rejected else rejections
+    fused, after = result.fused, result.fused.state
+    estimate = _to_estimate(time_us, result.estimate, result.variance, result.healthy)
+    counts = _count_rejections(rejections, fused.status) if result.rejected else rejections
     new_state = EkfState(
         time_us=time_us,
-        nominal=x,
-        covariance=P,
-        last_imu=imu,
+        nominal=after.nominal,
+        covariance=after.covariance,
+        last_imu=after.last_imu,
         omega_b_rad_s=estimate.omega_b_rad_s,
-        air=air,
-        history=history,
+        air=after.air,
+        history=after.history,
         rejections=counts,
         initialised=True,
-        gps_aligned=aligned,
+        gps_aligned=after.gps_aligned,
     )
-    return new_state, estimate, EkfDiagnostics(innov, nis, status)
+    return new_state, estimate, EkfDiagnostics(fused.innovations, fused.nis, fused.status)

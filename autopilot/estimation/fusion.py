@@ -27,6 +27,8 @@ J. Sola, "Quaternion kinematics for the error-state Kalman filter", arXiv:1711.0
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba
 import numpy as np
 
@@ -93,6 +95,37 @@ def _all_finite(a: FloatArray) -> bool:
     return True
 
 
+class FilterState(NamedTuple):
+    """What the filter carries from one frame to the next (a frame returns a new one)."""
+
+    nominal: FloatArray  #: (N_NOMINAL,) nominal state
+    covariance: FloatArray  #: (N_ERROR, N_ERROR) error covariance
+    #: (6,) previous raw gyro (rad/s) and specific force (m/s^2); NaN: use this frame's
+    last_imu: FloatArray
+    history: FloatArray  #: (n, N_HIST_COLS) GPS-delay history, newest first
+    air: FloatArray  #: (2,) last static pressure (Pa) and temperature (K), NaN before one
+    gps_aligned: bool  #: True once the position has been set from a GPS fix
+
+
+class Update(NamedTuple):
+    """One source's update: the state after it and what the gate saw."""
+
+    nominal: FloatArray  #: (N_NOMINAL,) nominal state after the update
+    covariance: FloatArray  #: (N_ERROR, N_ERROR) error covariance after the update
+    innovation: FloatArray  #: the innovation z - h (as many values as the source has)
+    nis: float  #: normalised innovation squared (NaN when not computed)
+    status: int  #: ``FusionStatus`` code
+
+
+class Fused(NamedTuple):
+    """One frame fused: the new filter state and each source's diagnostics."""
+
+    state: FilterState  #: the state at this frame
+    innovations: FloatArray  #: (N_INNOV,) innovations, NaN for sources absent
+    nis: FloatArray  #: (N_SOURCES,) NIS per source
+    status: IntArray  #: (N_SOURCES,) ``FusionStatus`` codes (the IMU's included)
+
+
 @numba.njit(cache=True)
 def _fuse(
     x: FloatArray,
@@ -102,15 +135,15 @@ def _fuse(
     H: FloatArray,
     r_diag: FloatArray,
     gate_nis: float,
-) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
-    """Gate and fuse one measurement; return (x, P, innovation, nis, status)."""
+) -> Update:
+    """Gate and fuse one measurement."""
     y = z - h
     if not (_all_finite(y) and _all_finite(H) and _all_finite(r_diag)):
-        return x, P, y, np.nan, ST_REJECTED_NONFINITE
+        return Update(x, P, y, np.nan, ST_REJECTED_NONFINITE)
     dx, P_new, nis, ok = update(np.zeros(P.shape[0]), P, y, r_diag, H, gate_nis)
     if not ok:
-        return x, P, y, nis, ST_REJECTED_GATE
-    return inject_error(x, dx), P_new, y, nis, ST_ACCEPTED
+        return Update(x, P, y, nis, ST_REJECTED_GATE)
+    return Update(inject_error(x, dx), P_new, y, nis, ST_ACCEPTED)
 
 
 @numba.njit(cache=True)
@@ -211,17 +244,17 @@ def _fuse_gps(
     history: FloatArray,
     aligned: bool,
     params: KernelParams,
-) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
-    """GPS position and velocity at the fix time; returns (x, P, innovation, nis, status)."""
+) -> Update:
+    """GPS position and velocity at the fix time."""
     dp, dv, ok = delayed_increments(history, history[0, HIST_TIME] - max(age_s, 0.0) * 1e6)
     h, H = gps_model(x, dp, dv)
     if not (_all_finite(z) and np.isfinite(age_s)):
-        return x, P, z - h, np.nan, ST_REJECTED_NONFINITE
+        return Update(x, P, z - h, np.nan, ST_REJECTED_NONFINITE)
     if not ok:
-        return x, P, z - h, np.nan, ST_REJECTED_STALE
+        return Update(x, P, z - h, np.nan, ST_REJECTED_STALE)
     if not aligned:
         x, P = _reset_position(x, P, z[0:3] + dp, params)
-        return x, P, z - h, np.nan, ST_RESET
+        return Update(x, P, z - h, np.nan, ST_RESET)
     ph = params.gps_position_horizontal_sigma_m**2
     pv = params.gps_position_vertical_sigma_m**2
     vh = params.gps_velocity_horizontal_sigma_m_s**2
@@ -231,10 +264,8 @@ def _fuse_gps(
 
 
 @numba.njit(cache=True)
-def _fuse_baro(
-    x: FloatArray, P: FloatArray, pressure_pa: float, params: KernelParams
-) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
-    """Baro altitude from the ISA troposphere; returns (x, P, innovation, nis, status)."""
+def _fuse_baro(x: FloatArray, P: FloatArray, pressure_pa: float, params: KernelParams) -> Update:
+    """Baro altitude from the ISA troposphere."""
     altitude_m, dh_dp = baro_altitude_m(pressure_pa)
     h, H = baro_model(x)
     r_diag = np.array([(params.baro_pressure_sigma_pa * dh_dp) ** 2])
@@ -244,7 +275,7 @@ def _fuse_baro(
 @numba.njit(cache=True)
 def _fuse_pitot(
     x: FloatArray, P: FloatArray, q_c_pa: float, air: FloatArray, params: KernelParams
-) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
+) -> Update:
     """Pitot q_c predicted with the last baro sample; its noise widens R."""
     p_s, t_k = _air_for_pitot(x, air)
     h, H = pitot_model(x, p_s, t_k)
@@ -259,7 +290,7 @@ def _fuse_pitot(
 @numba.njit(cache=True)
 def _fuse_vanes(
     x: FloatArray, P: FloatArray, z: FloatArray, imu_corrected: FloatArray, params: KernelParams
-) -> tuple[FloatArray, FloatArray, FloatArray, float, int]:
+) -> Update:
     """Vanes compared with the lagged angles ``alpha - tau alpha'`` (first-order lag)."""
     h, H = vane_model(x)
     tau = params.vane_time_constant_s
@@ -291,17 +322,14 @@ def _kept_air(air: FloatArray, pressure_pa: float, temperature_k: float) -> Floa
 
 @numba.njit(cache=True)
 def _aiding(
-    x: FloatArray,
-    P: FloatArray,
+    state: FilterState,
     meas: FrameSamples,
     present: FloatArray,
-    history: FloatArray,
-    air: FloatArray,
-    aligned: bool,
     imu: FloatArray,
     params: KernelParams,
-) -> tuple[FloatArray, FloatArray, FloatArray, bool, FloatArray, FloatArray, IntArray]:
-    """Fuse every aiding source present; returns (x, P, air, aligned, innov, nis, status)."""
+) -> Fused:
+    """Fuse every aiding source present into the predicted ``state``."""
+    x, P, air, aligned = state.nominal, state.covariance, state.air, state.gps_aligned
     innov = np.full(N_INNOV, np.nan)
     nis = np.full(N_SOURCES, np.nan)
     status = np.full(N_SOURCES, ST_ABSENT, dtype=np.int64)
@@ -310,52 +338,39 @@ def _aiding(
             continue
         if src == SRC_GPS:
             z = np.concatenate((meas.gps_position_ned_m, meas.gps_velocity_ned_m_s))
-            x, P, y, n, st = _fuse_gps(x, P, z, meas.gps_age_s, history, aligned, params)
-            aligned = aligned or st == ST_RESET
+            u = _fuse_gps(x, P, z, meas.gps_age_s, state.history, aligned, params)
+            aligned = aligned or u.status == ST_RESET
         elif src == SRC_BARO:
             air = _kept_air(air, meas.baro_pressure_pa, meas.baro_temperature_k)
-            x, P, y, n, st = _fuse_baro(x, P, meas.baro_pressure_pa, params)
+            u = _fuse_baro(x, P, meas.baro_pressure_pa, params)
         elif src == SRC_MAG:
             h, H = mag_model(x, params.earth_field_ned_gauss)
             r_diag = np.full(3, params.mag_sigma_gauss**2)
-            x, P, y, n, st = _fuse(x, P, meas.mag_b_gauss, h, H, r_diag, params.gate_nis[3])
+            u = _fuse(x, P, meas.mag_b_gauss, h, H, r_diag, params.gate_nis[3])
         elif src == SRC_PITOT:
-            x, P, y, n, st = _fuse_pitot(x, P, meas.pitot_pa, air, params)
+            u = _fuse_pitot(x, P, meas.pitot_pa, air, params)
         else:
             corrected = imu.copy()
             corrected[0:3] -= x[NOM_BG]
             corrected[3:6] -= x[NOM_BA]
-            x, P, y, n, st = _fuse_vanes(x, P, meas.vanes_rad, corrected, params)
+            u = _fuse_vanes(x, P, meas.vanes_rad, corrected, params)
+        x, P = u.nominal, u.covariance
         start = INNOV_START[src]
-        innov[start : start + y.size] = y
-        nis[src], status[src] = n, st
-    return x, P, air, aligned, innov, nis, status
+        innov[start : start + u.innovation.size] = u.innovation
+        nis[src], status[src] = u.nis, u.status
+    after = FilterState(x, P, state.last_imu, state.history, air, aligned)
+    return Fused(after, innov, nis, status)
 
 
 @numba.njit(cache=True)
 def fuse_frame(
-    x: FloatArray,
-    P: FloatArray,
-    last_imu: FloatArray,
-    history: FloatArray,
-    air: FloatArray,
-    aligned: bool,
+    state: FilterState,
     meas: FloatArray,
     present: FloatArray,
     time_us: float,
     dt_s: float,
     params: FloatArray,
-) -> tuple[
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    bool,
-    FloatArray,
-    FloatArray,
-    IntArray,
-]:
+) -> Fused:
     """Run one frame: predict with the IMU, then fuse the aiding sources present.
 
     The compiled entry: the flat ``meas`` and ``params`` are rebuilt here into their
@@ -363,18 +378,8 @@ def fuse_frame(
 
     Parameters
     ----------
-    x : numpy.ndarray
-        (N_NOMINAL,) nominal state at the previous frame.
-    P : numpy.ndarray
-        (N_ERROR, N_ERROR) error covariance at the previous frame.
-    last_imu : numpy.ndarray
-        (6,) previous raw gyro (rad/s) and specific force (m/s^2); NaN: use this frame's.
-    history : numpy.ndarray
-        (n, N_HIST_COLS) GPS-delay history, newest first.
-    air : numpy.ndarray
-        (2,) last static pressure (Pa) and temperature (K), NaN before the first.
-    aligned : bool
-        True once the position has been set from a GPS fix.
+    state : FilterState
+        The filter at the previous frame.
     meas : numpy.ndarray
         (N_MEAS,) packed sensor frame (layout ``MZ_*``).
     present : numpy.ndarray
@@ -388,21 +393,23 @@ def fuse_frame(
 
     Returns
     -------
-    tuple
-        ``(x, P, last_imu, history, air, aligned, innovations, nis, status)``; status per
-        source as ``FusionStatus`` codes (the IMU's included).
+    Fused
+        The state at this frame (its ``last_imu`` this frame's IMU, or the previous one if
+        this frame's is not finite) and each source's innovations, NIS and status.
     """
     # borrowed views (simlink.borrowed): both are arguments, and nothing returned is a
     # view of either (the air data kept is a new array)
     samples, p = unpack_frame(borrowed(meas)), unpack_params(borrowed(params))
     imu = np.concatenate((samples.gyro_rad_s, samples.accel_m_s2))
+    last_imu = state.last_imu
     imu_ok = _all_finite(imu)
     if not imu_ok:
         imu = last_imu.copy()
     prev = last_imu if _all_finite(last_imu) else imu
-    x, P, history = _predict(x, P, prev, imu, history, time_us, dt_s, p)
-    x, P, air, aligned, innov, nis, status = _aiding(
-        x, P, samples, present, history, air, aligned, imu, p
+    x, P, history = _predict(
+        state.nominal, state.covariance, prev, imu, state.history, time_us, dt_s, p
     )
-    status[SRC_IMU] = ST_ACCEPTED if imu_ok else ST_REJECTED_NONFINITE
-    return x, P, imu, history, air, aligned, innov, nis, status
+    predicted = FilterState(x, P, imu, history, state.air, state.gps_aligned)
+    fused = _aiding(predicted, samples, present, imu, p)
+    fused.status[SRC_IMU] = ST_ACCEPTED if imu_ok else ST_REJECTED_NONFINITE
+    return fused

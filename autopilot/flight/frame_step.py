@@ -34,8 +34,9 @@ import numpy as np
 from autopilot.control import attitude_controller, baseline_backstepping
 from autopilot.control import layout as ct
 from autopilot.control.actuator_model import actuator_kernel
+from autopilot.control.autothrottle import autothrottle_kernel, clip_throttle
 from autopilot.estimation import layout as el
-from autopilot.estimation.ekf import frame_kernel
+from autopilot.estimation.ekf import FilterState, frame_kernel
 from autopilot.flight.targets import MAX_PENDING_TARGETS
 from simlink.borrowed import borrowed
 
@@ -45,7 +46,6 @@ EKF, GIVEN = 0, 1  #: ``LAW.estimator``: the EKF, or every frame's estimate give
 _CMD0, _CMD1, _VALID = ct.OUT_CMD.start, ct.OUT_CMD.stop, ct.OUT_VALID.start
 _EST_RATES = el.EST_RATES.start
 _REJECTED = (el.ST_REJECTED_GATE, el.ST_REJECTED_NONFINITE, el.ST_REJECTED_STALE)
-_THROTTLE_MIN, _THROTTLE_MAX = 0.0, 1.0  #: the autothrottle's range (``autothrottle.py``)
 N_ACTUATOR = 7  #: ``ActuatorModelParams.packed``: bandwidth, 3 position, 3 rate limits
 
 
@@ -317,41 +317,34 @@ def estimate_frame(m: np.record, f: np.record, law: np.record, o: np.record) -> 
     t = f.time_us
     dt_s = max(t - m.ekf_time_us, 0) * 1e-6
     gyro_var = law.gyro_density2 / dt_s if dt_s > 0 else 0.0
-    x, P, imu, history, air, aligned, innov, nis, status, est, var, rejected, healthy = (
-        frame_kernel(
-            borrowed(m.nominal),
-            borrowed(m.covariance),
-            borrowed(m.last_imu),
-            borrowed(m.history),
-            borrowed(m.air),
-            m.gps_aligned,
-            borrowed(f.meas),
-            borrowed(f.present),
-            float(t),
-            dt_s,
-            borrowed(law.ekf_params),
-            gyro_var,
-        )  # fmt: skip
-    )
+    before = FilterState(
+        borrowed(m.nominal), borrowed(m.covariance), borrowed(m.last_imu),
+        borrowed(m.history), borrowed(m.air), m.gps_aligned,
+    )  # fmt: skip
+    r = frame_kernel(
+        before, borrowed(f.meas), borrowed(f.present), float(t), dt_s,
+        borrowed(law.ekf_params), gyro_var,
+    )  # fmt: skip
+    after, fused = r.fused.state, r.fused
     m.ekf_time_us = t
-    m.nominal[:] = x
-    m.covariance[:] = P
-    m.last_imu[:] = imu
-    m.history[:] = history
-    m.air[:] = air
-    m.gps_aligned = aligned
-    if rejected:
+    m.nominal[:] = after.nominal
+    m.covariance[:] = after.covariance
+    m.last_imu[:] = after.last_imu
+    m.history[:] = after.history
+    m.air[:] = after.air
+    m.gps_aligned = after.gps_aligned
+    if r.rejected:
         for src in range(el.N_SOURCES):
-            code = status[src]
+            code = fused.status[src]
             if code == _REJECTED[0] or code == _REJECTED[1] or code == _REJECTED[2]:
                 m.rejections[src] += 1
-    o.estimate[:] = est
-    o.variance[:] = var
-    o.healthy = healthy
-    o.innovations[:] = innov
-    o.nis[:] = nis
-    o.status[:] = status
-    o.rejected = rejected
+    o.estimate[:] = r.estimate
+    o.variance[:] = r.variance
+    o.healthy = r.healthy
+    o.innovations[:] = fused.innovations
+    o.nis[:] = fused.nis
+    o.status[:] = fused.status
+    o.rejected = r.rejected
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -437,26 +430,13 @@ def control(m: np.record, law: np.record, o: np.record) -> None:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _clip_throttle(v: float) -> float:
-    """``min(max(v, 0), 1)`` as Python evaluates it (a NaN stays NaN)."""
-    if _THROTTLE_MIN > v:
-        v = _THROTTLE_MIN
-    if _THROTTLE_MAX < v:
-        v = _THROTTLE_MAX
-    return v
-
-
-@numba.njit(cache=True, error_model="numpy")
 def hold_speed(m: np.record, law: np.record, airspeed_m_s: float) -> None:
     """The autothrottle: the airspeed held through the throttle, a PI law in 0..1.
 
-    ``u = clip(i + k_p e, 0, 1)`` with ``e = V_target - V``; the integral ``i`` advances by
-    ``k_i e dt`` unless the unclipped throttle is beyond a bound and the error drives it
-    further out (conditional integration), and stays in 0..1. It engages with the
-    controller, bumplessly: ``i`` is the throttle flown and the target, unless the ground
-    station set one, is the airspeed flown. A non-finite airspeed holds the state and
-    flies the integral. See ``autopilot/control/autothrottle.py`` for its gains and
-    ``benchmarks/studies/autothrottle_gains.py`` for their margins.
+    It engages with the controller, bumplessly: the integral is the throttle flown and the
+    target, unless the ground station set one, is the airspeed flown; then each step is
+    ``autopilot.control.autothrottle.autothrottle_kernel`` (the law, its anti-windup and
+    gains; ``benchmarks/studies/autothrottle_gains.py`` for their margins).
 
     Parameters
     ----------
@@ -469,24 +449,14 @@ def hold_speed(m: np.record, law: np.record, airspeed_m_s: float) -> None:
     """
     if not m.speed_engaged:
         m.speed_engaged = True
-        m.speed_integral_frac = _clip_throttle(m.throttle_frac)
+        m.speed_integral_frac = clip_throttle(m.throttle_frac)
         m.speed_engaged_airspeed_m_s = airspeed_m_s
-    integral = m.speed_integral_frac
-    if not math.isfinite(airspeed_m_s):
-        m.throttle_frac = integral
-        return
-    target = law.speed_target_m_s
-    if math.isnan(target):
-        target = m.speed_engaged_airspeed_m_s
-    error = target - airspeed_m_s
-    unclipped = integral + law.speed_kp_per_m_s * error
-    winding_up = (unclipped >= _THROTTLE_MAX and error > 0.0) or (
-        unclipped <= _THROTTLE_MIN and error < 0.0
-    )
-    if not winding_up:
-        integral = _clip_throttle(integral + law.speed_ki_per_m * error * law.dt_s)
+    integral, throttle = autothrottle_kernel(
+        m.speed_integral_frac, m.speed_engaged_airspeed_m_s, law.speed_target_m_s,
+        airspeed_m_s, law.speed_kp_per_m_s, law.speed_ki_per_m, law.dt_s,
+    )  # fmt: skip
     m.speed_integral_frac = integral
-    m.throttle_frac = _clip_throttle(integral + law.speed_kp_per_m_s * error)
+    m.throttle_frac = throttle
 
 
 @numba.njit(cache=True, error_model="numpy")

@@ -60,14 +60,31 @@ class Flight(NamedTuple):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def fly(link: np.ndarray, table: np.ndarray, flight: Flight, io: np.ndarray) -> int:
-    """Fly the frame taken last: the step, then its answer and onboard record.
+def step(link: np.ndarray, flight: Flight) -> None:
+    """Fly the frame taken last (``frame_step.step_frame``); it becomes the one answered.
 
     Parameters
     ----------
     link : numpy.ndarray
-        (1,) ``frame_messages.LINK``: the reported actuators are the frame's; the frame
-        becomes the one answered (``stepped_us``).
+        (1,) ``frame_messages.LINK``: the reported actuators are the frame's;
+        ``stepped_us`` becomes the frame's time.
+    flight : Flight
+        The flight's records; ``frame`` holds the frame (and the shell's override).
+    """
+    k, f = link[0], flight.frame[0]
+    f.reported[:] = k.reported
+    step_frame(flight.memory, flight.schedule, flight.frame, flight.law, flight.step)
+    k.has_stepped, k.stepped_us = True, f.time_us
+
+
+@numba.njit(cache=True, error_model="numpy")
+def fly(link: np.ndarray, table: np.ndarray, flight: Flight, io: np.ndarray) -> int:
+    """Fly the frame taken last (:func:`step`), then pack its answer and onboard record.
+
+    Parameters
+    ----------
+    link : numpy.ndarray
+        (1,) ``frame_messages.LINK``, written.
     table : numpy.ndarray
         (1,) the codec table (``frame_messages.table``).
     flight : Flight
@@ -81,10 +98,8 @@ def fly(link: np.ndarray, table: np.ndarray, flight: Flight, io: np.ndarray) -> 
         The answer's length (``io.answer_len``); -1 where ``struct`` would refuse a value of
         the answer or the record (``io.record_len`` -1).
     """
-    k, f, b = link[0], flight.frame[0], io[0]
-    f.reported[:] = k.reported
-    step_frame(flight.memory, flight.schedule, flight.frame, flight.law, flight.step)
-    k.has_stepped, k.stepped_us = True, f.time_us
+    b = io[0]
+    step(link, flight)
     b.answer_len = fm.pack_answer(link, table, flight.step, b.answer, b.seq)
     rejected = 0
     for c in flight.memory[0].rejections:

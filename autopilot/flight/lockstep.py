@@ -6,6 +6,9 @@ twice (the estimator and the controller would advance one step too many), and mu
 a frame older than the newest it flew. A frame far ahead of the newest accepted one is
 refused: one forged ``time_usec`` (say 2^62) must not make every real frame "old" and
 wedge the loop. Log replay makes the same decision on the recorded frames.
+
+The decision is compiled with the frame's messages
+(:func:`autopilot.mavlink.codec.frame_messages.frame_action`); here are its names.
 """
 
 from __future__ import annotations
@@ -25,39 +28,3 @@ class FrameAction(Enum):
     RESEND = "resend"  #: the frame answered last, again: resend the cached answer
     DROP = "drop"  #: older than the frame answered last: ignore it
     REFUSE = "refuse"  #: implausible time (far ahead, or negative): refuse and count it
-
-
-def frame_action(
-    time_us: int,
-    answered_us: int | None,
-    accepted_us: int | None = None,
-    max_step_us: int = MAX_FRAME_STEP_US,
-) -> FrameAction:
-    """Decide on a sensor frame from its time and the times of the frames before it.
-
-    Parameters
-    ----------
-    time_us : int
-        The arriving frame's ``time_usec``, us.
-    answered_us : int or None
-        ``time_usec`` of the newest frame flown (and answered), us; None before any.
-    accepted_us : int or None, optional
-        ``time_usec`` of the newest frame accepted (flown or, while disarmed, only
-        seen), us; None: ``answered_us``.
-    max_step_us : int, optional
-        Largest accepted step past the newest accepted (or answered) frame, us.
-
-    Returns
-    -------
-    FrameAction
-        REFUSE for a negative time or one more than ``max_step_us`` past the newest
-        accepted frame (the first frame of a run is accepted at any time >= 0); else FLY
-        for a frame newer than ``answered_us`` (or the first), RESEND for the same time,
-        DROP for an older one.
-    """
-    newest_us = accepted_us if accepted_us is not None else answered_us
-    if time_us < 0 or (newest_us is not None and time_us - newest_us > max_step_us):
-        return FrameAction.REFUSE
-    if answered_us is None or time_us > answered_us:
-        return FrameAction.FLY
-    return FrameAction.RESEND if time_us == answered_us else FrameAction.DROP

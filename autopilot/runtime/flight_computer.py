@@ -268,7 +268,6 @@ class FlightComputer:
         quiet, the filter started); otherwise the frame is flown after those decisions
         (:meth:`_on_frame`).
         """
-        wall0 = time.perf_counter()
         onboard = self.onboard
         fly_now = (
             not self.settings.realtime
@@ -276,10 +275,11 @@ class FlightComputer:
             and self.failsafe.sensor_mode == FlightMode.NORMAL
             and onboard.started
         )
+        wall0 = time.perf_counter()
         code = onboard.take(data, self.failsafe.mode if fly_now else None, self.plant.next_seq)
         if code == link_frame.DECLINED:
             return None
-        self._on_taken(code, read_s, wall0)
+        self._on_taken(code, read_s, time.perf_counter() - wall0)
         records, count = onboard.received
         if self.plant_log is not None:
             self.plant_log.write_encoded(records, count)
@@ -295,20 +295,21 @@ class FlightComputer:
             return  # (the plant's HEARTBEAT, and anything else)
         wall0 = time.perf_counter()
         code = self.onboard.take(msg.get_msgbuf(), None, self.plant.next_seq)
+        taken_s = time.perf_counter() - wall0
         if code == link_frame.DECLINED:
             # a plant message this path cannot read (a MAVLink 1 frame, a time past
             # 2**53 us): refused, counted under its message's name
             self.onboard.refused[f"{frame_messages.TABLE_SPEC[row][0]}.frame"] += 1
             return
-        self._on_taken(code, time.monotonic() if arrived_s is None else arrived_s, wall0)
+        self._on_taken(code, time.monotonic() if arrived_s is None else arrived_s, taken_s)
 
-    def _on_taken(self, code: int, read_s: float, wall0: float) -> None:
-        """What a frame message taken by the compiled path leaves to do."""
+    def _on_taken(self, code: int, read_s: float, taken_s: float) -> None:
+        """What a frame message taken by the compiled path (in ``taken_s``) leaves to do."""
         if code == link_frame.FLOWN:
             self._arrived(read_s, self.onboard.frame_us)
-            self._after_step(wall0)
+            self._after_step(taken_s)
         elif code == frame_messages.FRAME:
-            self._on_frame(read_s, wall0)
+            self._on_frame(read_s, taken_s)
         elif code == frame_messages.RESEND:
             self.stats.repeats += 1
             self._send_plant(self.onboard.answer_again(self.plant.next_seq))
@@ -325,17 +326,23 @@ class FlightComputer:
         self.sim_time_us = time_us
         self._judge_frame(read_s, time_us)
 
-    def _on_frame(self, read_s: float, wall0: float) -> None:
+    def _on_frame(self, read_s: float, taken_s: float) -> None:
         """A frame completed and not yet flown: the decisions it brings, then the step."""
         self._arrived(read_s, self.onboard.frame_us)
         if not self.commanded.armed:
             return
+        wall0 = time.perf_counter()
         self.onboard.fly(self.failsafe.mode, self.plant.next_seq)
-        self._after_step(wall0)
+        self._after_step(taken_s + time.perf_counter() - wall0)
 
-    def _after_step(self, wall0: float) -> None:
-        """A step was flown (its answer and record packed): send, record, log."""
-        self.stats.record_step((time.perf_counter() - wall0) * 1e6)
+    def _after_step(self, step_s: float) -> None:
+        """A step was flown (its answer and record packed) in ``step_s``: send, record, log.
+
+        ``step_s`` is the compiled path's time alone (the frame's messages taken, the
+        step, the answer and the record packed), in lockstep and in real time alike; the
+        link's bookkeeping and the failsafe's wall-clock decisions between are not in it.
+        """
+        self.stats.record_step(step_s * 1e6)
         self._send_plant(self.onboard.answer)
         if self.flight_log is not None:
             self.flight_log.write_encoded(self.onboard.record, 3)

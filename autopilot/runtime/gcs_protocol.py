@@ -87,32 +87,3 @@ def status_message(
         surface_cmd_rad=d.command,
         rejected_samples=min(rejected_samples, 65535),
     )
-
-
-def flight_record(
-    out: FlightOutput, controller: str, mode: FlightMode, rejected_samples: int
-) -> list[bytes]:
-    """One step for the onboard log (not sent): estimate and controller status.
-
-    Parameters
-    ----------
-    out : FlightOutput
-        The step.
-    controller : str
-        The law's controller ("tsmc" or "baseline").
-    mode : FlightMode
-        The failsafes' mode.
-    rejected_samples : int
-        Samples the estimator has rejected so far, all sources.
-
-    Returns
-    -------
-    list of bytes
-        ATTITUDE, AOA_SSA and the controller status, packed for the log.
-    """
-    est = out.estimate
-    return [
-        codec.pack_for_log(codec.encode_attitude(est.time_us // 1000, est)),
-        codec.pack_for_log(codec.encode_aoa_ssa(est.time_us, est)),
-        codec.pack_for_log(status_message(out, controller, mode, rejected_samples)),
-    ]

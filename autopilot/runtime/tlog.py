@@ -86,7 +86,7 @@ class TlogWriter:
         self.records += len(frames)
 
     def write_encoded(self, data: bytes, records: int) -> None:
-        """Write ``records`` records already laid out (stamp, frame; a frame lane's)."""
+        """Write ``records`` records already laid out (stamp, frame; the compiled frame path's)."""
         if records:
             self._write(data)
             self.records += records

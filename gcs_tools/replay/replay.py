@@ -4,10 +4,11 @@ The recorded plant-link traffic gives the sensor frames in the order the flight 
 received them; the recorded ground-station traffic gives the targets, arming and gain
 changes, each applied before the first frame at or after its stamp (the flight computer
 stamps them so). The decisions are the flight computer's own: which frame to fly
-(:func:`autopilot.flight.lockstep.frame_action`), what a ground-station request changes
+(:func:`autopilot.mavlink.codec.frame_messages.frame_action`), what a ground-station request changes
 (:func:`autopilot.flight.gcs_commands.handle_gcs_request`), the target a failsafe imposes
 (:func:`autopilot.flight.failsafe.failsafe_target`). Every frame goes through the same
-frame assembler and :func:`autopilot.flight.step.fly_frame` as in flight, and the commands
+compiled frame path as in flight (:class:`autopilot.flight.onboard.Onboard`: the frame's
+messages, ``frame_step.step_frame``, the answer), and the commands
 it computes are compared with the recorded ``HIL_ACTUATOR_CONTROLS`` bit for bit (float32
 on the wire).
 

@@ -11,6 +11,8 @@ Stevens & Lewis, *Aircraft Control and Simulation*, 2nd ed., Sec. 3.4 and App. A
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba
 import numpy as np
 
@@ -38,6 +40,17 @@ RUDDER_NORM_RAD = 30.0 * np.pi / 180.0
 XCG_REF_FRAC_CBAR = 0.35
 
 
+class AeroCoefficients(NamedTuple):
+    """The six body-axis coefficients of :func:`compute_aero_coefficients`."""
+
+    cx: float  #: axial force coefficient
+    cy: float  #: side force coefficient
+    cz: float  #: normal force coefficient
+    cl: float  #: rolling moment coefficient
+    cm: float  #: pitching moment coefficient
+    cn: float  #: yawing moment coefficient
+
+
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def compute_aero_coefficients(
     tables: AeroTables,
@@ -47,7 +60,7 @@ def compute_aero_coefficients(
     rates_hat: tuple[float, float, float],
     xcg_frac_cbar: float,
     cbar_over_b: float,
-) -> tuple[float, float, float, float, float, float]:
+) -> AeroCoefficients:
     """Total body-axis force and moment coefficients about the actual c.g.
 
     Parameters
@@ -111,4 +124,4 @@ def compute_aero_coefficients(
         + blend1(d[CNP], ia, fa) * p_hat
         - cy * (XCG_REF_FRAC_CBAR - xcg_frac_cbar) * cbar_over_b
     )
-    return cx, cy, cz, cl, cm, cn
+    return AeroCoefficients(cx, cy, cz, cl, cm, cn)

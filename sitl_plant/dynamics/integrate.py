@@ -7,6 +7,7 @@ renormalised after every step, which keeps the state singularity-free and unit-n
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -20,6 +21,14 @@ from sitl_plant.dynamics.params import PlantParams
 from sitl_plant.dynamics.rigid_body import write_derivative
 
 FloatArray = npt.NDArray[np.float64]
+
+
+class Airframe(NamedTuple):
+    """What the equations of motion read besides the state and the command."""
+
+    params: PlantParams  #: mass, inertia, geometry and limits
+    tables: AeroTables  #: aerodynamic coefficient tables
+    engine: EngineTables  #: thrust tables
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -56,9 +65,8 @@ def rk4_advance(
         (N_STATES,) state at ``t0_s + n_steps dt_s`` (a new array).
     """
     y = x.copy()
-    rk4_advance_into(
-        y, command, t0_s, dt_s, n_steps, params, tables, engine, np.empty((5, x.shape[0]))
-    )
+    airframe = Airframe(params, tables, engine)
+    rk4_advance_into(y, command, t0_s, dt_s, n_steps, airframe, np.empty((5, x.shape[0])))
     return y
 
 
@@ -69,9 +77,7 @@ def rk4_advance_into(
     t0_s: float,
     dt_s: float,
     n_steps: int,
-    params: PlantParams,
-    tables: AeroTables,
-    engine: EngineTables,
+    airframe: Airframe,
     work: FloatArray,
 ) -> None:
     """:func:`rk4_advance` in place: ``y`` is advanced, ``work`` is the stages' scratch.
@@ -89,14 +95,13 @@ def rk4_advance_into(
         Start time and step length, s.
     n_steps : int
         Number of steps (>= 0).
-    params : PlantParams
-        Plant parameters.
-    tables, engine : AeroTables, EngineTables
-        Aerodynamic and thrust tables.
+    airframe : Airframe
+        Plant parameters, aerodynamic and thrust tables.
     work : FloatArray
         (5, N_STATES) scratch: the stage state and the four slopes.
     """
     n = y.shape[0]
+    params, tables, engine = airframe
     xt, k1, k2, k3, k4 = work[0], work[1], work[2], work[3], work[4]
     half, sixth = 0.5 * dt_s, dt_s / 6.0
     for step in range(n_steps):

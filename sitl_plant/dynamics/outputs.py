@@ -13,7 +13,6 @@ import numpy.typing as npt
 from sitl_plant.aero.tables import AeroTables, EngineTables
 from sitl_plant.atmosphere.adc import atmosphere
 from sitl_plant.dynamics import state_layout as sl
-from sitl_plant.dynamics.packing import unpack_engine, unpack_params, unpack_tables
 from sitl_plant.dynamics.params import PlantParams
 from sitl_plant.dynamics.quaternion import euler_from_quaternion, rotate_body_to_ned
 from sitl_plant.dynamics.rigid_body import air_data, forces_and_moments, write_derivative
@@ -88,11 +87,11 @@ def compute_sensor_truth(
     x: FloatArray,
     command: FloatArray,
     t_s: float,
-    params: FloatArray,
-    tables: FloatArray,
-    engine: FloatArray,
+    params: PlantParams,
+    tables: AeroTables,
+    engine: EngineTables,
 ) -> FloatArray:
-    """Outputs plus what the sensors also need, from the packed records in one call.
+    """Outputs plus what the sensors also need, in one call.
 
     Parameters
     ----------
@@ -102,8 +101,10 @@ def compute_sensor_truth(
         (N_COMMANDS,) command in force.
     t_s : float
         Simulated time, s.
-    params, tables, engine : FloatArray
-        Packed records (:mod:`sitl_plant.dynamics.packing`).
+    params : PlantParams
+        Plant parameters.
+    tables, engine : AeroTables, EngineTables
+        Aerodynamic and thrust tables.
 
     Returns
     -------
@@ -111,7 +112,7 @@ def compute_sensor_truth(
         (N_TRUTH,): the ``OUT_*`` block, then ``TRUTH_OMEGA_DOT``, ``TRUTH_V_NED`` and
         ``TRUTH_TEMPERATURE``.
     """
-    p, tb, en = unpack_params(params), unpack_tables(tables), unpack_engine(engine)
+    p, tb, en = params, tables, engine
     out = np.empty(N_TRUTH)
     out[:N_OUTPUTS] = compute_outputs(x, command[3], t_s, p, tb, en)
     dx = np.empty(sl.N_STATES)

@@ -12,6 +12,7 @@ the engine's angular momentum), written for a quaternion attitude state in SI.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -26,6 +27,30 @@ from sitl_plant.dynamics.params import PlantParams
 from sitl_plant.engine.thrust import power_rate_pct_s, throttle_gearing_pct, thrust_n
 
 FloatArray = npt.NDArray[np.float64]
+
+
+class AirData(NamedTuple):
+    """What :func:`air_data` gives of a state."""
+
+    vt_m_s: float  #: true airspeed, m/s
+    alpha_rad: float  #: angle of attack, rad
+    beta_rad: float  #: sideslip, rad
+    rho_kg_m3: float  #: air density, kg/m^3
+    mach: float  #: Mach number
+    qbar_pa: float  #: dynamic pressure, Pa
+    p_static_pa: float  #: static pressure, Pa
+
+
+class ForcesMoments(NamedTuple):
+    """What :func:`forces_and_moments` gives of a state."""
+
+    fx_n: float  #: body-axis force, N
+    fy_n: float  #: body-axis side force, N
+    fz_n: float  #: body-axis normal force, N
+    l_nm: float  #: rolling moment, N m
+    m_nm: float  #: pitching moment, N m
+    n_nm: float  #: yawing moment, N m
+    power_rate: float  #: engine power-level rate, percent/s
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -76,9 +101,7 @@ def disturbance_moments_nm(params: PlantParams, t_s: float) -> tuple[float, floa
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def air_data(
-    x: FloatArray, params: PlantParams
-) -> tuple[float, float, float, float, float, float, float]:
+def air_data(x: FloatArray, params: PlantParams) -> AirData:
     """Airspeed, flow angles and atmosphere at the current state (still air).
 
     Parameters
@@ -99,7 +122,7 @@ def air_data(
     alpha = math.atan2(w, u)
     beta = math.asin(v / vt) if vt > 0.0 else 0.0
     rho, sound, p_static, _ = atmosphere(params.atmosphere_model, -x[sl.DOWN])
-    return vt, alpha, beta, rho, vt / sound, 0.5 * rho * vt * vt, p_static
+    return AirData(vt, alpha, beta, rho, vt / sound, 0.5 * rho * vt * vt, p_static)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -110,7 +133,7 @@ def forces_and_moments(
     params: PlantParams,
     tables: AeroTables,
     engine: EngineTables,
-) -> tuple[float, float, float, float, float, float, float]:
+) -> ForcesMoments:
     """Body-axis aerodynamic + thrust force and moment (N, N m) and power-level rate.
 
     Parameters
@@ -151,7 +174,7 @@ def forces_and_moments(
     if not math.isnan(params.fixed_thrust_n) and t_s >= params.fixed_thrust_from_s:
         thrust = params.fixed_thrust_n  # the engine still runs; its thrust is not flown
     power_dot = power_rate_pct_s(power, throttle_gearing_pct(throttle_frac))
-    return (
+    return ForcesMoments(
         qs * cx + thrust,
         qs * cy,
         qs * cz,

@@ -1,23 +1,19 @@
 """The plant process: the F-16 behind a MAVLink 2 endpoint, in lockstep or in real time.
 
-Per frame it reads as the physics (``sitl_plant.simulation.frame.advance_frame``: servos,
-forces, rigid body, sensors) between a decode and an encode. Lockstep: the plant is the
-clock; it sends the frame for ``t`` and advances only when ``HIL_ACTUATOR_CONTROLS`` for
-``t`` arrives, resending the frame on a short timeout. A silent peer is paused, not failed,
-as long as its port is open: from a second of silence on the plant probes the peer (an empty
-datagram on a connected socket; a closed port answers with ICMP port unreachable, which
-the socket reports as ECONNREFUSED), so a dead flight computer is named within about a
-second, while a paused one (SIGSTOP, a debugger, a blacked-out link) is waited for up to
-``watchdog_s`` (two minutes by default). Either way the run ends with a StallError naming
-the peer and the ``time_usec`` it waited for. Real time: one frame per period on absolute
-deadlines, flown with the newest command; a ``TIMESYNC`` request (the flight computer's
-latency probe) is answered at once with the plant's simulated time.
-
-In lockstep on an unsigned link the periods between two frames are flown in the compiled
-frame lane (:mod:`sitl_plant.runtime.frame_lane`): the answer's bytes in, the next frame's
-bytes out, the same datagrams as ``advance_frame`` and the encoder give; anything it cannot
-take (a refused or mistimed answer, a resend, the end of the run) goes back to the path
-above with the state it left.
+Per frame it reads as the physics, in compiled code: the flight computer's answer taken
+(``codec.frame_messages.take_answer``), the period flown (``simulation.period``:
+``advance_aircraft``, then ``sense``), the next frame packed (``encode_frame``), in every
+mode, signed or not (a signed link verifies and signs around it). Lockstep: the plant is
+the clock; it sends the frame for ``t`` and advances only when ``HIL_ACTUATOR_CONTROLS``
+for ``t`` arrives, resending the frame on a short timeout. A silent peer is paused, not
+failed, as long as its port is open: from a second of silence on the plant probes the peer
+(an empty datagram on a connected socket; a closed port answers with ICMP port
+unreachable, which the socket reports as ECONNREFUSED), so a dead flight computer is named
+within about a second, while a paused one (SIGSTOP, a debugger, a blacked-out link) is
+waited for up to ``watchdog_s`` (two minutes by default). Either way the run ends with a
+StallError naming the peer and the ``time_usec`` it waited for. Real time: one frame per
+period on absolute deadlines, flown with the newest command; a ``TIMESYNC`` request (the
+flight computer's latency probe) is answered at once with the plant's simulated time.
 
 The link is pinned to one flight computer (its system and component id, and its address
 when the launcher gives it; otherwise the first to speak with that identity), optionally
@@ -39,15 +35,14 @@ from typing import Any, TextIO
 
 import numpy as np
 
+from simlink.borrowed import bind
 from simlink.endpoint import LOOPBACK, MavlinkEndpoint, Peer
-from simlink.signing import frame_length
 from simlink.timing import DurationStats
 from sitl_plant.mavlink import codec
-from sitl_plant.messages import ActuatorCommand, InvalidCommandError, SensorFrame, SensorTruth
+from sitl_plant.mavlink.codec import frame_messages
 from sitl_plant.runtime.clock import WallClock
-from sitl_plant.runtime.frame_lane import PlantLane
 from sitl_plant.sensors.suite import SensorParams
-from sitl_plant.simulation.frame import PlantFrame, advance_frame, initial_frame
+from sitl_plant.simulation import period
 from sitl_plant.simulation.model import PlantModel
 
 #: real time: the next frame is computed this long before its deadline (its physics and
@@ -57,12 +52,15 @@ _PROBE_PERIOD_S = 0.5  #: lockstep: between two probes of a silent peer's port, 
 _PROBE_WAIT_S = 0.1  #: how long a probe waits for the port-unreachable answer, s
 
 
-def split_frames(datagram: bytes) -> list[bytes]:
-    """The frames of a datagram of back-to-back MAVLink frames."""
+def split_packed(datagram: bytes) -> list[bytes]:
+    """The frames of a datagram packed for signing: back to back, no signatures yet.
+
+    Each MAVLink 2 frame is its 10-byte header, its payload (its length in the header's
+    second byte) and its 2-byte checksum; the signatures are the signer's to append.
+    """
     frames, i = [], 0
     while i < len(datagram):
-        n = frame_length(datagram, i)
-        assert n is not None
+        n = 12 + datagram[i + 1]
         frames.append(datagram[i : i + n])
         i += n
     return frames
@@ -126,9 +124,6 @@ class ServerSettings:
     probe_after_s: float = 1.0  #: lockstep: probe a silent peer's port from this silence, s
     connect_timeout_s: float = 30.0  #: how long to wait for the autopilot to appear
     geo_origin: codec.GeoOrigin = codec.GeoOrigin(0.0, 0.0)  #: lat/lon of the NED origin
-    #: lockstep, unsigned: fly the periods in the compiled frame lane
-    #: (:mod:`sitl_plant.runtime.frame_lane`; the same datagrams as without)
-    frame_lane: bool = True
 
 
 @dataclass(slots=True)
@@ -151,22 +146,35 @@ def _never() -> bool:
 
 
 class PlantServer:
-    """Serve the plant on a UDP endpoint (a shell: owns the socket)."""
+    """Serve the plant on a UDP endpoint (a shell: owns the socket).
+
+    Parameters
+    ----------
+    model : PlantModel
+        The aircraft model.
+    plant : numpy.recarray
+        (1,) the plant's record at the start, its first frame sampled
+        (:func:`sitl_plant.simulation.period.initial_record`).
+    sensor_params : SensorParams
+        The sensor suite.
+    rng : numpy.random.Generator
+        The run's noise generator (after the record's first block).
+    settings : ServerSettings
+        Link settings.
+    frame_period_us : int
+        Sensor-frame period, us (a multiple of the integration step).
+    """
 
     def __init__(
         self,
         model: PlantModel,
-        start: PlantFrame,
-        first: SensorFrame,
-        first_truth: SensorTruth,
+        plant: np.recarray,
         sensor_params: SensorParams,
         rng: np.random.Generator,
         settings: ServerSettings,
         frame_period_us: int,
-        trim_command: ActuatorCommand,
     ) -> None:
-        self.model, self.frame, self.samples, self.truth = model, start, first, first_truth
-        self.sensor_params, self.rng, self.settings = sensor_params, rng, settings
+        self.model, self.rng, self.settings = model, rng, settings
         if frame_period_us % model.step_us:
             raise ValueError(
                 f"sensor frame period {frame_period_us} us is not a multiple of "
@@ -174,7 +182,6 @@ class PlantServer:
             )
         self.n_steps = frame_period_us // model.step_us
         self.period_us = frame_period_us
-        self.command = trim_command
         self.limits = np.array(
             [
                 model.params.elevator_limit_rad,
@@ -195,55 +202,79 @@ class PlantServer:
                 settings.autopilot_address,
             ),
         )
+        self.plant = plant
+        self.model_rec = period.model_record(
+            model,
+            sensor_params,
+            self.n_steps,
+            frame_messages.encoder_constants(self.limits, settings.geo_origin),
+        )
+        self.table = frame_messages.table(codec.DIALECT)
+        self.io = frame_messages.new_io(
+            (settings.system_id, settings.component_id),
+            (settings.autopilot_system_id, settings.autopilot_component_id),
+            settings.signing_key is not None,
+        )
+        self._bind()
         self.stats = ServerStats()
         self._next_heartbeat = 0.0
         self._sent_wall = 0.0
+        self._answered = False  #: an answer to the frame out was taken
         self._stop: Callable[[], bool] = _never  #: asked in every wait of a run
-        #: the compiled lane of the lockstep periods (None: every period in Python)
-        self.lane: PlantLane | None = None
-        if settings.frame_lane and not settings.realtime and settings.signing_key is None:
-            self.lane = PlantLane(self)
-            self.link.lane = self.lane
+        # Every datagram of the flight computer (after the link's own checks) comes here.
+        self.link.lane = self._on_datagram
+
+    def _bind(self) -> None:
+        """The compiled calls, bound to the records' types (no type dispatch per frame)."""
+        plant, model, table, io = self.plant.copy(), self.model_rec, self.table, self.io.copy()
+        empty = np.frombuffer(bytes(16), dtype=np.uint8)
+        self._take = bind(frame_messages.take_answer, empty, 0, plant, model, table, io)
+        self._fly_period = bind(period.fly_period, plant, model)
+        self._encode = bind(frame_messages.encode_frame, plant, model, table, io, 0)
+        b = self.io
+        self._datagram, self._datagram_len = b.datagram[0], b.datagram_len
+        self._messages, self._any_time, self._n_refused = b.messages, b.any_time, b.n_refused
+        self._refused, self._answered_view = b.refused[0], b.answered
+        self._time_us = self.plant.time_us
 
     @property
     def address(self) -> tuple[str, int]:
         """Bound address (useful with port 0)."""
         return self.link.address
 
-    def _group(self) -> list[Any]:
-        """Every message of the current frame; HIL_SENSOR last (it completes the frame)."""
-        return codec.encode_frame_messages(
-            self.samples,
-            self.truth,
-            self.frame.aircraft.surfaces_rad,
-            self.limits,
-            self.command.throttle_frac,
-            self.settings.geo_origin,
-        )
+    def _time(self) -> int:
+        """The plant's time, us."""
+        return int(self._time_us[0])
 
-    def _send_frame(self, resend: bool = False, group: list[Any] | None = None) -> None:
-        lane = self.lane
-        if lane is not None and lane.active and not resend:
-            self.link.send_packed(split_frames(lane.datagram))  # packed as it flew
-        else:
-            if lane is not None:
-                lane.leave()  # a resend: the frame from the Python objects, as without
-            self.link.send_many(self._group() if group is None else group)
+    def _pack(self) -> tuple[list[bytes], int]:
+        """The current frame packed with the next sequence numbers: its frames, how many."""
+        if self._encode(self.plant, self.model_rec, self.table, self.io, self.link.next_seq) < 0:
+            raise OverflowError(
+                f"the plant's frame at {self._time()} us has a value MAVLink cannot carry "
+                "(a float beyond float32's range, an infinite integer field)"
+            )
+        return self._frames(), int(self._messages[0])
+
+    def _send_frame(self, resend: bool = False) -> None:
+        """Pack the current frame with the next sequence numbers and send it."""
+        self.link.send_packed(*self._pack())
         if resend:
             self.stats.resends += 1
         else:
             self.stats.frames += 1
             self._sent_wall = time.perf_counter()
-            if lane is not None and lane.enter():  # (a lane exists in lockstep only)
-                lane.awaiting_us = lane.time_us
+            self._answered = False
+
+    def _frames(self) -> list[bytes]:
+        """The frames of the datagram just packed."""
+        datagram = self._datagram[: self._datagram_len[0]].tobytes()
+        if self.settings.signing_key is None:
+            return [datagram]  # (unsigned: sent whole, counted as its frames)
+        return split_packed(datagram)
 
     def elapsed_since_sent_us(self) -> float:
         """Wall time since the newest frame went out (first transmission), us."""
         return (time.perf_counter() - self._sent_wall) * 1e6
-
-    def _time_us(self) -> int:
-        """The plant's time, us (the lane's while it holds the state)."""
-        return self.frame.aircraft.time_us if self.lane is None else self.lane.time_us
 
     def _heartbeat_due(self) -> bool:
         """True if the 1 Hz heartbeat is due now."""
@@ -254,55 +285,53 @@ class PlantServer:
             self._next_heartbeat = time.monotonic() + 1.0
             self.link.send(codec.encode_heartbeat())
 
-    def _take_command(self, msg: Any) -> tuple[int, bool]:
-        """Fly ``msg`` from now on if every control is in range; (its time_usec, taken)."""
-        time_us, cmd = codec.decode_actuator_controls(msg, self.limits)
-        refused = codec.refused_control(msg)
-        if refused is None:
-            try:
-                cmd.validated_array()
-            except InvalidCommandError:
-                refused = "invalid"
-        if refused is not None:
-            self.stats.invalid_commands += 1
-            counts = self.stats.refused_controls
-            counts[refused] = counts.get(refused, 0) + 1
-            return time_us, False
-        self.command = cmd
-        return time_us, True
+    def _on_datagram(self, data: bytes, address: Any, read_s: float) -> int | None:
+        """A datagram of the flight computer: its answers taken, or None to leave it."""
+        frames = self._take(
+            np.frombuffer(data, dtype=np.uint8), len(data), self.plant, self.model_rec,
+            self.table, self.io,
+        )  # fmt: skip
+        if frames == frame_messages.DECLINED:
+            return None
+        self._count_refused()
+        if self._answered_view[0] and not self._answered:
+            self._answered = True
+            self.stats.latency.record(self.elapsed_since_sent_us())
+        return int(frames)
 
-    def warm_up(self, simulated_s: float = 0.25) -> None:
-        """Load (or, on a fresh install, compile) every kernel a frame calls.
+    def _count_refused(self) -> None:
+        """Count the answers the last datagram refused, by their first control out of range."""
+        n = int(self._n_refused[0])
+        if not n:
+            return
+        self.stats.invalid_commands += n
+        counts = self.stats.refused_controls
+        for i in range(min(n, frame_messages.MAX_REFUSED)):
+            name = codec.CONTROL_NAMES[int(self._refused[i])]
+            counts[name] = counts.get(name, 0) + 1
 
-        Done before the ready line: otherwise the first frames after it stall the flight
-        computer's stale-frame failsafe while numba compiles. Flies a throwaway copy with its
-        own generator, so the run (state and noise sequence) is untouched; 0.25 s covers
-        every sensor's rate.
-        """
-        frame, command, rng = self.frame, self.command, np.random.default_rng(0)
-        for _ in range(max(1, int(round(simulated_s * 1e6 / self.period_us)))):
-            frame, samples, truth = advance_frame(
-                frame, command, self.n_steps, self.model, self.sensor_params, rng
-            )
-            codec.encode_frame_messages(
-                samples,
-                truth,
-                frame.aircraft.surfaces_rad,
-                self.limits,
-                command.throttle_frac,
-                self.settings.geo_origin,
-            )
+    def _on_message(self, msg: Any) -> None:
+        """A message the link's parser took (a datagram the compiled path left)."""
+        kind = msg.get_type()
+        if kind == "TIMESYNC":
+            # The flight computer's latency probe: answered at once with our clock.
+            reply = codec.encode_timesync_reply(msg, self._time())
+            if reply is not None:
+                self.link.send(reply)
+        elif kind == "HIL_ACTUATOR_CONTROLS":
+            self._on_datagram(msg.get_msgbuf(), None, 0.0)
 
     def _advance(self) -> None:
-        if self.lane is not None and self.lane.active:
-            return  # the lane flew the period with the answer it took
-        self.frame, self.samples, self.truth = advance_frame(
-            self.frame, self.command, self.n_steps, self.model, self.sensor_params, self.rng
-        )
+        """Fly the period with the command held, sample the sensors, top the noise up."""
+        if not self._fly_period(self.plant, self.model_rec):
+            raise OverflowError(
+                f"the plant at {self._time()} us has more GPS fixes in flight than it holds"
+            )
+        period.refill_noise(self.plant, self.rng)
 
     def _done(self) -> bool:
         d = self.settings.duration_s
-        return d is not None and self._time_us() >= int(round(d * 1e6))
+        return d is not None and self._time() >= int(round(d * 1e6))
 
     def wait_for_autopilot(self) -> None:
         """Block until the autopilot's first valid message arrives (or time out, or stop)."""
@@ -314,7 +343,8 @@ class PlantServer:
                     f"{self.address[1]} within {self.settings.connect_timeout_s} s"
                 )
             select.select([self.link], [], [], 0.1)
-            self.link.receive()
+            for msg in self.link.receive():
+                self._on_message(msg)
 
     def run_lockstep(
         self, progress: TextIO | None = None, stop: Callable[[], bool] | None = None
@@ -326,21 +356,17 @@ class PlantServer:
         answered when it turns true is not flown.
         """
         self._stop = stop or _never
+        self._any_time[0] = False
         self.wait_for_autopilot()
         self.stats.flight_started_wall = time.perf_counter()
-        try:
-            while not self._done() and not self._stop():
-                self._send_frame()
-                if not self._await_answer(self._time_us()):
-                    break
-                if self.lane is None or not self.lane.active:
-                    self._advance()
-                    self._heartbeat()  # (the lane sent it before packing the next frame)
-                if progress is not None and self.stats.frames % 2500 == 0:
-                    print(f"plant t = {self._time_us() * 1e-6:7.2f} s", file=progress, flush=True)
-        finally:
-            if self.lane is not None:
-                self.lane.leave()  # the report and any later use read the Python objects
+        while not self._done() and not self._stop():
+            self._send_frame()
+            if not self._await_answer(self._time()):
+                break
+            self._advance()
+            self._heartbeat()
+            if progress is not None and self.stats.frames % 2500 == 0:
+                print(f"plant t = {self._time() * 1e-6:7.2f} s", file=progress, flush=True)
 
     def _await_answer(self, time_us: int) -> bool:
         """Wait for the answer to the frame of ``time_us``; False if told to stop first."""
@@ -363,15 +389,12 @@ class PlantServer:
                 self._check_peer_alive(time_us, now - waited_from)
                 probe_at = time.monotonic() + _PROBE_PERIOD_S
             select.select([self.link], [], [], max(min(resend_at, probe_at) - now, 0.0))
-            msgs = self.link.receive()
-            if self.lane is not None and self.lane.taken_us == time_us:
-                return True  # the lane took the answer (and flew the period); as below,
-                # what came after it in the same read is not looked at
-            for msg in msgs:
-                if msg.get_type() == "HIL_ACTUATOR_CONTROLS" and int(msg.time_usec) == time_us:
-                    if self._take_command(msg)[1]:
-                        self.stats.latency.record(self.elapsed_since_sent_us())
-                        return True
+            for msg in self.link.receive():
+                if self._answered:  # as before: what came after the answer is not looked at
+                    break
+                self._on_message(msg)
+            if self._answered:
+                return True
         return False
 
     def _check_peer_alive(self, time_us: int, silent_s: float) -> None:
@@ -397,55 +420,52 @@ class PlantServer:
         Returns the loop-timing summary.
         """
         self._stop = stop or _never
+        self._any_time[0] = True
         self.wait_for_autopilot()
         self.stats.flight_started_wall = time.perf_counter()
         clock = WallClock(self.period_us)
         self._send_frame()
         while not self._done() and not self._stop():
-            answered = False
             # Wait for the answer (its arrival time is the sensor-to-actuator latency)
             # until the next frame has to be computed.
             while (remaining := clock.remaining_s() - PREPARE_S) > 3e-4:
                 select.select([self.link], [], [], remaining - 2e-4)
-                answered = self._collect(answered)
-            answered = self._collect(answered)
-            if not answered:
+                self._collect()
+            self._collect()
+            if not self._answered:
                 self.stats.stale_commands += 1
             self._advance()
             if self._done() or self._stop():
                 break
-            group = self._group()
+            if (
+                self._encode(self.plant, self.model_rec, self.table, self.io, self.link.next_seq)
+                < 0
+            ):
+                raise OverflowError(f"the plant's frame at {self._time()} us cannot be packed")
+            frames, count = self._frames(), int(self._messages[0])
             clock.wait_next_tick()
-            self._send_frame(group=group)
+            self.link.send_packed(frames, count)
+            self.stats.frames += 1
+            self._sent_wall = time.perf_counter()
+            self._answered = False
             self._heartbeat()
             if progress is not None and self.stats.frames % 250 == 0:
                 print(
-                    f"plant t = {self.frame.aircraft.time_s:7.2f} s (real time)",
-                    file=progress,
-                    flush=True,
+                    f"plant t = {self._time() * 1e-6:7.2f} s (real time)", file=progress, flush=True
                 )
         return clock.timing.summary()
 
-    def _collect(self, answered: bool) -> bool:
-        """Take the newest commands; True once the current frame has been answered."""
+    def _collect(self) -> None:
+        """Take the newest commands (the compiled path takes them as they are read)."""
         for msg in self.link.receive():
-            if msg.get_type() == "TIMESYNC":
-                # The flight computer's latency probe: answered at once with our clock.
-                reply = codec.encode_timesync_reply(msg, self.frame.aircraft.time_us)
-                if reply is not None:
-                    self.link.send(reply)
-            elif msg.get_type() == "HIL_ACTUATOR_CONTROLS":
-                t, taken = self._take_command(msg)
-                if taken and t == self.frame.aircraft.time_us and not answered:
-                    answered = True
-                    self.stats.latency.record((time.perf_counter() - self._sent_wall) * 1e6)
-        return answered
+            self._on_message(msg)
 
     def report(self) -> dict[str, Any]:
         """Counters and the sensor-to-actuator latency, for the run folder."""
         lat = self.stats.latency
         started = self.stats.flight_started_wall
         flight_wall_s = time.perf_counter() - started if started is not None else math.nan
+        end_us = self._time()
         return {
             "frames": self.stats.frames,
             "resends": self.stats.resends,
@@ -458,12 +478,10 @@ class PlantServer:
                 "max": lat.max_us if lat.count else math.nan,
             },
             "link": self.link.report(),
-            "end_time_us": self.frame.aircraft.time_us,
+            "end_time_us": end_us,
             "flight_wall_s": flight_wall_s,
-            "x_real_time": (
-                self.frame.aircraft.time_us * 1e-6 / flight_wall_s if flight_wall_s else math.nan
-            ),
-            "envelope_exceeded": self.frame.aircraft.envelope_exceeded,
+            "x_real_time": end_us * 1e-6 / flight_wall_s if flight_wall_s else math.nan,
+            "envelope_exceeded": bool(self.plant.envelope_exceeded[0]),
         }
 
     def close(self) -> None:
@@ -499,14 +517,8 @@ def build_server(
     Returns
     -------
     PlantServer
-        Ready to run.
+        Ready to run (its kernels loaded or compiled).
     """
     rng = np.random.default_rng(seed)
-    start, first, truth = initial_frame(model, trimmed, sensor_params, rng)
-    server = PlantServer(
-        model, start, first, truth, sensor_params, rng, settings, frame_period_us, trimmed.command
-    )
-    server.warm_up()
-    if server.lane is not None:
-        server.lane.warm_up()
-    return server
+    plant = period.initial_record(model, trimmed, sensor_params, frame_period_us, rng)
+    return PlantServer(model, plant, sensor_params, rng, settings, frame_period_us)

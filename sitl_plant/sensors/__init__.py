@@ -1,9 +1,11 @@
 """Sensor models of the plant: true quantities in, measured samples out.
 
-Each module is a pure core; the random numbers come from a ``numpy.random.Generator``
-passed in by the caller, so a seeded run is repeatable bit for bit.
+The arithmetic of every sensor is one compiled kernel
+(:func:`~sitl_plant.sensors.compiled.sample_packed`); the random numbers come from a
+``numpy.random.Generator`` of the caller's, so a seeded run is repeatable bit for bit.
+Each sensor's module holds its parameters, its error model's description and the draws
+one sample takes:
 
-- :mod:`~sitl_plant.sensors.noise`: white-noise sigma, bias random-walk step, quantisation.
 - :mod:`~sitl_plant.sensors.imu`: gyro and accelerometer triads (bias, noise, lever arm).
 - :mod:`~sitl_plant.sensors.magnetometer`: a constant earth field seen in body axes.
 - :mod:`~sitl_plant.sensors.air_data`: barometer, pitot (impact pressure) and alpha/beta

@@ -11,10 +11,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
-from sitl_plant.messages import FloatArray, GpsSample, SensorTruth
-
 #: Normal draws one fix takes: position N, E, D, then velocity N, E, D.
 GPS_DRAWS = 6
 
@@ -45,54 +41,3 @@ class GpsParams:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"GPS {name} must be finite and >= 0, got {value}")
-
-
-def take_gps_fix(truth: SensorTruth, params: GpsParams, z: FloatArray) -> GpsSample:
-    """A fix of the true position and velocity, with noise, valid at ``truth.time_us``.
-
-    Parameters
-    ----------
-    truth : SensorTruth
-        True position and velocity when the fix is taken.
-    params : GpsParams
-        Error model.
-    z : FloatArray
-        (GPS_DRAWS,) standard-normal draws.
-
-    Returns
-    -------
-    GpsSample
-        The fix (still to be delivered after the latency).
-    """
-    h_p, v_p = params.position_horizontal_sigma_m, params.position_vertical_sigma_m
-    h_v, v_v = params.velocity_horizontal_sigma_m_s, params.velocity_vertical_sigma_m_s
-    noise = z * np.array((h_p, h_p, v_p, h_v, h_v, v_v))
-    return GpsSample(
-        truth.time_us, truth.position_ned_m + noise[0:3], truth.velocity_ned_m_s + noise[3:6]
-    )
-
-
-def deliver_gps_fix(
-    pending: tuple[GpsSample, ...], time_us: int, latency_us: int
-) -> tuple[tuple[GpsSample, ...], GpsSample | None]:
-    """Hand over the oldest fix in flight if its latency has passed.
-
-    Parameters
-    ----------
-    pending : tuple of GpsSample
-        Fixes taken and not yet delivered, oldest first.
-    time_us : int
-        Time of the current frame, us.
-    latency_us : int
-        Delivery delay, us.
-
-    Returns
-    -------
-    tuple of GpsSample
-        The fixes still in flight.
-    GpsSample or None
-        The fix delivered in this frame, if any.
-    """
-    if pending and time_us >= pending[0].time_us + latency_us:
-        return pending[1:], pending[0]
-    return pending, None

@@ -19,8 +19,27 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sitl_plant.messages import FloatArray, ImuSample, SensorTruth
-from sitl_plant.sensors.noise import quantise, random_walk_step, white_noise_sigma
+from sitl_plant.messages import FloatArray
+
+
+def white_noise_sigma(noise_density: float, sample_period_s: float) -> float:
+    """Per-sample standard deviation of band-limited white noise of a given density.
+
+    Parameters
+    ----------
+    noise_density : float
+        One-sided noise density, unit/sqrt(Hz) (for a gyro, rad/s/sqrt(Hz) = rad/sqrt(s),
+        the angle random walk; IEEE Std 952-1997, Annex C), >= 0.
+    sample_period_s : float
+        Sample period, s, > 0.
+
+    Returns
+    -------
+    float
+        sigma = density / sqrt(dt), in the unit of the quantity.
+    """
+    return noise_density / math.sqrt(sample_period_s)
+
 
 #: Normal draws one IMU frame takes: gyro noise (3), accel noise (3), gyro walk (3),
 #: accel walk (3), in that order.
@@ -75,97 +94,3 @@ class ImuParams:
     def accel_sigma_m_s2(self) -> float:
         """Per-sample white-noise sigma of each accelerometer, m/s^2."""
         return white_noise_sigma(self.accel_noise_density_m_s2_sqrt_hz, self.period_s)
-
-
-def specific_force_at_imu_b_m_s2(
-    specific_force_cg_b_m_s2: FloatArray,
-    omega_b_rad_s: FloatArray,
-    omega_dot_b_rad_s2: FloatArray,
-    lever_arm_b_m: FloatArray,
-) -> FloatArray:
-    """Specific force at a point offset from the c.g. of a rigid body.
-
-    Parameters
-    ----------
-    specific_force_cg_b_m_s2 : FloatArray
-        (3,) specific force at the c.g., m/s^2, body FRD.
-    omega_b_rad_s : FloatArray
-        (3,) body rate, rad/s, body FRD.
-    omega_dot_b_rad_s2 : FloatArray
-        (3,) body angular acceleration, rad/s^2, body FRD.
-    lever_arm_b_m : FloatArray
-        (3,) position of the point from the c.g. r, m, body FRD.
-
-    Returns
-    -------
-    FloatArray
-        (3,) ``a_cg + omega_dot x r + omega x (omega x r)``, m/s^2, body FRD.
-
-    References
-    ----------
-    Titterton & Weston, eq. 3.61.
-    """
-    # Written out in floats: numpy's cross on (3,) vectors costs ~15 us per call.
-    p, q, r = omega_b_rad_s.tolist()
-    pd, qd, rd = omega_dot_b_rad_s2.tolist()
-    x, y, z = lever_arm_b_m.tolist()
-    wr_x, wr_y, wr_z = q * z - r * y, r * x - p * z, p * y - q * x
-    return specific_force_cg_b_m_s2 + np.array(  # type: ignore[no-any-return]  # ndarray sum
-        (
-            qd * z - rd * y + q * wr_z - r * wr_y,
-            rd * x - pd * z + r * wr_x - p * wr_z,
-            pd * y - qd * x + p * wr_y - q * wr_x,
-        )
-    )
-
-
-def sample_imu(
-    truth: SensorTruth,
-    gyro_bias_b_rad_s: FloatArray,
-    accel_bias_b_m_s2: FloatArray,
-    params: ImuParams,
-    z: FloatArray,
-) -> tuple[ImuSample, FloatArray, FloatArray]:
-    """One IMU reading, and the biases walked on to the next frame.
-
-    Parameters
-    ----------
-    truth : SensorTruth
-        True quantities at the sample time.
-    gyro_bias_b_rad_s : FloatArray
-        (3,) gyro bias now, rad/s, body FRD.
-    accel_bias_b_m_s2 : FloatArray
-        (3,) accelerometer bias now, m/s^2, body FRD.
-    params : ImuParams
-        Error model.
-    z : FloatArray
-        (IMU_DRAWS,) standard-normal draws, in the order of :data:`IMU_DRAWS`.
-
-    Returns
-    -------
-    ImuSample
-        The reading, taken at ``truth.time_us``.
-    FloatArray
-        (3,) gyro bias for the next frame, rad/s.
-    FloatArray
-        (3,) accelerometer bias for the next frame, m/s^2.
-    """
-    specific_force = specific_force_at_imu_b_m_s2(
-        truth.specific_force_b_m_s2,
-        truth.omega_b_rad_s,
-        truth.omega_dot_b_rad_s2,
-        params.lever_arm_b_m,
-    )
-    gyro = truth.omega_b_rad_s + gyro_bias_b_rad_s + params.gyro_sigma_rad_s * z[0:3]
-    accel = specific_force + accel_bias_b_m_s2 + params.accel_sigma_m_s2 * z[3:6]
-    sample = ImuSample(
-        truth.time_us,
-        quantise(accel, params.accel_resolution_m_s2),
-        quantise(gyro, params.gyro_resolution_rad_s),
-    )
-    dt_s = params.period_s
-    return (
-        sample,
-        random_walk_step(gyro_bias_b_rad_s, params.gyro_bias_walk_rad_s_sqrt_s, dt_s, z[6:9]),
-        random_walk_step(accel_bias_b_m_s2, params.accel_bias_walk_m_s2_sqrt_s, dt_s, z[9:12]),
-    )

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sitl_plant.messages import FloatArray, MagSample, SensorTruth
+from sitl_plant.messages import FloatArray
 
 #: Normal draws one magnetometer sample takes: noise x, y, z.
 MAG_DRAWS = 3
@@ -40,61 +40,3 @@ class MagParams:
                 raise ValueError(f"magnetometer {name} must be finite and >= 0, got {value}")
         if np.shape(self.earth_field_ned_gauss) != (3,):
             raise ValueError("magnetometer earth_field_ned_gauss must have shape (3,)")
-
-
-def rotate_ned_to_body(quaternion_bn: FloatArray, vector_ned: FloatArray) -> FloatArray:
-    """Express an NED vector in body axes: ``R(q)^T v``.
-
-    Parameters
-    ----------
-    quaternion_bn : FloatArray
-        (4,) unit quaternion body->NED ``[w, x, y, z]``.
-    vector_ned : FloatArray
-        (3,) vector, NED.
-
-    Returns
-    -------
-    FloatArray
-        (3,) the same vector, body FRD.
-    """
-    w, x, y, z = quaternion_bn.tolist()
-    n, e, d = vector_ned.tolist()
-    # Rows of R^T are the columns of the body->NED direction-cosine matrix.
-    return np.array(
-        (
-            (w * w + x * x - y * y - z * z) * n
-            + 2.0 * (x * y + w * z) * e
-            + 2.0 * (x * z - w * y) * d,
-            2.0 * (x * y - w * z) * n
-            + (w * w - x * x + y * y - z * z) * e
-            + 2.0 * (y * z + w * x) * d,
-            2.0 * (x * z + w * y) * n
-            + 2.0 * (y * z - w * x) * e
-            + (w * w - x * x - y * y + z * z) * d,
-        )
-    )
-
-
-def sample_magnetometer(
-    truth: SensorTruth, bias_b_gauss: FloatArray, params: MagParams, z: FloatArray
-) -> MagSample:
-    """One magnetometer reading.
-
-    Parameters
-    ----------
-    truth : SensorTruth
-        True attitude at the sample time.
-    bias_b_gauss : FloatArray
-        (3,) bias, gauss, body FRD.
-    params : MagParams
-        Error model and earth field.
-    z : FloatArray
-        (MAG_DRAWS,) standard-normal draws.
-
-    Returns
-    -------
-    MagSample
-        The reading, taken at ``truth.time_us``.
-    """
-    field_b = rotate_ned_to_body(truth.quaternion_bn, params.earth_field_ned_gauss)
-    return MagSample(truth.time_us, field_b + bias_b_gauss + params.noise_sigma_gauss * z)

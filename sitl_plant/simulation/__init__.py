@@ -2,6 +2,6 @@
 
 - :mod:`~sitl_plant.simulation.model`: build a :class:`PlantModel`, :func:`step` it by one
   integration step, read its outputs;
-- :mod:`~sitl_plant.simulation.frame`: one sensor-frame period, top to bottom as the
-  physics (servos, forces, rigid body, then the sensors), :func:`advance_frame`.
+- :mod:`~sitl_plant.simulation.period`: one sensor-frame period, compiled, top to bottom
+  as the physics (servos, forces, rigid body, then the sensors), over the plant's record.
 """

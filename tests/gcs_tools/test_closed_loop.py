@@ -16,8 +16,10 @@ from autopilot.config import load_autopilot_config
 from autopilot.control import layout as ct
 from autopilot.control.layout import GN_RATE_GAP
 from autopilot.flight.targets import target_at
-from gcs_tools.closed_loop import fly, prepare, truth_schedule
+from gcs_tools.closed_loop import fly, frame_plan, log_of, prepare, truth_law, truth_schedule
 from gcs_tools.metrics import AXES
+from gcs_tools.offline import loop
+from gcs_tools.offline.run import start_run
 from gcs_tools.scenario import load_scenario
 from gcs_tools.sitl import main as sitl_main
 from gcs_tools.sitl import run_metrics
@@ -189,15 +191,23 @@ def _short_setup(seconds: float = 9.0):
     return prepare(scenario, "tsmc", load_plant_config(CONFIGS / "plant.toml"), autopilot)
 
 
-def _blind(first: int, frames: int):
-    """A truth estimate whose alpha is NaN for ``frames`` frames from ``first`` on."""
+def _blind(setup, first: int, frames: int):
+    """The truth loop with the estimate's alpha NaN for ``frames`` frames from ``first`` on.
 
-    def estimate(k, truth):
-        if first <= k < first + frames:
-            return dataclasses.replace(truth, alpha_rad=math.nan)
-        return truth
-
-    return estimate
+    The frames are flown by the loop's own kernels (``gcs_tools.offline``); only the
+    estimate handed to the flight computer in the fault is changed.
+    """
+    law = truth_law(setup)
+    n, schedule = frame_plan(setup, law)
+    flight = start_run(setup, schedule, n)
+    run, rec = flight.run, flight.rec
+    flight.fly(0, first)
+    for k in range(first, first + frames):
+        loop.truth_frame(run)
+        run.flight.frame[0].given[0] = math.nan  # (EST_ALPHA)
+        assert loop.finish_frame(run, rec, k) == loop.GO
+    k, code = flight.fly(first + frames, n)
+    return log_of(flight.log(k, code == loop.DIVERGED, 0.0))
 
 
 def test_truth_loop_holds_then_re_engages_bumplessly_after_a_non_finite_estimate():
@@ -209,7 +219,7 @@ def test_truth_loop_holds_then_re_engages_bumplessly_after_a_non_finite_estimate
     ref = fly(setup)
     k0, held = 2000, 5
     # WHEN the truth estimate is non-finite for five frames from t = 8 s
-    log = fly(setup, estimate=_blind(k0, held))
+    log = _blind(setup, k0, held)
     # THEN before the fault the flight is the unfaulted one, bit for bit
     np.testing.assert_array_equal(log.command_rad[:k0], ref.command_rad[:k0])
     # AND during the fault the controller is held (output invalid) and the command is the
@@ -237,7 +247,7 @@ def test_truth_loop_holds_then_re_engages_bumplessly_after_a_non_finite_estimate
 def test_truth_loop_flies_on_with_its_state_after_a_one_frame_hold():
     # GIVEN the same flight WHEN the truth estimate is non-finite for a single frame
     setup = _short_setup()
-    log = fly(setup, estimate=_blind(2000, 1))
+    log = _blind(setup, 2000, 1)
     # THEN that frame is held, and the next one steps the kept state: the tracking error
     # carries on from before (no restart of the filtered command at the state)
     assert log.diagnostics[2000, ct.OUT_VALID] == 0.0

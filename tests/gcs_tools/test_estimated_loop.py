@@ -1,11 +1,12 @@
 """The paper scenario flown on the plant's sensors and the flight computer's EKF.
 
 Everything goes the way it goes between the two processes (what the MAVLink link
-delivers, both ways; ``test_wire_equivalent.py`` checks it against the bytes), without
-sockets. Bounds are the project's estimation and tracking goals for this
-manoeuvre (alpha to 10 deg, 50 deg bank, the paper's uncertainties).
+delivers, both ways: the values' round trip, or the bytes themselves), without sockets.
+Bounds are the project's estimation and tracking goals for this manoeuvre (alpha to
+10 deg, 50 deg bank, the paper's uncertainties).
 """
 
+import dataclasses
 import functools
 
 import numpy as np
@@ -106,3 +107,19 @@ def test_offline_cli_writes_the_estimation_metrics(tmp_path, capsys):
     assert m["e1_rms_deg"]["alpha"] == pytest.approx(
         run_metrics(on_ekf().loop)["e1_rms_deg"]["alpha"], rel=1e-12
     )
+
+
+def test_the_values_round_trip_flies_the_numbers_of_the_bytes():
+    # GIVEN the paper scenario (uncertainties on) cut to 3 s, on the EKF
+    full = setup_for("tsmc")
+    setup = dataclasses.replace(full, scenario=dataclasses.replace(full.scenario, duration_s=3.0))
+    sensors = load_sensor_config(CONFIGS / "sensors.toml")
+    # WHEN it is flown with the frames' values carried as the wire carries them, and with
+    # every message packed into MAVLink 2 bytes and parsed back
+    values = fly_estimated(setup, sensors.params, 1, wire="equivalent")
+    packed = fly_estimated(setup, sensors.params, 1, wire="bytes")
+    # THEN every record is the same to the last bit
+    for name in ("truth", "target_rad", "command_rad", "surface_rad", "diagnostics"):
+        np.testing.assert_array_equal(getattr(values.loop, name), getattr(packed.loop, name))
+    np.testing.assert_array_equal(values.estimate, packed.estimate)
+    assert values.rejections == packed.rejections

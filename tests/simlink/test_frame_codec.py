@@ -1,7 +1,7 @@
 """The compiled frame codec against pymavlink, byte for byte, on seeded random messages.
 
 The reference is pymavlink: ``msg.pack(mav)`` for packing and the message's own field
-values for parsing. Random values (``test_hot_codec.random_message``) cover every field
+values for parsing. Random values (:func:`random_message`) cover every field
 type's extremes, NaN, the infinities, signed zeros and zero tails (the MAVLink 2
 truncation); corrupted datagrams must be refused.
 """
@@ -18,11 +18,63 @@ import pytest
 
 from autopilot.mavlink.dialect import load_dialect
 from simlink import frame_codec as fc
-from simlink.hot_codec import HOT_MESSAGES
-from tests.simlink.test_hot_codec import _class, random_message
 
 VEHICLE = load_dialect()
-COVERED = (*HOT_MESSAGES, "ATTITUDE", "F16_CONTROLLER_STATUS")
+#: the messages of the plant link's frame and of the flight computer's answer and record
+FRAME_MESSAGES = (
+    "HIL_SENSOR",
+    "AOA_SSA",
+    "HIL_GPS",
+    "HIL_STATE_QUATERNION",
+    "ACTUATOR_OUTPUT_STATUS",
+    "HIL_ACTUATOR_CONTROLS",
+)
+COVERED = (*FRAME_MESSAGES, "ATTITUDE", "F16_CONTROLLER_STATUS")
+INT_RANGES = {
+    "uint8_t": (0, 2**8 - 1),
+    "int8_t": (-(2**7), 2**7 - 1),
+    "uint16_t": (0, 2**16 - 1),
+    "int16_t": (-(2**15), 2**15 - 1),
+    "uint32_t": (0, 2**32 - 1),
+    "int32_t": (-(2**31), 2**31 - 1),
+    "uint64_t": (0, 2**64 - 1),
+    "int64_t": (-(2**63), 2**63 - 1),
+}
+FLOAT32_MAX = struct.unpack("<f", b"\xff\xff\x7f\x7f")[0]
+SPECIAL_FLOATS = (math.nan, math.inf, -math.inf, 0.0, -0.0, FLOAT32_MAX, -FLOAT32_MAX, 1e-45)
+
+
+def _class(dialect: Any, name: str) -> type:
+    return next(c for c in dialect.mavlink_map.values() if c.msgname == name)
+
+
+def _value(rng: random.Random, ftype: str, zero: bool) -> Any:
+    if ftype in ("float", "double"):
+        if zero:
+            return 0.0
+        roll = rng.random()
+        if roll < 0.3:
+            return rng.choice(SPECIAL_FLOATS)
+        return rng.uniform(-1e6, 1e6) if roll < 0.9 else rng.uniform(-1e30, 1e30)
+    low, high = INT_RANGES[ftype]
+    if zero:
+        return 0
+    return rng.choice((low, high, 0, rng.randint(low, high), rng.randint(low, high)))
+
+
+def random_message(cls: type, rng: random.Random, zero: bool = False) -> Any:
+    """A message of ``cls`` with random (or all-zero) values; arrays sometimes zero-tailed."""
+    wire_length = dict(zip(cls.ordered_fieldnames, cls.array_lengths, strict=True))
+    args = []
+    for name, ftype in zip(cls.fieldnames, cls.fieldtypes, strict=True):
+        n = wire_length[name]
+        if n:
+            values = [_value(rng, ftype, zero) for _ in range(n)]
+            cut = rng.randint(0, n)  # a zero tail: what the truncation cuts
+            args.append(values[:cut] + [0 * values[0]] * (n - cut))
+        else:
+            args.append(_value(rng, ftype, zero or rng.random() < 0.15))
+    return cls(*args)
 
 
 def _values(cls: type, msg: Any) -> np.ndarray:
@@ -137,7 +189,7 @@ def test_parse_gives_the_values_pymavlink_reads(name: str) -> None:
 
 
 def test_scan_refuses_what_is_not_clean_covered_frames() -> None:
-    table = fc.codec_table(VEHICLE, tuple((n, ()) for n in HOT_MESSAGES))
+    table = fc.codec_table(VEHICLE, tuple((n, ()) for n in FRAME_MESSAGES))
     mav = VEHICLE.MAVLink(None, srcSystem=1, srcComponent=51)
     rng = random.Random(3)
     group = b"".join(
@@ -215,3 +267,34 @@ def test_a_signed_frame_is_scanned_to_the_end_of_its_signature() -> None:
     assert frames[0, fc.F_END] == len(data) // 2 == frames[1, fc.F_START]
     span = frames[1, fc.F_END] - frames[1, fc.F_START]
     assert span - frames[1, fc.F_LEN] - fc.HEADER_LEN == fc.CRC_LEN + 13
+
+
+@pytest.mark.parametrize("name", COVERED)
+def test_the_values_round_trip_is_the_pack_and_parse(name: str) -> None:
+    # GIVEN random messages of every covered type (extremes, NaN, infinities, zero tails)
+    cls = _class(VEHICLE, name)
+    table = _table(name)
+    rng = random.Random(13)
+    out = np.zeros(512, dtype=np.uint8)
+    frames = np.zeros((2, fc.N_F), dtype=np.int64)
+    n = fc.layout(cls).n_values
+    compared = 0
+    for k in range(300):
+        msg = random_message(cls, rng, zero=k % 40 == 0)
+        values = _values(cls, msg)
+        # WHEN their values make the round trip and, beside it, are packed and parsed
+        carried = values.copy()
+        ok = fc.round_trip(carried, table, 0)
+        end = fc.pack_message(out, 0, values, table, 0, 0, SENDER)
+        # THEN the round trip refuses exactly what the pack refuses
+        assert ok == (end >= 0)
+        if end < 0:
+            continue
+        assert fc.scan_datagram(out, end, table, frames) == 1
+        parsed = np.zeros(n)
+        fc.unpack_payload(out, fc.HEADER_LEN, int(frames[0, fc.F_LEN]), table, 0, parsed)
+        # AND carries the same values, bit for bit (NaN, signed zeros, float32 rounding)
+        same = (carried[:n] == parsed) | (np.isnan(carried[:n]) & np.isnan(parsed))
+        assert same.all() and (np.signbit(carried[:n]) == np.signbit(parsed)).all()
+        compared += 1
+    assert compared > 50  # (a uint64 of 2**53 or more, as random flags often are, refuses)

@@ -1,20 +1,19 @@
 """The physical bounds of every plant-link field the flight computer decodes.
 
 A value outside its bound cannot come from a working sensor on a flying F-16: it is a
-fault or a forgery. The codec refuses the message it is in (:class:`FieldRefusedError`, naming
-the field) before any number reaches a core; the frame assembler counts the refusals per
-field. NaN and infinities are outside every bound. Each bound is stated once, in
-:data:`FIELD_BOUNDS`, in the unit the field travels in, with why it is where it is; each
-is wide enough that no flight the plant can fly comes near it.
+fault or a forgery. The flight computer's frame path refuses the message it is in
+(:mod:`autopilot.mavlink.codec.frame_messages`, naming the field) before any number reaches
+a core, and counts the refusals per field. NaN and infinities are outside every bound.
+Each bound is stated once, in :data:`FIELD_BOUNDS`, in the unit the field travels in, with
+why it is where it is; each is wide enough that no flight the plant can fly comes near it.
 
 Times are checked against each other, not against a table: a frame's ``time_usec``
-against the last frame accepted (:func:`autopilot.flight.lockstep.frame_action`), the
+against the last frame accepted (:func:`~autopilot.mavlink.codec.frame_messages.frame_action`), the
 vanes' and a GPS fix's against their frame's (:data:`MAX_SAMPLE_AGE_US`).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from simlink.wire import CELSIUS_ZERO_K
@@ -86,72 +85,3 @@ FIELD_BOUNDS: dict[str, FieldBound] = {
 #: Oldest a frame's vane sample or GPS fix may be, us (the GPS latency is ~0.1 s); neither
 #: may be newer than its frame.
 MAX_SAMPLE_AGE_US = 10_000_000
-
-
-class FieldRefusedError(ValueError):
-    """A decoded field outside its bound (or a sample time implausible for its frame).
-
-    Parameters
-    ----------
-    field : str
-        ``MESSAGE.field``, e.g. ``"HIL_SENSOR.xacc"``.
-    value : float
-        The value as received.
-    """
-
-    def __init__(self, field: str, value: float) -> None:
-        super().__init__(f"{field} = {value!r} refused")
-        self.field = field  #: ``MESSAGE.field``
-        self.value = value  #: as received
-
-
-def checked(field: str, value: float) -> float:
-    """A wire value, if it lies in the bound of ``field``.
-
-    Parameters
-    ----------
-    field : str
-        ``MESSAGE.field``, a key of :data:`FIELD_BOUNDS`.
-    value : float
-        The value as received (float32 or integer field).
-
-    Returns
-    -------
-    float
-        ``value`` as a float.
-
-    Raises
-    ------
-    FieldRefusedError
-        If it is NaN, infinite or outside the bound.
-    """
-    bound = FIELD_BOUNDS[field]
-    v = float(value)
-    if not (math.isfinite(v) and bound.low <= v <= bound.high):
-        raise FieldRefusedError(field, v)
-    return v
-
-
-def checked_sample_time(field: str, sample_us: int, frame_us: int) -> int:
-    """A sample's time, if it is at most :data:`MAX_SAMPLE_AGE_US` before its frame's.
-
-    Parameters
-    ----------
-    field : str
-        ``MESSAGE.time_usec`` of the sample, for the refusal.
-    sample_us, frame_us : int
-        The sample's time and its frame's, us.
-
-    Returns
-    -------
-    int
-        ``sample_us``.
-
-    Raises
-    ------
-    FieldRefusedError
-        If the sample is newer than its frame or older by more than the bound.
-    """
-    if not frame_us - MAX_SAMPLE_AGE_US <= sample_us <= frame_us:
-        raise FieldRefusedError(field, sample_us)
-    return sample_us

@@ -187,10 +187,10 @@ def table(dialect: ModuleType) -> np.recarray:
 def frame_action(time_us: int, k: np.record) -> int:
     """Fly, resend, drop or refuse a frame, from its time and the frames before it.
 
-    ``autopilot.flight.lockstep.frame_action`` states the rule: REFUSE a negative time or
-    one more than ``MAX_FRAME_STEP_US`` past the newest accepted frame (the first frame is
-    accepted at any time >= 0); else FLY a frame newer than the one answered (or the
-    first), RESEND for the same time, DROP an older one.
+    REFUSE a negative time or one more than ``MAX_FRAME_STEP_US`` past the newest accepted
+    frame (flown or, while disarmed, only seen; the first frame is accepted at any time
+    >= 0); else FLY a frame newer than the one answered (or the first), RESEND for the
+    same time, DROP an older one (:mod:`autopilot.flight.lockstep` says why).
 
     Parameters
     ----------
@@ -224,7 +224,7 @@ def _refuse(k: np.record, code: int) -> bool:
 
 @numba.njit(cache=True, error_model="numpy")
 def _bounded(k: np.record, code: int, v: float) -> bool:
-    """``field_bounds.checked``: finite and in the closed bound, else refused."""
+    """Finite and in the field's closed bound (``field_bounds.FIELD_BOUNDS``), else refused."""
     if k.bounds[code, 0] <= v <= k.bounds[code, 1]:
         return True
     return _refuse(k, code)
@@ -232,7 +232,7 @@ def _bounded(k: np.record, code: int, v: float) -> bool:
 
 @numba.njit(cache=True, error_model="numpy")
 def _timely(k: np.record, code: int, sample_us: float, frame_us: int) -> bool:
-    """``field_bounds.checked_sample_time``: at most ``MAX_SAMPLE_AGE_US`` old, not newer."""
+    """A sample's time: at most ``MAX_SAMPLE_AGE_US`` older than its frame, not newer."""
     if frame_us - MAX_SAMPLE_AGE_US <= sample_us <= frame_us:
         return True
     return _refuse(k, code)
@@ -297,7 +297,11 @@ def _take_actuators(k: np.record, v: np.ndarray, ix: np.ndarray) -> None:
 
 @numba.njit(cache=True, error_model="numpy")
 def _sensor_in_bounds(k: np.record, v: np.ndarray, ix: np.ndarray) -> bool:
-    """``decode_hil_sensor``'s checks, in its order (those of sensors without bits unread)."""
+    """``HIL_SENSOR``'s bounds: accel, gyro, then what its ``fields_updated`` bits hold.
+
+    The magnetometer, temperature, static and impact pressure are checked when their bits
+    say they sampled; the others are not read.
+    """
     for a in range(3):
         if not _bounded(k, B_ACC + a, v[ix[HS_ACC + a]]):
             return False
@@ -446,13 +450,38 @@ def _wire_float(v: float) -> float:
 
 
 @numba.njit(cache=True, error_model="numpy")
+def answer_values(link: np.ndarray, table: np.ndarray, step: np.ndarray) -> None:
+    """The step's ``HIL_ACTUATOR_CONTROLS`` values, into ``LINK.values[R_ANSWER]``.
+
+    ``controls[0..2]`` = surface / limit, ``controls[3]`` = throttle (beyond float32's range
+    saturated), the rest zero; ``mode`` HIL enabled and armed; ``time_usec`` the frame
+    answered last.
+
+    Parameters
+    ----------
+    link : numpy.ndarray
+        (1,) :data:`LINK` record (``stepped_us``, limits), written.
+    table : numpy.ndarray
+        (1,) the codec table.
+    step : numpy.ndarray
+        (1,) ``frame_step.STEP`` record of that frame.
+    """
+    k, t, o = link[0], table[0], step[0]
+    ix = t.field[R_ANSWER]
+    v = k.values[R_ANSWER]
+    v[:] = 0.0
+    v[ix[0]] = float(max(k.stepped_us, 0))
+    v[ix[3]] = float(k.answer_mode)
+    for a in range(3):
+        v[ix[2] + a] = _wire_float(o.command_rad[a] / k.limits_rad[a])
+    v[ix[2] + 3] = _wire_float(o.throttle_frac)
+
+
+@numba.njit(cache=True, error_model="numpy")
 def pack_answer(
     link: np.ndarray, table: np.ndarray, step: np.ndarray, out: np.ndarray, seq: int
 ) -> int:
-    """The step's ``HIL_ACTUATOR_CONTROLS`` for the frame answered last, packed at ``out[0]``.
-
-    ``controls[0..2]`` = surface / limit, ``controls[3]`` = throttle (beyond float32's range
-    saturated), the rest zero; ``mode`` HIL enabled and armed; ``time_usec`` the frame's.
+    """The step's ``HIL_ACTUATOR_CONTROLS`` (:func:`answer_values`), packed at ``out[0]``.
 
     Parameters
     ----------
@@ -472,16 +501,9 @@ def pack_answer(
     int
         The frame's length; -1 where ``struct`` would refuse a value.
     """
-    k, t, o = link[0], table[0], step[0]
-    ix = t.field[R_ANSWER]
-    v = k.values[R_ANSWER]
-    v[:] = 0.0
-    v[ix[0]] = float(max(k.stepped_us, 0))
-    v[ix[3]] = float(k.answer_mode)
-    for a in range(3):
-        v[ix[2] + a] = _wire_float(o.command_rad[a] / k.limits_rad[a])
-    v[ix[2] + 3] = _wire_float(o.throttle_frac)
-    return fc.pack_message(out, 0, v, table, R_ANSWER, seq, k.sender)
+    answer_values(link, table, step)
+    k = link[0]
+    return fc.pack_message(out, 0, k.values[R_ANSWER], table, R_ANSWER, seq, k.sender)
 
 
 @numba.njit(cache=True, error_model="numpy")

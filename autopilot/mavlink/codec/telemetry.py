@@ -23,7 +23,6 @@ from autopilot.mavlink.codec.wire import (
     dialect,
 )
 from autopilot.messages import FloatArray, StateEstimate
-from simlink.hot_codec import HotCodec
 from simlink.wire import (
     SEA_LEVEL_DENSITY_KG_M3,
     clip_int,
@@ -460,20 +459,7 @@ def pack_for_log(msg: MavlinkMessage, system_id: int = 1, component_id: int = 1)
     bytes
         The frame (sequence number 0, unsigned).
     """
-    packer = _log_packer(system_id, component_id)
-    hot = _log_codec()
-    if hot.covers(msg):
-        return hot.pack(msg, packer)
-    return bytes(msg.pack(packer))
-
-
-#: the messages of every step's onboard record (packed by :mod:`simlink.hot_codec`)
-LOG_MESSAGES = ("ATTITUDE", "AOA_SSA", "F16_CONTROLLER_STATUS")
-
-
-@functools.cache
-def _log_codec() -> HotCodec:
-    return HotCodec(dialect(), LOG_MESSAGES)
+    return bytes(msg.pack(_log_packer(system_id, component_id)))
 
 
 @functools.cache

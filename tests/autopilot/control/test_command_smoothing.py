@@ -7,7 +7,11 @@ import pytest
 
 from autopilot.control.gains import CommandSmoothing
 from autopilot.control.outer_loop import low_pass
-from autopilot.control.reaching_law import integrate_with_anti_windup, rate_limit_command
+from autopilot.control.reaching_law import (
+    Saturation,
+    integrate_with_anti_windup,
+    rate_limit_command,
+)
 from autopilot.errors import FieldError
 
 DT = 0.004
@@ -64,11 +68,15 @@ def test_the_anti_windup_sees_the_rate_limited_command():
     assert (-g2_inv @ w)[0] > 0
     u = np.radians([5.0, 0.0, 0.0])
     sent = np.radians([1.0, 0.0, 0.0])
-    nu = integrate_with_anti_windup(np.zeros(3), w, DT, G2, g2_inv, u, LIMITS, u, NO_GAP, sent)
+    nu = integrate_with_anti_windup(
+        np.zeros(3), w, DT, G2, g2_inv, Saturation(u, LIMITS, u, NO_GAP), sent
+    )
     du2 = -g2_inv @ nu
     assert du2[0] == 0.0
     np.testing.assert_allclose(du2[1:], (-g2_inv @ (w * DT))[1:], rtol=1e-12)
-    back = integrate_with_anti_windup(np.zeros(3), -w, DT, G2, g2_inv, u, LIMITS, u, NO_GAP, sent)
+    back = integrate_with_anti_windup(
+        np.zeros(3), -w, DT, G2, g2_inv, Saturation(u, LIMITS, u, NO_GAP), sent
+    )
     np.testing.assert_allclose(back, -w * DT, rtol=1e-12)
 
 

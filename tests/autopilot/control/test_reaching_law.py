@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from autopilot.control.reaching_law import (
+    Saturation,
     integrate_with_anti_windup,
     reaching_integrand,
     saturate_command,
@@ -35,7 +36,9 @@ def test_u2_stays_bounded_while_surface_on_limit(direction):
     history = []
     for _ in range(n):
         u2 = -g2_inv @ nu
-        nu = integrate_with_anti_windup(nu, w, dt, G2, g2_inv, u2, LIMITS, u2, NO_RATE_GAP)
+        nu = integrate_with_anti_windup(
+            nu, w, dt, G2, g2_inv, Saturation(u2, LIMITS, u2, NO_RATE_GAP)
+        )
         history.append(u2)
     elevator = direction * np.array(history)[:, 0]
     on_limit = np.flatnonzero(elevator >= LIMITS[0])
@@ -58,7 +61,7 @@ def test_without_saturation_integral_is_plain():
     g2_inv = np.linalg.inv(G2)
     w = np.array([0.1, -0.2, 0.3])
     nu = integrate_with_anti_windup(
-        np.zeros(3), w, 0.004, G2, g2_inv, np.zeros(3), LIMITS, np.zeros(3), NO_RATE_GAP
+        np.zeros(3), w, 0.004, G2, g2_inv, Saturation(np.zeros(3), LIMITS, np.zeros(3), NO_RATE_GAP)
     )
     np.testing.assert_allclose(nu, w * 0.004, atol=1e-15)
 
@@ -88,7 +91,7 @@ def test_rate_saturated_surface_freezes_its_share_in_the_gap_direction():
     assert du2_plain[0] > 0  # the integrand pushes the elevator further toward its command
     u_cmd = np.radians([10.0, 0.0, 0.0])
     nu = integrate_with_anti_windup(
-        np.zeros(3), w, 0.004, G2, g2_inv, u_cmd, LIMITS, np.zeros(3), SERVO_GAP
+        np.zeros(3), w, 0.004, G2, g2_inv, Saturation(u_cmd, LIMITS, np.zeros(3), SERVO_GAP)
     )
     du2 = -g2_inv @ nu
     assert du2[0] == 0.0
@@ -104,7 +107,7 @@ def test_rate_gap_lets_the_integral_pull_back_and_small_gaps_through():
     assert (-g2_inv @ w)[0] < 0
     for u_cmd in (np.radians([10.0, 0.0, 0.0]), np.radians([2.9, 0.0, 0.0])):
         nu = integrate_with_anti_windup(
-            np.zeros(3), w, 0.004, G2, g2_inv, u_cmd, LIMITS, np.zeros(3), SERVO_GAP
+            np.zeros(3), w, 0.004, G2, g2_inv, Saturation(u_cmd, LIMITS, np.zeros(3), SERVO_GAP)
         )
         np.testing.assert_allclose(nu, w * 0.004, atol=1e-15)
     w_push = -w
@@ -114,9 +117,6 @@ def test_rate_gap_lets_the_integral_pull_back_and_small_gaps_through():
         0.004,
         G2,
         g2_inv,
-        np.radians([2.9, 0.0, 0.0]),
-        LIMITS,
-        np.zeros(3),
-        SERVO_GAP,
+        Saturation(np.radians([2.9, 0.0, 0.0]), LIMITS, np.zeros(3), SERVO_GAP),
     )
     np.testing.assert_allclose(nu, w_push * 0.004, atol=1e-15)

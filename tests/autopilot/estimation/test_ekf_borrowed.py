@@ -13,7 +13,7 @@ import gc
 import numpy as np
 from ekf_truth import SensorNoise, flight, known_start, make_frames
 
-from autopilot.estimation.ekf import frame_kernel
+from autopilot.estimation.ekf import filter_state, frame_kernel
 from autopilot.estimation.initialisation import state_from_known
 from autopilot.estimation.packing import pack_frame
 
@@ -26,24 +26,19 @@ def test_frame_returns_arrays_aliasing_none_of_its_borrowed_inputs(ekf_params):
     truth = flight(0.2)
     frames = make_frames(truth, SensorNoise(), seed=3)
     state = state_from_known(known_start(truth), ekf_params, frames[0].imu)
-    x, P, last_imu, history, air = (
-        state.nominal,
-        state.covariance,
-        state.last_imu,
-        state.history,
-        state.air,
-    )
-    aligned, t_prev, kept = state.gps_aligned, state.time_us, []
+    carried, t_prev, kept = filter_state(state), state.time_us, []
     for frame in frames[1:31]:
         meas, present = pack_frame(frame)
         t = frame.imu.time_us
         res = frame_kernel(
-            x, P, last_imu, history, air, aligned, meas, present, float(t),
-            (t - t_prev) * 1e-6, ekf_params.packed, 1e-6,
-        )  # fmt: skip
-        x, P, last_imu, history, air, aligned = res[:6]
-        t_prev = t
-        arrays = [a for a in res if isinstance(a, np.ndarray)]
+            carried, meas, present, float(t), (t - t_prev) * 1e-6, ekf_params.packed, 1e-6
+        )
+        carried, t_prev = res.fused.state, t
+        arrays = [
+            a
+            for a in (*carried, *res.fused[1:], res.estimate, res.variance)
+            if isinstance(a, np.ndarray)
+        ]
         for a in arrays:
             assert not np.shares_memory(a, meas) and not np.shares_memory(a, ekf_params.packed)
         kept.append((arrays, [a.copy() for a in arrays]))

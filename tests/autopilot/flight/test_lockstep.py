@@ -1,8 +1,34 @@
-"""Which plant frames are flown: each time once, resends answered, old frames dropped."""
+"""Which plant frames are flown: each time once, resends answered, old frames dropped.
+
+The decision is the compiled one the flight computer and replay make
+(``autopilot.mavlink.codec.frame_messages.frame_action``), on the link record's times.
+"""
 
 from __future__ import annotations
 
-from autopilot.flight.lockstep import FrameAction, frame_action
+import numpy as np
+
+from autopilot.flight.lockstep import FrameAction
+from autopilot.mavlink import codec
+from autopilot.mavlink.codec import frame_messages as fm
+
+#: the compiled codes, by name
+ACTIONS = {fm.FLY: FrameAction.FLY, fm.RESEND: FrameAction.RESEND, fm.DROP: FrameAction.DROP}
+ACTIONS[fm.REFUSE] = FrameAction.REFUSE
+STEP_US = 10_000_000  #: 10 s, the largest plausible step past the newest accepted frame
+
+
+def frame_action(
+    time_us: int, answered_us: int | None, accepted_us: int | None = None
+) -> FrameAction:
+    """The decision on a frame, after the newest frame answered and the newest accepted."""
+    link = fm.new_link(codec.load_dialect(), np.radians([25.0, 21.5, 30.0]), (1, 1, 1, 2))
+    k = link[0]
+    if answered_us is not None:
+        k.has_stepped, k.stepped_us = True, answered_us
+    if accepted_us is not None:
+        k.has_accepted, k.accepted_us = True, accepted_us
+    return ACTIONS[fm.frame_action(time_us, k)]
 
 
 def test_the_first_frame_and_every_newer_one_are_flown():
@@ -35,9 +61,6 @@ def test_a_lost_answer_is_answered_from_the_cache_and_the_frame_flown_once():
     # THEN every time is flown once, in order, and the two resends are answered from cache
     assert flown == [0, 4_000, 8_000, 12_000]
     assert resent == [8_000, 8_000]
-
-
-STEP_US = 10_000_000  #: 10 s, the largest plausible step past the newest accepted frame
 
 
 def test_the_first_frame_of_a_run_is_accepted_at_any_time():

@@ -1,5 +1,11 @@
 """Autopilot codec, through real bytes both ways: the plant's stock encoder and the vehicle's
-dialect must interoperate, and every codec function round-trips within the wire's precision."""
+dialect must interoperate, and every codec function round-trips within the wire's precision.
+
+The plant's frame messages are packed by the plant's own (compiled) encoder
+(:mod:`tests.plant_frames`), parsed by the vehicle's dialect, and decoded by the flight
+computer's one (compiled) frame path, fed message by message
+(:func:`tests.autopilot.mavlink.frame_path.frame_of`).
+"""
 
 import dataclasses
 import math
@@ -8,12 +14,32 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as stock
 
+from autopilot.flight import frame_step as fs
 from autopilot.mavlink import codec
 from autopilot.mavlink.codec import GeoOrigin
+from autopilot.mavlink.codec import frame_messages as fm
 from autopilot.mavlink.dialect import load_dialect
 from autopilot.messages import AttitudeTarget, StateEstimate, SurfaceCommand
 from sitl_plant import messages as plant
 from sitl_plant.mavlink import codec as plant_codec
+from tests.autopilot.mavlink.frame_path import PLANT_IDS, FrameAssembler, frame_of
+from tests.plant_frames import at_rest, by_type, frame_messages, take
+
+
+def answer_of(cmd: SurfaceCommand, mav, limits=None):
+    """The flight computer's HIL_ACTUATOR_CONTROLS of a command, packed by its frame path."""
+    limits = LIMITS_RAD if limits is None else limits
+    link, table = fm.new_link(mav, np.asarray(limits, dtype=float), (1, 51, 1, 1)), fm.table(mav)
+    link[0].has_stepped, link[0].stepped_us = True, cmd.time_us
+    step = fs.new_record(fs.STEP)
+    step[0].command_rad = (cmd.elevator_rad, cmd.aileron_rad, cmd.rudder_rad)
+    step[0].throttle_frac = cmd.throttle_frac
+    out = np.zeros(128, dtype=np.uint8)
+    n = fm.pack_answer(link, table, step, out, 0)
+    assert n > 0
+    (msg,) = mav.MAVLink(None).parse_buffer(out[:n].tobytes())
+    return msg
+
 
 LIMITS_RAD = np.radians([25.0, 21.5, 30.0])  # the plant's elevator, aileron, rudder limits
 LAT0, LON0 = 47.3977, 8.5456
@@ -31,8 +57,9 @@ def mav():
 
 
 def plant_to_autopilot(msg, mav):
-    """Pack with the plant's stock module, parse with the vehicle's dialect."""
-    frame = bytes(msg.pack(stock.MAVLink(None, srcSystem=1, srcComponent=25)))
+    """Pack with the plant's stock module (the plant's ids), parse with the vehicle's dialect."""
+    sender = stock.MAVLink(None, srcSystem=PLANT_IDS[0], srcComponent=PLANT_IDS[1])
+    frame = bytes(msg.pack(sender))
     assert frame[0] == 0xFD
     rx = mav.MAVLink(None)
     rx.robust_parsing = True
@@ -73,11 +100,21 @@ def plant_frame(rng, time_us=T_US, without=()):
     )
 
 
-def received(frame, mav):
-    return {
-        m.get_type(): plant_to_autopilot(m, mav)
-        for m in plant_codec.encode_sensor_frame(frame, PLANT_ORIGIN)
-    }
+def received(frame, mav, truth=None, surfaces_rad=(0.0, 0.0, 0.0), throttle=0.0):
+    """The plant's messages of a frame as the vehicle's dialect parses them, by type."""
+    sent = frame_messages(
+        frame, truth, surfaces_rad, throttle, LIMITS_RAD, PLANT_ORIGIN, sender=PLANT_IDS,
+        dialect=mav,
+    )  # fmt: skip
+    return by_type(sent)
+
+
+def imu_only_hil_sensor(time_us, mav):
+    """The received ``HIL_SENSOR`` of a frame of the IMU alone at ``time_us``."""
+    sent = plant_frame(
+        np.random.default_rng(15), time_us, without=("mag", "baro", "pitot", "vanes", "gps")
+    )
+    return received(sent, mav)["HIL_SENSOR"]
 
 
 # ---------------------------------------------------------------- plant -> autopilot
@@ -87,9 +124,7 @@ def test_a_plant_frame_reassembles_in_the_dialect_within_wire_precision(mav):
     for _ in range(20):
         sent = plant_frame(rng)
         msgs = received(sent, mav)
-        got = codec.assemble_frame(
-            msgs["HIL_SENSOR"], aoa_ssa=msgs["AOA_SSA"], hil_gps=msgs["HIL_GPS"], home=HOME
-        )
+        got = frame_of(msgs.values(), home=HOME)
         assert got.time_us == got.imu.time_us == got.mag.time_us == sent.time_us
         np.testing.assert_allclose(
             got.imu.specific_force_b_m_s2, sent.imu.specific_force_b_m_s2, rtol=1e-6
@@ -114,10 +149,10 @@ def test_a_plant_frame_reassembles_in_the_dialect_within_wire_precision(mav):
 @pytest.mark.parametrize("drop", [("mag",), ("baro",), ("pitot",), ("mag", "baro", "pitot")])
 def test_sensors_without_their_bits_decode_as_none(mav, drop):
     sent = plant_frame(np.random.default_rng(12), without=drop)
-    got = codec.decode_hil_sensor(received(sent, mav)["HIL_SENSOR"])
-    present = dict(zip(("imu", "mag", "baro", "pitot"), got, strict=True))
+    got = frame_of([received(sent, mav)["HIL_SENSOR"]])
+    assert got.imu is not None
     for name in ("mag", "baro", "pitot"):
-        assert (present[name] is None) == (name in drop)
+        assert (getattr(got, name) is None) == (name in drop)
 
 
 def test_baro_without_the_temperature_bit_has_nan_temperature(mav):
@@ -138,17 +173,17 @@ def test_baro_without_the_temperature_bit_has_nan_temperature(mav):
         temperature=15.0,
         fields_updated=0x3F | mav.HIL_SENSOR_UPDATED_ABS_PRESSURE | mav.HIL_SENSOR_UPDATED_XMAG,
     )
-    imu, mag, baro, pitot = codec.decode_hil_sensor(msg)
-    assert (mag, pitot) == (None, None)  # one mag bit of three is not a mag sample
-    assert baro.static_pressure_pa == pytest.approx(101325.0)
-    assert math.isnan(baro.temperature_k)
+    got = frame_of([plant_to_autopilot(msg, mav)])
+    assert (got.mag, got.pitot) == (None, None)  # one mag bit of three is not a mag sample
+    assert got.baro.static_pressure_pa == pytest.approx(101325.0)
+    assert math.isnan(got.baro.temperature_k)
 
 
 def test_a_frame_of_imu_only_assembles_with_nothing_else(mav):
     sent = plant_frame(np.random.default_rng(13), without=("mag", "baro", "pitot", "vanes", "gps"))
     msgs = received(sent, mav)
-    assert list(msgs) == ["HIL_SENSOR"]
-    got = codec.assemble_frame(msgs["HIL_SENSOR"])
+    assert list(msgs) == ["HIL_STATE_QUATERNION", "ACTUATOR_OUTPUT_STATUS", "HIL_SENSOR"]
+    got = frame_of(msgs.values())
     assert (got.mag, got.baro, got.pitot, got.vanes, got.gps) == (None,) * 5
 
 
@@ -165,7 +200,7 @@ def test_longitude_differences_wrap_across_the_antimeridian():
     assert east == pytest.approx(math.radians(0.02) * A, rel=1e-9)
 
 
-def test_gps_without_home_is_its_own_origin_and_without_3d_fix_is_none(mav):
+def test_the_first_fix_is_the_home_and_a_fix_without_3d_is_no_sample(mav):
     msg = mav.MAVLink_hil_gps_message(
         time_usec=7,
         fix_type=3,
@@ -181,23 +216,32 @@ def test_gps_without_home_is_its_own_origin_and_without_3d_fix_is_none(mav):
         cog=0,
         satellites_visible=12,
     )
-    fix = codec.decode_hil_gps(msg, None)
-    np.testing.assert_allclose(fix.position_ned_m, [0.0, 0.0, -4000.0])
-    np.testing.assert_allclose(fix.velocity_ned_m_s, [1.0, 0.0, -0.5])
-    assert codec.home_from_hil_gps(msg) == GeoOrigin(47.3977, 8.5456)
+    # GIVEN no home yet WHEN the first fix comes with its frame
+    assembler = FrameAssembler(LIMITS_RAD)
+    assert assembler.add(plant_to_autopilot(msg, mav)) is None
+    frame = assembler.add(imu_only_hil_sensor(T_US, mav))
+    # THEN it is its own origin, read at its own time, and it made the home
+    assert frame.gps.time_us == 7
+    np.testing.assert_allclose(frame.gps.position_ned_m, [0.0, 0.0, -4000.0])
+    np.testing.assert_allclose(frame.gps.velocity_ned_m_s, [1.0, 0.0, -0.5])
+    assert assembler.home == (47.3977, 8.5456)
+    # AND with a home, a fix without a 3-D fix gives the frame no fix
     msg.fix_type = 1
-    assert codec.decode_hil_gps(msg, HOME) is None
+    got = frame_of([plant_to_autopilot(msg, mav), imu_only_hil_sensor(T_US, mav)], home=HOME)
+    assert got is not None and got.gps is None
 
 
-def test_aoa_ssa_time_comes_from_the_message_unless_given(mav):
+def test_aoa_ssa_is_read_in_radians_and_stamped_with_its_frame_time(mav):
+    # GIVEN vanes sampled at 123 us, before their frame of 456 us (within the 10 s its time
+    # is checked against, test_field_bounds)
     msg = mav.MAVLink_aoa_ssa_message(time_usec=123, AOA=10.0, SSA=-2.0)
-    vane = codec.decode_aoa_ssa(msg)
-    assert (vane.time_us, vane.alpha_rad, vane.beta_rad) == (
-        123,
+    # WHEN the frame is assembled THEN its vane sample is in rad, at the frame's time
+    got = frame_of([plant_to_autopilot(msg, mav), imu_only_hil_sensor(456, mav)])
+    assert (got.vanes.time_us, got.vanes.alpha_rad, got.vanes.beta_rad) == (
+        456,
         pytest.approx(math.radians(10.0)),
         pytest.approx(math.radians(-2.0)),
     )
-    assert codec.decode_aoa_ssa(msg, time_us=456).time_us == 456
 
 
 def test_plant_truth_decodes_in_the_dialect(mav):
@@ -208,11 +252,10 @@ def test_plant_truth_decodes_in_the_dialect(mav):
         np.array([199.0, -3.0, 1.5]),
         np.array([0.3, 0.5, -9.7]),
     )
-    true_state = plant.SensorTruth(
-        time_us=T_US,
+    true_state = at_rest(
+        T_US,
         quaternion_bn=q,
         omega_b_rad_s=np.array([0.1, -0.2, 0.3]),
-        omega_dot_b_rad_s2=np.zeros(3),
         specific_force_b_m_s2=f_b,
         position_ned_m=pos,
         velocity_ned_m_s=vel,
@@ -220,31 +263,34 @@ def test_plant_truth_decodes_in_the_dialect(mav):
         temperature_k=262.15,
         mach=0.616,
         airspeed_m_s=200.0,
-        alpha_rad=0.0,
-        beta_rad=0.0,
     )
-    msg = plant_codec.encode_truth(true_state, PLANT_ORIGIN, indicated_airspeed_m_s=161.2)
-    truth = codec.decode_truth(plant_to_autopilot(msg, mav), HOME)
+    msg = received(None, mav, truth=true_state)["HIL_STATE_QUATERNION"]
+    truth = codec.decode_truth(msg, HOME)
+    # the equivalent airspeed V sqrt(rho / 1.225), rho = p / (R T)
+    eas = 200.0 * math.sqrt(61640.2 / (287.05287 * 262.15) / 1.225)
     assert truth.time_us == T_US
     np.testing.assert_allclose(truth.quaternion_bn, q, rtol=1e-6)
     np.testing.assert_allclose(truth.omega_b_rad_s, [0.1, -0.2, 0.3], rtol=1e-6)
     np.testing.assert_allclose(truth.position_ned_m, pos, atol=LAT_LSB_M)
     np.testing.assert_allclose(truth.velocity_ned_m_s, vel, atol=0.005)
     assert truth.true_airspeed_m_s == pytest.approx(200.0)
-    assert truth.indicated_airspeed_m_s == pytest.approx(161.2)
+    assert truth.indicated_airspeed_m_s == pytest.approx(eas, abs=0.005)
     np.testing.assert_allclose(truth.specific_force_b_m_s2, f_b, atol=0.5e-3 * 9.80665 + 1e-12)
 
 
 def test_plant_actuator_positions_decode_in_the_dialect(mav):
     surfaces = LIMITS_RAD * np.array([0.3, -0.9, 1.0])
-    msg = plant_codec.encode_actuator_positions(T_US, surfaces, LIMITS_RAD, 0.55)
-    got, throttle = codec.decode_actuator_positions(plant_to_autopilot(msg, mav), LIMITS_RAD)
+    msg = received(None, mav, surfaces_rad=surfaces, throttle=0.55)["ACTUATOR_OUTPUT_STATUS"]
+    got, throttle = codec.decode_actuator_positions(msg, LIMITS_RAD)
     np.testing.assert_allclose(got, surfaces, rtol=1e-6)
     assert throttle == pytest.approx(0.55, rel=1e-7)
 
 
 def test_actuator_positions_without_throttle_give_nan_throttle(mav):
-    msg = plant_codec.encode_actuator_positions(T_US, np.zeros(3), LIMITS_RAD)
+    # (the plant always reports its throttle: the channel is taken out, as another
+    # sender might, and the message sent again)
+    msg = received(None, mav)["ACTUATOR_OUTPUT_STATUS"]
+    msg.active, msg.actuator[3] = 0b111, 0.0
     got, throttle = codec.decode_actuator_positions(plant_to_autopilot(msg, mav), LIMITS_RAD)
     np.testing.assert_array_equal(got, np.zeros(3))
     assert math.isnan(throttle)
@@ -261,7 +307,7 @@ def test_surface_command_reaches_the_plant_normalised_by_the_limits(mav):
         rudder_rad=LIMITS_RAD[2],
         throttle_frac=0.62,
     )
-    msg = codec.encode_surface_command(cmd, LIMITS_RAD)
+    msg = answer_of(cmd, mav)
     assert msg.mode & mav.MAV_MODE_FLAG_HIL_ENABLED and msg.flags == 0
     parsed = autopilot_to(msg, stock, mav)
     assert parsed.time_usec == T_US
@@ -271,24 +317,21 @@ def test_surface_command_reaches_the_plant_normalised_by_the_limits(mav):
     assert time_us == cmd.time_us
     for name in ("elevator_rad", "aileron_rad", "rudder_rad", "throttle_frac"):
         assert getattr(got, name) == pytest.approx(getattr(cmd, name), rel=1e-7)
+    # and the plant's own answer path takes it as the same command
+    taken = take(parsed, LIMITS_RAD).command
+    np.testing.assert_allclose(taken, [*LIMITS_RAD * [-0.5, 0.25, 1.0], 0.62], rtol=1e-7)
 
 
 def test_a_nan_command_is_carried_faithfully_and_refused_by_the_plant(mav):
     cmd = SurfaceCommand(
         time_us=1, elevator_rad=math.nan, aileron_rad=0.0, rudder_rad=0.0, throttle_frac=0.5
     )
-    parsed = autopilot_to(codec.encode_surface_command(cmd, LIMITS_RAD), stock, mav)
+    parsed = autopilot_to(answer_of(cmd, mav), stock, mav)
     _, got = plant_codec.decode_actuator_controls(parsed, LIMITS_RAD)
     with pytest.raises(plant.InvalidCommandError, match="elevator"):
         got.validated_array()
-
-
-def test_bad_limits_are_refused():
-    cmd = SurfaceCommand(
-        time_us=1, elevator_rad=0.0, aileron_rad=0.0, rudder_rad=0.0, throttle_frac=0.5
-    )
-    with pytest.raises(ValueError):
-        codec.encode_surface_command(cmd, [0.4, -0.1, 0.5])
+    answer = take(parsed, LIMITS_RAD)  # the plant refuses it by its elevator
+    assert answer.command is None and answer.refused == (0,)
 
 
 # ---------------------------------------------------------------- autopilot -> GCS
@@ -639,8 +682,7 @@ def test_telemetry_of_an_extreme_estimate_packs(mav, value):
 @pytest.mark.parametrize("value", EXTREMES)
 def test_a_surface_command_of_any_value_packs(mav, value):
     cmd = SurfaceCommand(T_US, value, value, value, value)
-    msg = codec.encode_surface_command(cmd, LIMITS_RAD)
-    (back,) = mav.MAVLink(None).parse_buffer(codec.pack_for_log(msg))
+    back = answer_of(cmd, mav)
     assert _same(back.controls[3], _expected_f32(value))
 
 

@@ -2,12 +2,15 @@
 
 The frames go through the flight computer's own frame path (``autopilot.flight.onboard``,
 ``codec.frame_messages``), one message at a time as the link's parser hands them over;
-:class:`FrameAssembler` below only gives it the assembler's words (``add``, ``complete``).
+:class:`~tests.autopilot.mavlink.frame_path.FrameAssembler` only gives it the assembler's
+words (``add``, ``complete``).
 
-Every message is packed with a valid checksum by the plant's own (stock) dialect and parsed
-by the vehicle's, as on the wire, so what is refused is a well-formed frame carrying an
-impossible number. The bounds asserted are the physical ones the table cites: 16 g,
-2000 deg/s, 2 gauss, 0..2e5 Pa, 150..400 K, +-180 deg, +-90/180 deg of latitude/longitude.
+A frame's messages are packed by the plant's own (compiled) encoder
+(:mod:`tests.plant_frames`) and parsed by the vehicle's dialect; a message given an
+impossible number is packed again with a valid checksum by the plant's (stock) dialect, as
+on the wire, so what is refused is a well-formed frame carrying an impossible number. The
+bounds asserted are the physical ones the table cites: 16 g, 2000 deg/s, 2 gauss,
+0..2e5 Pa, 150..400 K, +-180 deg, +-90/180 deg of latitude/longitude.
 """
 
 from __future__ import annotations
@@ -18,17 +21,14 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as stock
 
-from autopilot.config import flight_law, load_autopilot_config
 from autopilot.flight.lockstep import FrameAction
-from autopilot.flight.onboard import Onboard
-from autopilot.flight.step import initial_flight_state, samples_of
-from autopilot.mavlink import codec
-from autopilot.mavlink.codec import frame_messages as fm
-from autopilot.mavlink.codec.field_bounds import FIELD_BOUNDS, FieldRefusedError
+from autopilot.mavlink.codec.field_bounds import FIELD_BOUNDS
 from autopilot.mavlink.dialect import load_dialect
 from sitl_plant import messages as plant
 from sitl_plant.mavlink import codec as plant_codec
-from sitl_plant.mavlink.codec import sensor_link
+from sitl_plant.mavlink.codec.wire import IMU_BITS
+from tests import plant_frames
+from tests.autopilot.mavlink.frame_path import FRAME_TIME_FIELD, PLANT_IDS, FrameAssembler
 
 LIMITS_RAD = np.radians([25.0, 21.5, 30.0])  # the plant's elevator, aileron, rudder limits
 ORIGIN = plant_codec.GeoOrigin(47.3977, 8.5456)
@@ -61,63 +61,6 @@ HIL_SENSOR_FIELDS = (
 )
 
 
-FRAME_TIME_FIELD = "HIL_SENSOR.time_usec"
-_ACTIONS = {
-    fm.FRAME: FrameAction.FLY,
-    fm.RESEND: FrameAction.RESEND,
-    fm.DROP: FrameAction.DROP,
-    fm.REFUSE: FrameAction.REFUSE,
-}
-
-
-class FrameAssembler:
-    """The flight computer's frame path, message by message, in the assembler's words."""
-
-    _config = load_autopilot_config()
-
-    def __init__(self, limits_rad):
-        self.onboard = Onboard(
-            flight_law(self._config),
-            initial_flight_state(self._config.estimator),
-            load_dialect(),
-            limits_rad,
-            (1, 51, 1, 1),
-        )
-        self.refused = self.onboard.refused
-
-    def add(self, msg):
-        """Take one message; the frame it completes (its samples), or None."""
-        return self.complete(msg, self.onboard.stepped_us)[1]
-
-    def complete(self, msg, answered_us):
-        """Take one message with ``answered_us`` the frame answered last: (action, frame)."""
-        k = self.onboard.link[0]
-        k.has_stepped = answered_us is not None
-        k.stepped_us = answered_us or 0
-        code = self.onboard.take(msg.get_msgbuf(), None, 0)
-        if code == fm.FRAME:
-            return FrameAction.FLY, samples_of(self.onboard.flight.frame)
-        return _ACTIONS.get(code), None
-
-    @property
-    def positions_rad(self):
-        return np.array(self.onboard.link[0].reported[:3])
-
-    @property
-    def throttle_frac(self):
-        return float(self.onboard.link[0].reported[3])
-
-    @property
-    def home(self):
-        k = self.onboard.link[0]
-        return (k.home[fm.H_LAT], k.home[fm.H_LON]) if k.home_set else None
-
-    @property
-    def accepted_us(self):
-        k = self.onboard.link[0]
-        return int(k.accepted_us) if k.has_accepted else None
-
-
 @pytest.fixture(scope="module")
 def mav():
     return load_dialect()
@@ -125,7 +68,7 @@ def mav():
 
 def over_the_wire(msg, mav):
     """Pack with the plant's stock dialect (valid CRC), parse with the vehicle's."""
-    frame = bytes(msg.pack(stock.MAVLink(None, srcSystem=1, srcComponent=51)))
+    frame = bytes(msg.pack(stock.MAVLink(None, srcSystem=PLANT_IDS[0], srcComponent=PLANT_IDS[1])))
     rx = mav.MAVLink(None)
     (parsed,) = rx.parse_buffer(frame)
     assert parsed.get_type() == msg.get_type()
@@ -147,16 +90,24 @@ def level_frame(time_us=T_US):
     )
 
 
+def plant_sent(time_us=T_US, dialect=stock):
+    """The plant's messages of the level frame (surfaces centred, throttle 0.6), parsed."""
+    return plant_frames.frame_messages(
+        level_frame(time_us), None, np.zeros(3), 0.6, LIMITS_RAD, ORIGIN, sender=PLANT_IDS,
+        dialect=dialect,
+    )  # fmt: skip
+
+
 def frame_messages(mav, time_us=T_US):
-    """AOA_SSA, HIL_GPS, ACTUATOR_OUTPUT_STATUS, HIL_SENSOR of one frame, as received."""
-    msgs = plant_codec.encode_sensor_frame(level_frame(time_us), ORIGIN)
-    msgs.insert(-1, plant_codec.encode_actuator_positions(time_us, np.zeros(3), LIMITS_RAD, 0.6))
-    return {m.get_type(): over_the_wire(m, mav) for m in msgs}
+    """AOA_SSA, HIL_GPS, HIL_STATE_QUATERNION, ACTUATOR_OUTPUT_STATUS, HIL_SENSOR of one
+    frame, as received (the plant's bytes)."""
+    return {m.get_type(): m for m in plant_sent(time_us, mav)}
 
 
 def hil_sensor_with(field, value, time_us=T_US):
-    """A HIL_SENSOR of the level frame with one field changed, packed by the plant's dialect."""
-    msg = plant_codec.encode_sensor_frame(level_frame(time_us), ORIGIN)[-1]
+    """A HIL_SENSOR of the level frame with one field changed, to be packed again."""
+    msg = plant_sent(time_us)[-1]
+    assert msg.get_type() == "HIL_SENSOR"
     setattr(msg, field, value)
     return msg
 
@@ -174,10 +125,10 @@ def test_an_impossible_hil_sensor_field_is_refused_named_and_counted(mav, field,
     # THEN it is refused without an exception and counted under its field's name
     assert (action, frame) == (FrameAction.REFUSE, None)
     assert assembler.refused == {f"HIL_SENSOR.{field}": 1}
-    # AND the pure decoder names it too
-    with pytest.raises(FieldRefusedError) as refused:
-        codec.decode_hil_sensor(msg)
-    assert refused.value.field == f"HIL_SENSOR.{field}"
+    # AND a fresh flight computer, with no frame before, refuses it naming that field alone
+    fresh = FrameAssembler(LIMITS_RAD)
+    assert fresh.add(msg) is None
+    assert fresh.refused == {f"HIL_SENSOR.{field}": 1}
 
 
 @pytest.mark.parametrize("field", HIL_SENSOR_FIELDS)
@@ -208,9 +159,14 @@ def test_the_upper_bound_is_inclusive_and_the_next_float32_is_refused(mav, field
     if float(at) > limit:
         at = np.nextafter(at, np.float32(-np.inf))
     beyond = np.nextafter(at, np.float32(np.inf))
-    assert codec.decode_hil_sensor(over_the_wire(hil_sensor_with(field, float(at)), mav))
-    with pytest.raises(FieldRefusedError):
-        codec.decode_hil_sensor(over_the_wire(hil_sensor_with(field, float(beyond)), mav))
+    # the bound itself flies, nothing counted
+    assembler = FrameAssembler(LIMITS_RAD)
+    frame = assembler.add(over_the_wire(hil_sensor_with(field, float(at)), mav))
+    assert frame is not None and frame.time_us == T_US and not assembler.refused
+    # the next float32 is refused, counted by its field
+    assembler = FrameAssembler(LIMITS_RAD)
+    assert assembler.add(over_the_wire(hil_sensor_with(field, float(beyond)), mav)) is None
+    assert assembler.refused == {f"HIL_SENSOR.{field}": 1}
 
 
 def test_negative_pressures_and_temperatures_below_150_k_are_refused(mav):
@@ -219,18 +175,22 @@ def test_negative_pressures_and_temperatures_below_150_k_are_refused(mav):
         ("diff_pressure", -1.0),
         ("temperature", 149.0 - 273.15),
     ):
-        with pytest.raises(FieldRefusedError, match=field):
-            codec.decode_hil_sensor(over_the_wire(hil_sensor_with(field, value), mav))
+        assembler = FrameAssembler(LIMITS_RAD)
+        assert assembler.add(over_the_wire(hil_sensor_with(field, value), mav)) is None
+        assert assembler.refused == {f"HIL_SENSOR.{field}": 1}, field
 
 
 def test_fields_of_sensors_without_their_bits_are_not_read(mav):
     # GIVEN an IMU-only HIL_SENSOR whose unused mag and pressure fields hold nonsense
-    msg = hil_sensor_with("fields_updated", sensor_link.IMU_BITS)
+    msg = hil_sensor_with("fields_updated", IMU_BITS)
     for field in ("xmag", "abs_pressure", "diff_pressure", "temperature", "pressure_alt"):
         setattr(msg, field, 1e30)
-    # WHEN decoded THEN it is the IMU alone (nothing unread is refused)
-    imu, mag, baro, pitot = codec.decode_hil_sensor(over_the_wire(msg, mav))
-    assert (mag, baro, pitot) == (None, None, None) and imu.time_us == T_US
+    # WHEN its frame is assembled THEN it is the IMU alone (nothing unread is refused)
+    assembler = FrameAssembler(LIMITS_RAD)
+    frame = assembler.add(over_the_wire(msg, mav))
+    assert frame is not None and not assembler.refused
+    assert (frame.mag, frame.baro, frame.pitot) == (None, None, None)
+    assert frame.imu.time_us == T_US
 
 
 # ---------------------------------------------------------------- the other messages
@@ -354,7 +314,8 @@ def test_a_forged_frame_between_a_frames_messages_takes_nothing_from_the_real_fr
     # WHEN after its vanes and fix a forged far-future frame and a 1e20 g frame arrive
     assembler.add(msgs["AOA_SSA"])
     assembler.add(msgs["HIL_GPS"])
-    far = assembler.complete(over_the_wire(hil_sensor_with("xacc", 0.4, 2**62), mav), T_US - 4000)
+    far_future = over_the_wire(hil_sensor_with("time_usec", 2**62), mav)  # (xacc 0.4)
+    far = assembler.complete(far_future, T_US - 4000)
     hot = assembler.complete(over_the_wire(hil_sensor_with("xacc", 1e20), mav), T_US - 4000)
     assembler.add(msgs["ACTUATOR_OUTPUT_STATUS"])
     action, frame = assembler.complete(msgs["HIL_SENSOR"], T_US - 4000)

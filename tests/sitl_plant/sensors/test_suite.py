@@ -11,7 +11,16 @@ import math
 import numpy as np
 import pytest
 
-from sitl_plant.sensors.suite import SensorParams, initial_sensor_state, sample_sensors
+from sitl_plant.messages import GpsSample
+from sitl_plant.sensors.suite import (
+    SensorParams,
+    initial_sensor_state,
+    pack_sensors,
+    sample_sensors,
+    truth_of,
+    truth_vectors,
+    unpack_sensors,
+)
 
 from .conftest import FRAME_US, make_truth, silence
 
@@ -182,3 +191,38 @@ def test_a_period_off_the_imu_grid_is_rejected(shipped_params):
 def test_negative_sigma_is_rejected_by_the_params_record(shipped_params):
     with pytest.raises(ValueError, match="noise_sigma_pa"):
         dataclasses.replace(shipped_params.pitot, noise_sigma_pa=-1.0)
+
+
+def test_state_and_truth_survive_the_kernel_layout(shipped_params):
+    # GIVEN a suite state with drawn biases, moved vanes and two fixes in flight
+    truth = make_truth(time_us=3_000_000)
+    fixes = tuple(
+        GpsSample(t, np.array([1.0, 2.0, float(t)]), np.array([float(t), 5.0, 6.0]))
+        for t in (2_800_000, 2_900_000)
+    )
+    state = dataclasses.replace(
+        initial_sensor_state(truth, shipped_params, np.random.default_rng(8)),
+        vane_lag_alpha_rad=0.01,
+        vane_lag_beta_rad=-0.02,
+        gps_pending=fixes,
+        next_mag_us=3_020_000,
+        next_gps_us=3_100_000,
+    )
+    # WHEN it is packed into the kernel's arrays and read back
+    back = unpack_sensors(pack_sensors(state))
+    # THEN every field is the same number
+    for field in dataclasses.fields(state):
+        a, b = getattr(state, field.name), getattr(back, field.name)
+        if field.name == "gps_pending":
+            assert [f.time_us for f in a] == [f.time_us for f in b]
+            for fa, fb in zip(a, b, strict=True):
+                np.testing.assert_array_equal(fa.position_ned_m, fb.position_ned_m)
+                np.testing.assert_array_equal(fa.velocity_ned_m_s, fb.velocity_ned_m_s)
+        else:
+            np.testing.assert_array_equal(a, b, err_msg=field.name)
+    # AND a truth put into the kernel's state and truth vectors reads back the same
+    again = truth_of(truth.time_us, *truth_vectors(truth))
+    for field in dataclasses.fields(truth):
+        np.testing.assert_array_equal(
+            getattr(again, field.name), getattr(truth, field.name), err_msg=field.name
+        )
