@@ -78,7 +78,7 @@ class LoopLog:
     command_rad: np.ndarray  #: (n, 3) surface commands (elevator, aileron, rudder)
     surface_rad: np.ndarray  #: (n, 3) actual plant surfaces
     diagnostics: np.ndarray  #: (n, N_OUTPUT) controller output vectors (layout.ControlOutput)
-    diverged: bool  #: the run left the envelope or went non-finite
+    diverged: bool  #: the run left the envelope, reached the ground or went non-finite
     wall_s: float  #: wall time of the loop, s
 
     @classmethod

@@ -16,7 +16,12 @@ from simlink.shutdown import StopSignal
 from simlink.signing import KeyFileError, read_key
 from sitl_plant.config import Loading, PlantConfig, build_model, load_plant_config, trim_model
 from sitl_plant.runtime.open_loop import fly_open_loop
-from sitl_plant.runtime.server import ServerSettings, StallError, build_server
+from sitl_plant.runtime.server import (
+    GroundImpactError,
+    ServerSettings,
+    StallError,
+    build_server,
+)
 from sitl_plant.sensor_config import load_sensor_config, seed_argument
 from sitl_plant.trim.solver import TrimError, TrimRequest, TrimResult, trim
 
@@ -181,6 +186,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     except StallError as exc:
         print(f"f16-plant run: {exc}", file=sys.stderr)
         code = 3
+    except GroundImpactError as exc:
+        print(f"f16-plant run: {exc}", file=sys.stderr)
+        code = 5
     finally:
         report = server.report()
         server.close()

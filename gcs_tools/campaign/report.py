@@ -28,6 +28,19 @@ def wilson_interval(passed: int, n: int, z: float = Z95) -> tuple[float, float]:
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
+def mcnemar_exact_p(only_first: int, only_second: int) -> float:
+    """Two-sided exact McNemar p-value of paired pass/fail outcomes.
+
+    Only the discordant pairs count: under the null hypothesis (both controllers pass
+    equally often) each of the ``n = only_first + only_second`` discordant pairs falls to
+    either side with probability 1/2, so the smaller count is binomial (n, 1/2); the
+    p-value is twice its lower tail, at most 1 (1 when there is no discordant pair).
+    """
+    n, k = only_first + only_second, min(only_first, only_second)
+    tail = sum(math.comb(n, i) for i in range(k + 1)) / 2.0**n
+    return min(1.0, 2.0 * tail)
+
+
 def _pass_rates(rows: list[dict[str, Any]]) -> dict[str, Any]:
     out = {}
     for key in sorted({(r["phase"], r["controller"]) for r in rows}):
@@ -131,6 +144,8 @@ def _paired(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "tsmc_diverged": sum(bool(by[("tsmc", i)]["diverged"]) for i in common),
             "baseline_diverged": sum(bool(by[("baseline", i)]["diverged"]) for i in common),
         }
+        o = entry["outcomes"]
+        o["mcnemar_exact_p"] = mcnemar_exact_p(o["tsmc_only"], o["baseline_only"])
         for metric in RMS:
             d = np.array(
                 [
@@ -302,7 +317,9 @@ def _markdown(s: dict[str, Any]) -> str:
                 f"- {phase} ({entry['pairs']} pairs): both pass {o['both_pass']}, TSMC only "
                 f"{o['tsmc_only']}, baseline only {o['baseline_only']}, neither {o['neither']}; "
                 f"diverged: TSMC {o['tsmc_diverged']}, baseline {o['baseline_diverged']} "
-                "(a diverged run's RMS is over the time it flew)"
+                "(a diverged run's RMS is over the time it flew); McNemar's exact test of the "
+                f"{o['tsmc_only'] + o['baseline_only']} discordant pairs: "
+                f"p = {o['mcnemar_exact_p']:.3g}"
             )
             for metric in RMS:
                 e = entry.get(metric)

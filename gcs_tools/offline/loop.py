@@ -188,7 +188,8 @@ def finish_frame(run: Run, rec: Records, k: int, airframe: Airframe | None = Non
     Returns
     -------
     int
-        ``GO``; ``DIVERGED`` if the plant left the tables' range or went non-finite;
+        ``GO``; ``DIVERGED`` if the plant left the tables' range, reached the ground or
+        went non-finite;
         ``STALLED`` or ``UNPACKABLE`` as for :func:`take_frame`.
     """
     if airframe is None:
@@ -201,12 +202,13 @@ def finish_frame(run: Run, rec: Records, k: int, airframe: Airframe | None = Non
     _record(run, rec, k)
     if run.feedback == TRUTH:
         period.advance_aircraft(run.plant, run.model, k * run.dt_s, airframe)
-        return GO if period.observe(run.plant, run.model, airframe) else DIVERGED
-    inside = period.advance_aircraft(run.plant, run.model, p.time_us * 1e-6, airframe)
+        observed = period.observe(run.plant, run.model, airframe)
+        return GO if observed and not p.ground_contact else DIVERGED
+    flying = period.advance_aircraft(run.plant, run.model, p.time_us * 1e-6, airframe)
     for v in p.x:
         if not np.isfinite(v):
-            inside = False
-    if not inside:
+            flying = False
+    if not flying:
         return DIVERGED
     return GO if period.sense(run.plant, run.model, airframe) else UNPACKABLE
 

@@ -52,7 +52,7 @@ class OfflineLog:
 
     dt_s: float  #: the frame period, s
     records: loop.Records  #: the rows of the frames flown
-    diverged: bool  #: the run left the envelope or went non-finite
+    diverged: bool  #: the run left the envelope, reached the ground or went non-finite
     wall_s: float  #: wall time of the loop, s
     rejections: dict[str, int]  #: samples the EKF rejected, per source (zeros on truth)
 

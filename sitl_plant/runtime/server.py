@@ -38,6 +38,7 @@ import numpy as np
 from simlink.borrowed import bind
 from simlink.endpoint import LOOPBACK, MavlinkEndpoint, Peer
 from simlink.timing import DurationStats
+from sitl_plant.dynamics import state_layout as sl
 from sitl_plant.mavlink import codec
 from sitl_plant.mavlink.codec import frame_messages
 from sitl_plant.runtime.clock import WallClock
@@ -68,6 +69,10 @@ def split_packed(datagram: bytes) -> list[bytes]:
 
 class StallError(RuntimeError):
     """The peer stopped answering in lockstep; the message names whom and for what."""
+
+
+class GroundImpactError(RuntimeError):
+    """The aircraft reached the ground: the flight is over; the message says when and how."""
 
 
 def peer_port_closed(peer: tuple[str, int], wait_s: float = _PROBE_WAIT_S) -> bool:
@@ -203,6 +208,7 @@ class PlantServer:
             ),
         )
         self.plant = plant
+        self._ground_contact = plant["ground_contact"]  # a view: read every frame
         self.model_rec = period.model_record(
             model,
             sensor_params,
@@ -331,7 +337,21 @@ class PlantServer:
 
     def _done(self) -> bool:
         d = self.settings.duration_s
-        return d is not None and self._time() >= int(round(d * 1e6))
+        return bool(self._ground_contact[0]) or (
+            d is not None and self._time() >= int(round(d * 1e6))
+        )
+
+    def _check_ground(self) -> None:
+        """Raise GroundImpactError if the flight ended on the ground (after the last heartbeat)."""
+        if not self._ground_contact[0]:
+            return
+        x = self.plant.x[0]
+        vt = math.sqrt(x[sl.U] ** 2 + x[sl.V] ** 2 + x[sl.W] ** 2)
+        raise GroundImpactError(
+            f"ground impact at t = {self._time() * 1e-6:.3f} s simulated (altitude "
+            f"{-x[sl.DOWN]:.1f} m, terrain at {period.GROUND_ALTITUDE_M:g} m; airspeed "
+            f"{vt:.1f} m/s): the flight is over"
+        )
 
     def wait_for_autopilot(self) -> None:
         """Block until the autopilot's first valid message arrives (or time out, or stop)."""
@@ -368,6 +388,7 @@ class PlantServer:
             if progress is not None and self.stats.frames % 2500 == 0:
                 print(f"plant t = {self._time() * 1e-6:7.2f} s", file=progress, flush=True)
         self._say_ended()
+        self._check_ground()
 
     def _say_ended(self) -> None:
         """The flight is over: a last heartbeat says so (``MAV_STATE_POWEROFF``).
@@ -464,6 +485,7 @@ class PlantServer:
                     f"plant t = {self._time() * 1e-6:7.2f} s (real time)", file=progress, flush=True
                 )
         self._say_ended()
+        self._check_ground()
         return clock.timing.summary()
 
     def _collect(self) -> None:
@@ -493,6 +515,7 @@ class PlantServer:
             "flight_wall_s": flight_wall_s,
             "x_real_time": end_us * 1e-6 / flight_wall_s if flight_wall_s else math.nan,
             "envelope_exceeded": bool(self.plant.envelope_exceeded[0]),
+            "ground_contact": bool(self.plant.ground_contact[0]),
         }
 
     def close(self) -> None:

@@ -52,6 +52,8 @@ from sitl_plant.trim.solver import TrimResult
 NOISE_BLOCK = 4096  #: standard-normal draws the plant's record holds at once
 #: the most one frame draws (every sensor due)
 MOST_DRAWS = IMU_DRAWS + MAG_DRAWS + BARO_DRAWS + PITOT_DRAWS + VANE_DRAWS + GPS_DRAWS
+#: the terrain's altitude, m MSL (flat, at sea level): an aircraft at or below it has crashed
+GROUND_ALTITUDE_M = 0.0
 N_ENCODER = 34  #: constants of the frame's encoder (``mavlink.codec.frame_messages.K_*``)
 
 
@@ -61,7 +63,8 @@ def plant_dtype() -> np.dtype:
     Returns
     -------
     numpy.dtype
-        Fields: ``time_us``, ``envelope_exceeded``, the packed aircraft state ``x``
+        Fields: ``time_us``, ``envelope_exceeded``, ``ground_contact`` (latched: the
+        aircraft reached :data:`GROUND_ALTITUDE_M`), the packed aircraft state ``x``
         (``dynamics.state_layout``), the ``command`` held (elevator, aileron, rudder rad,
         throttle), the sensor ``truth`` (``dynamics.outputs.compute_sensor_truth``), the
         observable ``outputs`` (``OUT_*``), the frame's raw ``samples``
@@ -73,6 +76,7 @@ def plant_dtype() -> np.dtype:
         [
             ("time_us", np.int64),
             ("envelope_exceeded", np.bool_),
+            ("ground_contact", np.bool_),
             ("x", np.float64, (sl.N_STATES,)),
             ("command", np.float64, (sl.N_COMMANDS,)),
             ("truth", np.float64, (po.N_TRUTH,)),
@@ -287,7 +291,8 @@ def advance_aircraft(
     ----------
     plant : numpy.ndarray
         (1,) the plant's record: ``x`` advanced, ``time_us`` by one period,
-        ``envelope_exceeded`` set if the state left the tables.
+        ``envelope_exceeded`` set if the state left the tables, ``ground_contact`` if it
+        reached the ground.
     model : numpy.ndarray
         (1,) :func:`model_record`.
     t0_s : float
@@ -299,7 +304,8 @@ def advance_aircraft(
     Returns
     -------
     bool
-        Whether the state reached is inside the tables' alpha and beta range.
+        Whether the aircraft can fly on: the state reached is inside the tables' alpha
+        and beta range and above the ground.
     """
     if airframe is None:
         airframe = airframe_of(model)
@@ -310,7 +316,9 @@ def advance_aircraft(
     inside = inside_tables(x)
     if not inside:
         p.envelope_exceeded = True
-    return inside
+    if -x[sl.DOWN] <= GROUND_ALTITUDE_M:
+        p.ground_contact = True
+    return inside and not p.ground_contact
 
 
 @numba.njit(cache=True, error_model="numpy")

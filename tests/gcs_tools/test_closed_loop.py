@@ -283,3 +283,18 @@ def test_offline_takes_backstepping_as_an_alias_of_baseline(tmp_path, capsys):
     assert {k: v for k, v in alias.items() if k != "wall_s"} == {
         k: v for k, v in json.loads(out.read_text()).items() if k != "wall_s"
     }
+
+
+def test_the_paper_scenario_flown_on_to_the_ground_ends_on_the_frame_before_impact():
+    """GIVEN the nominal paper scenario flown on to 60 s: alpha -2 deg held from 10 s
+    pushes the aircraft into a dive from 4 km WHEN it reaches the terrain (sea level)
+    THEN the run ends there, diverged: every recorded altitude is above the ground and the
+    last one is within the sink of one more frame of it (the next frame crossed it)."""
+    setup = _short_setup(60.0)
+    log = fly(setup)
+    altitude_m = log.truth[:, 9]
+    assert log.diverged
+    assert 20.0 < log.time_s[-1] < 60.0 - 1.0
+    assert np.all(altitude_m > 0.0)
+    sink_per_frame_m = altitude_m[-2] - altitude_m[-1]
+    assert 0.0 < altitude_m[-1] <= 1.5 * sink_per_frame_m

@@ -4,8 +4,25 @@ against hand-computed values."""
 import json
 
 import pytest
+from scipy.stats import binomtest
 
-from gcs_tools.campaign.report import wilson_interval, write_campaign_report
+from gcs_tools.campaign.report import mcnemar_exact_p, wilson_interval, write_campaign_report
+
+
+@pytest.mark.parametrize(
+    ("only_first", "only_second"), [(6, 0), (0, 6), (3, 9), (10, 10), (1, 0), (0, 0), (25, 7)]
+)
+def test_mcnemar_exact_p_is_scipys_two_sided_binomial_test_of_the_discordant_pairs(
+    only_first, only_second
+):
+    # GIVEN discordant pair counts THEN the p-value is scipy's exact two-sided binomial
+    # test of one count among them at p = 1/2 (1 with none); 6 against 0 is the issue's
+    # example, p = 2 / 64 = 0.03125
+    n = only_first + only_second
+    expected = 1.0 if n == 0 else binomtest(only_first, n, 0.5).pvalue
+    assert mcnemar_exact_p(only_first, only_second) == pytest.approx(expected, rel=1e-12)
+    if (only_first, only_second) == (6, 0):
+        assert mcnemar_exact_p(6, 0) == pytest.approx(0.03125)
 
 
 def test_wilson_interval_of_8_of_10():
@@ -87,7 +104,13 @@ def test_paired_differences_outcomes_and_worst_cases_per_controller(tmp_path, sp
         "neither": 0,
         "tsmc_diverged": 0,
         "baseline_diverged": 2,
+        # two discordant pairs, both the TSMC's: p = 2 x (1/2)^2
+        "mcnemar_exact_p": 0.5,
     }
+    assert (
+        "McNemar's exact test of the 2 discordant pairs: p = 0.5"
+        in (folder / "report" / "summary.md").read_text()
+    )
     # AND the worst cases are listed per controller: divergences first, the soonest first,
     # then by alpha RMS; each with the commands that fly it again
     order = [(w["controller"], w["status"], w["divergence_s"]) for w in summary["worst"]]

@@ -182,6 +182,43 @@ def test_advance_aircraft_flags_a_state_outside_the_tables(trimmed, model):
     assert plant[0].envelope_exceeded
 
 
+def _descending_record(trimmed, altitude_m: float, dive_deg: float) -> np.recarray:
+    """The trim record at ``altitude_m``, its attitude pitched ``dive_deg`` nose down.
+
+    The body velocity is the trim's, so alpha stays at the trim's and the flight path
+    points ``dive_deg`` below the horizon: the aircraft sinks at 200 m/s * sin(dive).
+    """
+    plant = _trim_record(trimmed)
+    x = plant[0].x
+    theta = trimmed.condition.alpha_rad - math.radians(dive_deg)  # heading north, wings level
+    x[sl.QW : sl.QZ + 1] = (math.cos(theta / 2), 0.0, math.sin(theta / 2), 0.0)
+    x[sl.DOWN] = -altitude_m
+    return plant
+
+
+def test_advance_aircraft_ends_the_flight_on_the_period_that_reaches_the_ground(trimmed, model):
+    """GIVEN the aircraft 1 m above the terrain (sea level), diving 30 deg at 200 m/s
+    (it sinks 100 m/s: 0.4 m a period) WHEN periods are advanced THEN the first two fly on
+    (0.6 m, 0.2 m left) and the third, which would take it to -0.2 m, latches
+    ground_contact and says it cannot fly on; the flag stays set."""
+    assert period.GROUND_ALTITUDE_M == 0.0
+    plant = _descending_record(trimmed, 1.0, 30.0)
+    flown = [period.advance_aircraft(plant, model, plant[0].time_us * 1e-6) for _ in range(3)]
+    assert flown == [True, True, False]
+    assert plant[0].ground_contact and not plant[0].envelope_exceeded
+    assert -plant[0].x[sl.DOWN] == pytest.approx(-0.2, abs=0.01)
+    assert not period.advance_aircraft(plant, model, plant[0].time_us * 1e-6)
+    assert plant[0].ground_contact
+
+
+def test_level_flight_just_above_the_terrain_flies_on(trimmed, model):
+    # GIVEN the level trim 0.5 m above the terrain WHEN 25 periods are advanced THEN it
+    # flies on: level flight neither climbs nor sinks, so the ground is never reached
+    plant = _descending_record(trimmed, 0.5, 0.0)
+    assert all(period.advance_aircraft(plant, model, plant[0].time_us * 1e-6) for _ in range(25))
+    assert not plant[0].ground_contact
+
+
 # ---------------------------------------------------------------- the outputs
 
 
