@@ -32,6 +32,7 @@ from simlink.config import ConfigError, default_config_path, parse_overrides
 from sitl_plant.config import build_model, load_plant_config
 from sitl_plant.dynamics.envelope import ALPHA_MAX_RAD, ALPHA_MIN_RAD, BETA_MAX_RAD
 from sitl_plant.sensor_config import load_sensor_config, seed_argument
+from sitl_plant.sweep import ActuatorSweep, SweepSpecError, parse_sweep
 from sitl_plant.trim.solver import TrimError, TrimRequest, trim
 
 #: ``--rerun`` without an address (:data:`gcs_tools.report.live_view.SPAWN`; that module is
@@ -251,6 +252,7 @@ def _plan_one(
         insecure=getattr(args, "insecure", False),
         sign_plant_link=getattr(args, "sign_plant_link", False),
         rerun=getattr(args, "rerun", None),
+        actuator_sweep=getattr(args, "actuator_sweep", None),
     )
     autopilot = load_autopilot_config(opt.autopilot_config, autopilot_overrides(opt))
     where = f"[envelope] of {opt.autopilot_config}" + (" with --set" if args.set else "")
@@ -740,6 +742,14 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--rerun", nargs="?", const=SPAWN, type=rerun_argument, metavar="ADDR", help=RERUN_HELP
     )
+    run.add_argument(
+        "--actuator-sweep",
+        type=_sweep_argument,
+        metavar="SPEC",
+        help="the plant adds a multisine to one surface's command before its servo: "
+        "SURFACE[,amplitude_deg=A][,start_s=S] (a frequency-response test; f16-sitl linear "
+        "--sweep flies one per surface and reads the margins)",
+    )
     run.add_argument("--quiet", action="store_true", help="no progress line")
     _from_campaign_arguments(run)
     run.set_defaults(func=_cmd_run_entry)
@@ -773,6 +783,27 @@ def build_parser() -> argparse.ArgumentParser:
     lin.add_argument("--loading", default="paper", help="loading in configs/plant.toml (paper)")
     lin.add_argument("--plant-config", help="plant config (default: the shipped one)")
     lin.add_argument("--json", help="also write the modes and the matrices here")
+    lin.add_argument(
+        "--sweep",
+        action="store_true",
+        help="also fly the SITL pair at the trim with a multisine at each actuator in turn: "
+        "the loop-at-a-time margins, and the plant's response against the linear model",
+    )
+    lin.add_argument(
+        "--controller",
+        choices=[*CONTROLLERS, "backstepping"],
+        default="tsmc",
+        help="the flight computer's controller in the sweeps (tsmc)",
+    )
+    lin.add_argument("--amplitude-deg", type=float, default=1.0, help="each sweep's RMS, deg (1)")
+    lin.add_argument(
+        "--windows", type=int, default=4, help="multisine windows analysed per sweep (4)"
+    )
+    lin.add_argument("--out", help="sweep folder (default: runs/linear-<controller>-<time>)")
+    lin.add_argument("--autopilot-config", help="autopilot config (configs/autopilot.toml)")
+    lin.add_argument("--sensor-config", help="sensor config (configs/sensors.toml)")
+    lin.add_argument("--seed", type=int, help="sensor noise seed (default: the config's)")
+    lin.add_argument("--quiet", action="store_true", help="no progress line")
     lin.set_defaults(func=_cmd_linear)
     return parser
 
@@ -817,8 +848,139 @@ def _cmd_linear(args: argparse.Namespace) -> int:
             "A": sys_.A.tolist(),
             "B": sys_.B.tolist(),
         }
+        if args.sweep:
+            record["sweep"] = _sweep_record(
+                args, sys_, config.actuator_bandwidth_rad_s, (speed, altitude)
+            )
         write_output(Path(args.json), json.dumps(record, indent=1) + "\n", "--json")
+    elif args.sweep:
+        _sweep_record(args, sys_, config.actuator_bandwidth_rad_s, (speed, altitude))
     return 0
+
+
+def _sweep_argument(text: str) -> ActuatorSweep:
+    try:
+        return parse_sweep(text)
+    except SweepSpecError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+HOLD_SCENARIO = """\
+# The trim held while the plant sweeps one actuator (f16-sitl linear --sweep).
+name = "linear-hold"
+duration_s = {duration_s!r}
+
+[trim]
+airspeed_m_s = {airspeed_m_s!r}
+altitude_m = {altitude_m!r}
+plant_loading = "{loading}"
+autopilot_loading = "{loading}"
+
+[uncertainty]
+coefficient_scaling = false
+moment_disturbance = false
+
+[[segment]]
+start_s = 0.0
+alpha_deg = "trim"
+beta_deg = 0.0
+phi_deg = 0.0
+"""
+
+
+def _sweep_record(
+    args: argparse.Namespace,
+    airframe: object,
+    servo_bandwidth_rad_s: float,
+    condition: tuple[float, float],
+) -> dict[str, object]:
+    """Fly one sweep per surface on the SITL pair; print and return margins and the check."""
+    from gcs_tools.linear.plant import actuator_block
+    from gcs_tools.linear.sweep import (
+        OUTPUTS,
+        PRIMARY,
+        compare,
+        identified_plant,
+        margins,
+        model_response,
+        read_sweep,
+    )
+    from sitl_plant.sweep import SURFACES, WINDOW_S
+
+    controller = controller_name(args.controller)
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    out = Path(args.out) if args.out else Path("runs") / f"linear-{controller}-{stamp}"
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise ValueError(f"--out {out}: exists and is not empty; choose a new folder")
+    if args.windows < 1 or not 0.0 < args.amplitude_deg <= 5.0:
+        raise ValueError("--windows must be >= 1 and --amplitude-deg in (0, 5]")
+    start_s = 2.0
+    duration_s = start_s + WINDOW_S * (1 + args.windows)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "hold.toml"
+    speed, altitude = condition
+    path.write_text(
+        HOLD_SCENARIO.format(
+            duration_s=round(duration_s + 0.004, 3), airspeed_m_s=speed, altitude_m=altitude,
+            loading=args.loading,
+        )
+    )  # fmt: skip
+    scenario = load_scenario(str(path))
+    plan_args = argparse.Namespace(
+        plant_config=args.plant_config, sensor_config=args.sensor_config,
+        autopilot_config=args.autopilot_config, set=[], seed=args.seed, realtime=False,
+        link_faults=None, gcs_link_faults=None, insecure=False, sign_plant_link=False,
+        rerun=None, actuator_sweep=None,
+    )  # fmt: skip
+    runs = {}
+    for surface in SURFACES:
+        sweep = ActuatorSweep(surface, args.amplitude_deg, start_s)
+        opt = dataclasses.replace(
+            _plan_one(plan_args, scenario, controller, out / surface), actuator_sweep=sweep
+        )
+        if not args.quiet:
+            print(f"sweep {surface}: {opt.out_dir}", file=sys.stderr)
+        run_sitl(opt, progress=None if args.quiet else sys.stderr)
+        runs[surface] = read_sweep(opt.out_dir, sweep)
+    first = runs[SURFACES[0]]
+    measured = identified_plant(runs)
+    servo = actuator_block(servo_bandwidth_rad_s)
+    predicted = model_response(airframe, servo, first.frame_s, first.omega_rad_s)
+    gain_db, phase_deg = compare(measured, predicted)
+    print(f"\nloop at a time, the others closed ({controller}, {args.amplitude_deg:g} deg RMS):")
+    print(
+        f"{'actuator':<10} {'GM (dB)':>8} {'GM- (dB)':>9} {'PM (deg)':>9} {'DM (ms)':>8} "
+        f"{'wgc (rad/s)':>12} {'wpc (rad/s)':>12}"
+    )
+    record: dict[str, object] = {"controller": controller, "amplitude_deg": args.amplitude_deg,
+                                 "folder": str(out), "margins": {}}  # fmt: skip
+    for surface, data in runs.items():
+        m = margins(data)
+        record["margins"][surface] = {  # type: ignore[index]
+            k: v if math.isfinite(v) else None  # (none in the band: JSON null)
+            for k, v in dataclasses.asdict(m).items()
+        }
+        print(
+            f"{surface:<10} {m.gain_margin_db:8.2f} {m.gain_reduction_margin_db:9.2f} "
+            f"{m.phase_margin_deg:9.2f} {m.delay_margin_ms:8.1f} "
+            f"{m.gain_crossover_rad_s:12.3f} {m.phase_crossover_rad_s:12.3f}"
+        )
+    record["bands"] = {}
+    for lo, hi in ((0.5, 20.0), (4.0, 20.0)):
+        band = (first.omega_rad_s >= lo) & (first.omega_rad_s <= hi)
+        key = f"{lo:g}-{hi:g}"
+        record["bands"][key] = {}  # type: ignore[index]
+        print(f"\nplant response against the linear model, {key} rad/s (largest misfit):")
+        for j, surface in enumerate(SURFACES):
+            for name in PRIMARY[surface]:
+                i = OUTPUTS.index(name)
+                worst_db = float(np.abs(gain_db[band, i, j]).max())
+                worst_deg = float(np.abs(phase_deg[band, i, j]).max())
+                record["bands"][key][f"{surface}->{name}"] = {  # type: ignore[index]
+                    "gain_db": worst_db, "phase_deg": worst_deg,
+                }  # fmt: skip
+                print(f"  {surface:>8} -> {name:<5} {worst_db:6.2f} dB {worst_deg:6.2f} deg")
+    return record
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -45,6 +45,7 @@ from simlink.config import parse_overrides
 from simlink.endpoint import LOOPBACK
 from simlink.files import EXIT_CANNOT_WRITE
 from simlink.signing import generate_key, read_key, write_key
+from sitl_plant.sweep import ActuatorSweep
 
 if TYPE_CHECKING:
     from gcs_tools.report.live_view import LiveView
@@ -72,6 +73,7 @@ class SitlOptions:
     insecure: bool = False  #: leave the ground-station link unsigned
     sign_plant_link: bool = False  #: sign the plant link too
     rerun: str | None = None  #: live view: a Rerun viewer URL, "spawn", or None (none)
+    actuator_sweep: ActuatorSweep | None = None  #: a multisine at one actuator input (plant)
 
 
 @dataclass(frozen=True, slots=True)
@@ -142,6 +144,8 @@ def _plant_args(opt: SitlOptions, plan: _LinkPlan = _UNPLANNED) -> list[str]:
         args += ["--seed", str(opt.seed)]
     if opt.realtime:
         args.append("--realtime")
+    if opt.actuator_sweep is not None:
+        args += ["--actuator-sweep", opt.actuator_sweep.to_spec()]
     if plan.autopilot_plant_port is not None:
         args += ["--autopilot", f"{LOOPBACK}:{plan.autopilot_plant_port}"]
     if plan.plant_key is not None:

@@ -23,6 +23,7 @@ from sitl_plant.runtime.server import (
     build_server,
 )
 from sitl_plant.sensor_config import load_sensor_config, seed_argument
+from sitl_plant.sweep import ActuatorSweep, SweepSpecError, parse_sweep
 from sitl_plant.trim.solver import TrimError, TrimRequest, TrimResult, trim
 
 
@@ -158,6 +159,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         connect_timeout_s=args.connect_timeout_s,
         autopilot_address=args.autopilot,
         signing_key=None if args.signing_key is None else read_key(args.signing_key),
+        actuator_sweep=args.actuator_sweep,
     )
     try:
         server = build_server(
@@ -203,6 +205,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     return code
+
+
+def _sweep_argument(text: str) -> ActuatorSweep:
+    try:
+        return parse_sweep(text)
+    except SweepSpecError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _add_common(p: argparse.ArgumentParser) -> None:
@@ -285,6 +294,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=300.0,
         help="how long to wait for the flight computer to appear (300; its "
         "first start after an install compiles its kernels)",
+    )
+    p_run.add_argument(
+        "--actuator-sweep",
+        type=_sweep_argument,
+        metavar="SPEC",
+        help="add a multisine to one surface's command before its servo: "
+        "SURFACE[,amplitude_deg=A][,start_s=S] (sitl_plant/sweep.py)",
     )
     p_run.add_argument("--report", help="write counters and timing to this JSON file")
     p_run.add_argument("--progress", action="store_true", help="show simulated time")

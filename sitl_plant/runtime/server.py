@@ -45,6 +45,7 @@ from sitl_plant.runtime.clock import WallClock
 from sitl_plant.sensors.suite import SensorParams
 from sitl_plant.simulation import period
 from sitl_plant.simulation.model import PlantModel
+from sitl_plant.sweep import ActuatorSweep, sweep_rad
 
 #: real time: the next frame is computed this long before its deadline (its physics and
 #: encoding take a few hundred us; an answer later than this is flown one period later), s
@@ -123,6 +124,8 @@ class ServerSettings:
     signing_key: bytes | None = None  #: sign the link with this key (None: unsigned)
     realtime: bool = False  #: False: lockstep
     duration_s: float | None = None  #: stop at this simulated time; None: run until stopped
+    #: a multisine added to one surface's command before its servo (None: none)
+    actuator_sweep: ActuatorSweep | None = None
     resend_timeout_s: float = 0.05  #: lockstep: resend the frame after this wall time
     #: lockstep: give up on a silent peer whose port is still open after this long, s
     watchdog_s: float = 120.0
@@ -328,8 +331,21 @@ class PlantServer:
             self._on_datagram(msg.get_msgbuf(), None, 0.0)
 
     def _advance(self) -> None:
-        """Fly the period with the command held, sample the sensors, top the noise up."""
-        if not self._fly_period(self.plant, self.model_rec):
+        """Fly the period with the command held, sample the sensors, top the noise up.
+
+        With an actuator sweep, its value at the period's start is added to that surface's
+        command for the period (the servo's input), and the flight computer's own command
+        is put back after it.
+        """
+        sweep = self.settings.actuator_sweep
+        if sweep is not None:
+            command = self.plant.command[0]
+            sent = float(command[sweep.index])
+            command[sweep.index] = sent + sweep_rad(sweep, self._time() * 1e-6)
+        flown = self._fly_period(self.plant, self.model_rec)
+        if sweep is not None:
+            command[sweep.index] = sent
+        if not flown:
             raise OverflowError(
                 f"the plant at {self._time()} us has more GPS fixes in flight than it holds"
             )
@@ -495,7 +511,7 @@ class PlantServer:
 
     def report(self) -> dict[str, Any]:
         """Counters and the sensor-to-actuator latency, for the run folder."""
-        lat = self.stats.latency
+        lat, sweep = self.stats.latency, self.settings.actuator_sweep
         started = self.stats.flight_started_wall
         flight_wall_s = time.perf_counter() - started if started is not None else math.nan
         end_us = self._time()
@@ -516,6 +532,7 @@ class PlantServer:
             "x_real_time": end_us * 1e-6 / flight_wall_s if flight_wall_s else math.nan,
             "envelope_exceeded": bool(self.plant.envelope_exceeded[0]),
             "ground_contact": bool(self.plant.ground_contact[0]),
+            "actuator_sweep": None if sweep is None else sweep.to_spec(),
         }
 
     def close(self) -> None:
