@@ -79,6 +79,7 @@ from autopilot.flight.parameters import PARAMS
 from autopilot.flight.step import FlightLaw, FlightOutput, FlightState
 from autopilot.mavlink import codec
 from autopilot.mavlink.codec import frame_messages
+from autopilot.mavlink.codec.field_bounds import FIELD_BOUNDS
 from autopilot.runtime import gcs_protocol
 from autopilot.runtime.gcs_flow import GcsLinkLimits, ParamListPacer
 from autopilot.runtime.tlog import TlogWriter
@@ -240,6 +241,7 @@ class FlightComputer:
         self.plant_ended = False  #: the plant said its flight is over (its last heartbeat)
         #: frames whose step raised, by exception (the flight held the surfaces and went on)
         self.step_failures: dict[str, list[int]] = {}
+        self._refusals_said: set[str] = set()  # plant-link fields whose refusal was announced
         # Every datagram of the plant (after the link's own checks) comes here first.
         self.plant.lane = self._on_plant_datagram
 
@@ -284,6 +286,8 @@ class FlightComputer:
             return 0
         if code == link_frame.DECLINED:
             return None
+        if len(onboard.refused) != len(self._refusals_said):
+            self._say_refused()
         self._on_taken(code, read_s, time.perf_counter() - wall0)
         records, count = onboard.received
         if self.plant_log is not None:
@@ -307,6 +311,8 @@ class FlightComputer:
         wall0 = time.perf_counter()
         code = self.onboard.take(msg.get_msgbuf(), None, self.plant.next_seq)
         taken_s = time.perf_counter() - wall0
+        if len(self.onboard.refused) != len(self._refusals_said):
+            self._say_refused()
         if code == link_frame.DECLINED:
             # a plant message this path cannot read (a MAVLink 1 frame, a time past
             # 2**53 us): refused, counted under its message's name
@@ -349,6 +355,25 @@ class FlightComputer:
             self._step_failed(exc)
             return
         self._after_step(taken_s + time.perf_counter() - wall0)
+
+    def _say_refused(self) -> None:
+        """Announce each plant-link field the first time a frame is refused for it.
+
+        A refused frame is not flown; in lockstep the plant waits for its answer, so a
+        plant that keeps sending a value beyond its bound stalls the pair: this says why
+        (WARNING to the ground stations, and a line on standard error with the bound).
+        """
+        for name in sorted(set(self.onboard.refused) - self._refusals_said):
+            self._refusals_said.add(name)
+            bound = FIELD_BOUNDS.get(name)
+            limits = "" if bound is None else f" [{bound.low:g}, {bound.high:g}] {bound.unit}"
+            at = f"{self.sim_time_us * 1e-6:.3f} s"
+            self._reply([StatusText(Severity.WARNING, f"plant {name} refused after {at}")])
+            print(
+                f"f16-autopilot: after t = {at}: a plant {name} outside its bound{limits} "
+                "refused (the frame is not flown; counted in refused_fields)",
+                file=sys.stderr,
+            )
 
     def _step_failed(self, exc: Exception) -> None:
         """A frame's step raised: answer it holding the surfaces, and report the frame.

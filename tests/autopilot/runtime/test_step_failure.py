@@ -78,3 +78,23 @@ def test_a_failing_step_holds_the_surfaces_and_the_flight_goes_on(computer, monk
     assert held_answer.time_usec == failed_us
     assert list(held_answer.controls) == list(previous.controls)
     assert previous.time_usec == before.time_us
+
+
+def test_a_refused_plant_field_is_announced_once_with_its_bound(computer, monkeypatch, capsys):
+    # GIVEN frames whose accelerometer reads 200 m/s^2 (beyond the 16-g bound) from frame 5
+    answers, notes = [], []
+    monkeypatch.setattr(computer, "_send_plant", lambda frame: answers.append(frame))
+    monkeypatch.setattr(computer, "_reply", lambda replies, to=None: notes.extend(replies))
+    for k in range(10):
+        messages = plant_sent(T_US + FRAME_US * k)
+        if k >= 5:
+            messages[-1].zacc = 200.0
+        computer._on_plant_datagram(packed(messages), None, 0.0)
+    # THEN the refused frames are not flown, counted, and the refusal said once, with the
+    # bound from autopilot/mavlink/codec/field_bounds.py
+    assert len(answers) == 5
+    assert computer.onboard.refused["HIL_SENSOR.zacc"] == 5
+    texts = [n.text for n in notes if "refused" in getattr(n, "text", "")]
+    assert texts == ["plant HIL_SENSOR.zacc refused after 4.016 s"]  # the last flown frame
+    err = capsys.readouterr().err
+    assert err.count("HIL_SENSOR.zacc outside its bound [-160, 160] m/s^2 refused") == 1
