@@ -96,6 +96,8 @@ class Onboard:
         self.trim_alpha_rad: float | None = None  #: alpha at engagement (wings-level target)
         #: plant-link messages refused, by ``MESSAGE.field`` (bounds, implausible times)
         self.refused: Counter[str] = Counter()
+        #: the failsafe mode the newest step was flown in (its target is that mode's)
+        self.flown_mode = FlightMode.NORMAL
         # The records' fields the shell reads every frame, as plain views (fast to read).
         io, link = self.io, self.link
         self._fly_now, self._seq = io.fly_now, io.seq
@@ -304,9 +306,10 @@ class Onboard:
         self._controller_id[0] = CONTROLLER_IDS[law.controller]
 
     def _flown(self) -> None:
-        """After a step: the gains it flew, the angle of attack at engagement."""
+        """After a step: its mode, the gains it flew, the angle of attack at engagement."""
         if self._answer_len[0] < 0 or self._record_len[0] < 0:
             raise RuntimeError(f"the step of frame {self.stepped_us} us packs no answer")
+        self.flown_mode = FlightMode(int(self._flight_mode[0]))
         engaged = bool(self._engaged[0])
         if engaged:
             self.controller_gains = self.commanded.law.gains

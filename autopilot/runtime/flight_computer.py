@@ -532,8 +532,13 @@ class FlightComputer:
             self.gcs_log.write(self.command_stamp_us, [frame])
 
     def _status(self) -> tuple[str, FlightMode, int]:
-        """Controller, failsafe mode and rejected samples, for the controller status."""
-        return self.commanded.law.controller, self.failsafe.mode, self._rejections()
+        """Controller, the mode the step reported was flown in, rejected samples: the status.
+
+        The step's mode, not the failsafe's now: a failsafe that moved on after the newest
+        step (on the wall clock) shows in the next step's status, and a status never pairs
+        one mode with another mode's target (the heartbeat says the mode in force).
+        """
+        return self.commanded.law.controller, self.onboard.flown_mode, self._rejections()
 
     def _rejections(self) -> int:
         """Samples the estimator has rejected, all sources."""

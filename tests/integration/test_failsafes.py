@@ -46,6 +46,7 @@ class _Recorder:
     def __init__(self) -> None:
         self.heartbeat_modes: list[int] = []
         self.status_modes: list[int] = []
+        self.status_times: list[int] = []
         self.status_targets: list[tuple[int, tuple[float, float, float]]] = []
         self.texts: list[tuple[int, str]] = []
         self.health: list[tuple[int, int]] = []  # (enabled, health)
@@ -58,6 +59,7 @@ class _Recorder:
             self.heartbeat_modes.append(int(msg.custom_mode))
         elif kind == "F16_CONTROLLER_STATUS":
             self.status_modes.append(int(msg.mode))
+            self.status_times.append(int(msg.time_usec))
             self.status_targets.append((int(msg.mode), tuple(math.degrees(v) for v in msg.target)))
         elif kind == "STATUSTEXT":
             t = decode_statustext(msg)
@@ -99,7 +101,10 @@ def test_stale_sensor_frames_hold_then_wings_level(sitl_pair):
     assert health & SENSOR_BITS == 0, hex(health)
     assert HOLD in rec.heartbeat_modes and rec.heartbeat_modes[-1] == WINGS_LEVEL
     assert _modes_in_order(rec.heartbeat_modes), rec.heartbeat_modes
-    assert HOLD in rec.status_modes and _modes_in_order(rec.status_modes), rec.status_modes
+    # (no frame comes, so no step is flown: the controller status repeats the last step,
+    # flown in NORMAL, with its own time; the heartbeat says the mode in force)
+    assert set(rec.status_modes) == {NORMAL}, rec.status_modes
+    assert len(set(rec.status_times)) <= 2, rec.status_times  # (one frame may be in flight)
     # and it still shuts down cleanly, with its report
     pair.stop()
     assert pair.autopilot.process.returncode == 0
