@@ -42,6 +42,7 @@ from autopilot.flight.gcs_messages import (
     Severity,
     SpeedCommand,
     StatusText,
+    StreamCommand,
     TargetCommand,
 )
 from autopilot.flight.parameters import PARAMS, ParamError, param_index, param_value, set_param
@@ -107,7 +108,8 @@ def handle_gcs_request(
         if why is not None:
             return state, _denied(request.command, why)
         return replace(state, law=law), [CommandAck(request.command, CommandResult.ACCEPTED)]
-    if isinstance(request, OtherCommand):
+    if isinstance(request, OtherCommand | StreamCommand):
+        # (the flight computer's streams answer StreamCommand first: flight.streams)
         return state, [CommandAck(request.command, CommandResult.UNSUPPORTED)]
     if isinstance(request, ParamListRequest):
         return state, [_param_value(state.law, i) for i in range(len(PARAMS))]

@@ -67,6 +67,18 @@ class SpeedCommand:
 
 
 @dataclass(frozen=True, slots=True)
+class StreamCommand:
+    """``MAV_CMD_SET_MESSAGE_INTERVAL`` (params 1-2) or ``MAV_CMD_REQUEST_MESSAGE`` (param 1).
+
+    ``MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES`` arrives as a request of ``AUTOPILOT_VERSION``.
+    """
+
+    command: int  #: the MAV_CMD value, echoed in the acknowledgement
+    message_id: float  #: param 1 as sent: the message id
+    interval_us: float | None  #: param 2 as sent (None: send the message once)
+
+
+@dataclass(frozen=True, slots=True)
 class OtherCommand:
     """Any other ``COMMAND_LONG`` (not supported)."""
 
@@ -101,6 +113,7 @@ GcsRequest: TypeAlias = (
     ArmCommand
     | TargetCommand
     | SpeedCommand
+    | StreamCommand
     | OtherCommand
     | ParamListRequest
     | ParamReadRequest

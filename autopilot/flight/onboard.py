@@ -128,6 +128,21 @@ class Onboard:
         return int(self._stepped_us[0]) if self._stepped[0] else None
 
     @property
+    def gps_fix(self) -> tuple[float, ...] | None:
+        """The newest GPS fix kept, in ``HIL_GPS`` units; None before the first.
+
+        The values are time_usec, lat, lon, alt, vn, ve, vd and fix_type, in that order.
+        """
+        k = self.link[0]
+        return tuple(float(v) for v in k.gps) if k.home_set else None
+
+    @property
+    def home_deg(self) -> tuple[float, float] | None:
+        """The home's latitude and longitude (the first fix), deg; None before it."""
+        k = self.link[0]
+        return (float(k.home[fm.H_LAT]), float(k.home[fm.H_LON])) if k.home_set else None
+
+    @property
     def frame_us(self) -> int:
         """Time of the frame taken last, us."""
         return int(self._frame_us[0])

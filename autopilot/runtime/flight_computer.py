@@ -61,7 +61,7 @@ from typing import Any
 
 import numpy as np
 
-from autopilot.flight import link_frame
+from autopilot.flight import link_frame, streams
 from autopilot.flight.failsafe import (
     FailsafeState,
     FailsafeTimes,
@@ -73,13 +73,20 @@ from autopilot.flight.failsafe import (
 )
 from autopilot.flight.frame_age import FrameAge
 from autopilot.flight.gcs_commands import CommandedState
-from autopilot.flight.gcs_messages import GcsReply, ParamListRequest, Severity, StatusText
+from autopilot.flight.gcs_messages import (
+    GcsReply,
+    ParamListRequest,
+    Severity,
+    StatusText,
+    StreamCommand,
+)
 from autopilot.flight.onboard import Onboard
 from autopilot.flight.parameters import PARAMS
 from autopilot.flight.step import FlightLaw, FlightOutput, FlightState
 from autopilot.mavlink import codec
 from autopilot.mavlink.codec import frame_messages
 from autopilot.mavlink.codec.field_bounds import FIELD_BOUNDS
+from autopilot.mavlink.codec.vehicle_info import GpsFix
 from autopilot.runtime import gcs_protocol
 from autopilot.runtime.gcs_flow import GcsLinkLimits, ParamListPacer
 from autopilot.runtime.tlog import TlogWriter
@@ -225,6 +232,10 @@ class FlightComputer:
         self.last_gcs_wall: float | None = None
         self.started_wall = time.monotonic()
         self._next_telemetry = 0.0
+        self.streams = streams.new_streams(
+            settings.telemetry_hz
+        )  #: what goes to the GCS, how often
+        self._home_alt_mm: int | None = None  # the fix's altitude when the home was first seen
         self._next_second = 0.0
         self._seconds = 0
         self._last_turn_wall: float | None = None
@@ -504,6 +515,9 @@ class FlightComputer:
         request = codec.decode_gcs_request(msg, self.settings.system_id)
         if request is None:
             return
+        if isinstance(request, StreamCommand):
+            self._on_stream_command(request, sender)
+            return
         if isinstance(request, ParamListRequest) and sender is not None:
             # One list at a time per ground station; a request while it goes out is merged.
             if self.param_lists.busy(sender):
@@ -556,10 +570,9 @@ class FlightComputer:
         else:
             self._skipped_turn = False
             self._judge_links(now)
+        self._send_streams(now)
         if now >= self._next_telemetry and self.last_out is not None:
             self._next_telemetry = now + 1.0 / self.settings.telemetry_hz
-            for msg in gcs_protocol.telemetry_messages(self.last_out, *self._status()):
-                self.send_gcs(msg)
             if self.settings.realtime:
                 timing = self.link_timing(now)
                 boot_ms = int((now - self.started_wall) * 1e3)
@@ -599,6 +612,45 @@ class FlightComputer:
             self.failsafe, sensor_age, gcs_age, self.settings.failsafe
         )
         self._reply(list(notes))
+
+    def _send_streams(self, now: float) -> None:
+        """The telemetry streams due now (:mod:`autopilot.flight.streams`), to every GCS."""
+        if self.last_out is None:
+            return
+        self.streams, ids = streams.due(self.streams, now)
+        fast = [i for i in ids if i in streams.FAST]
+        if fast:
+            messages = gcs_protocol.telemetry_messages(self.last_out, *self._status())
+            for i in fast:
+                self.send_gcs(messages[streams.FAST.index(i)])
+        for i in ids:
+            if i not in streams.FAST and (msg := self._stream_message(i)) is not None:
+                self.send_gcs(msg)
+
+    def _stream_message(self, message_id: int) -> Any | None:
+        """One stream's message now, or None if it has nothing to say yet."""
+        fix, home = self.onboard.gps_fix, self.onboard.home_deg
+        if home is not None and fix is not None and self._home_alt_mm is None:
+            self._home_alt_mm = int(fix[3])
+        return gcs_protocol.stream_message(
+            message_id,
+            self.last_out,
+            self._status(),
+            None
+            if fix is None
+            else GpsFix(
+                int(fix[0]), int(fix[1]), int(fix[2]), int(fix[3]), (fix[4], fix[5], fix[6])
+            ),  # fmt: skip
+            None if home is None or self._home_alt_mm is None else (*home, self._home_alt_mm),
+            self.settings.system_id,
+        )
+
+    def _on_stream_command(self, request: StreamCommand, sender: tuple[str, int] | None) -> None:
+        """SET_MESSAGE_INTERVAL / REQUEST_MESSAGE: the ACK, then the message asked for."""
+        self.streams, replies, once = streams.stream_request(self.streams, request)
+        self._reply(replies, sender)
+        if once is not None and (msg := self._stream_message(once)) is not None:
+            self.send_gcs(msg, sender)
 
     def _heartbeat(self) -> None:
         """HEARTBEAT (fixed wing, generic) and SYS_STATUS with the sensor health bits."""

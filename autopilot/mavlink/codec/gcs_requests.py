@@ -19,6 +19,7 @@ from autopilot.flight.gcs_messages import (
     ParamValue,
     SpeedCommand,
     StatusText,
+    StreamCommand,
     TargetCommand,
 )
 from autopilot.mavlink.codec.commands import (
@@ -34,8 +35,12 @@ from autopilot.mavlink.codec.commands import (
     encode_statustext,
 )
 from autopilot.mavlink.codec.wire import (
+    AUTOPILOT_VERSION_ID,
     MAV_CMD_COMPONENT_ARM_DISARM,
     MAV_CMD_DO_CHANGE_SPEED,
+    MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES,
+    MAV_CMD_REQUEST_MESSAGE,
+    MAV_CMD_SET_MESSAGE_INTERVAL,
     MavlinkMessage,
     dialect,
 )
@@ -61,6 +66,8 @@ def decode_gcs_request(msg: MavlinkMessage, system_id: int) -> GcsRequest | None
     GcsRequest or None
         ``COMMAND_LONG`` or ``COMMAND_INT`` as :class:`ArmCommand` (param 1 as sent),
         :class:`SpeedCommand` (``MAV_CMD_DO_CHANGE_SPEED``, params 1-3 as sent),
+        :class:`StreamCommand` (``MAV_CMD_SET_MESSAGE_INTERVAL``, ``MAV_CMD_REQUEST_MESSAGE``,
+        ``MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES``),
         :class:`TargetCommand` (params 1-3 deg in rad, param 4 s in us, or as sent if it is
         NaN, infinite or negative) or :class:`OtherCommand`; the parameter protocol's requests
         (``PARAM_SET`` with its ``param_type`` named as the dialect names it); None for
@@ -75,6 +82,12 @@ def decode_gcs_request(msg: MavlinkMessage, system_id: int) -> GcsRequest | None
             return ArmCommand(command, arm_param(msg))
         if command == MAV_CMD_DO_CHANGE_SPEED:
             return SpeedCommand(command, float(msg.param1), float(msg.param2), float(msg.param3))
+        if command == MAV_CMD_SET_MESSAGE_INTERVAL:
+            return StreamCommand(command, float(msg.param1), float(msg.param2))
+        if command == MAV_CMD_REQUEST_MESSAGE:
+            return StreamCommand(command, float(msg.param1), None)
+        if command == MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+            return StreamCommand(command, float(AUTOPILOT_VERSION_ID), None)
         decoded = decode_target_command(msg)
         if decoded is None:
             return OtherCommand(command)

@@ -27,6 +27,10 @@ MavlinkMessage = Any
 # Stock MAVLink values the flight computer's protocol code compares with (checked against
 # the dialect in the tests), so that it need not load the dialect to name them.
 MAV_CMD_COMPONENT_ARM_DISARM = 400
+MAV_CMD_SET_MESSAGE_INTERVAL = 511  #: common.xml; param 1 message id, param 2 interval us
+MAV_CMD_REQUEST_MESSAGE = 512  #: common.xml; param 1 message id
+MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES = 520  #: common.xml (deprecated for REQUEST_MESSAGE)
+AUTOPILOT_VERSION_ID = 148  #: common.xml ``AUTOPILOT_VERSION``'s message id
 MAV_CMD_DO_CHANGE_SPEED = 178  #: common.xml; param 1 SPEED_TYPE, param 2 m/s, param 3 %
 MAV_RESULT_ACCEPTED = 0
 MAV_RESULT_TEMPORARILY_REJECTED = 1
