@@ -46,7 +46,18 @@ MIN_INTERVAL_S = 0.004  #: the fastest stream: one a frame at 250 Hz
 
 
 def default_intervals_s(telemetry_hz: float) -> dict[int, float]:
-    """Every stream's default interval, s, with the fast ones at ``telemetry_hz``."""
+    """Every stream's default interval, s.
+
+    Parameters
+    ----------
+    telemetry_hz : float
+        The configured rate of the attitude loop's telemetry (:data:`FAST`), Hz.
+
+    Returns
+    -------
+    dict
+        Message id -> interval, s.
+    """
     return {**dict.fromkeys(FAST, 1.0 / telemetry_hz), **SLOW_DEFAULTS_S}
 
 
@@ -60,7 +71,18 @@ class Streams:
 
 
 def new_streams(telemetry_hz: float) -> Streams:
-    """The streams at their defaults, none sent yet."""
+    """The streams at their defaults, none sent yet.
+
+    Parameters
+    ----------
+    telemetry_hz : float
+        As :func:`default_intervals_s`.
+
+    Returns
+    -------
+    Streams
+        Every stream at its default interval.
+    """
     defaults = default_intervals_s(telemetry_hz)
     return Streams(defaults, dict(defaults))
 
@@ -99,7 +121,20 @@ def set_interval(
 
 
 def due(streams: Streams, now_s: float) -> tuple[Streams, list[int]]:
-    """The streams whose interval has passed at ``now_s`` (marked sent), in id order."""
+    """The streams whose interval has passed at ``now_s``, marked sent.
+
+    Parameters
+    ----------
+    streams : Streams
+        Before.
+    now_s : float
+        Wall-clock time, s.
+
+    Returns
+    -------
+    tuple
+        The streams with those marked sent at ``now_s``, and their ids in id order.
+    """
     ids = [
         i
         for i, interval in sorted(streams.intervals_s.items())
@@ -114,6 +149,13 @@ def stream_request(
     streams: Streams, request: StreamCommand
 ) -> tuple[Streams, list[GcsReply], int | None]:
     """Act on a ``SET_MESSAGE_INTERVAL`` or ``REQUEST_MESSAGE`` (pure).
+
+    Parameters
+    ----------
+    streams : Streams
+        Before.
+    request : StreamCommand
+        The decoded command.
 
     Returns
     -------

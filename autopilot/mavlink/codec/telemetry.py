@@ -70,7 +70,7 @@ def wire_time_us(time_us: int) -> int:
     return min(max(int(time_us), 0), UINT64_MAX)
 
 
-def _int_field(value: float, low: int, high: int) -> int:
+def int_field(value: float, low: int, high: int) -> int:
     """Nearest integer saturated to [low, high]; NaN gives 0, infinities saturate."""
     if math.isinf(value):
         return high if value > 0 else low
@@ -158,8 +158,8 @@ def encode_vfr_hud(estimate: StateEstimate, throttle_frac: float) -> MavlinkMess
     return dialect().MAVLink_vfr_hud_message(
         airspeed=wire_float(math.sqrt(max(2.0 * estimate.qbar_pa / SEA_LEVEL_DENSITY_KG_M3, 0.0))),
         groundspeed=wire_float(math.sqrt(max(true_airspeed * true_airspeed - climb * climb, 0.0))),
-        heading=_int_field(math.degrees(estimate.psi_rad) % 360.0, 0, 359),
-        throttle=_int_field(100.0 * min(max(throttle_frac, 0.0), 1.0), 0, 100),
+        heading=int_field(math.degrees(estimate.psi_rad) % 360.0, 0, 359),
+        throttle=int_field(100.0 * min(max(throttle_frac, 0.0), 1.0), 0, 100),
         alt=wire_float(estimate.altitude_m),
         climb=wire_float(climb),
     )
@@ -297,7 +297,7 @@ def encode_controller_status(
         time_usec=wire_time_us(time_us),
         controller=int(controller),
         mode=int(mode),
-        rejected_samples=_int_field(rejected_samples, 0, 65535),
+        rejected_samples=int_field(rejected_samples, 0, 65535),
         **arrays,
     )
 
@@ -431,14 +431,14 @@ def encode_sys_status(
         onboard_control_sensors_present=sensors | ahrs | control,
         onboard_control_sensors_enabled=enabled,
         onboard_control_sensors_health=health,
-        load=_int_field(load_frac * 1000.0, 0, 1000),
+        load=int_field(load_frac * 1000.0, 0, 1000),
         voltage_battery=65535,
         current_battery=-1,
         battery_remaining=-1,
         drop_rate_comm=0,
-        errors_comm=_int_field(malformed, 0, 65535),
-        errors_count1=_int_field(rejections, 0, 65535),
-        errors_count2=_int_field(overruns, 0, 65535),
+        errors_comm=int_field(malformed, 0, 65535),
+        errors_count1=int_field(rejections, 0, 65535),
+        errors_count2=int_field(overruns, 0, 65535),
         errors_count3=0,
         errors_count4=0,
     )

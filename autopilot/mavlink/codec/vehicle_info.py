@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.mavlink.codec.telemetry import _int_field, wire_float
+from autopilot.mavlink.codec.telemetry import int_field, wire_float
 from autopilot.mavlink.codec.wire import MavlinkMessage, dialect
 from autopilot.messages import StateEstimate
 
@@ -54,7 +54,7 @@ def encode_attitude_quaternion(time_boot_ms: int, estimate: StateEstimate) -> Ma
     w, x, y, z = euler_quaternion(estimate.phi_rad, estimate.theta_rad, estimate.psi_rad)
     p, q, r = (wire_float(v) for v in estimate.omega_b_rad_s)
     return dialect().MAVLink_attitude_quaternion_message(
-        time_boot_ms=_int_field(time_boot_ms, 0, 2**32 - 1),
+        time_boot_ms=int_field(time_boot_ms, 0, 2**32 - 1),
         q1=wire_float(w), q2=wire_float(x), q3=wire_float(y), q4=wire_float(z),
         rollspeed=p, pitchspeed=q, yawspeed=r,
     )  # fmt: skip
@@ -66,24 +66,24 @@ def encode_global_position_int(
     """The newest fix as ``GLOBAL_POSITION_INT``; heading from the estimate (cdeg 0..35999)."""
     vn, ve, vd = fix.velocity_cm_s
     return dialect().MAVLink_global_position_int_message(
-        time_boot_ms=_int_field(time_boot_ms, 0, 2**32 - 1),
-        lat=_int_field(fix.lat_e7, -INT32, INT32),
-        lon=_int_field(fix.lon_e7, -INT32, INT32),
-        alt=_int_field(fix.alt_mm, -INT32, INT32),
-        relative_alt=_int_field(fix.alt_mm - home_alt_mm, -INT32, INT32),
-        vx=_int_field(vn, -INT16, INT16),
-        vy=_int_field(ve, -INT16, INT16),
-        vz=_int_field(vd, -INT16, INT16),
-        hdg=_int_field(100.0 * (math.degrees(estimate.psi_rad) % 360.0), 0, 35999),
+        time_boot_ms=int_field(time_boot_ms, 0, 2**32 - 1),
+        lat=int_field(fix.lat_e7, -INT32, INT32),
+        lon=int_field(fix.lon_e7, -INT32, INT32),
+        alt=int_field(fix.alt_mm, -INT32, INT32),
+        relative_alt=int_field(fix.alt_mm - home_alt_mm, -INT32, INT32),
+        vx=int_field(vn, -INT16, INT16),
+        vy=int_field(ve, -INT16, INT16),
+        vz=int_field(vd, -INT16, INT16),
+        hdg=int_field(100.0 * (math.degrees(estimate.psi_rad) % 360.0), 0, 35999),
     )
 
 
 def encode_home_position(lat_deg: float, lon_deg: float, alt_mm: int) -> MavlinkMessage:
     """``HOME_POSITION`` at the first fix (local position 0, identity orientation)."""
     return dialect().MAVLink_home_position_message(
-        latitude=_int_field(lat_deg * 1e7, -INT32, INT32),
-        longitude=_int_field(lon_deg * 1e7, -INT32, INT32),
-        altitude=_int_field(alt_mm, -INT32, INT32),
+        latitude=int_field(lat_deg * 1e7, -INT32, INT32),
+        longitude=int_field(lon_deg * 1e7, -INT32, INT32),
+        altitude=int_field(alt_mm, -INT32, INT32),
         x=0.0, y=0.0, z=0.0, q=(1.0, 0.0, 0.0, 0.0),
         approach_x=0.0, approach_y=0.0, approach_z=0.0,
     )  # fmt: skip
