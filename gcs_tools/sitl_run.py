@@ -404,6 +404,10 @@ def run_sitl(opt: SitlOptions, progress: TextIO | None = sys.stderr) -> float:
             gcs_side = start_child("gcs_link_faults", args, opt.out_dir)
             children.append(gcs_side)
         assert gcs_side.address is not None
+        if progress is not None:  # for a second ground station (f16-gcs, MAVProxy, MAVSDK)
+            key_note = "unsigned" if plan.gcs_key is None else f"key {plan.gcs_key}"
+            host, port = gcs_side.address
+            print(f"ground-station port: udp:{host}:{port} ({key_note})", file=progress)
         key = None if plan.gcs_key is None else read_key(plan.gcs_key)
         live = _open_live_view(opt, progress)
         with GcsLink(
