@@ -53,7 +53,7 @@ def _mavproxy_script() -> str:
     return script
 
 
-STARTUP_TIMEOUT_S = 120.0  #: MAVProxy's start to its first vehicle under load
+STARTUP_TIMEOUT_S = 120.0  #: a guard on MAVProxy finding the vehicle (only hit on failure)
 
 
 class MavProxy:
@@ -103,9 +103,20 @@ class MavProxy:
         self.proc.stdin.write(command + "\n")
         self.proc.stdin.flush()
 
-    def expect(self, pattern: str, timeout_s: float = LINK_TIMEOUT_S) -> re.Match:
-        """The first output line from now on matching ``pattern``."""
+    def expect(
+        self, pattern: str, timeout_s: float = LINK_TIMEOUT_S, seen_too: bool = False
+    ) -> re.Match:
+        """The first output line from now on matching ``pattern``.
+
+        With ``seen_too`` a line already read (by an earlier ``expect``) counts too:
+        MAVProxy prints its connection lines whenever the vehicle answers, before or after
+        the lines of the commands typed at its start.
+        """
         regex = re.compile(pattern)
+        if seen_too:
+            for line in self.seen:
+                if match := regex.search(line):
+                    return match
         deadline = time.monotonic() + timeout_s
         while True:
             remaining = deadline - time.monotonic()
@@ -195,10 +206,10 @@ def test_mavproxy_fetches_sets_parameters_and_commands_a_target(signed_pair, mav
     link = pair.link
     tele = TelemetryWatch()
     wait_sim_time(link, tele, 0.5)
-    # GIVEN MAVProxy connected to the flying flight computer over the signed link
-    # (MAVProxy's own start, its modules and the dialect, takes more than 30 s on a loaded
-    # 2-core machine: a guard only hit on failure)
-    mp.expect(r"Detected vehicle 1:1|online system 1", timeout_s=STARTUP_TIMEOUT_S)
+    # GIVEN MAVProxy connected to the flying flight computer over the signed link (its
+    # connection lines may have come before the fixture's "allow_unsigned False", which
+    # read them: the flake of 3 in 6 CI runs under pytest-xdist)
+    mp.expect(r"Detected vehicle 1:1|online system 1", STARTUP_TIMEOUT_S, seen_too=True)
     # WHEN it fetches the parameters
     mp.send("param fetch")
     count = int(mp.expect(r"Received (\d+) parameters").group(1))
