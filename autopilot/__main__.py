@@ -31,6 +31,11 @@ INSECURE_WARNING = (
 )
 
 
+def _announce_argument(text: str) -> tuple[str, int] | None:
+    """``HOST:PORT`` or ``none``."""
+    return None if text == "none" else address_argument(text)
+
+
 def _bind_error(args: argparse.Namespace, exc: OSError) -> str:
     """Which of our two ports could not be bound, and why (one line)."""
     for flag, port in (
@@ -66,6 +71,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     settings = LinkSettings(
         plant_address=args.plant,
         gcs_bind=(args.host, args.gcs_port),
+        gcs_announce=args.gcs_announce,
         realtime=args.realtime,
         wait_arm=args.wait_arm,
         telemetry_hz=config.telemetry_rate_hz,
@@ -147,7 +153,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--host", default="127.0.0.1", help="address for ground stations")
     run.add_argument(
-        "--gcs-port", type=port_argument, default=14550, help="GCS port (14550; 0 = any)"
+        "--gcs-port",
+        type=port_argument,
+        default=18570,
+        help="the port ground stations talk to (18570, PX4 SITL's; 0 = any)",
+    )
+    run.add_argument(
+        "--gcs-announce",
+        type=_announce_argument,
+        default=("127.0.0.1", 14550),
+        metavar="HOST:PORT|none",
+        help="also send telemetry here, heard from or not: a ground station's own port "
+        "(127.0.0.1:14550, where QGroundControl and MAVProxy listen; none: only to those heard)",
     )
     run.add_argument(
         "--signing-key",

@@ -9,7 +9,7 @@ Subcommands::
     f16-gcs keygen FILE [--passphrase WORD]
 
 Every subcommand that talks to the vehicle takes ``--host`` (127.0.0.1), ``--port``
-(14550), ``--timeout-s`` (how long to wait for each answer, wall clock), ``--tlog PATH``
+(18570), ``--timeout-s`` (how long to wait for each answer, wall clock), ``--tlog PATH``
 (record the link) and ``--signing-key FILE`` (sign the link with the vehicle's key; a
 vehicle with a signed link ignores a ground station without it). ``keygen`` writes a new
 key file (mode 0600): random, or MAVProxy's key of a passphrase.
@@ -359,7 +359,9 @@ def _port(text: str) -> int:
 def _parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--host", default=LOOPBACK, help="flight computer host (%(default)s)")
-    common.add_argument("--port", type=_port, default=14550, help="its GCS port (%(default)s)")
+    common.add_argument(
+        "--port", type=_port, default=18570, help="the flight computer's GCS port (%(default)s)"
+    )
     common.add_argument(
         "--timeout-s", type=float, default=3.0, help="wait for each answer, s (%(default)s)"
     )

@@ -29,6 +29,7 @@ from gcs_tools.replay.flight_series import FlightSeries, load_flight_series
 from gcs_tools.scenario import Scenario, check_envelope, load_scenario
 from gcs_tools.sitl_run import SitlOptions, autopilot_overrides, hold_stop_signals, run_sitl
 from simlink.config import ConfigError, default_config_path, parse_overrides
+from simlink.endpoint import LOOPBACK, address_argument
 from sitl_plant.config import build_model, load_plant_config
 from sitl_plant.dynamics.envelope import ALPHA_MAX_RAD, ALPHA_MIN_RAD, BETA_MAX_RAD
 from sitl_plant.sensor_config import load_sensor_config, seed_argument
@@ -253,6 +254,7 @@ def _plan_one(
         sign_plant_link=getattr(args, "sign_plant_link", False),
         rerun=getattr(args, "rerun", None),
         actuator_sweep=getattr(args, "actuator_sweep", None),
+        gcs_announce=getattr(args, "gcs_announce", (LOOPBACK, 14550)),
     )
     autopilot = load_autopilot_config(opt.autopilot_config, autopilot_overrides(opt))
     where = f"[envelope] of {opt.autopilot_config}" + (" with --set" if args.set else "")
@@ -750,6 +752,14 @@ def build_parser() -> argparse.ArgumentParser:
         "SURFACE[,amplitude_deg=A][,start_s=S] (a frequency-response test; f16-sitl linear "
         "--sweep flies one per surface and reads the margins)",
     )
+    run.add_argument(
+        "--gcs-announce",
+        type=_announce_argument,
+        default=(LOOPBACK, 14550),
+        metavar="HOST:PORT|none",
+        help="the flight computer also sends its telemetry to this ground-station port, "
+        "heard from or not (127.0.0.1:14550: QGroundControl connects by itself; none: off)",
+    )
     run.add_argument("--quiet", action="store_true", help="no progress line")
     _from_campaign_arguments(run)
     run.set_defaults(func=_cmd_run_entry)
@@ -856,6 +866,10 @@ def _cmd_linear(args: argparse.Namespace) -> int:
     elif args.sweep:
         _sweep_record(args, sys_, config.actuator_bandwidth_rad_s, (speed, altitude))
     return 0
+
+
+def _announce_argument(text: str) -> tuple[str, int] | None:
+    return None if text == "none" else address_argument(text)
 
 
 def _sweep_argument(text: str) -> ActuatorSweep:

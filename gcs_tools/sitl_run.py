@@ -74,6 +74,8 @@ class SitlOptions:
     sign_plant_link: bool = False  #: sign the plant link too
     rerun: str | None = None  #: live view: a Rerun viewer URL, "spawn", or None (none)
     actuator_sweep: ActuatorSweep | None = None  #: a multisine at one actuator input (plant)
+    #: the flight computer also sends its telemetry here (a stock ground station's port)
+    gcs_announce: tuple[str, int] | None = (LOOPBACK, 14550)
 
 
 @dataclass(frozen=True, slots=True)
@@ -195,6 +197,8 @@ def _autopilot_args(
         f"{plant[0]}:{plant[1]}",
         "--gcs-port",
         "0",
+        "--gcs-announce",
+        "none" if opt.gcs_announce is None else f"{opt.gcs_announce[0]}:{opt.gcs_announce[1]}",
         "--controller",
         opt.controller,
         "--log-dir",
@@ -332,9 +336,13 @@ def _open_live_view(opt: SitlOptions, progress: TextIO | None) -> LiveView | Non
     """The run's live view (``opt.rerun``), fed by the ground-station link; None without."""
     if opt.rerun is None:
         return None
+    from gcs_tools.replay.replay import read_run_info
     from gcs_tools.report.live_view import open_live_view
+    from gcs_tools.report.report import recording_name, run_role
 
-    return open_live_view(opt.rerun, opt.out_dir.name, verbose=progress is not None)
+    # the name (and so the id) `f16-gcs report` gives this run's .rrd: one recording in the viewer
+    name = recording_name(opt.out_dir.name, run_role(read_run_info(opt.out_dir)))
+    return open_live_view(opt.rerun, name, verbose=progress is not None)
 
 
 PORT_ATTEMPTS = 3  #: planned ports taken by another process in between: plan again, so often

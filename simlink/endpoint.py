@@ -185,6 +185,10 @@ class MavlinkEndpoint:
         default :class:`~simlink.flow.InboundLimits` (a point-to-point link's).
     monotonic : callable
         Monotonic clock, s: receive budgets, token buckets and peer ages.
+    announce : tuple of (str, int), optional
+        A server's standing listener: what goes to every live peer goes here too, heard
+        from or not (a vehicle sends to a ground station's port, 14550, before the ground
+        station has said anything: PX4 SITL's convention, which QGroundControl relies on).
     """
 
     def __init__(
@@ -203,8 +207,10 @@ class MavlinkEndpoint:
         clock: Callable[[], float] = time.time,
         limits: InboundLimits | None = None,
         monotonic: Callable[[], float] = time.monotonic,
+        announce: Address | None = None,
     ) -> None:
         self._dialect = dialect
+        self._announce = resolve(announce) if announce is not None else None
         self._tx = dialect.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
         self._clock = clock
         self.verifier: SignatureVerifier | None = None
@@ -269,7 +275,7 @@ class MavlinkEndpoint:
         """True if there is anyone to send to; pinned: once the peer has been heard from."""
         if self._pin is not None:
             return bool(self._peers)
-        return self._remote is not None or bool(self._peers)
+        return self._remote is not None or self._announce is not None or bool(self._peers)
 
     def is_live(self, address: Address) -> bool:
         """Whether ``address`` is a peer heard within ``limits.peer_timeout_s``.
@@ -407,10 +413,14 @@ class MavlinkEndpoint:
         if self._pin is not None:
             return [] if self._paired is None else [self._paired]
         if to is not None:
-            return [to] if to == self._remote or to in self._peers else []
+            known = to == self._remote or to == self._announce or to in self._peers
+            return [to] if known else []
         if self._remote is not None:
             return [self._remote]
-        return list(self._peers.live(self._monotonic()))
+        live = list(self._peers.live(self._monotonic()))
+        if self._announce is not None and self._announce not in live:
+            live.append(self._announce)
+        return live
 
     def _sendto(self, datagram: bytes, targets: list[Address]) -> None:
         for address in targets:

@@ -124,7 +124,9 @@ class LinkSettings:
     """Addresses, identities, rates and limits of the flight-computer process."""
 
     plant_address: tuple[str, int] = (LOOPBACK, 4560)  #: where the plant listens
-    gcs_bind: tuple[str, int] = (LOOPBACK, 14550)  #: where we listen for ground stations
+    gcs_bind: tuple[str, int] = (LOOPBACK, 18570)  #: where we listen for ground stations
+    #: a ground station's port telemetry goes to, heard from or not (None: only to those heard)
+    gcs_announce: tuple[str, int] | None = None
     system_id: int = 1  #: our MAVLink system id
     component_id: int = 1  #: MAV_COMP_ID_AUTOPILOT1
     plant_system_id: int = 1  #: the plant's system id (others on the plant link dropped)
@@ -200,6 +202,7 @@ class FlightComputer:
             signing_key=settings.gcs_signing_key,
             refusal_notice=codec.encode_gcs_reply(notice),
             limits=settings.gcs_limits.inbound(),
+            announce=settings.gcs_announce,
         )
         lim = settings.gcs_limits
         #: PARAM_REQUEST_LIST answers going out, one list per ground station, paced

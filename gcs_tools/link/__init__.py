@@ -13,7 +13,7 @@ Three modules, one concern each:
 The in-process loops (``gcs_tools.estimated_loop``) speak the plant link through the
 autopilot's codec instead; this package is the ground-station side only.
 
-The flight computer listens on UDP 127.0.0.1:14550 and answers whoever sent to it, so the
+The flight computer listens on UDP 127.0.0.1:18570 and answers whoever sent to it, so the
 link binds an ephemeral local port and sends to that address. While it waits for a message
 it keeps a GCS heartbeat going at 1 Hz (the vehicle's failsafe treats a silent ground
 station as lost). Messages that arrive while waiting for something else are kept in a

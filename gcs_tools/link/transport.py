@@ -21,7 +21,7 @@ from gcs_tools.link.messages import (
 from simlink.signing import SignatureVerifier, advance_timestamp, enable_signing
 
 LOOPBACK = "127.0.0.1"
-DEFAULT_ADDRESS = (LOOPBACK, 14550)  #: where the flight computer serves ground stations
+DEFAULT_ADDRESS = (LOOPBACK, 18570)  #: where the flight computer serves ground stations
 HEARTBEAT_PERIOD_S = 1.0  #: GCS heartbeat period while waiting, s
 BACKLOG_SIZE = 4096  #: messages kept for later ``wait_for``/``poll`` calls
 PARAM_NAME_MAX = 16  #: MAVLink param_id length, characters

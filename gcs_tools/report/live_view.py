@@ -50,6 +50,7 @@ from gcs_tools.report.rerun_log import (
     controller_status_channels,
     flight_blueprint,
     log_channel_styles,
+    recording_id,
     send_channels,
     surface_command_channels,
 )
@@ -404,7 +405,8 @@ def open_live_view(
     target : str
         A viewer URL (:func:`viewer_url`) or :data:`SPAWN`.
     recording_name : str
-        The name the viewer shows.
+        The name the viewer shows; it also gives the recording id
+        (:func:`~gcs_tools.report.rerun_log.recording_id`), the one the run's ``.rrd`` has.
     out : TextIO, optional
         Where the lines go (default: standard error).
     verbose : bool
@@ -420,7 +422,12 @@ def open_live_view(
     def unavailable(why: str) -> None:
         print(f"live view: {why}; flying on without it", file=out, flush=True)
 
-    rec = rr.RecordingStream(APPLICATION_ID, make_default=False, make_thread_default=False)
+    rec = rr.RecordingStream(
+        APPLICATION_ID,
+        make_default=False,
+        make_thread_default=False,
+        recording_id=recording_id(recording_name),
+    )
     if not rec.is_enabled():
         unavailable("Rerun logging is switched off in this process (RERUN=off)")
         return None

@@ -61,6 +61,11 @@ class ReportResult:
         return "\n".join(lines)
 
 
+def recording_name(run_name: str, role: str) -> str:
+    """The name a run's Rerun recording has (its ``.rrd`` and its live stream alike)."""
+    return f"{run_name} ({role})"
+
+
 def run_role(run_info: dict) -> str:
     """The role of a run from its ``run.json`` contents.
 
@@ -183,7 +188,7 @@ def write_report(
         recordings[run.name] = rerun_log.write_rrd(
             series[run.name],
             out / "recordings" / f"{run.name}.rrd",
-            f"{run.name} ({run.role})",
+            recording_name(run.name, run.role),
             positions,
         )
     return ReportResult(

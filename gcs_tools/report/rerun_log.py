@@ -424,6 +424,15 @@ def _log_aircraft(
     )
 
 
+def recording_id(recording_name: str) -> str:
+    """The recording id a run's recording name gives (a UUID 5 of it).
+
+    A run's live stream (``--rerun``) and its ``.rrd`` share it, so the viewer shows them as
+    one recording.
+    """
+    return str(uuid.uuid5(uuid.NAMESPACE_URL, recording_name))
+
+
 def write_rrd(
     series: FlightSeries,
     path: Path | str,
@@ -460,7 +469,7 @@ def write_rrd(
         APPLICATION_ID,
         make_default=False,
         make_thread_default=False,
-        recording_id=uuid.uuid5(uuid.NAMESPACE_URL, recording_name),
+        recording_id=recording_id(recording_name),
     )
     if not rec.is_enabled():
         raise RuntimeError("Rerun logging is disabled in this process (RERUN=off)")

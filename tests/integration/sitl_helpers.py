@@ -154,11 +154,13 @@ def autopilot_args(
     wait_arm: bool,
     sets: tuple[str, ...] = (),
     key_file: Path | None = None,
+    announce: tuple[str, int] | None = None,
 ) -> list[str]:
     """Arguments of ``python -m autopilot run`` against ``plant`` (paper loading onboard).
 
     The ground-station link is signed with ``key_file``, or unsigned (``--insecure``)
-    without one.
+    without one. The flight computer announces its telemetry to ``announce`` (default:
+    nowhere, so that parallel tests stay apart).
     """
     args = [
         "-m",
@@ -170,6 +172,8 @@ def autopilot_args(
         LOOPBACK,
         "--gcs-port",
         "0",
+        "--gcs-announce",
+        "none" if announce is None else f"{announce[0]}:{announce[1]}",
         "--log-dir",
         str(run_dir),
         "--report",
@@ -201,6 +205,7 @@ def launch_pair(
     link: bool = True,
     signed: bool = True,
     key: bytes | None = None,
+    announce: tuple[str, int] | None = None,
 ) -> SitlPair:
     """Start a plant, then a flight computer against it; optionally connect a GcsLink.
 
@@ -225,6 +230,9 @@ def launch_pair(
         ``f16-sitl run`` does; False starts the flight computer ``--insecure``.
     key : bytes, optional
         The key to sign with instead of a new one.
+    announce : tuple of (str, int), optional
+        A ground station's port the flight computer sends its telemetry to unasked
+        (``--gcs-announce``; default none).
 
     Returns
     -------
@@ -251,6 +259,7 @@ def launch_pair(
                 wait_arm=wait_arm,
                 sets=autopilot_sets,
                 key_file=key_file,
+                announce=announce,
             ),
             run_dir,
         )

@@ -69,6 +69,15 @@ def _read_rrd(path: Path) -> dict[str, list[tuple[float, float]]]:
     return out
 
 
+def _recording_ids(path: Path) -> set[str]:
+    """The recording ids an ``.rrd`` holds."""
+    from rerun.chunk import RrdReader
+
+    with warnings.catch_warnings():  # a streamed file has no footer
+        warnings.simplefilter("ignore")
+        return {entry.recording_id for entry in RrdReader(path).recordings()}
+
+
 @pytest.fixture
 def rerun_sink(tmp_path):
     """A headless Rerun gRPC server saving what it receives; yields (url, stop -> file)."""
@@ -123,7 +132,8 @@ def test_a_lockstep_run_streams_its_ground_station_telemetry_live(tmp_path, reru
     out = tmp_path / "run"
     # WHEN a short lockstep run streams to it
     proc = f16_sitl("run", "--scenario", scenario, "--seed", "1", "--out", out, "--rerun", url)
-    live = _read_rrd(stop())
+    stop_path = stop()
+    live = _read_rrd(stop_path)
     # THEN every telemetry message the ground station received was sent, none dropped
     (closing,) = CLOSING.findall(proc.stderr)
     sent, queued, where, dropped = int(closing[0]), int(closing[1]), closing[2], int(closing[3])
@@ -146,6 +156,10 @@ def test_a_lockstep_run_streams_its_ground_station_telemetry_live(tmp_path, reru
         for t, v in shared:
             assert v == recorded_at[t], (entity, t)
     assert json.loads((out / "metrics.json").read_text())["sim_s"] > 2.9
+    # AND the live stream is the recording `f16-gcs report` writes of the run: the same id
+    assert gcs.main(["report", str(out), "--out", str(tmp_path / "report")]) == 0
+    (reported,) = (tmp_path / "report" / "recordings").glob("*.rrd")
+    assert _recording_ids(stop_path) == _recording_ids(reported), (stop_path, reported)
 
 
 def test_with_no_viewer_listening_the_run_says_so_once_and_flies(tmp_path):
