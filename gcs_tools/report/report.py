@@ -9,7 +9,7 @@ Output layout::
 
     out_dir/figures/fig1_alpha.png ... fig9_rudder.png, fig10_command_psd.png
     out_dir/metrics_table.json, out_dir/metrics_table.md
-    out_dir/recordings/<run name>.rrd
+    out_dir/recordings/<run name>.rrd (and compare.rrd: several runs in one recording)
 """
 
 from __future__ import annotations
@@ -59,6 +59,9 @@ class ReportResult:
         lines += [f"table: {self.table_json}, {self.table_md}"]
         lines += [f"recording: {path}" for path in self.recordings.values()]
         return "\n".join(lines)
+
+
+COMPARE_RECORDING = "compare"  #: the recording of several runs together (recordings/compare.rrd)
 
 
 def recording_name(run_name: str, role: str) -> str:
@@ -190,6 +193,12 @@ def write_report(
             out / "recordings" / f"{run.name}.rrd",
             recording_name(run.name, run.role),
             positions,
+        )
+    if len(runs) > 1:  # the runs in one recording, overlaid and side by side
+        recordings[COMPARE_RECORDING] = rerun_log.write_compare_rrd(
+            [(run.name, run.label, series[run.name]) for run in runs],
+            out / "recordings" / f"{COMPARE_RECORDING}.rrd",
+            "compare: " + ", ".join(run.name for run in runs),
         )
     return ReportResult(
         runs=tuple(runs),

@@ -488,3 +488,112 @@ def write_rrd(
     _log_aircraft(rec, series, time_col, np.asarray(position_ned_m, dtype=float))
     rec.disconnect()
     return out
+
+
+#: a fixed colour per run of a comparison, in the order the runs are given
+COMPARE_COLOURS = ((31, 119, 180), (214, 39, 40), (44, 160, 44), (148, 103, 189), (255, 127, 14))
+
+
+def compare_blueprint(names: list[str]) -> rrb.Blueprint:
+    """The layout of a comparison: the runs overlaid, and side by side.
+
+    The first tab overlays the runs' true alpha, beta, phi (with the first run's target),
+    their surfaces and their errors e1, one plot each; the second puts each run's own
+    layout (:func:`flight_blueprint`'s tracking column) side by side.
+    """
+    overlay = [
+        rrb.TimeSeriesView(
+            name=f"{axis} (deg)",
+            origin="/",
+            contents=[f"/{names[0]}/command/target/{axis}", *(f"/{n}/state/{axis}" for n in names)],
+        )
+        for axis in AXES
+    ]
+    overlay += [
+        rrb.TimeSeriesView(
+            name=f"{surface} (deg)",
+            origin="/",
+            contents=[f"/{n}/surface/actual/{surface}" for n in names],
+        )
+        for surface in SURFACES
+    ]
+    overlay += [
+        rrb.TimeSeriesView(
+            name=f"e1 {axis} (deg)", origin="/", contents=[f"/{n}/error/e1/{axis}" for n in names]
+        )
+        for axis in AXES
+    ]
+    side = [
+        rrb.Vertical(
+            *(
+                rrb.TimeSeriesView(
+                    name=f"{n}: {axis} (deg)",
+                    origin="/",
+                    contents=[
+                        f"/{n}/command/target/{axis}",
+                        f"/{n}/command/y_c/{axis}",
+                        f"/{n}/state/{axis}",
+                        f"/{n}/estimate/{axis}",
+                    ],
+                )
+                for axis in AXES
+            ),
+            name=n,
+        )
+        for n in names
+    ]
+    return rrb.Blueprint(
+        rrb.Tabs(
+            rrb.Grid(*overlay, grid_columns=3, name="overlaid"),
+            rrb.Horizontal(*side, name="side by side"),
+        ),
+        collapse_panels=True,
+    )
+
+
+def write_compare_rrd(
+    runs: list[tuple[str, str, FlightSeries]], path: Path | str, recording_name: str
+) -> Path:
+    """One ``.rrd`` of several runs: each under ``/<name>``, overlaid and side by side.
+
+    Parameters
+    ----------
+    runs : list of (str, str, FlightSeries)
+        Each run's entity prefix (its folder name), its label for the lines, its series.
+    path : Path or str
+        The file to write.
+    recording_name : str
+        The name the viewer shows (it seeds the recording id).
+
+    Returns
+    -------
+    Path
+        The file written.
+
+    Raises
+    ------
+    RuntimeError
+        If Rerun logging is switched off in this process (``RERUN=off``).
+    """
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    rec = rr.RecordingStream(
+        APPLICATION_ID,
+        make_default=False,
+        make_thread_default=False,
+        recording_id=recording_id(recording_name),
+    )
+    if not rec.is_enabled():
+        raise RuntimeError("Rerun logging is disabled in this process (RERUN=off)")
+    rec.save(out)
+    rec.send_recording_name(recording_name)
+    rec.send_blueprint(compare_blueprint([name for name, _, _ in runs]))
+    for k, (name, label, series) in enumerate(runs):
+        colour = COMPARE_COLOURS[k % len(COMPARE_COLOURS)]
+        channels = [(f"/{name}{entity}", v, unit) for entity, v, unit in scalar_channels(series)]
+        for entity, _, unit in channels:
+            line = series_style(entity.removeprefix(f"/{name}"), unit)[0]
+            rec.log(entity, rr.SeriesLines(names=f"{label}: {line}", colors=[colour]), static=True)
+        send_channels(rec, series.time_s, channels)
+    rec.disconnect()
+    return out

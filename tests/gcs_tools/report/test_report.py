@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
+from rerun.chunk import RrdReader
 
 from gcs_tools.report import report as report_module
 from gcs_tools.report.figures import FIGURE_KEYS, SPECTRUM_KEY
@@ -94,9 +95,50 @@ def test_write_report_writes_figures_tables_and_recordings(tmp_path, fake_series
     table = json.loads(result.table_json.read_text())
     assert [r["label"] for r in table["runs"]] == ["nom", "tsmc", "base"]
     assert "| tsmc | tsmc | alpha |" in result.table_md.read_text()
-    assert sorted(result.recordings) == ["base", "nom", "tsmc"]
+    assert sorted(result.recordings) == ["base", "compare", "nom", "tsmc"]
     assert all(p.stat().st_size > 0 for p in result.recordings.values())
     assert "10 figures, 0 skipped" in result.summary()
+
+
+def test_several_runs_are_also_one_recording_overlaid_and_side_by_side(tmp_path, fake_series):
+    # GIVEN the paper's three runs WHEN reported THEN compare.rrd is one recording holding
+    # each run under its own prefix, every run's series there equal to its own recording's
+    dirs = [
+        _run_folder(tmp_path, "nom", "tsmc", False),
+        _run_folder(tmp_path, "tsmc", "tsmc", True),
+        _run_folder(tmp_path, "base", "baseline", True),
+    ]
+    result = write_report(dirs, tmp_path / "report")
+    path = result.recordings["compare"]
+    reader = RrdReader(path)
+    assert len(reader.recordings()) == 1
+    values = {}
+    for chunk in reader.stream():
+        if not chunk.is_static and chunk.entity_path.endswith("/state/beta"):
+            values[chunk.entity_path] = chunk.to_record_batch().column("Scalars:scalars")
+    assert set(values) == {"/nom/state/beta", "/tsmc/state/beta", "/base/state/beta"}
+    for run in ("nom", "tsmc", "base"):
+        own = [
+            c.to_record_batch().column("Scalars:scalars")
+            for c in RrdReader(result.recordings[run]).stream()
+            if not c.is_static and c.entity_path == "/state/beta"
+        ]
+        assert values[f"/{run}/state/beta"].to_pylist() == own[0].to_pylist()
+    # AND its layout overlays the three runs' beta with the first run's target
+    (bp,) = reader.blueprints()
+    queries = []
+    for chunk in reader.stream(store=bp):
+        batch = chunk.to_record_batch()
+        for name in batch.schema.names:
+            if name.endswith("ViewContents:query"):
+                queries += [list(q) for q in batch.column(name).to_pylist() if q]
+    overlay = [
+        "/nom/command/target/beta",
+        "/nom/state/beta",
+        "/tsmc/state/beta",
+        "/base/state/beta",
+    ]
+    assert overlay in queries, queries
 
 
 def test_missing_roles_skip_their_figures_and_say_so(tmp_path, fake_series):
