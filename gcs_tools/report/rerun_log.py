@@ -57,9 +57,19 @@ _STATE = (
     ("airspeed", "m/s"),
     ("altitude", "m"),
 )
-#: Half sizes of the fuselage and wing boxes, m (body FRD): an F-16's 15 m by 9.5 m.
-_FUSELAGE_HALF_M = (7.5, 0.7, 0.8)
-_WING_HALF_M = (2.0, 4.75, 0.1)
+#: the aircraft's shapes in body axes (FRD, m; an F-16 is 15 m long, 9.5 m in span), drawn
+#: three times their size so the aircraft reads at the camera's distance: fuselage, wing,
+#: horizontal tail, fin (up: -z), and the nose in red
+_SHAPES_SCALE = 3.0
+_SHAPES = (  # (centre, half size, colour)
+    ((0.0, 0.0, 0.0), (7.5, 0.7, 0.8), (150, 160, 170)),
+    ((0.5, 0.0, 0.0), (2.0, 4.75, 0.1), (110, 120, 130)),
+    ((-6.0, 0.0, 0.0), (1.0, 2.8, 0.08), (110, 120, 130)),
+    ((-6.0, 0.0, -1.9), (1.1, 0.08, 1.2), (120, 130, 140)),
+    ((7.9, 0.0, 0.0), (0.6, 0.5, 0.5), (220, 40, 40)),
+)
+TRAIL_EVERY = 10  #: steps between two points of the 3-D trail (25 Hz at the 250-Hz frame)
+_GRID_SPACING_M = 500.0  #: the ground grid (the terrain at sea level: down = 0)
 
 Channel = tuple[str, np.ndarray, str]
 
@@ -268,6 +278,23 @@ def log_channel_styles(rec: rr.RecordingStream, channels: Iterable[Channel]) -> 
         rec.log(entity, style, static=True)
 
 
+def aircraft_view() -> rrb.Spatial3DView:
+    """The 3-D view: the camera follows the aircraft over a ground grid; the trail to now."""
+    return rrb.Spatial3DView(
+        name="aircraft",
+        origin="/",
+        eye_controls=rrb.archetypes.EyeControls3D(tracking_entity="/aircraft"),
+        line_grid=rrb.archetypes.LineGrid3D(
+            visible=True, spacing=_GRID_SPACING_M, plane=rr.components.Plane3D((0.0, 0.0, 1.0), 0.0)
+        ),
+        time_ranges=rrb.VisibleTimeRange(
+            TIMELINE,
+            start=rrb.TimeRangeBoundary.infinite(),
+            end=rrb.TimeRangeBoundary.cursor_relative(),
+        ),
+    )
+
+
 def flight_blueprint() -> rrb.Blueprint:
     """The layout every recording and the live view carry.
 
@@ -304,7 +331,7 @@ def flight_blueprint() -> rrb.Blueprint:
         rrb.Horizontal(
             rrb.Vertical(*axes, name="tracking"),
             rrb.Vertical(*surfaces, errors, mode, name="surfaces, errors, mode"),
-            rrb.Spatial3DView(name="aircraft", origin="/"),
+            aircraft_view(),
             column_shares=[2, 2, 1],
         ),
         collapse_panels=True,
@@ -398,11 +425,13 @@ def _log_aircraft(
     truth = np.asarray(series.truth, dtype=float)
     quat = quaternion_xyzw_from_euler(truth[:, 2], truth[:, 3], truth[:, 4])
     rec.log("/", rr.ViewCoordinates.FRD, static=True)
+    k = _SHAPES_SCALE
     rec.log(
         "/aircraft/body",
         rr.Boxes3D(
-            half_sizes=[_FUSELAGE_HALF_M, _WING_HALF_M],
-            colors=[(150, 160, 170), (110, 120, 130)],
+            centers=[tuple(k * c for c in centre) for centre, _, _ in _SHAPES],
+            half_sizes=[tuple(k * h for h in half) for _, half, _ in _SHAPES],
+            colors=[colour for _, _, colour in _SHAPES],
             fill_mode="solid",
         ),
         static=True,
@@ -416,7 +445,15 @@ def _log_aircraft(
         ),
         static=True,
     )
-    rec.log("/trajectory", rr.LineStrips3D([position_ned_m], colors=[(255, 170, 0)]), static=True)
+    # the trail: a point every TRAIL_EVERY steps on the timeline; the 3-D view shows those
+    # up to the cursor, so it grows with time
+    trail = position_ned_m[::TRAIL_EVERY]
+    rec.send_columns(
+        "/trail",
+        indexes=[rr.TimeColumn(TIMELINE, duration=np.asarray(series.time_s, float)[::TRAIL_EVERY])],
+        columns=rr.Points3D.columns(positions=trail).partition([1] * len(trail)),
+    )
+    rec.log("/trail", rr.Points3D.from_fields(colors=[(255, 170, 0)], radii=[1.5]), static=True)
     rec.send_columns(
         "/aircraft",
         indexes=[time_col],

@@ -8,7 +8,12 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from gcs_tools.report.rerun_log import TIMELINE, quaternion_xyzw_from_euler, write_rrd
+from gcs_tools.report.rerun_log import (
+    TIMELINE,
+    TRAIL_EVERY,
+    quaternion_xyzw_from_euler,
+    write_rrd,
+)
 
 AXES = ("alpha", "beta", "phi")
 RATES = ("p", "q", "r")
@@ -160,3 +165,38 @@ def test_the_recording_carries_its_layout_and_names_each_line_by_role(recording)
     assert styles["/estimate/beta"] == "EKF beta (deg)"
     assert styles["/command/y_c/beta"] == "y_c beta (deg)"
     assert styles["/command/target/beta"] == "target beta (deg)"
+
+
+def test_the_trail_grows_with_time_and_the_camera_follows_a_recognisable_aircraft(
+    series_factory, tmp_path
+):
+    # GIVEN a run's positions WHEN recorded THEN the trail has a point every TRAIL_EVERY
+    # steps at that step's time (the 3-D view shows those up to the cursor), where it was
+    series = series_factory(n=50)
+    positions = np.column_stack([np.arange(50.0), np.zeros(50), -np.full(50, 4e3)])
+    path = write_rrd(series, tmp_path / "t.rrd", "trail", positions)
+    trail = _read(path)["/trail"]
+    np.testing.assert_allclose(trail[TIMELINE], series.time_s[::TRAIL_EVERY], atol=1e-9)
+    np.testing.assert_allclose(trail["Points3D:positions"], positions[::TRAIL_EVERY])
+    # AND the aircraft is five boxes, the red nose ahead of everything else, the fin above
+    boxes = {}
+    for chunk in RrdReader(path).stream():
+        if chunk.is_static and chunk.entity_path == "/aircraft/body":
+            batch = chunk.to_record_batch()
+            boxes = {n: batch.column(n).to_pylist()[0] for n in batch.schema.names}
+    centres = np.array(boxes["Boxes3D:centers"])
+    assert len(centres) == 5
+    nose = int(np.argmax(centres[:, 0]))
+    assert boxes["Boxes3D:colors"][nose] == 0xDC2828FF  # (220, 40, 40), opaque
+    assert centres[:, 2].min() < 0.0  # the fin (up is -z in body FRD)
+    # AND the 3-D view's camera tracks the aircraft, over a visible grid
+    tracked, grid = [], []
+    (bp,) = RrdReader(path).blueprints()
+    for chunk in RrdReader(path).stream(store=bp):
+        batch = chunk.to_record_batch()
+        for name in batch.schema.names:
+            if name.endswith("tracking_entity"):
+                tracked += batch.column(name).to_pylist()
+            elif name.startswith("LineGrid3D") and name.endswith("visible"):
+                grid += batch.column(name).to_pylist()
+    assert tracked == [["/aircraft"]] and grid == [[True]], (tracked, grid)
