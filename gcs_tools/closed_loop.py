@@ -32,7 +32,7 @@ from autopilot.flight.step import CONTROLLERS, FlightLaw
 from autopilot.flight.targets import TargetSchedule
 from autopilot.messages import AttitudeTarget
 from gcs_tools.metrics import tracking_metrics
-from gcs_tools.offline.run import OfflineLog, fly_offline
+from gcs_tools.offline.run import Checkpoints, OfflineLog, fly_offline
 from gcs_tools.scenario import Scenario, speed_hold_config
 from sitl_plant.config import PlantConfig, build_model, trim_model
 from sitl_plant.simulation.model import PlantModel
@@ -225,7 +225,11 @@ def truth_schedule(scenario: Scenario, trim_x1: tuple[float, ...], dt_s: float) 
     return TargetSchedule(targets[0][1], tuple(targets[1:]))
 
 
-def fly(setup: LoopSetup, progress: Callable[[float], None] | None = None) -> LoopLog:
+def fly(
+    setup: LoopSetup,
+    progress: Callable[[float], None] | None = None,
+    checkpoints: Checkpoints | None = None,
+) -> LoopLog:
     """Fly the scenario in process on truth feedback and record every control step.
 
     Parameters
@@ -234,6 +238,8 @@ def fly(setup: LoopSetup, progress: Callable[[float], None] | None = None) -> Lo
         From :func:`prepare`.
     progress : callable, optional
         Called with the simulated time about once per simulated second.
+    checkpoints : Checkpoints, optional
+        Save the flight's state, or fly on from a checkpoint (``gcs_tools.offline.run``).
 
     Returns
     -------
@@ -242,7 +248,9 @@ def fly(setup: LoopSetup, progress: Callable[[float], None] | None = None) -> Lo
     """
     law = truth_law(setup)
     n, schedule = frame_plan(setup, law)
-    return log_of(fly_offline(setup, schedule, n, "truth", progress=progress))
+    return log_of(
+        fly_offline(setup, schedule, n, "truth", progress=progress, checkpoints=checkpoints)
+    )
 
 
 def frame_plan(setup: LoopSetup, law: FlightLaw) -> tuple[int, TargetSchedule]:

@@ -28,7 +28,7 @@ from autopilot.flight.targets import TargetSchedule, schedule_target
 from autopilot.messages import AttitudeTarget
 from gcs_tools.closed_loop import LoopLog, LoopSetup, log_of
 from gcs_tools.commands import schedule_targets_deg
-from gcs_tools.offline.run import ORIGIN, WIRES, fly_offline
+from gcs_tools.offline.run import ORIGIN, WIRES, Checkpoints, fly_offline
 from gcs_tools.scenario import Scenario
 from sitl_plant.sensors.suite import SensorParams
 
@@ -70,6 +70,7 @@ def fly_estimated(
     seed: int,
     progress: Callable[[float], None] | None = None,
     wire: str = WIRES[0],
+    checkpoints: Checkpoints | None = None,
 ) -> EstimatedLog:
     """Fly the scenario on sensors and the EKF, every frame through the link.
 
@@ -86,6 +87,8 @@ def fly_estimated(
     wire : str, optional
         ``"equivalent"`` (default: the values' round trip) or ``"bytes"`` (packed and
         parsed): the link (module doc); both fly the same numbers.
+    checkpoints : Checkpoints, optional
+        Save the flight's state, or fly on from a checkpoint (``gcs_tools.offline.run``).
 
     Returns
     -------
@@ -95,5 +98,5 @@ def fly_estimated(
     law = flight_law(setup.autopilot, setup.controller)
     n = int(round(setup.scenario.duration_s / law.dt_s))
     schedule = wire_schedule(setup.scenario, setup.trim.condition.alpha_rad)
-    log = fly_offline(setup, schedule, n, "ekf", (sensor_params, seed), progress, wire)
+    log = fly_offline(setup, schedule, n, "ekf", (sensor_params, seed), progress, wire, checkpoints)
     return EstimatedLog(log_of(log), log.records.estimate, log.rejections)

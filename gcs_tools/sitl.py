@@ -24,6 +24,7 @@ from gcs_tools.estimated_loop import WIRES, fly_estimated
 from gcs_tools.link import LinkTimeout
 from gcs_tools.link_faults import LinkFaults, LinkFaultsError, parse_link_faults
 from gcs_tools.metrics import estimation_metrics, tracking_metrics
+from gcs_tools.offline.run import Checkpoints
 from gcs_tools.processes import ChildError
 from gcs_tools.replay.flight_series import FlightSeries, load_flight_series
 from gcs_tools.scenario import Scenario, check_envelope, load_scenario
@@ -77,6 +78,26 @@ def _diverged(run: str, left_s: float) -> None:
     )
 
 
+def _checkpoints(args: argparse.Namespace, scenario_name: str) -> Checkpoints:
+    """``--checkpoint-every``, ``--checkpoint-dir`` and ``--from`` as :class:`Checkpoints`."""
+    every = args.checkpoint_every
+    if every is not None and not (every > 0.0 and math.isfinite(every)):
+        raise ValueError(f"--checkpoint-every {every}: must be a positive number of seconds")
+    folder = None
+    if every is not None:
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        folder = Path(args.checkpoint_dir or f"runs/checkpoints-{scenario_name}-{stamp}")
+        if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
+            raise ValueError(f"--checkpoint-dir {folder}: exists and is not empty")
+        folder.mkdir(parents=True, exist_ok=True)
+    elif args.checkpoint_dir is not None:
+        raise ValueError("--checkpoint-dir needs --checkpoint-every S")
+    resume = None if args.from_checkpoint is None else Path(args.from_checkpoint)
+    if resume is not None and not resume.is_file():
+        raise ValueError(f"--from {resume}: no such checkpoint file")
+    return Checkpoints(every, folder, resume)
+
+
 def _cmd_offline(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     if args.uncertainty is not None:
@@ -105,11 +126,14 @@ def _cmd_offline(args: argparse.Namespace) -> int:
         rate_limits=not args.no_rate_limits,
     )
     show = None if args.quiet else _progress(scenario.duration_s)
+    checkpoints = _checkpoints(args, scenario.name)
     extra: dict[str, object] = {}
     if args.estimator == "ekf":
         sensors = load_sensor_config(args.sensor_config)
         seed = sensors.seed if args.seed is None else args.seed
-        est = fly_estimated(setup, sensors.params, seed, progress=show, wire=args.wire)
+        est = fly_estimated(
+            setup, sensors.params, seed, progress=show, wire=args.wire, checkpoints=checkpoints
+        )
         log = est.loop
         extra = {
             "seed": seed,
@@ -117,9 +141,11 @@ def _cmd_offline(args: argparse.Namespace) -> int:
             "estimator_rejections": est.rejections,
         }
     else:
-        log = fly(setup, progress=show)
+        log = fly(setup, progress=show, checkpoints=checkpoints)
     if not args.quiet:
         print(file=sys.stderr)
+    if checkpoints.every_s is not None and not args.quiet:
+        print(f"checkpoints: {checkpoints.folder}", file=sys.stderr)
     unc = scenario.coefficient_scaling or scenario.moment_disturbance
     metrics = {
         "scenario": scenario.name,
@@ -675,6 +701,22 @@ def build_parser() -> argparse.ArgumentParser:
         default=[],
         metavar="KEY=VALUE",
         help="override an autopilot config key",
+    )
+    off.add_argument(
+        "--checkpoint-every",
+        type=float,
+        metavar="S",
+        help="save the flight's whole state every S simulated seconds (checkpoint-<t>s.npz)",
+    )
+    off.add_argument(
+        "--checkpoint-dir", help="where checkpoints go (runs/checkpoints-<scenario>-<time>)"
+    )
+    off.add_argument(
+        "--from",
+        dest="from_checkpoint",
+        metavar="CHECKPOINT",
+        help="fly on from a checkpoint (same scenario and configs: bit for bit; with --set: "
+        "a fork with the new gains from that moment)",
     )
     off.add_argument("--quiet", action="store_true", help="no progress line")
     _from_campaign_arguments(off)

@@ -13,6 +13,7 @@ import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -34,6 +35,7 @@ from autopilot.flight.targets import TargetSchedule
 from autopilot.mavlink.codec import frame_messages as fm
 from autopilot.mavlink.dialect import load_dialect
 from gcs_tools.offline import loop
+from gcs_tools.offline.checkpoint import restore_checkpoint, save_checkpoint
 from simlink.wire import GeoOrigin
 from sitl_plant.mavlink import codec as plant_codec
 from sitl_plant.mavlink.codec import frame_messages as pm
@@ -259,6 +261,20 @@ def start_run(
     return OfflineRun(run, rec, n, _Events(run, law, rng))
 
 
+@dataclass(frozen=True, slots=True)
+class Checkpoints:
+    """Checkpoints of a flight in process (:mod:`gcs_tools.offline.checkpoint`)."""
+
+    every_s: float | None = None  #: save one every this many simulated seconds (None: none)
+    folder: Path | None = None  #: where they go (``checkpoint-<time>s.npz``)
+    resume: Path | None = None  #: fly on from this checkpoint instead of the start
+
+    def path(self, time_s: float) -> Path:
+        """The file of the checkpoint at ``time_s``."""
+        assert self.folder is not None
+        return self.folder / f"checkpoint-{time_s:08.3f}s.npz"
+
+
 def fly_offline(
     setup: object,
     schedule: TargetSchedule,
@@ -267,6 +283,7 @@ def fly_offline(
     sensors: tuple[SensorParams, int] | None = None,
     progress: Callable[[float], None] | None = None,
     wire: str = WIRES[0],
+    checkpoints: Checkpoints | None = None,
 ) -> OfflineLog:
     """Fly the setup's scenario in process and record every frame.
 
@@ -287,18 +304,35 @@ def fly_offline(
     wire : str
         ``"equivalent"`` (the values' round trip) or ``"bytes"`` (packed and parsed): the
         same numbers.
+    checkpoints : Checkpoints, optional
+        Save the flight's state every ``every_s`` into ``folder``; fly on from ``resume``.
 
     Returns
     -------
     OfflineLog
-        The frames flown.
+        The frames flown (those before a resumed checkpoint from the checkpoint).
     """
     flight = start_run(setup, schedule, n, feedback, sensors, wire)
+    cp = checkpoints or Checkpoints()
+    events = flight.events
+    k = 0
+    if cp.resume is not None:
+        k = restore_checkpoint(cp.resume, flight.run, flight.rec, events.rng, events.law.gains)
     every = int(round(1.0 / flight.run.dt_s))
-    k, code = 0, loop.DONE
+    save_every = None if cp.every_s is None else max(1, int(round(cp.every_s / flight.run.dt_s)))
+    next_save = None if save_every is None else (k // save_every + 1) * save_every
+    code = loop.DONE
     wall0 = time.perf_counter()
     while k < n and code != loop.DIVERGED:
-        k, code = flight.fly(k, min(n, (k // every + 1) * every))
+        stop = min(n, (k // every + 1) * every, next_save if next_save is not None else n)
+        k, code = flight.fly(k, stop)
+        if next_save is not None and k == next_save and code != loop.DIVERGED and k < n:
+            if events.pending is not None:
+                raise ValueError(f"no checkpoint at frame {k}: the filter has not started yet")
+            assert cp.folder is not None and save_every is not None
+            save_checkpoint(cp.path(k * flight.run.dt_s), flight.run, flight.rec, k,
+                            events.rng, events.law.gains)  # fmt: skip
+            next_save += save_every
         if progress is not None and k % every == 0:
             progress(k * flight.run.dt_s)
     return flight.log(k, code == loop.DIVERGED, time.perf_counter() - wall0)
