@@ -960,6 +960,7 @@ def _sweep_record(
         margins,
         model_response,
         read_sweep,
+        write_figures,
     )
     from sitl_plant.sweep import SURFACES, WINDOW_S
 
@@ -1003,13 +1004,15 @@ def _sweep_record(
     servo = actuator_block(servo_bandwidth_rad_s)
     predicted = model_response(airframe, servo, first.frame_s, first.omega_rad_s)
     gain_db, phase_deg = compare(measured, predicted)
+    figures = write_figures(runs, measured, predicted, out)
     print(f"\nloop at a time, the others closed ({controller}, {args.amplitude_deg:g} deg RMS):")
     print(
         f"{'actuator':<10} {'GM (dB)':>8} {'GM- (dB)':>9} {'PM (deg)':>9} {'DM (ms)':>8} "
         f"{'wgc (rad/s)':>12} {'wpc (rad/s)':>12}"
     )
     record: dict[str, object] = {"controller": controller, "amplitude_deg": args.amplitude_deg,
-                                 "folder": str(out), "margins": {}}  # fmt: skip
+                                 "folder": str(out), "margins": {},
+                                 "figures": {k: str(v) for k, v in figures.items()}}  # fmt: skip
     for surface, data in runs.items():
         m = margins(data)
         record["margins"][surface] = {  # type: ignore[index]

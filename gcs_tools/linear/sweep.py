@@ -165,3 +165,59 @@ def compare(measured: np.ndarray, model: np.ndarray) -> tuple[np.ndarray, np.nda
     """Gain (dB) and phase (deg, wrapped to +-180) of measured against model, per entry."""
     ratio = measured / model
     return 20.0 * np.log10(np.abs(ratio)), np.degrees(np.angle(ratio))
+
+
+def write_figures(
+    runs: dict[str, SweepData], measured: np.ndarray, model: np.ndarray, out: Path
+) -> dict[str, Path]:
+    """Bode (margins marked) and Nichols plots of each measured loop, and the plant's check.
+
+    Parameters
+    ----------
+    runs : dict
+        One :class:`SweepData` per surface.
+    measured, model : numpy.ndarray
+        (m, 6, 3) the identified plant and the linear model (:func:`identified_plant`,
+        :func:`model_response`).
+    out : Path
+        The folder the PNG files go to.
+
+    Returns
+    -------
+    dict
+        Figure name -> file.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    files: dict[str, Path] = {}
+    loops = {s: control.frd(d.broken_loop, d.omega_rad_s, name=s) for s, d in runs.items()}
+    plt.figure(figsize=(8, 6))
+    control.bode_plot(list(loops.values()), display_margins=True, title="broken loops, measured")
+    files["bode"] = out / "loops_bode.png"
+    plt.savefig(files["bode"], dpi=90)
+    plt.close("all")
+    plt.figure(figsize=(7, 6))
+    control.nichols_plot(list(loops.values()), title="broken loops, measured (Nichols)")
+    files["nichols"] = out / "loops_nichols.png"
+    plt.savefig(files["nichols"], dpi=90)
+    plt.close("all")
+    omega = next(iter(runs.values())).omega_rad_s
+    fig, axes = plt.subplots(2, 6, figsize=(16, 6), sharex=True)
+    for col, (j, name) in enumerate((SURFACES.index(s), o) for s in SURFACES for o in PRIMARY[s]):
+        i = OUTPUTS.index(name)
+        for data, style, label in ((measured, "o", "SITL pair"), (model, "-", "linear model")):
+            axes[0][col].semilogx(omega, 20 * np.log10(np.abs(data[:, i, j])), style, label=label)
+            axes[1][col].semilogx(omega, np.degrees(np.angle(data[:, i, j])), style)
+        axes[0][col].set_title(f"{SURFACES[j]} -> {name}", fontsize=9)
+        axes[1][col].set_xlabel("rad/s")
+    axes[0][0].set_ylabel("gain (dB)")
+    axes[1][0].set_ylabel("phase (deg)")
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    files["plant"] = out / "plant_vs_model.png"
+    fig.savefig(files["plant"], dpi=90)
+    plt.close(fig)
+    return files

@@ -56,6 +56,9 @@ def test_a_shortened_sweep_of_the_pair_matches_the_linear_model(tmp_path: Path):
             math.radians(m["phase_margin_deg"]) / m["gain_crossover_rad_s"] * 1e3,
             rel_tol=1e-9,
         )
+    # the Bode and Nichols plots of the loops and the plant's check are written
+    assert set(sweep["figures"]) == {"bode", "nichols", "plant"}
+    assert all(Path(f).stat().st_size > 10_000 for f in sweep["figures"].values())
     # each sweep flew NORMAL throughout: the excitation did not trip a failsafe
     for surface in ("elevator", "aileron", "rudder"):
         modes = load_flight_series(out / surface).mode
