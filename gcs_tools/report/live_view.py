@@ -43,14 +43,13 @@ import rerun as rr
 from autopilot.mavlink import codec
 from gcs_tools.link import LOOPBACK, Message, is_from_vehicle, message_type
 from gcs_tools.report.rerun_log import (
-    APPLICATION_ID,
     Channel,
     aoa_ssa_channels,
     attitude_channels,
     controller_status_channels,
     flight_blueprint,
     log_channel_styles,
-    recording_id,
+    new_recording,
     send_channels,
     surface_command_channels,
 )
@@ -422,12 +421,7 @@ def open_live_view(
     def unavailable(why: str) -> None:
         print(f"live view: {why}; flying on without it", file=out, flush=True)
 
-    rec = rr.RecordingStream(
-        APPLICATION_ID,
-        make_default=False,
-        make_thread_default=False,
-        recording_id=recording_id(recording_name),
-    )
+    rec = new_recording(recording_name)
     if not rec.is_enabled():
         unavailable("Rerun logging is switched off in this process (RERUN=off)")
         return None

@@ -470,6 +470,30 @@ def recording_id(recording_name: str) -> str:
     return str(uuid.uuid5(uuid.NAMESPACE_URL, recording_name))
 
 
+def new_recording(recording_name: str) -> rr.RecordingStream:
+    """A recording of the project named ``recording_name``, with the id that name gives."""
+    return rr.RecordingStream(
+        APPLICATION_ID,
+        make_default=False,
+        make_thread_default=False,
+        recording_id=recording_id(recording_name),
+    )
+
+
+def _file_recording(
+    path: Path, recording_name: str, blueprint: rrb.Blueprint
+) -> rr.RecordingStream:
+    """:func:`new_recording` saved to ``path`` (its folder made), its name and layout sent."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    rec = new_recording(recording_name)
+    if not rec.is_enabled():
+        raise RuntimeError("Rerun logging is disabled in this process (RERUN=off)")
+    rec.save(path)
+    rec.send_recording_name(recording_name)
+    rec.send_blueprint(blueprint)
+    return rec
+
+
 def write_rrd(
     series: FlightSeries,
     path: Path | str,
@@ -501,18 +525,7 @@ def write_rrd(
         If Rerun logging is switched off in this process (``RERUN=off``).
     """
     out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    rec = rr.RecordingStream(
-        APPLICATION_ID,
-        make_default=False,
-        make_thread_default=False,
-        recording_id=recording_id(recording_name),
-    )
-    if not rec.is_enabled():
-        raise RuntimeError("Rerun logging is disabled in this process (RERUN=off)")
-    rec.save(out)
-    rec.send_recording_name(recording_name)
-    rec.send_blueprint(flight_blueprint())
+    rec = _file_recording(out, recording_name, flight_blueprint())
     channels = scalar_channels(series)
     log_channel_styles(rec, channels)
     send_channels(rec, series.time_s, channels)
@@ -613,18 +626,7 @@ def write_compare_rrd(
         If Rerun logging is switched off in this process (``RERUN=off``).
     """
     out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    rec = rr.RecordingStream(
-        APPLICATION_ID,
-        make_default=False,
-        make_thread_default=False,
-        recording_id=recording_id(recording_name),
-    )
-    if not rec.is_enabled():
-        raise RuntimeError("Rerun logging is disabled in this process (RERUN=off)")
-    rec.save(out)
-    rec.send_recording_name(recording_name)
-    rec.send_blueprint(compare_blueprint([name for name, _, _ in runs]))
+    rec = _file_recording(out, recording_name, compare_blueprint([name for name, _, _ in runs]))
     for k, (name, label, series) in enumerate(runs):
         colour = COMPARE_COLOURS[k % len(COMPARE_COLOURS)]
         channels = [(f"/{name}{entity}", v, unit) for entity, v, unit in scalar_channels(series)]

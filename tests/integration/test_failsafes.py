@@ -206,8 +206,16 @@ def _blast(sock, port: int, datagrams: list[bytes]) -> None:
     reason="finds the flight computer's plant-link port and the socket queues in Linux /proc",
 )
 def test_junk_datagrams_are_counted_and_change_nothing(sitl_pair):
-    # GIVEN a flying lockstep pair with a finite run, its ground-station link unsigned
-    pair = sitl_pair(link=False, duration_s=RUN_S, signed=False)  # the parser path
+    # GIVEN a flying lockstep pair with a finite run, its ground-station link unsigned,
+    # and frames flowing (the plant paired with its flight computer, so junk from another
+    # address is refused by address: seen by a socket the vehicle announces its telemetry
+    # to, which never sends; without the wait, 100 of 2200 once came before the pairing)
+    listener = RawPeer(("127.0.0.1", 9))
+    pair = sitl_pair(
+        link=False, duration_s=RUN_S, signed=False, announce=listener.sock.getsockname()[:2]
+    )  # the parser path
+    listener.wait(is_type("F16_CONTROLLER_STATUS", lambda m: m.time_usec > 0))
+    listener.close()
     plant_port = pair.plant_address[1]
     gcs_port = pair.gcs_address[1]
     fc_plant_port = pair.autopilot_plant_port

@@ -35,8 +35,8 @@ from gcs_tools.report.live_view import CLOSE_TIMEOUT_S, open_live_view
 from gcs_tools.report.rerun_log import TIMELINE, write_rrd
 
 TELEMETRY = ("ATTITUDE", "AOA_SSA", "F16_CONTROLLER_STATUS")
-#: Recorded channels the ground-station link does not carry (truth, actual surfaces).
-PLANT_LINK_ONLY = re.compile(r"^/(state|error/e1|surface/actual)/|^/aircraft$")
+#: Recorded channels the ground-station link does not carry (truth, actual surfaces, the 3-D).
+PLANT_LINK_ONLY = re.compile(r"^/(state|error/e1|surface/actual)/|^/aircraft$|^/trail$")
 CLOSING = re.compile(
     r"live view: (\d+) of (\d+) telemetry messages sent to (\S+), (\d+) dropped$", re.M
 )

@@ -77,13 +77,18 @@ def fake_series(series_factory, monkeypatch):
     return made
 
 
-def test_write_report_writes_figures_tables_and_recordings(tmp_path, fake_series):
-    # GIVEN the three run folders of the paper (logs replaced by synthetic series)
-    dirs = [
+def _paper_folders(tmp_path):
+    """The paper's three run folders: nominal TSMC, TSMC and the baseline with uncertainties."""
+    return [
         _run_folder(tmp_path, "nom", "tsmc", False),
         _run_folder(tmp_path, "tsmc", "tsmc", True),
         _run_folder(tmp_path, "base", "baseline", True),
     ]
+
+
+def test_write_report_writes_figures_tables_and_recordings(tmp_path, fake_series):
+    # GIVEN the three run folders of the paper (logs replaced by synthetic series)
+    dirs = _paper_folders(tmp_path)
     # WHEN the report is written
     result = write_report(dirs, tmp_path / "report")
     # THEN every figure, both tables and one recording per run exist
@@ -103,11 +108,7 @@ def test_write_report_writes_figures_tables_and_recordings(tmp_path, fake_series
 def test_several_runs_are_also_one_recording_overlaid_and_side_by_side(tmp_path, fake_series):
     # GIVEN the paper's three runs WHEN reported THEN compare.rrd is one recording holding
     # each run under its own prefix, every run's series there equal to its own recording's
-    dirs = [
-        _run_folder(tmp_path, "nom", "tsmc", False),
-        _run_folder(tmp_path, "tsmc", "tsmc", True),
-        _run_folder(tmp_path, "base", "baseline", True),
-    ]
+    dirs = _paper_folders(tmp_path)
     result = write_report(dirs, tmp_path / "report")
     path = result.recordings["compare"]
     reader = RrdReader(path)
