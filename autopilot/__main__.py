@@ -16,7 +16,7 @@ from autopilot.flight.step import initial_flight_state
 from autopilot.runtime.flight_computer import FlightComputer, LinkSettings, warm_up_kernels
 from autopilot.runtime.tlog import LogWriteError
 from simlink.config import ConfigError, parse_overrides
-from simlink.endpoint import address_argument, port_argument
+from simlink.endpoint import address_argument, announce_argument, port_argument
 from simlink.files import fatal, write_text_whole
 from simlink.shutdown import StopSignal
 from simlink.signing import KeyFileError, read_key
@@ -29,11 +29,6 @@ INSECURE_WARNING = (
     "f16-autopilot: WARNING: --insecure: the ground-station link is unsigned; any local "
     "process can command this vehicle"
 )
-
-
-def _announce_argument(text: str) -> tuple[str, int] | None:
-    """``HOST:PORT`` or ``none``."""
-    return None if text == "none" else address_argument(text)
 
 
 def _bind_error(args: argparse.Namespace, exc: OSError) -> str:
@@ -160,7 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--gcs-announce",
-        type=_announce_argument,
+        type=announce_argument,
         default=("127.0.0.1", 14550),
         metavar="HOST:PORT|none",
         help="also send telemetry here, heard from or not: a ground station's own port "

@@ -30,7 +30,7 @@ from gcs_tools.replay.flight_series import FlightSeries, load_flight_series
 from gcs_tools.scenario import Scenario, check_envelope, load_scenario
 from gcs_tools.sitl_run import SitlOptions, autopilot_overrides, hold_stop_signals, run_sitl
 from simlink.config import ConfigError, default_config_path, parse_overrides
-from simlink.endpoint import LOOPBACK, address_argument
+from simlink.endpoint import LOOPBACK, announce_argument
 from sitl_plant.config import build_model, load_plant_config
 from sitl_plant.dynamics.envelope import ALPHA_MAX_RAD, ALPHA_MIN_RAD, BETA_MAX_RAD
 from sitl_plant.sensor_config import load_sensor_config, seed_argument
@@ -796,7 +796,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--gcs-announce",
-        type=_announce_argument,
+        type=announce_argument,
         default=(LOOPBACK, 14550),
         metavar="HOST:PORT|none",
         help="the flight computer also sends its telemetry to this ground-station port, "
@@ -908,10 +908,6 @@ def _cmd_linear(args: argparse.Namespace) -> int:
     elif args.sweep:
         _sweep_record(args, sys_, config.actuator_bandwidth_rad_s, (speed, altitude))
     return 0
-
-
-def _announce_argument(text: str) -> tuple[str, int] | None:
-    return None if text == "none" else address_argument(text)
 
 
 def _sweep_argument(text: str) -> ActuatorSweep:

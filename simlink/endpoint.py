@@ -136,6 +136,22 @@ def address_argument(text: str) -> Address:
     return host or LOOPBACK, int(port)
 
 
+def announce_argument(text: str) -> Address | None:
+    """Argparse type: ``HOST:PORT`` as :func:`address_argument`, or ``none``.
+
+    Parameters
+    ----------
+    text : str
+        The argument as typed.
+
+    Returns
+    -------
+    tuple of (str, int) or None
+        Host and port; None for ``none``.
+    """
+    return None if text == "none" else address_argument(text)
+
+
 def resolve(address: Address) -> Address:
     """``address`` with its host as a dotted IPv4 address (as ``recvfrom`` reports it).
 

@@ -41,6 +41,7 @@ from autopilot.flight.step import (
 )
 from autopilot.flight.targets import TargetSchedule
 from autopilot.mavlink.codec import frame_messages as fm
+from autopilot.mavlink.codec.vehicle_info import GpsFix
 from simlink.borrowed import bind
 
 #: the dialect's ``F16_CONTROLLER`` enum, by the law's controller
@@ -128,13 +129,13 @@ class Onboard:
         return int(self._stepped_us[0]) if self._stepped[0] else None
 
     @property
-    def gps_fix(self) -> tuple[float, ...] | None:
-        """The newest GPS fix kept, in ``HIL_GPS`` units; None before the first.
-
-        The values are time_usec, lat, lon, alt, vn, ve, vd and fix_type, in that order.
-        """
+    def gps_fix(self) -> GpsFix | None:
+        """The newest GPS fix kept, in ``HIL_GPS`` units; None before the first."""
         k = self.link[0]
-        return tuple(float(v) for v in k.gps) if k.home_set else None
+        if not k.home_set:
+            return None
+        t, lat, lon, alt, vn, ve, vd = (float(v) for v in k.gps[:7])
+        return GpsFix(int(t), int(lat), int(lon), int(alt), (vn, ve, vd))
 
     @property
     def home_deg(self) -> tuple[float, float] | None:

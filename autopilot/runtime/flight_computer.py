@@ -86,7 +86,6 @@ from autopilot.flight.step import FlightLaw, FlightOutput, FlightState
 from autopilot.mavlink import codec
 from autopilot.mavlink.codec import frame_messages
 from autopilot.mavlink.codec.field_bounds import FIELD_BOUNDS
-from autopilot.mavlink.codec.vehicle_info import GpsFix
 from autopilot.runtime import gcs_protocol
 from autopilot.runtime.gcs_flow import GcsLinkLimits, ParamListPacer
 from autopilot.runtime.tlog import TlogWriter
@@ -633,17 +632,13 @@ class FlightComputer:
     def _stream_message(self, message_id: int) -> Any | None:
         """One stream's message now, or None if it has nothing to say yet."""
         fix, home = self.onboard.gps_fix, self.onboard.home_deg
-        if home is not None and fix is not None and self._home_alt_mm is None:
-            self._home_alt_mm = int(fix[3])
+        if fix is not None and self._home_alt_mm is None:  # (the home is the first fix's)
+            self._home_alt_mm = fix.alt_mm
         return gcs_protocol.stream_message(
             message_id,
             self.last_out,
             self._status(),
-            None
-            if fix is None
-            else GpsFix(
-                int(fix[0]), int(fix[1]), int(fix[2]), int(fix[3]), (fix[4], fix[5], fix[6])
-            ),  # fmt: skip
+            fix,
             None if home is None or self._home_alt_mm is None else (*home, self._home_alt_mm),
             self.settings.system_id,
         )

@@ -22,6 +22,7 @@ import numpy as np
 
 from sitl_plant.dynamics import state_layout as sl
 from sitl_plant.dynamics.packing import unpack_engine, unpack_params, unpack_tables
+from sitl_plant.dynamics.quaternion import euler_from_quaternion, quaternion_from_euler
 from sitl_plant.dynamics.rigid_body import state_derivative
 
 STATES = ("V", "alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "h", "power")
@@ -39,25 +40,11 @@ class LinearisationError(ValueError):
     """The Jacobian did not converge; the message names the state or input."""
 
 
-def _quaternion(phi: float, theta: float, psi: float) -> np.ndarray:
-    """Body->NED quaternion [w, x, y, z] of 3-2-1 Euler angles."""
-    c = [math.cos(a / 2) for a in (phi, theta, psi)]
-    s = [math.sin(a / 2) for a in (phi, theta, psi)]
-    return np.array(
-        [
-            c[0] * c[1] * c[2] + s[0] * s[1] * s[2],
-            s[0] * c[1] * c[2] - c[0] * s[1] * s[2],
-            c[0] * s[1] * c[2] + s[0] * c[1] * s[2],
-            c[0] * c[1] * s[2] - s[0] * s[1] * c[2],
-        ]
-    )
-
-
 def packed_of(z: np.ndarray, surfaces_rad: np.ndarray, template: np.ndarray) -> np.ndarray:
     """The plant's packed state of flight-mechanics states ``z`` (position from ``template``)."""
     v, alpha, beta, phi, theta, psi, p, q, r, h, power = z
     x = template.copy()
-    x[sl.QW : sl.QZ + 1] = _quaternion(phi, theta, psi)
+    x[sl.QW : sl.QZ + 1] = quaternion_from_euler(phi, theta, psi)
     x[sl.U : sl.W + 1] = (
         v * math.cos(alpha) * math.cos(beta),
         v * math.sin(beta),
@@ -80,9 +67,7 @@ def states_of(x: np.ndarray) -> np.ndarray:
             speed,
             math.atan2(wb, u),
             math.asin(v / speed),
-            math.atan2(2 * (w * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy)),
-            math.asin(max(-1.0, min(1.0, 2 * (w * qy - qz * qx)))),
-            math.atan2(2 * (w * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz)),
+            *euler_from_quaternion(w, qx, qy, qz),
             *x[sl.P : sl.R + 1],
             -x[sl.DOWN],
             x[sl.POWER],

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from autopilot.estimation.quaternion import quat_from_euler
 from autopilot.mavlink.codec.telemetry import int_field, wire_float
 from autopilot.mavlink.codec.wire import MavlinkMessage, dialect
 from autopilot.messages import StateEstimate
@@ -37,21 +38,9 @@ class GpsFix:
     velocity_cm_s: tuple[float, float, float]  #: north, east, down, cm/s
 
 
-def euler_quaternion(phi_rad: float, theta_rad: float, psi_rad: float) -> tuple[float, ...]:
-    """Body->NED quaternion [w, x, y, z] of 3-2-1 Euler angles."""
-    c = [math.cos(a / 2) for a in (phi_rad, theta_rad, psi_rad)]
-    s = [math.sin(a / 2) for a in (phi_rad, theta_rad, psi_rad)]
-    return (
-        c[0] * c[1] * c[2] + s[0] * s[1] * s[2],
-        s[0] * c[1] * c[2] - c[0] * s[1] * s[2],
-        c[0] * s[1] * c[2] + s[0] * c[1] * s[2],
-        c[0] * c[1] * s[2] - s[0] * s[1] * c[2],
-    )
-
-
 def encode_attitude_quaternion(time_boot_ms: int, estimate: StateEstimate) -> MavlinkMessage:
     """The estimate's attitude as ``ATTITUDE_QUATERNION`` (q1..q4 = w, x, y, z)."""
-    w, x, y, z = euler_quaternion(estimate.phi_rad, estimate.theta_rad, estimate.psi_rad)
+    w, x, y, z = quat_from_euler(estimate.phi_rad, estimate.theta_rad, estimate.psi_rad)
     p, q, r = (wire_float(v) for v in estimate.omega_b_rad_s)
     return dialect().MAVLink_attitude_quaternion_message(
         time_boot_ms=int_field(time_boot_ms, 0, 2**32 - 1),
