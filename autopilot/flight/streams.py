@@ -68,6 +68,9 @@ class Streams:
     defaults_s: dict[int, float]  #: :func:`default_intervals_s`
     intervals_s: dict[int, float]  #: in force
     sent_s: dict[int, float] = field(default_factory=dict)  #: last sent, by id
+    #: the soonest any stream is due (kept by :func:`due`, reset by :func:`set_interval`), so
+    #: that the flight computer's every loop turn costs one comparison while none is due
+    next_s: float = -math.inf
 
 
 def new_streams(telemetry_hz: float) -> Streams:
@@ -117,7 +120,8 @@ def set_interval(
         value = max(interval_us * 1e-6, MIN_INTERVAL_S)
     else:
         return streams, f"interval {interval_us!r} us: not > 0, 0 (default) or -1 (off)"
-    return replace(streams, intervals_s={**streams.intervals_s, message_id: value}), None
+    intervals = {**streams.intervals_s, message_id: value}
+    return replace(streams, intervals_s=intervals, next_s=-math.inf), None
 
 
 def due(streams: Streams, now_s: float) -> tuple[Streams, list[int]]:
@@ -135,14 +139,19 @@ def due(streams: Streams, now_s: float) -> tuple[Streams, list[int]]:
     tuple
         The streams with those marked sent at ``now_s``, and their ids in id order.
     """
+    if now_s < streams.next_s:
+        return streams, []
     ids = [
         i
         for i, interval in sorted(streams.intervals_s.items())
         if math.isfinite(interval) and now_s - streams.sent_s.get(i, -math.inf) >= interval
     ]
-    if not ids:
-        return streams, []
-    return replace(streams, sent_s={**streams.sent_s, **dict.fromkeys(ids, now_s)}), ids
+    sent = {**streams.sent_s, **dict.fromkeys(ids, now_s)}
+    next_s = min(
+        (sent.get(i, -math.inf) + v for i, v in streams.intervals_s.items() if math.isfinite(v)),
+        default=math.inf,
+    )
+    return replace(streams, sent_s=sent, next_s=next_s), ids
 
 
 def stream_request(
